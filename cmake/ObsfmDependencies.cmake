@@ -1,0 +1,32 @@
+# Every third-party dependency is found here, in one place. All come from
+# Debian 12 packages installed by tools/setup.sh.
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+find_package(exiv2 REQUIRED)
+find_package(GeographicLib REQUIRED)
+find_package(nanoflann REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Ceres REQUIRED)
+if(OBSFM_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+
+add_library(obsfm_geographiclib INTERFACE)
+target_link_libraries(obsfm_geographiclib INTERFACE ${GeographicLib_LIBRARIES})
+target_include_directories(obsfm_geographiclib INTERFACE
+                           ${GeographicLib_INCLUDE_DIRS})
+
+if(OBSFM_VULKAN)
+  find_package(Vulkan REQUIRED)
+  find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+  find_program(SPIRV_VAL spirv-val REQUIRED)
+endif()
+if(OBSFM_OPENCL)
+  find_package(OpenCL REQUIRED)
+endif()

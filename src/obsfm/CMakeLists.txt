@@ -1,0 +1,5 @@
+add_subdirectory(util)
+add_subdirectory(geometry)
+add_subdirectory(priors)
+add_subdirectory(pipeline)
+add_subdirectory(exe)

@@ -1,0 +1,217 @@
+#include "obsfm/exe/commands.h"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "obsfm/pipeline/priors_stage.h"
+#include "obsfm/util/error.h"
+#include "obsfm/util/text_file.h"
+#include "obsfm/util/timer.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm {
+namespace {
+
+const std::vector<std::string> kMethods = {
+    "mst-expansion", "mst", "reduced-tcn", "full-tcn", "knn", "exhaustive"};
+const std::vector<std::string> kBackends = {"auto", "vulkan", "opencl", "cpu"};
+
+// Options shared by the commands that read priors.
+struct PriorFlags {
+  std::string pos, rig, images;
+  std::optional<double> ground_elevation;
+  double max_range_factor = FootprintOptions().max_range_factor;
+  int threads = 0;
+
+  void Add(CLI::App* cmd, bool images_required = false) {
+    cmd->add_option("--pos", pos, "POS file (CSV flight log)")
+        ->check(CLI::ExistingFile);
+    cmd->add_option("--rig", rig, "rig file (JSON cameras and mounts)")
+        ->check(CLI::ExistingFile);
+    auto* opt = cmd->add_option("--images", images, "image folder")
+                    ->check(CLI::ExistingDirectory);
+    if (images_required) opt->required();
+    cmd->add_option("--ground-elevation", ground_elevation,
+                    "mean ground elevation in the frame of the POS positions "
+                    "(overrides the rig file)");
+    cmd->add_option("--max-range-factor", max_range_factor,
+                    "footprint rays are clipped at this many flight heights "
+                    "from the nadir point")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--threads", threads, "worker threads (0 = all cores)")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+  }
+
+  PriorsInput ToInput() const {
+    PriorsInput input;
+    input.pos_path = pos;
+    input.rig_path = rig;
+    input.image_folder = images;
+    input.options.ground_elevation = ground_elevation;
+    input.options.footprint.max_range_factor = max_range_factor;
+    input.options.num_threads = threads;
+    return input;
+  }
+};
+
+// Creates the output folder; refuses a path that is a file.
+void MakeOutputFolder(const std::string& out) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
+    throw InputError(out, 0, "exists and is not a folder");
+  }
+  fs::create_directories(out, ec);
+  if (ec) throw InputError(out, 0, "cannot create folder: " + ec.message());
+}
+
+void PrintPriorSummary(const PriorBlock& block) {
+  const Box2 extent = block.FootprintExtent();
+  int clipped = 0;
+  for (const auto& image : block.images) clipped += image.footprint.clipped;
+  fmt::print("images: {} ({} exposures, {} rig camera{})\n",
+             block.images.size(), block.NumExposures(),
+             block.rig.cameras.size(),
+             block.rig.cameras.size() == 1 ? "" : "s");
+  fmt::print("ground plane: z = {:.2f} m ({})\n", block.ground_z,
+             block.ground_source);
+  if (!extent.IsEmpty()) {
+    fmt::print(
+        "footprint extent: {:.1f} m x {:.1f} m (east x north), x "
+        "{:.1f}..{:.1f}, "
+        "y {:.1f}..{:.1f} (local ENU)\n",
+        extent.Width(), extent.Height(), extent.min.x(), extent.max.x(),
+        extent.min.y(), extent.max.y());
+  }
+  fmt::print(
+      "footprints: {} valid, {} invalid, {} clipped at the maximum range\n",
+      block.images.size() - block.NumInvalidFootprints(),
+      block.NumInvalidFootprints(), clipped);
+}
+
+void AddPairsCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand("pairs", "match pair selection only");
+  auto flags = std::make_shared<PriorFlags>();
+  auto out = std::make_shared<std::string>();
+  auto method = std::make_shared<std::string>("mst-expansion");
+  auto no_sdc = std::make_shared<bool>(false);
+  flags->Add(cmd);
+  cmd->add_option("--out", *out, "output folder")->required();
+  cmd->add_option("--method", *method, "pair selection method")
+      ->check(CLI::IsMember(kMethods))
+      ->capture_default_str();
+  cmd->add_flag("--no-sdc", *no_sdc,
+                "intersection tests against every other image (the exhaustive "
+                "test), to check SDC");
+  cmd->callback([&run, flags, out, method, no_sdc] {
+    run = [flags, out, method, no_sdc]() {
+      Timer timer;
+      const PriorBlock block = LoadPriors(flags->ToInput());
+      MakeOutputFolder(*out);
+      WriteFileAtomically((fs::path(*out) / "footprints.csv").string(),
+                          FootprintsToCsv(block));
+      PrintPriorSummary(block);
+      fmt::print("wrote {}\n", (fs::path(*out) / "footprints.csv").string());
+      fmt::print("time: {:.2f} s\n", timer.ElapsedSeconds());
+      return 0;
+    };
+  });
+}
+
+// A subcommand whose stage is not part of this build yet: full --help, and a
+// clear error when run.
+CLI::App* AddPendingCommand(CLI::App& app, std::function<int()>& run,
+                            const std::string& name,
+                            const std::string& description) {
+  auto* cmd = app.add_subcommand(name, description);
+  cmd->callback([&run, name] {
+    run = [name]() -> int {
+      throw std::runtime_error(
+          fmt::format("'obsfm {}' is not available in this version yet", name));
+    };
+  });
+  return cmd;
+}
+
+}  // namespace
+
+void RegisterCommands(CLI::App& app, std::function<int()>& run) {
+  AddPairsCommand(app, run);
+
+  // Flag storage of the commands that only declare their interface for now.
+  static std::string s_images, s_database, s_pos, s_rig,
+      s_backend = "auto", s_pairs, s_out, s_gcp, s_method = "mst-expansion",
+      s_from, s_device;
+  static int s_max_image_size = 3200, s_max_features = 8192, s_threads = 0;
+
+  auto* extract = AddPendingCommand(
+      app, run, "extract",
+      "SIFT features into the database; cameras and prior positions from the "
+      "rig/POS files (else EXIF)");
+  extract->add_option("--images", s_images, "image folder")->required();
+  extract->add_option("--database", s_database, "SQLite database")->required();
+  extract->add_option("--pos", s_pos, "POS file");
+  extract->add_option("--rig", s_rig, "rig file");
+  extract->add_option("--backend", s_backend, "compute backend")
+      ->check(CLI::IsMember(kBackends));
+  extract->add_option("--device", s_device, "device index or name");
+  extract->add_option("--max-image-size", s_max_image_size)
+      ->capture_default_str();
+  extract->add_option("--max-features", s_max_features)->capture_default_str();
+  extract->add_option("--threads", s_threads);
+
+  auto* match = AddPendingCommand(
+      app, run, "match",
+      "descriptor matching + geometric verification of the listed pairs");
+  match->add_option("--database", s_database, "SQLite database")->required();
+  match->add_option("--pairs", s_pairs, "pair list (name1 name2 a line)")
+      ->required();
+  match->add_option("--backend", s_backend)->check(CLI::IsMember(kBackends));
+  match->add_option("--device", s_device, "device index or name");
+  match->add_option("--threads", s_threads);
+
+  auto* map = AddPendingCommand(
+      app, run, "map", "incremental SfM + bundle adjustment + georeferencing");
+  map->add_option("--database", s_database, "SQLite database")->required();
+  map->add_option("--images", s_images, "image folder")->required();
+  map->add_option("--out", s_out, "output folder")->required();
+  map->add_option("--pos", s_pos, "POS file");
+  map->add_option("--rig", s_rig, "rig file");
+  map->add_option("--gcp", s_gcp, "ground control points (ODM gcp_list.txt)");
+  map->add_option("--threads", s_threads);
+
+  auto* run_cmd =
+      AddPendingCommand(app, run, "run", "the whole pipeline, resumable");
+  run_cmd->add_option("--images", s_images, "image folder")->required();
+  run_cmd->add_option("--pos", s_pos, "POS file");
+  run_cmd->add_option("--rig", s_rig, "rig file");
+  run_cmd->add_option("--gcp", s_gcp, "ground control points");
+  run_cmd->add_option("--out", s_out, "workspace folder")->required();
+  run_cmd->add_option("--method", s_method)->check(CLI::IsMember(kMethods));
+  run_cmd->add_option("--backend", s_backend)->check(CLI::IsMember(kBackends));
+  run_cmd->add_option("--device", s_device, "device index or name");
+  run_cmd->add_option("--from", s_from, "redo from this stage");
+  run_cmd->add_option("--threads", s_threads);
+
+  auto* demo = AddPendingCommand(
+      app, run, "demo",
+      "synthesizes a small oblique 5-camera block and runs the whole pipeline");
+  demo->add_option("--out", s_out, "output folder");
+  demo->add_option("--threads", s_threads);
+
+  auto* eval = AddPendingCommand(
+      app, run, "eval",
+      "the paper's comparison of pair-selection methods on synthetic blocks");
+  eval->add_option("--out", s_out, "output folder");
+  eval->add_option("--threads", s_threads);
+
+  AddPendingCommand(app, run, "devices",
+                    "lists compute backends and devices found (Vulkan, "
+                    "OpenCL, CPU)");
+}
+
+}  // namespace obsfm

@@ -1,0 +1,36 @@
+#pragma once
+
+#include <Eigen/Core>
+
+namespace obsfm {
+
+// The paper's 8-parameter camera: one focal length, principal point, radial
+// k1 k2 k3 and tangential p1 p2. It is OpenCV's model with fx = fy, and
+// COLMAP's FULL_OPENCV with k4 = k5 = k6 = 0. Pixel coordinates follow COLMAP:
+// the origin is the top-left corner of the top-left pixel, so the centre of
+// that pixel is (0.5, 0.5) and an image spans [0, width] x [0, height].
+struct CameraIntrinsics {
+  int width = 0;
+  int height = 0;
+  double focal_px = 0.0;
+  double cx = 0.0;
+  double cy = 0.0;
+  double k1 = 0.0, k2 = 0.0, k3 = 0.0;
+  double p1 = 0.0, p2 = 0.0;
+
+  bool HasDistortion() const;
+
+  // Normalised undistorted coordinates (x/z, y/z) -> distorted normalised.
+  Eigen::Vector2d Distort(const Eigen::Vector2d& undistorted) const;
+  // Inverse of Distort by Newton iteration (converges to 1e-12 for the
+  // distortion of real lenses inside the image).
+  Eigen::Vector2d Undistort(const Eigen::Vector2d& distorted) const;
+
+  // Pixel -> unit-less ray (x, y, 1) in the camera frame (x right, y down,
+  // z forward), distortion removed.
+  Eigen::Vector3d PixelToRay(const Eigen::Vector2d& pixel) const;
+  // Camera-frame point (z > 0) -> pixel, distortion applied.
+  Eigen::Vector2d ProjectToPixel(const Eigen::Vector3d& point_in_camera) const;
+};
+
+}  // namespace obsfm

@@ -1,0 +1,84 @@
+#include "obsfm/geometry/camera_model.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/calib3d.hpp>
+
+namespace obsfm {
+namespace {
+
+CameraIntrinsics DistortedCamera() {
+  CameraIntrinsics cam;
+  cam.width = 6000;
+  cam.height = 4000;
+  cam.focal_px = 3500.0;
+  cam.cx = 3010.0;
+  cam.cy = 1985.0;
+  cam.k1 = -0.12;
+  cam.k2 = 0.08;
+  cam.k3 = -0.01;
+  cam.p1 = 0.0007;
+  cam.p2 = -0.0004;
+  return cam;
+}
+
+cv::Mat CameraMatrix(const CameraIntrinsics& c) {
+  return (cv::Mat_<double>(3, 3) << c.focal_px, 0, c.cx, 0, c.focal_px, c.cy, 0,
+          0, 1);
+}
+
+cv::Mat DistCoeffs(const CameraIntrinsics& c) {
+  return (cv::Mat_<double>(1, 5) << c.k1, c.k2, c.p1, c.p2, c.k3);
+}
+
+TEST(CameraIntrinsics, ProjectionMatchesOpenCv) {
+  const CameraIntrinsics cam = DistortedCamera();
+  std::vector<cv::Point3d> points = {
+      {0.3, -0.2, 1.0}, {-0.8, 0.55, 1.0}, {0.0, 0.0, 2.0}, {1.2, 0.7, 1.5}};
+  std::vector<cv::Point2d> expected;
+  cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0),
+                    CameraMatrix(cam), DistCoeffs(cam), expected);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d px =
+        cam.ProjectToPixel({points[i].x, points[i].y, points[i].z});
+    EXPECT_NEAR(px.x(), expected[i].x, 1e-8);
+    EXPECT_NEAR(px.y(), expected[i].y, 1e-8);
+  }
+}
+
+TEST(CameraIntrinsics, PixelToRayMatchesOpenCvUndistortion) {
+  const CameraIntrinsics cam = DistortedCamera();
+  // Image corners and border points, where undistortion is hardest.
+  std::vector<cv::Point2d> pixels = {{0, 0},       {6000, 0},   {6000, 4000},
+                                     {0, 4000},    {3000, 0},   {0, 2000},
+                                     {1234, 3456}, {3010, 1985}};
+  std::vector<cv::Point2d> expected;
+  cv::undistortPoints(pixels, expected, CameraMatrix(cam), DistCoeffs(cam),
+                      cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT, 200, 0));
+  for (size_t i = 0; i < pixels.size(); ++i) {
+    const Eigen::Vector3d ray = cam.PixelToRay({pixels[i].x, pixels[i].y});
+    EXPECT_NEAR(ray.x(), expected[i].x, 1e-6) << i;
+    EXPECT_NEAR(ray.y(), expected[i].y, 1e-6) << i;
+    // And the round trip is exact.
+    const Eigen::Vector2d back = cam.ProjectToPixel(ray);
+    EXPECT_NEAR(back.x(), pixels[i].x, 1e-6);
+    EXPECT_NEAR(back.y(), pixels[i].y, 1e-6);
+  }
+}
+
+TEST(CameraIntrinsics, PinholeRays) {
+  CameraIntrinsics cam;
+  cam.width = 100;
+  cam.height = 80;
+  cam.focal_px = 50;
+  cam.cx = 50;
+  cam.cy = 40;
+  const Eigen::Vector3d ray = cam.PixelToRay({100, 0});
+  EXPECT_DOUBLE_EQ(ray.x(), 1.0);
+  EXPECT_DOUBLE_EQ(ray.y(), -0.8);
+  EXPECT_FALSE(cam.HasDistortion());
+}
+
+}  // namespace
+}  // namespace obsfm

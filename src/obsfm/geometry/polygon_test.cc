@@ -1,0 +1,53 @@
+#include "obsfm/geometry/polygon.h"
+
+#include <gtest/gtest.h>
+
+namespace obsfm {
+namespace {
+
+ConvexPolygon Square(double x, double y, double size) {
+  return ConvexHull(
+      {{x, y}, {x + size, y}, {x + size, y + size}, {x, y + size}});
+}
+
+TEST(ConvexPolygon, HullDropsInteriorPointsAndIsCounterClockwise) {
+  const ConvexPolygon hull =
+      ConvexHull({{0, 0}, {2, 0}, {1, 1}, {2, 2}, {0, 2}, {0.5, 1.5}});
+  ASSERT_EQ(hull.vertices.size(), 4u);
+  EXPECT_DOUBLE_EQ(hull.Area(), 4.0);  // positive: counter-clockwise
+  EXPECT_TRUE(hull.Centroid().isApprox(Eigen::Vector2d(1, 1)));
+}
+
+TEST(ConvexPolygon, DegenerateHullIsEmpty) {
+  EXPECT_TRUE(ConvexHull({{0, 0}, {1, 1}, {2, 2}}).IsEmpty());
+  EXPECT_TRUE(ConvexHull({{3, 3}, {3, 3}, {3, 3}}).IsEmpty());
+  EXPECT_TRUE(ConvexHull({}).IsEmpty());
+}
+
+TEST(ConvexPolygon, TriangleCentroid) {
+  const ConvexPolygon tri = ConvexHull({{0, 0}, {3, 0}, {0, 6}});
+  EXPECT_DOUBLE_EQ(tri.Area(), 9.0);
+  EXPECT_TRUE(tri.Centroid().isApprox(Eigen::Vector2d(1, 2)));
+}
+
+TEST(ConvexPolygon, IntersectionOfOverlappingSquares) {
+  const ConvexPolygon a = Square(0, 0, 1), b = Square(0.5, 0.25, 1);
+  EXPECT_TRUE(a.Intersects(b));
+  const ConvexPolygon c = a.Intersection(b);
+  EXPECT_NEAR(c.Area(), 0.5 * 0.75, 1e-12);
+  const Box2 box = c.Envelope();
+  EXPECT_NEAR(box.Width(), 0.5, 1e-12);
+  EXPECT_NEAR(box.Height(), 0.75, 1e-12);
+}
+
+TEST(ConvexPolygon, DisjointAndTouching) {
+  const ConvexPolygon a = Square(0, 0, 1);
+  EXPECT_FALSE(a.Intersects(Square(2, 0, 1)));
+  EXPECT_TRUE(a.Intersection(Square(2, 0, 1)).IsEmpty());
+  // Sharing an edge: they intersect, but the overlap has no area.
+  EXPECT_TRUE(a.Intersects(Square(1, 0, 1)));
+  EXPECT_TRUE(a.Intersection(Square(1, 0, 1)).IsEmpty());
+}
+
+}  // namespace
+}  // namespace obsfm

@@ -1,0 +1,249 @@
+#include "obsfm/priors/exif_reader.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <exiv2/exiv2.hpp>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+
+#include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
+#include "obsfm/util/threading.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm {
+namespace {
+
+void InitExiv2Once() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    Exiv2::XmpParser::initialize();
+    Exiv2::LogMsg::setLevel(Exiv2::LogMsg::mute);
+    try {
+      Exiv2::XmpProperties::registerNs("http://www.dji.com/drone-dji/1.0/",
+                                       "drone-dji");
+    } catch (const Exiv2::AnyError&) {
+      // Already registered.
+    }
+  });
+}
+
+std::optional<double> ExifNumber(const Exiv2::ExifData& exif, const char* key,
+                                 long component = 0) {
+  const auto it = exif.findKey(Exiv2::ExifKey(key));
+  if (it == exif.end() || it->count() <= component) return std::nullopt;
+  const Exiv2::Rational r = it->toRational(component);
+  if (r.second == 0) return std::nullopt;
+  return static_cast<double>(r.first) / r.second;
+}
+
+std::optional<std::string> ExifString(const Exiv2::ExifData& exif,
+                                      const char* key) {
+  const auto it = exif.findKey(Exiv2::ExifKey(key));
+  if (it == exif.end()) return std::nullopt;
+  return std::string(Trim(it->toString()));
+}
+
+// Degrees from an EXIF GPS (deg, min, sec) triple and its N/S/E/W reference.
+std::optional<double> GpsAngle(const Exiv2::ExifData& exif, const char* key,
+                               const char* ref_key, char negative_ref) {
+  const auto d = ExifNumber(exif, key, 0), m = ExifNumber(exif, key, 1),
+             s = ExifNumber(exif, key, 2);
+  if (!d || !m || !s) return std::nullopt;
+  double value = *d + *m / 60.0 + *s / 3600.0;
+  const auto ref = ExifString(exif, ref_key);
+  if (ref && !ref->empty() && std::toupper((*ref)[0]) == negative_ref) {
+    value = -value;
+  }
+  return value;
+}
+
+std::optional<double> XmpNumber(const Exiv2::XmpData& xmp, const char* key) {
+  const auto it = xmp.findKey(Exiv2::XmpKey(key));
+  if (it == xmp.end()) return std::nullopt;
+  return ParseFiniteDouble(it->toString());
+}
+
+std::optional<Eigen::Vector3d> XmpAngles(const Exiv2::XmpData& xmp,
+                                         const char* prefix) {
+  const auto yaw = XmpNumber(xmp, (std::string(prefix) + "YawDegree").c_str());
+  const auto pitch =
+      XmpNumber(xmp, (std::string(prefix) + "PitchDegree").c_str());
+  const auto roll =
+      XmpNumber(xmp, (std::string(prefix) + "RollDegree").c_str());
+  if (!yaw || !pitch || !roll) return std::nullopt;
+  return Eigen::Vector3d(*yaw, *pitch, *roll);
+}
+
+}  // namespace
+
+ImageMetadata ReadImageMetadata(const std::string& path,
+                                const std::string& name) {
+  InitExiv2Once();
+  ImageMetadata meta;
+  meta.path = path;
+  meta.name = name;
+
+  const cv::Mat pixels =
+      cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
+  if (pixels.empty()) {
+    throw InputError(path, 0, "not a readable image (cannot decode it)");
+  }
+  meta.width = pixels.cols;
+  meta.height = pixels.rows;
+
+  try {
+    auto image = Exiv2::ImageFactory::open(path);
+    image->readMetadata();
+    const Exiv2::ExifData& exif = image->exifData();
+    const Exiv2::XmpData& xmp = image->xmpData();
+
+    meta.make = ExifString(exif, "Exif.Image.Make").value_or("");
+    meta.model = ExifString(exif, "Exif.Image.Model").value_or("");
+    if (auto o = ExifNumber(exif, "Exif.Image.Orientation")) {
+      meta.orientation = static_cast<int>(*o);
+    }
+    meta.latitude = GpsAngle(exif, "Exif.GPSInfo.GPSLatitude",
+                             "Exif.GPSInfo.GPSLatitudeRef", 'S');
+    meta.longitude = GpsAngle(exif, "Exif.GPSInfo.GPSLongitude",
+                              "Exif.GPSInfo.GPSLongitudeRef", 'W');
+    meta.altitude = ExifNumber(exif, "Exif.GPSInfo.GPSAltitude");
+    if (meta.altitude) {
+      const auto ref = ExifNumber(exif, "Exif.GPSInfo.GPSAltitudeRef");
+      if (ref && *ref == 1) *meta.altitude = -*meta.altitude;
+    }
+    meta.focal_mm = ExifNumber(exif, "Exif.Photo.FocalLength");
+    if (auto f35 = ExifNumber(exif, "Exif.Photo.FocalLengthIn35mmFilm");
+        f35 && *f35 > 0) {
+      meta.focal_35mm = f35;
+    }
+    // Focal plane resolution is given for the EXIF pixel dimensions; scale
+    // it to the decoded image.
+    const auto xres = ExifNumber(exif, "Exif.Photo.FocalPlaneXResolution");
+    const auto unit = ExifNumber(exif, "Exif.Photo.FocalPlaneResolutionUnit");
+    const auto exif_width = ExifNumber(exif, "Exif.Photo.PixelXDimension");
+    if (xres && *xres > 0 && exif_width && *exif_width > 0) {
+      const double mm_per_unit = (!unit || *unit == 2) ? 25.4
+                                 : *unit == 3          ? 10.0
+                                 : *unit == 4          ? 1.0
+                                                       : 25.4;
+      meta.focal_plane_px_per_mm =
+          *xres / mm_per_unit * (meta.width / *exif_width);
+    }
+
+    meta.gimbal_ypr = XmpAngles(xmp, "Xmp.drone-dji.Gimbal");
+    meta.flight_ypr = XmpAngles(xmp, "Xmp.drone-dji.Flight");
+    meta.relative_altitude = XmpNumber(xmp, "Xmp.drone-dji.RelativeAltitude");
+    meta.absolute_altitude = XmpNumber(xmp, "Xmp.drone-dji.AbsoluteAltitude");
+  } catch (const Exiv2::AnyError& e) {
+    throw InputError(path, 0, std::string("cannot read metadata: ") + e.what());
+  }
+  return meta;
+}
+
+std::vector<std::string> ListImageFiles(const std::string& folder) {
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) {
+    throw InputError(folder, 0, "is not a readable folder");
+  }
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    if (!entry.is_regular_file()) continue;
+    const std::string ext = ToLower(entry.path().extension().string());
+    if (ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".tif" ||
+        ext == ".tiff") {
+      names.push_back(entry.path().filename().string());
+    }
+  }
+  if (ec) throw InputError(folder, 0, "cannot list folder: " + ec.message());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+double FocalFromExif(const ImageMetadata& meta, double default_focal_factor) {
+  const double max_size = std::max(meta.width, meta.height);
+  if (meta.focal_mm && *meta.focal_mm > 0 && meta.focal_plane_px_per_mm) {
+    return *meta.focal_mm * *meta.focal_plane_px_per_mm;
+  }
+  if (meta.focal_35mm) return *meta.focal_35mm / 35.0 * max_size;
+  return default_focal_factor * max_size;
+}
+
+ExifBlock ReadExifBlock(const std::string& folder, int num_threads) {
+  const std::vector<std::string> names = ListImageFiles(folder);
+  if (names.empty()) throw InputError(folder, 0, "holds no images");
+
+  ExifBlock block;
+  block.metadata.resize(names.size());
+  ParallelFor(names.size(), num_threads, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      block.metadata[i] =
+          ReadImageMetadata((fs::path(folder) / names[i]).string(), names[i]);
+    }
+  });
+
+  block.pos.source = folder;
+  block.pos.geodetic = true;
+  std::map<std::string, int> camera_of_key;
+  std::vector<double> takeoff_heights;
+  for (const ImageMetadata& meta : block.metadata) {
+    if (!meta.latitude || !meta.longitude || !meta.altitude) {
+      throw InputError(meta.path, 0,
+                       "has no GPS position in EXIF (give a POS file)");
+    }
+    if (meta.orientation != 1) {
+      spdlog::warn("{}: EXIF Orientation {} is ignored (pixels used as stored)",
+                   meta.path, meta.orientation);
+    }
+    PosRecord record;
+    record.image = meta.name;
+    record.position = {*meta.latitude, *meta.longitude, *meta.altitude};
+    if (meta.gimbal_ypr) {
+      record.attitude = AttitudeKind::kCameraGimbal;
+      record.angles = *meta.gimbal_ypr;
+    } else if (meta.flight_ypr) {
+      record.attitude = AttitudeKind::kPlatformYpr;
+      record.angles = *meta.flight_ypr;
+    }
+    if (meta.relative_altitude) {
+      takeoff_heights.push_back(*meta.altitude - *meta.relative_altitude);
+    }
+
+    const double focal = FocalFromExif(meta);
+    const std::string key =
+        fmt::format("{} {} {}x{} f{:.3f}", meta.make, meta.model, meta.width,
+                    meta.height, focal);
+    auto [it, inserted] =
+        camera_of_key.emplace(key, static_cast<int>(block.rig.cameras.size()));
+    if (inserted) {
+      RigCamera camera;
+      camera.id = fmt::format(
+          "{}{}{}", meta.model.empty() ? "camera" : meta.model,
+          block.rig.cameras.empty() ? "" : "_",
+          block.rig.cameras.empty() ? std::string()
+                                    : std::to_string(block.rig.cameras.size()));
+      camera.intrinsics.width = meta.width;
+      camera.intrinsics.height = meta.height;
+      camera.intrinsics.focal_px = focal;
+      camera.intrinsics.cx = meta.width / 2.0;
+      camera.intrinsics.cy = meta.height / 2.0;
+      block.rig.cameras.push_back(camera);
+    }
+    record.camera = block.rig.cameras[it->second].id;
+    block.pos.records.push_back(std::move(record));
+  }
+  if (takeoff_heights.size() == block.metadata.size()) {
+    std::nth_element(takeoff_heights.begin(),
+                     takeoff_heights.begin() + takeoff_heights.size() / 2,
+                     takeoff_heights.end());
+    block.rig.ground_elevation = takeoff_heights[takeoff_heights.size() / 2];
+  }
+  return block;
+}
+
+}  // namespace obsfm

@@ -1,0 +1,61 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "obsfm/priors/pos_reader.h"
+#include "obsfm/priors/rig.h"
+
+namespace obsfm {
+
+// What an image says about itself: EXIF, DJI XMP, and its decoded size.
+struct ImageMetadata {
+  std::string path;
+  std::string name;  // file name relative to the image folder
+  int width = 0;     // decoded pixels, not EXIF tags
+  int height = 0;
+  std::string make, model;
+  int orientation = 1;  // EXIF Orientation (1 = normal)
+  std::optional<double> latitude, longitude, altitude;  // GPS, deg/m
+  std::optional<double> focal_mm;
+  std::optional<double> focal_35mm;
+  // Pixels per mm on the focal plane, at the decoded resolution.
+  std::optional<double> focal_plane_px_per_mm;
+  // DJI XMP (drone-dji:*), degrees and metres.
+  std::optional<Eigen::Vector3d> gimbal_ypr;
+  std::optional<Eigen::Vector3d> flight_ypr;
+  std::optional<double> relative_altitude;
+  std::optional<double> absolute_altitude;
+};
+
+// Reads the metadata of one image (exiv2) and decodes it for its size
+// (OpenCV). Throws InputError naming the file when it is not a readable
+// image.
+ImageMetadata ReadImageMetadata(const std::string& path,
+                                const std::string& name);
+
+// Image files (jpg, jpeg, png, tif, tiff; any case) directly in a folder,
+// sorted by name. Throws InputError when the folder cannot be read.
+std::vector<std::string> ListImageFiles(const std::string& folder);
+
+// Focal length in pixels from EXIF: the focal plane resolution when present,
+// else the 35 mm equivalent as COLMAP does (f35 / 35 * max(width, height)),
+// else default_focal_factor * max(width, height) (COLMAP's default 1.2).
+double FocalFromExif(const ImageMetadata& meta,
+                     double default_focal_factor = 1.2);
+
+// Priors of an image folder without a POS file.
+struct ExifBlock {
+  PosData pos;  // geodetic; attitude from the gimbal (else flight) angles
+  Rig rig;      // one camera per (make, model, size, focal)
+  std::vector<ImageMetadata> metadata;
+};
+
+// Reads every image of a folder. Images without GPS are an error naming them.
+// The ground elevation is the median of GPS altitude - RelativeAltitude (the
+// take-off height) when the images carry DJI RelativeAltitude.
+ExifBlock ReadExifBlock(const std::string& folder, int num_threads = 0);
+
+}  // namespace obsfm

@@ -1,0 +1,120 @@
+#include "obsfm/priors/exif_reader.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "obsfm/priors/attitude.h"
+#include "obsfm/priors/image_priors.h"
+#include "obsfm/util/error.h"
+
+namespace obsfm {
+namespace {
+
+const std::string kImages =
+    std::string(OBSFM_TEST_DATA_DIR) + "/brighton_beach/images";
+
+// Expected values were read from the files with exiftool 12.57 (-n).
+TEST(ExifReader, ReadsDjiPhantomMetadata) {
+  const ImageMetadata m =
+      ReadImageMetadata(kImages + "/DJI_0018.JPG", "DJI_0018.JPG");
+  EXPECT_EQ(m.name, "DJI_0018.JPG");
+  // The decoded size, not EXIF PixelXDimension (which says 4000 x 2250).
+  EXPECT_EQ(m.width, 640);
+  EXPECT_EQ(m.height, 360);
+  EXPECT_EQ(m.make, "DJI");
+  EXPECT_EQ(m.model, "FC300S");
+  EXPECT_EQ(m.orientation, 1);
+  EXPECT_NEAR(*m.latitude, 46.8426070833333, 1e-10);
+  EXPECT_NEAR(*m.longitude, -91.9945598888889, 1e-10);
+  EXPECT_NEAR(*m.altitude, 198.3089983, 1e-6);
+  EXPECT_NEAR(*m.focal_mm, 3.6, 1e-12);
+  EXPECT_NEAR(*m.focal_35mm, 20.0, 1e-12);
+  ASSERT_TRUE(m.gimbal_ypr);
+  EXPECT_TRUE(m.gimbal_ypr->isApprox(Eigen::Vector3d(45.0, -89.9, 0.0)));
+  ASSERT_TRUE(m.flight_ypr);
+  EXPECT_TRUE(m.flight_ypr->isApprox(Eigen::Vector3d(46.0, 1.8, 3.0)));
+  EXPECT_NEAR(*m.relative_altitude, 39.8, 1e-12);
+  EXPECT_NEAR(*m.absolute_altitude, 198.31, 1e-12);
+  // COLMAP's rule: f35 / 35 * max(width, height).
+  EXPECT_NEAR(FocalFromExif(m), 20.0 / 35.0 * 640.0, 1e-9);
+}
+
+TEST(ExifReader, ReadsTheResavedImagesToo) {
+  const ImageMetadata m =
+      ReadImageMetadata(kImages + "/DJI_0024.JPG", "DJI_0024.JPG");
+  EXPECT_NEAR(*m.latitude, 46.8428646110222, 1e-10);
+  EXPECT_NEAR(*m.longitude, -91.9936966666667, 1e-10);
+  EXPECT_TRUE(m.gimbal_ypr->isApprox(Eigen::Vector3d(-140.0, -89.9, 0.0)));
+  EXPECT_NEAR(*m.relative_altitude, 39.9, 1e-12);
+}
+
+TEST(ExifReader, BlockFromTheFolder) {
+  const ExifBlock block = ReadExifBlock(kImages, 2);
+  ASSERT_EQ(block.pos.records.size(), 18u);
+  EXPECT_EQ(block.pos.records.front().image, "DJI_0018.JPG");
+  EXPECT_EQ(block.pos.records.back().image, "DJI_0035.JPG");
+  EXPECT_TRUE(block.pos.geodetic);
+  ASSERT_EQ(block.rig.cameras.size(), 1u);
+  EXPECT_EQ(block.rig.cameras[0].id, "FC300S");
+  EXPECT_EQ(block.rig.cameras[0].intrinsics.width, 640);
+  // GPS altitude - RelativeAltitude = 158.509 m in every image.
+  ASSERT_TRUE(block.rig.ground_elevation);
+  EXPECT_NEAR(*block.rig.ground_elevation, 158.509, 1e-3);
+  for (const PosRecord& r : block.pos.records) {
+    EXPECT_EQ(r.attitude, AttitudeKind::kCameraGimbal);
+    EXPECT_EQ(r.camera, "FC300S");
+  }
+
+  // Priors from EXIF: nadir cameras about 40 m above the take-off point.
+  const PriorBlock priors = BuildPriorBlock(block.pos, block.rig, {}, kImages);
+  EXPECT_EQ(priors.ground_source, "rig");
+  const double focal = 20.0 / 35.0 * 640.0;
+  for (size_t i = 0; i < priors.images.size(); ++i) {
+    const ImagePrior& image = priors.images[i];
+    const double height = image.pose.center.z() - priors.ground_z;
+    EXPECT_NEAR(height, 40.0, 0.3) << image.name;
+    ASSERT_TRUE(image.footprint.valid);
+    const double expected_area = 640.0 * 360.0 * std::pow(height / focal, 2);
+    EXPECT_NEAR(image.footprint.Area() / expected_area, 1.0, 0.01);
+    // Gimbal pitch -89.9 or -90: the optical axis meets the ground
+    // height * tan(90 + pitch) from the nadir point.
+    const double off_nadir =
+        (90.0 + block.pos.records[i].angles.y()) * M_PI / 180;
+    EXPECT_NEAR(
+        (image.footprint.axis_point - image.pose.center.head<2>()).norm(),
+        height * std::tan(off_nadir), 1e-6);
+  }
+  // Image top toward the gimbal yaw: north-east for DJI_0018.
+  const Eigen::Vector3d top = -priors.images[0].pose.WorldFromCam().col(1);
+  EXPECT_NEAR(HeadingOfDirection(top.head<2>()), 45.0, 0.01);
+  // The flight spans about 85 m by 85 m (lat 46.84228-46.84304,
+  // lon -91.99456..-91.99346); footprints add about 70 m x 39 m.
+  const Box2 extent = priors.FootprintExtent();
+  EXPECT_GT(extent.Width(), 100.0);
+  EXPECT_LT(extent.Width(), 200.0);
+  EXPECT_GT(extent.Height(), 100.0);
+  EXPECT_LT(extent.Height(), 200.0);
+}
+
+TEST(ExifReader, BadFilesAreNamed) {
+  const auto dir = std::filesystem::temp_directory_path() / "obsfm_exif_bad";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "broken.jpg") << "this is not a JPEG";
+  try {
+    ReadExifBlock(dir.string(), 1);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), (dir / "broken.jpg").string());
+    EXPECT_NE(e.message().find("not a readable image"), std::string::npos);
+  }
+  std::filesystem::remove(dir / "broken.jpg");
+  EXPECT_THROW(ReadExifBlock(dir.string(), 1), InputError);  // empty folder
+  EXPECT_THROW(ListImageFiles((dir / "missing").string()), InputError);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace obsfm

@@ -1,0 +1,286 @@
+#include "obsfm/priors/image_priors.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+#include <unordered_set>
+
+#include "obsfm/priors/attitude.h"
+#include "obsfm/util/error.h"
+#include "obsfm/util/threading.h"
+
+namespace obsfm {
+namespace {
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  return values[mid];
+}
+
+std::string CameraIds(const Rig& rig) {
+  std::string out;
+  for (const auto& c : rig.cameras) out += (out.empty() ? "" : ", ") + c.id;
+  return out;
+}
+
+int AssignCamera(const PosRecord& record, const Rig& rig,
+                 const std::string& source) {
+  if (!record.camera.empty()) {
+    const int index = rig.FindCamera(record.camera);
+    if (index < 0) {
+      throw InputError(
+          source, record.line,
+          fmt::format("unknown rig camera \"{}\" (the rig has: {})",
+                      record.camera, CameraIds(rig)));
+    }
+    return index;
+  }
+  const int match = rig.MatchPattern(record.image);
+  if (match == -2) {
+    throw InputError(source, record.line,
+                     fmt::format("image \"{}\" matches the image_pattern of "
+                                 "several rig cameras",
+                                 record.image));
+  }
+  if (match >= 0) return match;
+  if (rig.cameras.size() == 1) return 0;
+  throw InputError(source, record.line,
+                   fmt::format("cannot tell which rig camera took \"{}\": no "
+                               "camera column and no image_pattern matches",
+                               record.image));
+}
+
+}  // namespace
+
+void PriorOptions::Check() const {
+  footprint.Check();
+  if (!(assumed_flight_height > 0)) {
+    throw std::invalid_argument("assumed_flight_height must be > 0");
+  }
+  if (ground_elevation && !std::isfinite(*ground_elevation)) {
+    throw std::invalid_argument("ground_elevation must be finite");
+  }
+}
+
+Box2 PriorBlock::FootprintExtent() const {
+  Box2 box = Box2::Empty();
+  for (const auto& image : images) {
+    if (image.footprint.valid) box.Extend(image.footprint.polygon.Envelope());
+  }
+  return box;
+}
+
+int PriorBlock::NumExposures() const {
+  return images.empty() ? 0 : images.back().exposure + 1;
+}
+
+int PriorBlock::NumInvalidFootprints() const {
+  return static_cast<int>(
+      std::count_if(images.begin(), images.end(),
+                    [](const ImagePrior& p) { return !p.footprint.valid; }));
+}
+
+std::vector<double> HeadingsFromTrack(
+    const std::vector<Eigen::Vector3d>& positions) {
+  const size_t n = positions.size();
+  std::vector<double> headings(n, 0.0);
+  if (n < 2) return headings;
+  std::vector<Eigen::Vector2d> segments(n - 1);
+  std::vector<double> lengths(n - 1);
+  for (size_t k = 0; k + 1 < n; ++k) {
+    segments[k] = (positions[k + 1] - positions[k]).head<2>();
+    lengths[k] = segments[k].norm();
+  }
+  const double median = Median(lengths);
+  for (size_t k = 0; k < n; ++k) {
+    const bool has_prev = k > 0 && lengths[k - 1] > 0;
+    const bool has_next = k + 1 < n && lengths[k] > 0;
+    Eigen::Vector2d direction = Eigen::Vector2d::Zero();
+    if (has_prev && has_next) {
+      const Eigen::Vector2d a = segments[k - 1].normalized();
+      const Eigen::Vector2d b = segments[k].normalized();
+      if (a.dot(b) > std::cos(30.0 * M_PI / 180.0)) {
+        direction = a + b;
+      } else {
+        direction =
+            std::abs(lengths[k - 1] - median) <= std::abs(lengths[k] - median)
+                ? a
+                : b;
+      }
+    } else if (has_prev) {
+      direction = segments[k - 1];
+    } else if (has_next) {
+      direction = segments[k];
+    }
+    headings[k] = direction.norm() > 0 ? HeadingOfDirection(direction)
+                  : k > 0              ? headings[k - 1]
+                                       : 0.0;
+  }
+  return headings;
+}
+
+PriorBlock BuildPriorBlock(const PosData& pos, const Rig& rig,
+                           const PriorOptions& options,
+                           const std::string& image_folder,
+                           std::optional<double> ground_from_exif) {
+  options.Check();
+  if (rig.cameras.empty()) throw InputError("the rig has no cameras");
+  const size_t n = pos.records.size();
+  PriorBlock block;
+  block.rig = rig;
+  block.images.resize(n);
+
+  // Cameras and (optionally) files on disk, before any computation.
+  std::unordered_set<std::string> on_disk;
+  if (!image_folder.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(image_folder, ec)) {
+      throw InputError(image_folder, 0, "is not a readable folder");
+    }
+    for (const auto& entry :
+         std::filesystem::recursive_directory_iterator(image_folder, ec)) {
+      if (entry.is_regular_file()) {
+        on_disk.insert(
+            std::filesystem::relative(entry.path(), image_folder).string());
+      }
+    }
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const PosRecord& r = pos.records[i];
+    ImagePrior& image = block.images[i];
+    image.name = r.image;
+    image.line = r.line;
+    image.camera = AssignCamera(r, rig, pos.source);
+    image.sigma_xy = r.sigma_xy;
+    image.sigma_z = r.sigma_z;
+    if (!image_folder.empty() && !on_disk.count(r.image)) {
+      throw InputError(pos.source, r.line,
+                       fmt::format("image \"{}\" is not in the image folder {}",
+                                   r.image, image_folder));
+    }
+  }
+
+  // Positions in a local ENU frame around the block centre.
+  if (pos.geodetic) {
+    double lat = 0, lon = 0;
+    for (const auto& r : pos.records) {
+      lat += r.position.x();
+      lon += r.position.y();
+    }
+    block.enu.emplace(lat / n, lon / n, 0.0);
+    ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) {
+        const Eigen::Vector3d& p = pos.records[i].position;
+        block.images[i].gnss_position = block.enu->ToEnu(p.x(), p.y(), p.z());
+      }
+    });
+  } else {
+    for (size_t i = 0; i < n; ++i) {
+      block.images[i].gnss_position = pos.records[i].position;
+    }
+  }
+
+  // Ground plane. With h0 = 0 an elevation maps to the same ENU z at the
+  // origin.
+  std::optional<double> ground;
+  if (options.ground_elevation) {
+    ground = options.ground_elevation;
+    block.ground_source = "option";
+  } else if (rig.ground_elevation) {
+    ground = rig.ground_elevation;
+    block.ground_source = "rig";
+  } else if (ground_from_exif) {
+    ground = ground_from_exif;
+    block.ground_source = "exif";
+  }
+  if (ground) {
+    block.ground_z =
+        block.enu
+            ? block.enu->ToEnu(block.enu->lat0(), block.enu->lon0(), *ground)
+                  .z()
+            : *ground;
+  } else {
+    std::vector<double> heights(n);
+    for (size_t i = 0; i < n; ++i)
+      heights[i] = block.images[i].gnss_position.z();
+    block.ground_z = Median(heights) - options.assumed_flight_height;
+    block.ground_source = "assumed";
+    spdlog::warn(
+        "{}: no ground elevation given (rig \"ground_elevation\" or "
+        "--ground-elevation); assuming the ground {} m below the median "
+        "camera height",
+        pos.source, options.assumed_flight_height);
+  }
+
+  // Exposures: consecutive rows at one position are one shot of the rig.
+  std::vector<Eigen::Vector3d> exposure_positions;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d& p = block.images[i].gnss_position;
+    if (i == 0 || (p - exposure_positions.back()).norm() >
+                      options.exposure_merge_distance) {
+      exposure_positions.push_back(p);
+    }
+    block.images[i].exposure = static_cast<int>(exposure_positions.size()) - 1;
+  }
+  std::vector<double> headings;
+  const bool any_without_attitude = std::any_of(
+      pos.records.begin(), pos.records.end(),
+      [](const PosRecord& r) { return r.attitude == AttitudeKind::kNone; });
+  if (any_without_attitude) headings = HeadingsFromTrack(exposure_positions);
+
+  // Border rays once per rig camera: the same for all its images.
+  std::vector<std::vector<Eigen::Vector3d>> border_rays;
+  for (const auto& camera : rig.cameras) {
+    border_rays.push_back(
+        BorderRays(camera.intrinsics, options.footprint.samples_per_edge));
+  }
+  std::vector<Eigen::Matrix3d> platform_from_camera;
+  for (const auto& camera : rig.cameras) {
+    platform_from_camera.push_back(camera.PlatformFromCamera());
+  }
+
+  ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const PosRecord& r = pos.records[i];
+      ImagePrior& image = block.images[i];
+      const RigCamera& camera = rig.cameras[image.camera];
+      const Eigen::Matrix3d& mount = platform_from_camera[image.camera];
+      switch (r.attitude) {
+        case AttitudeKind::kNone:
+          image.world_from_platform =
+              WorldFromPlatform(headings[image.exposure], 0.0, 0.0);
+          break;
+        case AttitudeKind::kPlatformYpr:
+          image.world_from_platform =
+              WorldFromPlatform(r.angles[0], r.angles[1], r.angles[2]);
+          break;
+        case AttitudeKind::kCameraOpk:
+        case AttitudeKind::kCameraGimbal: {
+          // The angles give the camera itself; the platform follows from
+          // the mount, for the lever arm.
+          const Eigen::Matrix3d world_from_camera =
+              r.attitude == AttitudeKind::kCameraOpk
+                  ? WorldFromCameraOpk(r.angles[0], r.angles[1], r.angles[2])
+                  : WorldFromCameraGimbal(r.angles[0], r.angles[1],
+                                          r.angles[2]);
+          image.world_from_platform = world_from_camera * mount.transpose();
+          break;
+        }
+      }
+      image.pose = RigCameraPose(image.world_from_platform, image.gnss_position,
+                                 mount, camera.lever_arm);
+      image.footprint = ComputeFootprint(image.pose, border_rays[image.camera],
+                                         camera.intrinsics.HasDistortion(),
+                                         block.ground_z, options.footprint);
+    }
+  });
+  return block;
+}
+
+}  // namespace obsfm

@@ -1,0 +1,75 @@
+#include "obsfm/util/string_util.h"
+
+#include <fnmatch.h>
+
+#include <cctype>
+#include <charconv>
+#include <cmath>
+
+namespace obsfm {
+
+std::string_view Trim(std::string_view s) {
+  const char* kSpace = " \t\r\n\v\f";
+  const size_t begin = s.find_first_not_of(kSpace);
+  if (begin == std::string_view::npos) return {};
+  const size_t end = s.find_last_not_of(kSpace);
+  return s.substr(begin, end - begin + 1);
+}
+
+std::string ToLower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(c));
+  return out;
+}
+
+std::optional<double> ParseFiniteDouble(std::string_view s) {
+  s = Trim(s);
+  if (s.empty()) return std::nullopt;
+  if (s.front() == '+') s.remove_prefix(1);
+  double value = 0.0;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+  if (ec != std::errc() || ptr != s.data() + s.size()) return std::nullopt;
+  if (!std::isfinite(value)) return std::nullopt;
+  return value;
+}
+
+bool GlobMatch(const std::string& pattern, const std::string& name) {
+  return fnmatch(pattern.c_str(), name.c_str(), 0) == 0;
+}
+
+std::optional<std::vector<std::string>> SplitCsvLine(std::string_view line) {
+  std::vector<std::string> fields;
+  std::string field;
+  bool in_quotes = false;
+  bool was_quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (in_quotes) {
+      if (c == '"') {
+        if (i + 1 < line.size() && line[i + 1] == '"') {
+          field.push_back('"');
+          ++i;
+        } else {
+          in_quotes = false;
+        }
+      } else {
+        field.push_back(c);
+      }
+    } else if (c == '"' && std::string(Trim(field)).empty()) {
+      field.clear();
+      in_quotes = true;
+      was_quoted = true;
+    } else if (c == ',') {
+      fields.emplace_back(was_quoted ? field : std::string(Trim(field)));
+      field.clear();
+      was_quoted = false;
+    } else if (!(was_quoted && std::isspace(static_cast<unsigned char>(c)))) {
+      field.push_back(c);
+    }
+  }
+  if (in_quotes) return std::nullopt;
+  fields.emplace_back(was_quoted ? field : std::string(Trim(field)));
+  return fields;
+}
+
+}  // namespace obsfm

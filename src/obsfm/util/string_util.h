@@ -1,0 +1,25 @@
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace obsfm {
+
+std::string_view Trim(std::string_view s);
+std::string ToLower(std::string_view s);
+
+// Parses a whole field as a finite double ("1.5", "-2e3"); nullopt on empty
+// fields, trailing garbage, NaN or infinity.
+std::optional<double> ParseFiniteDouble(std::string_view s);
+
+// Shell-style glob match ('*', '?', '[...]') on a whole file name.
+bool GlobMatch(const std::string& pattern, const std::string& name);
+
+// Splits one CSV line at commas. Double-quoted fields may hold commas and
+// doubled quotes (""). Each field is trimmed. Returns nullopt on an
+// unterminated quote.
+std::optional<std::vector<std::string>> SplitCsvLine(std::string_view line);
+
+}  // namespace obsfm

@@ -1,0 +1,48 @@
+#include "obsfm/util/string_util.h"
+
+#include <gtest/gtest.h>
+
+namespace obsfm {
+namespace {
+
+TEST(StringUtil, ParseFiniteDoubleAcceptsNumbers) {
+  EXPECT_DOUBLE_EQ(*ParseFiniteDouble("1.5"), 1.5);
+  EXPECT_DOUBLE_EQ(*ParseFiniteDouble(" -2e3 "), -2000.0);
+  EXPECT_DOUBLE_EQ(*ParseFiniteDouble("+46.84"), 46.84);
+}
+
+TEST(StringUtil, ParseFiniteDoubleRejectsGarbage) {
+  EXPECT_FALSE(ParseFiniteDouble(""));
+  EXPECT_FALSE(ParseFiniteDouble("abc"));
+  EXPECT_FALSE(ParseFiniteDouble("1.5m"));
+  EXPECT_FALSE(ParseFiniteDouble("nan"));
+  EXPECT_FALSE(ParseFiniteDouble("NaN"));
+  EXPECT_FALSE(ParseFiniteDouble("inf"));
+  EXPECT_FALSE(ParseFiniteDouble("1e999"));
+}
+
+TEST(StringUtil, SplitCsvLineHandlesQuotes) {
+  auto fields = SplitCsvLine(R"(a, "b,c" ,"d""e",,f )");
+  ASSERT_TRUE(fields);
+  ASSERT_EQ(fields->size(), 5u);
+  EXPECT_EQ((*fields)[0], "a");
+  EXPECT_EQ((*fields)[1], "b,c");
+  EXPECT_EQ((*fields)[2], "d\"e");
+  EXPECT_EQ((*fields)[3], "");
+  EXPECT_EQ((*fields)[4], "f");
+  EXPECT_FALSE(SplitCsvLine("\"open"));
+}
+
+TEST(StringUtil, GlobMatch) {
+  EXPECT_TRUE(GlobMatch("*_N.jpg", "s01_e0001_N.jpg"));
+  EXPECT_FALSE(GlobMatch("*_N.jpg", "s01_e0001_F.jpg"));
+  EXPECT_TRUE(GlobMatch("DJI_00[12]?.JPG", "DJI_0018.JPG"));
+}
+
+TEST(StringUtil, TrimAndLower) {
+  EXPECT_EQ(Trim("  x y \r"), "x y");
+  EXPECT_EQ(ToLower("LaT"), "lat");
+}
+
+}  // namespace
+}  // namespace obsfm

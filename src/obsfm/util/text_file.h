@@ -1,0 +1,22 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace obsfm {
+
+// A text file read whole, split into lines (CR LF or LF, a UTF-8 byte order
+// mark removed), so that readers can report "FILE:LINE" for any problem.
+struct TextFile {
+  std::string path;
+  std::vector<std::string> lines;  // lines[0] is line 1.
+
+  // Throws InputError naming the path when the file cannot be read.
+  static TextFile Read(const std::string& path);
+};
+
+// Writes a file atomically: to PATH.tmp, then renamed over PATH, so that a
+// crash never leaves a half-written output. Throws std::runtime_error.
+void WriteFileAtomically(const std::string& path, const std::string& content);
+
+}  // namespace obsfm

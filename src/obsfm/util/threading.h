@@ -1,0 +1,16 @@
+#pragma once
+
+#include <cstddef>
+#include <functional>
+
+namespace obsfm {
+
+// Number of worker threads to use for a requested count (0 = all cores).
+int ResolveNumThreads(int requested);
+
+// Calls body(begin, end) on contiguous chunks of [0, count) from num_threads
+// threads and waits for all. The first exception thrown is rethrown.
+void ParallelFor(size_t count, int num_threads,
+                 const std::function<void(size_t begin, size_t end)>& body);
+
+}  // namespace obsfm

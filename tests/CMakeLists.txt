@@ -1,0 +1,6 @@
+# Cross-module and end-to-end tests of the executables.
+obsfm_add_test(tests cli_test SRCS cli_test.cc DEPS obsfm_util)
+target_compile_definitions(tests_cli_test PRIVATE
+  OBSFM_BINARY="$<TARGET_FILE:obsfm>"
+  OBSFM_SIMULATOR="$<TARGET_FILE:obsfm_simulate_flight>")
+add_dependencies(tests_cli_test obsfm obsfm_simulate_flight)

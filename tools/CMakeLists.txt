@@ -1,0 +1,2 @@
+add_executable(obsfm_simulate_flight simulate_flight.cc)
+target_link_libraries(obsfm_simulate_flight PRIVATE obsfm_priors CLI11::CLI11)

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package obsfm needs (idempotent), then configures and
+# builds obsfm in build/ (Release). Run as root on a fresh machine, or with sudo.
+#   tools/setup.sh              install + build
+#   OBSFM_SKIP_APT=1 tools/setup.sh   build only
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# One list for the whole project, later stages included.
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git clang-format
+  libeigen3-dev libceres-dev libopencv-dev
+  libvulkan-dev mesa-vulkan-drivers glslang-tools spirv-tools vulkan-tools
+  ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
+  libnanoflann-dev libboost-dev libboost-graph-dev
+  libsqlite3-dev sqlite3 libproj-dev proj-bin libgeographiclib-dev
+  libexiv2-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libvlfeat-dev
+  colmap
+)
+
+if [[ "${OBSFM_SKIP_APT:-0}" != 1 ]]; then
+  missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" ||
+      missing+=("$p")
+  done
+  if ((${#missing[@]})); then
+    SUDO=""
+    [[ $(id -u) -ne 0 ]] && SUDO=sudo
+    export DEBIAN_FRONTEND=noninteractive
+    $SUDO apt-get update -qq
+    $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  fi
+fi
+
+BUILD_TYPE=${OBSFM_BUILD_TYPE:-Release}
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE" ${OBSFM_CMAKE_ARGS:-}
+cmake --build build -j"$(nproc)"
