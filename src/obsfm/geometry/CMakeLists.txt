@@ -1,6 +1,6 @@
 obsfm_add_library(obsfm_geometry
   SRCS rotation.cc geodetic.cc camera_model.cc polygon.cc
-  DEPS obsfm_util Eigen3::Eigen Boost::headers obsfm_geographiclib)
+  DEPS obsfm_util fmt::fmt Eigen3::Eigen Boost::headers obsfm_geographiclib)
 
 obsfm_add_test(geometry rotation_test SRCS rotation_test.cc DEPS obsfm_geometry)
 obsfm_add_test(geometry geodetic_test SRCS geodetic_test.cc DEPS obsfm_geometry)

@@ -1,7 +1,9 @@
 #include "obsfm/geometry/polygon.h"
 
+#include <fmt/format.h>
+
+#include <iterator>
 #include <limits>
-#include <sstream>
 
 // Exact double arithmetic: Boost 1.74 otherwise rescales to an integer grid
 // and loses about 1e-8 relative precision.
@@ -93,11 +95,15 @@ ConvexPolygon ConvexPolygon::Intersection(const ConvexPolygon& other) const {
 }
 
 std::string ConvexPolygon::ToWkt() const {
-  std::ostringstream out;
-  out.precision(15);
-  BgPolygon closed = ToBoost(*this);
-  out << bg::wkt(closed);
-  return out.str();
+  if (vertices.empty()) return "POLYGON EMPTY";
+  std::string out = "POLYGON((";
+  // Closed ring: the first vertex repeated at the end.
+  for (size_t i = 0; i <= vertices.size(); ++i) {
+    const Eigen::Vector2d& v = vertices[i % vertices.size()];
+    fmt::format_to(std::back_inserter(out), "{}{:.3f} {:.3f}", i ? "," : "",
+                   v.x(), v.y());
+  }
+  return out + "))";
 }
 
 ConvexPolygon ConvexHull(const std::vector<Eigen::Vector2d>& points) {

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 namespace obsfm {
@@ -29,7 +30,7 @@ struct ConvexPolygon {
   bool Intersects(const ConvexPolygon& other) const;
   // The (convex) intersection; empty when they do not overlap or only touch.
   ConvexPolygon Intersection(const ConvexPolygon& other) const;
-  // Well Known Text, for debugging and CSV output.
+  // Well Known Text (millimetre precision), for CSV output.
   std::string ToWkt() const;
 };
 

@@ -51,3 +51,16 @@ TEST(ConvexPolygon, DisjointAndTouching) {
 
 }  // namespace
 }  // namespace obsfm
+
+namespace obsfm {
+namespace {
+
+TEST(ConvexPolygon, WktIsAClosedRing) {
+  EXPECT_EQ(
+      Square(0, 0, 1).ToWkt(),
+      "POLYGON((0.000 0.000,1.000 0.000,1.000 1.000,0.000 1.000,0.000 0.000))");
+  EXPECT_EQ(ConvexPolygon().ToWkt(), "POLYGON EMPTY");
+}
+
+}  // namespace
+}  // namespace obsfm

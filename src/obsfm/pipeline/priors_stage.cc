@@ -2,10 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <iterator>
 #include <unordered_map>
 
 #include "obsfm/priors/exif_reader.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/threading.h"
 
 namespace obsfm {
 
@@ -68,20 +71,37 @@ PriorBlock LoadPriors(const PriorsInput& input) {
 }
 
 std::string FootprintsToCsv(const PriorBlock& block) {
+  const size_t n = block.images.size();
+  // Formatted in parallel chunks: a 1M-image block is a 150 MB file.
+  constexpr size_t kChunk = 4096;
+  std::vector<std::string> chunks((n + kChunk - 1) / kChunk);
+  ParallelFor(chunks.size(), 0, [&](size_t begin, size_t end) {
+    for (size_t c = begin; c < end; ++c) {
+      std::string& out = chunks[c];
+      out.reserve(kChunk * 200);
+      auto it = std::back_inserter(out);
+      for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+        const ImagePrior& image = block.images[i];
+        const Eigen::Vector3d& p = image.pose.center;
+        const Eigen::Vector3d v = image.pose.ViewingDirection();
+        const Footprint& f = image.footprint;
+        fmt::format_to(it,
+                       "\"{}\",{},{},{:.3f},{:.3f},{:.3f},{:.6f},{:.6f},{:.6f},"
+                       "{:.3f},{:.3f},{:.2f},{:d},{:d},\"{}\"\n",
+                       image.name, block.rig.cameras[image.camera].id,
+                       image.exposure, p.x(), p.y(), p.z(), v.x(), v.y(), v.z(),
+                       f.center.x(), f.center.y(), f.Area(), f.clipped, f.valid,
+                       f.polygon.ToWkt());
+      }
+    }
+  });
   std::string out =
       "image,camera,exposure,center_x,center_y,center_z,view_x,view_y,view_z,"
       "footprint_x,footprint_y,area_m2,clipped,valid,polygon_wkt\n";
-  for (const ImagePrior& image : block.images) {
-    const Eigen::Vector3d& c = image.pose.center;
-    const Eigen::Vector3d v = image.pose.ViewingDirection();
-    const Footprint& f = image.footprint;
-    out += fmt::format(
-        "\"{}\",{},{},{:.3f},{:.3f},{:.3f},{:.6f},{:.6f},{:.6f},{:.3f},{:.3f},"
-        "{:.2f},{},{},\"{}\"\n",
-        image.name, block.rig.cameras[image.camera].id, image.exposure, c.x(),
-        c.y(), c.z(), v.x(), v.y(), v.z(), f.center.x(), f.center.y(), f.Area(),
-        f.clipped ? 1 : 0, f.valid ? 1 : 0, f.polygon.ToWkt());
-  }
+  size_t total = out.size();
+  for (const auto& chunk : chunks) total += chunk.size();
+  out.reserve(total);
+  for (const auto& chunk : chunks) out += chunk;
   return out;
 }
 
