@@ -1,5 +1,8 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(priors)
+add_subdirectory(pairs)
+add_subdirectory(graph)
+add_subdirectory(report)
 add_subdirectory(pipeline)
 add_subdirectory(exe)

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 namespace obsfm {
 namespace {
 
@@ -44,9 +46,13 @@ TEST(ConvexPolygon, DisjointAndTouching) {
   const ConvexPolygon a = Square(0, 0, 1);
   EXPECT_FALSE(a.Intersects(Square(2, 0, 1)));
   EXPECT_TRUE(a.Intersection(Square(2, 0, 1)).IsEmpty());
-  // Sharing an edge: they intersect, but the overlap has no area.
-  EXPECT_TRUE(a.Intersects(Square(1, 0, 1)));
+  // Sharing an edge or a corner: the overlap has no area.
+  EXPECT_FALSE(a.Intersects(Square(1, 0, 1)));
   EXPECT_TRUE(a.Intersection(Square(1, 0, 1)).IsEmpty());
+  EXPECT_FALSE(a.Intersects(Square(1, 1, 1)));
+  // One inside the other.
+  EXPECT_NEAR(a.Intersection(Square(0.25, 0.25, 0.5)).Area(), 0.25, 1e-15);
+  EXPECT_NEAR(Square(0.25, 0.25, 0.5).Intersection(a).Area(), 0.25, 1e-15);
 }
 
 }  // namespace
@@ -54,6 +60,32 @@ TEST(ConvexPolygon, DisjointAndTouching) {
 
 namespace obsfm {
 namespace {
+
+TEST(ConvexPolygon, ClippingAgreesWithBoostOnRandomPolygons) {
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> coord(-10, 10);
+  std::uniform_int_distribution<int> count(3, 12);
+  int overlapping = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    auto random_hull = [&](double dx) {
+      std::vector<Eigen::Vector2d> points(count(rng));
+      for (auto& p : points)
+        p = Eigen::Vector2d(coord(rng) * 0.5 + dx, coord(rng) * 0.5);
+      return ConvexHull(points);
+    };
+    const ConvexPolygon a = random_hull(0), b = random_hull(coord(rng) * 0.6);
+    if (a.IsEmpty() || b.IsEmpty()) continue;
+    const double expected = internal::BoostIntersectionArea(a, b);
+    const ConvexPolygon c = a.Intersection(b);
+    EXPECT_NEAR(c.Area(), expected, 1e-9 * (1 + expected));
+    EXPECT_EQ(a.Intersects(b), expected > 1e-9) << trial;
+    if (!c.IsEmpty()) {
+      ++overlapping;
+      EXPECT_GT(c.SignedArea(), 0.0);  // counter-clockwise
+    }
+  }
+  EXPECT_GT(overlapping, 500);
+}
 
 TEST(ConvexPolygon, WktIsAClosedRing) {
   EXPECT_EQ(

@@ -1,6 +1,9 @@
 obsfm_add_library(obsfm_pipeline
-  SRCS priors_stage.cc
-  DEPS obsfm_priors)
+  SRCS priors_stage.cc pairs_stage.cc
+  DEPS obsfm_priors obsfm_pairs obsfm_graph obsfm_report
+       nlohmann_json::nlohmann_json)
 
 obsfm_add_test(pipeline priors_stage_test SRCS priors_stage_test.cc
+  DEPS obsfm_pipeline)
+obsfm_add_test(pipeline pairs_stage_test SRCS pairs_stage_test.cc
   DEPS obsfm_pipeline)

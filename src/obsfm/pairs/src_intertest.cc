@@ -1,0 +1,475 @@
+#include "obsfm/pairs/src_intertest.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <nanoflann.hpp>
+#include <stdexcept>
+
+#include "obsfm/util/threading.h"
+
+namespace obsfm {
+namespace {
+
+struct CenterCloud {
+  const std::vector<FootprintInput>* images;
+  size_t kdtree_get_point_count() const { return images->size(); }
+  double kdtree_get_pt(size_t i, size_t dim) const {
+    return (*images)[i].center[dim];
+  }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
+    nanoflann::L2_Simple_Adaptor<double, CenterCloud>, CenterCloud, 2, uint32_t>;
+
+// The SOC frame of an image: unit x axis along its image right on the ground.
+Eigen::Vector2d SocAxis(const FootprintInput& image) {
+  return image.image_right.norm() > 1e-9
+             ? Eigen::Vector2d(image.image_right.normalized())
+             : Eigen::Vector2d(1, 0);
+}
+
+// Width and height of the envelope of points in the frame whose x axis is
+// `axis` (unit).
+Eigen::Vector2d EnvelopeIn(const Eigen::Vector2d* points, int count,
+                           const Eigen::Vector2d& axis) {
+  double min_u = 1e300, max_u = -1e300, min_v = 1e300, max_v = -1e300;
+  for (int k = 0; k < count; ++k) {
+    const Eigen::Vector2d& p = points[k];
+    const double u = p.dot(axis), v = axis.x() * p.y() - axis.y() * p.x();
+    min_u = std::min(min_u, u);
+    max_u = std::max(max_u, u);
+    min_v = std::min(min_v, v);
+    max_v = std::max(max_v, v);
+  }
+  return {max_u - min_u, max_v - min_v};
+}
+
+int Quadrant(const Eigen::Vector2d& d) {
+  if (d.y() >= 0) return d.x() >= 0 ? 0 : 1;
+  return d.x() < 0 ? 2 : 3;
+}
+
+// What every test of an image needs, computed once per image.
+struct ImageFrame {
+  Eigen::Vector2d axis;      // SOC frame x axis
+  Eigen::Vector2d envelope;  // footprint width/height in that frame
+  Eigen::Vector3d ray;       // unit ray from the camera to the footprint centre
+};
+
+ImageFrame MakeFrame(const FootprintInput& image) {
+  ImageFrame f;
+  f.axis = SocAxis(image);
+  f.envelope = EnvelopeIn(image.polygon.vertices.data(),
+                          static_cast<int>(image.polygon.vertices.size()), f.axis);
+  f.ray = Eigen::Vector3d(image.center.x() - image.camera_center.x(),
+                          image.center.y() - image.camera_center.y(),
+                          image.ground_z - image.camera_center.z())
+              .normalized();
+  return f;
+}
+
+CandidatePair Evaluate(const std::vector<FootprintInput>& images,
+                       const std::vector<ImageFrame>& frames, uint32_t i,
+                       uint32_t j, double ratio) {
+  CandidatePair pair;
+  pair.i = std::min(i, j);
+  pair.j = std::max(i, j);
+  const FootprintInput& a = images[pair.i];
+  const FootprintInput& b = images[pair.j];
+  if (!a.valid || !b.valid) return pair;
+  Eigen::Vector2d overlap[kMaxClipVertices];
+  const int count = ClipConvex(a.polygon, b.polygon, overlap);
+  if (count == 0) return pair;
+  double twice_area = 0.0;
+  for (int k = 0, prev = count - 1; k < count; prev = k++) {
+    twice_area += overlap[prev].x() * overlap[k].y() - overlap[k].x() * overlap[prev].y();
+  }
+  pair.area = static_cast<float>(0.5 * twice_area);
+  const ImageFrame& fa = frames[pair.i];
+  const ImageFrame& fb = frames[pair.j];
+  // Intersection angle: between the rays from each projection centre to its
+  // footprint centre on the ground.
+  pair.angle_deg = static_cast<float>(
+      std::acos(std::clamp(fa.ray.dot(fb.ray), -1.0, 1.0)) * 180.0 / M_PI);
+  // SOC with either image as the target.
+  auto passes = [&](const ImageFrame& f) {
+    const Eigen::Vector2d o = EnvelopeIn(overlap, count, f.axis);
+    return o.x() >= ratio * f.envelope.x() && o.y() >= ratio * f.envelope.y();
+  };
+  pair.soc = passes(fa) || passes(fb);
+  return pair;
+}
+
+uint32_t Partner(const CandidatePair& p, uint32_t owner) {
+  return p.i == owner ? p.j : p.i;
+}
+
+// Storage for the hits of one thread's searches: large blocks that never
+// move (other threads read finished ranges while this one appends) and that
+// go back to the system when freed (small per-image vectors would stay in
+// the heap and double the peak memory of a million-image block).
+class HitArena {
+ public:
+  // Room for `count` more pairs, contiguous; valid until the next call.
+  CandidatePair* Reserve(size_t count) {
+    if (blocks_.empty() || used_ + count > block_size_) {
+      block_size_ = std::max(count, std::min<size_t>(block_size_ * 2, 1u << 22));
+      blocks_.push_back(std::make_unique<CandidatePair[]>(block_size_));
+      used_ = 0;
+    }
+    return blocks_.back().get() + used_;
+  }
+  void Commit(size_t count) { used_ += count; }
+  int CurrentBlock() const { return static_cast<int>(blocks_.size()) - 1; }
+  void Free(int block) { blocks_[block].reset(); }
+
+ private:
+  std::vector<std::unique_ptr<CandidatePair[]>> blocks_;
+  size_t block_size_ = 2048;
+  size_t used_ = 0;
+};
+
+// Per image: the pairs its search computed that intersect (sorted by
+// partner once the search is done), and where the search stopped.
+struct SearchState {
+  const CandidatePair* hits = nullptr;
+  uint32_t count = 0;
+  int arena = -1, block = -1;  // where the hits are stored
+  // Partners tested while they were searching too (rarely any), and the
+  // copies this image drops as duplicates.
+  std::vector<uint32_t> concurrent, dropped;
+  double stop_distance = -1.0;  // squared distance of the last neighbour
+  uint32_t last = UINT32_MAX;   // the last neighbour visited
+};
+
+bool FindHit(const SearchState& state, uint32_t owner, uint32_t partner) {
+  const CandidatePair* end = state.hits + state.count;
+  const CandidatePair* it = std::lower_bound(
+      state.hits, end, partner,
+      [owner](const CandidatePair& p, uint32_t v) { return Partner(p, owner) < v; });
+  return it != end && Partner(*it, owner) == partner;
+}
+
+bool Contains(const std::vector<uint32_t>& list, uint32_t value) {
+  return std::find(list.begin(), list.end(), value) != list.end();
+}
+
+}  // namespace
+
+void SrcInterTestOptions::Check() const {
+  if (max_consecutive_misses < 1) {
+    throw std::invalid_argument("max_consecutive_misses (T_I) must be >= 1");
+  }
+  if (!(overlap_ratio >= 0 && overlap_ratio <= 1)) {
+    throw std::invalid_argument("overlap_ratio (R_o) must lie in [0, 1]");
+  }
+  if (max_neighbors < 1) throw std::invalid_argument("max_neighbors must be >= 1");
+}
+
+CandidatePair EvaluatePair(const std::vector<FootprintInput>& images,
+                           uint32_t i, uint32_t j, double overlap_ratio) {
+  std::vector<ImageFrame> frames(images.size());
+  frames[i] = MakeFrame(images[i]);
+  frames[j] = MakeFrame(images[j]);
+  return Evaluate(images, frames, i, j, overlap_ratio);
+}
+
+namespace {
+
+// Interleaves the bits of two 21-bit coordinates (Z-order curve).
+uint64_t MortonCode(uint32_t x, uint32_t y) {
+  auto spread = [](uint64_t v) {
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+  };
+  return spread(x) | spread(y) << 1;
+}
+
+SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
+                                 const SrcInterTestOptions& options);
+
+}  // namespace
+
+SrcInterTestResult SrcInterTest(const std::vector<FootprintInput>& images,
+                                const SrcInterTestOptions& options) {
+  options.Check();
+  const uint32_t n = static_cast<uint32_t>(images.size());
+  // Search in Z-order of the footprint centres: neighbours then lie close in
+  // memory (a million footprints do not fit in cache), and the threads work
+  // on separate parts of the block. Indices are mapped back at the end.
+  Box2 box = Box2::Empty();
+  for (const auto& image : images) box.Extend(image.center);
+  const double scale =
+      double((1u << 21) - 1) / std::max({box.Width(), box.Height(), 1e-9});
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d q = (images[i].center - box.min) * scale;
+    keyed[i] = {MortonCode(static_cast<uint32_t>(q.x()), static_cast<uint32_t>(q.y())),
+                i};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<FootprintInput> ordered;
+  ordered.reserve(n);
+  for (const auto& [key, index] : keyed) ordered.push_back(images[index]);
+  SrcInterTestResult result = SearchInOrder(ordered, options);
+  for (CandidatePair& pair : result.pairs) {
+    const uint32_t a = keyed[pair.i].second, b = keyed[pair.j].second;
+    pair.i = std::min(a, b);
+    pair.j = std::max(a, b);
+  }
+  return result;
+}
+
+namespace {
+
+SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
+                                 const SrcInterTestOptions& options) {
+  const uint32_t n = static_cast<uint32_t>(images.size());
+  SrcInterTestResult result;
+  if (n < 2) return result;
+
+  std::vector<ImageFrame> frames(n);
+  ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      if (images[i].valid) frames[i] = MakeFrame(images[i]);
+    }
+  });
+  std::vector<SearchState> states(n);
+  std::atomic<uint64_t> tests{0}, visited{0};
+  std::atomic<int> capped{0};
+  // One arena per ParallelFor chunk (= thread), in chunk order.
+  std::mutex arenas_mutex;
+  std::vector<std::pair<size_t, std::unique_ptr<HitArena>>> arenas;
+  auto new_arena = [&](size_t begin) {
+    std::lock_guard<std::mutex> lock(arenas_mutex);
+    arenas.emplace_back(begin, std::make_unique<HitArena>());
+    return std::pair<int, HitArena*>(static_cast<int>(arenas.size()) - 1,
+                                     arenas.back().second.get());
+  };
+  // Copies one image's hits into its thread's arena.
+  auto store = [](SearchState& state, const std::vector<CandidatePair>& hits,
+                  int arena_id, HitArena& arena) {
+    CandidatePair* out = arena.Reserve(hits.size());
+    std::copy(hits.begin(), hits.end(), out);
+    arena.Commit(hits.size());
+    state.hits = out;
+    state.count = static_cast<uint32_t>(hits.size());
+    state.arena = arena_id;
+    state.block = arena.CurrentBlock();
+  };
+
+  if (!options.use_sdc) {
+    // The exhaustive test: each pair once, in any order.
+    ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
+      const auto [arena_id, arena] = new_arena(begin);
+      std::vector<CandidatePair> hits;
+      uint64_t local = 0;
+      for (size_t t = begin; t < end; ++t) {
+        hits.clear();
+        if (images[t].valid) {
+          for (uint32_t other = static_cast<uint32_t>(t) + 1; other < n; ++other) {
+            const CandidatePair pair = Evaluate(images, frames,
+                                                static_cast<uint32_t>(t), other,
+                                                options.overlap_ratio);
+            ++local;
+            if (pair.area > 0) hits.push_back(pair);
+          }
+        }
+        store(states[t], hits, arena_id, *arena);
+      }
+      tests.fetch_add(local);
+      visited.fetch_add(local);
+    });
+  } else {
+    CenterCloud cloud{&images};
+    const KdTree tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    // 0 = not started, 1 = searching, 2 = done (its state is final).
+    std::vector<std::atomic<uint8_t>> phase(n);
+    for (auto& p : phase) p.store(0, std::memory_order_relaxed);
+    const uint32_t limit = static_cast<uint32_t>(options.max_neighbors);
+
+    ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
+      const auto [arena_id, arena] = new_arena(begin);
+      std::vector<CandidatePair> hits;
+      std::vector<std::pair<uint32_t, double>> found;
+      const nanoflann::SearchParams sorted(32, 0.0f, true);
+      double previous_stop_ratio = 0;
+      uint64_t local_tests = 0, local_visited = 0;
+      for (size_t t = begin; t < end; ++t) {
+        SearchState& state = states[t];
+        const FootprintInput& target = images[t];
+        hits.clear();
+        if (!target.valid) {
+          store(state, hits, arena_id, *arena);
+          phase[t].store(2, std::memory_order_release);
+          continue;
+        }
+        phase[t].store(1, std::memory_order_release);
+        // Four-quadrant indicator (Q_1..Q_4; Q_5 = number of zeros) and the
+        // non-intersection counter.
+        bool quadrant_hit[4] = {false, false, false, false};
+        int zeros = 4;
+        bool any_hit = false;
+        int misses = 0;
+        bool stopped = false;
+        // Neighbours in growing discs, sorted by distance, until the SDC
+        // stops the search: the work per image follows the local density,
+        // not n. The first disc is the target's footprint radius (farthest
+        // vertex from the centre) scaled by where the previous search
+        // stopped; discs grow by 1.5.
+        double radius = 0;
+        for (const auto& v : target.polygon.vertices) {
+          radius = std::max(radius, (v - target.center).norm());
+        }
+        // Start near where the previous search of a similar footprint
+        // stopped: one query is then usually enough.
+        const double footprint_radius = std::max(radius, 1e-3);
+        radius = std::max(footprint_radius,
+                          1.1 * previous_stop_ratio * footprint_radius);
+        double last_distance = -1.0;
+        std::vector<uint32_t> at_last_distance;
+        uint32_t walked = 0;
+        while (!stopped) {
+          found.clear();
+          const size_t got = tree.radiusSearch(target.center.data(),
+                                               radius * radius, found, sorted);
+          auto next = std::lower_bound(
+              found.begin(), found.end(), last_distance,
+              [](const auto& entry, double d) { return entry.second < d; });
+          for (; next != found.end() && !stopped; ++next) {
+            const uint32_t other = next->first;
+            const double distance = next->second;
+            if (other == t) continue;
+            if (distance == last_distance &&
+                std::find(at_last_distance.begin(), at_last_distance.end(),
+                          other) != at_last_distance.end()) {
+              continue;
+            }
+            if (walked >= limit) {
+              capped.fetch_add(1, std::memory_order_relaxed);
+              stopped = true;
+              break;
+            }
+            ++walked;
+            if (distance != last_distance) at_last_distance.clear();
+            last_distance = distance;
+            at_last_distance.push_back(other);
+            ++local_visited;
+
+            // Reuse the other image's finished search where it reached us.
+            const uint8_t other_phase = phase[other].load(std::memory_order_acquire);
+            bool hit = false, known = false;
+            if (!images[other].valid) {
+              known = true;  // no footprint: intersects nothing
+            } else if (other_phase == 2) {
+              const SearchState& done = states[other];
+              if (FindHit(done, other, static_cast<uint32_t>(t))) {
+                known = hit = true;
+              } else if (distance < done.stop_distance ||
+                         (distance == done.stop_distance && done.last == t)) {
+                known = true;  // it tested us and missed
+              }
+            }
+            if (!known) {
+              const CandidatePair pair =
+                  Evaluate(images, frames, static_cast<uint32_t>(t), other,
+                           options.overlap_ratio);
+              ++local_tests;
+              hit = pair.area > 0;
+              if (hit) {
+                hits.push_back(pair);
+                if (other_phase == 1) state.concurrent.push_back(other);
+              }
+            }
+
+            const int q = Quadrant(images[other].center - target.center);
+            if (hit) {
+              any_hit = true;
+              misses = 0;
+              if (!quadrant_hit[q]) {
+                quadrant_hit[q] = true;
+                --zeros;
+              }
+            } else {
+              ++misses;
+              if (quadrant_hit[q]) {
+                quadrant_hit[q] = false;
+                ++zeros;
+              }
+            }
+            if ((any_hit && zeros == 4) ||
+                misses > options.max_consecutive_misses) {
+              stopped = true;
+            }
+          }
+          if (stopped || got >= n) break;  // done, or every image seen
+          radius *= 1.5;
+        }
+        if (last_distance > 0) {
+          previous_stop_ratio = std::sqrt(last_distance) / footprint_radius;
+        }
+        state.last = at_last_distance.empty() ? UINT32_MAX : at_last_distance.back();
+        state.stop_distance = last_distance;
+        // Sorted by partner for the lookups of later searches.
+        std::sort(hits.begin(), hits.end(),
+                  [t](const CandidatePair& a, const CandidatePair& b) {
+                    return Partner(a, t) < Partner(b, t);
+                  });
+        store(state, hits, arena_id, *arena);
+        phase[t].store(2, std::memory_order_release);
+      }
+      tests.fetch_add(local_tests);
+      visited.fetch_add(local_visited);
+    });
+  }
+
+  // Drop the second copy of a pair that two simultaneous searches both
+  // computed: a copy made while the partner was searching goes when the
+  // partner kept a copy not made so, or when both were and the partner has
+  // the lower index.
+  size_t total = 0;
+  for (uint32_t t = 0; t < n; ++t) {
+    SearchState& s = states[t];
+    for (uint32_t p : s.concurrent) {
+      if (FindHit(states[p], p, t) && (!Contains(states[p].concurrent, t) || p < t)) {
+        s.dropped.push_back(p);
+      }
+    }
+    total += s.count - s.dropped.size();
+  }
+  // Collect in image order; each arena block is freed once read, so the
+  // peak stays near one copy of the pairs.
+  result.pairs.reserve(total);
+  std::vector<int> last_block(arenas.size(), 0);
+  for (uint32_t t = 0; t < n; ++t) {
+    SearchState& s = states[t];
+    if (s.arena < 0) continue;
+    HitArena& arena = *arenas[s.arena].second;
+    while (last_block[s.arena] < s.block) arena.Free(last_block[s.arena]++);
+    for (uint32_t r = 0; r < s.count; ++r) {
+      if (!s.dropped.empty() && Contains(s.dropped, Partner(s.hits[r], t))) continue;
+      result.pairs.push_back(s.hits[r]);
+    }
+  }
+  arenas.clear();
+  std::vector<SearchState>().swap(states);
+  result.intersection_tests = tests.load();
+  result.neighbors_visited = visited.load();
+  result.images_capped = capped.load();
+  return result;
+}
+
+}  // namespace
+}  // namespace obsfm
