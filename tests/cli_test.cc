@@ -98,6 +98,40 @@ TEST_F(CliTest, PairsReportsImagesAndExtent) {
             std::string::npos)
       << r.out;
   EXPECT_TRUE(fs::exists(out / "footprints.csv"));
+  // Two overlapping images: one pair, whatever the method.
+  EXPECT_NE(
+      r.out.find("pairs: full-tcn 1, reduced-tcn 1, mst 1, mst-expansion 1"),
+      std::string::npos)
+      << r.out;
+  std::ifstream pairs(out / "pairs.txt");
+  std::string line;
+  std::getline(pairs, line);
+  EXPECT_EQ(line, "a b");
+  EXPECT_TRUE(fs::exists(out / "pairs.json"));
+  EXPECT_TRUE(fs::exists(out / "graph_mst_expansion.svg"));
+}
+
+TEST_F(CliTest, PairsMethodsAndNoSdc) {
+  const fs::path sim = dir_ / "sim";
+  const std::string cmd =
+      std::string(OBSFM_SIMULATOR) +
+      " --preset site3 --strips 3 --exposures-per-strip 6 --out " +
+      sim.string() + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string in = " --pos " + (sim / "pos.csv").string() + " --rig " +
+                         (sim / "rig.json").string() + " --out ";
+  Result r = RunObsfm("pairs" + in + (dir_ / "a").string() + " --method knn");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("selected (knn)"), std::string::npos) << r.out;
+  r = RunObsfm("pairs" + in + (dir_ / "b").string() +
+               " --no-sdc --method exhaustive");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("exhaustive test"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("selected (exhaustive): 4005 pairs"), std::string::npos)
+      << r.out;  // 90 images
+  r = RunObsfm("pairs" + in + (dir_ / "c").string() + " --overlap-ratio 2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "c"));
 }
 
 TEST_F(CliTest, BadInputIsOneLineWithFileAndLineAndWritesNothing) {

@@ -1,2 +1,7 @@
 add_executable(obsfm_simulate_flight simulate_flight.cc)
 target_link_libraries(obsfm_simulate_flight PRIVATE obsfm_priors CLI11::CLI11)
+
+add_executable(obsfm_bench_pairs bench/bench_pairs.cc)
+target_link_libraries(obsfm_bench_pairs PRIVATE obsfm_pipeline CLI11::CLI11)
+set_target_properties(obsfm_bench_pairs PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/tools/bench)

@@ -21,7 +21,8 @@ struct Adjacency {
   std::vector<uint32_t> neighbor;
   std::vector<float> weight;
 
-  Adjacency(uint32_t n, const std::vector<GraphEdge>& edges) : offset(n + 1, 0) {
+  Adjacency(uint32_t n, const std::vector<GraphEdge>& edges)
+      : offset(n + 1, 0) {
     for (const auto& e : edges) {
       ++offset[e.i + 1];
       ++offset[e.j + 1];
@@ -49,7 +50,8 @@ void MatchGraphOptions::Check() const {
     throw std::invalid_argument("eigenvalue_ratio (R_e) must be >= 1");
   }
   if (!(expansion_angle_deg > 0 && expansion_angle_deg <= 90)) {
-    throw std::invalid_argument("expansion_angle_deg (alpha) must lie in (0, 90]");
+    throw std::invalid_argument(
+        "expansion_angle_deg (alpha) must lie in (0, 90]");
   }
   if (expansion_threshold < 1) {
     throw std::invalid_argument("expansion_threshold (T_e) must be >= 1");
@@ -87,17 +89,22 @@ namespace {
 // solve the heavier part, drop lighter edges whose ends are already joined,
 // then solve what is left. Same forest as Kruskal with a full sort, but most
 // of the light edges of a dense local graph are filtered and never sorted.
+// Plain Kruskal on a range: sort strongest first, join.
+void SortAndJoin(std::vector<GraphEdge>::iterator begin,
+                 std::vector<GraphEdge>::iterator end, UnionFind& sets,
+                 std::vector<GraphEdge>& forest, size_t max_edges) {
+  std::sort(begin, end, StrongerFirst);
+  for (auto it = begin; it != end && forest.size() < max_edges; ++it) {
+    if (sets.Union(it->i, it->j)) forest.push_back(*it);
+  }
+}
+
 void FilterKruskal(std::vector<GraphEdge>::iterator begin,
                    std::vector<GraphEdge>::iterator end, UnionFind& sets,
                    std::vector<GraphEdge>& forest, size_t max_edges) {
   if (forest.size() >= max_edges || begin == end) return;
-  if (end - begin < 4096) {
-    std::sort(begin, end, StrongerFirst);
-    for (auto it = begin; it != end && forest.size() < max_edges; ++it) {
-      if (sets.Union(it->i, it->j)) forest.push_back(*it);
-    }
-    return;
-  }
+  if (end - begin < 4096)
+    return SortAndJoin(begin, end, sets, forest, max_edges);
   // Median of three as the pivot, compared with the full (weight, i, j)
   // order so that ties split deterministically.
   GraphEdge candidates[3] = {*begin, *(begin + (end - begin) / 2), *(end - 1)};
@@ -107,11 +114,7 @@ void FilterKruskal(std::vector<GraphEdge>::iterator begin,
     return !StrongerFirst(pivot, e);  // e at least as strong as the pivot
   });
   if (split == end) {  // only with repeated edges: no progress, just sort
-    std::sort(begin, end, StrongerFirst);
-    for (auto it = begin; it != end && forest.size() < max_edges; ++it) {
-      if (sets.Union(it->i, it->j)) forest.push_back(*it);
-    }
-    return;
+    return SortAndJoin(begin, end, sets, forest, max_edges);
   }
   FilterKruskal(begin, split, sets, forest, max_edges);
   const auto kept = std::partition(split, end, [&](const GraphEdge& e) {
@@ -134,7 +137,8 @@ std::vector<GraphEdge> MaximumSpanningForest(uint32_t n,
   return forest;
 }
 
-Components ConnectedComponents(uint32_t n, const std::vector<GraphEdge>& edges) {
+Components ConnectedComponents(uint32_t n,
+                               const std::vector<GraphEdge>& edges) {
   UnionFind sets(n);
   for (const auto& e : edges) sets.Union(e.i, e.j);
   std::vector<uint32_t> root_size(n, 0);
@@ -161,10 +165,10 @@ Components ConnectedComponents(uint32_t n, const std::vector<GraphEdge>& edges) 
   return components;
 }
 
-std::vector<GraphEdge> MstExpansion(const std::vector<Eigen::Vector2d>& positions,
-                                    const std::vector<GraphEdge>& tcn,
-                                    const std::vector<GraphEdge>& forest,
-                                    const MatchGraphOptions& options) {
+std::vector<GraphEdge> MstExpansion(
+    const std::vector<Eigen::Vector2d>& positions,
+    const std::vector<GraphEdge>& tcn, const std::vector<GraphEdge>& forest,
+    const MatchGraphOptions& options) {
   options.Check();
   const uint32_t n = static_cast<uint32_t>(positions.size());
   const Adjacency candidates(n, tcn);

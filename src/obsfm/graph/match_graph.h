@@ -1,9 +1,8 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "obsfm/pairs/src_intertest.h"
 
@@ -15,10 +14,10 @@ struct GraphEdge {
 };
 
 struct MatchGraphOptions {
-  double weight_ratio = 0.6;         // R_w of Eq. 5
-  double eigenvalue_ratio = 3.0;     // R_e of Eq. 8
-  double expansion_angle_deg = 45;   // alpha: half-angle of expansion regions
-  int expansion_threshold = 1;       // T_e: connections wanted per region
+  double weight_ratio = 0.6;        // R_w of Eq. 5
+  double eigenvalue_ratio = 3.0;    // R_e of Eq. 8
+  double expansion_angle_deg = 45;  // alpha: half-angle of expansion regions
+  int expansion_threshold = 1;      // T_e: connections wanted per region
 
   void Check() const;  // throws std::invalid_argument
 };
@@ -57,9 +56,9 @@ Components ConnectedComponents(uint32_t num_vertices,
 // candidates until each region holds T_e connections. Edges added for one
 // vertex count for the vertices after it. A vertex with no connection yet
 // has no direction and is skipped. Returns the forest plus the added edges.
-std::vector<GraphEdge> MstExpansion(const std::vector<Eigen::Vector2d>& positions,
-                                    const std::vector<GraphEdge>& tcn,
-                                    const std::vector<GraphEdge>& forest,
-                                    const MatchGraphOptions& options);
+std::vector<GraphEdge> MstExpansion(
+    const std::vector<Eigen::Vector2d>& positions,
+    const std::vector<GraphEdge>& tcn, const std::vector<GraphEdge>& forest,
+    const MatchGraphOptions& options);
 
 }  // namespace obsfm

@@ -27,7 +27,7 @@ TEST(MatchGraph, WeightsOfEquations5To7) {
   const auto w = WeightEdges(pairs, 0.6);
   EXPECT_NEAR(w[0].weight, 0.6 * 1.0 + 0.4 * 1.0, 1e-6);
   EXPECT_NEAR(w[1].weight, 0.6 * 0.5 + 0.4 * 0.5, 1e-6);  // cos 60 = 0.5
-  EXPECT_NEAR(w[2].weight, 0.6 * 0.25 + 0.0, 1e-6);        // beyond 90: 0
+  EXPECT_NEAR(w[2].weight, 0.6 * 0.25 + 0.0, 1e-6);       // beyond 90: 0
   // Only SOC pairs, with their own area_max.
   pairs[1].soc = pairs[2].soc = 1;
   const auto reduced = WeightEdges(pairs, 1.0, /*soc_only=*/true);
@@ -53,9 +53,10 @@ TEST(MatchGraph, SpanningForestMatchesBoostKruskal) {
       edges.push_back({a, b, weight(rng)});
     }
     // Boost: minimum spanning tree of the negated weights.
-    using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS,
-                                        boost::no_property,
-                                        boost::property<boost::edge_weight_t, double>>;
+    using Graph =
+        boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS,
+                              boost::no_property,
+                              boost::property<boost::edge_weight_t, double>>;
     Graph g(n);
     for (const auto& e : edges) boost::add_edge(e.i, e.j, -double(e.weight), g);
     std::vector<boost::graph_traits<Graph>::edge_descriptor> tree;
@@ -74,8 +75,9 @@ TEST(MatchGraph, SpanningForestMatchesBoostKruskal) {
 
 TEST(MatchGraph, ForestOfADisconnectedGraphAndFallbackEdges) {
   // Two triangles and an isolated vertex.
-  const std::vector<GraphEdge> edges = {{0, 1, 0.9f}, {1, 2, 0.8f}, {0, 2, 0.1f},
-                                        {3, 4, 0.5f}, {4, 5, 0.6f}, {3, 5, 0.7f}};
+  const std::vector<GraphEdge> edges = {{0, 1, 0.9f}, {1, 2, 0.8f},
+                                        {0, 2, 0.1f}, {3, 4, 0.5f},
+                                        {4, 5, 0.6f}, {3, 5, 0.7f}};
   const auto forest = MaximumSpanningForest(7, edges);
   EXPECT_EQ(Edges(forest), (EdgeSet{{0, 1}, {1, 2}, {4, 5}, {3, 5}}));
   const Components c = ConnectedComponents(7, forest);
@@ -84,8 +86,8 @@ TEST(MatchGraph, ForestOfADisconnectedGraphAndFallbackEdges) {
   EXPECT_EQ(c.label[3], 1u);
   EXPECT_EQ(c.label[6], 2u);
   // A strong fallback edge only joins what the main edges leave apart.
-  const auto joined =
-      MaximumSpanningForest(7, edges, {{2, 3, 0.05f}, {0, 1, 5.0f}, {1, 3, 0.01f}});
+  const auto joined = MaximumSpanningForest(
+      7, edges, {{2, 3, 0.05f}, {0, 1, 5.0f}, {1, 3, 0.01f}});
   EXPECT_EQ(Edges(joined), (EdgeSet{{0, 1}, {1, 2}, {4, 5}, {3, 5}, {2, 3}}));
 }
 
@@ -133,20 +135,22 @@ TEST(MatchGraph, ExpansionAddsTheCrossStripEdges) {
 
 TEST(MatchGraph, ExpansionSkipsIsotropicNeighbourhoodsAndRespectsTe) {
   // A star: the centre's neighbours surround it evenly, ev_max ~ ev_min.
-  std::vector<Eigen::Vector2d> positions = {{0, 0}, {10, 0}, {0, 10}, {-10, 0},
-                                            {0, -10}, {7, 7}};
-  const std::vector<GraphEdge> tree = {{0, 1, 1}, {0, 2, 1}, {0, 3, 1}, {0, 4, 1}};
+  std::vector<Eigen::Vector2d> positions = {{0, 0},   {10, 0},  {0, 10},
+                                            {-10, 0}, {0, -10}, {7, 7}};
+  const std::vector<GraphEdge> tree = {
+      {0, 1, 1}, {0, 2, 1}, {0, 3, 1}, {0, 4, 1}};
   std::vector<GraphEdge> tcn = tree;
   tcn.push_back({0, 5, 0.2f});
   MatchGraphOptions options;
   const auto expanded = MstExpansion(positions, tcn, tree, options);
   EXPECT_FALSE(Edges(expanded).count({0, 5}));
   // T_e = 2 on a chain: each region of the middle vertex takes two.
-  std::vector<Eigen::Vector2d> line = {{0, 0}, {10, 0}, {20, 0}, {10, 10},
+  std::vector<Eigen::Vector2d> line = {{0, 0},   {10, 0},   {20, 0}, {10, 10},
                                        {12, 12}, {10, -10}, {8, -14}};
   const std::vector<GraphEdge> chain = {{0, 1, 1}, {1, 2, 1}};
-  const std::vector<GraphEdge> cands = {{0, 1, 1},    {1, 2, 1},    {1, 3, 0.5f},
-                                        {1, 4, 0.4f}, {1, 5, 0.5f}, {1, 6, 0.3f}};
+  const std::vector<GraphEdge> cands = {{0, 1, 1},    {1, 2, 1},
+                                        {1, 3, 0.5f}, {1, 4, 0.4f},
+                                        {1, 5, 0.5f}, {1, 6, 0.3f}};
   options.expansion_threshold = 2;
   const EdgeSet two = Edges(MstExpansion(line, cands, chain, options));
   EXPECT_TRUE(two.count({1, 3}) && two.count({1, 4}) && two.count({1, 5}) &&

@@ -23,7 +23,8 @@ void KnnPairOptions::Check() const {
   if (max_num_neighbors < 1) {
     throw std::invalid_argument("max_num_neighbors must be >= 1");
   }
-  if (!(max_distance > 0)) throw std::invalid_argument("max_distance must be > 0");
+  if (!(max_distance > 0))
+    throw std::invalid_argument("max_distance must be > 0");
 }
 
 std::vector<ImagePair> KnnPairs(const std::vector<Eigen::Vector3d>& positions,
@@ -46,8 +47,8 @@ std::vector<ImagePair> KnnPairs(const std::vector<Eigen::Vector3d>& positions,
   std::vector<ImagePair> pairs;
   pairs.reserve(static_cast<size_t>(n) * options.max_num_neighbors);
   for (uint32_t i = 0; i < n; ++i) {
-    const size_t got =
-        tree.knnSearch(cloud.points[i].data(), k, indices.data(), distances.data());
+    const size_t got = tree.knnSearch(cloud.points[i].data(), k, indices.data(),
+                                      distances.data());
     int taken = 0;
     for (size_t r = 0; r < got && taken < options.max_num_neighbors; ++r) {
       if (indices[r] == i) continue;

@@ -8,7 +8,8 @@ namespace {
 TEST(SpatialPairs, KnnTakesTheNearestWithinTheDistance) {
   // Cameras on a line 10 m apart; height ignored like COLMAP's ignore_z.
   std::vector<Eigen::Vector3d> positions;
-  for (int i = 0; i < 6; ++i) positions.emplace_back(10.0 * i, 0, i % 2 ? 500 : 0);
+  for (int i = 0; i < 6; ++i)
+    positions.emplace_back(10.0 * i, 0, i % 2 ? 500 : 0);
   KnnPairOptions options;
   options.max_num_neighbors = 2;
   options.max_distance = 15;
@@ -27,7 +28,8 @@ TEST(SpatialPairs, KnnTakesTheNearestWithinTheDistance) {
 TEST(SpatialPairs, Exhaustive) {
   EXPECT_EQ(ExhaustivePairs(4).size(), 6u);
   EXPECT_TRUE(ExhaustivePairs(1).empty());
-  EXPECT_EQ(ExhaustivePairs(3), (std::vector<ImagePair>{{0, 1}, {0, 2}, {1, 2}}));
+  EXPECT_EQ(ExhaustivePairs(3),
+            (std::vector<ImagePair>{{0, 1}, {0, 2}, {1, 2}}));
 }
 
 }  // namespace

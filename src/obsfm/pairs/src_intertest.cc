@@ -26,7 +26,8 @@ struct CenterCloud {
 };
 
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
-    nanoflann::L2_Simple_Adaptor<double, CenterCloud>, CenterCloud, 2, uint32_t>;
+    nanoflann::L2_Simple_Adaptor<double, CenterCloud>, CenterCloud, 2,
+    uint32_t>;
 
 // The SOC frame of an image: unit x axis along its image right on the ground.
 Eigen::Vector2d SocAxis(const FootprintInput& image) {
@@ -66,8 +67,9 @@ struct ImageFrame {
 ImageFrame MakeFrame(const FootprintInput& image) {
   ImageFrame f;
   f.axis = SocAxis(image);
-  f.envelope = EnvelopeIn(image.polygon.vertices.data(),
-                          static_cast<int>(image.polygon.vertices.size()), f.axis);
+  f.envelope =
+      EnvelopeIn(image.polygon.vertices.data(),
+                 static_cast<int>(image.polygon.vertices.size()), f.axis);
   f.ray = Eigen::Vector3d(image.center.x() - image.camera_center.x(),
                           image.center.y() - image.camera_center.y(),
                           image.ground_z - image.camera_center.z())
@@ -89,7 +91,8 @@ CandidatePair Evaluate(const std::vector<FootprintInput>& images,
   if (count == 0) return pair;
   double twice_area = 0.0;
   for (int k = 0, prev = count - 1; k < count; prev = k++) {
-    twice_area += overlap[prev].x() * overlap[k].y() - overlap[k].x() * overlap[prev].y();
+    twice_area +=
+        overlap[prev].x() * overlap[k].y() - overlap[k].x() * overlap[prev].y();
   }
   pair.area = static_cast<float>(0.5 * twice_area);
   const ImageFrame& fa = frames[pair.i];
@@ -120,7 +123,8 @@ class HitArena {
   // Room for `count` more pairs, contiguous; valid until the next call.
   CandidatePair* Reserve(size_t count) {
     if (blocks_.empty() || used_ + count > block_size_) {
-      block_size_ = std::max(count, std::min<size_t>(block_size_ * 2, 1u << 22));
+      block_size_ =
+          std::max(count, std::min<size_t>(block_size_ * 2, 1u << 22));
       blocks_.push_back(std::make_unique<CandidatePair[]>(block_size_));
       used_ = 0;
     }
@@ -152,8 +156,9 @@ struct SearchState {
 bool FindHit(const SearchState& state, uint32_t owner, uint32_t partner) {
   const CandidatePair* end = state.hits + state.count;
   const CandidatePair* it = std::lower_bound(
-      state.hits, end, partner,
-      [owner](const CandidatePair& p, uint32_t v) { return Partner(p, owner) < v; });
+      state.hits, end, partner, [owner](const CandidatePair& p, uint32_t v) {
+        return Partner(p, owner) < v;
+      });
   return it != end && Partner(*it, owner) == partner;
 }
 
@@ -170,7 +175,8 @@ void SrcInterTestOptions::Check() const {
   if (!(overlap_ratio >= 0 && overlap_ratio <= 1)) {
     throw std::invalid_argument("overlap_ratio (R_o) must lie in [0, 1]");
   }
-  if (max_neighbors < 1) throw std::invalid_argument("max_neighbors must be >= 1");
+  if (max_neighbors < 1)
+    throw std::invalid_argument("max_neighbors must be >= 1");
 }
 
 CandidatePair EvaluatePair(const std::vector<FootprintInput>& images,
@@ -216,8 +222,9 @@ SrcInterTestResult SrcInterTest(const std::vector<FootprintInput>& images,
   std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
   for (uint32_t i = 0; i < n; ++i) {
     const Eigen::Vector2d q = (images[i].center - box.min) * scale;
-    keyed[i] = {MortonCode(static_cast<uint32_t>(q.x()), static_cast<uint32_t>(q.y())),
-                i};
+    keyed[i] = {
+        MortonCode(static_cast<uint32_t>(q.x()), static_cast<uint32_t>(q.y())),
+        i};
   }
   std::sort(keyed.begin(), keyed.end());
   std::vector<FootprintInput> ordered;
@@ -279,10 +286,11 @@ SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
       for (size_t t = begin; t < end; ++t) {
         hits.clear();
         if (images[t].valid) {
-          for (uint32_t other = static_cast<uint32_t>(t) + 1; other < n; ++other) {
-            const CandidatePair pair = Evaluate(images, frames,
-                                                static_cast<uint32_t>(t), other,
-                                                options.overlap_ratio);
+          for (uint32_t other = static_cast<uint32_t>(t) + 1; other < n;
+               ++other) {
+            const CandidatePair pair =
+                Evaluate(images, frames, static_cast<uint32_t>(t), other,
+                         options.overlap_ratio);
             ++local;
             if (pair.area > 0) hits.push_back(pair);
           }
@@ -369,7 +377,8 @@ SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
             ++local_visited;
 
             // Reuse the other image's finished search where it reached us.
-            const uint8_t other_phase = phase[other].load(std::memory_order_acquire);
+            const uint8_t other_phase =
+                phase[other].load(std::memory_order_acquire);
             bool hit = false, known = false;
             if (!images[other].valid) {
               known = true;  // no footprint: intersects nothing
@@ -420,7 +429,8 @@ SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
         if (last_distance > 0) {
           previous_stop_ratio = std::sqrt(last_distance) / footprint_radius;
         }
-        state.last = at_last_distance.empty() ? UINT32_MAX : at_last_distance.back();
+        state.last =
+            at_last_distance.empty() ? UINT32_MAX : at_last_distance.back();
         state.stop_distance = last_distance;
         // Sorted by partner for the lookups of later searches.
         std::sort(hits.begin(), hits.end(),
@@ -443,7 +453,8 @@ SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
   for (uint32_t t = 0; t < n; ++t) {
     SearchState& s = states[t];
     for (uint32_t p : s.concurrent) {
-      if (FindHit(states[p], p, t) && (!Contains(states[p].concurrent, t) || p < t)) {
+      if (FindHit(states[p], p, t) &&
+          (!Contains(states[p].concurrent, t) || p < t)) {
         s.dropped.push_back(p);
       }
     }
@@ -459,7 +470,8 @@ SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
     HitArena& arena = *arenas[s.arena].second;
     while (last_block[s.arena] < s.block) arena.Free(last_block[s.arena]++);
     for (uint32_t r = 0; r < s.count; ++r) {
-      if (!s.dropped.empty() && Contains(s.dropped, Partner(s.hits[r], t))) continue;
+      if (!s.dropped.empty() && Contains(s.dropped, Partner(s.hits[r], t)))
+        continue;
       result.pairs.push_back(s.hits[r]);
     }
   }

@@ -10,7 +10,8 @@
 namespace obsfm {
 namespace {
 
-FootprintInput Rect(double x, double y, double w, double h, double height = 100) {
+FootprintInput Rect(double x, double y, double w, double h,
+                    double height = 100) {
   FootprintInput in;
   in.polygon = ConvexHull({{x, y}, {x + w, y}, {x + w, y + h}, {x, y + h}});
   in.center = Eigen::Vector2d(x + w / 2, y + h / 2);
@@ -24,19 +25,21 @@ std::set<std::pair<uint32_t, uint32_t>> PairSet(const SrcInterTestResult& r) {
   std::set<std::pair<uint32_t, uint32_t>> out;
   for (const auto& p : r.pairs) {
     EXPECT_LT(p.i, p.j);
-    EXPECT_TRUE(out.emplace(p.i, p.j).second) << "pair twice: " << p.i << " " << p.j;
+    EXPECT_TRUE(out.emplace(p.i, p.j).second)
+        << "pair twice: " << p.i << " " << p.j;
   }
   return out;
 }
 
 TEST(SrcInterTest, ThreeSquaresInARowEachPairTestedOnce) {
   // [0,1], [0.5,1.5], [1,2]: 0-1 and 1-2 overlap by half, 0-2 only touch.
-  const std::vector<FootprintInput> images = {Rect(0, 0, 1, 1), Rect(0.5, 0, 1, 1),
-                                              Rect(1, 0, 1, 1)};
+  const std::vector<FootprintInput> images = {
+      Rect(0, 0, 1, 1), Rect(0.5, 0, 1, 1), Rect(1, 0, 1, 1)};
   SrcInterTestOptions options;
   options.num_threads = 1;
   const SrcInterTestResult r = SrcInterTest(images, options);
-  EXPECT_EQ(PairSet(r), (std::set<std::pair<uint32_t, uint32_t>>{{0, 1}, {1, 2}}));
+  EXPECT_EQ(PairSet(r),
+            (std::set<std::pair<uint32_t, uint32_t>>{{0, 1}, {1, 2}}));
   for (const auto& p : r.pairs) EXPECT_NEAR(p.area, 0.5, 1e-6);
   // Three pairs, each tested once although each image searches both others.
   EXPECT_EQ(r.intersection_tests, 3u);
@@ -49,7 +52,8 @@ TEST(SrcInterTest, SocNeedsHalfTheTargetWidthAndHeight) {
   options.num_threads = 1;
   // Overlap 0.4 wide: fails R_o = 0.5; 0.6 wide passes.
   auto soc = [&](double shift) {
-    const auto r = SrcInterTest({Rect(0, 0, 1, 1), Rect(shift, 0, 1, 1)}, options);
+    const auto r =
+        SrcInterTest({Rect(0, 0, 1, 1), Rect(shift, 0, 1, 1)}, options);
     EXPECT_EQ(r.pairs.size(), 1u);
     return r.pairs.empty() ? false : static_cast<bool>(r.pairs[0].soc);
   };
@@ -57,7 +61,8 @@ TEST(SrcInterTest, SocNeedsHalfTheTargetWidthAndHeight) {
   EXPECT_TRUE(soc(0.4));
   // Either image may be the target: a small footprint inside a big one
   // passes for the small one.
-  const auto nested = SrcInterTest({Rect(0, 0, 10, 10), Rect(4, 4, 1, 1)}, options);
+  const auto nested =
+      SrcInterTest({Rect(0, 0, 10, 10), Rect(4, 4, 1, 1)}, options);
   ASSERT_EQ(nested.pairs.size(), 1u);
   EXPECT_TRUE(nested.pairs[0].soc);
   options.overlap_ratio = 0.0;
@@ -114,7 +119,8 @@ TEST(SrcInterTest, DegenerateBlocks) {
   const auto r = SrcInterTest(same, options);
   EXPECT_EQ(PairSet(r).size(), 50u * 49 / 2);
   // An invalid footprint intersects nothing and costs no test.
-  std::vector<FootprintInput> with_invalid = {Rect(0, 0, 1, 1), Rect(0.5, 0, 1, 1)};
+  std::vector<FootprintInput> with_invalid = {Rect(0, 0, 1, 1),
+                                              Rect(0.5, 0, 1, 1)};
   with_invalid[1].valid = false;
   const auto none = SrcInterTest(with_invalid, options);
   EXPECT_TRUE(none.pairs.empty());
@@ -135,7 +141,8 @@ TEST(SrcInterTest, MaxNeighborsCapsTheSearch) {
 // positions, headings and footprint sizes.
 TEST(SrcInterTest, SdcFindsWhatTheExhaustiveTestFinds) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> pos(0, 1000), size(40, 160), angle(0, M_PI);
+  std::uniform_real_distribution<double> pos(0, 1000), size(40, 160),
+      angle(0, M_PI);
   for (int trial = 0; trial < 5; ++trial) {
     std::vector<FootprintInput> images;
     for (int k = 0; k < 400; ++k) {
@@ -143,8 +150,9 @@ TEST(SrcInterTest, SdcFindsWhatTheExhaustiveTestFinds) {
       const double w = size(rng), h = size(rng) * 0.7, a = angle(rng);
       const Eigen::Vector2d u(std::cos(a), std::sin(a)), v(-u.y(), u.x());
       FootprintInput in;
-      in.polygon = ConvexHull({c - u * w / 2 - v * h / 2, c + u * w / 2 - v * h / 2,
-                               c + u * w / 2 + v * h / 2, c - u * w / 2 + v * h / 2});
+      in.polygon =
+          ConvexHull({c - u * w / 2 - v * h / 2, c + u * w / 2 - v * h / 2,
+                      c + u * w / 2 + v * h / 2, c - u * w / 2 + v * h / 2});
       in.center = c;
       in.camera_center = Eigen::Vector3d(c.x(), c.y(), 120);
       in.image_right = u;
@@ -161,8 +169,8 @@ TEST(SrcInterTest, SdcFindsWhatTheExhaustiveTestFinds) {
     }
     for (const auto& p : all) found += sdc.count(p);
     const double recall = static_cast<double>(found) / all.size();
-    std::printf("random block %d: %zu pairs, SDC recall %.4f\n", trial, all.size(),
-                recall);
+    std::printf("random block %d: %zu pairs, SDC recall %.4f\n", trial,
+                all.size(), recall);
     EXPECT_GE(recall, 0.97) << "trial " << trial;
   }
 }

@@ -83,7 +83,8 @@ PairSelection SelectPairs(const PriorBlock& block,
     throw std::invalid_argument(fmt::format(
         "--method exhaustive is limited to {} images ({} given: {} pairs); "
         "use mst-expansion",
-        options.exhaustive_max_images, n, static_cast<uint64_t>(n) * (n - 1) / 2));
+        options.exhaustive_max_images, n,
+        static_cast<uint64_t>(n) * (n - 1) / 2));
   }
   PairSelection s;
   s.method = PairMethodName(options.method);
@@ -110,7 +111,8 @@ PairSelection SelectPairs(const PriorBlock& block,
   s.reduced_tcn = WeightEdges(candidates.pairs, options.graph.weight_ratio,
                               /*soc_only=*/true);
   // The forest of the Reduced-TCN has its components (far fewer edges).
-  std::vector<GraphEdge> reduced_forest = MaximumSpanningForest(n, s.reduced_tcn);
+  std::vector<GraphEdge> reduced_forest =
+      MaximumSpanningForest(n, s.reduced_tcn);
   const Components reduced_parts = ConnectedComponents(n, reduced_forest);
   s.reduced_tcn_components = reduced_parts.sizes.size();
   std::vector<GraphEdge> bridging;
@@ -125,7 +127,8 @@ PairSelection SelectPairs(const PriorBlock& block,
         between.push_back(p);
       }
     }
-    bridging = WeightEdges(between, options.graph.weight_ratio, false, area_max);
+    bridging =
+        WeightEdges(between, options.graph.weight_ratio, false, area_max);
   }
   std::vector<CandidatePair>().swap(candidates.pairs);
   s.bridging_edges = bridging.size();
@@ -133,7 +136,8 @@ PairSelection SelectPairs(const PriorBlock& block,
   s.mst = bridging.empty() ? std::move(reduced_forest)
                            : MaximumSpanningForest(n, reduced_forest, bridging);
   std::vector<Eigen::Vector2d> positions(n);
-  for (uint32_t i = 0; i < n; ++i) positions[i] = block.images[i].footprint.center;
+  for (uint32_t i = 0; i < n; ++i)
+    positions[i] = block.images[i].footprint.center;
   const std::vector<GraphEdge>* expansion_candidates = &s.reduced_tcn;
   std::vector<GraphEdge> with_bridges;
   if (!bridging.empty()) {
@@ -212,21 +216,21 @@ std::string PairsToJson(const PriorBlock& block, const PairSelection& s,
   j["bridging_edges"] = s.bridging_edges;
   j["keep_connected"] = options.keep_connected;
   j["sdc"] = s.sdc;
-  j["tests_per_image"] = n ? static_cast<double>(s.intersection_tests) / n : 0.0;
+  j["tests_per_image"] =
+      n ? static_cast<double>(s.intersection_tests) / n : 0.0;
   j["neighbors_visited"] = s.neighbors_visited;
   j["images_capped"] = s.images_capped;
   j["invalid_footprints"] = block.NumInvalidFootprints();
   j["timings_s"] = {{"intersection_tests", s.time_intertest_s},
                     {"match_graph", s.time_graph_s}};
-  j["parameters"] = {
-      {"T_I", options.intertest.max_consecutive_misses},
-      {"R_o", options.intertest.overlap_ratio},
-      {"R_w", options.graph.weight_ratio},
-      {"R_e", options.graph.eigenvalue_ratio},
-      {"alpha_deg", options.graph.expansion_angle_deg},
-      {"T_e", options.graph.expansion_threshold},
-      {"knn_max_num_neighbors", options.knn.max_num_neighbors},
-      {"knn_max_distance_m", options.knn.max_distance}};
+  j["parameters"] = {{"T_I", options.intertest.max_consecutive_misses},
+                     {"R_o", options.intertest.overlap_ratio},
+                     {"R_w", options.graph.weight_ratio},
+                     {"R_e", options.graph.eigenvalue_ratio},
+                     {"alpha_deg", options.graph.expansion_angle_deg},
+                     {"T_e", options.graph.expansion_threshold},
+                     {"knn_max_num_neighbors", options.knn.max_num_neighbors},
+                     {"knn_max_distance_m", options.knn.max_distance}};
   return j.dump(2) + "\n";
 }
 
@@ -234,10 +238,12 @@ void WritePairSelection(const PriorBlock& block, const PairSelection& s,
                         const PairSelectionOptions& options,
                         const std::string& out) {
   const fs::path dir(out);
-  WriteFileAtomically((dir / "pairs.txt").string(), PairsToText(block, s.pairs));
+  WriteFileAtomically((dir / "pairs.txt").string(),
+                      PairsToText(block, s.pairs));
   WriteFileAtomically((dir / "pairs.json").string(),
                       PairsToJson(block, s, options));
-  WriteFileAtomically((dir / "footprints.csv").string(), FootprintsToCsv(block));
+  WriteFileAtomically((dir / "footprints.csv").string(),
+                      FootprintsToCsv(block));
   if (block.images.size() > kFigureMaxImages) {
     spdlog::info("no figures for more than {} images", kFigureMaxImages);
     return;
@@ -249,7 +255,8 @@ void WritePairSelection(const PriorBlock& block, const PairSelection& s,
       {"mst", &s.mst},
       {"mst_expansion", &s.mst_expansion}};
   for (const auto& [name, edges] : graphs) {
-    WriteGraphSvg(block, *edges, fmt::format("{}: {} pairs", name, edges->size()),
+    WriteGraphSvg(block, *edges,
+                  fmt::format("{}: {} pairs", name, edges->size()),
                   (dir / fmt::format("graph_{}.svg", name)).string());
     WriteWeightMatrixPng(block.images.size(), *edges,
                          (dir / fmt::format("weights_{}.png", name)).string());
@@ -258,7 +265,8 @@ void WritePairSelection(const PriorBlock& block, const PairSelection& s,
       (options.method == PairMethod::kExhaustive && s.pairs.size() <= 200000)) {
     std::vector<GraphEdge> edges;
     for (const auto& [i, j] : s.pairs) edges.push_back({i, j, 1.0f});
-    WriteGraphSvg(block, edges, fmt::format("{}: {} pairs", s.method, edges.size()),
+    WriteGraphSvg(block, edges,
+                  fmt::format("{}: {} pairs", s.method, edges.size()),
                   (dir / fmt::format("graph_{}.svg", s.method)).string());
   }
 }

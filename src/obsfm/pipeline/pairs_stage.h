@@ -10,7 +10,14 @@
 
 namespace obsfm {
 
-enum class PairMethod { kMstExpansion, kMst, kReducedTcn, kFullTcn, kKnn, kExhaustive };
+enum class PairMethod {
+  kMstExpansion,
+  kMst,
+  kReducedTcn,
+  kFullTcn,
+  kKnn,
+  kExhaustive
+};
 
 // "mst-expansion", "mst", "reduced-tcn", "full-tcn", "knn", "exhaustive".
 PairMethod ParsePairMethod(const std::string& name);  // std::invalid_argument

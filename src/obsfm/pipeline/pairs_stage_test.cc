@@ -24,8 +24,10 @@ EdgeSet Edges(const std::vector<GraphEdge>& edges) {
 
 PriorBlock Preset(const std::string& name) {
   PriorsInput input;
-  input.pos_path = std::string(OBSFM_SOURCE_DIR) + "/tools/data/" + name + "/pos.csv";
-  input.rig_path = std::string(OBSFM_SOURCE_DIR) + "/tools/data/" + name + "/rig.json";
+  input.pos_path =
+      std::string(OBSFM_SOURCE_DIR) + "/tools/data/" + name + "/pos.csv";
+  input.rig_path =
+      std::string(OBSFM_SOURCE_DIR) + "/tools/data/" + name + "/rig.json";
   return LoadPriors(input);
 }
 
@@ -100,7 +102,8 @@ TEST(PairsStage, TwoSeparateBlocksGiveTwoComponents) {
   plan.name_prefix = "far_";
   SimulatedFlight b = SimulateFlight(plan);
   for (auto& r : b.observed.records) r.position.x() += 20000;
-  a.observed.records.insert(a.observed.records.end(), b.observed.records.begin(),
+  a.observed.records.insert(a.observed.records.end(),
+                            b.observed.records.begin(),
                             b.observed.records.end());
   const PriorBlock block = BuildPriorBlock(a.observed, a.rig, {});
   const PairSelection s = SelectPairs(block, {});
@@ -111,15 +114,17 @@ TEST(PairsStage, TwoSeparateBlocksGiveTwoComponents) {
 TEST(PairsStage, MethodsAndOutputs) {
   const PriorBlock block = Preset("site3");
   PairSelectionOptions options;
-  for (const char* name :
-       {"mst-expansion", "mst", "reduced-tcn", "full-tcn", "knn", "exhaustive"}) {
+  for (const char* name : {"mst-expansion", "mst", "reduced-tcn", "full-tcn",
+                           "knn", "exhaustive"}) {
     options.method = ParsePairMethod(name);
     EXPECT_EQ(PairMethodName(options.method), name);
     const PairSelection s = SelectPairs(block, options);
     EXPECT_FALSE(s.pairs.empty()) << name;
     EXPECT_TRUE(std::is_sorted(s.pairs.begin(), s.pairs.end()));
-    if (std::string(name) == "exhaustive") EXPECT_EQ(s.pairs.size(), 750u * 749 / 2);
-    if (std::string(name) == "full-tcn") EXPECT_EQ(s.pairs.size(), s.full_tcn_pairs);
+    if (std::string(name) == "exhaustive")
+      EXPECT_EQ(s.pairs.size(), 750u * 749 / 2);
+    if (std::string(name) == "full-tcn")
+      EXPECT_EQ(s.pairs.size(), s.full_tcn_pairs);
   }
   EXPECT_THROW(ParsePairMethod("fastest"), std::invalid_argument);
   options.method = PairMethod::kExhaustive;
@@ -136,13 +141,12 @@ TEST(PairsStage, MethodsAndOutputs) {
   ASSERT_EQ(text.lines.size(), s.pairs.size());
   EXPECT_EQ(text.lines[0], block.images[s.pairs[0].first].name + " " +
                                block.images[s.pairs[0].second].name);
-  const auto json = nlohmann::json::parse(
-      [&] {
-        std::string all;
-        for (const auto& l : TextFile::Read((dir / "pairs.json").string()).lines)
-          all += l + "\n";
-        return all;
-      }());
+  const auto json = nlohmann::json::parse([&] {
+    std::string all;
+    for (const auto& l : TextFile::Read((dir / "pairs.json").string()).lines)
+      all += l + "\n";
+    return all;
+  }());
   EXPECT_EQ(json["images"], 750);
   EXPECT_EQ(json["method"], "mst-expansion");
   EXPECT_EQ(json["pairs"], s.pairs.size());

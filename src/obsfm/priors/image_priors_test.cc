@@ -10,15 +10,13 @@
 #include "obsfm/geometry/rotation.h"
 #include "obsfm/priors/attitude.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 
 namespace obsfm {
 namespace {
 
 std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
+  return SplitLines(text);
 }
 
 const char* kTwoCameraRig = R"({"cameras": [

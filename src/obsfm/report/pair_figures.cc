@@ -13,14 +13,16 @@
 namespace obsfm {
 namespace {
 
-const char* const kCameraColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
-                                     "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+const char* const kCameraColors[] = {"#1f77b4", "#d62728", "#2ca02c",
+                                     "#ff7f0e", "#9467bd", "#8c564b",
+                                     "#e377c2", "#17becf"};
 
 // Maps ground coordinates (ENU) to SVG pixels, north up, with a margin.
 class SvgCanvas {
  public:
   SvgCanvas(const Box2& extent, double width_px) {
-    const double margin = 0.03 * std::max(extent.Width(), extent.Height()) + 1e-6;
+    const double margin =
+        0.03 * std::max(extent.Width(), extent.Height()) + 1e-6;
     min_ = extent.min - Eigen::Vector2d(margin, margin);
     const Eigen::Vector2d size =
         extent.max - extent.min + Eigen::Vector2d(2 * margin, 2 * margin);
@@ -28,7 +30,9 @@ class SvgCanvas {
     width_ = width_px;
     height_ = size.y() * scale_ + 40;  // room for the title
   }
-  double X(const Eigen::Vector2d& p) const { return (p.x() - min_.x()) * scale_; }
+  double X(const Eigen::Vector2d& p) const {
+    return (p.x() - min_.x()) * scale_;
+  }
   double Y(const Eigen::Vector2d& p) const {
     return height_ - (p.y() - min_.y()) * scale_;
   }
@@ -78,9 +82,9 @@ std::string WeightColor(double w) {
 
 void WriteFootprintsSvg(const PriorBlock& block, const std::string& path) {
   const SvgCanvas canvas(Extent(block), 1200);
-  std::string svg = canvas.Header(fmt::format(
-      "footprints: {} images, {} rig camera(s)", block.images.size(),
-      block.rig.cameras.size()));
+  std::string svg =
+      canvas.Header(fmt::format("footprints: {} images, {} rig camera(s)",
+                                block.images.size(), block.rig.cameras.size()));
   for (size_t c = 0; c < block.rig.cameras.size(); ++c) {
     fmt::format_to(std::back_inserter(svg),
                    "<text x=\"{}\" y=\"24\" font-family=\"sans-serif\" "
@@ -107,26 +111,29 @@ void WriteGraphSvg(const PriorBlock& block, const std::vector<GraphEdge>& edges,
   std::string svg = canvas.Header(title);
   for (const auto& image : block.images) {
     if (!image.footprint.valid) continue;
-    svg += canvas.Polygon(image.footprint.polygon,
-                          "fill=\"none\" stroke=\"#bbbbbb\" stroke-opacity=\"0.3\" "
-                          "stroke-width=\"0.5\"");
+    svg += canvas.Polygon(
+        image.footprint.polygon,
+        "fill=\"none\" stroke=\"#bbbbbb\" stroke-opacity=\"0.3\" "
+        "stroke-width=\"0.5\"");
   }
   float max_weight = 0;
   for (const auto& e : edges) max_weight = std::max(max_weight, e.weight);
   for (const auto& e : edges) {
     const Eigen::Vector2d& a = block.images[e.i].footprint.center;
     const Eigen::Vector2d& b = block.images[e.j].footprint.center;
-    fmt::format_to(std::back_inserter(svg),
-                   "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" "
-                   "stroke=\"{}\" stroke-width=\"1\"/>\n",
-                   canvas.X(a), canvas.Y(a), canvas.X(b), canvas.Y(b),
-                   WeightColor(max_weight > 0 ? e.weight / max_weight : 1.0));
+    fmt::format_to(
+        std::back_inserter(svg),
+        "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" "
+        "stroke=\"{}\" stroke-width=\"1\"/>\n",
+        canvas.X(a), canvas.Y(a), canvas.X(b), canvas.Y(b),
+        WeightColor(max_weight > 0 ? e.weight / max_weight : 1.0));
   }
   for (const auto& image : block.images) {
     const Eigen::Vector2d& c = image.footprint.center;
-    fmt::format_to(std::back_inserter(svg),
-                   "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" fill=\"{}\"/>\n",
-                   canvas.X(c), canvas.Y(c), kCameraColors[image.camera % 8]);
+    fmt::format_to(
+        std::back_inserter(svg),
+        "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" fill=\"{}\"/>\n",
+        canvas.X(c), canvas.Y(c), kCameraColors[image.camera % 8]);
   }
   svg += "</svg>\n";
   WriteFileAtomically(path, svg);
@@ -146,8 +153,9 @@ void WriteWeightMatrixPng(size_t n, const std::vector<GraphEdge>& edges,
   for (const auto& e : edges) max_weight = std::max(max_weight, e.weight);
   for (const auto& e : edges) {
     const int a = static_cast<int>(e.i / bin), b = static_cast<int>(e.j / bin);
-    const auto value = static_cast<uchar>(std::clamp(
-        255.0f * (max_weight > 0 ? e.weight / max_weight : 1.0f), 0.0f, 255.0f));
+    const auto value = static_cast<uchar>(
+        std::clamp(255.0f * (max_weight > 0 ? e.weight / max_weight : 1.0f),
+                   0.0f, 255.0f));
     for (const auto& [r, c] : {std::pair{a, b}, std::pair{b, a}}) {
       weights.at<uchar>(r, c) = std::max(weights.at<uchar>(r, c), value);
       present.at<uchar>(r, c) = 255;

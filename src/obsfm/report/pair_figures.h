@@ -23,7 +23,8 @@ void WriteGraphSvg(const PriorBlock& block, const std::vector<GraphEdge>& edges,
 // The weight matrix (like the paper's Figures 12-14): pixel (i, j) shows the
 // weight of edge (i, j) on a colour scale, white where there is none (PNG,
 // scaled up for small blocks).
-void WriteWeightMatrixPng(size_t num_images, const std::vector<GraphEdge>& edges,
+void WriteWeightMatrixPng(size_t num_images,
+                          const std::vector<GraphEdge>& edges,
                           const std::string& path);
 
 }  // namespace obsfm

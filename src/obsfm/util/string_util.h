@@ -17,6 +17,9 @@ std::optional<double> ParseFiniteDouble(std::string_view s);
 // Shell-style glob match ('*', '?', '[...]') on a whole file name.
 bool GlobMatch(const std::string& pattern, const std::string& name);
 
+// Splits text into lines at '\n' (a trailing '\r' removed from each).
+std::vector<std::string> SplitLines(std::string_view text);
+
 // Splits one CSV line at commas. Double-quoted fields may hold commas and
 // doubled quotes (""). Each field is trimmed. Returns nullopt on an
 // unterminated quote.

@@ -46,3 +46,15 @@ TEST(StringUtil, TrimAndLower) {
 
 }  // namespace
 }  // namespace obsfm
+
+namespace obsfm {
+namespace {
+
+TEST(StringUtil, SplitLines) {
+  EXPECT_EQ(SplitLines("a\r\nb\n\nc"),
+            (std::vector<std::string>{"a", "b", "", "c"}));
+  EXPECT_TRUE(SplitLines("").empty());
+}
+
+}  // namespace
+}  // namespace obsfm

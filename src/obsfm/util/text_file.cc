@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 
 namespace obsfm {
 
@@ -27,15 +28,7 @@ TextFile TextFile::Read(const std::string& path) {
 
   TextFile file;
   file.path = path;
-  size_t start = 0;
-  while (start < content.size()) {
-    size_t end = content.find('\n', start);
-    if (end == std::string::npos) end = content.size();
-    std::string line = content.substr(start, end - start);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    file.lines.push_back(std::move(line));
-    start = end + 1;
-  }
+  file.lines = SplitLines(content);
   return file;
 }
 
