@@ -90,7 +90,7 @@ Eigen::Vector2d ConvexPolygon::Centroid() const {
     for (const auto& v : vertices) mean += v;
     return mean / static_cast<double>(vertices.size());
   }
-  BgPoint c;
+  BgPoint c(0.0, 0.0);
   bg::centroid(ToBoost(*this), c);
   return {c.x(), c.y()};
 }

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <set>
 
 #include "obsfm/pipeline/priors_stage.h"
@@ -76,6 +77,55 @@ TEST_P(PaperPresets, SdcRecallAndGraphShape) {
 
 INSTANTIATE_TEST_SUITE_P(PairsStage, PaperPresets,
                          ::testing::Values("site1", "site2", "site3"));
+
+// Random irregular flights with the five-camera rig: exposures scattered
+// over 1.5 km, random headings, heights 120-220 m, attitude noise.
+TEST(PairsStage, SdcRecallOnRandomIrregularFlights) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> pos(-750, 750), heading(0, 360),
+      height(120, 220), tilt(-5, 5);
+  const Rig rig = SimulateFlight(PaperSitePreset("site3")).rig;
+  for (int trial = 0; trial < 3; ++trial) {
+    PosData pos_data;
+    for (int e = 0; e < 120; ++e) {
+      const Eigen::Vector3d p(pos(rng), pos(rng), 30 + height(rng));
+      const Eigen::Vector3d a(heading(rng), tilt(rng), tilt(rng));
+      for (const RigCamera& camera : rig.cameras) {
+        PosRecord r;
+        r.image = "e" + std::to_string(e) + "_" + camera.id + ".jpg";
+        r.position = p;
+        r.attitude = AttitudeKind::kPlatformYpr;
+        r.angles = a;
+        r.camera = camera.id;
+        pos_data.records.push_back(r);
+      }
+    }
+    const PriorBlock block = BuildPriorBlock(pos_data, rig, {});
+    PairSelectionOptions options;
+    const PairSelection sdc = SelectPairs(block, options);
+    options.intertest.use_sdc = false;
+    const PairSelection all = SelectPairs(block, options);
+    const EdgeSet sdc_full = Edges(sdc.full_tcn),
+                  all_full = Edges(all.full_tcn);
+    const EdgeSet sdc_reduced = Edges(sdc.reduced_tcn),
+                  all_reduced = Edges(all.reduced_tcn);
+    size_t found_full = 0, found_reduced = 0;
+    for (const auto& e : sdc_full) {
+      EXPECT_TRUE(all_full.count(e));
+      found_full += all_full.count(e);
+    }
+    for (const auto& e : sdc_reduced) found_reduced += all_reduced.count(e);
+    const double recall_full = double(found_full) / all_full.size();
+    const double recall_reduced = double(found_reduced) / all_reduced.size();
+    std::printf(
+        "random flight %d: full-tcn %zu (SDC recall %.4f), reduced-tcn %zu "
+        "(SDC recall %.4f)\n",
+        trial, all_full.size(), recall_full, all_reduced.size(),
+        recall_reduced);
+    EXPECT_GE(recall_full, 0.95);
+    EXPECT_GE(recall_reduced, 0.995);
+  }
+}
 
 TEST(PairsStage, PaperGraphsMayLeaveSocSplitsApart) {
   // Site 1's single side-tilted camera flown serpentine: neighbouring strips

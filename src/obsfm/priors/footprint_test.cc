@@ -135,7 +135,9 @@ TEST_P(DistortedFootprint, VerticesProjectBackOntoTheImageBorder) {
   const CameraPose pose = Pose(30, {0, 45, 0}, 120);
   const Footprint f = Compute(c, pose);
   ASSERT_TRUE(f.valid);
-  if (c.k1 > 0) ASSERT_GT(f.polygon.vertices.size(), 4u);
+  if (c.k1 > 0) {
+    ASSERT_GT(f.polygon.vertices.size(), 4u);
+  }
   // OpenCV projects the footprint vertices (ground, z = 0) back to pixels:
   // each must lie on the image border.
   std::vector<cv::Point3d> world;

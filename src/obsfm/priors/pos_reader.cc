@@ -290,7 +290,10 @@ std::string PosToCsv(const PosData& pos) {
       out += fmt::format(",{:.5f},{:.5f},{:.5f}", r.angles.x(), r.angles.y(),
                          r.angles.z());
     }
-    if (has_camera) out += "," + QuoteIfNeeded(r.camera);
+    if (has_camera) {
+      out += ',';
+      out += QuoteIfNeeded(r.camera);
+    }
     if (has_sigma_xy) {
       out += r.sigma_xy ? fmt::format(",{:g}", *r.sigma_xy) : std::string(",");
     }
