@@ -1,5 +1,6 @@
 #include "obsfm/pipeline/pairs_stage.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -92,7 +93,7 @@ TEST(PairsStage, SdcRecallOnRandomIrregularFlights) {
       const Eigen::Vector3d a(heading(rng), tilt(rng), tilt(rng));
       for (const RigCamera& camera : rig.cameras) {
         PosRecord r;
-        r.image = "e" + std::to_string(e) + "_" + camera.id + ".jpg";
+        r.image = fmt::format("e{}_{}.jpg", e, camera.id);
         r.position = p;
         r.attitude = AttitudeKind::kPlatformYpr;
         r.angles = a;
@@ -171,10 +172,12 @@ TEST(PairsStage, MethodsAndOutputs) {
     const PairSelection s = SelectPairs(block, options);
     EXPECT_FALSE(s.pairs.empty()) << name;
     EXPECT_TRUE(std::is_sorted(s.pairs.begin(), s.pairs.end()));
-    if (std::string(name) == "exhaustive")
+    if (std::string(name) == "exhaustive") {
       EXPECT_EQ(s.pairs.size(), 750u * 749 / 2);
-    if (std::string(name) == "full-tcn")
+    }
+    if (std::string(name) == "full-tcn") {
       EXPECT_EQ(s.pairs.size(), s.full_tcn_pairs);
+    }
   }
   EXPECT_THROW(ParsePairMethod("fastest"), std::invalid_argument);
   options.method = PairMethod::kExhaustive;

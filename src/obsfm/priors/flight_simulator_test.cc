@@ -32,7 +32,7 @@ TEST(FlightSimulator, Site3SpacingFromTheNadirFootprint) {
 TEST(FlightSimulator, OverlapsOfTheTrueFootprintsMatchThePlan) {
   FlightPlanOptions plan;
   plan.rig.cameras.resize(1);
-  plan.rig.cameras[0].id = "N";
+  plan.rig.cameras[0].id = std::string("N");
   plan.rig.cameras[0].intrinsics = {600, 400, 500, 300, 200};
   plan.flight_height = 100;
   plan.forward_overlap = 0.8;
