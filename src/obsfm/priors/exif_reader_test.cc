@@ -98,6 +98,21 @@ TEST(ExifReader, BlockFromTheFolder) {
   EXPECT_LT(extent.Height(), 200.0);
 }
 
+// The original, full-size images, where this checkout has ../shared.
+TEST(ExifReader, OriginalImagesWhenPresent) {
+  const std::string original =
+      std::string(OBSFM_SOURCE_DIR) +
+      "/../shared/data/brighton_beach/images/DJI_0018.JPG";
+  if (!std::filesystem::exists(original)) {
+    GTEST_SKIP() << "no ../shared/data/brighton_beach in this checkout";
+  }
+  const ImageMetadata m = ReadImageMetadata(original, "DJI_0018.JPG");
+  EXPECT_EQ(m.width, 4000);
+  EXPECT_EQ(m.height, 2250);
+  EXPECT_NEAR(*m.latitude, 46.8426070833333, 1e-10);
+  EXPECT_NEAR(FocalFromExif(m), 20.0 / 35.0 * 4000.0, 1e-9);
+}
+
 TEST(ExifReader, BadFilesAreNamed) {
   const auto dir = std::filesystem::temp_directory_path() / "obsfm_exif_bad";
   std::filesystem::remove_all(dir);
