@@ -1,5 +1,6 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
+add_subdirectory(io)
 add_subdirectory(priors)
 add_subdirectory(pairs)
 add_subdirectory(graph)

@@ -1,0 +1,493 @@
+#include "obsfm/io/database.h"
+
+#include <sqlite3.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace obsfm {
+namespace {
+
+constexpr int64_t kMaxImageId = 2147483647;
+
+// COLMAP 3.8's schema, as `colmap database_creator` writes it.
+const char* const kSchema = R"sql(
+CREATE TABLE IF NOT EXISTS cameras   (camera_id            INTEGER  PRIMARY KEY AUTOINCREMENT  NOT NULL,    model                INTEGER                             NOT NULL,    width                INTEGER                             NOT NULL,    height               INTEGER                             NOT NULL,    params               BLOB,    prior_focal_length   INTEGER                             NOT NULL);
+CREATE TABLE IF NOT EXISTS images   (image_id   INTEGER  PRIMARY KEY AUTOINCREMENT  NOT NULL,    name       TEXT                                NOT NULL UNIQUE,    camera_id  INTEGER                             NOT NULL,    prior_qw   REAL,    prior_qx   REAL,    prior_qy   REAL,    prior_qz   REAL,    prior_tx   REAL,    prior_ty   REAL,    prior_tz   REAL,CONSTRAINT image_id_check CHECK(image_id >= 0 and image_id < 2147483647),FOREIGN KEY(camera_id) REFERENCES cameras(camera_id));
+CREATE UNIQUE INDEX IF NOT EXISTS index_name ON images(name);
+CREATE TABLE IF NOT EXISTS keypoints   (image_id  INTEGER  PRIMARY KEY  NOT NULL,    rows      INTEGER               NOT NULL,    cols      INTEGER               NOT NULL,    data      BLOB,FOREIGN KEY(image_id) REFERENCES images(image_id) ON DELETE CASCADE);
+CREATE TABLE IF NOT EXISTS descriptors   (image_id  INTEGER  PRIMARY KEY  NOT NULL,    rows      INTEGER               NOT NULL,    cols      INTEGER               NOT NULL,    data      BLOB,FOREIGN KEY(image_id) REFERENCES images(image_id) ON DELETE CASCADE);
+CREATE TABLE IF NOT EXISTS matches   (pair_id  INTEGER  PRIMARY KEY  NOT NULL,    rows     INTEGER               NOT NULL,    cols     INTEGER               NOT NULL,    data     BLOB);
+CREATE TABLE IF NOT EXISTS two_view_geometries   (pair_id  INTEGER  PRIMARY KEY  NOT NULL,    rows     INTEGER               NOT NULL,    cols     INTEGER               NOT NULL,    data     BLOB,    config   INTEGER               NOT NULL,    F        BLOB,    E        BLOB,    H        BLOB,    qvec     BLOB,    tvec     BLOB);
+)sql";
+
+// A prepared statement, finalized on scope exit.
+class Statement {
+ public:
+  Statement(sqlite3* db, sqlite3_stmt* stmt, const std::string& path)
+      : db_(db), stmt_(stmt), path_(path) {}
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  void Check(int rc) const {
+    if (rc != SQLITE_OK && rc != SQLITE_ROW && rc != SQLITE_DONE) {
+      throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
+    }
+  }
+  void Bind(int i, int64_t v) { Check(sqlite3_bind_int64(stmt_, i, v)); }
+  void Bind(int i, double v) {
+    Check(std::isnan(v) ? sqlite3_bind_null(stmt_, i)
+                        : sqlite3_bind_double(stmt_, i, v));
+  }
+  void Bind(int i, const std::string& v) {
+    Check(sqlite3_bind_text(stmt_, i, v.c_str(), static_cast<int>(v.size()),
+                            SQLITE_TRANSIENT));
+  }
+  void BindBlob(int i, const void* data, size_t bytes) {
+    Check(sqlite3_bind_blob(stmt_, i, bytes ? data : "", static_cast<int>(bytes),
+                            SQLITE_TRANSIENT));
+  }
+  bool Step() {
+    const int rc = sqlite3_step(stmt_);
+    Check(rc);
+    return rc == SQLITE_ROW;
+  }
+  int64_t Int(int col) const { return sqlite3_column_int64(stmt_, col); }
+  double Real(int col) const {
+    return sqlite3_column_type(stmt_, col) == SQLITE_NULL
+               ? std::nan("")
+               : sqlite3_column_double(stmt_, col);
+  }
+  std::string Text(int col) const {
+    const auto* p = sqlite3_column_text(stmt_, col);
+    return p ? reinterpret_cast<const char*>(p) : "";
+  }
+  size_t Bytes(int col) const {
+    return static_cast<size_t>(sqlite3_column_bytes(stmt_, col));
+  }
+  // Copies a blob of `count` values of T; a shorter blob is an error.
+  template <class T>
+  void Blob(int col, T* out, size_t count) const {
+    const size_t bytes = static_cast<size_t>(sqlite3_column_bytes(stmt_, col));
+    if (bytes < count * sizeof(T)) {
+      throw std::runtime_error(path_ + ": truncated blob");
+    }
+    if (count) std::memcpy(out, sqlite3_column_blob(stmt_, col), count * sizeof(T));
+  }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_;
+  const std::string& path_;
+};
+
+// COLMAP stores matrices row-major (vectors are the same either way).
+template <class Matrix>
+using RowMajorOf =
+    Eigen::Matrix<double, Matrix::RowsAtCompileTime, Matrix::ColsAtCompileTime,
+                  Matrix::ColsAtCompileTime == 1 ? Eigen::ColMajor : Eigen::RowMajor>;
+
+template <class Matrix>
+void BindMatrix(Statement& s, int i, const Matrix& m) {
+  RowMajorOf<Matrix> row_major = m;
+  s.BindBlob(i, row_major.data(), sizeof(double) * row_major.size());
+}
+
+template <class Matrix>
+Matrix ReadMatrix(const Statement& s, int col) {
+  RowMajorOf<Matrix> row_major;
+  s.Blob(col, row_major.data(), row_major.size());
+  return row_major;
+}
+
+void CheckImageId(int64_t id) {
+  if (id < 0 || id >= kMaxImageId) {
+    throw std::invalid_argument("image id out of COLMAP's range");
+  }
+}
+
+}  // namespace
+
+Database Database::Open(const std::string& path) {
+  Database database;
+  database.path_ = path;
+  if (sqlite3_open_v2(path.c_str(), &database.db_,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE |
+                          SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK) {
+    const std::string message =
+        database.db_ ? sqlite3_errmsg(database.db_) : "out of memory";
+    throw std::runtime_error(path + ": cannot open database: " + message);
+  }
+  sqlite3_busy_timeout(database.db_, 60000);
+  database.Execute("PRAGMA foreign_keys = ON;");
+  database.Execute(kSchema);
+  return database;
+}
+
+Database::Database(Database&& other) noexcept
+    : db_(other.db_), path_(std::move(other.path_)) {
+  other.db_ = nullptr;
+}
+
+Database& Database::operator=(Database&& other) noexcept {
+  if (this != &other) {
+    Close();
+    db_ = other.db_;
+    path_ = std::move(other.path_);
+    other.db_ = nullptr;
+  }
+  return *this;
+}
+
+Database::~Database() { Close(); }
+
+void Database::Close() {
+  if (db_) sqlite3_close_v2(db_);
+  db_ = nullptr;
+}
+
+void Database::Execute(const std::string& sql) const {
+  char* error = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &error) != SQLITE_OK) {
+    const std::string message = error ? error : "unknown error";
+    sqlite3_free(error);
+    throw std::runtime_error(path_ + ": SQLite: " + message);
+  }
+}
+
+sqlite3_stmt* Database::Prepare(const std::string& sql) const {
+  sqlite3_stmt* stmt = nullptr;
+  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
+    throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
+  }
+  return stmt;
+}
+
+uint64_t Database::PairId(int64_t image_id1, int64_t image_id2) {
+  CheckImageId(image_id1);
+  CheckImageId(image_id2);
+  if (image_id1 > image_id2) std::swap(image_id1, image_id2);
+  return static_cast<uint64_t>(kMaxImageId) * image_id1 + image_id2;
+}
+
+std::pair<int64_t, int64_t> Database::ImagePair(uint64_t pair_id) {
+  const int64_t id2 = static_cast<int64_t>(pair_id % kMaxImageId);
+  const int64_t id1 = static_cast<int64_t>((pair_id - id2) / kMaxImageId);
+  return {id1, id2};
+}
+
+int64_t Database::WriteCamera(const DbCamera& camera) {
+  Statement s(db_, Prepare("INSERT INTO cameras(camera_id, model, width, height, "
+                           "params, prior_focal_length) VALUES(?, ?, ?, ?, ?, ?);"),
+              path_);
+  if (camera.camera_id >= 0) s.Bind(1, camera.camera_id);  // else NULL: new id
+  s.Bind(2, static_cast<int64_t>(camera.model));
+  s.Bind(3, static_cast<int64_t>(camera.width));
+  s.Bind(4, static_cast<int64_t>(camera.height));
+  s.BindBlob(5, camera.params.data(), sizeof(double) * camera.params.size());
+  s.Bind(6, static_cast<int64_t>(camera.prior_focal_length ? 1 : 0));
+  s.Step();
+  return sqlite3_last_insert_rowid(db_);
+}
+
+std::vector<DbCamera> Database::ReadCameras() const {
+  Statement s(db_, Prepare("SELECT camera_id, model, width, height, params, "
+                           "prior_focal_length FROM cameras ORDER BY camera_id;"),
+              path_);
+  std::vector<DbCamera> cameras;
+  while (s.Step()) {
+    DbCamera c;
+    c.camera_id = s.Int(0);
+    c.model = static_cast<int>(s.Int(1));
+    c.width = static_cast<int>(s.Int(2));
+    c.height = static_cast<int>(s.Int(3));
+    c.params.resize(s.Bytes(4) / sizeof(double));
+    s.Blob(4, c.params.data(), c.params.size());
+    c.prior_focal_length = s.Int(5) != 0;
+    cameras.push_back(c);
+  }
+  return cameras;
+}
+
+int64_t Database::WriteImage(const DbImage& image) {
+  CheckImageId(std::max<int64_t>(image.image_id, 0));
+  Statement s(db_, Prepare("INSERT INTO images(image_id, name, camera_id, prior_qw, "
+                           "prior_qx, prior_qy, prior_qz, prior_tx, prior_ty, "
+                           "prior_tz) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?);"),
+              path_);
+  if (image.image_id >= 0) s.Bind(1, image.image_id);
+  s.Bind(2, image.name);
+  s.Bind(3, image.camera_id);
+  for (int k = 0; k < 4; ++k) s.Bind(4 + k, image.prior_q[k]);
+  for (int k = 0; k < 3; ++k) s.Bind(8 + k, image.prior_t[k]);
+  s.Step();
+  return sqlite3_last_insert_rowid(db_);
+}
+
+namespace {
+
+DbImage ImageFromRow(const Statement& s) {
+  DbImage image;
+  image.image_id = s.Int(0);
+  image.name = s.Text(1);
+  image.camera_id = s.Int(2);
+  for (int k = 0; k < 4; ++k) image.prior_q[k] = s.Real(3 + k);
+  for (int k = 0; k < 3; ++k) image.prior_t[k] = s.Real(7 + k);
+  return image;
+}
+
+const char* const kImageColumns =
+    "SELECT image_id, name, camera_id, prior_qw, prior_qx, prior_qy, prior_qz, "
+    "prior_tx, prior_ty, prior_tz FROM images";
+
+}  // namespace
+
+std::optional<DbImage> Database::ReadImage(const std::string& name) const {
+  Statement s(db_, Prepare(std::string(kImageColumns) + " WHERE name = ?;"), path_);
+  s.Bind(1, name);
+  if (!s.Step()) return std::nullopt;
+  return ImageFromRow(s);
+}
+
+std::vector<DbImage> Database::ReadImages() const {
+  Statement s(db_, Prepare(std::string(kImageColumns) + " ORDER BY image_id;"),
+              path_);
+  std::vector<DbImage> images;
+  while (s.Step()) images.push_back(ImageFromRow(s));
+  return images;
+}
+
+namespace {
+
+bool RowExists(sqlite3* db, const std::string& path, const std::string& sql,
+               int64_t key) {
+  sqlite3_stmt* stmt = nullptr;
+  if (sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
+    throw std::runtime_error(path + ": SQLite: " + sqlite3_errmsg(db));
+  }
+  Statement s(db, stmt, path);
+  s.Bind(1, key);
+  return s.Step();
+}
+
+}  // namespace
+
+bool Database::HasKeypoints(int64_t image_id) const {
+  return RowExists(db_, path_, "SELECT 1 FROM keypoints WHERE image_id = ?;",
+                   image_id);
+}
+
+bool Database::HasDescriptors(int64_t image_id) const {
+  return RowExists(db_, path_, "SELECT 1 FROM descriptors WHERE image_id = ?;",
+                   image_id);
+}
+
+void Database::WriteKeypoints(int64_t image_id, const FeatureKeypoints& keypoints) {
+  static_assert(sizeof(FeatureKeypoint) == 6 * sizeof(float));
+  Statement s(db_, Prepare("INSERT OR REPLACE INTO keypoints(image_id, rows, cols, "
+                           "data) VALUES(?, ?, 6, ?);"),
+              path_);
+  s.Bind(1, image_id);
+  s.Bind(2, static_cast<int64_t>(keypoints.size()));
+  s.BindBlob(3, keypoints.data(), keypoints.size() * sizeof(FeatureKeypoint));
+  s.Step();
+}
+
+FeatureKeypoints Database::ReadKeypoints(int64_t image_id) const {
+  Statement s(db_, Prepare("SELECT rows, cols, data FROM keypoints WHERE image_id = ?;"),
+              path_);
+  s.Bind(1, image_id);
+  if (!s.Step()) return {};
+  const int64_t rows = s.Int(0), cols = s.Int(1);
+  std::vector<float> data(rows * cols);
+  s.Blob(2, data.data(), data.size());
+  FeatureKeypoints keypoints(rows);
+  for (int64_t r = 0; r < rows; ++r) {
+    const float* p = &data[r * cols];
+    if (cols >= 6) {
+      keypoints[r] = {p[0], p[1], p[2], p[3], p[4], p[5]};
+    } else if (cols == 4) {
+      keypoints[r] = FeatureKeypoint::FromScaleOrientation(p[0], p[1], p[2], p[3]);
+    } else if (cols >= 2) {
+      keypoints[r] = FeatureKeypoint{p[0], p[1], 1, 0, 0, 1};
+    }
+  }
+  return keypoints;
+}
+
+void Database::WriteDescriptors(int64_t image_id,
+                                const FeatureDescriptors& descriptors) {
+  Statement s(db_, Prepare("INSERT OR REPLACE INTO descriptors(image_id, rows, "
+                           "cols, data) VALUES(?, ?, 128, ?);"),
+              path_);
+  s.Bind(1, image_id);
+  s.Bind(2, static_cast<int64_t>(descriptors.rows()));
+  s.BindBlob(3, descriptors.data(), descriptors.size());
+  s.Step();
+}
+
+FeatureDescriptors Database::ReadDescriptors(int64_t image_id) const {
+  Statement s(db_,
+              Prepare("SELECT rows, cols, data FROM descriptors WHERE image_id = ?;"),
+              path_);
+  s.Bind(1, image_id);
+  if (!s.Step()) return FeatureDescriptors(0, 128);
+  const int64_t rows = s.Int(0), cols = s.Int(1);
+  if (cols != 128) throw std::runtime_error(path_ + ": descriptors are not 128-D");
+  FeatureDescriptors descriptors(rows, 128);
+  s.Blob(2, descriptors.data(), descriptors.size());
+  return descriptors;
+}
+
+namespace {
+
+// Matches as stored for the ordered pair (id1 < id2).
+std::vector<uint32_t> OrderedMatchData(int64_t id1, int64_t id2,
+                                       const FeatureMatches& matches) {
+  std::vector<uint32_t> data;
+  data.reserve(matches.size() * 2);
+  const bool swap = id1 > id2;
+  for (const FeatureMatch& m : matches) {
+    data.push_back(swap ? m.idx2 : m.idx1);
+    data.push_back(swap ? m.idx1 : m.idx2);
+  }
+  return data;
+}
+
+FeatureMatches MatchesFromData(int64_t id1, int64_t id2, const Statement& s,
+                               int rows_col, int data_col) {
+  const int64_t rows = s.Int(rows_col);
+  std::vector<uint32_t> data(rows * 2);
+  s.Blob(data_col, data.data(), data.size());
+  FeatureMatches matches(rows);
+  const bool swap = id1 > id2;
+  for (int64_t r = 0; r < rows; ++r) {
+    matches[r] = swap ? FeatureMatch{data[2 * r + 1], data[2 * r]}
+                      : FeatureMatch{data[2 * r], data[2 * r + 1]};
+  }
+  return matches;
+}
+
+}  // namespace
+
+bool Database::HasMatches(int64_t id1, int64_t id2) const {
+  return RowExists(db_, path_, "SELECT 1 FROM matches WHERE pair_id = ?;",
+                   static_cast<int64_t>(PairId(id1, id2)));
+}
+
+void Database::WriteMatches(int64_t id1, int64_t id2, const FeatureMatches& matches) {
+  Statement s(db_, Prepare("INSERT OR REPLACE INTO matches(pair_id, rows, cols, "
+                           "data) VALUES(?, ?, 2, ?);"),
+              path_);
+  const std::vector<uint32_t> data = OrderedMatchData(id1, id2, matches);
+  s.Bind(1, static_cast<int64_t>(PairId(id1, id2)));
+  s.Bind(2, static_cast<int64_t>(matches.size()));
+  s.BindBlob(3, data.data(), data.size() * sizeof(uint32_t));
+  s.Step();
+}
+
+FeatureMatches Database::ReadMatches(int64_t id1, int64_t id2) const {
+  Statement s(db_, Prepare("SELECT rows, data FROM matches WHERE pair_id = ?;"),
+              path_);
+  s.Bind(1, static_cast<int64_t>(PairId(id1, id2)));
+  if (!s.Step()) return {};
+  return MatchesFromData(id1, id2, s, 0, 1);
+}
+
+bool Database::HasTwoViewGeometry(int64_t id1, int64_t id2) const {
+  return RowExists(db_, path_,
+                   "SELECT 1 FROM two_view_geometries WHERE pair_id = ?;",
+                   static_cast<int64_t>(PairId(id1, id2)));
+}
+
+void Database::WriteTwoViewGeometry(int64_t id1, int64_t id2,
+                                    const TwoViewGeometry& g) {
+  Statement s(db_, Prepare("INSERT OR REPLACE INTO two_view_geometries(pair_id, "
+                           "rows, cols, data, config, F, E, H, qvec, tvec) "
+                           "VALUES(?, ?, 2, ?, ?, ?, ?, ?, ?, ?);"),
+              path_);
+  const std::vector<uint32_t> data = OrderedMatchData(id1, id2, g.inlier_matches);
+  // Geometry is stored for the ordered pair: swap means inverting it.
+  const bool swap = id1 > id2;
+  s.Bind(1, static_cast<int64_t>(PairId(id1, id2)));
+  s.Bind(2, static_cast<int64_t>(g.inlier_matches.size()));
+  s.BindBlob(3, data.data(), data.size() * sizeof(uint32_t));
+  s.Bind(4, static_cast<int64_t>(g.config));
+  BindMatrix(s, 5, Eigen::Matrix3d(swap ? g.F.transpose() : g.F));
+  BindMatrix(s, 6, Eigen::Matrix3d(swap ? g.E.transpose() : g.E));
+  BindMatrix(s, 7, Eigen::Matrix3d(swap ? Eigen::Matrix3d(g.H.inverse()) : g.H));
+  if (swap) {
+    // Inverse relative pose: q^-1, -R^T t.
+    const Eigen::Quaterniond q(g.qvec[0], g.qvec[1], g.qvec[2], g.qvec[3]);
+    const Eigen::Quaterniond qi = q.conjugate();
+    const Eigen::Vector3d ti = -(qi * g.tvec);
+    BindMatrix(s, 8, Eigen::Vector4d(qi.w(), qi.x(), qi.y(), qi.z()));
+    BindMatrix(s, 9, ti);
+  } else {
+    BindMatrix(s, 8, g.qvec);
+    BindMatrix(s, 9, g.tvec);
+  }
+  s.Step();
+}
+
+TwoViewGeometry Database::ReadTwoViewGeometry(int64_t id1, int64_t id2) const {
+  Statement s(db_, Prepare("SELECT rows, data, config, F, E, H, qvec, tvec FROM "
+                           "two_view_geometries WHERE pair_id = ?;"),
+              path_);
+  s.Bind(1, static_cast<int64_t>(PairId(id1, id2)));
+  TwoViewGeometry g;
+  if (!s.Step()) return g;
+  g.inlier_matches = MatchesFromData(id1, id2, s, 0, 1);
+  g.config = static_cast<int>(s.Int(2));
+  g.F = ReadMatrix<Eigen::Matrix3d>(s, 3);
+  g.E = ReadMatrix<Eigen::Matrix3d>(s, 4);
+  g.H = ReadMatrix<Eigen::Matrix3d>(s, 5);
+  g.qvec = ReadMatrix<Eigen::Matrix<double, 4, 1>>(s, 6);
+  g.tvec = ReadMatrix<Eigen::Matrix<double, 3, 1>>(s, 7);
+  if (id1 > id2) {
+    g.F.transposeInPlace();
+    g.E.transposeInPlace();
+    g.H = g.H.inverse().eval();
+    const Eigen::Quaterniond q(g.qvec[0], g.qvec[1], g.qvec[2], g.qvec[3]);
+    const Eigen::Quaterniond qi = q.conjugate();
+    g.tvec = -(qi * g.tvec);
+    g.qvec = Eigen::Vector4d(qi.w(), qi.x(), qi.y(), qi.z());
+  }
+  return g;
+}
+
+size_t Database::NumRows(const std::string& table) const {
+  Statement s(db_, Prepare("SELECT COUNT(*) FROM " + table + ";"), path_);
+  s.Step();
+  return static_cast<size_t>(s.Int(0));
+}
+
+void Database::BeginTransaction() { Execute("BEGIN TRANSACTION;"); }
+void Database::Commit() { Execute("COMMIT;"); }
+void Database::Rollback() { Execute("ROLLBACK;"); }
+
+DatabaseTransaction::DatabaseTransaction(Database& database)
+    : database_(database) {
+  database_.BeginTransaction();
+}
+
+DatabaseTransaction::~DatabaseTransaction() {
+  if (!done_) {
+    try {
+      database_.Rollback();
+    } catch (...) {
+      // Nothing else to do while unwinding.
+    }
+  }
+}
+
+void DatabaseTransaction::Commit() {
+  database_.Commit();
+  done_ = true;
+}
+
+}  // namespace obsfm

@@ -1,0 +1,144 @@
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "obsfm/feature/types.h"
+
+struct sqlite3;
+struct sqlite3_stmt;
+
+namespace obsfm {
+
+// COLMAP camera model ids used by obsfm.
+enum class CameraModelId : int {
+  kSimpleRadial = 2,  // f, cx, cy, k
+  kFullOpenCv = 6,    // fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6
+};
+
+struct DbCamera {
+  int64_t camera_id = -1;
+  int model = static_cast<int>(CameraModelId::kFullOpenCv);
+  int width = 0, height = 0;
+  std::vector<double> params;
+  bool prior_focal_length = false;
+};
+
+struct DbImage {
+  int64_t image_id = -1;
+  std::string name;
+  int64_t camera_id = -1;
+  // COLMAP 3.8's prior columns: rotation (cam_from_world quaternion w, x, y,
+  // z) and, as COLMAP's spatial matcher reads them, the position prior (here
+  // the camera centre in the local ENU frame, metres). NaN: none.
+  Eigen::Vector4d prior_q = Eigen::Vector4d::Constant(std::nan(""));
+  Eigen::Vector3d prior_t = Eigen::Vector3d::Constant(std::nan(""));
+};
+
+// COLMAP's two-view geometry configurations.
+enum class TwoViewConfig : int {
+  kUndefined = 0,
+  kDegenerate = 1,
+  kCalibrated = 2,
+  kUncalibrated = 3,
+  kPlanar = 4,
+  kPanoramic = 5,
+  kPlanarOrPanoramic = 6,
+  kWatermark = 7,
+  kMultiple = 8,
+};
+
+struct TwoViewGeometry {
+  int config = static_cast<int>(TwoViewConfig::kUndefined);
+  FeatureMatches inlier_matches;
+  Eigen::Matrix3d F = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d E = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  Eigen::Vector4d qvec = Eigen::Vector4d(1, 0, 0, 0);
+  Eigen::Vector3d tvec = Eigen::Vector3d::Zero();
+};
+
+// The SQLite database of a workspace, with COLMAP 3.8's schema exactly, so
+// that `colmap mapper` and friends read what obsfm writes and vice versa.
+// Move-only; every call throws std::runtime_error naming the database on a
+// SQLite error.
+class Database {
+ public:
+  // Opens (creating the file and the tables when missing).
+  static Database Open(const std::string& path);
+  Database(Database&& other) noexcept;
+  Database& operator=(Database&& other) noexcept;
+  Database(const Database&) = delete;
+  Database& operator=(const Database&) = delete;
+  ~Database();
+
+  const std::string& path() const { return path_; }
+
+  // COLMAP's pair id: image_id1 * 2147483647 + image_id2 with id1 < id2.
+  static uint64_t PairId(int64_t image_id1, int64_t image_id2);
+  static std::pair<int64_t, int64_t> ImagePair(uint64_t pair_id);
+
+  int64_t WriteCamera(const DbCamera& camera);  // returns the new id
+  std::vector<DbCamera> ReadCameras() const;
+
+  int64_t WriteImage(const DbImage& image);  // returns the new id
+  std::optional<DbImage> ReadImage(const std::string& name) const;
+  std::vector<DbImage> ReadImages() const;
+
+  bool HasKeypoints(int64_t image_id) const;
+  bool HasDescriptors(int64_t image_id) const;
+  void WriteKeypoints(int64_t image_id, const FeatureKeypoints& keypoints);
+  void WriteDescriptors(int64_t image_id, const FeatureDescriptors& descriptors);
+  FeatureKeypoints ReadKeypoints(int64_t image_id) const;
+  FeatureDescriptors ReadDescriptors(int64_t image_id) const;
+
+  // Matches are given for (image_id1, image_id2) in either order; they are
+  // stored for the ordered pair, with columns swapped when needed.
+  bool HasMatches(int64_t image_id1, int64_t image_id2) const;
+  void WriteMatches(int64_t image_id1, int64_t image_id2,
+                    const FeatureMatches& matches);
+  FeatureMatches ReadMatches(int64_t image_id1, int64_t image_id2) const;
+
+  bool HasTwoViewGeometry(int64_t image_id1, int64_t image_id2) const;
+  void WriteTwoViewGeometry(int64_t image_id1, int64_t image_id2,
+                            const TwoViewGeometry& geometry);
+  TwoViewGeometry ReadTwoViewGeometry(int64_t image_id1, int64_t image_id2) const;
+
+  size_t NumRows(const std::string& table) const;
+
+  // Everything between Begin and Commit is one SQLite transaction: a crash
+  // leaves the database as it was at the last commit.
+  void BeginTransaction();
+  void Commit();
+  void Rollback();
+
+ private:
+  Database() = default;
+  void Execute(const std::string& sql) const;
+  sqlite3_stmt* Prepare(const std::string& sql) const;
+  void Close();
+
+  sqlite3* db_ = nullptr;
+  std::string path_;
+};
+
+// RAII transaction: commits in Commit(), rolls back when destroyed without.
+class DatabaseTransaction {
+ public:
+  explicit DatabaseTransaction(Database& database);
+  ~DatabaseTransaction();
+  void Commit();
+  DatabaseTransaction(const DatabaseTransaction&) = delete;
+  DatabaseTransaction& operator=(const DatabaseTransaction&) = delete;
+
+ private:
+  Database& database_;
+  bool done_ = false;
+};
+
+}  // namespace obsfm
