@@ -1,6 +1,7 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(io)
+add_subdirectory(feature)
 add_subdirectory(priors)
 add_subdirectory(pairs)
 add_subdirectory(graph)

@@ -47,8 +47,8 @@ class Statement {
                             SQLITE_TRANSIENT));
   }
   void BindBlob(int i, const void* data, size_t bytes) {
-    Check(sqlite3_bind_blob(stmt_, i, bytes ? data : "", static_cast<int>(bytes),
-                            SQLITE_TRANSIENT));
+    Check(sqlite3_bind_blob(stmt_, i, bytes ? data : "",
+                            static_cast<int>(bytes), SQLITE_TRANSIENT));
   }
   bool Step() {
     const int rc = sqlite3_step(stmt_);
@@ -75,7 +75,8 @@ class Statement {
     if (bytes < count * sizeof(T)) {
       throw std::runtime_error(path_ + ": truncated blob");
     }
-    if (count) std::memcpy(out, sqlite3_column_blob(stmt_, col), count * sizeof(T));
+    if (count)
+      std::memcpy(out, sqlite3_column_blob(stmt_, col), count * sizeof(T));
   }
 
  private:
@@ -88,7 +89,8 @@ class Statement {
 template <class Matrix>
 using RowMajorOf =
     Eigen::Matrix<double, Matrix::RowsAtCompileTime, Matrix::ColsAtCompileTime,
-                  Matrix::ColsAtCompileTime == 1 ? Eigen::ColMajor : Eigen::RowMajor>;
+                  Matrix::ColsAtCompileTime == 1 ? Eigen::ColMajor
+                                                 : Eigen::RowMajor>;
 
 template <class Matrix>
 void BindMatrix(Statement& s, int i, const Matrix& m) {
@@ -114,10 +116,10 @@ void CheckImageId(int64_t id) {
 Database Database::Open(const std::string& path) {
   Database database;
   database.path_ = path;
-  if (sqlite3_open_v2(path.c_str(), &database.db_,
-                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE |
-                          SQLITE_OPEN_FULLMUTEX,
-                      nullptr) != SQLITE_OK) {
+  if (sqlite3_open_v2(
+          path.c_str(), &database.db_,
+          SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+          nullptr) != SQLITE_OK) {
     const std::string message =
         database.db_ ? sqlite3_errmsg(database.db_) : "out of memory";
     throw std::runtime_error(path + ": cannot open database: " + message);
@@ -181,8 +183,9 @@ std::pair<int64_t, int64_t> Database::ImagePair(uint64_t pair_id) {
 }
 
 int64_t Database::WriteCamera(const DbCamera& camera) {
-  Statement s(db_, Prepare("INSERT INTO cameras(camera_id, model, width, height, "
-                           "params, prior_focal_length) VALUES(?, ?, ?, ?, ?, ?);"),
+  Statement s(db_,
+              Prepare("INSERT INTO cameras(camera_id, model, width, height, "
+                      "params, prior_focal_length) VALUES(?, ?, ?, ?, ?, ?);"),
               path_);
   if (camera.camera_id >= 0) s.Bind(1, camera.camera_id);  // else NULL: new id
   s.Bind(2, static_cast<int64_t>(camera.model));
@@ -195,8 +198,9 @@ int64_t Database::WriteCamera(const DbCamera& camera) {
 }
 
 std::vector<DbCamera> Database::ReadCameras() const {
-  Statement s(db_, Prepare("SELECT camera_id, model, width, height, params, "
-                           "prior_focal_length FROM cameras ORDER BY camera_id;"),
+  Statement s(db_,
+              Prepare("SELECT camera_id, model, width, height, params, "
+                      "prior_focal_length FROM cameras ORDER BY camera_id;"),
               path_);
   std::vector<DbCamera> cameras;
   while (s.Step()) {
@@ -215,9 +219,10 @@ std::vector<DbCamera> Database::ReadCameras() const {
 
 int64_t Database::WriteImage(const DbImage& image) {
   CheckImageId(std::max<int64_t>(image.image_id, 0));
-  Statement s(db_, Prepare("INSERT INTO images(image_id, name, camera_id, prior_qw, "
-                           "prior_qx, prior_qy, prior_qz, prior_tx, prior_ty, "
-                           "prior_tz) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?);"),
+  Statement s(db_,
+              Prepare("INSERT INTO images(image_id, name, camera_id, prior_qw, "
+                      "prior_qx, prior_qy, prior_qz, prior_tx, prior_ty, "
+                      "prior_tz) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?);"),
               path_);
   if (image.image_id >= 0) s.Bind(1, image.image_id);
   s.Bind(2, image.name);
@@ -247,7 +252,8 @@ const char* const kImageColumns =
 }  // namespace
 
 std::optional<DbImage> Database::ReadImage(const std::string& name) const {
-  Statement s(db_, Prepare(std::string(kImageColumns) + " WHERE name = ?;"), path_);
+  Statement s(db_, Prepare(std::string(kImageColumns) + " WHERE name = ?;"),
+              path_);
   s.Bind(1, name);
   if (!s.Step()) return std::nullopt;
   return ImageFromRow(s);
@@ -286,10 +292,12 @@ bool Database::HasDescriptors(int64_t image_id) const {
                    image_id);
 }
 
-void Database::WriteKeypoints(int64_t image_id, const FeatureKeypoints& keypoints) {
+void Database::WriteKeypoints(int64_t image_id,
+                              const FeatureKeypoints& keypoints) {
   static_assert(sizeof(FeatureKeypoint) == 6 * sizeof(float));
-  Statement s(db_, Prepare("INSERT OR REPLACE INTO keypoints(image_id, rows, cols, "
-                           "data) VALUES(?, ?, 6, ?);"),
+  Statement s(db_,
+              Prepare("INSERT OR REPLACE INTO keypoints(image_id, rows, cols, "
+                      "data) VALUES(?, ?, 6, ?);"),
               path_);
   s.Bind(1, image_id);
   s.Bind(2, static_cast<int64_t>(keypoints.size()));
@@ -298,8 +306,10 @@ void Database::WriteKeypoints(int64_t image_id, const FeatureKeypoints& keypoint
 }
 
 FeatureKeypoints Database::ReadKeypoints(int64_t image_id) const {
-  Statement s(db_, Prepare("SELECT rows, cols, data FROM keypoints WHERE image_id = ?;"),
-              path_);
+  Statement s(
+      db_,
+      Prepare("SELECT rows, cols, data FROM keypoints WHERE image_id = ?;"),
+      path_);
   s.Bind(1, image_id);
   if (!s.Step()) return {};
   const int64_t rows = s.Int(0), cols = s.Int(1);
@@ -311,7 +321,8 @@ FeatureKeypoints Database::ReadKeypoints(int64_t image_id) const {
     if (cols >= 6) {
       keypoints[r] = {p[0], p[1], p[2], p[3], p[4], p[5]};
     } else if (cols == 4) {
-      keypoints[r] = FeatureKeypoint::FromScaleOrientation(p[0], p[1], p[2], p[3]);
+      keypoints[r] =
+          FeatureKeypoint::FromScaleOrientation(p[0], p[1], p[2], p[3]);
     } else if (cols >= 2) {
       keypoints[r] = FeatureKeypoint{p[0], p[1], 1, 0, 0, 1};
     }
@@ -321,8 +332,9 @@ FeatureKeypoints Database::ReadKeypoints(int64_t image_id) const {
 
 void Database::WriteDescriptors(int64_t image_id,
                                 const FeatureDescriptors& descriptors) {
-  Statement s(db_, Prepare("INSERT OR REPLACE INTO descriptors(image_id, rows, "
-                           "cols, data) VALUES(?, ?, 128, ?);"),
+  Statement s(db_,
+              Prepare("INSERT OR REPLACE INTO descriptors(image_id, rows, "
+                      "cols, data) VALUES(?, ?, 128, ?);"),
               path_);
   s.Bind(1, image_id);
   s.Bind(2, static_cast<int64_t>(descriptors.rows()));
@@ -331,13 +343,15 @@ void Database::WriteDescriptors(int64_t image_id,
 }
 
 FeatureDescriptors Database::ReadDescriptors(int64_t image_id) const {
-  Statement s(db_,
-              Prepare("SELECT rows, cols, data FROM descriptors WHERE image_id = ?;"),
-              path_);
+  Statement s(
+      db_,
+      Prepare("SELECT rows, cols, data FROM descriptors WHERE image_id = ?;"),
+      path_);
   s.Bind(1, image_id);
   if (!s.Step()) return FeatureDescriptors(0, 128);
   const int64_t rows = s.Int(0), cols = s.Int(1);
-  if (cols != 128) throw std::runtime_error(path_ + ": descriptors are not 128-D");
+  if (cols != 128)
+    throw std::runtime_error(path_ + ": descriptors are not 128-D");
   FeatureDescriptors descriptors(rows, 128);
   s.Blob(2, descriptors.data(), descriptors.size());
   return descriptors;
@@ -379,9 +393,11 @@ bool Database::HasMatches(int64_t id1, int64_t id2) const {
                    static_cast<int64_t>(PairId(id1, id2)));
 }
 
-void Database::WriteMatches(int64_t id1, int64_t id2, const FeatureMatches& matches) {
-  Statement s(db_, Prepare("INSERT OR REPLACE INTO matches(pair_id, rows, cols, "
-                           "data) VALUES(?, ?, 2, ?);"),
+void Database::WriteMatches(int64_t id1, int64_t id2,
+                            const FeatureMatches& matches) {
+  Statement s(db_,
+              Prepare("INSERT OR REPLACE INTO matches(pair_id, rows, cols, "
+                      "data) VALUES(?, ?, 2, ?);"),
               path_);
   const std::vector<uint32_t> data = OrderedMatchData(id1, id2, matches);
   s.Bind(1, static_cast<int64_t>(PairId(id1, id2)));
@@ -406,11 +422,13 @@ bool Database::HasTwoViewGeometry(int64_t id1, int64_t id2) const {
 
 void Database::WriteTwoViewGeometry(int64_t id1, int64_t id2,
                                     const TwoViewGeometry& g) {
-  Statement s(db_, Prepare("INSERT OR REPLACE INTO two_view_geometries(pair_id, "
-                           "rows, cols, data, config, F, E, H, qvec, tvec) "
-                           "VALUES(?, ?, 2, ?, ?, ?, ?, ?, ?, ?);"),
+  Statement s(db_,
+              Prepare("INSERT OR REPLACE INTO two_view_geometries(pair_id, "
+                      "rows, cols, data, config, F, E, H, qvec, tvec) "
+                      "VALUES(?, ?, 2, ?, ?, ?, ?, ?, ?, ?);"),
               path_);
-  const std::vector<uint32_t> data = OrderedMatchData(id1, id2, g.inlier_matches);
+  const std::vector<uint32_t> data =
+      OrderedMatchData(id1, id2, g.inlier_matches);
   // Geometry is stored for the ordered pair: swap means inverting it.
   const bool swap = id1 > id2;
   s.Bind(1, static_cast<int64_t>(PairId(id1, id2)));
@@ -419,7 +437,8 @@ void Database::WriteTwoViewGeometry(int64_t id1, int64_t id2,
   s.Bind(4, static_cast<int64_t>(g.config));
   BindMatrix(s, 5, Eigen::Matrix3d(swap ? g.F.transpose() : g.F));
   BindMatrix(s, 6, Eigen::Matrix3d(swap ? g.E.transpose() : g.E));
-  BindMatrix(s, 7, Eigen::Matrix3d(swap ? Eigen::Matrix3d(g.H.inverse()) : g.H));
+  BindMatrix(s, 7,
+             Eigen::Matrix3d(swap ? Eigen::Matrix3d(g.H.inverse()) : g.H));
   if (swap) {
     // Inverse relative pose: q^-1, -R^T t.
     const Eigen::Quaterniond q(g.qvec[0], g.qvec[1], g.qvec[2], g.qvec[3]);
@@ -435,8 +454,9 @@ void Database::WriteTwoViewGeometry(int64_t id1, int64_t id2,
 }
 
 TwoViewGeometry Database::ReadTwoViewGeometry(int64_t id1, int64_t id2) const {
-  Statement s(db_, Prepare("SELECT rows, data, config, F, E, H, qvec, tvec FROM "
-                           "two_view_geometries WHERE pair_id = ?;"),
+  Statement s(db_,
+              Prepare("SELECT rows, data, config, F, E, H, qvec, tvec FROM "
+                      "two_view_geometries WHERE pair_id = ?;"),
               path_);
   s.Bind(1, static_cast<int64_t>(PairId(id1, id2)));
   TwoViewGeometry g;

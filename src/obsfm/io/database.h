@@ -1,12 +1,11 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "obsfm/feature/types.h"
 
@@ -93,7 +92,8 @@ class Database {
   bool HasKeypoints(int64_t image_id) const;
   bool HasDescriptors(int64_t image_id) const;
   void WriteKeypoints(int64_t image_id, const FeatureKeypoints& keypoints);
-  void WriteDescriptors(int64_t image_id, const FeatureDescriptors& descriptors);
+  void WriteDescriptors(int64_t image_id,
+                        const FeatureDescriptors& descriptors);
   FeatureKeypoints ReadKeypoints(int64_t image_id) const;
   FeatureDescriptors ReadDescriptors(int64_t image_id) const;
 
@@ -107,7 +107,8 @@ class Database {
   bool HasTwoViewGeometry(int64_t image_id1, int64_t image_id2) const;
   void WriteTwoViewGeometry(int64_t image_id1, int64_t image_id2,
                             const TwoViewGeometry& geometry);
-  TwoViewGeometry ReadTwoViewGeometry(int64_t image_id1, int64_t image_id2) const;
+  TwoViewGeometry ReadTwoViewGeometry(int64_t image_id1,
+                                      int64_t image_id2) const;
 
   size_t NumRows(const std::string& table) const;
 

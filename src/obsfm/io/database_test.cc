@@ -12,12 +12,13 @@ namespace {
 class DatabaseTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    path_ = (std::filesystem::temp_directory_path() /
-             ("obsfm_db_" + std::string(::testing::UnitTest::GetInstance()
-                                            ->current_test_info()
-                                            ->name()) +
-              ".db"))
-                .string();
+    path_ =
+        (std::filesystem::temp_directory_path() /
+         ("obsfm_db_" +
+          std::string(
+              ::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+          ".db"))
+            .string();
     std::filesystem::remove(path_);
   }
   void TearDown() override { std::filesystem::remove(path_); }
@@ -38,7 +39,8 @@ TEST_F(DatabaseTest, RoundTripsEveryTable) {
     DbCamera camera;
     camera.width = 6000;
     camera.height = 4000;
-    camera.params = {3500, 3500, 3000, 2000, -0.1, 0.05, 0.001, -0.002, 0.01, 0, 0, 0};
+    camera.params = {3500,  3500,   3000, 2000, -0.1, 0.05,
+                     0.001, -0.002, 0.01, 0,    0,    0};
     camera.prior_focal_length = true;
     const int64_t camera_id = db.WriteCamera(camera);
     EXPECT_EQ(camera_id, 1);
@@ -54,10 +56,12 @@ TEST_F(DatabaseTest, RoundTripsEveryTable) {
     EXPECT_EQ(ib, 2);
     EXPECT_THROW(db.WriteImage(a), std::runtime_error);  // name is UNIQUE
 
-    FeatureKeypoints keypoints = {FeatureKeypoint::FromScaleOrientation(1.5f, 2.5f, 3, 0.5f),
-                                  {10, 20, 1, 0, 0, 1}};
+    FeatureKeypoints keypoints = {
+        FeatureKeypoint::FromScaleOrientation(1.5f, 2.5f, 3, 0.5f),
+        {10, 20, 1, 0, 0, 1}};
     FeatureDescriptors descriptors(2, 128);
-    for (int i = 0; i < descriptors.size(); ++i) descriptors.data()[i] = i % 251;
+    for (int i = 0; i < descriptors.size(); ++i)
+      descriptors.data()[i] = i % 251;
     DatabaseTransaction transaction(db);
     db.WriteKeypoints(ia, keypoints);
     db.WriteDescriptors(ia, descriptors);
@@ -70,7 +74,8 @@ TEST_F(DatabaseTest, RoundTripsEveryTable) {
     g.F << 0, -1, 2, 1, 0, -3, -2, 3, 0;
     g.E = g.F;
     g.H = Eigen::Matrix3d::Identity() * 2;
-    const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
+    const Eigen::Quaterniond q(
+        Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
     g.qvec = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
     g.tvec = Eigen::Vector3d(1, 0, 0);
     db.WriteTwoViewGeometry(ia, ib, g);
@@ -136,7 +141,8 @@ TEST_F(DatabaseTest, SchemaIsColmaps) {
   const std::string reference = path_ + ".colmap.db";
   std::filesystem::remove(reference);
   ASSERT_EQ(std::system(("QT_QPA_PLATFORM=offscreen colmap database_creator "
-                         "--database_path " + reference + " > /dev/null 2>&1")
+                         "--database_path " +
+                         reference + " > /dev/null 2>&1")
                             .c_str()),
             0);
   const std::string dump = path_ + ".schema";
@@ -144,14 +150,18 @@ TEST_F(DatabaseTest, SchemaIsColmaps) {
   // The same tables as COLMAP's (compared with sqlite3 when present), and
   // COLMAP opens and cleans ours.
   if (std::system("command -v sqlite3 > /dev/null 2>&1") == 0) {
-    std::system(("sqlite3 " + path_ + " .schema | sed 's/IF NOT EXISTS //' > " + dump)
-                    .c_str());
+    std::system(
+        ("sqlite3 " + path_ + " .schema | sed 's/IF NOT EXISTS //' > " + dump)
+            .c_str());
     std::system(("sqlite3 " + reference + " .schema > " + ref_dump).c_str());
-    EXPECT_EQ(std::system(("diff -q " + dump + " " + ref_dump + " > /dev/null").c_str()),
-              0);
+    EXPECT_EQ(
+        std::system(
+            ("diff -q " + dump + " " + ref_dump + " > /dev/null").c_str()),
+        0);
   }
   EXPECT_EQ(std::system(("QT_QPA_PLATFORM=offscreen colmap database_cleaner "
-                         "--database_path " + path_ + " --type all > /dev/null 2>&1")
+                         "--database_path " +
+                         path_ + " --type all > /dev/null 2>&1")
                             .c_str()),
             0);
   for (const auto& p : {reference, dump, ref_dump}) std::filesystem::remove(p);

@@ -1,0 +1,77 @@
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "obsfm/feature/types.h"
+
+namespace obsfm {
+
+enum class ComputeBackend { kAuto, kVulkan, kOpenCl, kCpu };
+// "auto", "vulkan", "opencl", "cpu"; std::invalid_argument otherwise.
+ComputeBackend ParseBackend(const std::string& name);
+std::string BackendName(ComputeBackend backend);
+
+// SIFT options with COLMAP 3.8's defaults (SiftExtractionOptions).
+struct SiftExtractionOptions {
+  ComputeBackend backend = ComputeBackend::kAuto;
+  // Larger images are downsampled for detection; keypoints are scaled back
+  // to the original pixels.
+  int max_image_size = 3200;
+  // Limit on detected features before extra orientations are added: the
+  // coarsest DoG levels are kept whole until the limit is passed.
+  int max_num_features = 8192;
+  int first_octave = -1;  // -1: the image is upsampled once
+  int num_octaves = 4;
+  int octave_resolution = 3;
+  double peak_threshold = 0.02 / 3;
+  double edge_threshold = 10.0;
+  int max_num_orientations = 2;
+  bool upright = false;
+  // L1-root (RootSIFT), COLMAP's default; else L2.
+  bool root_sift = true;
+
+  void Check() const;  // throws std::invalid_argument
+};
+
+// Finds SIFT features in an 8-bit grey image. Backends implement Detect();
+// Extract() handles downsampling for max_image_size.
+class FeatureExtractor {
+ public:
+  virtual ~FeatureExtractor() = default;
+
+  // The extractor of the requested backend. `auto` takes the best one
+  // available (the CPU path until the GPU backends exist); an explicit
+  // backend that is not available throws std::runtime_error saying why.
+  static std::unique_ptr<FeatureExtractor> Create(
+      const SiftExtractionOptions& options);
+
+  virtual ComputeBackend backend() const = 0;
+
+  // Keypoints in COLMAP's pixel convention of `gray` (CV_8UC1) and their
+  // uint8 descriptors, one row each.
+  void Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,
+               FeatureDescriptors* descriptors) const;
+
+ protected:
+  explicit FeatureExtractor(const SiftExtractionOptions& options)
+      : options_(options) {}
+  // Detection on an image no larger than max_image_size.
+  virtual void Detect(const cv::Mat& gray, FeatureKeypoints* keypoints,
+                      FeatureDescriptors* descriptors) const = 0;
+
+  SiftExtractionOptions options_;
+};
+
+// An image as 8-bit grey the way COLMAP reads it (Rec. 709 luma); empty when
+// the file is not a readable image.
+cv::Mat ReadGreyImage(const std::string& path);
+
+// COLMAP's conversion of float descriptors to bytes: L1-root (or L2)
+// normalised, then min(255, round(512 * value)).
+FeatureDescriptors DescriptorsToBytes(const Eigen::MatrixXf& descriptors,
+                                      bool root_sift);
+
+}  // namespace obsfm

@@ -1,0 +1,182 @@
+#include "obsfm/feature/sift.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "obsfm/io/database.h"
+
+namespace obsfm {
+namespace {
+
+const std::string kImage =
+    std::string(OBSFM_TEST_DATA_DIR) + "/brighton_beach/images/DJI_0018.JPG";
+
+struct Features {
+  FeatureKeypoints keypoints;
+  FeatureDescriptors descriptors;
+};
+
+Features Extract(const cv::Mat& grey, SiftExtractionOptions options = {}) {
+  Features f;
+  FeatureExtractor::Create(options)->Extract(grey, &f.keypoints, &f.descriptors);
+  return f;
+}
+
+TEST(Sift, BlankAndTinyImagesGiveNoFeatures) {
+  EXPECT_TRUE(Extract(cv::Mat(200, 300, CV_8UC1, cv::Scalar(128))).keypoints.empty());
+  const Features tiny = Extract(cv::Mat(10, 12, CV_8UC1, cv::Scalar(0)));
+  EXPECT_TRUE(tiny.keypoints.empty());
+  EXPECT_EQ(tiny.descriptors.rows(), 0);
+}
+
+TEST(Sift, BlobsAreFoundWhereTheyAreAtTheirScale) {
+  // Dark Gaussian blobs of sigma 4 px on a bright background.
+  cv::Mat image(240, 320, CV_8UC1, cv::Scalar(200));
+  const std::vector<cv::Point2f> centres = {{60.5f, 60.5f}, {200.5f, 80.5f},
+                                            {120.5f, 180.5f}};
+  for (const auto& c : centres) {
+    for (int y = 0; y < image.rows; ++y) {
+      for (int x = 0; x < image.cols; ++x) {
+        const double d2 = std::pow(x + 0.5 - c.x, 2) + std::pow(y + 0.5 - c.y, 2);
+        image.at<uint8_t>(y, x) = static_cast<uint8_t>(std::max(
+            0.0, image.at<uint8_t>(y, x) - 150 * std::exp(-d2 / (2 * 16.0))));
+      }
+    }
+  }
+  const Features f = Extract(image);
+  for (const auto& c : centres) {
+    bool found = false;
+    for (const auto& k : f.keypoints) {
+      // COLMAP convention: pixel (x, y) covers [x, x+1); DoG scale ~ sigma.
+      if (std::hypot(k.x - c.x, k.y - c.y) < 0.5 && k.Scale() > 2.5 &&
+          k.Scale() < 6.5) {
+        found = true;
+      }
+    }
+    EXPECT_TRUE(found) << c;
+  }
+  // RootSIFT bytes: every descriptor's squared entries sum to ~512^2.
+  for (Eigen::Index r = 0; r < f.descriptors.rows(); ++r) {
+    const double sum = f.descriptors.row(r).cast<double>().squaredNorm();
+    EXPECT_NEAR(std::sqrt(sum), 512.0, 40.0);
+  }
+}
+
+TEST(Sift, MaxNumFeaturesKeepsTheCoarsestLevels) {
+  const cv::Mat grey = ReadGreyImage(kImage);
+  ASSERT_FALSE(grey.empty());
+  SiftExtractionOptions options;
+  const Features all = Extract(grey, options);
+  options.max_num_features = 500;
+  const Features some = Extract(grey, options);
+  EXPECT_LT(some.keypoints.size(), all.keypoints.size());
+  EXPECT_GE(some.keypoints.size(), 500u);  // whole levels: the limit is passed
+  float min_all = 1e9, min_some = 1e9;
+  for (const auto& k : all.keypoints) min_all = std::min(min_all, k.Scale());
+  for (const auto& k : some.keypoints) min_some = std::min(min_some, k.Scale());
+  EXPECT_GT(min_some, min_all);
+}
+
+TEST(Sift, DownsampledDetectionIsScaledBack) {
+  const cv::Mat grey = ReadGreyImage(kImage);
+  SiftExtractionOptions options;
+  options.max_image_size = 320;  // half of 640
+  const Features half = Extract(grey, options);
+  ASSERT_GT(half.keypoints.size(), 100u);
+  float max_x = 0;
+  for (const auto& k : half.keypoints) max_x = std::max(max_x, k.x);
+  EXPECT_GT(max_x, 500.0f);  // original pixels, not the 320-wide copy
+}
+
+// Matches of the image against a copy warped by a known homography: most
+// ratio-test + cross-check matches must agree with it within 3 px.
+TEST(Sift, MatchesUnderAKnownHomography) {
+  const cv::Mat grey = ReadGreyImage(kImage);
+  cv::Mat h = (cv::Mat_<double>(3, 3) << 0.9, 0.15, 30, -0.1, 0.95, 20, 1e-4, 5e-5, 1);
+  cv::Mat warped;
+  cv::warpPerspective(grey, warped, h, grey.size(), cv::INTER_LINEAR);
+  const Features a = Extract(grey), b = Extract(warped);
+  cv::Mat da, db;
+  cv::Mat(a.descriptors.rows(), 128, CV_8UC1, (void*)a.descriptors.data()).convertTo(da, CV_32F);
+  cv::Mat(b.descriptors.rows(), 128, CV_8UC1, (void*)b.descriptors.data()).convertTo(db, CV_32F);
+  cv::BFMatcher matcher(cv::NORM_L2, /*crossCheck=*/false);
+  std::vector<std::vector<cv::DMatch>> ab, ba;
+  matcher.knnMatch(da, db, ab, 2);
+  matcher.knnMatch(db, da, ba, 1);
+  int kept = 0, correct = 0;
+  for (const auto& m : ab) {
+    if (m.size() < 2 || m[0].distance > 0.8f * m[1].distance) continue;
+    if (ba[m[0].trainIdx][0].trainIdx != m[0].queryIdx) continue;
+    ++kept;
+    // COLMAP pixel centres are at +0.5; OpenCV's warp maps pixel centres at
+    // integers.
+    const FeatureKeypoint& p = a.keypoints[m[0].queryIdx];
+    const FeatureKeypoint& q = b.keypoints[m[0].trainIdx];
+    const cv::Mat x = h * (cv::Mat_<double>(3, 1) << p.x - 0.5, p.y - 0.5, 1);
+    const double u = x.at<double>(0) / x.at<double>(2) + 0.5;
+    const double v = x.at<double>(1) / x.at<double>(2) + 0.5;
+    correct += std::hypot(u - q.x, v - q.y) < 3.0;
+  }
+  std::printf("homography: %zu / %zu features, %d matches, %d correct\n",
+              a.keypoints.size(), b.keypoints.size(), kept, correct);
+  EXPECT_GT(kept, 300);
+  EXPECT_GT(correct, 0.9 * kept);
+}
+
+// The reference: COLMAP 3.8's CPU SIFT on the same image. Same algorithm and
+// parameters, so the same features up to JPEG decoding differences.
+TEST(Sift, AgreesWithColmap) {
+  if (std::system("command -v colmap > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "colmap is not installed";
+  }
+  const auto dir = std::filesystem::temp_directory_path() / "obsfm_sift_colmap";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "images");
+  std::filesystem::copy(kImage, dir / "images" / "a.jpg");
+  const std::string db_path = (dir / "colmap.db").string();
+  ASSERT_EQ(std::system(("QT_QPA_PLATFORM=offscreen colmap feature_extractor "
+                         "--database_path " + db_path + " --image_path " +
+                         (dir / "images").string() +
+                         " --SiftExtraction.use_gpu 0 > /dev/null 2>&1")
+                            .c_str()),
+            0);
+  const Database db = Database::Open(db_path);
+  const FeatureKeypoints ck = db.ReadKeypoints(1);
+  const FeatureDescriptors cd = db.ReadDescriptors(1);
+  const Features ours = Extract(ReadGreyImage(kImage));
+  EXPECT_NEAR(static_cast<double>(ours.keypoints.size()) / ck.size(), 1.0, 0.02);
+  // For each of our keypoints the nearest COLMAP keypoint: most are within
+  // 0.1 px and their descriptors nearly equal (same byte layout).
+  int close = 0;
+  double descriptor_error = 0;
+  for (size_t i = 0; i < ours.keypoints.size(); ++i) {
+    const auto& k = ours.keypoints[i];
+    double best = 1e9;
+    size_t best_j = 0;
+    for (size_t j = 0; j < ck.size(); ++j) {
+      const double d = std::hypot(ck[j].x - k.x, ck[j].y - k.y) +
+                       std::abs(ck[j].Orientation() - k.Orientation());
+      if (d < best) best = d, best_j = j;
+    }
+    if (best < 0.1) {
+      ++close;
+      descriptor_error += (ours.descriptors.row(i).cast<int>() -
+                           cd.row(best_j).cast<int>()).cwiseAbs().sum();
+    }
+  }
+  std::printf("colmap %zu keypoints, ours %zu; %d within 0.1 px, mean L1 "
+              "descriptor difference %.1f (of 128 bytes)\n",
+              ck.size(), ours.keypoints.size(), close, descriptor_error / close);
+  EXPECT_GT(close, 0.6 * ours.keypoints.size());
+  EXPECT_LT(descriptor_error / close, 200.0);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace obsfm
