@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "obsfm/pipeline/extract_stage.h"
 #include "obsfm/pipeline/pairs_stage.h"
 #include "obsfm/pipeline/priors_stage.h"
 #include "obsfm/report/pair_figures.h"
@@ -209,6 +210,55 @@ void AddPairsCommand(CLI::App& app, std::function<int()>& run) {
   });
 }
 
+void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand(
+      "extract",
+      "SIFT features into the database; cameras and prior positions from the "
+      "rig/POS files (else EXIF)");
+  auto flags = std::make_shared<PriorFlags>();
+  auto database = std::make_shared<std::string>();
+  auto backend = std::make_shared<std::string>("auto");
+  auto device = std::make_shared<std::string>();
+  auto options = std::make_shared<ExtractionOptions>();
+  flags->Add(cmd, /*images_required=*/true);
+  cmd->add_option("--database", *database,
+                  "SQLite database (COLMAP 3.8 schema)")
+      ->required();
+  cmd->add_option("--backend", *backend, "compute backend")
+      ->check(CLI::IsMember(kBackends))
+      ->capture_default_str();
+  cmd->add_option("--device", *device, "device index or name (GPU backends)");
+  cmd->add_option("--max-image-size", options->sift.max_image_size,
+                  "larger images are downsampled for detection")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 100000));
+  cmd->add_option("--max-features", options->sift.max_num_features,
+                  "features per image before extra orientations")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->callback([&run, flags, database, backend, options] {
+    run = [flags, database, backend, options]() {
+      options->sift.backend = ParseBackend(*backend);
+      options->num_threads = flags->threads;
+      PriorsInput input = flags->ToInput();
+      const ExtractionSummary s = ExtractFeatures(input, *database, *options);
+      fmt::print("images: {} ({} extracted now, {} already done, {} skipped)\n",
+                 s.images_total, s.images_extracted, s.images_already_done,
+                 s.skipped.size());
+      for (const auto& [name, why] : s.skipped) {
+        fmt::print("  skipped {}: {}\n", name, why);
+      }
+      fmt::print(
+          "features: {} ({:.0f} per image), backend {}, priors {}\n",
+          s.features,
+          s.images_extracted ? double(s.features) / s.images_extracted : 0.0,
+          s.backend, s.priors ? "written" : "none");
+      fmt::print("time: {:.2f} s\n", s.time_s);
+      return 0;
+    };
+  });
+}
+
 // A subcommand whose stage is not part of this build yet: full --help, and a
 // clear error when run.
 CLI::App* AddPendingCommand(CLI::App& app, std::function<int()>& run,
@@ -228,28 +278,13 @@ CLI::App* AddPendingCommand(CLI::App& app, std::function<int()>& run,
 
 void RegisterCommands(CLI::App& app, std::function<int()>& run) {
   AddPairsCommand(app, run);
+  AddExtractCommand(app, run);
 
   // Flag storage of the commands that only declare their interface for now.
   static std::string s_images, s_database, s_pos, s_rig,
       s_backend = "auto", s_pairs, s_out, s_gcp, s_method = "mst-expansion",
       s_from, s_device;
-  static int s_max_image_size = 3200, s_max_features = 8192, s_threads = 0;
-
-  auto* extract = AddPendingCommand(
-      app, run, "extract",
-      "SIFT features into the database; cameras and prior positions from the "
-      "rig/POS files (else EXIF)");
-  extract->add_option("--images", s_images, "image folder")->required();
-  extract->add_option("--database", s_database, "SQLite database")->required();
-  extract->add_option("--pos", s_pos, "POS file");
-  extract->add_option("--rig", s_rig, "rig file");
-  extract->add_option("--backend", s_backend, "compute backend")
-      ->check(CLI::IsMember(kBackends));
-  extract->add_option("--device", s_device, "device index or name");
-  extract->add_option("--max-image-size", s_max_image_size)
-      ->capture_default_str();
-  extract->add_option("--max-features", s_max_features)->capture_default_str();
-  extract->add_option("--threads", s_threads);
+  static int s_threads = 0;
 
   auto* match = AddPendingCommand(
       app, run, "match",

@@ -21,7 +21,8 @@ FeatureDescriptors VlfeatToUbcDescriptors(const FeatureDescriptors& vlfeat) {
   FeatureDescriptors ubc(vlfeat.rows(), 128);
   for (Eigen::Index r = 0; r < vlfeat.rows(); ++r) {
     for (int cell = 0; cell < 16; ++cell) {
-      for (int b = 0; b < 8; ++b) ubc(r, 8 * cell + kBin[b]) = vlfeat(r, 8 * cell + b);
+      for (int b = 0; b < 8; ++b)
+        ubc(r, 8 * cell + kBin[b]) = vlfeat(r, 8 * cell + b);
     }
   }
   return ubc;
@@ -40,7 +41,8 @@ class VlfeatSiftExtractor : public FeatureExtractor {
               FeatureDescriptors* descriptors) const override;
 };
 
-void VlfeatSiftExtractor::Detect(const cv::Mat& gray, FeatureKeypoints* keypoints,
+void VlfeatSiftExtractor::Detect(const cv::Mat& gray,
+                                 FeatureKeypoints* keypoints,
                                  FeatureDescriptors* descriptors) const {
   keypoints->clear();
   *descriptors = FeatureDescriptors(0, 128);
@@ -66,9 +68,9 @@ void VlfeatSiftExtractor::Detect(const cv::Mat& gray, FeatureKeypoints* keypoint
 
   bool first = true;
   while (true) {
-    const int status = first ? vl_sift_process_first_octave(
-                                   sift.get(), image.ptr<float>())
-                             : vl_sift_process_next_octave(sift.get());
+    const int status =
+        first ? vl_sift_process_first_octave(sift.get(), image.ptr<float>())
+              : vl_sift_process_next_octave(sift.get());
     first = false;
     if (status != VL_ERR_OK) break;
     vl_sift_detect(sift.get());
@@ -154,10 +156,13 @@ std::string BackendName(ComputeBackend backend) {
 }
 
 void SiftExtractionOptions::Check() const {
-  if (max_image_size < 16) throw std::invalid_argument("max_image_size must be >= 16");
-  if (max_num_features < 1) throw std::invalid_argument("max_num_features must be >= 1");
+  if (max_image_size < 16)
+    throw std::invalid_argument("max_image_size must be >= 16");
+  if (max_num_features < 1)
+    throw std::invalid_argument("max_num_features must be >= 1");
   if (num_octaves < 1 || octave_resolution < 1) {
-    throw std::invalid_argument("num_octaves and octave_resolution must be >= 1");
+    throw std::invalid_argument(
+        "num_octaves and octave_resolution must be >= 1");
   }
   if (!(peak_threshold > 0) || !(edge_threshold > 0)) {
     throw std::invalid_argument("peak and edge thresholds must be > 0");
@@ -193,8 +198,10 @@ void FeatureExtractor::Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,
     return;
   }
   const double factor = static_cast<double>(options_.max_image_size) / max_side;
-  const int width = std::max(1, static_cast<int>(std::round(gray.cols * factor)));
-  const int height = std::max(1, static_cast<int>(std::round(gray.rows * factor)));
+  const int width =
+      std::max(1, static_cast<int>(std::round(gray.cols * factor)));
+  const int height =
+      std::max(1, static_cast<int>(std::round(gray.rows * factor)));
   cv::Mat small;
   cv::resize(gray, small, cv::Size(width, height), 0, 0, cv::INTER_AREA);
   Detect(small, keypoints, descriptors);
@@ -212,7 +219,8 @@ void FeatureExtractor::Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,
 }
 
 cv::Mat ReadGreyImage(const std::string& path) {
-  const cv::Mat color = cv::imread(path, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+  const cv::Mat color =
+      cv::imread(path, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
   if (color.empty()) return {};
   // Rec. 709 luma, rounded, as FreeImage (and so COLMAP) converts.
   cv::Mat grey(color.size(), CV_8UC1);
@@ -220,14 +228,16 @@ cv::Mat ReadGreyImage(const std::string& path) {
     const cv::Vec3b* in = color.ptr<cv::Vec3b>(y);
     uint8_t* out = grey.ptr<uint8_t>(y);
     for (int x = 0; x < color.cols; ++x) {
-      const double luma = 0.2126 * in[x][2] + 0.7152 * in[x][1] + 0.0722 * in[x][0];
+      const double luma =
+          0.2126 * in[x][2] + 0.7152 * in[x][1] + 0.0722 * in[x][0];
       out[x] = static_cast<uint8_t>(std::min(255.0, luma + 0.5));
     }
   }
   return grey;
 }
 
-FeatureDescriptors DescriptorsToBytes(const Eigen::MatrixXf& raw, bool root_sift) {
+FeatureDescriptors DescriptorsToBytes(const Eigen::MatrixXf& raw,
+                                      bool root_sift) {
   FeatureDescriptors out(raw.rows(), 128);
   for (Eigen::Index r = 0; r < raw.rows(); ++r) {
     Eigen::Matrix<float, 1, 128> d = raw.row(r);
@@ -240,7 +250,8 @@ FeatureDescriptors DescriptorsToBytes(const Eigen::MatrixXf& raw, bool root_sift
       if (l2 > 0) d /= l2;
     }
     for (int c = 0; c < 128; ++c) {
-      out(r, c) = static_cast<uint8_t>(std::min(255.0f, std::round(512.0f * d[c])));
+      out(r, c) =
+          static_cast<uint8_t>(std::min(255.0f, std::round(512.0f * d[c])));
     }
   }
   return out;

@@ -24,12 +24,14 @@ struct Features {
 
 Features Extract(const cv::Mat& grey, SiftExtractionOptions options = {}) {
   Features f;
-  FeatureExtractor::Create(options)->Extract(grey, &f.keypoints, &f.descriptors);
+  FeatureExtractor::Create(options)->Extract(grey, &f.keypoints,
+                                             &f.descriptors);
   return f;
 }
 
 TEST(Sift, BlankAndTinyImagesGiveNoFeatures) {
-  EXPECT_TRUE(Extract(cv::Mat(200, 300, CV_8UC1, cv::Scalar(128))).keypoints.empty());
+  EXPECT_TRUE(
+      Extract(cv::Mat(200, 300, CV_8UC1, cv::Scalar(128))).keypoints.empty());
   const Features tiny = Extract(cv::Mat(10, 12, CV_8UC1, cv::Scalar(0)));
   EXPECT_TRUE(tiny.keypoints.empty());
   EXPECT_EQ(tiny.descriptors.rows(), 0);
@@ -38,12 +40,13 @@ TEST(Sift, BlankAndTinyImagesGiveNoFeatures) {
 TEST(Sift, BlobsAreFoundWhereTheyAreAtTheirScale) {
   // Dark Gaussian blobs of sigma 4 px on a bright background.
   cv::Mat image(240, 320, CV_8UC1, cv::Scalar(200));
-  const std::vector<cv::Point2f> centres = {{60.5f, 60.5f}, {200.5f, 80.5f},
-                                            {120.5f, 180.5f}};
+  const std::vector<cv::Point2f> centres = {
+      {60.5f, 60.5f}, {200.5f, 80.5f}, {120.5f, 180.5f}};
   for (const auto& c : centres) {
     for (int y = 0; y < image.rows; ++y) {
       for (int x = 0; x < image.cols; ++x) {
-        const double d2 = std::pow(x + 0.5 - c.x, 2) + std::pow(y + 0.5 - c.y, 2);
+        const double d2 =
+            std::pow(x + 0.5 - c.x, 2) + std::pow(y + 0.5 - c.y, 2);
         image.at<uint8_t>(y, x) = static_cast<uint8_t>(std::max(
             0.0, image.at<uint8_t>(y, x) - 150 * std::exp(-d2 / (2 * 16.0))));
       }
@@ -98,13 +101,16 @@ TEST(Sift, DownsampledDetectionIsScaledBack) {
 // ratio-test + cross-check matches must agree with it within 3 px.
 TEST(Sift, MatchesUnderAKnownHomography) {
   const cv::Mat grey = ReadGreyImage(kImage);
-  cv::Mat h = (cv::Mat_<double>(3, 3) << 0.9, 0.15, 30, -0.1, 0.95, 20, 1e-4, 5e-5, 1);
+  cv::Mat h =
+      (cv::Mat_<double>(3, 3) << 0.9, 0.15, 30, -0.1, 0.95, 20, 1e-4, 5e-5, 1);
   cv::Mat warped;
   cv::warpPerspective(grey, warped, h, grey.size(), cv::INTER_LINEAR);
   const Features a = Extract(grey), b = Extract(warped);
   cv::Mat da, db;
-  cv::Mat(a.descriptors.rows(), 128, CV_8UC1, (void*)a.descriptors.data()).convertTo(da, CV_32F);
-  cv::Mat(b.descriptors.rows(), 128, CV_8UC1, (void*)b.descriptors.data()).convertTo(db, CV_32F);
+  cv::Mat(a.descriptors.rows(), 128, CV_8UC1, (void*)a.descriptors.data())
+      .convertTo(da, CV_32F);
+  cv::Mat(b.descriptors.rows(), 128, CV_8UC1, (void*)b.descriptors.data())
+      .convertTo(db, CV_32F);
   cv::BFMatcher matcher(cv::NORM_L2, /*crossCheck=*/false);
   std::vector<std::vector<cv::DMatch>> ab, ba;
   matcher.knnMatch(da, db, ab, 2);
@@ -140,17 +146,19 @@ TEST(Sift, AgreesWithColmap) {
   std::filesystem::create_directories(dir / "images");
   std::filesystem::copy(kImage, dir / "images" / "a.jpg");
   const std::string db_path = (dir / "colmap.db").string();
-  ASSERT_EQ(std::system(("QT_QPA_PLATFORM=offscreen colmap feature_extractor "
-                         "--database_path " + db_path + " --image_path " +
-                         (dir / "images").string() +
-                         " --SiftExtraction.use_gpu 0 > /dev/null 2>&1")
-                            .c_str()),
-            0);
+  ASSERT_EQ(
+      std::system(("QT_QPA_PLATFORM=offscreen colmap feature_extractor "
+                   "--database_path " +
+                   db_path + " --image_path " + (dir / "images").string() +
+                   " --SiftExtraction.use_gpu 0 > /dev/null 2>&1")
+                      .c_str()),
+      0);
   const Database db = Database::Open(db_path);
   const FeatureKeypoints ck = db.ReadKeypoints(1);
   const FeatureDescriptors cd = db.ReadDescriptors(1);
   const Features ours = Extract(ReadGreyImage(kImage));
-  EXPECT_NEAR(static_cast<double>(ours.keypoints.size()) / ck.size(), 1.0, 0.02);
+  EXPECT_NEAR(static_cast<double>(ours.keypoints.size()) / ck.size(), 1.0,
+              0.02);
   // For each of our keypoints the nearest COLMAP keypoint: most are within
   // 0.1 px and their descriptors nearly equal (same byte layout).
   int close = 0;
@@ -166,13 +174,16 @@ TEST(Sift, AgreesWithColmap) {
     }
     if (best < 0.1) {
       ++close;
-      descriptor_error += (ours.descriptors.row(i).cast<int>() -
-                           cd.row(best_j).cast<int>()).cwiseAbs().sum();
+      descriptor_error +=
+          (ours.descriptors.row(i).cast<int>() - cd.row(best_j).cast<int>())
+              .cwiseAbs()
+              .sum();
     }
   }
-  std::printf("colmap %zu keypoints, ours %zu; %d within 0.1 px, mean L1 "
-              "descriptor difference %.1f (of 128 bytes)\n",
-              ck.size(), ours.keypoints.size(), close, descriptor_error / close);
+  std::printf(
+      "colmap %zu keypoints, ours %zu; %d within 0.1 px, mean L1 "
+      "descriptor difference %.1f (of 128 bytes)\n",
+      ck.size(), ours.keypoints.size(), close, descriptor_error / close);
   EXPECT_GT(close, 0.6 * ours.keypoints.size());
   EXPECT_LT(descriptor_error / close, 200.0);
   std::filesystem::remove_all(dir);

@@ -1,9 +1,11 @@
 obsfm_add_library(obsfm_pipeline
-  SRCS priors_stage.cc pairs_stage.cc
-  DEPS obsfm_priors obsfm_pairs obsfm_graph obsfm_report
+  SRCS priors_stage.cc pairs_stage.cc extract_stage.cc
+  DEPS obsfm_priors obsfm_pairs obsfm_graph obsfm_report obsfm_feature obsfm_io
        nlohmann_json::nlohmann_json)
 
 obsfm_add_test(pipeline priors_stage_test SRCS priors_stage_test.cc
   DEPS obsfm_pipeline)
 obsfm_add_test(pipeline pairs_stage_test SRCS pairs_stage_test.cc
+  DEPS obsfm_pipeline)
+obsfm_add_test(pipeline extract_stage_test SRCS extract_stage_test.cc
   DEPS obsfm_pipeline)

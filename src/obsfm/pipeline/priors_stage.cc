@@ -25,18 +25,22 @@ void PriorsInput::Check() const {
   }
 }
 
+PriorBlock PriorsFromExif(const ExifBlock& exif, const PriorsInput& input) {
+  Rig rig = exif.rig;
+  const std::optional<double> ground = rig.ground_elevation;
+  rig.ground_elevation.reset();
+  if (!input.rig_path.empty()) rig = ReadRigFile(input.rig_path);
+  return BuildPriorBlock(exif.pos, rig, input.options, input.image_folder,
+                         ground);
+}
+
 PriorBlock LoadPriors(const PriorsInput& input) {
   input.Check();
   if (input.pos_path.empty()) {
     // Images alone: everything from EXIF.
     const ExifBlock exif =
-        ReadExifBlock(input.image_folder, input.options.num_threads);
-    Rig rig = exif.rig;
-    std::optional<double> ground = rig.ground_elevation;
-    rig.ground_elevation.reset();
-    if (!input.rig_path.empty()) rig = ReadRigFile(input.rig_path);
-    return BuildPriorBlock(exif.pos, rig, input.options, input.image_folder,
-                           ground);
+        ReadExifBlock(input.image_folder, {input.options.num_threads});
+    return PriorsFromExif(exif, input);
   }
 
   PosData pos = ReadPosFile(input.pos_path);
@@ -46,7 +50,7 @@ PriorBlock LoadPriors(const PriorsInput& input) {
   }
   // POS + cameras from EXIF: each record takes the camera of its image.
   const ExifBlock exif =
-      ReadExifBlock(input.image_folder, input.options.num_threads);
+      ReadExifBlock(input.image_folder, {input.options.num_threads, false});
   std::unordered_map<std::string, std::string> camera_of;
   for (const PosRecord& r : exif.pos.records) camera_of[r.image] = r.camera;
   for (PosRecord& r : pos.records) {

@@ -3,6 +3,7 @@
 #include <optional>
 #include <string>
 
+#include "obsfm/priors/exif_reader.h"
 #include "obsfm/priors/image_priors.h"
 
 namespace obsfm {
@@ -25,6 +26,10 @@ struct PriorsInput {
 // camera poses and footprints. Reads everything before anything is written,
 // so bad input leaves no output behind.
 PriorBlock LoadPriors(const PriorsInput& input);
+
+// Priors from images already read (positions and attitude from EXIF/XMP);
+// the rig file of `input`, when given, replaces the EXIF cameras.
+PriorBlock PriorsFromExif(const ExifBlock& exif, const PriorsInput& input);
 
 // One line per image: name, camera, exposure, centre, viewing direction,
 // footprint centre, area, flags, and the polygon as WKT.

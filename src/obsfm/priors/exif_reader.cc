@@ -174,35 +174,56 @@ double FocalFromExif(const ImageMetadata& meta, double default_focal_factor) {
   return default_focal_factor * max_size;
 }
 
-ExifBlock ReadExifBlock(const std::string& folder, int num_threads) {
+ExifBlock ReadExifBlock(const std::string& folder,
+                        const ExifBlockOptions& options) {
   const std::vector<std::string> names = ListImageFiles(folder);
   if (names.empty()) throw InputError(folder, 0, "holds no images");
 
   ExifBlock block;
-  block.metadata.resize(names.size());
-  ParallelFor(names.size(), num_threads, [&](size_t begin, size_t end) {
+  std::vector<std::optional<ImageMetadata>> read(names.size());
+  std::vector<std::string> errors(names.size());
+  ParallelFor(names.size(), options.num_threads, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
-      block.metadata[i] =
-          ReadImageMetadata((fs::path(folder) / names[i]).string(), names[i]);
+      try {
+        read[i] =
+            ReadImageMetadata((fs::path(folder) / names[i]).string(), names[i]);
+      } catch (const InputError& e) {
+        errors[i] = e.message();
+      }
     }
   });
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (read[i]) {
+      block.metadata.push_back(std::move(*read[i]));
+    } else {
+      const std::string path = (fs::path(folder) / names[i]).string();
+      spdlog::warn("{}: {}; skipped", path, errors[i]);
+      block.unreadable.emplace_back(path, errors[i]);
+    }
+  }
+  if (block.metadata.empty()) {
+    throw InputError(folder, 0, "holds no readable images");
+  }
 
   block.pos.source = folder;
   block.pos.geodetic = true;
   std::map<std::string, int> camera_of_key;
   std::vector<double> takeoff_heights;
   for (const ImageMetadata& meta : block.metadata) {
-    if (!meta.latitude || !meta.longitude || !meta.altitude) {
+    const bool gps = meta.latitude && meta.longitude && meta.altitude;
+    if (!gps && options.require_gps) {
       throw InputError(meta.path, 0,
                        "has no GPS position in EXIF (give a POS file)");
     }
+    block.has_gps &= gps;
     if (meta.orientation != 1) {
       spdlog::warn("{}: EXIF Orientation {} is ignored (pixels used as stored)",
                    meta.path, meta.orientation);
     }
     PosRecord record;
     record.image = meta.name;
-    record.position = {*meta.latitude, *meta.longitude, *meta.altitude};
+    if (gps)
+      record.position = {*meta.latitude, *meta.longitude, *meta.altitude};
     if (meta.gimbal_ypr) {
       record.attitude = AttitudeKind::kCameraGimbal;
       record.angles = *meta.gimbal_ypr;
@@ -210,7 +231,7 @@ ExifBlock ReadExifBlock(const std::string& folder, int num_threads) {
       record.attitude = AttitudeKind::kPlatformYpr;
       record.angles = *meta.flight_ypr;
     }
-    if (meta.relative_altitude) {
+    if (gps && meta.relative_altitude) {
       takeoff_heights.push_back(*meta.altitude - *meta.relative_altitude);
     }
 

@@ -48,14 +48,25 @@ double FocalFromExif(const ImageMetadata& meta,
 
 // Priors of an image folder without a POS file.
 struct ExifBlock {
-  PosData pos;  // geodetic; attitude from the gimbal (else flight) angles
+  PosData pos;  // geodetic; attitude from the gimbal (else flight) angles;
+                // positions (0, 0, 0) when has_gps is false
   Rig rig;      // one camera per (make, model, size, focal)
-  std::vector<ImageMetadata> metadata;
+  std::vector<ImageMetadata> metadata;  // of pos.records, in order
+  bool has_gps = true;                  // every image has a GPS position
+  // Files that could not be decoded (skipped): path and reason.
+  std::vector<std::pair<std::string, std::string>> unreadable;
 };
 
-// Reads every image of a folder. Images without GPS are an error naming them.
-// The ground elevation is the median of GPS altitude - RelativeAltitude (the
-// take-off height) when the images carry DJI RelativeAltitude.
-ExifBlock ReadExifBlock(const std::string& folder, int num_threads = 0);
+struct ExifBlockOptions {
+  int num_threads = 0;
+  bool require_gps = true;  // an image without GPS is an error naming it
+};
+
+// Reads every image of a folder; files that cannot be decoded are skipped
+// with a warning and listed. The ground elevation is the median of GPS
+// altitude - RelativeAltitude (the take-off height) when the images carry
+// DJI RelativeAltitude. Throws InputError when no image is readable.
+ExifBlock ReadExifBlock(const std::string& folder,
+                        const ExifBlockOptions& options = {});
 
 }  // namespace obsfm

@@ -51,7 +51,7 @@ TEST(ExifReader, ReadsTheResavedImagesToo) {
 }
 
 TEST(ExifReader, BlockFromTheFolder) {
-  const ExifBlock block = ReadExifBlock(kImages, 2);
+  const ExifBlock block = ReadExifBlock(kImages, {2});
   ASSERT_EQ(block.pos.records.size(), 18u);
   EXPECT_EQ(block.pos.records.front().image, "DJI_0018.JPG");
   EXPECT_EQ(block.pos.records.back().image, "DJI_0035.JPG");
@@ -118,15 +118,26 @@ TEST(ExifReader, BadFilesAreNamed) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "broken.jpg") << "this is not a JPEG";
+  std::ofstream(dir / "notes.txt") << "not an image file: ignored";
   try {
-    ReadExifBlock(dir.string(), 1);
+    ReadExifBlock(dir.string(), {1});
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), (dir / "broken.jpg").string());
-    EXPECT_NE(e.message().find("not a readable image"), std::string::npos);
+    EXPECT_EQ(e.file(), dir.string());
+    EXPECT_NE(e.message().find("no readable images"), std::string::npos);
   }
+  // With a good image beside it, the broken one is skipped and listed.
+  std::filesystem::copy(kImages + "/DJI_0018.JPG", dir / "good.jpg");
+  const ExifBlock block = ReadExifBlock(dir.string(), {1});
+  ASSERT_EQ(block.pos.records.size(), 1u);
+  EXPECT_EQ(block.pos.records[0].image, "good.jpg");
+  ASSERT_EQ(block.unreadable.size(), 1u);
+  EXPECT_EQ(block.unreadable[0].first, (dir / "broken.jpg").string());
+  EXPECT_NE(block.unreadable[0].second.find("not a readable image"),
+            std::string::npos);
   std::filesystem::remove(dir / "broken.jpg");
-  EXPECT_THROW(ReadExifBlock(dir.string(), 1), InputError);  // empty folder
+  std::filesystem::remove(dir / "good.jpg");
+  EXPECT_THROW(ReadExifBlock(dir.string(), {1}), InputError);  // no images
   EXPECT_THROW(ListImageFiles((dir / "missing").string()), InputError);
   std::filesystem::remove_all(dir);
 }

@@ -1,0 +1,196 @@
+#include "obsfm/pipeline/extract_stage.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <Eigen/Geometry>
+#include <atomic>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "obsfm/io/database.h"
+#include "obsfm/util/error.h"
+#include "obsfm/util/threading.h"
+#include "obsfm/util/timer.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm {
+namespace {
+
+// What the database needs of one image.
+struct ImageJob {
+  std::string name;
+  int camera = 0;  // rig camera index
+  std::optional<CameraPose> pose;
+};
+
+DbCamera ToDbCamera(const RigCamera& camera, bool known_focal) {
+  const CameraIntrinsics& in = camera.intrinsics;
+  DbCamera db;
+  db.model = static_cast<int>(CameraModelId::kFullOpenCv);
+  db.width = in.width;
+  db.height = in.height;
+  db.params = {in.focal_px, in.focal_px, in.cx, in.cy, in.k1, in.k2,
+               in.p1,       in.p2,       in.k3, 0.0,   0.0,   0.0};
+  db.prior_focal_length = known_focal;
+  return db;
+}
+
+// The id of an equal camera row, or a new one.
+int64_t FindOrWriteCamera(Database& db, const std::vector<DbCamera>& existing,
+                          const DbCamera& camera) {
+  for (const DbCamera& c : existing) {
+    if (c.model == camera.model && c.width == camera.width &&
+        c.height == camera.height && c.params == camera.params) {
+      return c.camera_id;
+    }
+  }
+  return db.WriteCamera(camera);
+}
+
+}  // namespace
+
+ExtractionSummary ExtractFeatures(const PriorsInput& input,
+                                  const std::string& database_path,
+                                  const ExtractionOptions& options) {
+  Timer timer;
+  options.sift.Check();
+  if (input.image_folder.empty()) throw InputError("extract needs --images");
+  const auto extractor = FeatureExtractor::Create(options.sift);
+  ExtractionSummary summary;
+  summary.backend = BackendName(extractor->backend());
+
+  // Priors and cameras, all read and checked before the database is touched.
+  Rig rig;
+  std::vector<ImageJob> jobs;
+  bool focal_known = true;
+  if (!input.pos_path.empty()) {
+    const PriorBlock block = LoadPriors(input);
+    rig = block.rig;
+    for (const ImagePrior& image : block.images) {
+      jobs.push_back({image.name, image.camera, image.pose});
+    }
+  } else {
+    const ExifBlock exif =
+        ReadExifBlock(input.image_folder, {input.options.num_threads, false});
+    for (const auto& [path, why] : exif.unreadable) {
+      summary.skipped.emplace_back(fs::path(path).filename().string(), why);
+    }
+    for (const ImageMetadata& m : exif.metadata) {
+      focal_known = focal_known && (m.focal_35mm || m.focal_plane_px_per_mm);
+    }
+    if (exif.has_gps) {
+      const PriorBlock block = PriorsFromExif(exif, input);
+      rig = block.rig;
+      for (const ImagePrior& image : block.images) {
+        jobs.push_back({image.name, image.camera, image.pose});
+      }
+    } else {
+      spdlog::warn("{}: not every image has GPS: no prior poses",
+                   input.image_folder);
+      rig = input.rig_path.empty() ? exif.rig : ReadRigFile(input.rig_path);
+      for (const PosRecord& r : exif.pos.records) {
+        const int camera = rig.FindCamera(r.camera);
+        jobs.push_back({r.image, camera >= 0 ? camera : 0, std::nullopt});
+      }
+    }
+  }
+  summary.priors = !jobs.empty() && jobs.front().pose.has_value();
+  summary.images_total = jobs.size();
+
+  Database db = Database::Open(database_path);
+  std::vector<int64_t> image_ids(jobs.size());
+  {
+    DatabaseTransaction transaction(db);
+    const std::vector<DbCamera> existing = db.ReadCameras();
+    std::vector<int64_t> camera_ids;
+    for (const RigCamera& camera : rig.cameras) {
+      camera_ids.push_back(
+          FindOrWriteCamera(db, existing, ToDbCamera(camera, focal_known)));
+    }
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      if (const auto row = db.ReadImage(jobs[i].name)) {
+        image_ids[i] = row->image_id;
+        continue;
+      }
+      DbImage image;
+      image.name = jobs[i].name;
+      image.camera_id = camera_ids[jobs[i].camera];
+      if (jobs[i].pose) {
+        const Eigen::Quaterniond q(jobs[i].pose->cam_from_world);
+        image.prior_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
+        image.prior_t = jobs[i].pose->center;
+      }
+      image_ids[i] = db.WriteImage(image);
+    }
+    transaction.Commit();
+  }
+
+  std::vector<size_t> todo;
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (db.HasKeypoints(image_ids[i]) && db.HasDescriptors(image_ids[i])) {
+      ++summary.images_already_done;
+    } else {
+      todo.push_back(i);
+    }
+  }
+  if (summary.images_already_done > 0) {
+    spdlog::info("extract: {} of {} images already have features", 
+                 summary.images_already_done, jobs.size());
+  }
+
+  // Workers extract; writes go through one lock, one transaction an image.
+  std::mutex db_mutex;
+  std::atomic<size_t> next{0}, done{0};
+  const int threads =
+      std::min<int>(ResolveNumThreads(options.num_threads),
+                    std::max<size_t>(1, todo.size()));
+  std::vector<std::thread> workers;
+  std::exception_ptr error;
+  for (int t = 0; t < threads; ++t) {
+    workers.emplace_back([&] {
+      try {
+        for (size_t k; (k = next.fetch_add(1)) < todo.size();) {
+          const ImageJob& job = jobs[todo[k]];
+          const std::string path = (fs::path(input.image_folder) / job.name).string();
+          const cv::Mat grey = ReadGreyImage(path);
+          std::string skip;
+          if (grey.empty()) {
+            skip = "not a readable image (cannot decode it)";
+          } else if (grey.cols < 16 || grey.rows < 16) {
+            skip = fmt::format("too small ({} x {} px)", grey.cols, grey.rows);
+          }
+          FeatureKeypoints keypoints;
+          FeatureDescriptors descriptors(0, 128);
+          if (skip.empty()) extractor->Extract(grey, &keypoints, &descriptors);
+          std::lock_guard<std::mutex> lock(db_mutex);
+          if (!skip.empty()) {
+            spdlog::warn("{}: {}; skipped", path, skip);
+            summary.skipped.emplace_back(job.name, skip);
+            continue;
+          }
+          DatabaseTransaction transaction(db);
+          db.WriteKeypoints(image_ids[todo[k]], keypoints);
+          db.WriteDescriptors(image_ids[todo[k]], descriptors);
+          transaction.Commit();
+          summary.features += keypoints.size();
+          ++summary.images_extracted;
+          spdlog::info("extract: [{}/{}] {}: {} features", ++done, todo.size(),
+                       job.name, keypoints.size());
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(db_mutex);
+        if (!error) error = std::current_exception();
+        next = todo.size();
+      }
+    });
+  }
+  for (auto& w : workers) w.join();
+  if (error) std::rethrow_exception(error);
+  summary.time_s = timer.ElapsedSeconds();
+  return summary;
+}
+
+}  // namespace obsfm

@@ -1,0 +1,40 @@
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "obsfm/feature/sift.h"
+#include "obsfm/pipeline/priors_stage.h"
+
+namespace obsfm {
+
+struct ExtractionOptions {
+  SiftExtractionOptions sift;
+  int num_threads = 0;  // images extracted at once (0 = all cores)
+};
+
+struct ExtractionSummary {
+  std::string backend;
+  size_t images_total = 0;
+  size_t images_extracted = 0;  // in this run
+  size_t images_already_done = 0;
+  size_t features = 0;  // extracted in this run
+  bool priors = false;  // prior poses were written
+  // Images skipped: name and why (unreadable, too small).
+  std::vector<std::pair<std::string, std::string>> skipped;
+  double time_s = 0;
+};
+
+// Stage 3: cameras (one row per rig camera, COLMAP FULL_OPENCV with the
+// rig's or EXIF's intrinsics), images (with the prior pose: cam_from_world
+// rotation and the ENU camera centre) and SIFT features into a COLMAP 3.8
+// database. Resumable: images that already have keypoints and descriptors
+// are skipped; each image's features are committed in one transaction, so
+// a crash loses at most the images in flight. Without a POS file and without
+// GPS in the images, cameras come from EXIF and no priors are written.
+ExtractionSummary ExtractFeatures(const PriorsInput& input,
+                                  const std::string& database_path,
+                                  const ExtractionOptions& options);
+
+}  // namespace obsfm

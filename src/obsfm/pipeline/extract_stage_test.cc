@@ -1,0 +1,105 @@
+#include "obsfm/pipeline/extract_stage.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+
+#include "obsfm/io/database.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm {
+namespace {
+
+const std::string kImages =
+    std::string(OBSFM_TEST_DATA_DIR) + "/brighton_beach/images";
+
+class ExtractStageTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("obsfm_extract_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "images");
+    for (const char* name : {"DJI_0018.JPG", "DJI_0019.JPG", "DJI_0020.JPG"}) {
+      fs::copy(kImages + "/" + name, dir_ / "images" / name);
+    }
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(ExtractStageTest, ExifImagesIntoTheDatabaseAndResume) {
+  PriorsInput input;
+  input.image_folder = (dir_ / "images").string();
+  const std::string db_path = (dir_ / "database.db").string();
+  ExtractionOptions options;
+  options.num_threads = 2;
+  const ExtractionSummary first = ExtractFeatures(input, db_path, options);
+  EXPECT_EQ(first.images_total, 3u);
+  EXPECT_EQ(first.images_extracted, 3u);
+  EXPECT_TRUE(first.priors);
+  EXPECT_EQ(first.backend, "cpu");
+  {
+    const Database db = Database::Open(db_path);
+    const auto cameras = db.ReadCameras();
+    ASSERT_EQ(cameras.size(), 1u);
+    EXPECT_EQ(cameras[0].model, 6);  // FULL_OPENCV
+    EXPECT_EQ(cameras[0].width, 640);
+    EXPECT_NEAR(cameras[0].params[0], 20.0 / 35.0 * 640.0, 1e-9);
+    EXPECT_TRUE(cameras[0].prior_focal_length);
+    const auto image = db.ReadImage("DJI_0018.JPG");
+    ASSERT_TRUE(image);
+    // Prior position: the ENU centre, about 40 m above the take-off point.
+    EXPECT_NEAR(image->prior_t.z(), 198.3, 0.1);
+    EXPECT_NEAR(Eigen::Vector4d(image->prior_q).norm(), 1.0, 1e-9);
+    size_t stored = 0;
+    for (const auto& i : db.ReadImages()) stored += db.ReadKeypoints(i.image_id).size();
+    EXPECT_EQ(stored, first.features);
+    EXPECT_GT(first.features, 3u * 1000);
+  }
+  // A rerun skips everything.
+  const ExtractionSummary again = ExtractFeatures(input, db_path, options);
+  EXPECT_EQ(again.images_extracted, 0u);
+  EXPECT_EQ(again.images_already_done, 3u);
+}
+
+TEST_F(ExtractStageTest, BadImagesAreSkippedAndListed) {
+  std::ofstream(dir_ / "images" / "truncated.jpg") << "\xFF\xD8\xFF not really";
+  cv::Mat tiny(10, 10, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::imwrite((dir_ / "images" / "tiny.png").string(), tiny);
+  cv::imwrite((dir_ / "images" / "blank.png").string(),
+              cv::Mat(100, 120, CV_8UC3, cv::Scalar(90, 90, 90)));
+  PriorsInput input;
+  input.image_folder = (dir_ / "images").string();
+  const ExtractionSummary s =
+      ExtractFeatures(input, (dir_ / "database.db").string(), {});
+  // No GPS in the PNGs: no priors; cameras from EXIF or defaults.
+  EXPECT_FALSE(s.priors);
+  EXPECT_EQ(s.images_total, 5u);  // the truncated file is not an image
+  EXPECT_EQ(s.images_extracted, 4u);  // the blank image has zero features
+  ASSERT_EQ(s.skipped.size(), 2u);
+  std::set<std::string> names;
+  for (const auto& [name, why] : s.skipped) names.insert(name);
+  EXPECT_TRUE(names.count("truncated.jpg"));
+  EXPECT_TRUE(names.count("tiny.png"));
+  const Database db = Database::Open((dir_ / "database.db").string());
+  EXPECT_EQ(db.ReadKeypoints(db.ReadImage("blank.png")->image_id).size(), 0u);
+}
+
+TEST_F(ExtractStageTest, ExplicitUnavailableBackendIsAnError) {
+  PriorsInput input;
+  input.image_folder = (dir_ / "images").string();
+  ExtractionOptions options;
+  options.sift.backend = ComputeBackend::kVulkan;
+  EXPECT_THROW(ExtractFeatures(input, (dir_ / "d.db").string(), options),
+               std::runtime_error);
+  EXPECT_FALSE(fs::exists(dir_ / "d.db"));
+}
+
+}  // namespace
+}  // namespace obsfm
