@@ -1,6 +1,6 @@
-// End-to-end tests of `obsfm extract`: a kill -9 in the middle leaves a
-// database that opens and a rerun completes; COLMAP 3.8 reconstructs from
-// what obsfm writes.
+// End-to-end tests of `obsfm extract` and `obsfm match`: a kill -9 in the
+// middle leaves a database that opens and a rerun completes; COLMAP 3.8's
+// mapper reconstructs from the features and verified matches obsfm writes.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -22,9 +22,11 @@ const std::string kImages =
 class ExtractCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("obsfm_extract_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ =
+        fs::temp_directory_path() /
+        ("obsfm_extract_cli_" +
+         std::string(
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     fs::copy(kImages, dir_ / "images");
@@ -40,8 +42,8 @@ class ExtractCliTest : public ::testing::Test {
 
 TEST_F(ExtractCliTest, SurvivesKillNine) {
   const std::string pid_file = (dir_ / "pid").string();
-  ASSERT_EQ(std::system((Extract("--threads 1") + " > /dev/null 2>&1 & echo $! > " +
-                         pid_file)
+  ASSERT_EQ(std::system((Extract("--threads 1") +
+                         " > /dev/null 2>&1 & echo $! > " + pid_file)
                             .c_str()),
             0);
   int pid = 0;
@@ -53,7 +55,8 @@ TEST_F(ExtractCliTest, SurvivesKillNine) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (!fs::exists(dir_ / "database.db")) continue;
     try {
-      done = obsfm::Database::Open((dir_ / "database.db").string()).NumRows("keypoints");
+      done = obsfm::Database::Open((dir_ / "database.db").string())
+                 .NumRows("keypoints");
     } catch (const std::exception&) {
       // Busy while the writer commits: try again.
     }
@@ -62,9 +65,11 @@ TEST_F(ExtractCliTest, SurvivesKillNine) {
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   ASSERT_GE(done, 3u);
   {
-    const obsfm::Database db = obsfm::Database::Open((dir_ / "database.db").string());
+    const obsfm::Database db =
+        obsfm::Database::Open((dir_ / "database.db").string());
     const size_t keypoints = db.NumRows("keypoints");
-    EXPECT_EQ(keypoints, db.NumRows("descriptors"));  // one transaction an image
+    EXPECT_EQ(keypoints,
+              db.NumRows("descriptors"));  // one transaction an image
     EXPECT_LT(keypoints, 18u);
     EXPECT_EQ(db.NumRows("images"), 18u);
   }
@@ -75,36 +80,50 @@ TEST_F(ExtractCliTest, SurvivesKillNine) {
   std::string first_line;
   std::getline(in, first_line);
   EXPECT_NE(first_line.find("images: 18 ("), std::string::npos) << first_line;
-  EXPECT_EQ(first_line.find(" 0 already done"), std::string::npos) << first_line;
-  const obsfm::Database db = obsfm::Database::Open((dir_ / "database.db").string());
+  EXPECT_EQ(first_line.find(" 0 already done"), std::string::npos)
+      << first_line;
+  const obsfm::Database db =
+      obsfm::Database::Open((dir_ / "database.db").string());
   EXPECT_EQ(db.NumRows("keypoints"), 18u);
   EXPECT_EQ(db.NumRows("descriptors"), 18u);
 }
 
+// obsfm pairs + extract + match, then COLMAP's mapper on the database.
 TEST_F(ExtractCliTest, ColmapMapperReconstructsFromOurDatabase) {
   if (std::system("command -v colmap > /dev/null 2>&1") != 0) {
     GTEST_SKIP() << "colmap is not installed (tools/setup.sh installs it)";
   }
+  const std::string obsfm = std::string(OBSFM_BINARY) + " -v 0 ";
+  ASSERT_EQ(
+      std::system((obsfm + "pairs --images " + (dir_ / "images").string() +
+                   " --method exhaustive --out " + (dir_ / "pairs").string() +
+                   " > /dev/null")
+                      .c_str()),
+      0);
   ASSERT_EQ(std::system((Extract() + " > /dev/null").c_str()), 0);
   const std::string db = (dir_ / "database.db").string();
+  ASSERT_EQ(
+      std::system((obsfm + "match --database " + db + " --pairs " +
+                   (dir_ / "pairs" / "pairs.txt").string() + " > /dev/null")
+                      .c_str()),
+      0);
   const std::string colmap = "QT_QPA_PLATFORM=offscreen colmap ";
-  ASSERT_EQ(std::system((colmap + "exhaustive_matcher --database_path " + db +
-                         " --SiftMatching.use_gpu 0 > /dev/null 2>&1")
-                            .c_str()),
-            0);
   fs::create_directories(dir_ / "sparse");
-  ASSERT_EQ(std::system((colmap + "mapper --database_path " + db + " --image_path " +
-                         (dir_ / "images").string() + " --output_path " +
-                         (dir_ / "sparse").string() + " > /dev/null 2>&1")
-                            .c_str()),
-            0);
+  ASSERT_EQ(
+      std::system((colmap + "mapper --database_path " + db + " --image_path " +
+                   (dir_ / "images").string() + " --output_path " +
+                   (dir_ / "sparse").string() + " > /dev/null 2>&1")
+                      .c_str()),
+      0);
   const std::string report = (dir_ / "analyzer.txt").string();
-  ASSERT_EQ(std::system((colmap + "model_analyzer --path " +
-                         (dir_ / "sparse" / "0").string() + " > " + report + " 2>&1")
-                            .c_str()),
-            0);
+  ASSERT_EQ(
+      std::system((colmap + "model_analyzer --path " +
+                   (dir_ / "sparse" / "0").string() + " > " + report + " 2>&1")
+                      .c_str()),
+      0);
   std::ifstream in(report);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string text((std::istreambuf_iterator<char>(in)),
+                   std::istreambuf_iterator<char>());
   std::printf("%s", text.substr(text.find("Cameras")).c_str());
   EXPECT_NE(text.find("Registered images: 18"), std::string::npos) << text;
 }

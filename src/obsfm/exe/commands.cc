@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "obsfm/pipeline/extract_stage.h"
+#include "obsfm/pipeline/match_stage.h"
 #include "obsfm/pipeline/pairs_stage.h"
 #include "obsfm/pipeline/priors_stage.h"
 #include "obsfm/report/pair_figures.h"
@@ -259,6 +260,64 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
   });
 }
 
+void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand(
+      "match",
+      "descriptor matching + geometric verification of the listed pairs");
+  auto database = std::make_shared<std::string>();
+  auto pairs = std::make_shared<std::string>();
+  auto backend = std::make_shared<std::string>("auto");
+  auto device = std::make_shared<std::string>();
+  auto options = std::make_shared<MatchStageOptions>();
+  cmd->add_option("--database", *database,
+                  "SQLite database (COLMAP 3.8 schema)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--pairs", *pairs, "pair list, \"name1 name2\" a line")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--backend", *backend, "compute backend")
+      ->check(CLI::IsMember(kBackends))
+      ->capture_default_str();
+  cmd->add_option("--device", *device, "device index or name (GPU backends)");
+  cmd->add_option("--max-ratio", options->matching.max_ratio, "Lowe's ratio")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 1.0));
+  cmd->add_option("--max-distance", options->matching.max_distance,
+                  "descriptor distance, radians")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-error", options->verification.max_error,
+                  "RANSAC threshold, pixels")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--min-inliers", options->verification.min_num_inliers,
+                  "verified pairs need this many inliers")
+      ->capture_default_str()
+      ->check(CLI::Range(8, 1000000));
+  cmd->add_option("--threads", options->num_threads,
+                  "worker threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->callback([&run, database, pairs, backend, options] {
+    run = [database, pairs, backend, options]() {
+      options->matching.backend = ParseBackend(*backend);
+      const MatchSummary s = MatchPairs(*database, *pairs, *options);
+      fmt::print("pairs: {} ({} matched now, {} already done), {} verified\n",
+                 s.pairs_total, s.pairs_matched, s.pairs_already_done,
+                 s.pairs_verified);
+      fmt::print(
+          "matches: {} raw, {} inliers ({:.0f} per verified pair), backend "
+          "{}\n",
+          s.matches, s.inliers,
+          s.pairs_verified ? double(s.inliers) / s.pairs_verified : 0.0,
+          s.backend);
+      fmt::print("time: {:.2f} s\n", s.time_s);
+      return 0;
+    };
+  });
+}
+
 // A subcommand whose stage is not part of this build yet: full --help, and a
 // clear error when run.
 CLI::App* AddPendingCommand(CLI::App& app, std::function<int()>& run,
@@ -279,22 +338,13 @@ CLI::App* AddPendingCommand(CLI::App& app, std::function<int()>& run,
 void RegisterCommands(CLI::App& app, std::function<int()>& run) {
   AddPairsCommand(app, run);
   AddExtractCommand(app, run);
+  AddMatchCommand(app, run);
 
   // Flag storage of the commands that only declare their interface for now.
   static std::string s_images, s_database, s_pos, s_rig,
       s_backend = "auto", s_pairs, s_out, s_gcp, s_method = "mst-expansion",
       s_from, s_device;
   static int s_threads = 0;
-
-  auto* match = AddPendingCommand(
-      app, run, "match",
-      "descriptor matching + geometric verification of the listed pairs");
-  match->add_option("--database", s_database, "SQLite database")->required();
-  match->add_option("--pairs", s_pairs, "pair list (name1 name2 a line)")
-      ->required();
-  match->add_option("--backend", s_backend)->check(CLI::IsMember(kBackends));
-  match->add_option("--device", s_device, "device index or name");
-  match->add_option("--threads", s_threads);
 
   auto* map = AddPendingCommand(
       app, run, "map", "incremental SfM + bundle adjustment + georeferencing");

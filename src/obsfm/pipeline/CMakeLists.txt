@@ -1,6 +1,6 @@
 obsfm_add_library(obsfm_pipeline
-  SRCS priors_stage.cc pairs_stage.cc extract_stage.cc
-  DEPS obsfm_priors obsfm_pairs obsfm_graph obsfm_report obsfm_feature obsfm_io
+  SRCS priors_stage.cc pairs_stage.cc extract_stage.cc match_stage.cc
+  DEPS obsfm_priors obsfm_pairs obsfm_graph obsfm_report obsfm_feature obsfm_io obsfm_matching
        nlohmann_json::nlohmann_json)
 
 obsfm_add_test(pipeline priors_stage_test SRCS priors_stage_test.cc
@@ -8,4 +8,6 @@ obsfm_add_test(pipeline priors_stage_test SRCS priors_stage_test.cc
 obsfm_add_test(pipeline pairs_stage_test SRCS pairs_stage_test.cc
   DEPS obsfm_pipeline)
 obsfm_add_test(pipeline extract_stage_test SRCS extract_stage_test.cc
+  DEPS obsfm_pipeline)
+obsfm_add_test(pipeline match_stage_test SRCS match_stage_test.cc
   DEPS obsfm_pipeline)

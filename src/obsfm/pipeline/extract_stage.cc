@@ -137,16 +137,15 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
     }
   }
   if (summary.images_already_done > 0) {
-    spdlog::info("extract: {} of {} images already have features", 
+    spdlog::info("extract: {} of {} images already have features",
                  summary.images_already_done, jobs.size());
   }
 
   // Workers extract; writes go through one lock, one transaction an image.
   std::mutex db_mutex;
   std::atomic<size_t> next{0}, done{0};
-  const int threads =
-      std::min<int>(ResolveNumThreads(options.num_threads),
-                    std::max<size_t>(1, todo.size()));
+  const int threads = std::min<int>(ResolveNumThreads(options.num_threads),
+                                    std::max<size_t>(1, todo.size()));
   std::vector<std::thread> workers;
   std::exception_ptr error;
   for (int t = 0; t < threads; ++t) {
@@ -154,7 +153,8 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
       try {
         for (size_t k; (k = next.fetch_add(1)) < todo.size();) {
           const ImageJob& job = jobs[todo[k]];
-          const std::string path = (fs::path(input.image_folder) / job.name).string();
+          const std::string path =
+              (fs::path(input.image_folder) / job.name).string();
           const cv::Mat grey = ReadGreyImage(path);
           std::string skip;
           if (grey.empty()) {

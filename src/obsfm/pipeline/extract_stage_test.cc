@@ -20,9 +20,11 @@ const std::string kImages =
 class ExtractStageTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("obsfm_extract_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ =
+        fs::temp_directory_path() /
+        ("obsfm_extract_" +
+         std::string(
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "images");
     for (const char* name : {"DJI_0018.JPG", "DJI_0019.JPG", "DJI_0020.JPG"}) {
@@ -58,7 +60,8 @@ TEST_F(ExtractStageTest, ExifImagesIntoTheDatabaseAndResume) {
     EXPECT_NEAR(image->prior_t.z(), 198.3, 0.1);
     EXPECT_NEAR(Eigen::Vector4d(image->prior_q).norm(), 1.0, 1e-9);
     size_t stored = 0;
-    for (const auto& i : db.ReadImages()) stored += db.ReadKeypoints(i.image_id).size();
+    for (const auto& i : db.ReadImages())
+      stored += db.ReadKeypoints(i.image_id).size();
     EXPECT_EQ(stored, first.features);
     EXPECT_GT(first.features, 3u * 1000);
   }
@@ -80,7 +83,7 @@ TEST_F(ExtractStageTest, BadImagesAreSkippedAndListed) {
       ExtractFeatures(input, (dir_ / "database.db").string(), {});
   // No GPS in the PNGs: no priors; cameras from EXIF or defaults.
   EXPECT_FALSE(s.priors);
-  EXPECT_EQ(s.images_total, 5u);  // the truncated file is not an image
+  EXPECT_EQ(s.images_total, 5u);      // the truncated file is not an image
   EXPECT_EQ(s.images_extracted, 4u);  // the blank image has zero features
   ASSERT_EQ(s.skipped.size(), 2u);
   std::set<std::string> names;

@@ -1,0 +1,141 @@
+#include "obsfm/matching/matcher.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <Eigen/Geometry>
+#include <random>
+
+#include "obsfm/feature/sift.h"
+#include "obsfm/matching/two_view.h"
+
+namespace obsfm {
+namespace {
+
+const std::string kImage =
+    std::string(OBSFM_TEST_DATA_DIR) + "/brighton_beach/images/DJI_0018.JPG";
+
+struct Features {
+  FeatureKeypoints keypoints;
+  FeatureDescriptors descriptors;
+};
+
+Features Extract(const cv::Mat& grey) {
+  Features f;
+  FeatureExtractor::Create({})->Extract(grey, &f.keypoints, &f.descriptors);
+  return f;
+}
+
+// Unit descriptors scaled to 512 as uint8, with chosen angles between them.
+FeatureDescriptors Descriptors(const std::vector<Eigen::VectorXf>& rows) {
+  FeatureDescriptors d(rows.size(), 128);
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const Eigen::VectorXf u = rows[r].normalized() * 512.0f;
+    for (int c = 0; c < 128; ++c) {
+      d(r, c) = static_cast<uint8_t>(std::clamp(std::round(u[c]), 0.0f, 255.0f));
+    }
+  }
+  return d;
+}
+
+TEST(Matcher, RatioDistanceAndCrossCheck) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> value(0, 1);
+  auto random = [&] {
+    Eigen::VectorXf v(128);
+    for (int i = 0; i < 128; ++i) v[i] = value(rng) < 0.25f ? value(rng) : 0.0f;
+    return v;
+  };
+  const Eigen::VectorXf a = random(), b = random(), c = random();
+  Eigen::VectorXf a_near = a, b_near = b;
+  for (int i = 0; i < 128; i += 16) a_near[i] += 0.02f, b_near[i] += 0.02f;
+  // Query a: one near copy among random others -> matched.
+  // Query b: two near copies -> ambiguous, fails the ratio test.
+  const FeatureDescriptors d1 = Descriptors({a, b, c});
+  const FeatureDescriptors d2 = Descriptors({random(), a_near, b_near, b_near, random()});
+  const auto matcher = FeatureMatcher::Create({});
+  const FeatureMatches m = matcher->Match(d1, d2);
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0], (FeatureMatch{0, 1}));
+  // Nothing to match against: no matches, no crash.
+  EXPECT_TRUE(matcher->Match(d1, FeatureDescriptors(0, 128)).empty());
+  MatchingOptions options;
+  options.backend = ComputeBackend::kOpenCl;
+  EXPECT_THROW(FeatureMatcher::Create(options), std::runtime_error);
+}
+
+TEST(TwoView, HomographyPairIsPlanarWithCorrectInliers) {
+  const cv::Mat grey = ReadGreyImage(kImage);
+  const cv::Mat h = (cv::Mat_<double>(3, 3) << 0.95, 0.1, 25, -0.08, 0.97, 15, 5e-5,
+                     2e-5, 1);
+  cv::Mat warped;
+  cv::warpPerspective(grey, warped, h, grey.size());
+  const Features a = Extract(grey), b = Extract(warped);
+  const FeatureMatches matches = FeatureMatcher::Create({})->Match(a.descriptors, b.descriptors);
+  CameraIntrinsics camera;
+  camera.width = 640;
+  camera.height = 360;
+  camera.focal_px = 365.7;
+  camera.cx = 320;
+  camera.cy = 180;
+  const TwoViewGeometry g = EstimateTwoViewGeometry(
+      camera, false, a.keypoints, camera, false, b.keypoints, matches, {});
+  EXPECT_EQ(g.config, static_cast<int>(TwoViewConfig::kPlanarOrPanoramic));
+  ASSERT_GT(g.inlier_matches.size(), 300u);
+  // Every inlier agrees with the known homography within the RANSAC error.
+  int agree = 0;
+  for (const FeatureMatch& m : g.inlier_matches) {
+    const FeatureKeypoint& p = a.keypoints[m.idx1];
+    const FeatureKeypoint& q = b.keypoints[m.idx2];
+    const cv::Mat x = h * (cv::Mat_<double>(3, 1) << p.x - 0.5, p.y - 0.5, 1);
+    const double u = x.at<double>(0) / x.at<double>(2) + 0.5;
+    const double v = x.at<double>(1) / x.at<double>(2) + 0.5;
+    agree += std::hypot(u - q.x, v - q.y) < 4.0;
+  }
+  EXPECT_GT(agree, 0.98 * g.inlier_matches.size());
+}
+
+TEST(TwoView, GeneralMotionIsCalibratedWithTheTruePose) {
+  // Random 3D points seen by two cameras 30 m apart with known intrinsics.
+  CameraIntrinsics camera;
+  camera.width = 1000;
+  camera.height = 800;
+  camera.focal_px = 900;
+  camera.cx = 500;
+  camera.cy = 400;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> xy(-60, 60), depth(80, 160);
+  std::normal_distribution<double> noise(0, 0.5);
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(0.2, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+  const Eigen::Vector3d t(-30, 2, 1);
+  FeatureKeypoints k1, k2;
+  FeatureMatches matches;
+  while (k1.size() < 300) {
+    const Eigen::Vector3d p(xy(rng), xy(rng), depth(rng));
+    const Eigen::Vector3d q = r * p + t;
+    if (q.z() <= 0) continue;
+    const Eigen::Vector2d a = camera.ProjectToPixel(p), b = camera.ProjectToPixel(q);
+    if (a.x() < 0 || a.x() > 1000 || b.x() < 0 || b.x() > 1000) continue;
+    matches.push_back({static_cast<uint32_t>(k1.size()), static_cast<uint32_t>(k1.size())});
+    k1.push_back({float(a.x() + noise(rng)), float(a.y() + noise(rng)), 1, 0, 0, 1});
+    k2.push_back({float(b.x() + noise(rng)), float(b.y() + noise(rng)), 1, 0, 0, 1});
+  }
+  // 20 % outliers.
+  std::uniform_real_distribution<double> pixel(0, 800);
+  for (size_t i = 0; i < k2.size(); i += 5) k2[i] = {float(pixel(rng)), float(pixel(rng)), 1, 0, 0, 1};
+  const TwoViewGeometry g =
+      EstimateTwoViewGeometry(camera, true, k1, camera, true, k2, matches, {});
+  EXPECT_EQ(g.config, static_cast<int>(TwoViewConfig::kCalibrated));
+  EXPECT_NEAR(static_cast<double>(g.inlier_matches.size()), 240.0, 15.0);
+  const Eigen::Quaterniond q(g.qvec[0], g.qvec[1], g.qvec[2], g.qvec[3]);
+  EXPECT_LT(Eigen::AngleAxisd(q.toRotationMatrix().transpose() * r).angle(), 0.01);
+  EXPECT_GT(g.tvec.normalized().dot(t.normalized()), 0.999);
+  // Too few matches: degenerate.
+  const FeatureMatches few(matches.begin(), matches.begin() + 10);
+  EXPECT_EQ(EstimateTwoViewGeometry(camera, true, k1, camera, true, k2, few, {}).config,
+            static_cast<int>(TwoViewConfig::kDegenerate));
+}
+
+}  // namespace
+}  // namespace obsfm

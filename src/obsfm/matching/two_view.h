@@ -1,0 +1,43 @@
+#pragma once
+
+#include "obsfm/feature/types.h"
+#include "obsfm/geometry/camera_model.h"
+#include "obsfm/io/database.h"
+
+namespace obsfm {
+
+// Geometric verification with COLMAP 3.8's defaults (TwoViewGeometryOptions
+// and SiftMatchingOptions).
+struct VerificationOptions {
+  double max_error = 4.0;  // pixels
+  double confidence = 0.999;
+  int max_num_trials = 10000;
+  int min_num_inliers = 15;
+  double min_inlier_ratio = 0.25;
+  // A homography explaining more than this share of the inliers of the
+  // epipolar model makes the pair planar (or panoramic).
+  double max_h_inlier_ratio = 0.8;
+
+  void Check() const;  // throws std::invalid_argument
+};
+
+// RANSAC (OpenCV's USAC) estimates of F, of E when both cameras have known
+// focal lengths (on undistorted normalised points), and of H; the config
+// follows COLMAP's codes: CALIBRATED when E explains the matches (with the
+// relative pose cam2_from_cam1 from E), UNCALIBRATED with F, PLANAR or
+// PANORAMIC when H explains nearly as many, DEGENERATE below
+// min_num_inliers. Inliers of the chosen model are the verified matches.
+TwoViewGeometry EstimateTwoViewGeometry(const CameraIntrinsics& camera1,
+                                        bool calibrated1,
+                                        const FeatureKeypoints& keypoints1,
+                                        const CameraIntrinsics& camera2,
+                                        bool calibrated2,
+                                        const FeatureKeypoints& keypoints2,
+                                        const FeatureMatches& matches,
+                                        const VerificationOptions& options);
+
+// The intrinsics of a database camera (FULL_OPENCV, OPENCV, PINHOLE,
+// SIMPLE_RADIAL, SIMPLE_PINHOLE).
+CameraIntrinsics IntrinsicsOf(const DbCamera& camera);
+
+}  // namespace obsfm

@@ -1,0 +1,212 @@
+#include "obsfm/pipeline/match_stage.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
+#include "obsfm/util/text_file.h"
+#include "obsfm/util/threading.h"
+#include "obsfm/util/timer.h"
+
+namespace obsfm {
+namespace {
+
+struct ImageFeatures {
+  FeatureKeypoints keypoints;
+  FeatureDescriptors descriptors;
+  CameraIntrinsics camera;
+  bool calibrated = false;
+};
+
+// Features of recently used images: pair lists sorted by their first image
+// reuse it many times in a row.
+class FeatureCache {
+ public:
+  FeatureCache(const Database& db, std::mutex& db_mutex, size_t capacity)
+      : db_(db), db_mutex_(db_mutex), capacity_(capacity) {
+    for (const DbCamera& c : db.ReadCameras()) cameras_[c.camera_id] = c;
+    for (const DbImage& i : db.ReadImages()) camera_of_[i.image_id] = i.camera_id;
+  }
+
+  std::shared_ptr<const ImageFeatures> Get(int64_t image_id) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (auto it = entries_.find(image_id); it != entries_.end()) return it->second;
+    }
+    auto features = std::make_shared<ImageFeatures>();
+    {
+      std::lock_guard<std::mutex> lock(db_mutex_);
+      features->keypoints = db_.ReadKeypoints(image_id);
+      features->descriptors = db_.ReadDescriptors(image_id);
+    }
+    const DbCamera& camera = cameras_.at(camera_of_.at(image_id));
+    features->camera = IntrinsicsOf(camera);
+    features->calibrated = camera.prior_focal_length;
+    std::lock_guard<std::mutex> lock(mutex_);
+    entries_[image_id] = features;
+    order_.push_back(image_id);
+    while (order_.size() > capacity_) {
+      entries_.erase(order_.front());
+      order_.pop_front();
+    }
+    return features;
+  }
+
+ private:
+  const Database& db_;
+  std::mutex& db_mutex_;
+  size_t capacity_;
+  std::map<int64_t, DbCamera> cameras_;
+  std::map<int64_t, int64_t> camera_of_;
+  std::mutex mutex_;
+  std::map<int64_t, std::shared_ptr<const ImageFeatures>> entries_;
+  std::deque<int64_t> order_;
+};
+
+struct PairResult {
+  int64_t id1, id2;
+  FeatureMatches matches;
+  TwoViewGeometry geometry;
+};
+
+}  // namespace
+
+void MatchStageOptions::Check() const {
+  matching.Check();
+  verification.Check();
+  if (batch_size < 1) throw std::invalid_argument("batch_size must be >= 1");
+}
+
+std::vector<std::pair<int64_t, int64_t>> ReadPairList(const std::string& path,
+                                                      const Database& database) {
+  const TextFile file = TextFile::Read(path);
+  std::map<std::string, int64_t> ids;
+  for (const DbImage& image : database.ReadImages()) ids[image.name] = image.image_id;
+  std::vector<std::pair<int64_t, int64_t>> pairs;
+  std::set<uint64_t> seen;
+  for (size_t i = 0; i < file.lines.size(); ++i) {
+    const int line = static_cast<int>(i + 1);
+    const std::string_view text = Trim(file.lines[i]);
+    if (text.empty() || text.front() == '#') continue;
+    const size_t space = text.find_first_of(" \t");
+    if (space == std::string_view::npos) {
+      throw InputError(path, line, "expected two image names");
+    }
+    const std::string a(text.substr(0, space));
+    const std::string b(Trim(text.substr(space)));
+    if (b.empty() || b.find_first_of(" \t") != std::string::npos) {
+      throw InputError(path, line, "expected two image names");
+    }
+    for (const std::string* name : {&a, &b}) {
+      if (!ids.count(*name)) {
+        throw InputError(path, line,
+                         fmt::format("image \"{}\" is not in the database", *name));
+      }
+    }
+    if (a == b) {
+      throw InputError(path, line, fmt::format("pair of \"{}\" with itself", a));
+    }
+    if (seen.insert(Database::PairId(ids[a], ids[b])).second) {
+      pairs.emplace_back(ids[a], ids[b]);
+    }
+  }
+  return pairs;
+}
+
+MatchSummary MatchPairs(const std::string& database_path,
+                        const std::string& pairs_path,
+                        const MatchStageOptions& options) {
+  Timer timer;
+  options.Check();
+  const auto matcher = FeatureMatcher::Create(options.matching);
+  Database db = Database::Open(database_path);
+  const auto pairs = ReadPairList(pairs_path, db);
+  MatchSummary summary;
+  summary.backend = BackendName(matcher->backend());
+  summary.pairs_total = pairs.size();
+
+  std::vector<std::pair<int64_t, int64_t>> todo;
+  for (const auto& p : pairs) {
+    if (db.HasTwoViewGeometry(p.first, p.second)) {
+      ++summary.pairs_already_done;
+    } else {
+      todo.push_back(p);
+    }
+  }
+  if (summary.pairs_already_done > 0) {
+    spdlog::info("match: {} of {} pairs already verified", summary.pairs_already_done,
+                 pairs.size());
+  }
+
+  std::mutex db_mutex;
+  const int threads = std::min<int>(ResolveNumThreads(options.num_threads),
+                                    std::max<size_t>(1, todo.size()));
+  FeatureCache cache(db, db_mutex, 8 + 4 * threads);
+  std::vector<PairResult> pending;
+  auto flush = [&] {  // db_mutex held
+    if (pending.empty()) return;
+    DatabaseTransaction transaction(db);
+    for (const PairResult& r : pending) {
+      db.WriteMatches(r.id1, r.id2, r.matches);
+      db.WriteTwoViewGeometry(r.id1, r.id2, r.geometry);
+    }
+    transaction.Commit();
+    pending.clear();
+  };
+
+  std::atomic<size_t> next{0};
+  size_t done = 0;
+  std::exception_ptr error;
+  std::vector<std::thread> workers;
+  for (int t = 0; t < threads; ++t) {
+    workers.emplace_back([&] {
+      try {
+        for (size_t k; (k = next.fetch_add(1)) < todo.size();) {
+          const auto [id1, id2] = todo[k];
+          const auto f1 = cache.Get(id1);
+          const auto f2 = cache.Get(id2);
+          PairResult r{id1, id2, matcher->Match(f1->descriptors, f2->descriptors), {}};
+          r.geometry = EstimateTwoViewGeometry(
+              f1->camera, f1->calibrated, f1->keypoints, f2->camera, f2->calibrated,
+              f2->keypoints, r.matches, options.verification);
+          std::lock_guard<std::mutex> lock(db_mutex);
+          summary.matches += r.matches.size();
+          summary.inliers += r.geometry.inlier_matches.size();
+          summary.pairs_verified += r.geometry.config >= 2;
+          ++summary.pairs_matched;
+          spdlog::debug("match: pair {}-{}: {} matches, {} inliers, config {}", id1,
+                        id2, r.matches.size(), r.geometry.inlier_matches.size(),
+                        r.geometry.config);
+          pending.push_back(std::move(r));
+          if (pending.size() >= static_cast<size_t>(options.batch_size)) flush();
+          if (++done % 50 == 0 || done == todo.size()) {
+            spdlog::info("match: [{}/{}] pairs", done, todo.size());
+          }
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(db_mutex);
+        if (!error) error = std::current_exception();
+        next = todo.size();
+      }
+    });
+  }
+  for (auto& w : workers) w.join();
+  {
+    std::lock_guard<std::mutex> lock(db_mutex);
+    flush();  // what was verified stays, also when a worker failed
+  }
+  if (error) std::rethrow_exception(error);
+  summary.time_s = timer.ElapsedSeconds();
+  return summary;
+}
+
+}  // namespace obsfm

@@ -1,0 +1,46 @@
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "obsfm/matching/matcher.h"
+#include "obsfm/matching/two_view.h"
+
+namespace obsfm {
+
+struct MatchStageOptions {
+  MatchingOptions matching;
+  VerificationOptions verification;
+  int num_threads = 0;  // pairs matched at once (0 = all cores)
+  int batch_size = 32;  // pairs committed in one transaction
+
+  void Check() const;  // throws std::invalid_argument
+};
+
+struct MatchSummary {
+  std::string backend;
+  size_t pairs_total = 0;
+  size_t pairs_matched = 0;  // in this run
+  size_t pairs_already_done = 0;
+  size_t pairs_verified = 0;  // of this run: calibrated, uncalibrated, planar
+  size_t matches = 0;         // raw matches of this run
+  size_t inliers = 0;         // verified matches of this run
+  double time_s = 0;
+};
+
+// Reads a COLMAP pair list ("name1 name2" a line; '#' comments). Unknown
+// images, a pair of an image with itself and malformed lines are
+// InputErrors naming the file and line; repeated pairs are kept once.
+std::vector<std::pair<int64_t, int64_t>> ReadPairList(const std::string& path,
+                                                      const Database& database);
+
+// Stage 4: descriptor matching and geometric verification of the listed
+// pairs; raw matches into `matches`, verified geometry and inliers into
+// `two_view_geometries`. Resumable: pairs that have a two-view geometry are
+// skipped; a crash loses at most one batch.
+MatchSummary MatchPairs(const std::string& database_path,
+                        const std::string& pairs_path,
+                        const MatchStageOptions& options);
+
+}  // namespace obsfm
