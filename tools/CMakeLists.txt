@@ -5,3 +5,8 @@ add_executable(obsfm_bench_pairs bench/bench_pairs.cc)
 target_link_libraries(obsfm_bench_pairs PRIVATE obsfm_pipeline CLI11::CLI11)
 set_target_properties(obsfm_bench_pairs PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
+
+add_executable(obsfm_bench_features bench/bench_features.cc)
+target_link_libraries(obsfm_bench_features PRIVATE obsfm_matching opencv_imgproc)
+set_target_properties(obsfm_bench_features PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/tools/bench)

@@ -3,8 +3,8 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <stdexcept>
+#include <vector>
 
 namespace obsfm {
 namespace {
@@ -83,10 +83,12 @@ void MatchingOptions::Check() const {
   if (!(max_ratio > 0 && max_ratio <= 1)) {
     throw std::invalid_argument("max_ratio must lie in (0, 1]");
   }
-  if (!(max_distance > 0)) throw std::invalid_argument("max_distance must be > 0");
+  if (!(max_distance > 0))
+    throw std::invalid_argument("max_distance must be > 0");
 }
 
-std::unique_ptr<FeatureMatcher> FeatureMatcher::Create(const MatchingOptions& options) {
+std::unique_ptr<FeatureMatcher> FeatureMatcher::Create(
+    const MatchingOptions& options) {
   options.Check();
   switch (options.backend) {
     case ComputeBackend::kAuto:
@@ -94,8 +96,9 @@ std::unique_ptr<FeatureMatcher> FeatureMatcher::Create(const MatchingOptions& op
       return std::make_unique<BruteForceMatcher>(options);
     case ComputeBackend::kVulkan:
     case ComputeBackend::kOpenCl:
-      throw std::runtime_error("the " + BackendName(options.backend) +
-                               " matching backend is not available in this build");
+      throw std::runtime_error(
+          "the " + BackendName(options.backend) +
+          " matching backend is not available in this build");
   }
   return nullptr;
 }

@@ -25,8 +25,9 @@ class FeatureMatcher {
   static std::unique_ptr<FeatureMatcher> Create(const MatchingOptions& options);
   virtual ComputeBackend backend() const = 0;
   // Matches of descriptors1 to descriptors2 (idx1 into the first).
-  virtual FeatureMatches Match(const FeatureDescriptors& descriptors1,
-                               const FeatureDescriptors& descriptors2) const = 0;
+  virtual FeatureMatches Match(
+      const FeatureDescriptors& descriptors1,
+      const FeatureDescriptors& descriptors2) const = 0;
 
  protected:
   explicit FeatureMatcher(const MatchingOptions& options) : options_(options) {}

@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgproc.hpp>
 #include <Eigen/Geometry>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "obsfm/feature/sift.h"
@@ -32,7 +32,8 @@ FeatureDescriptors Descriptors(const std::vector<Eigen::VectorXf>& rows) {
   for (size_t r = 0; r < rows.size(); ++r) {
     const Eigen::VectorXf u = rows[r].normalized() * 512.0f;
     for (int c = 0; c < 128; ++c) {
-      d(r, c) = static_cast<uint8_t>(std::clamp(std::round(u[c]), 0.0f, 255.0f));
+      d(r, c) =
+          static_cast<uint8_t>(std::clamp(std::round(u[c]), 0.0f, 255.0f));
     }
   }
   return d;
@@ -52,7 +53,8 @@ TEST(Matcher, RatioDistanceAndCrossCheck) {
   // Query a: one near copy among random others -> matched.
   // Query b: two near copies -> ambiguous, fails the ratio test.
   const FeatureDescriptors d1 = Descriptors({a, b, c});
-  const FeatureDescriptors d2 = Descriptors({random(), a_near, b_near, b_near, random()});
+  const FeatureDescriptors d2 =
+      Descriptors({random(), a_near, b_near, b_near, random()});
   const auto matcher = FeatureMatcher::Create({});
   const FeatureMatches m = matcher->Match(d1, d2);
   ASSERT_EQ(m.size(), 1u);
@@ -66,12 +68,13 @@ TEST(Matcher, RatioDistanceAndCrossCheck) {
 
 TEST(TwoView, HomographyPairIsPlanarWithCorrectInliers) {
   const cv::Mat grey = ReadGreyImage(kImage);
-  const cv::Mat h = (cv::Mat_<double>(3, 3) << 0.95, 0.1, 25, -0.08, 0.97, 15, 5e-5,
-                     2e-5, 1);
+  const cv::Mat h =
+      (cv::Mat_<double>(3, 3) << 0.95, 0.1, 25, -0.08, 0.97, 15, 5e-5, 2e-5, 1);
   cv::Mat warped;
   cv::warpPerspective(grey, warped, h, grey.size());
   const Features a = Extract(grey), b = Extract(warped);
-  const FeatureMatches matches = FeatureMatcher::Create({})->Match(a.descriptors, b.descriptors);
+  const FeatureMatches matches =
+      FeatureMatcher::Create({})->Match(a.descriptors, b.descriptors);
   CameraIntrinsics camera;
   camera.width = 640;
   camera.height = 360;
@@ -107,7 +110,8 @@ TEST(TwoView, GeneralMotionIsCalibratedWithTheTruePose) {
   std::uniform_real_distribution<double> xy(-60, 60), depth(80, 160);
   std::normal_distribution<double> noise(0, 0.5);
   const Eigen::Matrix3d r =
-      Eigen::AngleAxisd(0.2, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+      Eigen::AngleAxisd(0.2, Eigen::Vector3d(0.2, 1, 0.1).normalized())
+          .toRotationMatrix();
   const Eigen::Vector3d t(-30, 2, 1);
   FeatureKeypoints k1, k2;
   FeatureMatches matches;
@@ -115,25 +119,32 @@ TEST(TwoView, GeneralMotionIsCalibratedWithTheTruePose) {
     const Eigen::Vector3d p(xy(rng), xy(rng), depth(rng));
     const Eigen::Vector3d q = r * p + t;
     if (q.z() <= 0) continue;
-    const Eigen::Vector2d a = camera.ProjectToPixel(p), b = camera.ProjectToPixel(q);
+    const Eigen::Vector2d a = camera.ProjectToPixel(p),
+                          b = camera.ProjectToPixel(q);
     if (a.x() < 0 || a.x() > 1000 || b.x() < 0 || b.x() > 1000) continue;
-    matches.push_back({static_cast<uint32_t>(k1.size()), static_cast<uint32_t>(k1.size())});
-    k1.push_back({float(a.x() + noise(rng)), float(a.y() + noise(rng)), 1, 0, 0, 1});
-    k2.push_back({float(b.x() + noise(rng)), float(b.y() + noise(rng)), 1, 0, 0, 1});
+    matches.push_back(
+        {static_cast<uint32_t>(k1.size()), static_cast<uint32_t>(k1.size())});
+    k1.push_back(
+        {float(a.x() + noise(rng)), float(a.y() + noise(rng)), 1, 0, 0, 1});
+    k2.push_back(
+        {float(b.x() + noise(rng)), float(b.y() + noise(rng)), 1, 0, 0, 1});
   }
   // 20 % outliers.
   std::uniform_real_distribution<double> pixel(0, 800);
-  for (size_t i = 0; i < k2.size(); i += 5) k2[i] = {float(pixel(rng)), float(pixel(rng)), 1, 0, 0, 1};
+  for (size_t i = 0; i < k2.size(); i += 5)
+    k2[i] = {float(pixel(rng)), float(pixel(rng)), 1, 0, 0, 1};
   const TwoViewGeometry g =
       EstimateTwoViewGeometry(camera, true, k1, camera, true, k2, matches, {});
   EXPECT_EQ(g.config, static_cast<int>(TwoViewConfig::kCalibrated));
   EXPECT_NEAR(static_cast<double>(g.inlier_matches.size()), 240.0, 15.0);
   const Eigen::Quaterniond q(g.qvec[0], g.qvec[1], g.qvec[2], g.qvec[3]);
-  EXPECT_LT(Eigen::AngleAxisd(q.toRotationMatrix().transpose() * r).angle(), 0.01);
+  EXPECT_LT(Eigen::AngleAxisd(q.toRotationMatrix().transpose() * r).angle(),
+            0.01);
   EXPECT_GT(g.tvec.normalized().dot(t.normalized()), 0.999);
   // Too few matches: degenerate.
   const FeatureMatches few(matches.begin(), matches.begin() + 10);
-  EXPECT_EQ(EstimateTwoViewGeometry(camera, true, k1, camera, true, k2, few, {}).config,
+  EXPECT_EQ(EstimateTwoViewGeometry(camera, true, k1, camera, true, k2, few, {})
+                .config,
             static_cast<int>(TwoViewConfig::kDegenerate));
 }
 

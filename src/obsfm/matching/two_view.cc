@@ -16,7 +16,8 @@ int Count(const std::vector<uchar>& mask) {
   return n;
 }
 
-FeatureMatches Select(const FeatureMatches& matches, const std::vector<uchar>& mask) {
+FeatureMatches Select(const FeatureMatches& matches,
+                      const std::vector<uchar>& mask) {
   FeatureMatches out;
   for (size_t i = 0; i < matches.size(); ++i) {
     if (mask[i]) out.push_back(matches[i]);
@@ -31,7 +32,8 @@ void VerificationOptions::Check() const {
   if (!(confidence > 0 && confidence < 1)) {
     throw std::invalid_argument("confidence must lie in (0, 1)");
   }
-  if (min_num_inliers < 8) throw std::invalid_argument("min_num_inliers must be >= 8");
+  if (min_num_inliers < 8)
+    throw std::invalid_argument("min_num_inliers must be >= 8");
 }
 
 CameraIntrinsics IntrinsicsOf(const DbCamera& c) {
@@ -68,14 +70,11 @@ CameraIntrinsics IntrinsicsOf(const DbCamera& c) {
   return in;
 }
 
-TwoViewGeometry EstimateTwoViewGeometry(const CameraIntrinsics& camera1,
-                                        bool calibrated1,
-                                        const FeatureKeypoints& keypoints1,
-                                        const CameraIntrinsics& camera2,
-                                        bool calibrated2,
-                                        const FeatureKeypoints& keypoints2,
-                                        const FeatureMatches& matches,
-                                        const VerificationOptions& options) {
+TwoViewGeometry EstimateTwoViewGeometry(
+    const CameraIntrinsics& camera1, bool calibrated1,
+    const FeatureKeypoints& keypoints1, const CameraIntrinsics& camera2,
+    bool calibrated2, const FeatureKeypoints& keypoints2,
+    const FeatureMatches& matches, const VerificationOptions& options) {
   options.Check();
   TwoViewGeometry g;
   const size_t n = matches.size();

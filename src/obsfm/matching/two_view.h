@@ -27,14 +27,11 @@ struct VerificationOptions {
 // relative pose cam2_from_cam1 from E), UNCALIBRATED with F, PLANAR or
 // PANORAMIC when H explains nearly as many, DEGENERATE below
 // min_num_inliers. Inliers of the chosen model are the verified matches.
-TwoViewGeometry EstimateTwoViewGeometry(const CameraIntrinsics& camera1,
-                                        bool calibrated1,
-                                        const FeatureKeypoints& keypoints1,
-                                        const CameraIntrinsics& camera2,
-                                        bool calibrated2,
-                                        const FeatureKeypoints& keypoints2,
-                                        const FeatureMatches& matches,
-                                        const VerificationOptions& options);
+TwoViewGeometry EstimateTwoViewGeometry(
+    const CameraIntrinsics& camera1, bool calibrated1,
+    const FeatureKeypoints& keypoints1, const CameraIntrinsics& camera2,
+    bool calibrated2, const FeatureKeypoints& keypoints2,
+    const FeatureMatches& matches, const VerificationOptions& options);
 
 // The intrinsics of a database camera (FULL_OPENCV, OPENCV, PINHOLE,
 // SIMPLE_RADIAL, SIMPLE_PINHOLE).

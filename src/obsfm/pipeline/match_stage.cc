@@ -34,13 +34,15 @@ class FeatureCache {
   FeatureCache(const Database& db, std::mutex& db_mutex, size_t capacity)
       : db_(db), db_mutex_(db_mutex), capacity_(capacity) {
     for (const DbCamera& c : db.ReadCameras()) cameras_[c.camera_id] = c;
-    for (const DbImage& i : db.ReadImages()) camera_of_[i.image_id] = i.camera_id;
+    for (const DbImage& i : db.ReadImages())
+      camera_of_[i.image_id] = i.camera_id;
   }
 
   std::shared_ptr<const ImageFeatures> Get(int64_t image_id) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (auto it = entries_.find(image_id); it != entries_.end()) return it->second;
+      if (auto it = entries_.find(image_id); it != entries_.end())
+        return it->second;
     }
     auto features = std::make_shared<ImageFeatures>();
     {
@@ -86,11 +88,12 @@ void MatchStageOptions::Check() const {
   if (batch_size < 1) throw std::invalid_argument("batch_size must be >= 1");
 }
 
-std::vector<std::pair<int64_t, int64_t>> ReadPairList(const std::string& path,
-                                                      const Database& database) {
+std::vector<std::pair<int64_t, int64_t>> ReadPairList(
+    const std::string& path, const Database& database) {
   const TextFile file = TextFile::Read(path);
   std::map<std::string, int64_t> ids;
-  for (const DbImage& image : database.ReadImages()) ids[image.name] = image.image_id;
+  for (const DbImage& image : database.ReadImages())
+    ids[image.name] = image.image_id;
   std::vector<std::pair<int64_t, int64_t>> pairs;
   std::set<uint64_t> seen;
   for (size_t i = 0; i < file.lines.size(); ++i) {
@@ -108,12 +111,14 @@ std::vector<std::pair<int64_t, int64_t>> ReadPairList(const std::string& path,
     }
     for (const std::string* name : {&a, &b}) {
       if (!ids.count(*name)) {
-        throw InputError(path, line,
-                         fmt::format("image \"{}\" is not in the database", *name));
+        throw InputError(
+            path, line,
+            fmt::format("image \"{}\" is not in the database", *name));
       }
     }
     if (a == b) {
-      throw InputError(path, line, fmt::format("pair of \"{}\" with itself", a));
+      throw InputError(path, line,
+                       fmt::format("pair of \"{}\" with itself", a));
     }
     if (seen.insert(Database::PairId(ids[a], ids[b])).second) {
       pairs.emplace_back(ids[a], ids[b]);
@@ -143,8 +148,8 @@ MatchSummary MatchPairs(const std::string& database_path,
     }
   }
   if (summary.pairs_already_done > 0) {
-    spdlog::info("match: {} of {} pairs already verified", summary.pairs_already_done,
-                 pairs.size());
+    spdlog::info("match: {} of {} pairs already verified",
+                 summary.pairs_already_done, pairs.size());
   }
 
   std::mutex db_mutex;
@@ -174,20 +179,22 @@ MatchSummary MatchPairs(const std::string& database_path,
           const auto [id1, id2] = todo[k];
           const auto f1 = cache.Get(id1);
           const auto f2 = cache.Get(id2);
-          PairResult r{id1, id2, matcher->Match(f1->descriptors, f2->descriptors), {}};
+          PairResult r{
+              id1, id2, matcher->Match(f1->descriptors, f2->descriptors), {}};
           r.geometry = EstimateTwoViewGeometry(
-              f1->camera, f1->calibrated, f1->keypoints, f2->camera, f2->calibrated,
-              f2->keypoints, r.matches, options.verification);
+              f1->camera, f1->calibrated, f1->keypoints, f2->camera,
+              f2->calibrated, f2->keypoints, r.matches, options.verification);
           std::lock_guard<std::mutex> lock(db_mutex);
           summary.matches += r.matches.size();
           summary.inliers += r.geometry.inlier_matches.size();
           summary.pairs_verified += r.geometry.config >= 2;
           ++summary.pairs_matched;
-          spdlog::debug("match: pair {}-{}: {} matches, {} inliers, config {}", id1,
-                        id2, r.matches.size(), r.geometry.inlier_matches.size(),
-                        r.geometry.config);
+          spdlog::debug("match: pair {}-{}: {} matches, {} inliers, config {}",
+                        id1, id2, r.matches.size(),
+                        r.geometry.inlier_matches.size(), r.geometry.config);
           pending.push_back(std::move(r));
-          if (pending.size() >= static_cast<size_t>(options.batch_size)) flush();
+          if (pending.size() >= static_cast<size_t>(options.batch_size))
+            flush();
           if (++done % 50 == 0 || done == todo.size()) {
             spdlog::info("match: [{}/{}] pairs", done, todo.size());
           }

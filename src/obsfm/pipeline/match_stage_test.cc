@@ -19,13 +19,15 @@ const std::string kImages =
 class MatchStageTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("obsfm_match_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ =
+        fs::temp_directory_path() /
+        ("obsfm_match_" +
+         std::string(
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "images");
-    for (const char* name : {"DJI_0018.JPG", "DJI_0019.JPG", "DJI_0020.JPG",
-                             "DJI_0030.JPG"}) {
+    for (const char* name :
+         {"DJI_0018.JPG", "DJI_0019.JPG", "DJI_0020.JPG", "DJI_0030.JPG"}) {
       fs::copy(kImages + "/" + name, dir_ / "images" / name);
     }
     PriorsInput input;
@@ -83,7 +85,8 @@ TEST_F(MatchStageTest, MatchesVerifiesAndResumes) {
 }
 
 TEST_F(MatchStageTest, BadPairListsNameTheLine) {
-  auto expect_error = [&](const std::string& text, int line, const std::string& what) {
+  auto expect_error = [&](const std::string& text, int line,
+                          const std::string& what) {
     const std::string path = WritePairs(text);
     try {
       MatchPairs(db_, path, {});
