@@ -9,6 +9,8 @@
 #include <memory>
 #include <string>
 
+#include "obsfm/util/test_dir.h"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -34,24 +36,13 @@ Result RunObsfm(const std::string& args) {
 
 class CliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() /
-        ("obsfm_cli_" +
-         std::string(
-             ::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   std::string Write(const std::string& name, const std::string& content) {
     const std::string path = (dir_ / name).string();
     std::ofstream(path) << content;
     return path;
   }
 
-  fs::path dir_;
+  obsfm::ScopedTestDir dir_;
 };
 
 const char* kRig = R"({"cameras": [{"id": "N", "width": 600, "height": 400,

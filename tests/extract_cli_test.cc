@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "obsfm/io/database.h"
+#include "obsfm/util/test_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -21,23 +22,13 @@ const std::string kImages =
 
 class ExtractCliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() /
-        ("obsfm_extract_cli_" +
-         std::string(
-             ::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    fs::copy(kImages, dir_ / "images");
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  void SetUp() override { fs::copy(kImages, dir_ / "images"); }
   std::string Extract(const std::string& extra = "") const {
     return std::string(OBSFM_BINARY) + " -v 0 extract --images " +
            (dir_ / "images").string() + " --database " +
            (dir_ / "database.db").string() + " " + extra;
   }
-  fs::path dir_;
+  obsfm::ScopedTestDir dir_;
 };
 
 TEST_F(ExtractCliTest, SurvivesKillNine) {

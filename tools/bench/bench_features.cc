@@ -1,5 +1,6 @@
 // Feature extraction and matching throughput on the CPU backend:
-//   obsfm_bench_features IMAGE   (e.g. ../shared/data/brighton_beach/images/DJI_0018.JPG)
+//   obsfm_bench_features IMAGE   (e.g.
+//   ../shared/data/brighton_beach/images/DJI_0018.JPG)
 // Extraction at 1000x750, 2000x1500 and 4000x2250 (the image resized), and
 // matching of 4k and 8k features against a second view (the image warped).
 #include <fmt/format.h>
@@ -23,8 +24,8 @@ int main(int argc, char** argv) {
   }
   SiftExtractionOptions options;
   const auto extractor = FeatureExtractor::Create(options);
-  for (const cv::Size size : {cv::Size(1000, 750), cv::Size(2000, 1500),
-                              cv::Size(4000, 2250)}) {
+  for (const cv::Size size :
+       {cv::Size(1000, 750), cv::Size(2000, 1500), cv::Size(4000, 2250)}) {
     cv::Mat image;
     cv::resize(grey, image, size, 0, 0, cv::INTER_AREA);
     FeatureKeypoints keypoints;
@@ -32,13 +33,14 @@ int main(int argc, char** argv) {
     Timer timer;
     extractor->Extract(image, &keypoints, &descriptors);
     const double s = timer.ElapsedSeconds();
-    fmt::print("extract {}x{}: {} features, {:.2f} s, {:.3f} images/s (1 thread)\n",
-               size.width, size.height, keypoints.size(), s, 1.0 / s);
+    fmt::print(
+        "extract {}x{}: {} features, {:.2f} s, {:.3f} images/s (1 thread)\n",
+        size.width, size.height, keypoints.size(), s, 1.0 / s);
   }
   cv::Mat image, warped;
   cv::resize(grey, image, cv::Size(4000, 2250), 0, 0, cv::INTER_AREA);
-  const cv::Mat h = (cv::Mat_<double>(3, 3) << 0.95, 0.1, 100, -0.08, 0.97, 60, 1e-5,
-                     5e-6, 1);
+  const cv::Mat h = (cv::Mat_<double>(3, 3) << 0.95, 0.1, 100, -0.08, 0.97, 60,
+                     1e-5, 5e-6, 1);
   cv::warpPerspective(image, warped, h, image.size());
   FeatureKeypoints k1, k2;
   FeatureDescriptors d1, d2;
@@ -53,8 +55,10 @@ int main(int argc, char** argv) {
     size_t matches = 0;
     for (int r = 0; r < repeats; ++r) matches = matcher->Match(s1, s2).size();
     const double s = timer.ElapsedSeconds() / repeats;
-    fmt::print("match {} x {} features: {} matches, {:.3f} s, {:.2f} pairs/s (1 thread)\n",
-               a, b, matches, s, 1.0 / s);
+    fmt::print(
+        "match {} x {} features: {} matches, {:.3f} s, {:.2f} pairs/s (1 "
+        "thread)\n",
+        a, b, matches, s, 1.0 / s);
   }
   return 0;
 }

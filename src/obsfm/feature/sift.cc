@@ -132,29 +132,6 @@ void VlfeatSiftExtractor::Detect(const cv::Mat& gray,
 
 }  // namespace
 
-ComputeBackend ParseBackend(const std::string& name) {
-  if (name == "auto") return ComputeBackend::kAuto;
-  if (name == "vulkan") return ComputeBackend::kVulkan;
-  if (name == "opencl") return ComputeBackend::kOpenCl;
-  if (name == "cpu") return ComputeBackend::kCpu;
-  throw std::invalid_argument("unknown backend \"" + name +
-                              "\" (auto, vulkan, opencl, cpu)");
-}
-
-std::string BackendName(ComputeBackend backend) {
-  switch (backend) {
-    case ComputeBackend::kAuto:
-      return "auto";
-    case ComputeBackend::kVulkan:
-      return "vulkan";
-    case ComputeBackend::kOpenCl:
-      return "opencl";
-    case ComputeBackend::kCpu:
-      return "cpu";
-  }
-  return "?";
-}
-
 void SiftExtractionOptions::Check() const {
   if (max_image_size < 16)
     throw std::invalid_argument("max_image_size must be >= 16");
@@ -175,16 +152,8 @@ void SiftExtractionOptions::Check() const {
 std::unique_ptr<FeatureExtractor> FeatureExtractor::Create(
     const SiftExtractionOptions& options) {
   options.Check();
-  switch (options.backend) {
-    case ComputeBackend::kAuto:
-    case ComputeBackend::kCpu:
-      return std::make_unique<VlfeatSiftExtractor>(options);
-    case ComputeBackend::kVulkan:
-    case ComputeBackend::kOpenCl:
-      throw std::runtime_error("the " + BackendName(options.backend) +
-                               " SIFT backend is not available in this build");
-  }
-  return nullptr;
+  ResolveBackend(options.backend, "SIFT");  // only the CPU so far
+  return std::make_unique<VlfeatSiftExtractor>(options);
 }
 
 void FeatureExtractor::Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,

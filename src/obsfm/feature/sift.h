@@ -4,14 +4,10 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "obsfm/feature/backend.h"
 #include "obsfm/feature/types.h"
 
 namespace obsfm {
-
-enum class ComputeBackend { kAuto, kVulkan, kOpenCl, kCpu };
-// "auto", "vulkan", "opencl", "cpu"; std::invalid_argument otherwise.
-ComputeBackend ParseBackend(const std::string& name);
-std::string BackendName(ComputeBackend backend);
 
 // SIFT options with COLMAP 3.8's defaults (SiftExtractionOptions).
 struct SiftExtractionOptions {

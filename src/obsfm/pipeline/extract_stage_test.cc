@@ -8,6 +8,7 @@
 #include <set>
 
 #include "obsfm/io/database.h"
+#include "obsfm/util/test_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -20,19 +21,12 @@ const std::string kImages =
 class ExtractStageTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() /
-        ("obsfm_extract_" +
-         std::string(
-             ::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
     fs::create_directories(dir_ / "images");
     for (const char* name : {"DJI_0018.JPG", "DJI_0019.JPG", "DJI_0020.JPG"}) {
       fs::copy(kImages + "/" + name, dir_ / "images" / name);
     }
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  ScopedTestDir dir_;
 };
 
 TEST_F(ExtractStageTest, ExifImagesIntoTheDatabaseAndResume) {

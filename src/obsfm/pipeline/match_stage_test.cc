@@ -7,6 +7,7 @@
 
 #include "obsfm/pipeline/extract_stage.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/test_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -19,12 +20,6 @@ const std::string kImages =
 class MatchStageTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() /
-        ("obsfm_match_" +
-         std::string(
-             ::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
     fs::create_directories(dir_ / "images");
     for (const char* name :
          {"DJI_0018.JPG", "DJI_0019.JPG", "DJI_0020.JPG", "DJI_0030.JPG"}) {
@@ -35,13 +30,12 @@ class MatchStageTest : public ::testing::Test {
     db_ = (dir_ / "database.db").string();
     ExtractFeatures(input, db_, {});
   }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string WritePairs(const std::string& text) {
     const std::string path = (dir_ / "pairs.txt").string();
     std::ofstream(path) << text;
     return path;
   }
-  fs::path dir_;
+  ScopedTestDir dir_;
   std::string db_;
 };
 

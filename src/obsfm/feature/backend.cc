@@ -1,0 +1,38 @@
+#include "obsfm/feature/backend.h"
+
+#include <stdexcept>
+
+namespace obsfm {
+
+ComputeBackend ParseBackend(const std::string& name) {
+  if (name == "auto") return ComputeBackend::kAuto;
+  if (name == "vulkan") return ComputeBackend::kVulkan;
+  if (name == "opencl") return ComputeBackend::kOpenCl;
+  if (name == "cpu") return ComputeBackend::kCpu;
+  throw std::invalid_argument("unknown backend \"" + name +
+                              "\" (auto, vulkan, opencl, cpu)");
+}
+
+std::string BackendName(ComputeBackend backend) {
+  switch (backend) {
+    case ComputeBackend::kAuto:
+      return "auto";
+    case ComputeBackend::kVulkan:
+      return "vulkan";
+    case ComputeBackend::kOpenCl:
+      return "opencl";
+    case ComputeBackend::kCpu:
+      return "cpu";
+  }
+  return "?";
+}
+
+ComputeBackend ResolveBackend(ComputeBackend requested, const std::string& what) {
+  if (requested == ComputeBackend::kAuto || requested == ComputeBackend::kCpu) {
+    return ComputeBackend::kCpu;
+  }
+  throw std::runtime_error("the " + BackendName(requested) + " " + what +
+                           " backend is not available in this build");
+}
+
+}  // namespace obsfm
