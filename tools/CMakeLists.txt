@@ -10,3 +10,9 @@ add_executable(obsfm_bench_features bench/bench_features.cc)
 target_link_libraries(obsfm_bench_features PRIVATE obsfm_matching opencv_imgproc)
 set_target_properties(obsfm_bench_features PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
+
+add_executable(obsfm_bench_sift_homography bench/bench_sift_homography.cc)
+target_link_libraries(obsfm_bench_sift_homography PRIVATE obsfm_matching
+                      opencv_imgproc opencv_imgcodecs)
+set_target_properties(obsfm_bench_sift_homography PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/tools/bench)

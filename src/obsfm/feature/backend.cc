@@ -27,7 +27,8 @@ std::string BackendName(ComputeBackend backend) {
   return "?";
 }
 
-ComputeBackend ResolveBackend(ComputeBackend requested, const std::string& what) {
+ComputeBackend ResolveBackend(ComputeBackend requested,
+                              const std::string& what) {
   if (requested == ComputeBackend::kAuto || requested == ComputeBackend::kCpu) {
     return ComputeBackend::kCpu;
   }

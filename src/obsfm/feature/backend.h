@@ -14,6 +14,7 @@ std::string BackendName(ComputeBackend backend);
 // takes the best available (the CPU until the GPU backends exist); an
 // explicit backend that is not available throws std::runtime_error saying so,
 // never a silent switch.
-ComputeBackend ResolveBackend(ComputeBackend requested, const std::string& what);
+ComputeBackend ResolveBackend(ComputeBackend requested,
+                              const std::string& what);
 
 }  // namespace obsfm

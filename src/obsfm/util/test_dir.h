@@ -13,8 +13,8 @@ class ScopedTestDir {
  public:
   ScopedTestDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = std::string("obsfm_") + info->test_suite_name() + "_" +
-                       info->name();
+    std::string name =
+        std::string("obsfm_") + info->test_suite_name() + "_" + info->name();
     for (char& c : name) {
       if (c == '/') c = '_';
     }
