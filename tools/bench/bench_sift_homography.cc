@@ -1,7 +1,8 @@
 // Correct matches of our SIFT under known homographies, side by side with
 // COLMAP 3.8's CPU SIFT on the same images (tools/bench/sift_vs_colmap.sh):
 //   obsfm_bench_sift_homography --make DIR IMAGE...   writes DIR/images: each
-//       image (longest side 1600 px) and 3 warps of it, and DIR/homographies.txt
+//       image (longest side 1600 px) and 3 warps of it, and
+//       DIR/homographies.txt
 //   obsfm_bench_sift_homography --evaluate DIR COLMAP_DB
 // Both feature sets are matched with the same matcher (ratio 0.8, cross
 // check); a match is correct within 3 px of the known homography.
@@ -65,9 +66,9 @@ int main(int argc, char** argv) {
     fs::create_directories(dir / "images");
     std::ofstream out(dir / "homographies.txt");
     const double warps[3][9] = {
-        {0.9, 0.1, 60, -0.08, 0.95, 40, 5e-5, 2e-5, 1},          // mild
-        {0.7, 0.25, 150, -0.2, 0.8, 120, 1.5e-4, 8e-5, 1},       // strong
-        {0.55, -0.1, 300, 0.15, 0.6, 150, -1e-4, 2e-4, 1}};       // scale + tilt
+        {0.9, 0.1, 60, -0.08, 0.95, 40, 5e-5, 2e-5, 1},      // mild
+        {0.7, 0.25, 150, -0.2, 0.8, 120, 1.5e-4, 8e-5, 1},   // strong
+        {0.55, -0.1, 300, 0.15, 0.6, 150, -1e-4, 2e-4, 1}};  // scale + tilt
     for (int a = 3; a < argc; ++a) {
       cv::Mat image = cv::imread(argv[a], cv::IMREAD_COLOR);
       if (image.empty()) {
@@ -86,7 +87,8 @@ int main(int argc, char** argv) {
         const std::string name = fmt::format("{}_h{}.png", stem, w);
         cv::imwrite((dir / "images" / name).string(), warped);
         out << reference << " " << name;
-        for (int i = 0; i < 9; ++i) out << " " << fmt::format("{:.10g}", warps[w][i]);
+        for (int i = 0; i < 9; ++i)
+          out << " " << fmt::format("{:.10g}", warps[w][i]);
         out << "\n";
       }
     }
@@ -102,8 +104,10 @@ int main(int argc, char** argv) {
       if (it == ours.end()) {
         FeatureKeypoints k;
         FeatureDescriptors d;
-        extractor->Extract(ReadGreyImage((dir / "images" / name).string()), &k, &d);
-        it = ours.emplace(name, std::make_pair(std::move(k), std::move(d))).first;
+        extractor->Extract(ReadGreyImage((dir / "images" / name).string()), &k,
+                           &d);
+        it = ours.emplace(name, std::make_pair(std::move(k), std::move(d)))
+                 .first;
       }
       return it->second;
     };
@@ -112,27 +116,31 @@ int main(int argc, char** argv) {
       const auto& a = features(p.reference);
       const auto& b = features(p.warped);
       int total_ours = 0, total_colmap = 0;
-      const int correct_ours =
-          CorrectMatches(a.first, a.second, b.first, b.second, p.h, &total_ours);
+      const int correct_ours = CorrectMatches(a.first, a.second, b.first,
+                                              b.second, p.h, &total_ours);
       const int64_t ia = colmap.ReadImage(p.reference)->image_id;
       const int64_t ib = colmap.ReadImage(p.warped)->image_id;
-      const int correct_colmap = CorrectMatches(
-          colmap.ReadKeypoints(ia), colmap.ReadDescriptors(ia), colmap.ReadKeypoints(ib),
-          colmap.ReadDescriptors(ib), p.h, &total_colmap);
-      fmt::print("{} -> {}: ours {} correct of {} ({} / {} features), COLMAP {} of {} "
-                 "({} / {}), ratio {:.3f}\n",
-                 p.reference, p.warped, correct_ours, total_ours, a.first.size(),
-                 b.first.size(), correct_colmap, total_colmap,
-                 colmap.ReadKeypoints(ia).size(), colmap.ReadKeypoints(ib).size(),
-                 correct_colmap ? double(correct_ours) / correct_colmap : 0.0);
+      const int correct_colmap =
+          CorrectMatches(colmap.ReadKeypoints(ia), colmap.ReadDescriptors(ia),
+                         colmap.ReadKeypoints(ib), colmap.ReadDescriptors(ib),
+                         p.h, &total_colmap);
+      fmt::print(
+          "{} -> {}: ours {} correct of {} ({} / {} features), COLMAP {} of {} "
+          "({} / {}), ratio {:.3f}\n",
+          p.reference, p.warped, correct_ours, total_ours, a.first.size(),
+          b.first.size(), correct_colmap, total_colmap,
+          colmap.ReadKeypoints(ia).size(), colmap.ReadKeypoints(ib).size(),
+          correct_colmap ? double(correct_ours) / correct_colmap : 0.0);
       sum_ours += correct_ours;
       sum_colmap += correct_colmap;
     }
-    fmt::print("total correct matches: ours {}, COLMAP {}, ratio {:.3f}\n", sum_ours,
-               sum_colmap, sum_colmap ? double(sum_ours) / sum_colmap : 0.0);
+    fmt::print("total correct matches: ours {}, COLMAP {}, ratio {:.3f}\n",
+               sum_ours, sum_colmap,
+               sum_colmap ? double(sum_ours) / sum_colmap : 0.0);
     return 0;
   }
   fmt::print(stderr,
-             "usage: {0} --make DIR IMAGE... | {0} --evaluate DIR COLMAP_DB\n", argv[0]);
+             "usage: {0} --make DIR IMAGE... | {0} --evaluate DIR COLMAP_DB\n",
+             argv[0]);
   return 2;
 }

@@ -295,6 +295,12 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
                   "verified pairs need this many inliers")
       ->capture_default_str()
       ->check(CLI::Range(8, 1000000));
+  cmd->add_flag("--guided", options->guided_by_priors,
+                "only candidates near the epipolar lines of the prior poses");
+  cmd->add_option("--guided-max-angle", options->guided_max_angle_deg,
+                  "half-width of the epipolar band, degrees")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 89.0));
   cmd->add_option("--threads", options->num_threads,
                   "worker threads (0 = all cores)")
       ->capture_default_str()
@@ -303,9 +309,12 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
     run = [database, pairs, backend, options]() {
       options->matching.backend = ParseBackend(*backend);
       const MatchSummary s = MatchPairs(*database, *pairs, *options);
-      fmt::print("pairs: {} ({} matched now, {} already done), {} verified\n",
+      fmt::print("pairs: {} ({} matched now, {} already done), {} verified{}\n",
                  s.pairs_total, s.pairs_matched, s.pairs_already_done,
-                 s.pairs_verified);
+                 s.pairs_verified,
+                 options->guided_by_priors
+                     ? fmt::format(", {} guided by prior poses", s.pairs_guided)
+                     : std::string());
       fmt::print(
           "matches: {} raw, {} inliers ({:.0f} per verified pair), backend "
           "{}\n",

@@ -20,7 +20,8 @@ class BruteForceMatcher : public FeatureMatcher {
   ComputeBackend backend() const override { return ComputeBackend::kCpu; }
 
   FeatureMatches Match(const FeatureDescriptors& d1,
-                       const FeatureDescriptors& d2) const override {
+                       const FeatureDescriptors& d2,
+                       const EpipolarGuide* guide) const override {
     FeatureMatches matches;
     if (d1.rows() == 0 || d2.rows() == 0) return matches;
     const Eigen::MatrixXf b = d2.cast<float>();
@@ -30,11 +31,13 @@ class BruteForceMatcher : public FeatureMatcher {
     constexpr Eigen::Index kBlock = 1024;
     for (Eigen::Index start = 0; start < d1.rows(); start += kBlock) {
       const Eigen::Index count = std::min(kBlock, d1.rows() - start);
-      const Eigen::MatrixXf dots =
+      Eigen::MatrixXf dots =
           d1.middleRows(start, count).cast<float>() * b.transpose();
+      if (guide) MaskOutsideBand(*guide, start, &dots);
       for (Eigen::Index j = 0; j < dots.cols(); ++j) {
         for (Eigen::Index r = 0; r < count; ++r) {
           const float d = dots(r, j);
+          if (d < 0) continue;  // outside the epipolar band
           rows[start + r].Add(d, static_cast<int>(j));
           cols[j].Add(d, static_cast<int>(start + r));
         }
@@ -50,6 +53,25 @@ class BruteForceMatcher : public FeatureMatcher {
   }
 
  private:
+  // Sets the dot products of candidates off the epipolar band to -1.
+  static void MaskOutsideBand(const EpipolarGuide& guide, Eigen::Index start,
+                              Eigen::MatrixXf* dots) {
+    for (Eigen::Index r = 0; r < dots->rows(); ++r) {
+      const Eigen::Vector2d& x = guide.points1.at(start + r);
+      Eigen::Vector3d line = guide.E * Eigen::Vector3d(x.x(), x.y(), 1.0);
+      const double norm = line.head<2>().norm();
+      if (norm <= 0) continue;
+      line /= norm;
+      for (Eigen::Index j = 0; j < dots->cols(); ++j) {
+        const Eigen::Vector2d& y = guide.points2[j];
+        if (std::abs(line.x() * y.x() + line.y() * y.y() + line.z()) >
+            guide.max_distance) {
+          (*dots)(r, j) = -1;
+        }
+      }
+    }
+  }
+
   struct Best {
     float first = -1, second = -1;
     int index = -1;

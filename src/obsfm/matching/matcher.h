@@ -1,6 +1,8 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
+#include <vector>
 
 #include "obsfm/feature/sift.h"
 #include "obsfm/feature/types.h"
@@ -17,6 +19,16 @@ struct MatchingOptions {
   void Check() const;  // throws std::invalid_argument
 };
 
+// Beyond the paper: the epipolar geometry of the prior poses restricts the
+// candidates. A candidate (i, j) is considered only when point j lies within
+// max_distance of the epipolar line E x_i of point i; points are undistorted
+// normalised coordinates, so max_distance is about an angle in radians.
+struct EpipolarGuide {
+  Eigen::Matrix3d E = Eigen::Matrix3d::Zero();  // cam2_from_cam1 essential
+  std::vector<Eigen::Vector2d> points1, points2;
+  double max_distance = 0.05;
+};
+
 class FeatureMatcher {
  public:
   virtual ~FeatureMatcher() = default;
@@ -25,9 +37,10 @@ class FeatureMatcher {
   static std::unique_ptr<FeatureMatcher> Create(const MatchingOptions& options);
   virtual ComputeBackend backend() const = 0;
   // Matches of descriptors1 to descriptors2 (idx1 into the first).
-  virtual FeatureMatches Match(
-      const FeatureDescriptors& descriptors1,
-      const FeatureDescriptors& descriptors2) const = 0;
+  // Within the epipolar band of `guide` when given.
+  virtual FeatureMatches Match(const FeatureDescriptors& descriptors1,
+                               const FeatureDescriptors& descriptors2,
+                               const EpipolarGuide* guide = nullptr) const = 0;
 
  protected:
   explicit FeatureMatcher(const MatchingOptions& options) : options_(options) {}

@@ -66,6 +66,29 @@ TEST(Matcher, RatioDistanceAndCrossCheck) {
   EXPECT_THROW(FeatureMatcher::Create(options), std::runtime_error);
 }
 
+TEST(Matcher, EpipolarGuideRemovesOffLineDistractors) {
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<float> value(0, 1);
+  Eigen::VectorXf a(128);
+  for (int i = 0; i < 128; ++i) a[i] = value(rng);
+  // Image 2 holds the true match of point (0, 0) and an equal distractor:
+  // unguided, the ratio test rejects the ambiguous pair.
+  const FeatureDescriptors d1 = Descriptors({a});
+  const FeatureDescriptors d2 = Descriptors({a, a});
+  const auto matcher = FeatureMatcher::Create({});
+  EXPECT_TRUE(matcher->Match(d1, d2).empty());
+  // Pure sideways motion: epipolar lines are horizontal (y' = y). The true
+  // match lies on the line of point 1, the distractor 0.3 above it.
+  EpipolarGuide guide;
+  guide.E << 0, 0, 0, 0, 0, -1, 0, 1, 0;  // [t]x with t = (1, 0, 0), R = I
+  guide.points1 = {Eigen::Vector2d(0.1, 0.2)};
+  guide.points2 = {Eigen::Vector2d(-0.2, 0.2), Eigen::Vector2d(0.0, 0.5)};
+  guide.max_distance = 0.05;
+  const FeatureMatches guided = matcher->Match(d1, d2, &guide);
+  ASSERT_EQ(guided.size(), 1u);
+  EXPECT_EQ(guided[0], (FeatureMatch{0, 0}));
+}
+
 TEST(TwoView, HomographyPairIsPlanarWithCorrectInliers) {
   const cv::Mat grey = ReadGreyImage(kImage);
   const cv::Mat h =

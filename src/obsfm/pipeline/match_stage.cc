@@ -3,14 +3,18 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <Eigen/Geometry>
 #include <atomic>
+#include <cmath>
 #include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 
+#include "obsfm/priors/camera_pose.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
@@ -25,6 +29,8 @@ struct ImageFeatures {
   FeatureDescriptors descriptors;
   CameraIntrinsics camera;
   bool calibrated = false;
+  std::vector<Eigen::Vector2d> normalized;  // undistorted, for guidance
+  std::optional<CameraPose> prior;
 };
 
 // Features of recently used images: pair lists sorted by their first image
@@ -34,8 +40,18 @@ class FeatureCache {
   FeatureCache(const Database& db, std::mutex& db_mutex, size_t capacity)
       : db_(db), db_mutex_(db_mutex), capacity_(capacity) {
     for (const DbCamera& c : db.ReadCameras()) cameras_[c.camera_id] = c;
-    for (const DbImage& i : db.ReadImages())
+    for (const DbImage& i : db.ReadImages()) {
       camera_of_[i.image_id] = i.camera_id;
+      if (!i.prior_q.hasNaN() && !i.prior_t.hasNaN()) {
+        CameraPose pose;
+        pose.cam_from_world = Eigen::Quaterniond(i.prior_q[0], i.prior_q[1],
+                                                 i.prior_q[2], i.prior_q[3])
+                                  .normalized()
+                                  .toRotationMatrix();
+        pose.center = i.prior_t;
+        priors_[i.image_id] = pose;
+      }
+    }
   }
 
   std::shared_ptr<const ImageFeatures> Get(int64_t image_id) {
@@ -53,6 +69,14 @@ class FeatureCache {
     const DbCamera& camera = cameras_.at(camera_of_.at(image_id));
     features->camera = IntrinsicsOf(camera);
     features->calibrated = camera.prior_focal_length;
+    if (auto it = priors_.find(image_id); it != priors_.end()) {
+      features->prior = it->second;
+      features->normalized.reserve(features->keypoints.size());
+      for (const FeatureKeypoint& k : features->keypoints) {
+        features->normalized.push_back(
+            features->camera.PixelToRay({k.x, k.y}).head<2>());
+      }
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     entries_[image_id] = features;
     order_.push_back(image_id);
@@ -69,10 +93,33 @@ class FeatureCache {
   size_t capacity_;
   std::map<int64_t, DbCamera> cameras_;
   std::map<int64_t, int64_t> camera_of_;
+  std::map<int64_t, CameraPose> priors_;
   std::mutex mutex_;
   std::map<int64_t, std::shared_ptr<const ImageFeatures>> entries_;
   std::deque<int64_t> order_;
 };
+
+// The prior epipolar geometry of a pair, when both have prior poses that
+// are not at one place.
+std::optional<EpipolarGuide> PriorGuide(const ImageFeatures& a,
+                                        const ImageFeatures& b,
+                                        double max_angle_deg) {
+  if (!a.prior || !b.prior) return std::nullopt;
+  const Eigen::Matrix3d r =
+      b.prior->cam_from_world * a.prior->cam_from_world.transpose();
+  const Eigen::Vector3d t =
+      b.prior->cam_from_world * (a.prior->center - b.prior->center);
+  if (t.norm() < 0.01) return std::nullopt;
+  const Eigen::Vector3d u = t.normalized();
+  Eigen::Matrix3d tx;
+  tx << 0, -u.z(), u.y(), u.z(), 0, -u.x(), -u.y(), u.x(), 0;
+  EpipolarGuide guide;
+  guide.E = tx * r;
+  guide.points1 = a.normalized;
+  guide.points2 = b.normalized;
+  guide.max_distance = std::tan(max_angle_deg * M_PI / 180.0);
+  return guide;
+}
 
 struct PairResult {
   int64_t id1, id2;
@@ -86,6 +133,9 @@ void MatchStageOptions::Check() const {
   matching.Check();
   verification.Check();
   if (batch_size < 1) throw std::invalid_argument("batch_size must be >= 1");
+  if (!(guided_max_angle_deg > 0 && guided_max_angle_deg < 90)) {
+    throw std::invalid_argument("guided_max_angle_deg must lie in (0, 90)");
+  }
 }
 
 std::vector<std::pair<int64_t, int64_t>> ReadPairList(
@@ -179,8 +229,15 @@ MatchSummary MatchPairs(const std::string& database_path,
           const auto [id1, id2] = todo[k];
           const auto f1 = cache.Get(id1);
           const auto f2 = cache.Get(id2);
-          PairResult r{
-              id1, id2, matcher->Match(f1->descriptors, f2->descriptors), {}};
+          std::optional<EpipolarGuide> guide;
+          if (options.guided_by_priors) {
+            guide = PriorGuide(*f1, *f2, options.guided_max_angle_deg);
+          }
+          PairResult r{id1,
+                       id2,
+                       matcher->Match(f1->descriptors, f2->descriptors,
+                                      guide ? &*guide : nullptr),
+                       {}};
           r.geometry = EstimateTwoViewGeometry(
               f1->camera, f1->calibrated, f1->keypoints, f2->camera,
               f2->calibrated, f2->keypoints, r.matches, options.verification);
@@ -188,6 +245,7 @@ MatchSummary MatchPairs(const std::string& database_path,
           summary.matches += r.matches.size();
           summary.inliers += r.geometry.inlier_matches.size();
           summary.pairs_verified += r.geometry.config >= 2;
+          summary.pairs_guided += guide.has_value();
           ++summary.pairs_matched;
           spdlog::debug("match: pair {}-{}: {} matches, {} inliers, config {}",
                         id1, id2, r.matches.size(),

@@ -14,6 +14,12 @@ struct MatchStageOptions {
   VerificationOptions verification;
   int num_threads = 0;  // pairs matched at once (0 = all cores)
   int batch_size = 32;  // pairs committed in one transaction
+  // Beyond the paper: restrict candidates to the epipolar band of the prior
+  // poses (database prior_q/prior_t); pairs without priors, or with camera
+  // centres closer than 1 cm, are matched unguided. Off by default: attitude
+  // priors can be wrong (see the Brighton Beach images rotated by 180 deg).
+  bool guided_by_priors = false;
+  double guided_max_angle_deg = 3.0;  // half-width of the band
 
   void Check() const;  // throws std::invalid_argument
 };
@@ -24,6 +30,7 @@ struct MatchSummary {
   size_t pairs_matched = 0;  // in this run
   size_t pairs_already_done = 0;
   size_t pairs_verified = 0;  // of this run: calibrated, uncalibrated, planar
+  size_t pairs_guided = 0;    // matched within a prior epipolar band
   size_t matches = 0;         // raw matches of this run
   size_t inliers = 0;         // verified matches of this run
   double time_s = 0;
