@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -63,6 +64,40 @@ TEST_F(ExtractStageTest, ExifImagesIntoTheDatabaseAndResume) {
   const ExtractionSummary again = ExtractFeatures(input, db_path, options);
   EXPECT_EQ(again.images_extracted, 0u);
   EXPECT_EQ(again.images_already_done, 3u);
+}
+
+TEST_F(ExtractStageTest, CamerasAndPriorsFromRigAndPos) {
+  std::ofstream(dir_ / "rig.json") << R"({"cameras": [{"id": "P3", "width": 640,
+    "height": 360, "focal_px": 380, "cx": 321, "cy": 179, "k1": -0.01,
+    "image_pattern": "DJI_*.JPG"}], "ground_elevation": 0})";
+  std::ofstream(dir_ / "pos.csv") << "image,x,y,z,yaw,pitch,roll\n"
+                                     "DJI_0018.JPG,0,0,40,45,0,0\n"
+                                     "DJI_0019.JPG,7,7,40,45,0,0\n"
+                                     "DJI_0020.JPG,14,14,40,45,0,0\n";
+  PriorsInput input;
+  input.image_folder = (dir_ / "images").string();
+  input.pos_path = (dir_ / "pos.csv").string();
+  input.rig_path = (dir_ / "rig.json").string();
+  const std::string db_path = (dir_ / "database.db").string();
+  const ExtractionSummary s = ExtractFeatures(input, db_path, {});
+  EXPECT_EQ(s.images_extracted, 3u);
+  const Database db = Database::Open(db_path);
+  const auto cameras = db.ReadCameras();
+  ASSERT_EQ(cameras.size(), 1u);
+  EXPECT_EQ(cameras[0].params, (std::vector<double>{380, 380, 321, 179, -0.01,
+                                                    0, 0, 0, 0, 0, 0, 0}));
+  const auto image = db.ReadImage("DJI_0019.JPG");
+  ASSERT_TRUE(image);
+  EXPECT_TRUE(image->prior_t.isApprox(Eigen::Vector3d(7, 7, 40)));
+  // Heading 45, level, nadir: the camera looks down, image top north-east.
+  const Eigen::Matrix3d r =
+      Eigen::Quaterniond(image->prior_q[0], image->prior_q[1],
+                         image->prior_q[2], image->prior_q[3])
+          .toRotationMatrix();
+  EXPECT_NEAR(r.row(2).z(), -1.0, 1e-9);  // optical axis in ENU
+  const Eigen::Vector3d top = -r.row(1).transpose();
+  EXPECT_NEAR(top.x(), std::sqrt(0.5), 1e-9);
+  EXPECT_NEAR(top.y(), std::sqrt(0.5), 1e-9);
 }
 
 TEST_F(ExtractStageTest, BadImagesAreSkippedAndListed) {
