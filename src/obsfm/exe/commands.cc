@@ -237,8 +237,14 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
                   "features per image before extra orientations")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->callback([&run, flags, database, backend, options] {
-    run = [flags, database, backend, options]() {
+  auto memory_mb = std::make_shared<size_t>(0);
+  cmd->add_option("--max-memory-mb", *memory_mb,
+                  "fewer images at once when their SIFT memory would pass this "
+                  "(0 = half the physical memory)")
+      ->capture_default_str();
+  cmd->callback([&run, flags, database, backend, options, memory_mb] {
+    run = [flags, database, backend, options, memory_mb]() {
+      options->memory_budget_bytes = *memory_mb << 20;
       options->sift.backend = ParseBackend(*backend);
       options->num_threads = flags->threads;
       PriorsInput input = flags->ToInput();

@@ -2,9 +2,12 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <mutex>
 #include <thread>
@@ -50,7 +53,29 @@ int64_t FindOrWriteCamera(Database& db, const std::vector<DbCamera>& existing,
   return db.WriteCamera(camera);
 }
 
+size_t PhysicalMemoryBytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? static_cast<size_t>(pages) * page
+                               : size_t{8} << 30;
+}
+
 }  // namespace
+
+size_t EstimateSiftBytes(int width, int height,
+                         const SiftExtractionOptions& sift) {
+  const double scale = std::min(1.0, static_cast<double>(sift.max_image_size) /
+                                         std::max({width, height, 1}));
+  const double octave_scale = std::pow(2.0, -2.0 * sift.first_octave);
+  return static_cast<size_t>(81.0 * width * height * scale * scale *
+                             octave_scale);
+}
+
+int ThreadsWithinMemory(int threads, size_t bytes_per_image,
+                        size_t budget_bytes) {
+  if (bytes_per_image == 0) return std::max(1, threads);
+  const size_t fit = budget_bytes / bytes_per_image;
+  return static_cast<int>(std::clamp<size_t>(fit, 1, std::max(1, threads)));
+}
 
 ExtractionSummary ExtractFeatures(const PriorsInput& input,
                                   const std::string& database_path,
@@ -144,8 +169,24 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   // Workers extract; writes go through one lock, one transaction an image.
   std::mutex db_mutex;
   std::atomic<size_t> next{0}, done{0};
-  const int threads = std::min<int>(ResolveNumThreads(options.num_threads),
-                                    std::max<size_t>(1, todo.size()));
+  size_t bytes_per_image = 0;
+  for (const RigCamera& camera : rig.cameras) {
+    bytes_per_image =
+        std::max(bytes_per_image,
+                 EstimateSiftBytes(camera.intrinsics.width,
+                                   camera.intrinsics.height, options.sift));
+  }
+  const size_t budget = options.memory_budget_bytes > 0
+                            ? options.memory_budget_bytes
+                            : PhysicalMemoryBytes() / 2;
+  const int wanted = std::min<int>(ResolveNumThreads(options.num_threads),
+                                   std::max<size_t>(1, todo.size()));
+  const int threads = ThreadsWithinMemory(wanted, bytes_per_image, budget);
+  if (threads < wanted) {
+    spdlog::info(
+        "extract: {} images at once, not {}: about {} MB each within {} MB",
+        threads, wanted, bytes_per_image >> 20, budget >> 20);
+  }
   std::vector<std::thread> workers;
   std::exception_ptr error;
   for (int t = 0; t < threads; ++t) {

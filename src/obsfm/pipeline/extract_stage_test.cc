@@ -123,6 +123,18 @@ TEST_F(ExtractStageTest, BadImagesAreSkippedAndListed) {
   EXPECT_EQ(db.ReadKeypoints(db.ReadImage("blank.png")->image_id).size(), 0u);
 }
 
+TEST(ExtractMemory, ThreadsFitTheBudget) {
+  SiftExtractionOptions sift;
+  // 4000x2250 is detected at 3200x1800, upsampled: 23.04 Mpx x 81 B.
+  EXPECT_EQ(EstimateSiftBytes(4000, 2250, sift), size_t(81.0 * 6400 * 3600));
+  EXPECT_EQ(EstimateSiftBytes(640, 360, sift), size_t(81.0 * 1280 * 720));
+  sift.first_octave = 0;
+  EXPECT_EQ(EstimateSiftBytes(640, 360, sift), size_t(81.0 * 640 * 360));
+  EXPECT_EQ(ThreadsWithinMemory(16, 2000, 9000), 4);
+  EXPECT_EQ(ThreadsWithinMemory(2, 2000, 9000), 2);
+  EXPECT_EQ(ThreadsWithinMemory(8, 20000, 9000), 1);  // never zero
+}
+
 TEST_F(ExtractStageTest, ExplicitUnavailableBackendIsAnError) {
   PriorsInput input;
   input.image_folder = (dir_ / "images").string();
