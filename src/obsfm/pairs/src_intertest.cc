@@ -77,14 +77,19 @@ ImageFrame MakeFrame(const FootprintInput& image) {
   return f;
 }
 
-CandidatePair Evaluate(const std::vector<FootprintInput>& images,
-                       const std::vector<ImageFrame>& frames, uint32_t i,
-                       uint32_t j, double ratio) {
+// The test of images i and j, with their per-image frames.
+CandidatePair Evaluate(uint32_t i, const FootprintInput& image_i,
+                       const ImageFrame& frame_i, uint32_t j,
+                       const FootprintInput& image_j, const ImageFrame& frame_j,
+                       double ratio) {
+  const bool swap = j < i;
   CandidatePair pair;
-  pair.i = std::min(i, j);
-  pair.j = std::max(i, j);
-  const FootprintInput& a = images[pair.i];
-  const FootprintInput& b = images[pair.j];
+  pair.i = swap ? j : i;
+  pair.j = swap ? i : j;
+  const FootprintInput& a = swap ? image_j : image_i;
+  const FootprintInput& b = swap ? image_i : image_j;
+  const ImageFrame& fa = swap ? frame_j : frame_i;
+  const ImageFrame& fb = swap ? frame_i : frame_j;
   if (!a.valid || !b.valid) return pair;
   Eigen::Vector2d overlap[kMaxClipVertices];
   const int count = ClipConvex(a.polygon, b.polygon, overlap);
@@ -95,8 +100,6 @@ CandidatePair Evaluate(const std::vector<FootprintInput>& images,
         overlap[prev].x() * overlap[k].y() - overlap[k].x() * overlap[prev].y();
   }
   pair.area = static_cast<float>(0.5 * twice_area);
-  const ImageFrame& fa = frames[pair.i];
-  const ImageFrame& fb = frames[pair.j];
   // Intersection angle: between the rays from each projection centre to its
   // footprint centre on the ground.
   pair.angle_deg = static_cast<float>(
@@ -181,10 +184,8 @@ void SrcInterTestOptions::Check() const {
 
 CandidatePair EvaluatePair(const std::vector<FootprintInput>& images,
                            uint32_t i, uint32_t j, double overlap_ratio) {
-  std::vector<ImageFrame> frames(images.size());
-  frames[i] = MakeFrame(images[i]);
-  frames[j] = MakeFrame(images[j]);
-  return Evaluate(images, frames, i, j, overlap_ratio);
+  return Evaluate(i, images[i], MakeFrame(images[i]), j, images[j],
+                  MakeFrame(images[j]), overlap_ratio);
 }
 
 namespace {
@@ -289,8 +290,8 @@ SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
           for (uint32_t other = static_cast<uint32_t>(t) + 1; other < n;
                ++other) {
             const CandidatePair pair =
-                Evaluate(images, frames, static_cast<uint32_t>(t), other,
-                         options.overlap_ratio);
+                Evaluate(static_cast<uint32_t>(t), images[t], frames[t], other,
+                         images[other], frames[other], options.overlap_ratio);
             ++local;
             if (pair.area > 0) hits.push_back(pair);
           }
@@ -393,8 +394,8 @@ SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
             }
             if (!known) {
               const CandidatePair pair =
-                  Evaluate(images, frames, static_cast<uint32_t>(t), other,
-                           options.overlap_ratio);
+                  Evaluate(static_cast<uint32_t>(t), target, frames[t], other,
+                           images[other], frames[other], options.overlap_ratio);
               ++local_tests;
               hit = pair.area > 0;
               if (hit) {

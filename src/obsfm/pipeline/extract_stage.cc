@@ -90,13 +90,16 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   // Priors and cameras, all read and checked before the database is touched.
   Rig rig;
   std::vector<ImageJob> jobs;
+  // A rig file states the focal length; EXIF only when it has one.
   bool focal_known = true;
-  if (!input.pos_path.empty()) {
-    const PriorBlock block = LoadPriors(input);
+  auto take_block = [&](const PriorBlock& block) {
     rig = block.rig;
     for (const ImagePrior& image : block.images) {
       jobs.push_back({image.name, image.camera, image.pose});
     }
+  };
+  if (!input.pos_path.empty()) {
+    take_block(LoadPriors(input));
   } else {
     const ExifBlock exif =
         ReadExifBlock(input.image_folder, {input.options.num_threads, false});
@@ -104,14 +107,11 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
       summary.skipped.emplace_back(fs::path(path).filename().string(), why);
     }
     for (const ImageMetadata& m : exif.metadata) {
-      focal_known = focal_known && (m.focal_35mm || m.focal_plane_px_per_mm);
+      focal_known = focal_known && (!input.rig_path.empty() || m.focal_35mm ||
+                                    m.focal_plane_px_per_mm);
     }
     if (exif.has_gps) {
-      const PriorBlock block = PriorsFromExif(exif, input);
-      rig = block.rig;
-      for (const ImagePrior& image : block.images) {
-        jobs.push_back({image.name, image.camera, image.pose});
-      }
+      take_block(PriorsFromExif(exif, input));
     } else {
       spdlog::warn("{}: not every image has GPS: no prior poses",
                    input.image_folder);
