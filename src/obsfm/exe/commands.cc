@@ -237,6 +237,12 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
                   "features per image before extra orientations")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--sift-tile-size", options->sift.tile_size,
+                  "octaves larger than this are processed in tiles of this "
+                  "size (octave pixels; same features, bounded memory; 0 = "
+                  "whole octaves as COLMAP)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1 << 20));
   auto memory_mb = std::make_shared<size_t>(0);
   cmd->add_option("--max-memory-mb", *memory_mb,
                   "fewer images at once when their SIFT memory would pass this "
@@ -293,6 +299,15 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
                   "descriptor distance, radians")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--flann-min-features", options->matching.flann_min_features,
+                  "FLANN kd-trees instead of brute force when both images have "
+                  "this many features (0 = always brute force)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag(
+      "--no-watermark-test",
+      [options](int64_t) { options->verification.detect_watermark = false; },
+      "do not mark pairs matched only by a border translation as WATERMARK");
   cmd->add_option("--max-error", options->verification.max_error,
                   "RANSAC threshold, pixels")
       ->capture_default_str()

@@ -27,6 +27,11 @@ struct SiftExtractionOptions {
   bool upright = false;
   // L1-root (RootSIFT), COLMAP's default; else L2.
   bool root_sift = true;
+  // Octaves larger than this (octave pixels) are processed in tiles of this
+  // size plus a margin, with the same features as the whole octave at once
+  // but a bounded scale space (88 bytes a pixel); 0: whole octaves, as
+  // COLMAP (1.9 GB for an image detected at 3200x1800).
+  int tile_size = 1024;
 
   void Check() const;  // throws std::invalid_argument
 };
@@ -59,6 +64,17 @@ class FeatureExtractor {
 
   SiftExtractionOptions options_;
 };
+
+// Margin (octave pixels) around a tile's core within which VLFeat's blur,
+// refinement and descriptor windows reach: kept values equal the whole
+// octave's.
+int SiftTileMargin(const SiftExtractionOptions& options);
+
+// Estimated peak memory of extracting one image of width x height pixels:
+// decoding, the detection image, and the scale space of one tile (or of the
+// whole first octave when untiled).
+size_t EstimateSiftBytes(int width, int height,
+                         const SiftExtractionOptions& options);
 
 // An image as 8-bit grey the way COLMAP reads it (Rec. 709 luma); empty when
 // the file is not a readable image.

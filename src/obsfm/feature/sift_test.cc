@@ -97,6 +97,50 @@ TEST(Sift, DownsampledDetectionIsScaledBack) {
   EXPECT_GT(max_x, 500.0f);  // original pixels, not the 320-wide copy
 }
 
+TEST(Sift, TileMarginCoversVlfeatsReach) {
+  // S = 3: blur radii 5 (base) + 5 + 7 + 8 + 10 + 13 = 48 to the top level;
+  // the descriptor at sigma 2.016 * 2^(3.5/3) = 4.53 reaches 48 px beyond
+  // the 25 px support of level 2, plus gradient, refinement and rounding.
+  SiftExtractionOptions options;
+  EXPECT_EQ(SiftTileMargin(options), 82);
+}
+
+// Tiles give the features of the whole octave: the same keypoints, in the
+// same order, with the same descriptors, odd sizes and both usual first
+// octaves included.
+TEST(Sift, TiledOctavesEqualWholeOctaves) {
+  const cv::Mat full = ReadGreyImage(kImage);
+  for (const cv::Rect crop :
+       {cv::Rect(0, 0, 640, 360), cv::Rect(3, 1, 637, 357)}) {
+    for (const int first_octave : {-1, 0}) {
+      const cv::Mat grey = full(crop).clone();
+      SiftExtractionOptions whole;
+      whole.first_octave = first_octave;
+      whole.tile_size = 0;
+      SiftExtractionOptions tiled = whole;
+      tiled.tile_size = 128;  // 5 x 3 tiles of the 640 x 360 octave
+      const Features a = Extract(grey, whole), b = Extract(grey, tiled);
+      ASSERT_GT(a.keypoints.size(), 500u);
+      ASSERT_EQ(a.keypoints.size(), b.keypoints.size())
+          << crop << " first octave " << first_octave;
+      int descriptor_max_error = 0;
+      for (size_t i = 0; i < a.keypoints.size(); ++i) {
+        ASSERT_NEAR(a.keypoints[i].x, b.keypoints[i].x, 1e-3) << i;
+        ASSERT_NEAR(a.keypoints[i].y, b.keypoints[i].y, 1e-3) << i;
+        ASSERT_NEAR(a.keypoints[i].Scale(), b.keypoints[i].Scale(), 1e-3);
+        ASSERT_NEAR(a.keypoints[i].Orientation(), b.keypoints[i].Orientation(),
+                    1e-3);
+        descriptor_max_error =
+            std::max(descriptor_max_error, (a.descriptors.row(i).cast<int>() -
+                                            b.descriptors.row(i).cast<int>())
+                                               .cwiseAbs()
+                                               .maxCoeff());
+      }
+      EXPECT_LE(descriptor_max_error, 1);
+    }
+  }
+}
+
 // Matches of the image against a copy warped by a known homography: most
 // ratio-test + cross-check matches must agree with it within 3 px.
 TEST(Sift, MatchesUnderAKnownHomography) {

@@ -15,6 +15,14 @@ struct MatchingOptions {
   double max_ratio = 0.8;     // Lowe's ratio on angular descriptor distance
   double max_distance = 0.7;  // radians between unit descriptors
   bool cross_check = true;
+  // CPU: when both images have at least this many features (and no guide),
+  // approximate neighbours from FLANN kd-trees instead of brute force
+  // (0: always brute force). Measured on one core (tools/bench): brute force
+  // 0.69 s against FLANN 0.93 s at 8k x 8k, 3.3 s against 2.4 s at 16k, 15 s
+  // against 6.9 s at 32k, FLANN keeping 99.3-99.7 % of the correct matches.
+  int flann_min_features = 12288;
+  int flann_trees = 4;     // randomised kd-trees (COLMAP 3.8)
+  int flann_checks = 128;  // leaves visited per query (COLMAP 3.8)
 
   void Check() const;  // throws std::invalid_argument
 };

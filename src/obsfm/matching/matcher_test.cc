@@ -5,6 +5,8 @@
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <set>
+#include <tuple>
 
 #include "obsfm/feature/sift.h"
 #include "obsfm/matching/two_view.h"
@@ -89,6 +91,32 @@ TEST(Matcher, EpipolarGuideRemovesOffLineDistractors) {
   EXPECT_EQ(guided[0], (FeatureMatch{0, 0}));
 }
 
+// FLANN's approximate neighbours give nearly the brute-force matches.
+TEST(Matcher, FlannAgreesWithBruteForce) {
+  const cv::Mat grey = ReadGreyImage(kImage);
+  const cv::Mat h =
+      (cv::Mat_<double>(3, 3) << 0.95, 0.1, 25, -0.08, 0.97, 15, 5e-5, 2e-5, 1);
+  cv::Mat warped;
+  cv::warpPerspective(grey, warped, h, grey.size());
+  const Features a = Extract(grey), b = Extract(warped);
+  MatchingOptions brute, flann;
+  brute.flann_min_features = 0;
+  flann.flann_min_features = 1;
+  const FeatureMatches exact =
+      FeatureMatcher::Create(brute)->Match(a.descriptors, b.descriptors);
+  const FeatureMatches approximate =
+      FeatureMatcher::Create(flann)->Match(a.descriptors, b.descriptors);
+  ASSERT_GT(exact.size(), 500u);
+  std::set<std::pair<uint32_t, uint32_t>> exact_set;
+  for (const FeatureMatch& m : exact) exact_set.insert({m.idx1, m.idx2});
+  size_t shared = 0;
+  for (const FeatureMatch& m : approximate) {
+    shared += exact_set.count({m.idx1, m.idx2});
+  }
+  EXPECT_GT(shared, 0.97 * exact.size());
+  EXPECT_LT(approximate.size(), 1.03 * exact.size());
+}
+
 TEST(TwoView, HomographyPairIsPlanarWithCorrectInliers) {
   const cv::Mat grey = ReadGreyImage(kImage);
   const cv::Mat h =
@@ -164,11 +192,66 @@ TEST(TwoView, GeneralMotionIsCalibratedWithTheTruePose) {
   EXPECT_LT(Eigen::AngleAxisd(q.toRotationMatrix().transpose() * r).angle(),
             0.01);
   EXPECT_GT(g.tvec.normalized().dot(t.normalized()), 0.999);
+  // A focal length prior off by half: E explains far fewer matches than F,
+  // so F is kept (COLMAP's rule).
+  CameraIntrinsics wrong = camera;
+  wrong.focal_px = 450;
+  const TwoViewGeometry u =
+      EstimateTwoViewGeometry(wrong, true, k1, wrong, true, k2, matches, {});
+  EXPECT_EQ(u.config, static_cast<int>(TwoViewConfig::kUncalibrated));
+  EXPECT_NEAR(static_cast<double>(u.inlier_matches.size()), 240.0, 15.0);
   // Too few matches: degenerate.
   const FeatureMatches few(matches.begin(), matches.begin() + 10);
   EXPECT_EQ(EstimateTwoViewGeometry(camera, true, k1, camera, true, k2, few, {})
                 .config,
             static_cast<int>(TwoViewConfig::kDegenerate));
+}
+
+// A mark printed at the same place on two images (a logo, a timestamp):
+// matches in the border frames moved by one translation.
+TEST(TwoView, BorderMatchesOfOneTranslationAreAWatermark) {
+  CameraIntrinsics camera;
+  camera.width = 1000;
+  camera.height = 800;
+  camera.focal_px = 900;
+  camera.cx = 500;
+  camera.cy = 400;
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> x(0, 1000), y(0, 800);
+  std::normal_distribution<double> noise(0, 0.3);
+  // Border frame: 0.1 x the diagonal (128 px) from each edge.
+  auto make = [&](bool border_only) {
+    FeatureKeypoints k1, k2;
+    FeatureMatches matches;
+    while (k1.size() < 120) {
+      const double u = x(rng), v = y(rng);
+      const bool border = u < 128 || u > 872 || v < 128 || v > 672;
+      if (border_only && !border) continue;
+      matches.push_back(
+          {static_cast<uint32_t>(k1.size()), static_cast<uint32_t>(k1.size())});
+      k1.push_back({float(u), float(v), 1, 0, 0, 1});
+      k2.push_back(
+          {float(u + 2 + noise(rng)), float(v - 1 + noise(rng)), 1, 0, 0, 1});
+    }
+    return std::make_tuple(k1, k2, matches);
+  };
+  const auto [b1, b2, border_matches] = make(true);
+  EXPECT_EQ(EstimateTwoViewGeometry(camera, false, b1, camera, false, b2,
+                                    border_matches, {})
+                .config,
+            static_cast<int>(TwoViewConfig::kWatermark));
+  VerificationOptions no_test;
+  no_test.detect_watermark = false;
+  EXPECT_EQ(EstimateTwoViewGeometry(camera, false, b1, camera, false, b2,
+                                    border_matches, no_test)
+                .config,
+            static_cast<int>(TwoViewConfig::kPlanarOrPanoramic));
+  // The same motion over the whole image is the scene, not a mark.
+  const auto [w1, w2, whole_matches] = make(false);
+  EXPECT_EQ(EstimateTwoViewGeometry(camera, false, w1, camera, false, w2,
+                                    whole_matches, {})
+                .config,
+            static_cast<int>(TwoViewConfig::kPlanarOrPanoramic));
 }
 
 }  // namespace

@@ -25,6 +25,45 @@ FeatureMatches Select(const FeatureMatches& matches,
   return out;
 }
 
+// COLMAP's watermark test: the inliers that lie in the border frames of
+// both images, if one image translation explains most of all inliers, come
+// from a mark printed on both images rather than from the scene.
+bool IsWatermark(const CameraIntrinsics& camera1,
+                 const std::vector<cv::Point2d>& points1,
+                 const CameraIntrinsics& camera2,
+                 const std::vector<cv::Point2d>& points2,
+                 const std::vector<uchar>& inliers, int num_inliers,
+                 const VerificationOptions& options) {
+  auto in_border = [&](const CameraIntrinsics& c, const cv::Point2d& p) {
+    const double b =
+        options.watermark_border_size * std::hypot(c.width, c.height);
+    return p.x < b || p.x > c.width - b || p.y < b || p.y > c.height - b;
+  };
+  std::vector<cv::Point2d> shifts;
+  for (size_t i = 0; i < inliers.size(); ++i) {
+    if (inliers[i] && in_border(camera1, points1[i]) &&
+        in_border(camera2, points2[i])) {
+      shifts.push_back(points2[i] - points1[i]);
+    }
+  }
+  const double needed = options.watermark_min_inlier_ratio * num_inliers;
+  if (shifts.size() < needed) return false;
+  // Every border match proposes the translation (at most 500 proposals,
+  // evenly spread); the best one's support decides.
+  const double max_error2 = options.max_error * options.max_error;
+  const size_t step = std::max<size_t>(1, shifts.size() / 500);
+  size_t best = 0;
+  for (size_t i = 0; i < shifts.size(); i += step) {
+    size_t support = 0;
+    for (const cv::Point2d& s : shifts) {
+      const cv::Point2d d = s - shifts[i];
+      support += d.dot(d) <= max_error2;
+    }
+    best = std::max(best, support);
+  }
+  return best >= needed;
+}
+
 }  // namespace
 
 void VerificationOptions::Check() const {
@@ -34,6 +73,9 @@ void VerificationOptions::Check() const {
   }
   if (min_num_inliers < 8)
     throw std::invalid_argument("min_num_inliers must be >= 8");
+  if (!(watermark_border_size >= 0 && watermark_border_size < 0.5)) {
+    throw std::invalid_argument("watermark_border_size must lie in [0, 0.5)");
+  }
 }
 
 CameraIntrinsics IntrinsicsOf(const DbCamera& c) {
@@ -115,17 +157,58 @@ TwoViewGeometry EstimateTwoViewGeometry(
     if (!E.empty() && E.rows == 3) e_inliers = Count(e_mask);
   }
 
-  const int epipolar = std::max(f_inliers, e_inliers);
-  if (epipolar < options.min_num_inliers ||
-      epipolar < options.min_inlier_ratio * n) {
+  if (!F.empty()) cv::cv2eigen(F.rowRange(0, 3), g.F);
+  if (!H.empty()) cv::cv2eigen(H, g.H);
+
+  // COLMAP 3.8's choice (EstimateCalibratedTwoViewGeometry): E when it
+  // explains nearly all that F does, else F, else H alone; planar or
+  // panoramic when H explains most of the epipolar inliers; the mask of the
+  // model with the most inliers.
+  const int min_inliers = options.min_num_inliers;
+  const std::vector<uchar>* best = nullptr;
+  int best_count = 0;
+  TwoViewConfig config = TwoViewConfig::kDegenerate;
+  auto take = [&](const std::vector<uchar>& mask, int count) {
+    best = &mask;
+    best_count = count;
+  };
+  const bool use_e =
+      e_inliers >= min_inliers && f_inliers > 0 &&
+      static_cast<double>(e_inliers) / f_inliers > options.min_e_f_inlier_ratio;
+  if (use_e || (f_inliers >= min_inliers)) {
+    const int epipolar = use_e ? e_inliers : f_inliers;
+    if (use_e && e_inliers >= f_inliers) {
+      take(e_mask, e_inliers);
+    } else {
+      take(f_mask, f_inliers);
+    }
+    if (static_cast<double>(h_inliers) / epipolar >
+        options.max_h_inlier_ratio) {
+      config = TwoViewConfig::kPlanarOrPanoramic;
+      if (h_inliers > best_count) take(h_mask, h_inliers);
+    } else {
+      config =
+          use_e ? TwoViewConfig::kCalibrated : TwoViewConfig::kUncalibrated;
+    }
+  } else if (h_inliers >= min_inliers) {
+    take(h_mask, h_inliers);
+    config = TwoViewConfig::kPlanarOrPanoramic;
+  }
+  if (best == nullptr || best_count < min_inliers ||
+      best_count < options.min_inlier_ratio * n) {
     g.config = static_cast<int>(TwoViewConfig::kDegenerate);
     return g;
   }
-  if (!F.empty()) cv::cv2eigen(F.rowRange(0, 3), g.F);
-  if (!H.empty()) cv::cv2eigen(H, g.H);
-  const bool planar = h_inliers > options.max_h_inlier_ratio * epipolar;
-  // E must explain nearly what F does, or the calibration is off.
-  if (e_inliers > 0 && e_inliers >= 0.9 * f_inliers) {
+  g.inlier_matches = Select(matches, *best);
+  if (options.detect_watermark &&
+      IsWatermark(camera1, p1, camera2, p2, *best, best_count, options)) {
+    config = TwoViewConfig::kWatermark;
+  }
+  g.config = static_cast<int>(config);
+
+  // The relative pose cam2_from_cam1 from E (beyond COLMAP's matcher, which
+  // leaves it empty), on E's inliers.
+  if (use_e && config != TwoViewConfig::kWatermark) {
     cv::cv2eigen(E.rowRange(0, 3), g.E);
     cv::Mat R, t;
     std::vector<uchar> pose_mask = e_mask;
@@ -138,13 +221,6 @@ TwoViewGeometry EstimateTwoViewGeometry(
     const Eigen::Quaterniond q(r);
     g.qvec = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
     g.tvec = tv;
-    g.config = static_cast<int>(planar ? TwoViewConfig::kPlanarOrPanoramic
-                                       : TwoViewConfig::kCalibrated);
-    g.inlier_matches = Select(matches, e_mask);
-  } else {
-    g.config = static_cast<int>(planar ? TwoViewConfig::kPlanarOrPanoramic
-                                       : TwoViewConfig::kUncalibrated);
-    g.inlier_matches = Select(matches, f_mask);
   }
   return g;
 }

@@ -17,16 +17,27 @@ struct VerificationOptions {
   // A homography explaining more than this share of the inliers of the
   // epipolar model makes the pair planar (or panoramic).
   double max_h_inlier_ratio = 0.8;
+  // E is taken (calibrated) when its inliers are more than this share of
+  // F's; else the calibration is doubted and F is used.
+  double min_e_f_inlier_ratio = 0.95;
+  // Watermark test: inliers in the border frame (this share of the image
+  // diagonal) of both images, explained by one translation for this share of
+  // all inliers, make the pair a WATERMARK.
+  bool detect_watermark = true;
+  double watermark_border_size = 0.1;
+  double watermark_min_inlier_ratio = 0.7;
 
   void Check() const;  // throws std::invalid_argument
 };
 
 // RANSAC (OpenCV's USAC) estimates of F, of E when both cameras have known
-// focal lengths (on undistorted normalised points), and of H; the config
-// follows COLMAP's codes: CALIBRATED when E explains the matches (with the
-// relative pose cam2_from_cam1 from E), UNCALIBRATED with F, PLANAR or
-// PANORAMIC when H explains nearly as many, DEGENERATE below
-// min_num_inliers. Inliers of the chosen model are the verified matches.
+// focal lengths (on undistorted normalised points), and of H, chosen as
+// COLMAP 3.8 chooses: CALIBRATED when E explains nearly what F does (with the
+// relative pose cam2_from_cam1 from E), UNCALIBRATED with F,
+// PLANAR_OR_PANORAMIC when H explains most of those inliers (or alone),
+// WATERMARK when one image translation explains them in the border frames,
+// DEGENERATE below min_num_inliers (or min_inlier_ratio of the matches).
+// Inliers of the model with the most are the verified matches.
 TwoViewGeometry EstimateTwoViewGeometry(
     const CameraIntrinsics& camera1, bool calibrated1,
     const FeatureKeypoints& keypoints1, const CameraIntrinsics& camera2,

@@ -61,15 +61,6 @@ size_t PhysicalMemoryBytes() {
 
 }  // namespace
 
-size_t EstimateSiftBytes(int width, int height,
-                         const SiftExtractionOptions& sift) {
-  const double scale = std::min(1.0, static_cast<double>(sift.max_image_size) /
-                                         std::max({width, height, 1}));
-  const double octave_scale = std::pow(2.0, -2.0 * sift.first_octave);
-  return static_cast<size_t>(81.0 * width * height * scale * scale *
-                             octave_scale);
-}
-
 int ThreadsWithinMemory(int threads, size_t bytes_per_image,
                         size_t budget_bytes) {
   if (bytes_per_image == 0) return std::max(1, threads);

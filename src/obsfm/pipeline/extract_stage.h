@@ -17,12 +17,6 @@ struct ExtractionOptions {
   size_t memory_budget_bytes = 0;
 };
 
-// Estimated peak memory of extracting one image of this size: VLFeat holds
-// about 81 bytes per pixel of the first octave (measured: 1.87 GB for a
-// 4000x2250 image detected at 3200x1800 and upsampled once).
-size_t EstimateSiftBytes(int width, int height,
-                         const SiftExtractionOptions& sift);
-
 // Images extracted at once within the budget: at least 1, at most `threads`.
 int ThreadsWithinMemory(int threads, size_t bytes_per_image,
                         size_t budget_bytes);
