@@ -5,7 +5,8 @@ target_compile_definitions(tests_cli_test PRIVATE
   OBSFM_SIMULATOR="$<TARGET_FILE:obsfm_simulate_flight>")
 add_dependencies(tests_cli_test obsfm obsfm_simulate_flight)
 
-obsfm_add_test(tests extract_cli_test SRCS extract_cli_test.cc DEPS obsfm_io)
+obsfm_add_test(tests extract_cli_test SRCS extract_cli_test.cc DEPS obsfm_io
+  nlohmann_json::nlohmann_json)
 target_compile_definitions(tests_extract_cli_test PRIVATE
   OBSFM_BINARY="$<TARGET_FILE:obsfm>")
 add_dependencies(tests_extract_cli_test obsfm)

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "obsfm/io/database.h"
@@ -79,8 +80,9 @@ TEST_F(ExtractCliTest, SurvivesKillNine) {
   EXPECT_EQ(db.NumRows("descriptors"), 18u);
 }
 
-// obsfm pairs + extract + match, then COLMAP's mapper on the database.
-TEST_F(ExtractCliTest, ColmapMapperReconstructsFromOurDatabase) {
+// obsfm pairs + extract + match, then COLMAP's mapper and obsfm map on the
+// database.
+TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
   if (std::system("command -v colmap > /dev/null 2>&1") != 0) {
     GTEST_SKIP() << "colmap is not installed (tools/setup.sh installs it)";
   }
@@ -117,6 +119,33 @@ TEST_F(ExtractCliTest, ColmapMapperReconstructsFromOurDatabase) {
                    std::istreambuf_iterator<char>());
   std::printf("%s", text.substr(text.find("Cameras")).c_str());
   EXPECT_NE(text.find("Registered images: 18"), std::string::npos) << text;
+
+  // obsfm's own mapper on the same database: every image oriented at
+  // sub-pixel RMSE, georeferenced to the EXIF GNSS, and a model COLMAP
+  // reads.
+  const std::string out = (dir_ / "obsfm_map").string();
+  ASSERT_EQ(std::system((obsfm + "map --database " + db + " --images " +
+                         (dir_ / "images").string() + " --out " + out +
+                         " > /dev/null")
+                            .c_str()),
+            0);
+  std::ifstream summary_file(out + "/summary.json");
+  const auto summary = nlohmann::json::parse(summary_file);
+  EXPECT_EQ(summary["images_total"], 18);
+  EXPECT_EQ(summary["images_oriented"], 18);
+  EXPECT_LT(summary["reprojection_rmse_px"].get<double>(), 1.0);
+  EXPECT_GT(summary["points"].get<int>(), 1000);
+  EXPECT_TRUE(summary["georeferenced"].get<bool>());
+  const std::string ours = (dir_ / "analyzer_obsfm.txt").string();
+  ASSERT_EQ(std::system((colmap + "model_analyzer --path " + out +
+                         "/sparse > " + ours + " 2>&1")
+                            .c_str()),
+            0);
+  std::ifstream in2(ours);
+  const std::string text2((std::istreambuf_iterator<char>(in2)),
+                          std::istreambuf_iterator<char>());
+  std::printf("obsfm map:\n%s", text2.substr(text2.find("Cameras")).c_str());
+  EXPECT_NE(text2.find("Registered images: 18"), std::string::npos) << text2;
 }
 
 }  // namespace

@@ -16,3 +16,8 @@ target_link_libraries(obsfm_bench_sift_homography PRIVATE obsfm_matching
                       opencv_imgproc opencv_imgcodecs)
 set_target_properties(obsfm_bench_sift_homography PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
+
+add_executable(obsfm_compare_models bench/compare_models.cc)
+target_link_libraries(obsfm_compare_models PRIVATE obsfm_sfm)
+set_target_properties(obsfm_compare_models PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/tools/bench)

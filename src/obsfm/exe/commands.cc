@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "obsfm/pipeline/extract_stage.h"
+#include "obsfm/pipeline/map_stage.h"
 #include "obsfm/pipeline/match_stage.h"
 #include "obsfm/pipeline/pairs_stage.h"
 #include "obsfm/pipeline/priors_stage.h"
@@ -348,6 +349,121 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
   });
 }
 
+void AddMapCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand(
+      "map", "incremental SfM + bundle adjustment + georeferencing");
+  auto flags = std::make_shared<PriorFlags>();
+  auto database = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto gcp = std::make_shared<std::string>();
+  auto options = std::make_shared<MapStageOptions>();
+  flags->Add(cmd, /*images_required=*/true);
+  cmd->add_option("--database", *database,
+                  "SQLite database (COLMAP 3.8 schema) with verified pairs")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", *out, "output folder (sparse/, summary.json)")
+      ->required();
+  cmd->add_option("--gcp", *gcp, "ground control points (ODM gcp_list.txt)");
+  auto& m = options->mapper;
+  cmd->add_option("--init-min-inliers", m.init_min_num_inliers,
+                  "initial pair: track-consistent inliers")
+      ->capture_default_str()
+      ->check(CLI::Range(8, 1000000));
+  cmd->add_option("--init-min-tri-angle", m.init_min_tri_angle_deg,
+                  "initial pair: median triangulation angle, degrees")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--abs-pose-min-inliers", m.abs_pose_min_num_inliers,
+                  "registration: 2D-3D inliers")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 1000000));
+  cmd->add_option("--local-ba-every", m.local_ba_every,
+                  "local bundle adjustment after every N registrations (0 = "
+                  "none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--max-reprojection-error", m.filter_max_error_px,
+                  "observations above this are filtered, pixels")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--min-tri-angle", m.filter_min_tri_angle_deg,
+                  "points below this triangulation angle are filtered, degrees")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--refine-principal-point", m.ba.refine_principal_point,
+                "self-calibration also refines cx, cy");
+  cmd->add_flag("!--no-refine-focal", m.ba.refine_focal,
+                "keep the focal lengths of the priors");
+  cmd->add_flag("!--no-refine-distortion", m.ba.refine_radial,
+                "keep k1, k2 of the priors");
+  cmd->add_flag("--refine-tangential", m.ba.refine_tangential,
+                "self-calibration also refines p1, p2");
+  cmd->add_flag(
+      "--single-model",
+      [options](int64_t) { options->mapper.multiple_models = false; },
+      "stop after the first model instead of mapping further components");
+  cmd->add_flag("!--no-gnss-ba", options->gnss_bundle_adjustment,
+                "no bundle adjustment with the GNSS priors after the "
+                "similarity");
+  cmd->callback([&run, flags, database, out, gcp, options] {
+    run = [flags, database, out, gcp, options]() {
+      if (!gcp->empty()) {
+        throw std::runtime_error(
+            "--gcp: ground control points are not available in this version "
+            "yet");
+      }
+      MapInput input;
+      input.database_path = *database;
+      input.image_folder = flags->images;
+      input.out_folder = *out;
+      if (!flags->pos.empty()) {
+        // GNSS sigmas from the POS file (positions come from the database).
+        const PriorBlock block = LoadPriors(flags->ToInput());
+        for (const ImagePrior& image : block.images) {
+          if (image.sigma_xy || image.sigma_z) {
+            input.prior_sigmas[image.name] = {
+                image.sigma_xy.value_or(options->default_sigma_xy_m),
+                image.sigma_z.value_or(options->default_sigma_z_m)};
+          }
+        }
+      }
+      MakeOutputFolder(*out);
+      options->num_threads = flags->threads;
+      const MapSummary s = MapDatabase(input, *options);
+      const ModelStats best = s.models.empty() ? ModelStats{} : s.models[0];
+      fmt::print("images: {} of {} oriented in {} model{}\n", best.images,
+                 s.images_total, s.models.size(),
+                 s.models.size() == 1 ? "" : "s");
+      fmt::print(
+          "points: {}, observations {}, mean track length {:.2f}, "
+          "reprojection RMSE {:.3f} px\n",
+          best.points, best.observations, best.mean_track_length,
+          best.reprojection_rmse_px);
+      if (s.georeferenced) {
+        fmt::print(
+            "georeferenced to {} GNSS priors ({} inliers, RMSE {:.2f} m)\n",
+            s.georeference.images_with_priors, s.georeference.inliers,
+            s.georeference.rmse_m);
+      }
+      for (const auto& [name, why] : s.unregistered) {
+        fmt::print("  not oriented {}: {}\n", name, why);
+      }
+      for (const std::string& w : s.warnings) {
+        fmt::print(stderr, "warning: {}\n", w);
+      }
+      std::string times;
+      for (const auto& [stage, seconds] : s.timings_s) {
+        times += fmt::format("{}{} {:.2f} s", times.empty() ? "" : ", ", stage,
+                             seconds);
+      }
+      fmt::print("time: {}\n", times);
+      fmt::print("wrote {}/sparse/ and {}/summary.json\n", *out, *out);
+      return 0;
+    };
+  });
+}
+
 // A subcommand whose stage is not part of this build yet: full --help, and a
 // clear error when run.
 CLI::App* AddPendingCommand(CLI::App& app, std::function<int()>& run,
@@ -369,22 +485,13 @@ void RegisterCommands(CLI::App& app, std::function<int()>& run) {
   AddPairsCommand(app, run);
   AddExtractCommand(app, run);
   AddMatchCommand(app, run);
+  AddMapCommand(app, run);
 
   // Flag storage of the commands that only declare their interface for now.
   static std::string s_images, s_database, s_pos, s_rig,
       s_backend = "auto", s_pairs, s_out, s_gcp, s_method = "mst-expansion",
       s_from, s_device;
   static int s_threads = 0;
-
-  auto* map = AddPendingCommand(
-      app, run, "map", "incremental SfM + bundle adjustment + georeferencing");
-  map->add_option("--database", s_database, "SQLite database")->required();
-  map->add_option("--images", s_images, "image folder")->required();
-  map->add_option("--out", s_out, "output folder")->required();
-  map->add_option("--pos", s_pos, "POS file");
-  map->add_option("--rig", s_rig, "rig file");
-  map->add_option("--gcp", s_gcp, "ground control points (ODM gcp_list.txt)");
-  map->add_option("--threads", s_threads);
 
   auto* run_cmd =
       AddPendingCommand(app, run, "run", "the whole pipeline, resumable");

@@ -8,12 +8,26 @@ bool CameraIntrinsics::HasDistortion() const {
   return k1 != 0.0 || k2 != 0.0 || k3 != 0.0 || p1 != 0.0 || p2 != 0.0;
 }
 
+std::array<double, kNumCameraParams> CameraIntrinsics::Params() const {
+  return {focal_px, cx, cy, k1, k2, p1, p2, k3};
+}
+
+void CameraIntrinsics::SetParams(const double* p) {
+  focal_px = p[kFocal];
+  cx = p[kCx];
+  cy = p[kCy];
+  k1 = p[kK1];
+  k2 = p[kK2];
+  p1 = p[kP1];
+  p2 = p[kP2];
+  k3 = p[kK3];
+}
+
 Eigen::Vector2d CameraIntrinsics::Distort(const Eigen::Vector2d& u) const {
-  const double x = u.x(), y = u.y();
-  const double r2 = x * x + y * y;
-  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-  return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
-          y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
+  const auto params = Params();
+  Eigen::Vector2d d;
+  DistortNormalised(params.data(), u.x(), u.y(), &d.x(), &d.y());
+  return d;
 }
 
 Eigen::Vector2d CameraIntrinsics::Undistort(const Eigen::Vector2d& d) const {
@@ -44,9 +58,10 @@ Eigen::Vector3d CameraIntrinsics::PixelToRay(
 
 Eigen::Vector2d CameraIntrinsics::ProjectToPixel(
     const Eigen::Vector3d& point_in_camera) const {
-  const Eigen::Vector2d d =
-      Distort(point_in_camera.head<2>() / point_in_camera.z());
-  return {focal_px * d.x() + cx, focal_px * d.y() + cy};
+  const auto params = Params();
+  Eigen::Vector2d pixel;
+  ProjectWithParams(params.data(), point_in_camera.data(), pixel.data());
+  return pixel;
 }
 
 }  // namespace obsfm

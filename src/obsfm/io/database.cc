@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <tuple>
 
 namespace obsfm {
 namespace {
@@ -478,6 +479,23 @@ TwoViewGeometry Database::ReadTwoViewGeometry(int64_t id1, int64_t id2) const {
     g.qvec = Eigen::Vector4d(qi.w(), qi.x(), qi.y(), qi.z());
   }
   return g;
+}
+
+std::vector<Database::VerifiedPair> Database::ReadVerifiedPairs() const {
+  Statement s(db_,
+              Prepare("SELECT pair_id, rows, data, config FROM "
+                      "two_view_geometries ORDER BY pair_id;"),
+              path_);
+  std::vector<VerifiedPair> pairs;
+  while (s.Step()) {
+    VerifiedPair p;
+    std::tie(p.image_id1, p.image_id2) =
+        ImagePair(static_cast<uint64_t>(s.Int(0)));
+    p.inlier_matches = MatchesFromData(p.image_id1, p.image_id2, s, 1, 2);
+    p.config = static_cast<int>(s.Int(3));
+    pairs.push_back(std::move(p));
+  }
+  return pairs;
 }
 
 size_t Database::NumRows(const std::string& table) const {

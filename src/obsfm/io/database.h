@@ -110,6 +110,15 @@ class Database {
   TwoViewGeometry ReadTwoViewGeometry(int64_t image_id1,
                                       int64_t image_id2) const;
 
+  // Every stored two-view geometry's pair (id1 < id2), config and inlier
+  // matches (the matrices are left out), in pair id order.
+  struct VerifiedPair {
+    int64_t image_id1 = -1, image_id2 = -1;
+    int config = 0;
+    FeatureMatches inlier_matches;
+  };
+  std::vector<VerifiedPair> ReadVerifiedPairs() const;
+
   size_t NumRows(const std::string& table) const;
 
   // Everything between Begin and Commit is one SQLite transaction: a crash

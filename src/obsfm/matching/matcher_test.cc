@@ -246,6 +246,14 @@ TEST(TwoView, BorderMatchesOfOneTranslationAreAWatermark) {
                                     border_matches, no_test)
                 .config,
             static_cast<int>(TwoViewConfig::kPlanarOrPanoramic));
+  // A large shift of border points is strip overlap, not a mark: the mark
+  // stays in place (the border matches above moved 2.2 px).
+  FeatureKeypoints s2 = b2;
+  for (FeatureKeypoint& k : s2) k.x += 200;
+  EXPECT_NE(EstimateTwoViewGeometry(camera, false, b1, camera, false, s2,
+                                    border_matches, {})
+                .config,
+            static_cast<int>(TwoViewConfig::kWatermark));
   // The same motion over the whole image is the scene, not a mark.
   const auto [w1, w2, whole_matches] = make(false);
   EXPECT_EQ(EstimateTwoViewGeometry(camera, false, w1, camera, false, w2,

@@ -51,9 +51,15 @@ bool IsWatermark(const CameraIntrinsics& camera1,
   // Every border match proposes the translation (at most 500 proposals,
   // evenly spread); the best one's support decides.
   const double max_error2 = options.max_error * options.max_error;
+  // A mark printed on the images stays where it is: COLMAP accepts any
+  // shift, which flags the strip neighbours of a nadir UAV block (their
+  // overlap is a border band moved by one translation) as watermarks.
+  const double max_shift =
+      options.watermark_max_shift * std::hypot(camera1.width, camera1.height);
   const size_t step = std::max<size_t>(1, shifts.size() / 500);
   size_t best = 0;
   for (size_t i = 0; i < shifts.size(); i += step) {
+    if (std::hypot(shifts[i].x, shifts[i].y) > max_shift) continue;
     size_t support = 0;
     for (const cv::Point2d& s : shifts) {
       const cv::Point2d d = s - shifts[i];

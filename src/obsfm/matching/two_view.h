@@ -26,6 +26,9 @@ struct VerificationOptions {
   bool detect_watermark = true;
   double watermark_border_size = 0.1;
   double watermark_min_inlier_ratio = 0.7;
+  // Beyond COLMAP: the translation of a watermark is at most this share of
+  // the image diagonal (a mark stays in place; strip neighbours move).
+  double watermark_max_shift = 0.02;
 
   void Check() const;  // throws std::invalid_argument
 };

@@ -1,0 +1,214 @@
+#include "obsfm/pipeline/map_stage.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+
+#include "obsfm/io/database.h"
+#include "obsfm/sfm/colmap_model.h"
+#include "obsfm/util/error.h"
+#include "obsfm/util/text_file.h"
+#include "obsfm/util/timer.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm {
+namespace {
+
+ModelStats StatsOf(Reconstruction& rec) {
+  ModelStats s;
+  s.images = rec.NumRegistered();
+  s.points = rec.points().size();
+  s.observations = rec.NumObservations();
+  s.mean_track_length = s.points ? double(s.observations) / s.points : 0.0;
+  s.reprojection_rmse_px = rec.UpdateErrors();
+  return s;
+}
+
+// Mean colour of each point's observations.
+void ColourPoints(const std::string& folder, Reconstruction* rec) {
+  std::map<int64_t, Eigen::Vector3d> sum;
+  std::map<int64_t, int> count;
+  for (const int64_t id : rec->RegisteredImageIds()) {
+    const SfmImage& image = rec->images.at(id);
+    const cv::Mat bgr = cv::imread((fs::path(folder) / image.name).string(),
+                                   cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+    if (bgr.empty()) continue;
+    const CameraIntrinsics& k = rec->cameras.at(image.camera_id).intrinsics;
+    const double sx = double(bgr.cols) / k.width, sy = double(bgr.rows) / k.height;
+    for (size_t i = 0; i < image.points2D.size(); ++i) {
+      const int64_t pid = image.point3D_ids[i];
+      if (pid < 0) continue;
+      const int x = std::clamp(int(image.points2D[i].x() * sx), 0, bgr.cols - 1);
+      const int y = std::clamp(int(image.points2D[i].y() * sy), 0, bgr.rows - 1);
+      const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
+      sum[pid] += Eigen::Vector3d(c[2], c[1], c[0]);
+      ++count[pid];
+    }
+  }
+  for (const auto& [pid, s] : sum) {
+    const Eigen::Vector3d mean = s / count[pid];
+    for (int c = 0; c < 3; ++c) {
+      rec->mutable_point(pid).color[c] =
+          static_cast<uint8_t>(std::lround(std::clamp(mean[c], 0.0, 255.0)));
+    }
+  }
+}
+
+}  // namespace
+
+void MapStageOptions::Check() const {
+  mapper.Check();
+  if (!(default_sigma_xy_m > 0) || !(default_sigma_z_m > 0)) {
+    throw std::invalid_argument("default GNSS sigmas must be > 0");
+  }
+}
+
+MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
+  options.Check();
+  MapSummary summary;
+  Timer total;
+  auto stage = [&](const std::string& name, Timer& t) {
+    summary.timings_s.push_back({name, t.ElapsedSeconds()});
+    spdlog::info("map: stage {} done in {:.2f} s", name, t.ElapsedSeconds());
+  };
+
+  // 1. Tracks.
+  Timer t1;
+  if (!fs::exists(input.database_path)) {
+    throw InputError(input.database_path + ": database not found");
+  }
+  MapperInput mapper_input;
+  {
+    const Database db = Database::Open(input.database_path);
+    mapper_input = LoadMapperInput(db);
+    summary.pairs_selected = db.NumRows("matches");
+  }
+  summary.images_total = mapper_input.scene.images.size();
+  summary.pairs_verified = mapper_input.pairs.size();
+  summary.tracks = mapper_input.tracks.tracks.size();
+  for (auto& [id, image] : mapper_input.scene.images) {
+    auto it = input.prior_sigmas.find(image.name);
+    image.prior_sigma =
+        it != input.prior_sigmas.end()
+            ? Eigen::Vector3d(it->second.first, it->second.first,
+                              it->second.second)
+            : Eigen::Vector3d(options.default_sigma_xy_m,
+                              options.default_sigma_xy_m,
+                              options.default_sigma_z_m);
+  }
+  stage("tracks", t1);
+
+  // 2. Incremental mapping.
+  Timer t2;
+  IncrementalMapperOptions mapper_options = options.mapper;
+  mapper_options.ba.num_threads = options.num_threads;
+  MapperSummary mapper_summary;
+  std::vector<Reconstruction> models =
+      RunIncrementalMapper(mapper_input, mapper_options, &mapper_summary);
+  summary.unregistered = mapper_summary.unregistered;
+  stage("mapper", t2);
+  if (models.empty()) {
+    summary.warnings.push_back(
+        "no model: too few verified matches to initialise");
+  } else if (models.size() > 1) {
+    summary.warnings.push_back(fmt::format(
+        "the block split into {} models; the largest is in sparse/",
+        models.size()));
+  }
+  if (!summary.unregistered.empty()) {
+    summary.warnings.push_back(fmt::format(
+        "{} images not oriented (see unregistered)", summary.unregistered.size()));
+  }
+
+  // 3. Similarity to the GNSS priors; 4. BA with the priors.
+  Timer t3;
+  if (!models.empty()) {
+    summary.georeference = GeoreferenceToPriors(options.georeference, &models[0]);
+    summary.georeferenced = summary.georeference.ok;
+    if (!summary.georeferenced && summary.georeference.images_with_priors > 0) {
+      summary.warnings.push_back(
+          "GNSS priors could not be fitted: the model stays in its own frame");
+    }
+  }
+  stage("georeference", t3);
+  Timer t4;
+  if (summary.georeferenced && options.gnss_bundle_adjustment) {
+    BundleAdjustmentOptions ba = options.mapper.ba;
+    ba.use_position_priors = true;
+    ba.num_threads = options.num_threads;
+    BundleAdjustmentConfig config;
+    for (const int64_t id : models[0].RegisteredImageIds()) {
+      config.variable_images.insert(id);
+    }
+    config.refine_intrinsics = true;
+    summary.gnss_ba = BundleAdjust(ba, config, &models[0]);
+    models[0].FilterPoints(options.mapper.filter_max_error_px,
+                           options.mapper.filter_min_tri_angle_deg);
+    spdlog::info("map: GNSS BA {}", summary.gnss_ba.BriefReport());
+  }
+  stage("gnss_ba", t4);
+
+  // 5. Colours; 6. export.
+  Timer t5;
+  if (!input.image_folder.empty()) {
+    for (Reconstruction& m : models) ColourPoints(input.image_folder, &m);
+  }
+  stage("colours", t5);
+  Timer t6;
+  const fs::path out(input.out_folder);
+  fs::create_directories(out / "sparse");
+  for (size_t i = 0; i < models.size(); ++i) {
+    summary.models.push_back(StatsOf(models[i]));
+    const fs::path folder =
+        i == 0 ? out / "sparse" : out / "sparse" / std::to_string(i);
+    WriteColmapTextModel(models[i], folder.string());
+    WritePointsPly(models[i], (folder / "points.ply").string());
+  }
+  stage("export", t6);
+  summary.timings_s.push_back({"total", total.ElapsedSeconds()});
+  WriteFileAtomically((out / "summary.json").string(), MapSummaryToJson(summary));
+  return summary;
+}
+
+std::string MapSummaryToJson(const MapSummary& s) {
+  nlohmann::ordered_json j;
+  const ModelStats best = s.models.empty() ? ModelStats{} : s.models[0];
+  j["images_total"] = s.images_total;
+  j["images_oriented"] = best.images;
+  j["points"] = best.points;
+  j["observations"] = best.observations;
+  j["mean_track_length"] = best.mean_track_length;
+  j["reprojection_rmse_px"] = best.reprojection_rmse_px;
+  j["pairs_selected"] = s.pairs_selected;
+  j["pairs_verified"] = s.pairs_verified;
+  j["backend"] = "cpu";
+  nlohmann::ordered_json timings = nlohmann::ordered_json::object();
+  for (const auto& [name, seconds] : s.timings_s) timings[name] = seconds;
+  j["timings_s"] = timings;
+  j["tracks"] = s.tracks;
+  nlohmann::ordered_json models = nlohmann::ordered_json::array();
+  for (const ModelStats& m : s.models) {
+    models.push_back({{"images", m.images},
+                      {"points", m.points},
+                      {"observations", m.observations},
+                      {"reprojection_rmse_px", m.reprojection_rmse_px}});
+  }
+  j["models"] = models;
+  j["unregistered"] = s.unregistered;
+  j["georeferenced"] = s.georeferenced;
+  if (s.georeference.images_with_priors > 0) {
+    j["gnss"] = {{"images_with_priors", s.georeference.images_with_priors},
+                 {"inliers", s.georeference.inliers},
+                 {"similarity_rmse_m", s.georeference.rmse_m},
+                 {"scale", s.georeference.world_from_model.scale}};
+  }
+  j["warnings"] = s.warnings;
+  return j.dump(2) + "\n";
+}
+
+}  // namespace obsfm

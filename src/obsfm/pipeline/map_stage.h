@@ -1,0 +1,66 @@
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "obsfm/sfm/bundle_adjustment.h"
+#include "obsfm/sfm/georeference.h"
+#include "obsfm/sfm/incremental_mapper.h"
+
+namespace obsfm {
+
+struct MapStageOptions {
+  IncrementalMapperOptions mapper;
+  GeoreferenceOptions georeference;
+  // After the similarity to the GNSS priors, a bundle adjustment with the
+  // priors as weighted residuals (beyond the paper).
+  bool gnss_bundle_adjustment = true;
+  // Prior standard deviations when the POS file gives none (EXIF GNSS).
+  double default_sigma_xy_m = 3.0;
+  double default_sigma_z_m = 5.0;
+  int num_threads = 0;
+
+  void Check() const;
+};
+
+struct ModelStats {
+  size_t images = 0, points = 0, observations = 0;
+  double mean_track_length = 0, reprojection_rmse_px = 0;
+};
+
+struct MapSummary {
+  size_t images_total = 0;
+  size_t pairs_selected = 0;  // pairs with matches in the database
+  size_t pairs_verified = 0;  // usable two-view geometries
+  size_t tracks = 0;
+  std::vector<ModelStats> models;  // largest first; [0] is `sparse/`
+  std::map<std::string, std::string> unregistered;  // name: why
+  bool georeferenced = false;
+  GeoreferenceResult georeference;
+  BundleAdjustmentSummary gnss_ba;
+  std::vector<std::pair<std::string, double>> timings_s;  // stage: seconds
+  std::vector<std::string> warnings;
+};
+
+// Inputs of `obsfm map`.
+struct MapInput {
+  std::string database_path;
+  std::string image_folder;  // for point colours (optional)
+  std::string out_folder;
+  // Per image name: GNSS sigmas from the POS file (xy, z), when known.
+  std::map<std::string, std::pair<double, double>> prior_sigmas;
+};
+
+// Stage 5 in numbered, timed steps: (1) tracks from the database, (2)
+// incremental mapping with local and global BA, (3) similarity to the GNSS
+// priors, (4) BA with the priors, (5) colours, (6) export: sparse/ (COLMAP
+// text model of the largest model; further models in sparse/N/),
+// sparse/points.ply and summary.json. Too few matches, a split block or
+// images without pairs are reported in the summary, not errors.
+MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options);
+
+// summary.json of the spec (and the extras above).
+std::string MapSummaryToJson(const MapSummary& summary);
+
+}  // namespace obsfm

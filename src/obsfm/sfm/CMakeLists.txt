@@ -1,0 +1,11 @@
+obsfm_add_library(obsfm_sfm
+  SRCS reconstruction.cc tracks.cc triangulation.cc bundle_adjustment.cc
+       incremental_mapper.cc georeference.cc synthetic_scene.cc
+       colmap_model.cc
+  DEPS obsfm_io obsfm_matching obsfm_geometry obsfm_util Ceres::ceres
+       opencv_core opencv_calib3d)
+
+obsfm_add_test(sfm tracks_test SRCS tracks_test.cc DEPS obsfm_sfm)
+obsfm_add_test(sfm incremental_mapper_test SRCS incremental_mapper_test.cc
+  DEPS obsfm_sfm)
+obsfm_add_test(sfm colmap_model_test SRCS colmap_model_test.cc DEPS obsfm_sfm)

@@ -1,0 +1,67 @@
+#pragma once
+
+#include <cstdint>
+#include <set>
+#include <string>
+
+#include "obsfm/sfm/reconstruction.h"
+
+namespace obsfm {
+
+// Bundle adjustment of Eq. 9 (reprojection error with a robust loss) with
+// Ceres; beyond the paper, GNSS camera-centre priors as weighted residuals.
+struct BundleAdjustmentOptions {
+  double loss_scale_px = 1.0;  // soft-L1 loss: quadratic below, linear above
+  // Self-calibration: one intrinsics block per camera, shared by its images;
+  // any subset can be fixed.
+  bool refine_focal = true;
+  bool refine_principal_point = false;
+  bool refine_radial = true;  // k1, k2
+  bool refine_k3 = false;
+  bool refine_tangential = false;  // p1, p2
+  // Beyond COLMAP: a known focal prior (rig file, EXIF) is a soft
+  // constraint with this relative standard deviation (0: none). Over a flat,
+  // nadir block focal length and height trade off freely and BA drifts (on
+  // the Brighton images COLMAP's focal moves 25 % off); obliques and relief
+  // still override it.
+  double focal_prior_sigma = 0.05;
+  // Camera centres pulled to their GNSS priors (sigma from the POS file);
+  // the model must be in the priors' frame (see georeference.h).
+  bool use_position_priors = false;
+  double prior_loss_scale = 3.0;  // Huber, in sigmas
+  int max_num_iterations = 100;
+  int num_threads = 0;  // 0: all cores
+  // Linear solver: DENSE_SCHUR up to this many images, SPARSE_SCHUR up to
+  // the next, ITERATIVE_SCHUR (Schur-Jacobi preconditioner) above.
+  int max_images_dense = 50;
+  int max_images_sparse = 1000;
+
+  void Check() const;  // throws std::invalid_argument
+};
+
+// What a run adjusts: the poses of `variable_images` and every point they
+// observe; other images observing those points enter with fixed poses.
+// Intrinsics are refined (per the options) only when refine_intrinsics.
+struct BundleAdjustmentConfig {
+  std::set<int64_t> variable_images;
+  std::set<int64_t> constant_images;  // fixed even when listed as variable
+  bool refine_intrinsics = false;
+  // Without position priors the gauge (7 DoF) is fixed by holding this
+  // image's pose and the largest translation component of the second.
+  int64_t gauge_image1 = -1, gauge_image2 = -1;
+};
+
+struct BundleAdjustmentSummary {
+  size_t images = 0, points = 0, residuals = 0;
+  double initial_rmse_px = 0, final_rmse_px = 0;
+  int iterations = 0;
+  double time_s = 0;
+  bool converged = false;
+  std::string BriefReport() const;
+};
+
+BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
+                                     const BundleAdjustmentConfig& config,
+                                     Reconstruction* reconstruction);
+
+}  // namespace obsfm

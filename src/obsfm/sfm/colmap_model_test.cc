@@ -1,0 +1,88 @@
+#include "obsfm/sfm/colmap_model.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "obsfm/util/error.h"
+#include "obsfm/util/test_dir.h"
+
+namespace obsfm {
+namespace {
+
+Reconstruction SmallModel() {
+  Reconstruction rec;
+  SfmCamera camera;
+  camera.camera_id = 3;
+  camera.intrinsics.width = 640;
+  camera.intrinsics.height = 480;
+  camera.intrinsics.focal_px = 500.25;
+  camera.intrinsics.cx = 320.5;
+  camera.intrinsics.cy = 240.5;
+  camera.intrinsics.k1 = -0.1;
+  camera.intrinsics.p2 = 0.001;
+  rec.cameras[3] = camera;
+  for (int64_t id : {1, 2}) {
+    SfmImage image;
+    image.image_id = id;
+    image.name = "img " + std::to_string(id) + ".jpg";  // names may have spaces
+    image.camera_id = 3;
+    image.registered = true;
+    image.cam_from_world.rotation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * id, Eigen::Vector3d::UnitY()));
+    image.cam_from_world.translation = Eigen::Vector3d(id, -2, 0.5);
+    image.points2D = {{10.5, 20.25}, {100, 200}, {300.125, 50}};
+    image.point3D_ids.assign(3, -1);
+    rec.images[id] = image;
+  }
+  const int64_t p = rec.AddPoint({1, 2, 3}, {{1, 0}, {2, 2}});
+  rec.mutable_point(p).color = {10, 20, 30};
+  rec.mutable_point(p).error = 0.5;
+  return rec;
+}
+
+TEST(ColmapModel, TextModelRoundTrips) {
+  ScopedTestDir dir;
+  const Reconstruction a = SmallModel();
+  WriteColmapTextModel(a, dir.path().string());
+  const Reconstruction b = ReadColmapTextModel(dir.path().string());
+  ASSERT_EQ(b.cameras.size(), 1u);
+  const CameraIntrinsics& k = b.cameras.at(3).intrinsics;
+  EXPECT_EQ(k.width, 640);
+  EXPECT_DOUBLE_EQ(k.focal_px, 500.25);
+  EXPECT_DOUBLE_EQ(k.k1, -0.1);
+  EXPECT_DOUBLE_EQ(k.p2, 0.001);
+  ASSERT_EQ(b.images.size(), 2u);
+  for (const auto& [id, image] : a.images) {
+    const SfmImage& c = b.images.at(id);
+    EXPECT_EQ(c.name, image.name);
+    EXPECT_TRUE(c.cam_from_world.rotation.isApprox(image.cam_from_world.rotation));
+    EXPECT_TRUE(c.cam_from_world.translation.isApprox(
+        image.cam_from_world.translation));
+    EXPECT_EQ(c.points2D, image.points2D);
+    EXPECT_EQ(c.point3D_ids.size(), 3u);
+  }
+  ASSERT_EQ(b.points().size(), 1u);
+  const SfmPoint& p = b.points().begin()->second;
+  EXPECT_EQ(p.xyz, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(p.track, (std::vector<TrackElement>{{1, 0}, {2, 2}}));
+  EXPECT_EQ(int(p.color[2]), 30);
+  EXPECT_EQ(b.images.at(2).point3D_ids[2], b.points().begin()->first);
+}
+
+TEST(ColmapModel, BadLinesNameFileAndLine) {
+  ScopedTestDir dir;
+  WriteColmapTextModel(SmallModel(), dir.path().string());
+  std::ofstream(dir.path() / "points3D.txt", std::ios::app)
+      << "7 1 2 3 0 0 0 0.1 9 0\n";  // image 9 does not exist
+  try {
+    ReadColmapTextModel(dir.path().string());
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("points3D.txt:5:"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace obsfm

@@ -1,0 +1,37 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "obsfm/sfm/reconstruction.h"
+
+namespace obsfm {
+
+// Least-squares similarity dst ~ sim * src (Umeyama); needs >= 3 points not
+// on one line.
+Sim3d EstimateSim3(const std::vector<Eigen::Vector3d>& src,
+                   const std::vector<Eigen::Vector3d>& dst);
+
+struct GeoreferenceOptions {
+  // Inlier distance of a camera centre to its prior; 0: 3 x the norm of the
+  // prior's standard deviations.
+  double max_error_m = 0.0;
+  int ransac_trials = 500;
+  int min_inliers = 3;
+  unsigned seed = 0;
+};
+
+struct GeoreferenceResult {
+  bool ok = false;
+  Sim3d world_from_model;
+  size_t images_with_priors = 0, inliers = 0;
+  double rmse_m = 0;  // of the inliers' centres to their priors
+};
+
+// Robust similarity (Umeyama inside RANSAC on 3-centre samples) from the
+// registered camera centres to their GNSS priors, refitted on the inliers and
+// applied to the model when it succeeds.
+GeoreferenceResult GeoreferenceToPriors(const GeoreferenceOptions& options,
+                                        Reconstruction* reconstruction);
+
+}  // namespace obsfm

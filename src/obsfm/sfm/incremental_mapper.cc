@@ -1,0 +1,527 @@
+#include "obsfm/sfm/incremental_mapper.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <set>
+#include <stdexcept>
+
+#include "obsfm/matching/two_view.h"
+#include "obsfm/util/timer.h"
+
+namespace obsfm {
+
+void IncrementalMapperOptions::Check() const {
+  if (init_min_num_inliers < 8 || abs_pose_min_num_inliers < 4) {
+    throw std::invalid_argument(
+        "init_min_num_inliers must be >= 8 and abs_pose_min_num_inliers >= 4");
+  }
+  if (!(init_min_tri_angle_deg > 0) || !(abs_pose_max_error_px > 0) ||
+      !(filter_max_error_px > 0) || !(triangulation.max_error_px > 0)) {
+    throw std::invalid_argument("mapper angles and errors must be > 0");
+  }
+  if (local_ba_every < 0 || local_ba_num_images < 1 || min_model_size < 2 ||
+      !(global_ba_growth > 1)) {
+    throw std::invalid_argument(
+        "local_ba_every >= 0, local_ba_num_images >= 1, min_model_size >= 2, "
+        "global_ba_growth > 1 needed");
+  }
+  ba.Check();
+}
+
+namespace {
+
+class Mapper {
+ public:
+  Mapper(const MapperInput& input, const IncrementalMapperOptions& options,
+         MapperSummary* summary)
+      : input_(input), options_(options), summary_(summary) {
+    for (const auto& pair : input.pairs) {
+      if (!IsUsableTwoViewConfig(pair.config)) continue;
+      paired_.insert(pair.image_id1);
+      paired_.insert(pair.image_id2);
+    }
+  }
+
+  std::vector<Reconstruction> Run() {
+    std::vector<Reconstruction> models;
+    std::set<int64_t> available;
+    for (const auto& [id, image] : input_.scene.images) available.insert(id);
+    std::set<uint64_t> failed_init_pairs;
+    while (available.size() >= 2) {
+      Reconstruction rec = input_.scene;
+      track_point_.assign(input_.tracks.tracks.size(), -1);
+      if (!Initialize(&rec, available, &failed_init_pairs)) break;
+      Grow(&rec, available);
+      const std::vector<int64_t> registered = rec.RegisteredImageIds();
+      for (const int64_t id : registered) available.erase(id);
+      if (registered.size() >= static_cast<size_t>(options_.min_model_size)) {
+        models.push_back(std::move(rec));
+      } else {
+        Log(fmt::format("model of {} images dropped (min_model_size {})",
+                        registered.size(), options_.min_model_size));
+        for (const int64_t id : registered) {
+          summary_->unregistered[input_.scene.images.at(id).name] =
+              "only in a model smaller than min_model_size";
+        }
+      }
+      if (!options_.multiple_models) break;
+    }
+    std::sort(models.begin(), models.end(),
+              [](const Reconstruction& a, const Reconstruction& b) {
+                return a.NumRegistered() > b.NumRegistered();
+              });
+    std::set<int64_t> in_model;
+    for (const Reconstruction& m : models) {
+      for (const int64_t id : m.RegisteredImageIds()) in_model.insert(id);
+    }
+    for (const auto& [id, image] : input_.scene.images) {
+      if (in_model.count(id)) continue;
+      auto& why = summary_->unregistered[image.name];
+      if (!paired_.count(id)) {
+        why = "no verified pair";
+      } else if (why.empty()) {
+        why = last_failure_.count(id) ? last_failure_[id]
+                                      : "not connected to a model";
+      }
+    }
+    summary_->models = models.size();
+    return models;
+  }
+
+ private:
+  void Log(const std::string& line) {
+    spdlog::info("map: {}", line);
+    summary_->log.push_back(line);
+  }
+
+  // Track-consistent correspondences of a verified pair.
+  std::vector<std::pair<TrackElement, TrackElement>> PairCorrespondences(
+      const Database::VerifiedPair& pair) const {
+    std::vector<std::pair<TrackElement, TrackElement>> out;
+    for (const FeatureMatch& m : pair.inlier_matches) {
+      const int32_t t1 = input_.tracks.TrackOf(pair.image_id1, m.idx1);
+      if (t1 < 0 || t1 != input_.tracks.TrackOf(pair.image_id2, m.idx2))
+        continue;
+      out.push_back({{pair.image_id1, m.idx1}, {pair.image_id2, m.idx2}});
+    }
+    return out;
+  }
+
+  bool Initialize(Reconstruction* rec, const std::set<int64_t>& available,
+                  std::set<uint64_t>* failed) {
+    std::vector<const Database::VerifiedPair*> candidates;
+    for (const auto& pair : input_.pairs) {
+      if (!IsUsableTwoViewConfig(pair.config)) continue;
+      if (!available.count(pair.image_id1) || !available.count(pair.image_id2))
+        continue;
+      if (pair.inlier_matches.size() <
+          static_cast<size_t>(options_.init_min_num_inliers))
+        continue;
+      candidates.push_back(&pair);
+    }
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const auto* a, const auto* b) {
+                       return a->inlier_matches.size() >
+                              b->inlier_matches.size();
+                     });
+    double min_angle = options_.init_min_tri_angle_deg;
+    for (int level = 0; level < 3; ++level, min_angle /= 2) {
+      int tried = 0;
+      for (const auto* pair : candidates) {
+        if (tried++ >= options_.init_max_pairs_tried) break;
+        const uint64_t key = Database::PairId(pair->image_id1, pair->image_id2);
+        if (failed->count(key)) continue;
+        if (TryInitialPair(rec, *pair, min_angle)) return true;
+      }
+    }
+    for (const auto* pair : candidates) {
+      failed->insert(Database::PairId(pair->image_id1, pair->image_id2));
+    }
+    return false;
+  }
+
+  bool TryInitialPair(Reconstruction* rec, const Database::VerifiedPair& pair,
+                      double min_angle) {
+    const auto corr = PairCorrespondences(pair);
+    if (corr.size() < static_cast<size_t>(options_.init_min_num_inliers))
+      return false;
+    SfmImage& image1 = rec->images.at(pair.image_id1);
+    SfmImage& image2 = rec->images.at(pair.image_id2);
+    const CameraIntrinsics& c1 = rec->cameras.at(image1.camera_id).intrinsics;
+    const CameraIntrinsics& c2 = rec->cameras.at(image2.camera_id).intrinsics;
+    std::vector<cv::Point2d> n1, n2;
+    for (const auto& [a, b] : corr) {
+      const Eigen::Vector3d r1 = c1.PixelToRay(image1.points2D[a.point2D_idx]);
+      const Eigen::Vector3d r2 = c2.PixelToRay(image2.points2D[b.point2D_idx]);
+      n1.emplace_back(r1.x(), r1.y());
+      n2.emplace_back(r2.x(), r2.y());
+    }
+    const double f = 0.5 * (c1.focal_px + c2.focal_px);
+    std::vector<uchar> mask;
+    const cv::Mat E = cv::findEssentialMat(
+        n1, n2, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC, 0.999,
+        options_.triangulation.max_error_px / f, mask);
+    if (E.empty() || E.rows != 3) return false;
+    cv::Mat R, t;
+    cv::recoverPose(E, n1, n2, cv::Mat::eye(3, 3, CV_64F), R, t, mask);
+    Eigen::Matrix3d r;
+    Eigen::Vector3d tv;
+    cv::cv2eigen(R, r);
+    cv::cv2eigen(t, tv);
+    image1.cam_from_world = Rigid3d();
+    image2.cam_from_world = {Eigen::Quaterniond(r).normalized(), tv};
+    image1.registered = image2.registered = true;
+    // Triangulate, measure angles.
+    std::vector<double> angles;
+    std::vector<std::pair<int32_t, TriangulatedTrack>> points;
+    for (size_t i = 0; i < corr.size(); ++i) {
+      if (!mask[i]) continue;
+      const auto x = TriangulateTrack(*rec, {corr[i].first, corr[i].second},
+                                      options_.triangulation);
+      if (!x || x->inliers.size() < 2) continue;
+      const Eigen::Vector3d ray1 = x->xyz - image1.Center();
+      const Eigen::Vector3d ray2 = x->xyz - image2.Center();
+      angles.push_back(std::acos(std::clamp(
+                           ray1.normalized().dot(ray2.normalized()), -1.0,
+                           1.0)) *
+                       180.0 / M_PI);
+      points.push_back(
+          {input_.tracks.TrackOf(pair.image_id1, corr[i].first.point2D_idx),
+           *x});
+    }
+    double median = 0;
+    if (!angles.empty()) {
+      std::nth_element(angles.begin(), angles.begin() + angles.size() / 2,
+                       angles.end());
+      median = angles[angles.size() / 2];
+    }
+    if (points.size() < static_cast<size_t>(options_.init_min_num_inliers) ||
+        median < min_angle) {
+      image1.registered = image2.registered = false;
+      return false;
+    }
+    for (const auto& [track, x] : points) {
+      track_point_[track] = rec->AddPoint(x.xyz, x.inliers);
+    }
+    gauge1_ = pair.image_id1;
+    gauge2_ = pair.image_id2;
+    Log(fmt::format("initial pair {} - {}: {} points, median angle {:.1f} deg",
+                    image1.name, image2.name, points.size(), median));
+    GlobalBundleAdjust(rec, /*refine_intrinsics=*/false);
+    last_global_size_ = 2;
+    return true;
+  }
+
+  // Unregistered images by the number of their features whose track has a
+  // point, most first.
+  std::vector<std::pair<size_t, int64_t>> NextImages(
+      const Reconstruction& rec, const std::set<int64_t>& available) const {
+    std::vector<std::pair<size_t, int64_t>> ranked;
+    for (const int64_t id : available) {
+      const SfmImage& image = rec.images.at(id);
+      if (image.registered) continue;
+      const auto& tracks = input_.tracks.feature_track.at(id);
+      size_t visible = 0;
+      for (const int32_t t : tracks) visible += t >= 0 && track_point_[t] >= 0;
+      if (visible > 0) ranked.push_back({visible, id});
+    }
+    std::sort(ranked.rbegin(), ranked.rend());
+    return ranked;
+  }
+
+  void Grow(Reconstruction* rec, const std::set<int64_t>& available) {
+    std::map<int64_t, size_t> tried_at;  // visible count of the last failure
+    size_t since_local = 0;
+    while (true) {
+      bool registered_one = false;
+      for (const auto& [visible, id] : NextImages(*rec, available)) {
+        if (visible < static_cast<size_t>(options_.abs_pose_min_num_inliers)) {
+          last_failure_[id] = fmt::format(
+              "too few 2D-3D correspondences ({} < {})", visible,
+              options_.abs_pose_min_num_inliers);
+          continue;
+        }
+        auto it = tried_at.find(id);
+        if (it != tried_at.end() && visible < it->second * 1.2) continue;
+        if (!RegisterImage(rec, id)) {
+          tried_at[id] = visible;
+          continue;
+        }
+        registered_one = true;
+        TriangulateImage(rec, id);
+        if (options_.local_ba_every > 0 &&
+            ++since_local >= static_cast<size_t>(options_.local_ba_every)) {
+          since_local = 0;
+          LocalBundleAdjust(rec, id);
+        }
+        if (rec->NumRegistered() >=
+            options_.global_ba_growth * last_global_size_) {
+          GlobalBundleAdjust(rec, /*refine_intrinsics=*/true);
+          last_global_size_ = rec->NumRegistered();
+        }
+        break;  // re-rank after every registration
+      }
+      if (!registered_one) break;
+    }
+    GlobalBundleAdjust(rec, /*refine_intrinsics=*/true);
+    Log(fmt::format("model: {} images, {} points", rec->NumRegistered(),
+                    rec->points().size()));
+  }
+
+  bool RegisterImage(Reconstruction* rec, int64_t image_id) {
+    SfmImage& image = rec->images.at(image_id);
+    const CameraIntrinsics& camera = rec->cameras.at(image.camera_id).intrinsics;
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> normalised;
+    std::vector<std::pair<uint32_t, int64_t>> features;  // feature, point
+    const auto& tracks = input_.tracks.feature_track.at(image_id);
+    for (uint32_t i = 0; i < tracks.size(); ++i) {
+      if (tracks[i] < 0 || track_point_[tracks[i]] < 0) continue;
+      const int64_t pid = track_point_[tracks[i]];
+      const Eigen::Vector3d& x = rec->point(pid).xyz;
+      const Eigen::Vector3d ray = camera.PixelToRay(image.points2D[i]);
+      object.emplace_back(x.x(), x.y(), x.z());
+      normalised.emplace_back(ray.x(), ray.y());
+      features.push_back({i, pid});
+    }
+    const double threshold = options_.abs_pose_max_error_px / camera.focal_px;
+    cv::Mat rvec, tvec;
+    std::vector<int> inliers;
+    bool ok = false;
+    try {
+      ok = cv::solvePnPRansac(object, normalised, cv::Mat::eye(3, 3, CV_64F),
+                              cv::noArray(), rvec, tvec, false, 2000,
+                              threshold, 0.9999, inliers, cv::SOLVEPNP_AP3P);
+    } catch (const cv::Exception& e) {
+      ok = false;
+    }
+    auto fail = [&](const std::string& why) {
+      last_failure_[image_id] = why;
+      return false;
+    };
+    if (!ok || inliers.size() < static_cast<size_t>(
+                                    options_.abs_pose_min_num_inliers)) {
+      return fail(fmt::format("pose estimation failed ({} inliers of {})",
+                              inliers.size(), object.size()));
+    }
+    std::vector<cv::Point3d> in_object;
+    std::vector<cv::Point2d> in_normalised;
+    for (const int i : inliers) {
+      in_object.push_back(object[i]);
+      in_normalised.push_back(normalised[i]);
+    }
+    cv::solvePnPRefineLM(in_object, in_normalised, cv::Mat::eye(3, 3, CV_64F),
+                         cv::noArray(), rvec, tvec);
+    cv::Mat rm;
+    cv::Rodrigues(rvec, rm);
+    Eigen::Matrix3d r;
+    Eigen::Vector3d t;
+    cv::cv2eigen(rm, r);
+    cv::cv2eigen(tvec, t);
+    image.cam_from_world = {Eigen::Quaterniond(r).normalized(), t};
+    image.registered = true;
+    // Observations of the refined pose within the RANSAC error.
+    size_t kept = 0;
+    for (const auto& [feature, pid] : features) {
+      const TrackElement e{image_id, feature};
+      if (rec->ReprojectionError(rec->point(pid).xyz, e) <=
+          options_.abs_pose_max_error_px) {
+        rec->AddObservation(pid, e);
+        ++kept;
+      }
+    }
+    if (kept < static_cast<size_t>(options_.abs_pose_min_num_inliers) ||
+        kept < options_.abs_pose_min_inlier_ratio * features.size()) {
+      for (size_t i = 0; i < image.point3D_ids.size(); ++i) {
+        if (image.point3D_ids[i] >= 0) {
+          rec->DeleteObservation(image.point3D_ids[i], {image_id, uint32_t(i)});
+        }
+      }
+      image.registered = false;
+      SyncTrackPoints(*rec);
+      return fail(fmt::format("pose estimation failed ({} of {} agree)", kept,
+                              features.size()));
+    }
+    last_failure_.erase(image_id);
+    spdlog::info("map: registered {} ({} of {} correspondences), {} images",
+                 image.name, kept, features.size(), rec->NumRegistered());
+    return true;
+  }
+
+  // New points from the tracks of this image's features.
+  size_t TriangulateImage(Reconstruction* rec, int64_t image_id) {
+    const auto& tracks = input_.tracks.feature_track.at(image_id);
+    size_t created = 0;
+    for (const int32_t t : tracks) {
+      if (t >= 0) created += TriangulateOrExtend(rec, t);
+    }
+    return created;
+  }
+
+  // Triangulates a track without a point; adds the unassigned registered
+  // elements of a track with one when they reproject within the error.
+  size_t TriangulateOrExtend(Reconstruction* rec, int32_t t) {
+    const auto& track = input_.tracks.tracks[t];
+    std::vector<TrackElement> free;
+    for (const TrackElement& e : track) {
+      const SfmImage& image = rec->images.at(e.image_id);
+      if (image.registered && image.point3D_ids[e.point2D_idx] < 0) {
+        free.push_back(e);
+      }
+    }
+    if (free.empty()) return 0;
+    const int64_t pid = track_point_[t];
+    if (pid >= 0) {
+      for (const TrackElement& e : free) {
+        if (rec->ReprojectionError(rec->point(pid).xyz, e) <=
+            options_.filter_max_error_px) {
+          rec->AddObservation(pid, e);
+        }
+      }
+      return 0;
+    }
+    if (free.size() < 2) return 0;
+    const auto x = TriangulateTrack(*rec, free, options_.triangulation);
+    if (!x) return 0;
+    track_point_[t] = rec->AddPoint(x->xyz, x->inliers);
+    return 1;
+  }
+
+  // Forgets points that filtering deleted.
+  void SyncTrackPoints(const Reconstruction& rec) {
+    for (int64_t& pid : track_point_) {
+      if (pid >= 0 && !rec.points().count(pid)) pid = -1;
+    }
+  }
+
+  BundleAdjustmentConfig BaseConfig() const {
+    BundleAdjustmentConfig config;
+    config.gauge_image1 = gauge1_;
+    config.gauge_image2 = gauge2_;
+    return config;
+  }
+
+  void LocalBundleAdjust(Reconstruction* rec, int64_t image_id) {
+    // The new image and the registered images sharing most points with it.
+    std::map<int64_t, size_t> shared;
+    for (const int64_t pid : rec->images.at(image_id).point3D_ids) {
+      if (pid < 0) continue;
+      for (const TrackElement& e : rec->point(pid).track) {
+        if (e.image_id != image_id) ++shared[e.image_id];
+      }
+    }
+    std::vector<std::pair<size_t, int64_t>> ranked;
+    for (const auto& [id, n] : shared) ranked.push_back({n, id});
+    std::sort(ranked.rbegin(), ranked.rend());
+    BundleAdjustmentConfig config = BaseConfig();
+    config.variable_images.insert(image_id);
+    for (size_t i = 0; i < ranked.size() &&
+                       i < static_cast<size_t>(options_.local_ba_num_images);
+         ++i) {
+      config.variable_images.insert(ranked[i].second);
+    }
+    BundleAdjustmentOptions ba = options_.ba;
+    ba.max_num_iterations = options_.local_ba_max_iterations;
+    BundleAdjust(ba, config, rec);
+    ++summary_->local_ba_runs;
+    std::vector<int64_t> points;
+    for (const int64_t id : config.variable_images) {
+      for (const int64_t pid : rec->images.at(id).point3D_ids) {
+        if (pid >= 0) points.push_back(pid);
+      }
+    }
+    rec->FilterPoints(points, options_.filter_max_error_px,
+                      options_.filter_min_tri_angle_deg);
+    SyncTrackPoints(*rec);
+  }
+
+  void GlobalBundleAdjust(Reconstruction* rec, bool refine_intrinsics) {
+    for (int round = 0; round < options_.global_ba_max_refinements; ++round) {
+      BundleAdjustmentConfig config = BaseConfig();
+      const std::vector<int64_t> ids = rec->RegisteredImageIds();
+      config.variable_images.insert(ids.begin(), ids.end());
+      config.refine_intrinsics = refine_intrinsics;
+      BundleAdjustmentOptions ba = options_.ba;
+      ba.max_num_iterations = options_.global_ba_max_iterations;
+      const BundleAdjustmentSummary s = BundleAdjust(ba, config, rec);
+      ++summary_->global_ba_runs;
+      const size_t before = rec->NumObservations();
+      const size_t removed = rec->FilterPoints(
+          options_.filter_max_error_px, options_.filter_min_tri_angle_deg);
+      SyncTrackPoints(*rec);
+      // Retriangulate and complete tracks with the refined poses.
+      size_t created = 0;
+      for (size_t t = 0; t < input_.tracks.tracks.size(); ++t) {
+        created += TriangulateOrExtend(rec, static_cast<int32_t>(t));
+      }
+      spdlog::info("map: global BA {}; {} observations filtered, {} points "
+                   "retriangulated",
+                   s.BriefReport(), removed, created);
+      const double change =
+          before ? static_cast<double>(removed + created) / before : 0.0;
+      if (change < 0.001) break;
+    }
+  }
+
+  const MapperInput& input_;
+  const IncrementalMapperOptions& options_;
+  MapperSummary* summary_;
+  std::set<int64_t> paired_;
+  std::vector<int64_t> track_point_;
+  std::map<int64_t, std::string> last_failure_;
+  int64_t gauge1_ = -1, gauge2_ = -1;
+  size_t last_global_size_ = 2;
+};
+
+}  // namespace
+
+std::vector<Reconstruction> RunIncrementalMapper(
+    const MapperInput& input, const IncrementalMapperOptions& options,
+    MapperSummary* summary) {
+  options.Check();
+  Timer timer;
+  MapperSummary local;
+  if (!summary) summary = &local;
+  Mapper mapper(input, options, summary);
+  std::vector<Reconstruction> models = mapper.Run();
+  summary->time_s = timer.ElapsedSeconds();
+  return models;
+}
+
+MapperInput LoadMapperInput(const Database& db) {
+  MapperInput input;
+  for (const DbCamera& c : db.ReadCameras()) {
+    SfmCamera camera;
+    camera.camera_id = c.camera_id;
+    camera.intrinsics = IntrinsicsOf(c);
+    camera.focal_known = c.prior_focal_length;
+    camera.prior_focal_px = camera.intrinsics.focal_px;
+    input.scene.cameras[c.camera_id] = camera;
+  }
+  std::map<int64_t, size_t> num_features;
+  for (const DbImage& d : db.ReadImages()) {
+    SfmImage image;
+    image.image_id = d.image_id;
+    image.name = d.name;
+    image.camera_id = d.camera_id;
+    for (const FeatureKeypoint& k : db.ReadKeypoints(d.image_id)) {
+      image.points2D.emplace_back(k.x, k.y);
+    }
+    image.point3D_ids.assign(image.points2D.size(), -1);
+    if (d.prior_t.allFinite()) image.prior_center = d.prior_t;
+    num_features[d.image_id] = image.points2D.size();
+    input.scene.images[d.image_id] = std::move(image);
+  }
+  for (Database::VerifiedPair& pair : db.ReadVerifiedPairs()) {
+    if (IsUsableTwoViewConfig(pair.config)) input.pairs.push_back(std::move(pair));
+  }
+  input.tracks = BuildTracks(num_features, input.pairs);
+  return input;
+}
+
+}  // namespace obsfm

@@ -1,0 +1,74 @@
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "obsfm/io/database.h"
+#include "obsfm/sfm/bundle_adjustment.h"
+#include "obsfm/sfm/reconstruction.h"
+#include "obsfm/sfm/tracks.h"
+#include "obsfm/sfm/triangulation.h"
+
+namespace obsfm {
+
+// Incremental SfM (paper Section 4; COLMAP's defaults where they apply).
+struct IncrementalMapperOptions {
+  // Initial pair: enough track-consistent inliers of E and a wide enough
+  // median triangulation angle, relaxed by half twice when none passes.
+  int init_min_num_inliers = 100;
+  double init_min_tri_angle_deg = 16.0;
+  int init_max_pairs_tried = 30;  // per angle level
+  // Registration (P3P inside RANSAC, OpenCV, then Levenberg-Marquardt).
+  double abs_pose_max_error_px = 12.0;
+  int abs_pose_min_num_inliers = 30;
+  double abs_pose_min_inlier_ratio = 0.25;
+  // Triangulation and filtering.
+  TriangulationOptions triangulation;  // 4 px, 1.5 deg
+  double filter_max_error_px = 4.0;
+  double filter_min_tri_angle_deg = 1.5;
+  // Local BA after every N registrations over the new image and its most
+  // connected registered neighbours (0: none).
+  int local_ba_every = 1;
+  int local_ba_num_images = 6;
+  int local_ba_max_iterations = 25;  // COLMAP's
+  int global_ba_max_iterations = 50;
+  // Global BA (intrinsics refined) whenever the model has grown by this
+  // factor since the last one, and at the end.
+  double global_ba_growth = 1.1;
+  int global_ba_max_refinements = 3;
+  // A model with fewer images is dropped; when the block splits, further
+  // models start from the images left (several components).
+  int min_model_size = 3;
+  bool multiple_models = true;
+  BundleAdjustmentOptions ba;
+
+  void Check() const;  // throws std::invalid_argument
+};
+
+struct MapperInput {
+  Reconstruction scene;  // cameras and images (2D points, priors), no poses
+  Tracks tracks;
+  std::vector<Database::VerifiedPair> pairs;  // usable configs only
+};
+
+struct MapperSummary {
+  size_t models = 0;
+  // Images in no model and why (no verified pair, too few 2D-3D
+  // correspondences, pose estimation failed).
+  std::map<std::string, std::string> unregistered;
+  std::vector<std::string> log;  // one line per stage event
+  size_t local_ba_runs = 0, global_ba_runs = 0;
+  double time_s = 0;
+};
+
+// Models, largest first.
+std::vector<Reconstruction> RunIncrementalMapper(
+    const MapperInput& input, const IncrementalMapperOptions& options,
+    MapperSummary* summary);
+
+// The mapper's input from a database: cameras (their intrinsics as priors),
+// images with keypoints and prior positions, tracks of the usable pairs.
+MapperInput LoadMapperInput(const Database& database);
+
+}  // namespace obsfm

@@ -1,0 +1,121 @@
+#include "obsfm/sfm/incremental_mapper.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "obsfm/sfm/georeference.h"
+#include "obsfm/sfm/synthetic_scene.h"
+
+namespace obsfm {
+namespace {
+
+struct PoseErrors {
+  double center_rmse_m = 0, rotation_rmse_deg = 0;
+};
+
+// Errors after the similarity that best aligns the centres to the truth.
+PoseErrors ErrorsAgainstTruth(const Reconstruction& rec,
+                              const SyntheticScene& scene) {
+  std::vector<Eigen::Vector3d> est, truth;
+  for (const int64_t id : rec.RegisteredImageIds()) {
+    est.push_back(rec.images.at(id).Center());
+    truth.push_back(scene.true_cam_from_world.at(id).Inverse().translation);
+  }
+  const Sim3d sim = EstimateSim3(est, truth);
+  PoseErrors e;
+  size_t i = 0;
+  for (const int64_t id : rec.RegisteredImageIds()) {
+    e.center_rmse_m += (sim * est[i] - truth[i]).squaredNorm();
+    ++i;
+    const Eigen::Quaterniond r =
+        rec.images.at(id).cam_from_world.rotation * sim.rotation.conjugate();
+    const double angle = Eigen::AngleAxisd(
+        (scene.true_cam_from_world.at(id).rotation * r.conjugate()))
+                             .angle();
+    e.rotation_rmse_deg += std::pow(angle * 180 / M_PI, 2);
+  }
+  e.center_rmse_m = std::sqrt(e.center_rmse_m / est.size());
+  e.rotation_rmse_deg = std::sqrt(e.rotation_rmse_deg / est.size());
+  return e;
+}
+
+// The synthetic check: a five-camera oblique block, sigma 0.5 px,
+// 10 % wrong matches in every pair, focal priors 2 % off, no distortion prior.
+TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
+  SyntheticSceneOptions options;
+  const SyntheticScene scene = MakeSyntheticScene(options);
+  const size_t n = scene.input.scene.images.size();
+  ASSERT_EQ(n, 90u);
+  MapperSummary summary;
+  const std::vector<Reconstruction> models =
+      RunIncrementalMapper(scene.input, IncrementalMapperOptions{}, &summary);
+  ASSERT_EQ(models.size(), 1u);
+  Reconstruction rec = models[0];
+  EXPECT_EQ(rec.NumRegistered(), n);
+
+  // Tolerances from the noise: a ray's angular error is 0.5 / 800 rad, about
+  // 9 cm at the 140 m of an oblique ray; each camera sees hundreds of points,
+  // so its centre is good to a few cm and its rotation to a few
+  // thousandths of a degree. Bounds: 3 x the single-ray error.
+  const PoseErrors errors = ErrorsAgainstTruth(rec, scene);
+  std::printf("centre RMSE %.4f m, rotation RMSE %.4f deg, %zu points\n",
+              errors.center_rmse_m, errors.rotation_rmse_deg,
+              rec.points().size());
+  EXPECT_LT(errors.center_rmse_m, 0.26);
+  EXPECT_LT(errors.rotation_rmse_deg, 3 * 0.5 / 800 * 180 / M_PI);
+  // Reprojection RMSE at the noise: |r| of a 2D Gaussian of sigma 0.5 has
+  // an RMS of 0.707 px.
+  const double rmse = rec.UpdateErrors();
+  std::printf("reprojection RMSE %.3f px\n", rmse);
+  EXPECT_GT(rmse, 0.5);
+  EXPECT_LT(rmse, 0.85);
+  // Self-calibration: focal within 0.5 %, k1 within 0.01.
+  for (const auto& [id, camera] : rec.cameras) {
+    const CameraIntrinsics& truth = scene.true_cameras.at(id);
+    EXPECT_NEAR(camera.intrinsics.focal_px, truth.focal_px,
+                0.005 * truth.focal_px)
+        << "camera " << id;
+    EXPECT_NEAR(camera.intrinsics.k1, truth.k1, 0.01) << "camera " << id;
+  }
+
+  // Georeferencing to the GNSS priors (sigma 2 m): scale and frame of the
+  // truth, centres within a few sigma of it; no prior is an outlier at the
+  // default 3 x |sigma| (10.4 m).
+  const GeoreferenceResult geo = GeoreferenceToPriors({}, &rec);
+  ASSERT_TRUE(geo.ok);
+  EXPECT_EQ(geo.inliers, n);
+  double error2 = 0;
+  for (const int64_t id : rec.RegisteredImageIds()) {
+    const Eigen::Vector3d truth =
+        scene.true_cam_from_world.at(id).Inverse().translation;
+    error2 += (rec.images.at(id).Center() - truth).squaredNorm();
+  }
+  // The fit averages 90 priors: about 2 m / sqrt(90) x a few.
+  EXPECT_LT(std::sqrt(error2 / n), 1.0);
+}
+
+TEST(IncrementalMapper, ImagesWithoutPairsAreReported) {
+  SyntheticSceneOptions options;
+  options.strips = 2;
+  options.exposures_per_strip = 4;
+  options.oblique_rig = false;
+  SyntheticScene scene = MakeSyntheticScene(options);
+  // An image with no verified pair.
+  SfmImage lonely;
+  lonely.image_id = 999;
+  lonely.name = "lonely.jpg";
+  lonely.camera_id = 1;
+  scene.input.scene.images[999] = lonely;
+  scene.input.tracks.feature_track[999] = {};
+  MapperSummary summary;
+  const auto models =
+      RunIncrementalMapper(scene.input, IncrementalMapperOptions{}, &summary);
+  ASSERT_EQ(models.size(), 1u);
+  EXPECT_EQ(models[0].NumRegistered(), 8u);
+  ASSERT_TRUE(summary.unregistered.count("lonely.jpg"));
+  EXPECT_EQ(summary.unregistered.at("lonely.jpg"), "no verified pair");
+}
+
+}  // namespace
+}  // namespace obsfm

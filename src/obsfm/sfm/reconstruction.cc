@@ -1,0 +1,158 @@
+#include "obsfm/sfm/reconstruction.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace obsfm {
+
+size_t SfmImage::NumPoints3D() const {
+  return std::count_if(point3D_ids.begin(), point3D_ids.end(),
+                       [](int64_t id) { return id >= 0; });
+}
+
+int64_t Reconstruction::AddPoint(const Eigen::Vector3d& xyz,
+                                 const std::vector<TrackElement>& track) {
+  const int64_t id = next_point_id_++;
+  SfmPoint& point = points_[id];
+  point.xyz = xyz;
+  for (const TrackElement& e : track) AddObservation(id, e);
+  return id;
+}
+
+void Reconstruction::AddObservation(int64_t point_id,
+                                    const TrackElement& element) {
+  SfmImage& image = images.at(element.image_id);
+  int64_t& slot = image.point3D_ids.at(element.point2D_idx);
+  if (slot == point_id) return;
+  if (slot >= 0) DeleteObservation(slot, element);
+  slot = point_id;
+  points_.at(point_id).track.push_back(element);
+}
+
+void Reconstruction::DeleteObservation(int64_t point_id,
+                                       const TrackElement& element) {
+  SfmPoint& point = points_.at(point_id);
+  auto it = std::find(point.track.begin(), point.track.end(), element);
+  if (it == point.track.end()) return;
+  point.track.erase(it);
+  images.at(element.image_id).point3D_ids.at(element.point2D_idx) = -1;
+  if (point.track.size() < 2) DeletePoint(point_id);
+}
+
+void Reconstruction::DeletePoint(int64_t point_id) {
+  auto it = points_.find(point_id);
+  if (it == points_.end()) return;
+  for (const TrackElement& e : it->second.track) {
+    images.at(e.image_id).point3D_ids.at(e.point2D_idx) = -1;
+  }
+  points_.erase(it);
+}
+
+std::vector<int64_t> Reconstruction::RegisteredImageIds() const {
+  std::vector<int64_t> ids;
+  for (const auto& [id, image] : images) {
+    if (image.registered) ids.push_back(id);
+  }
+  return ids;
+}
+
+size_t Reconstruction::NumRegistered() const {
+  return RegisteredImageIds().size();
+}
+
+size_t Reconstruction::NumObservations() const {
+  size_t n = 0;
+  for (const auto& [id, p] : points_) n += p.track.size();
+  return n;
+}
+
+double Reconstruction::ReprojectionError(const Eigen::Vector3d& xyz,
+                                         const TrackElement& e) const {
+  const SfmImage& image = images.at(e.image_id);
+  const Eigen::Vector3d x = image.cam_from_world * xyz;
+  if (x.z() <= 1e-12) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector2d pixel =
+      cameras.at(image.camera_id).intrinsics.ProjectToPixel(x);
+  return (pixel - image.points2D.at(e.point2D_idx)).norm();
+}
+
+double Reconstruction::MaxTriangulationAngleDeg(const SfmPoint& point) const {
+  std::vector<Eigen::Vector3d> rays;
+  for (const TrackElement& e : point.track) {
+    rays.push_back((point.xyz - images.at(e.image_id).Center()).normalized());
+  }
+  double best = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    for (size_t j = i + 1; j < rays.size(); ++j) {
+      best = std::max(best, std::acos(std::clamp(rays[i].dot(rays[j]), -1.0,
+                                                 1.0)));
+    }
+  }
+  return best * 180.0 / M_PI;
+}
+
+double Reconstruction::UpdateErrors() {
+  double sum2 = 0;
+  size_t n = 0;
+  for (auto& [id, p] : points_) {
+    double sum = 0;
+    for (const TrackElement& e : p.track) {
+      const double r = ReprojectionError(p.xyz, e);
+      sum += r;
+      sum2 += r * r;
+      ++n;
+    }
+    p.error = p.track.empty() ? 0 : sum / p.track.size();
+  }
+  return n ? std::sqrt(sum2 / n) : 0.0;
+}
+
+size_t Reconstruction::FilterPoints(double max_error_px, double min_angle_deg) {
+  std::vector<int64_t> ids;
+  ids.reserve(points_.size());
+  for (const auto& [id, p] : points_) ids.push_back(id);
+  return FilterPoints(ids, max_error_px, min_angle_deg);
+}
+
+size_t Reconstruction::FilterPoints(const std::vector<int64_t>& point_ids,
+                                    double max_error_px,
+                                    double min_angle_deg) {
+  size_t removed = 0;
+  for (const int64_t id : point_ids) {
+    auto it = points_.find(id);
+    if (it == points_.end()) continue;
+    std::vector<TrackElement> bad;
+    for (const TrackElement& e : it->second.track) {
+      if (ReprojectionError(it->second.xyz, e) > max_error_px) bad.push_back(e);
+    }
+    for (const TrackElement& e : bad) {
+      ++removed;
+      if (!points_.count(id)) break;
+      DeleteObservation(id, e);
+    }
+    it = points_.find(id);
+    if (it != points_.end() &&
+        MaxTriangulationAngleDeg(it->second) < min_angle_deg) {
+      removed += it->second.track.size();
+      DeletePoint(id);
+    }
+  }
+  return removed;
+}
+
+void Reconstruction::Transform(const Sim3d& sim) {
+  for (auto& [id, p] : points_) p.xyz = sim * p.xyz;
+  for (auto& [id, image] : images) {
+    if (!image.registered) continue;
+    // cam_from_new = cam_from_world * sim^-1.
+    const Eigen::Vector3d center = sim * image.Center();
+    image.cam_from_world.rotation =
+        (image.cam_from_world.rotation * sim.rotation.conjugate())
+            .normalized();
+    image.cam_from_world.translation =
+        -(image.cam_from_world.rotation * center);
+  }
+}
+
+}  // namespace obsfm

@@ -1,0 +1,132 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "obsfm/geometry/camera_model.h"
+
+namespace obsfm {
+
+// A rigid transform b_from_a: x_b = rotation * x_a + translation.
+struct Rigid3d {
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+
+  Eigen::Vector3d operator*(const Eigen::Vector3d& x) const {
+    return rotation * x + translation;
+  }
+  Rigid3d Inverse() const {
+    const Eigen::Quaterniond r = rotation.conjugate();
+    return {r, -(r * translation)};
+  }
+};
+
+// x_b = scale * rotation * x_a + translation.
+struct Sim3d {
+  double scale = 1.0;
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+
+  Eigen::Vector3d operator*(const Eigen::Vector3d& x) const {
+    return scale * (rotation * x) + translation;
+  }
+};
+
+struct SfmCamera {
+  int64_t camera_id = -1;
+  CameraIntrinsics intrinsics;
+  bool focal_known = false;  // the prior came from a rig file or EXIF
+  double prior_focal_px = 0;  // the focal length of the prior
+};
+
+struct TrackElement {
+  int64_t image_id = -1;
+  uint32_t point2D_idx = 0;
+  bool operator==(const TrackElement& o) const {
+    return image_id == o.image_id && point2D_idx == o.point2D_idx;
+  }
+};
+
+struct SfmImage {
+  int64_t image_id = -1;
+  std::string name;
+  int64_t camera_id = -1;
+  bool registered = false;
+  Rigid3d cam_from_world;
+  std::vector<Eigen::Vector2d> points2D;  // COLMAP pixel convention
+  std::vector<int64_t> point3D_ids;       // -1: none
+  // GNSS position prior (camera centre in the local ENU frame) and its
+  // standard deviations (metres), when known.
+  std::optional<Eigen::Vector3d> prior_center;
+  Eigen::Vector3d prior_sigma = Eigen::Vector3d::Constant(5.0);
+
+  Eigen::Vector3d Center() const {
+    return -(cam_from_world.rotation.conjugate() * cam_from_world.translation);
+  }
+  size_t NumPoints3D() const;
+};
+
+struct SfmPoint {
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+  Eigen::Matrix<uint8_t, 3, 1> color = Eigen::Matrix<uint8_t, 3, 1>::Zero();
+  double error = -1;  // mean reprojection error, pixels
+  std::vector<TrackElement> track;
+};
+
+// Cameras, images with poses and 2D points, and 3D points with their tracks,
+// kept consistent: every track element's image feature names the point.
+class Reconstruction {
+ public:
+  std::map<int64_t, SfmCamera> cameras;
+  std::map<int64_t, SfmImage> images;
+
+  const std::unordered_map<int64_t, SfmPoint>& points() const {
+    return points_;
+  }
+  const SfmPoint& point(int64_t id) const { return points_.at(id); }
+  SfmPoint& mutable_point(int64_t id) { return points_.at(id); }
+
+  int64_t AddPoint(const Eigen::Vector3d& xyz,
+                   const std::vector<TrackElement>& track);
+  void AddObservation(int64_t point_id, const TrackElement& element);
+  // Drops the observation; a point left with fewer than 2 is deleted.
+  void DeleteObservation(int64_t point_id, const TrackElement& element);
+  void DeletePoint(int64_t point_id);
+
+  std::vector<int64_t> RegisteredImageIds() const;
+  size_t NumRegistered() const;
+  size_t NumObservations() const;
+
+  // Reprojection error of one observation in pixels (infinite behind the
+  // camera).
+  double ReprojectionError(const Eigen::Vector3d& xyz,
+                           const TrackElement& element) const;
+  // Largest angle between the rays of the track (degrees).
+  double MaxTriangulationAngleDeg(const SfmPoint& point) const;
+  // Recomputes every point's mean error; returns the RMSE over all
+  // observations (pixels).
+  double UpdateErrors();
+
+  // Removes observations with reprojection error above max_error_px and
+  // points whose largest ray angle is below min_angle_deg; returns the
+  // number of observations removed.
+  size_t FilterPoints(double max_error_px, double min_angle_deg);
+  // The same for the points seen by the given images only.
+  size_t FilterPoints(const std::vector<int64_t>& point_ids,
+                      double max_error_px, double min_angle_deg);
+
+  // Applies x_new = sim * x to points and cameras.
+  void Transform(const Sim3d& sim);
+
+ private:
+  std::unordered_map<int64_t, SfmPoint> points_;
+  int64_t next_point_id_ = 1;
+};
+
+}  // namespace obsfm

@@ -1,0 +1,172 @@
+#include "obsfm/sfm/synthetic_scene.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+namespace obsfm {
+namespace {
+
+// Nadir camera in ENU: x east, y south (image down), z down.
+Eigen::Matrix3d NadirWorldFromCam() {
+  Eigen::Matrix3d r;
+  r.col(0) = Eigen::Vector3d(1, 0, 0);
+  r.col(1) = Eigen::Vector3d(0, -1, 0);
+  r.col(2) = Eigen::Vector3d(0, 0, -1);
+  return r;
+}
+
+}  // namespace
+
+SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
+  SyntheticScene scene;
+  std::mt19937 rng(o.seed);
+  std::normal_distribution<double> gauss(0, 1);
+  std::uniform_real_distribution<double> unit(0, 1);
+
+  // Rig: nadir, forward, backward, left, right (tilted 45 deg about the
+  // camera's x or y axis).
+  const double tilt = M_PI / 4;
+  std::vector<Eigen::Matrix3d> mounts = {Eigen::Matrix3d::Identity()};
+  if (o.oblique_rig) {
+    mounts.push_back(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()).matrix());
+    mounts.push_back(
+        Eigen::AngleAxisd(-tilt, Eigen::Vector3d::UnitX()).matrix());
+    mounts.push_back(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()).matrix());
+    mounts.push_back(
+        Eigen::AngleAxisd(-tilt, Eigen::Vector3d::UnitY()).matrix());
+  }
+  for (size_t c = 0; c < mounts.size(); ++c) {
+    CameraIntrinsics truth;
+    truth.width = o.width;
+    truth.height = o.height;
+    truth.focal_px = o.focal_px;
+    truth.cx = o.width / 2.0;
+    truth.cy = o.height / 2.0;
+    truth.k1 = o.k1;
+    truth.k2 = o.k2;
+    const int64_t id = static_cast<int64_t>(c) + 1;
+    scene.true_cameras[id] = truth;
+    SfmCamera prior;
+    prior.camera_id = id;
+    prior.intrinsics = truth;
+    prior.intrinsics.focal_px *= 1.0 + o.focal_prior_error;
+    prior.intrinsics.k1 = prior.intrinsics.k2 = 0;
+    prior.focal_known = true;
+    prior.prior_focal_px = prior.intrinsics.focal_px;
+    scene.input.scene.cameras[id] = prior;
+  }
+
+  // Terrain with relief and box buildings; points on the ground and walls.
+  const double length = (o.exposures_per_strip - 1) * o.along_spacing_m;
+  const double width = (o.strips - 1) * o.across_spacing_m;
+  const double margin = o.flying_height_m * 1.2;
+  auto ground = [&](double x, double y) {
+    return 6.0 * std::sin(x / 37.0) * std::cos(y / 23.0) + 0.02 * x;
+  };
+  struct Box {
+    double x0, y0, x1, y1, h;
+  };
+  std::vector<Box> boxes;
+  for (int b = 0; b < 6; ++b) {
+    const double x = -margin / 2 + unit(rng) * (length + margin);
+    const double y = -margin / 2 + unit(rng) * (width + margin);
+    boxes.push_back({x, y, x + 12 + 10 * unit(rng), y + 10 + 10 * unit(rng),
+                     10 + 15 * unit(rng)});
+  }
+  std::vector<Eigen::Vector3d> points;
+  while (points.size() < static_cast<size_t>(o.num_points)) {
+    if (unit(rng) < 0.25) {
+      // A wall of a box.
+      const Box& b = boxes[rng() % boxes.size()];
+      const double s = unit(rng), z = unit(rng) * b.h;
+      const double base = ground(b.x0, b.y0);
+      switch (rng() % 4) {
+        case 0: points.emplace_back(b.x0 + s * (b.x1 - b.x0), b.y0, base + z); break;
+        case 1: points.emplace_back(b.x0 + s * (b.x1 - b.x0), b.y1, base + z); break;
+        case 2: points.emplace_back(b.x0, b.y0 + s * (b.y1 - b.y0), base + z); break;
+        default: points.emplace_back(b.x1, b.y0 + s * (b.y1 - b.y0), base + z);
+      }
+    } else {
+      const double x = -margin + unit(rng) * (length + 2 * margin);
+      const double y = -margin + unit(rng) * (width + 2 * margin);
+      points.emplace_back(x, y, ground(x, y));
+    }
+  }
+
+  // Exposures and projections.
+  int64_t image_id = 1;
+  std::map<int64_t, std::map<size_t, uint32_t>> seen;  // image: point -> feature
+  for (int s = 0; s < o.strips; ++s) {
+    for (int e = 0; e < o.exposures_per_strip; ++e) {
+      const double heading = s % 2 ? M_PI : 0.0;  // serpentine
+      const double x = s % 2 ? length - e * o.along_spacing_m
+                             : e * o.along_spacing_m;
+      const Eigen::Vector3d center(x, s * o.across_spacing_m,
+                                   o.flying_height_m);
+      const Eigen::Matrix3d platform =
+          Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()).matrix();
+      for (size_t c = 0; c < mounts.size(); ++c, ++image_id) {
+        const Eigen::Matrix3d world_from_cam =
+            platform * NadirWorldFromCam() * mounts[c];
+        Rigid3d cam_from_world;
+        cam_from_world.rotation = Eigen::Quaterniond(world_from_cam.transpose());
+        cam_from_world.translation = -(world_from_cam.transpose() * center);
+        scene.true_cam_from_world[image_id] = cam_from_world;
+        SfmImage image;
+        image.image_id = image_id;
+        image.name = "s" + std::to_string(s) + "_e" + std::to_string(e) +
+                     "_c" + std::to_string(c) + ".jpg";
+        image.camera_id = static_cast<int64_t>(c) + 1;
+        image.prior_center =
+            center + o.gnss_sigma_m *
+                         Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+        image.prior_sigma = Eigen::Vector3d::Constant(o.gnss_sigma_m);
+        const CameraIntrinsics& camera = scene.true_cameras[image.camera_id];
+        for (size_t p = 0; p < points.size(); ++p) {
+          const Eigen::Vector3d xc = cam_from_world * points[p];
+          if (xc.z() <= 1) continue;
+          const Eigen::Vector2d px = camera.ProjectToPixel(xc);
+          if (px.x() < 0 || px.y() < 0 || px.x() >= o.width ||
+              px.y() >= o.height) {
+            continue;
+          }
+          seen[image_id][p] = static_cast<uint32_t>(image.points2D.size());
+          image.points2D.push_back(
+              px + o.pixel_noise * Eigen::Vector2d(gauss(rng), gauss(rng)));
+        }
+        image.point3D_ids.assign(image.points2D.size(), -1);
+        scene.input.scene.images[image_id] = std::move(image);
+      }
+    }
+  }
+
+  // Pairs: the shared points, a share of them replaced by wrong matches.
+  std::map<int64_t, size_t> num_features;
+  for (const auto& [id, image] : scene.input.scene.images) {
+    num_features[id] = image.points2D.size();
+  }
+  for (auto a = seen.begin(); a != seen.end(); ++a) {
+    for (auto b = std::next(a); b != seen.end(); ++b) {
+      Database::VerifiedPair pair;
+      pair.image_id1 = a->first;
+      pair.image_id2 = b->first;
+      pair.config = static_cast<int>(TwoViewConfig::kCalibrated);
+      for (const auto& [p, feature1] : a->second) {
+        auto it = b->second.find(p);
+        if (it != b->second.end()) pair.inlier_matches.push_back({feature1, it->second});
+      }
+      if (pair.inlier_matches.size() < static_cast<size_t>(o.min_shared_points))
+        continue;
+      const uint32_t n2 = static_cast<uint32_t>(num_features[b->first]);
+      for (FeatureMatch& m : pair.inlier_matches) {
+        if (unit(rng) < o.outlier_ratio) m.idx2 = rng() % n2;
+      }
+      scene.input.pairs.push_back(std::move(pair));
+    }
+  }
+  scene.input.tracks = BuildTracks(num_features, scene.input.pairs);
+  return scene;
+}
+
+}  // namespace obsfm

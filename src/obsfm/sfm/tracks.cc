@@ -1,0 +1,116 @@
+#include "obsfm/sfm/tracks.h"
+
+#include <algorithm>
+#include <iterator>
+#include <unordered_map>
+
+#include "obsfm/util/union_find.h"
+
+namespace obsfm {
+
+bool IsUsableTwoViewConfig(int config) {
+  switch (static_cast<TwoViewConfig>(config)) {
+    case TwoViewConfig::kCalibrated:
+    case TwoViewConfig::kUncalibrated:
+    case TwoViewConfig::kPlanar:
+    case TwoViewConfig::kPanoramic:
+    case TwoViewConfig::kPlanarOrPanoramic:
+      return true;
+    default:
+      return false;
+  }
+}
+
+Tracks BuildTracks(const std::map<int64_t, size_t>& num_features,
+                   const std::vector<Database::VerifiedPair>& pairs) {
+  // Features of all images in one index space.
+  std::map<int64_t, uint32_t> offset;
+  std::vector<int64_t> image_of;
+  uint32_t total = 0;
+  for (const auto& [image_id, n] : num_features) {
+    offset[image_id] = total;
+    total += static_cast<uint32_t>(n);
+  }
+  UnionFind sets(total);
+  std::vector<uint8_t> matched(total, 0);
+  // The images of each set (sorted), kept at the root: a join that would
+  // put two features of one image in a track is refused. Strong pairs go
+  // first, so a stray match cannot take over their tracks.
+  std::unordered_map<uint32_t, std::vector<int64_t>> images_of;
+  auto images = [&](uint32_t root, int64_t image_id) -> std::vector<int64_t>& {
+    auto [it, inserted] = images_of.try_emplace(root);
+    if (inserted) it->second = {image_id};
+    return it->second;
+  };
+  std::vector<const Database::VerifiedPair*> order;
+  for (const Database::VerifiedPair& pair : pairs) {
+    if (IsUsableTwoViewConfig(pair.config)) order.push_back(&pair);
+  }
+  std::stable_sort(order.begin(), order.end(), [](const auto* a, const auto* b) {
+    return a->inlier_matches.size() > b->inlier_matches.size();
+  });
+  size_t refused = 0;
+  for (const Database::VerifiedPair* pair : order) {
+    auto a = offset.find(pair->image_id1), b = offset.find(pair->image_id2);
+    if (a == offset.end() || b == offset.end()) continue;
+    const size_t na = num_features.at(pair->image_id1);
+    const size_t nb = num_features.at(pair->image_id2);
+    for (const FeatureMatch& m : pair->inlier_matches) {
+      if (m.idx1 >= na || m.idx2 >= nb) continue;
+      const uint32_t fa = a->second + m.idx1, fb = b->second + m.idx2;
+      const uint32_t ra = sets.Find(fa), rb = sets.Find(fb);
+      if (ra == rb) continue;
+      std::vector<int64_t>& ia = images(ra, pair->image_id1);
+      std::vector<int64_t>& ib = images(rb, pair->image_id2);
+      std::vector<int64_t> joined;
+      std::set_union(ia.begin(), ia.end(), ib.begin(), ib.end(),
+                     std::back_inserter(joined));
+      if (joined.size() != ia.size() + ib.size()) {
+        ++refused;
+        continue;
+      }
+      sets.Union(fa, fb);
+      const uint32_t root = sets.Find(fa);
+      images_of.erase(root == ra ? rb : ra);
+      images_of[root] = std::move(joined);
+      matched[fa] = matched[fb] = 1;
+    }
+  }
+  // Group by root, in image then feature order.
+  std::unordered_map<uint32_t, std::vector<TrackElement>> by_root;
+  for (const auto& [image_id, n] : num_features) {
+    const uint32_t base = offset[image_id];
+    for (uint32_t i = 0; i < n; ++i) {
+      if (matched[base + i]) by_root[sets.Find(base + i)].push_back({image_id, i});
+    }
+  }
+  Tracks tracks;
+  tracks.refused_matches = refused;
+  for (const auto& [image_id, n] : num_features) {
+    tracks.feature_track[image_id].assign(n, -1);
+  }
+  std::vector<uint32_t> roots;
+  roots.reserve(by_root.size());
+  for (const auto& [root, elements] : by_root) roots.push_back(root);
+  std::sort(roots.begin(), roots.end());
+  for (const uint32_t root : roots) {
+    const std::vector<TrackElement>& elements = by_root[root];
+    if (elements.size() < 2) continue;
+    bool conflict = false;
+    for (size_t i = 1; i < elements.size(); ++i) {
+      conflict |= elements[i].image_id == elements[i - 1].image_id;
+    }
+    if (conflict) {
+      ++tracks.dropped_conflicting;
+      continue;
+    }
+    const int32_t index = static_cast<int32_t>(tracks.tracks.size());
+    for (const TrackElement& e : elements) {
+      tracks.feature_track[e.image_id][e.point2D_idx] = index;
+    }
+    tracks.tracks.push_back(elements);
+  }
+  return tracks;
+}
+
+}  // namespace obsfm

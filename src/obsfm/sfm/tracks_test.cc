@@ -1,0 +1,50 @@
+#include "obsfm/sfm/tracks.h"
+
+#include <gtest/gtest.h>
+
+namespace obsfm {
+namespace {
+
+Database::VerifiedPair Pair(int64_t a, int64_t b, FeatureMatches matches,
+                            TwoViewConfig config = TwoViewConfig::kCalibrated) {
+  Database::VerifiedPair p;
+  p.image_id1 = a;
+  p.image_id2 = b;
+  p.config = static_cast<int>(config);
+  p.inlier_matches = std::move(matches);
+  return p;
+}
+
+TEST(Tracks, ChainsJoinAndConflictsAreDropped) {
+  const std::map<int64_t, size_t> features = {{1, 4}, {2, 4}, {3, 4}};
+  const std::vector<Database::VerifiedPair> pairs = {
+      // 1:0 - 2:1 - 3:2 is one track of three.
+      Pair(1, 2, {{0, 1}, {1, 0}, {2, 2}}),
+      Pair(2, 3, {{1, 2}, {2, 3}}),
+      // 1:2 - 2:2 - 3:3 then 1:3 - 3:3 would give image 1 two features:
+      // refused (the weaker pair comes last).
+      Pair(1, 3, {{3, 3}}),
+      // A watermark pair is not used: 1:1 - 2:0 stays a track of two.
+      Pair(1, 3, {{1, 0}}, TwoViewConfig::kWatermark),
+  };
+  const Tracks tracks = BuildTracks(features, pairs);
+  ASSERT_EQ(tracks.tracks.size(), 3u);
+  EXPECT_EQ(tracks.refused_matches, 1u);
+  const int32_t t = tracks.TrackOf(1, 0);
+  ASSERT_GE(t, 0);
+  EXPECT_EQ(tracks.tracks[t],
+            (std::vector<TrackElement>{{1, 0}, {2, 1}, {3, 2}}));
+  EXPECT_EQ(tracks.TrackOf(3, 2), t);
+  const int32_t u = tracks.TrackOf(1, 1);
+  ASSERT_GE(u, 0);
+  EXPECT_EQ(tracks.tracks[u], (std::vector<TrackElement>{{1, 1}, {2, 0}}));
+  const int32_t v = tracks.TrackOf(1, 2);
+  ASSERT_GE(v, 0);
+  EXPECT_EQ(tracks.tracks[v],
+            (std::vector<TrackElement>{{1, 2}, {2, 2}, {3, 3}}));
+  EXPECT_EQ(tracks.TrackOf(1, 3), -1);  // its match was refused
+  EXPECT_EQ(tracks.TrackOf(3, 0), -1);  // only in the watermark pair
+}
+
+}  // namespace
+}  // namespace obsfm

@@ -1,0 +1,36 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "obsfm/sfm/reconstruction.h"
+
+namespace obsfm {
+
+// Linear (DLT) triangulation from two or more views: cam_from_world poses
+// and undistorted normalised image points (x/z, y/z). Empty when degenerate.
+std::optional<Eigen::Vector3d> TriangulateDlt(
+    const std::vector<Rigid3d>& cam_from_world,
+    const std::vector<Eigen::Vector2d>& normalised);
+
+struct TriangulationOptions {
+  double max_error_px = 4.0;     // reprojection error of every kept ray
+  double min_angle_deg = 1.5;    // largest angle between kept rays
+  int max_pair_samples = 40;     // view pairs tried as hypotheses
+};
+
+// Robust triangulation of one track in a reconstruction: view pairs as
+// hypotheses (in front of both, angle >= min), the one consistent with the
+// most views refitted on them. Returns the point and the kept elements, or
+// nothing when fewer than two views agree.
+struct TriangulatedTrack {
+  Eigen::Vector3d xyz;
+  std::vector<TrackElement> inliers;
+};
+std::optional<TriangulatedTrack> TriangulateTrack(
+    const Reconstruction& reconstruction,
+    const std::vector<TrackElement>& elements,
+    const TriangulationOptions& options);
+
+}  // namespace obsfm
