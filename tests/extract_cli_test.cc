@@ -1,6 +1,7 @@
 // End-to-end tests of `obsfm extract` and `obsfm match`: a kill -9 in the
 // middle leaves a database that opens and a rerun completes; COLMAP 3.8's
 // mapper reconstructs from the features and verified matches obsfm writes.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -11,7 +12,9 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "obsfm/geometry/geodetic.h"
 #include "obsfm/io/database.h"
+#include "obsfm/sfm/colmap_model.h"
 #include "obsfm/util/test_dir.h"
 
 namespace fs = std::filesystem;
@@ -146,6 +149,61 @@ TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
                           std::istreambuf_iterator<char>());
   std::printf("obsfm map:\n%s", text2.substr(text2.find("Cameras")).c_str());
   EXPECT_NE(text2.find("Registered images: 18"), std::string::npos) << text2;
+
+  // Ground control plumbing (CRS, frame, absolute BA, residuals): points of
+  // the model itself, written as WGS84 GCPs with their observations, must
+  // come back where they are (4 control, 8 check).
+  const auto origin = summary["enu_origin_lat_lon"];
+  const obsfm::LocalEnuFrame frame(origin[0].get<double>(),
+                                   origin[1].get<double>());
+  const obsfm::Reconstruction model =
+      obsfm::ReadColmapTextModel(out + "/sparse");
+  std::string gcp_text = "WGS84\n";
+  int chosen = 0;
+  for (const auto& [id, point] : model.points()) {
+    if (point.track.size() < 4 || point.error > 0.3) continue;
+    const Eigen::Vector3d llh = frame.ToGeodetic(point.xyz);
+    for (const obsfm::TrackElement& e : point.track) {
+      const obsfm::SfmImage& image = model.images.at(e.image_id);
+      const Eigen::Vector2d& px = image.points2D[e.point2D_idx];
+      gcp_text += fmt::format(
+          "{:.10f} {:.10f} {:.4f} {} {} {} p{} {}\n", llh.y(), llh.x(), llh.z(),
+          px.x(), px.y(), image.name, chosen, chosen < 4 ? "control" : "check");
+    }
+    if (++chosen == 12) break;
+  }
+  ASSERT_EQ(chosen, 12);
+  const std::string gcp_path = (dir_ / "gcp_list.txt").string();
+  std::ofstream(gcp_path) << gcp_text;
+  const std::string out_gcp = (dir_ / "obsfm_map_gcp").string();
+  ASSERT_EQ(std::system((obsfm + "map --database " + db + " --images " +
+                         (dir_ / "images").string() + " --out " + out_gcp +
+                         " --gcp " + gcp_path + " > /dev/null")
+                            .c_str()),
+            0);
+  std::ifstream gcp_summary_file(out_gcp + "/summary.json");
+  const auto gcp_summary = nlohmann::json::parse(gcp_summary_file);
+  ASSERT_TRUE(gcp_summary.contains("gcp"));
+  EXPECT_EQ(gcp_summary["gcp"]["check_used"], 8);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(gcp_summary["gcp"]["check_rmse_m"][k].get<double>(), 0.05);
+  }
+  // A GCP in an image the database does not have: file:line, exit 2.
+  const std::string bad = (dir_ / "bad_gcp.txt").string();
+  std::ofstream(bad) << "WGS84\n-91.99 46.84 200 10 10 nothere.jpg g1\n";
+  const std::string log = (dir_ / "bad_gcp.log").string();
+  const int rc = std::system((obsfm + "map --database " + db + " --images " +
+                              (dir_ / "images").string() + " --out " + out_gcp +
+                              "_bad --gcp " + bad + " > " + log + " 2>&1")
+                                 .c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  std::ifstream log_in(log);
+  const std::string log_text((std::istreambuf_iterator<char>(log_in)),
+                             std::istreambuf_iterator<char>());
+  EXPECT_NE(log_text.find("bad_gcp.txt:2: image 'nothere.jpg' is not in the "
+                          "database"),
+            std::string::npos)
+      << log_text;
 }
 
 }  // namespace

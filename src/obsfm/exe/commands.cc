@@ -1,6 +1,7 @@
 #include "obsfm/exe/commands.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <filesystem>
 #include <memory>
@@ -408,18 +409,26 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
                 "similarity");
   cmd->callback([&run, flags, database, out, gcp, options] {
     run = [flags, database, out, gcp, options]() {
-      if (!gcp->empty()) {
-        throw std::runtime_error(
-            "--gcp: ground control points are not available in this version "
-            "yet");
-      }
       MapInput input;
       input.database_path = *database;
       input.image_folder = flags->images;
       input.out_folder = *out;
-      if (!flags->pos.empty()) {
-        // GNSS sigmas from the POS file (positions come from the database).
-        const PriorBlock block = LoadPriors(flags->ToInput());
+      input.gcp_path = *gcp;
+      {
+        // GNSS sigmas from the POS file and the ENU origin of the priors
+        // (the positions themselves come from the database).
+        std::optional<PriorBlock> priors;
+        try {
+          priors = LoadPriors(flags->ToInput());
+        } catch (const InputError& e) {
+          if (!flags->pos.empty()) throw;
+          spdlog::warn("map: no GNSS frame from the images ({})", e.what());
+        }
+        if (priors && priors->enu) {
+          input.enu_origin_lat_lon =
+              Eigen::Vector2d(priors->enu->lat0(), priors->enu->lon0());
+        }
+        const PriorBlock block = priors ? std::move(*priors) : PriorBlock{};
         for (const ImagePrior& image : block.images) {
           if (image.sigma_xy || image.sigma_z) {
             input.prior_sigmas[image.name] = {
@@ -445,6 +454,15 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
             "georeferenced to {} GNSS priors ({} inliers, RMSE {:.2f} m)\n",
             s.georeference.images_with_priors, s.georeference.inliers,
             s.georeference.rmse_m);
+      }
+      if (s.has_gcps) {
+        const GroundControlReport& g = s.ground_control;
+        fmt::print(
+            "GCP: {} control, {} check points; RMSE control X {:.3f} Y {:.3f} "
+            "Z {:.3f} m, check X {:.3f} Y {:.3f} Z {:.3f} m\n",
+            g.control_used, g.check_used, g.control_rmse_m.x(),
+            g.control_rmse_m.y(), g.control_rmse_m.z(), g.check_rmse_m.x(),
+            g.check_rmse_m.y(), g.check_rmse_m.z());
       }
       for (const auto& [name, why] : s.unregistered) {
         fmt::print("  not oriented {}: {}\n", name, why);

@@ -8,7 +8,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
+#include "obsfm/geometry/geodetic.h"
 #include "obsfm/io/database.h"
+#include "obsfm/priors/gcp_reader.h"
 #include "obsfm/sfm/colmap_model.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/text_file.h"
@@ -35,16 +37,20 @@ void ColourPoints(const std::string& folder, Reconstruction* rec) {
   std::map<int64_t, int> count;
   for (const int64_t id : rec->RegisteredImageIds()) {
     const SfmImage& image = rec->images.at(id);
-    const cv::Mat bgr = cv::imread((fs::path(folder) / image.name).string(),
-                                   cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+    const cv::Mat bgr =
+        cv::imread((fs::path(folder) / image.name).string(),
+                   cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
     if (bgr.empty()) continue;
     const CameraIntrinsics& k = rec->cameras.at(image.camera_id).intrinsics;
-    const double sx = double(bgr.cols) / k.width, sy = double(bgr.rows) / k.height;
+    const double sx = double(bgr.cols) / k.width,
+                 sy = double(bgr.rows) / k.height;
     for (size_t i = 0; i < image.points2D.size(); ++i) {
       const int64_t pid = image.point3D_ids[i];
       if (pid < 0) continue;
-      const int x = std::clamp(int(image.points2D[i].x() * sx), 0, bgr.cols - 1);
-      const int y = std::clamp(int(image.points2D[i].y() * sy), 0, bgr.rows - 1);
+      const int x =
+          std::clamp(int(image.points2D[i].x() * sx), 0, bgr.cols - 1);
+      const int y =
+          std::clamp(int(image.points2D[i].y() * sy), 0, bgr.rows - 1);
       const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
       sum[pid] += Eigen::Vector3d(c[2], c[1], c[0]);
       ++count[pid];
@@ -57,6 +63,48 @@ void ColourPoints(const std::string& folder, Reconstruction* rec) {
           static_cast<uint8_t>(std::lround(std::clamp(mean[c], 0.0, 255.0)));
     }
   }
+}
+
+// The GCP file in the model's ENU frame, checked against the database's
+// image names before anything is computed.
+std::vector<GroundControlPoint> LoadGroundControl(
+    const MapInput& input, const std::map<std::string, int64_t>& image_ids,
+    Eigen::Vector2d* origin) {
+  const GcpFile file = ReadGcpFile(input.gcp_path);
+  for (const GcpObservation& o : file.observations) {
+    if (!image_ids.count(o.image)) {
+      throw InputError(input.gcp_path, o.line,
+                       "image '" + o.image + "' is not in the database");
+    }
+  }
+  std::vector<Eigen::Vector3d> geo;
+  for (const GcpObservation& o : file.observations) geo.push_back(o.geo);
+  const std::vector<Eigen::Vector3d> wgs =
+      CrsToWgs84(file.crs, geo, input.gcp_path + ":1");
+  if (input.enu_origin_lat_lon) {
+    *origin = *input.enu_origin_lat_lon;
+  } else {
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const Eigen::Vector3d& w : wgs) mean += w.head<2>();
+    *origin = mean / static_cast<double>(wgs.size());
+  }
+  const LocalEnuFrame frame(origin->x(), origin->y(), 0.0);
+  std::map<std::string, size_t> index;
+  std::vector<GroundControlPoint> gcps;
+  for (size_t i = 0; i < file.observations.size(); ++i) {
+    const GcpObservation& o = file.observations[i];
+    auto [it, inserted] = index.try_emplace(o.gcp, gcps.size());
+    if (inserted) {
+      GroundControlPoint g;
+      g.name = o.gcp;
+      g.check = o.role == GcpRole::kCheck;
+      g.known = frame.ToEnu(wgs[i].x(), wgs[i].y(), wgs[i].z());
+      g.line = o.line;
+      gcps.push_back(std::move(g));
+    }
+    gcps[it->second].observations.push_back({image_ids.at(o.image), o.pixel});
+  }
+  return gcps;
 }
 
 }  // namespace
@@ -89,6 +137,18 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
     summary.pairs_selected = db.NumRows("matches");
   }
   summary.images_total = mapper_input.scene.images.size();
+  summary.enu_origin_lat_lon = input.enu_origin_lat_lon;
+  std::vector<GroundControlPoint> gcps;
+  if (!input.gcp_path.empty()) {
+    std::map<std::string, int64_t> image_ids;
+    for (const auto& [id, image] : mapper_input.scene.images) {
+      image_ids[image.name] = id;
+    }
+    Eigen::Vector2d origin;
+    gcps = LoadGroundControl(input, image_ids, &origin);
+    summary.enu_origin_lat_lon = origin;
+    summary.has_gcps = true;
+  }
   summary.pairs_verified = mapper_input.pairs.size();
   summary.tracks = mapper_input.tracks.tracks.size();
   for (auto& [id, image] : mapper_input.scene.images) {
@@ -116,19 +176,21 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
     summary.warnings.push_back(
         "no model: too few verified matches to initialise");
   } else if (models.size() > 1) {
-    summary.warnings.push_back(fmt::format(
-        "the block split into {} models; the largest is in sparse/",
-        models.size()));
+    summary.warnings.push_back(
+        fmt::format("the block split into {} models; the largest is in sparse/",
+                    models.size()));
   }
   if (!summary.unregistered.empty()) {
-    summary.warnings.push_back(fmt::format(
-        "{} images not oriented (see unregistered)", summary.unregistered.size()));
+    summary.warnings.push_back(
+        fmt::format("{} images not oriented (see unregistered)",
+                    summary.unregistered.size()));
   }
 
   // 3. Similarity to the GNSS priors; 4. BA with the priors.
   Timer t3;
   if (!models.empty()) {
-    summary.georeference = GeoreferenceToPriors(options.georeference, &models[0]);
+    summary.georeference =
+        GeoreferenceToPriors(options.georeference, &models[0]);
     summary.georeferenced = summary.georeference.ok;
     if (!summary.georeferenced && summary.georeference.images_with_priors > 0) {
       summary.warnings.push_back(
@@ -152,6 +214,27 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
     spdlog::info("map: GNSS BA {}", summary.gnss_ba.BriefReport());
   }
   stage("gnss_ba", t4);
+  Timer t4b;
+  if (summary.has_gcps && !models.empty()) {
+    GroundControlOptions gcp_options = options.ground_control;
+    gcp_options.ba = options.mapper.ba;
+    gcp_options.ba.num_threads = options.num_threads;
+    // With GNSS in the same ENU frame the priors stay in the adjustment.
+    const bool same_frame =
+        summary.georeferenced && input.enu_origin_lat_lon.has_value();
+    gcp_options.ba.use_position_priors = same_frame;
+    summary.ground_control =
+        AdjustWithGroundControl(gcp_options, same_frame, gcps, &models[0]);
+    for (const std::string& w : summary.ground_control.warnings) {
+      summary.warnings.push_back(w);
+    }
+    if (summary.ground_control.adjusted) {
+      models[0].FilterPoints(options.mapper.filter_max_error_px,
+                             options.mapper.filter_min_tri_angle_deg);
+      summary.georeferenced = true;
+    }
+  }
+  stage("ground_control", t4b);
 
   // 5. Colours; 6. export.
   Timer t5;
@@ -171,7 +254,8 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   }
   stage("export", t6);
   summary.timings_s.push_back({"total", total.ElapsedSeconds()});
-  WriteFileAtomically((out / "summary.json").string(), MapSummaryToJson(summary));
+  WriteFileAtomically((out / "summary.json").string(),
+                      MapSummaryToJson(summary));
   return summary;
 }
 
@@ -206,6 +290,31 @@ std::string MapSummaryToJson(const MapSummary& s) {
                  {"inliers", s.georeference.inliers},
                  {"similarity_rmse_m", s.georeference.rmse_m},
                  {"scale", s.georeference.world_from_model.scale}};
+  }
+  if (s.has_gcps) {
+    const GroundControlReport& g = s.ground_control;
+    auto vec = [](const Eigen::Vector3d& v) {
+      return std::vector<double>{v.x(), v.y(), v.z()};
+    };
+    nlohmann::ordered_json points = nlohmann::ordered_json::array();
+    for (const GcpResidual& r : g.residuals) {
+      nlohmann::ordered_json p = {{"name", r.name},
+                                  {"role", r.check ? "check" : "control"},
+                                  {"observations", r.observations},
+                                  {"measured", r.measured}};
+      if (r.measured) p["residual_m"] = vec(r.residual);
+      points.push_back(p);
+    }
+    j["gcp"] = {{"control_rmse_m", vec(g.control_rmse_m)},
+                {"check_rmse_m", vec(g.check_rmse_m)},
+                {"control_used", g.control_used},
+                {"check_used", g.check_used},
+                {"adjusted", g.adjusted},
+                {"points", points}};
+  }
+  if (s.enu_origin_lat_lon) {
+    j["enu_origin_lat_lon"] = {s.enu_origin_lat_lon->x(),
+                               s.enu_origin_lat_lon->y()};
   }
   j["warnings"] = s.warnings;
   return j.dump(2) + "\n";

@@ -1,11 +1,13 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/georeference.h"
+#include "obsfm/sfm/ground_control.h"
 #include "obsfm/sfm/incremental_mapper.h"
 
 namespace obsfm {
@@ -19,6 +21,7 @@ struct MapStageOptions {
   // Prior standard deviations when the POS file gives none (EXIF GNSS).
   double default_sigma_xy_m = 3.0;
   double default_sigma_z_m = 5.0;
+  GroundControlOptions ground_control;
   int num_threads = 0;
 
   void Check() const;
@@ -39,6 +42,9 @@ struct MapSummary {
   bool georeferenced = false;
   GeoreferenceResult georeference;
   BundleAdjustmentSummary gnss_ba;
+  bool has_gcps = false;
+  GroundControlReport ground_control;
+  std::optional<Eigen::Vector2d> enu_origin_lat_lon;      // of the output frame
   std::vector<std::pair<std::string, double>> timings_s;  // stage: seconds
   std::vector<std::string> warnings;
 };
@@ -50,11 +56,17 @@ struct MapInput {
   std::string out_folder;
   // Per image name: GNSS sigmas from the POS file (xy, z), when known.
   std::map<std::string, std::pair<double, double>> prior_sigmas;
+  // Ground control (ODM gcp_list.txt), optional, and the origin of the ENU
+  // frame of the database's prior positions (the priors stage's), when the
+  // priors are geodetic; without it the GCPs define the frame.
+  std::string gcp_path;
+  std::optional<Eigen::Vector2d> enu_origin_lat_lon;
 };
 
 // Stage 5 in numbered, timed steps: (1) tracks from the database, (2)
 // incremental mapping with local and global BA, (3) similarity to the GNSS
-// priors, (4) BA with the priors, (5) colours, (6) export: sparse/ (COLMAP
+// priors, (4) BA with the priors, (4b) absolute BA with ground control
+// points and their residuals, (5) colours, (6) export: sparse/ (COLMAP
 // text model of the largest model; further models in sparse/N/),
 // sparse/points.ply and summary.json. Too few matches, a split block or
 // images without pairs are reported in the summary, not errors.

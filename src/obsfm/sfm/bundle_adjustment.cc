@@ -59,6 +59,20 @@ struct PositionPriorCost {
   Eigen::Vector3d prior, sigma;
 };
 
+// A point against its surveyed position, in sigmas.
+struct PointPriorCost {
+  PointPriorCost(const Eigen::Vector3d& known, const Eigen::Vector3d& sigma)
+      : known(known), sigma(sigma) {}
+  template <typename T>
+  bool operator()(const T* xyz, T* residual) const {
+    for (int k = 0; k < 3; ++k) {
+      residual[k] = (xyz[k] - T(known[k])) / T(sigma[k]);
+    }
+    return true;
+  }
+  Eigen::Vector3d known, sigma;
+};
+
 // Relative deviation of the focal length from its prior, in sigmas.
 struct FocalPriorCost {
   FocalPriorCost(double prior, double sigma) : prior(prior), sigma(sigma) {}
@@ -146,11 +160,40 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
       ++summary.residuals;
     }
   }
+  // Control points: observations in registered images, and the survey.
+  size_t control = 0;
+  if (config.control_points) {
+    for (ControlPointBlock& cp : *config.control_points) {
+      bool used = false;
+      for (const auto& [image_id, pixel] : cp.observations) {
+        const SfmImage& image = rec->images.at(image_id);
+        if (!image.registered) continue;
+        PoseBlock& pose = pose_of(image_id);
+        auto [cam, inserted] = cameras.try_emplace(image.camera_id);
+        if (inserted) {
+          cam->second = rec->cameras.at(image.camera_id).intrinsics.Params();
+        }
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<ReprojectionCost, 2,
+                                            kNumCameraParams, 4, 3, 3>(
+                new ReprojectionCost(pixel)),
+            loss, cam->second.data(), pose.rotation.data(),
+            pose.translation.data(), cp.xyz.data());
+        used = true;
+      }
+      if (!used) continue;
+      ++control;
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PointPriorCost, 3, 3>(
+              new PointPriorCost(cp.known, cp.sigma)),
+          new ceres::HuberLoss(options.prior_loss_scale), cp.xyz.data());
+    }
+  }
   summary.points = point_ids.size();
   summary.images = poses.size();
   summary.initial_rmse_px = std::sqrt(initial2 / summary.residuals);
 
-  const bool priors = options.use_position_priors;
+  const bool priors = options.use_position_priors || control >= 3;
   for (auto& [image_id, pose] : poses) {
     problem.SetManifold(pose.rotation.data(), new ceres::QuaternionManifold);
     const bool variable = config.variable_images.count(image_id) &&
@@ -162,7 +205,7 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
       continue;
     }
     const SfmImage& image = rec->images.at(image_id);
-    if (priors && image.prior_center) {
+    if (options.use_position_priors && image.prior_center) {
       problem.AddResidualBlock(
           new ceres::AutoDiffCostFunction<PositionPriorCost, 3, 4, 3>(
               new PositionPriorCost(*image.prior_center, image.prior_sigma)),

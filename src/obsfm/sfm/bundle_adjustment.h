@@ -39,6 +39,16 @@ struct BundleAdjustmentOptions {
   void Check() const;  // throws std::invalid_argument
 };
 
+// A ground control point in an absolute adjustment: its position (refined)
+// pulled to the surveyed one with these standard deviations, and its image
+// observations (pixels) as reprojection residuals.
+struct ControlPointBlock {
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+  Eigen::Vector3d known = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sigma = Eigen::Vector3d::Constant(0.02);
+  std::vector<std::pair<int64_t, Eigen::Vector2d>> observations;
+};
+
 // What a run adjusts: the poses of `variable_images` and every point they
 // observe; other images observing those points enter with fixed poses.
 // Intrinsics are refined (per the options) only when refine_intrinsics.
@@ -49,6 +59,8 @@ struct BundleAdjustmentConfig {
   // Without position priors the gauge (7 DoF) is fixed by holding this
   // image's pose and the largest translation component of the second.
   int64_t gauge_image1 = -1, gauge_image2 = -1;
+  // Absolute adjustment with control points (three or more fix the gauge).
+  std::vector<ControlPointBlock>* control_points = nullptr;
 };
 
 struct BundleAdjustmentSummary {

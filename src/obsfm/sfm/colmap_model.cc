@@ -22,9 +22,10 @@ void WriteColmapTextModel(const Reconstruction& rec,
   cameras += fmt::format("# Number of cameras: {}\n", rec.cameras.size());
   for (const auto& [id, c] : rec.cameras) {
     const CameraIntrinsics& k = c.intrinsics;
-    cameras += fmt::format("{} FULL_OPENCV {} {} {} {} {} {} {} {} {} {} {} 0 0 0\n",
-                           id, k.width, k.height, k.focal_px, k.focal_px, k.cx,
-                           k.cy, k.k1, k.k2, k.p1, k.p2, k.k3);
+    cameras +=
+        fmt::format("{} FULL_OPENCV {} {} {} {} {} {} {} {} {} {} {} 0 0 0\n",
+                    id, k.width, k.height, k.focal_px, k.focal_px, k.cx, k.cy,
+                    k.k1, k.k2, k.p1, k.p2, k.k3);
   }
   const std::vector<int64_t> registered = rec.RegisteredImageIds();
   size_t observations = 0;
@@ -43,9 +44,9 @@ void WriteColmapTextModel(const Reconstruction& rec,
     const SfmImage& image = rec.images.at(id);
     const Eigen::Quaterniond& q = image.cam_from_world.rotation;
     const Eigen::Vector3d& t = image.cam_from_world.translation;
-    images += fmt::format("{} {} {} {} {} {} {} {} {} {}\n", id, q.w(), q.x(),
-                          q.y(), q.z(), t.x(), t.y(), t.z(), image.camera_id,
-                          image.name);
+    images +=
+        fmt::format("{} {} {} {} {} {} {} {} {} {}\n", id, q.w(), q.x(), q.y(),
+                    q.z(), t.x(), t.y(), t.z(), image.camera_id, image.name);
     std::string line;
     for (size_t i = 0; i < image.points2D.size(); ++i) {
       if (i) line += ' ';
@@ -102,9 +103,11 @@ double Number(const std::string& file, int line, const std::string& text) {
 Reconstruction ReadColmapTextModel(const std::string& folder) {
   const std::filesystem::path dir(folder);
   Reconstruction rec;
-  static const std::map<std::string, int> kModels = {
-      {"SIMPLE_PINHOLE", 0}, {"PINHOLE", 1}, {"SIMPLE_RADIAL", 2},
-      {"OPENCV", 4},         {"FULL_OPENCV", 6}};
+  static const std::map<std::string, int> kModels = {{"SIMPLE_PINHOLE", 0},
+                                                     {"PINHOLE", 1},
+                                                     {"SIMPLE_RADIAL", 2},
+                                                     {"OPENCV", 4},
+                                                     {"FULL_OPENCV", 6}};
   {
     const std::string path = (dir / "cameras.txt").string();
     const TextFile file = TextFile::Read(path);
@@ -114,15 +117,17 @@ Reconstruction ReadColmapTextModel(const std::string& folder) {
       const auto f = Fields(line);
       const int n = static_cast<int>(i) + 1;
       if (f.size() < 4 || !kModels.count(f[1])) {
-        throw InputError(path, n, "expected CAMERA_ID MODEL WIDTH HEIGHT "
-                                  "PARAMS with a supported model");
+        throw InputError(path, n,
+                         "expected CAMERA_ID MODEL WIDTH HEIGHT "
+                         "PARAMS with a supported model");
       }
       DbCamera c;
       c.camera_id = static_cast<int64_t>(Number(path, n, f[0]));
       c.model = kModels.at(f[1]);
       c.width = static_cast<int>(Number(path, n, f[2]));
       c.height = static_cast<int>(Number(path, n, f[3]));
-      for (size_t k = 4; k < f.size(); ++k) c.params.push_back(Number(path, n, f[k]));
+      for (size_t k = 4; k < f.size(); ++k)
+        c.params.push_back(Number(path, n, f[k]));
       SfmCamera camera;
       camera.camera_id = c.camera_id;
       try {
@@ -146,14 +151,15 @@ Reconstruction ReadColmapTextModel(const std::string& folder) {
       if (header) {
         if (f.empty()) continue;
         if (f.size() < 10) {
-          throw InputError(path, n, "expected IMAGE_ID QW QX QY QZ TX TY TZ "
-                                    "CAMERA_ID NAME");
+          throw InputError(path, n,
+                           "expected IMAGE_ID QW QX QY QZ TX TY TZ "
+                           "CAMERA_ID NAME");
         }
         SfmImage image;
         image.image_id = static_cast<int64_t>(Number(path, n, f[0]));
-        image.cam_from_world.rotation = Eigen::Quaterniond(
-            Number(path, n, f[1]), Number(path, n, f[2]),
-            Number(path, n, f[3]), Number(path, n, f[4]));
+        image.cam_from_world.rotation =
+            Eigen::Quaterniond(Number(path, n, f[1]), Number(path, n, f[2]),
+                               Number(path, n, f[3]), Number(path, n, f[4]));
         image.cam_from_world.translation = {Number(path, n, f[5]),
                                             Number(path, n, f[6]),
                                             Number(path, n, f[7])};
@@ -161,7 +167,8 @@ Reconstruction ReadColmapTextModel(const std::string& folder) {
         if (!rec.cameras.count(image.camera_id)) {
           throw InputError(path, n, "unknown camera " + f[8]);
         }
-        image.name = line.substr(line.find(f[9], line.find(f[8]) + f[8].size()));
+        image.name =
+            line.substr(line.find(f[9], line.find(f[8]) + f[8].size()));
         image.registered = true;
         current = &rec.images[image.image_id];
         *current = std::move(image);
@@ -188,15 +195,17 @@ Reconstruction ReadColmapTextModel(const std::string& folder) {
       const int n = static_cast<int>(i) + 1;
       const auto f = Fields(line);
       if (f.size() < 8 || (f.size() - 8) % 2 != 0) {
-        throw InputError(path, n, "expected POINT3D_ID X Y Z R G B ERROR "
-                                  "TRACK[]");
+        throw InputError(path, n,
+                         "expected POINT3D_ID X Y Z R G B ERROR "
+                         "TRACK[]");
       }
       std::vector<TrackElement> track;
       for (size_t k = 8; k < f.size(); k += 2) {
         TrackElement e{static_cast<int64_t>(Number(path, n, f[k])),
                        static_cast<uint32_t>(Number(path, n, f[k + 1]))};
         auto it = rec.images.find(e.image_id);
-        if (it == rec.images.end() || e.point2D_idx >= it->second.points2D.size()) {
+        if (it == rec.images.end() ||
+            e.point2D_idx >= it->second.points2D.size()) {
           throw InputError(path, n, "track names an unknown image or point");
         }
         track.push_back(e);

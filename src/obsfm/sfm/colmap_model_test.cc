@@ -28,8 +28,8 @@ Reconstruction SmallModel() {
     image.name = "img " + std::to_string(id) + ".jpg";  // names may have spaces
     image.camera_id = 3;
     image.registered = true;
-    image.cam_from_world.rotation =
-        Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * id, Eigen::Vector3d::UnitY()));
+    image.cam_from_world.rotation = Eigen::Quaterniond(
+        Eigen::AngleAxisd(0.1 * id, Eigen::Vector3d::UnitY()));
     image.cam_from_world.translation = Eigen::Vector3d(id, -2, 0.5);
     image.points2D = {{10.5, 20.25}, {100, 200}, {300.125, 50}};
     image.point3D_ids.assign(3, -1);
@@ -56,7 +56,8 @@ TEST(ColmapModel, TextModelRoundTrips) {
   for (const auto& [id, image] : a.images) {
     const SfmImage& c = b.images.at(id);
     EXPECT_EQ(c.name, image.name);
-    EXPECT_TRUE(c.cam_from_world.rotation.isApprox(image.cam_from_world.rotation));
+    EXPECT_TRUE(
+        c.cam_from_world.rotation.isApprox(image.cam_from_world.rotation));
     EXPECT_TRUE(c.cam_from_world.translation.isApprox(
         image.cam_from_world.translation));
     EXPECT_EQ(c.points2D, image.points2D);

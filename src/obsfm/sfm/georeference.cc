@@ -35,8 +35,9 @@ GeoreferenceResult GeoreferenceToPriors(const GeoreferenceOptions& options,
     if (!image.prior_center) continue;
     centers.push_back(image.Center());
     priors.push_back(*image.prior_center);
-    max_error.push_back(options.max_error_m > 0 ? options.max_error_m
-                                                : 3.0 * image.prior_sigma.norm());
+    max_error.push_back(options.max_error_m > 0
+                            ? options.max_error_m
+                            : 3.0 * image.prior_sigma.norm());
   }
   result.images_with_priors = centers.size();
   const size_t n = centers.size();
@@ -82,7 +83,8 @@ GeoreferenceResult GeoreferenceToPriors(const GeoreferenceOptions& options,
     best = std::move(in);
   }
   double sum2 = 0;
-  for (const size_t i : best) sum2 += (sim * centers[i] - priors[i]).squaredNorm();
+  for (const size_t i : best)
+    sum2 += (sim * centers[i] - priors[i]).squaredNorm();
   result.ok = true;
   result.world_from_model = sim;
   result.inliers = best.size();

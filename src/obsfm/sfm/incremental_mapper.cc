@@ -124,11 +124,10 @@ class Mapper {
         continue;
       candidates.push_back(&pair);
     }
-    std::stable_sort(candidates.begin(), candidates.end(),
-                     [](const auto* a, const auto* b) {
-                       return a->inlier_matches.size() >
-                              b->inlier_matches.size();
-                     });
+    std::stable_sort(
+        candidates.begin(), candidates.end(), [](const auto* a, const auto* b) {
+          return a->inlier_matches.size() > b->inlier_matches.size();
+        });
     double min_angle = options_.init_min_tri_angle_deg;
     for (int level = 0; level < 3; ++level, min_angle /= 2) {
       int tried = 0;
@@ -186,10 +185,10 @@ class Mapper {
       if (!x || x->inliers.size() < 2) continue;
       const Eigen::Vector3d ray1 = x->xyz - image1.Center();
       const Eigen::Vector3d ray2 = x->xyz - image2.Center();
-      angles.push_back(std::acos(std::clamp(
-                           ray1.normalized().dot(ray2.normalized()), -1.0,
-                           1.0)) *
-                       180.0 / M_PI);
+      angles.push_back(
+          std::acos(
+              std::clamp(ray1.normalized().dot(ray2.normalized()), -1.0, 1.0)) *
+          180.0 / M_PI);
       points.push_back(
           {input_.tracks.TrackOf(pair.image_id1, corr[i].first.point2D_idx),
            *x});
@@ -241,9 +240,9 @@ class Mapper {
       bool registered_one = false;
       for (const auto& [visible, id] : NextImages(*rec, available)) {
         if (visible < static_cast<size_t>(options_.abs_pose_min_num_inliers)) {
-          last_failure_[id] = fmt::format(
-              "too few 2D-3D correspondences ({} < {})", visible,
-              options_.abs_pose_min_num_inliers);
+          last_failure_[id] =
+              fmt::format("too few 2D-3D correspondences ({} < {})", visible,
+                          options_.abs_pose_min_num_inliers);
           continue;
         }
         auto it = tried_at.find(id);
@@ -275,7 +274,8 @@ class Mapper {
 
   bool RegisterImage(Reconstruction* rec, int64_t image_id) {
     SfmImage& image = rec->images.at(image_id);
-    const CameraIntrinsics& camera = rec->cameras.at(image.camera_id).intrinsics;
+    const CameraIntrinsics& camera =
+        rec->cameras.at(image.camera_id).intrinsics;
     std::vector<cv::Point3d> object;
     std::vector<cv::Point2d> normalised;
     std::vector<std::pair<uint32_t, int64_t>> features;  // feature, point
@@ -295,8 +295,8 @@ class Mapper {
     bool ok = false;
     try {
       ok = cv::solvePnPRansac(object, normalised, cv::Mat::eye(3, 3, CV_64F),
-                              cv::noArray(), rvec, tvec, false, 2000,
-                              threshold, 0.9999, inliers, cv::SOLVEPNP_AP3P);
+                              cv::noArray(), rvec, tvec, false, 2000, threshold,
+                              0.9999, inliers, cv::SOLVEPNP_AP3P);
     } catch (const cv::Exception& e) {
       ok = false;
     }
@@ -304,8 +304,8 @@ class Mapper {
       last_failure_[image_id] = why;
       return false;
     };
-    if (!ok || inliers.size() < static_cast<size_t>(
-                                    options_.abs_pose_min_num_inliers)) {
+    if (!ok || inliers.size() <
+                   static_cast<size_t>(options_.abs_pose_min_num_inliers)) {
       return fail(fmt::format("pose estimation failed ({} inliers of {})",
                               inliers.size(), object.size()));
     }
@@ -459,9 +459,10 @@ class Mapper {
       for (size_t t = 0; t < input_.tracks.tracks.size(); ++t) {
         created += TriangulateOrExtend(rec, static_cast<int32_t>(t));
       }
-      spdlog::info("map: global BA {}; {} observations filtered, {} points "
-                   "retriangulated",
-                   s.BriefReport(), removed, created);
+      spdlog::info(
+          "map: global BA {}; {} observations filtered, {} points "
+          "retriangulated",
+          s.BriefReport(), removed, created);
       const double change =
           before ? static_cast<double>(removed + created) / before : 0.0;
       if (change < 0.001) break;
@@ -518,7 +519,8 @@ MapperInput LoadMapperInput(const Database& db) {
     input.scene.images[d.image_id] = std::move(image);
   }
   for (Database::VerifiedPair& pair : db.ReadVerifiedPairs()) {
-    if (IsUsableTwoViewConfig(pair.config)) input.pairs.push_back(std::move(pair));
+    if (IsUsableTwoViewConfig(pair.config))
+      input.pairs.push_back(std::move(pair));
   }
   input.tracks = BuildTracks(num_features, input.pairs);
   return input;

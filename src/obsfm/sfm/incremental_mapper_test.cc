@@ -30,9 +30,10 @@ PoseErrors ErrorsAgainstTruth(const Reconstruction& rec,
     ++i;
     const Eigen::Quaterniond r =
         rec.images.at(id).cam_from_world.rotation * sim.rotation.conjugate();
-    const double angle = Eigen::AngleAxisd(
-        (scene.true_cam_from_world.at(id).rotation * r.conjugate()))
-                             .angle();
+    const double angle =
+        Eigen::AngleAxisd(
+            (scene.true_cam_from_world.at(id).rotation * r.conjugate()))
+            .angle();
     e.rotation_rmse_deg += std::pow(angle * 180 / M_PI, 2);
   }
   e.center_rmse_m = std::sqrt(e.center_rmse_m / est.size());
@@ -93,6 +94,36 @@ TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
   }
   // The fit averages 90 priors: about 2 m / sqrt(90) x a few.
   EXPECT_LT(std::sqrt(error2 / n), 1.0);
+
+  // Absolute BA with 4 control points (survey sigma 2 cm), 10 check points,
+  // marked at 0.5 px: a check point is triangulated from >= 3 rays of
+  // 0.5 / 800 x 100-140 m = 6-9 cm each, so its error is a few cm; the
+  // bound is 10 cm an axis, against the 0.1-1 m left by the GNSS fit.
+  const std::vector<GroundControlPoint> gcps =
+      MakeSyntheticGcps(scene, 4, 10, 0.5, 7);
+  ASSERT_EQ(gcps.size(), 14u);
+  double before2 = 0;
+  for (const GroundControlPoint& g : gcps) {
+    const auto x = TriangulateGcp(rec, g);
+    ASSERT_TRUE(x);
+    before2 += (*x - g.known).squaredNorm();
+  }
+  std::printf("GCP error after the GNSS fit only: %.3f m RMS\n",
+              std::sqrt(before2 / gcps.size()));
+  GroundControlOptions gcp_options;
+  const GroundControlReport report =
+      AdjustWithGroundControl(gcp_options, true, gcps, &rec);
+  EXPECT_TRUE(report.adjusted);
+  EXPECT_EQ(report.control_used, 4u);
+  EXPECT_EQ(report.check_used, 10u);
+  std::printf("check RMSE %.3f %.3f %.3f m, control RMSE %.3f %.3f %.3f m\n",
+              report.check_rmse_m.x(), report.check_rmse_m.y(),
+              report.check_rmse_m.z(), report.control_rmse_m.x(),
+              report.control_rmse_m.y(), report.control_rmse_m.z());
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(report.check_rmse_m[k], 0.10) << "axis " << k;
+    EXPECT_LT(report.control_rmse_m[k], 0.10) << "axis " << k;
+  }
 }
 
 TEST(IncrementalMapper, ImagesWithoutPairsAreReported) {

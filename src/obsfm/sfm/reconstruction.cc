@@ -85,8 +85,8 @@ double Reconstruction::MaxTriangulationAngleDeg(const SfmPoint& point) const {
   double best = 0;
   for (size_t i = 0; i < rays.size(); ++i) {
     for (size_t j = i + 1; j < rays.size(); ++j) {
-      best = std::max(best, std::acos(std::clamp(rays[i].dot(rays[j]), -1.0,
-                                                 1.0)));
+      best = std::max(best,
+                      std::acos(std::clamp(rays[i].dot(rays[j]), -1.0, 1.0)));
     }
   }
   return best * 180.0 / M_PI;
@@ -116,8 +116,7 @@ size_t Reconstruction::FilterPoints(double max_error_px, double min_angle_deg) {
 }
 
 size_t Reconstruction::FilterPoints(const std::vector<int64_t>& point_ids,
-                                    double max_error_px,
-                                    double min_angle_deg) {
+                                    double max_error_px, double min_angle_deg) {
   size_t removed = 0;
   for (const int64_t id : point_ids) {
     auto it = points_.find(id);
@@ -148,8 +147,7 @@ void Reconstruction::Transform(const Sim3d& sim) {
     // cam_from_new = cam_from_world * sim^-1.
     const Eigen::Vector3d center = sim * image.Center();
     image.cam_from_world.rotation =
-        (image.cam_from_world.rotation * sim.rotation.conjugate())
-            .normalized();
+        (image.cam_from_world.rotation * sim.rotation.conjugate()).normalized();
     image.cam_from_world.translation =
         -(image.cam_from_world.rotation * center);
   }

@@ -41,7 +41,7 @@ struct Sim3d {
 struct SfmCamera {
   int64_t camera_id = -1;
   CameraIntrinsics intrinsics;
-  bool focal_known = false;  // the prior came from a rig file or EXIF
+  bool focal_known = false;   // the prior came from a rig file or EXIF
   double prior_focal_px = 0;  // the focal length of the prior
 };
 

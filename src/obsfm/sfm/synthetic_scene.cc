@@ -29,10 +29,12 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
   const double tilt = M_PI / 4;
   std::vector<Eigen::Matrix3d> mounts = {Eigen::Matrix3d::Identity()};
   if (o.oblique_rig) {
-    mounts.push_back(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()).matrix());
+    mounts.push_back(
+        Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()).matrix());
     mounts.push_back(
         Eigen::AngleAxisd(-tilt, Eigen::Vector3d::UnitX()).matrix());
-    mounts.push_back(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()).matrix());
+    mounts.push_back(
+        Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()).matrix());
     mounts.push_back(
         Eigen::AngleAxisd(-tilt, Eigen::Vector3d::UnitY()).matrix());
   }
@@ -82,26 +84,37 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
       const double s = unit(rng), z = unit(rng) * b.h;
       const double base = ground(b.x0, b.y0);
       switch (rng() % 4) {
-        case 0: points.emplace_back(b.x0 + s * (b.x1 - b.x0), b.y0, base + z); break;
-        case 1: points.emplace_back(b.x0 + s * (b.x1 - b.x0), b.y1, base + z); break;
-        case 2: points.emplace_back(b.x0, b.y0 + s * (b.y1 - b.y0), base + z); break;
-        default: points.emplace_back(b.x1, b.y0 + s * (b.y1 - b.y0), base + z);
+        case 0:
+          points.emplace_back(b.x0 + s * (b.x1 - b.x0), b.y0, base + z);
+          break;
+        case 1:
+          points.emplace_back(b.x0 + s * (b.x1 - b.x0), b.y1, base + z);
+          break;
+        case 2:
+          points.emplace_back(b.x0, b.y0 + s * (b.y1 - b.y0), base + z);
+          break;
+        default:
+          points.emplace_back(b.x1, b.y0 + s * (b.y1 - b.y0), base + z);
       }
     } else {
       const double x = -margin + unit(rng) * (length + 2 * margin);
       const double y = -margin + unit(rng) * (width + 2 * margin);
       points.emplace_back(x, y, ground(x, y));
+      scene.ground_points.push_back(points.back());
     }
   }
+  scene.block_min = {0, 0};
+  scene.block_max = {length, width};
 
   // Exposures and projections.
   int64_t image_id = 1;
-  std::map<int64_t, std::map<size_t, uint32_t>> seen;  // image: point -> feature
+  std::map<int64_t, std::map<size_t, uint32_t>>
+      seen;  // image: point -> feature
   for (int s = 0; s < o.strips; ++s) {
     for (int e = 0; e < o.exposures_per_strip; ++e) {
       const double heading = s % 2 ? M_PI : 0.0;  // serpentine
-      const double x = s % 2 ? length - e * o.along_spacing_m
-                             : e * o.along_spacing_m;
+      const double x =
+          s % 2 ? length - e * o.along_spacing_m : e * o.along_spacing_m;
       const Eigen::Vector3d center(x, s * o.across_spacing_m,
                                    o.flying_height_m);
       const Eigen::Matrix3d platform =
@@ -110,13 +123,14 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
         const Eigen::Matrix3d world_from_cam =
             platform * NadirWorldFromCam() * mounts[c];
         Rigid3d cam_from_world;
-        cam_from_world.rotation = Eigen::Quaterniond(world_from_cam.transpose());
+        cam_from_world.rotation =
+            Eigen::Quaterniond(world_from_cam.transpose());
         cam_from_world.translation = -(world_from_cam.transpose() * center);
         scene.true_cam_from_world[image_id] = cam_from_world;
         SfmImage image;
         image.image_id = image_id;
-        image.name = "s" + std::to_string(s) + "_e" + std::to_string(e) +
-                     "_c" + std::to_string(c) + ".jpg";
+        image.name = "s" + std::to_string(s) + "_e" + std::to_string(e) + "_c" +
+                     std::to_string(c) + ".jpg";
         image.camera_id = static_cast<int64_t>(c) + 1;
         image.prior_center =
             center + o.gnss_sigma_m *
@@ -154,7 +168,8 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
       pair.config = static_cast<int>(TwoViewConfig::kCalibrated);
       for (const auto& [p, feature1] : a->second) {
         auto it = b->second.find(p);
-        if (it != b->second.end()) pair.inlier_matches.push_back({feature1, it->second});
+        if (it != b->second.end())
+          pair.inlier_matches.push_back({feature1, it->second});
       }
       if (pair.inlier_matches.size() < static_cast<size_t>(o.min_shared_points))
         continue;
@@ -167,6 +182,45 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
   }
   scene.input.tracks = BuildTracks(num_features, scene.input.pairs);
   return scene;
+}
+
+std::vector<GroundControlPoint> MakeSyntheticGcps(const SyntheticScene& scene,
+                                                  int num_control,
+                                                  int num_check,
+                                                  double pixel_noise,
+                                                  unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> gauss(0, 1);
+  std::vector<GroundControlPoint> gcps;
+  for (const Eigen::Vector3d& x : scene.ground_points) {
+    if (static_cast<int>(gcps.size()) == num_control + num_check) break;
+    if (x.x() < scene.block_min.x() || x.y() < scene.block_min.y() ||
+        x.x() > scene.block_max.x() || x.y() > scene.block_max.y()) {
+      continue;
+    }
+    GroundControlPoint g;
+    g.known = x;
+    for (const auto& [id, pose] : scene.true_cam_from_world) {
+      const SfmImage& image = scene.input.scene.images.at(id);
+      const CameraIntrinsics& camera = scene.true_cameras.at(image.camera_id);
+      const Eigen::Vector3d xc = pose * x;
+      if (xc.z() <= 1) continue;
+      const Eigen::Vector2d px = camera.ProjectToPixel(xc);
+      if (px.x() < 0 || px.y() < 0 || px.x() >= camera.width ||
+          px.y() >= camera.height) {
+        continue;
+      }
+      g.observations.push_back(
+          {id, px + pixel_noise * Eigen::Vector2d(gauss(rng), gauss(rng))});
+    }
+    if (g.observations.size() < 3) continue;
+    const int index = static_cast<int>(gcps.size());
+    g.check = index >= num_control;
+    g.name = (g.check ? "check" : "gcp") + std::to_string(index);
+    g.line = index + 2;
+    gcps.push_back(std::move(g));
+  }
+  return gcps;
 }
 
 }  // namespace obsfm

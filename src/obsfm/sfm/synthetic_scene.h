@@ -2,6 +2,7 @@
 
 #include <map>
 
+#include "obsfm/sfm/ground_control.h"
 #include "obsfm/sfm/incremental_mapper.h"
 
 namespace obsfm {
@@ -23,10 +24,10 @@ struct SyntheticSceneOptions {
   double k1 = -0.05, k2 = 0.01;
   double focal_prior_error = 0.02;  // the prior focal is off by this share
   int num_points = 4000;
-  double pixel_noise = 0.5;     // sigma, pixels
-  double outlier_ratio = 0.1;   // of every pair's matches
-  double gnss_sigma_m = 2.0;    // prior centre noise (each axis)
-  int min_shared_points = 20;   // pairs with fewer are left out
+  double pixel_noise = 0.5;    // sigma, pixels
+  double outlier_ratio = 0.1;  // of every pair's matches
+  double gnss_sigma_m = 2.0;   // prior centre noise (each axis)
+  int min_shared_points = 20;  // pairs with fewer are left out
   unsigned seed = 1;
 };
 
@@ -34,8 +35,19 @@ struct SyntheticScene {
   MapperInput input;
   std::map<int64_t, Rigid3d> true_cam_from_world;
   std::map<int64_t, CameraIntrinsics> true_cameras;
+  std::vector<Eigen::Vector3d> ground_points;  // on the terrain, in the truth
+  Eigen::Vector2d block_min, block_max;        // exposure centres' extent
 };
 
 SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& options);
+
+// Ground control and check points on the terrain inside the flown area,
+// observed (with Gaussian pixel noise) in every true image that sees them;
+// `known` is the truth.
+std::vector<GroundControlPoint> MakeSyntheticGcps(const SyntheticScene& scene,
+                                                  int num_control,
+                                                  int num_check,
+                                                  double pixel_noise,
+                                                  unsigned seed);
 
 }  // namespace obsfm

@@ -46,9 +46,10 @@ Tracks BuildTracks(const std::map<int64_t, size_t>& num_features,
   for (const Database::VerifiedPair& pair : pairs) {
     if (IsUsableTwoViewConfig(pair.config)) order.push_back(&pair);
   }
-  std::stable_sort(order.begin(), order.end(), [](const auto* a, const auto* b) {
-    return a->inlier_matches.size() > b->inlier_matches.size();
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [](const auto* a, const auto* b) {
+                     return a->inlier_matches.size() > b->inlier_matches.size();
+                   });
   size_t refused = 0;
   for (const Database::VerifiedPair* pair : order) {
     auto a = offset.find(pair->image_id1), b = offset.find(pair->image_id2);
@@ -81,7 +82,8 @@ Tracks BuildTracks(const std::map<int64_t, size_t>& num_features,
   for (const auto& [image_id, n] : num_features) {
     const uint32_t base = offset[image_id];
     for (uint32_t i = 0; i < n; ++i) {
-      if (matched[base + i]) by_root[sets.Find(base + i)].push_back({image_id, i});
+      if (matched[base + i])
+        by_root[sets.Find(base + i)].push_back({image_id, i});
     }
   }
   Tracks tracks;

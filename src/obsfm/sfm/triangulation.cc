@@ -46,9 +46,10 @@ std::optional<TriangulatedTrack> TriangulateTrack(
     const SfmImage& image = rec.images.at(elements[i].image_id);
     poses[i] = image.cam_from_world;
     centers[i] = image.Center();
-    rays[i] = rec.cameras.at(image.camera_id)
-                  .intrinsics.PixelToRay(image.points2D[elements[i].point2D_idx])
-                  .head<2>();
+    rays[i] =
+        rec.cameras.at(image.camera_id)
+            .intrinsics.PixelToRay(image.points2D[elements[i].point2D_idx])
+            .head<2>();
   }
   auto inliers_of = [&](const Eigen::Vector3d& x) {
     std::vector<size_t> kept;

@@ -15,9 +15,9 @@ std::optional<Eigen::Vector3d> TriangulateDlt(
     const std::vector<Eigen::Vector2d>& normalised);
 
 struct TriangulationOptions {
-  double max_error_px = 4.0;     // reprojection error of every kept ray
-  double min_angle_deg = 1.5;    // largest angle between kept rays
-  int max_pair_samples = 40;     // view pairs tried as hypotheses
+  double max_error_px = 4.0;   // reprojection error of every kept ray
+  double min_angle_deg = 1.5;  // largest angle between kept rays
+  int max_pair_samples = 40;   // view pairs tried as hypotheses
 };
 
 // Robust triangulation of one track in a reconstruction: view pairs as
