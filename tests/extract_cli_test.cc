@@ -188,6 +188,12 @@ TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
   for (int k = 0; k < 3; ++k) {
     EXPECT_LT(gcp_summary["gcp"]["check_rmse_m"][k].get<double>(), 0.05);
   }
+  // The model in the GCP file's CRS: a header, a column line, 18 cameras.
+  std::ifstream crs_csv(out_gcp + "/georeferenced/cameras.csv");
+  int crs_lines = 0;
+  for (std::string line; std::getline(crs_csv, line);) ++crs_lines;
+  EXPECT_EQ(crs_lines, 20);
+  EXPECT_TRUE(fs::exists(out_gcp + "/georeferenced/points.ply"));
   // A GCP in an image the database does not have: file:line, exit 2.
   const std::string bad = (dir_ / "bad_gcp.txt").string();
   std::ofstream(bad) << "WGS84\n-91.99 46.84 200 10 10 nothere.jpg g1\n";

@@ -31,6 +31,45 @@ ModelStats StatsOf(Reconstruction& rec) {
   return s;
 }
 
+// The model in the GCP file's CRS: camera centres as CSV (with ENU beside
+// them) and the points as a binary PLY of doubles (projected coordinates
+// need more than float's 7 digits).
+void ExportInCrs(const Reconstruction& rec, const Eigen::Vector2d& origin,
+                 const std::string& crs, const fs::path& folder) {
+  fs::create_directories(folder);
+  const LocalEnuFrame frame(origin.x(), origin.y(), 0.0);
+  const std::vector<int64_t> ids = rec.RegisteredImageIds();
+  std::vector<Eigen::Vector3d> llh;
+  for (const int64_t id : ids) llh.push_back(frame.ToGeodetic(rec.images.at(id).Center()));
+  std::vector<int64_t> point_ids;
+  for (const auto& [id, p] : rec.points()) point_ids.push_back(id);
+  std::sort(point_ids.begin(), point_ids.end());
+  for (const int64_t id : point_ids) llh.push_back(frame.ToGeodetic(rec.point(id).xyz));
+  const std::vector<Eigen::Vector3d> xyz = Wgs84ToCrs(crs, llh, "GCP CRS");
+  std::string csv = "# " + crs + "\nimage,x,y,z,east,north,up\n";
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const Eigen::Vector3d enu = rec.images.at(ids[i]).Center();
+    // 9 decimals: a geographic CRS needs them (1e-9 deg is 0.1 mm).
+    csv += fmt::format("{},{:.9f},{:.9f},{:.4f},{:.4f},{:.4f},{:.4f}\n",
+                       rec.images.at(ids[i]).name, xyz[i].x(), xyz[i].y(),
+                       xyz[i].z(), enu.x(), enu.y(), enu.z());
+  }
+  WriteFileAtomically((folder / "cameras.csv").string(), csv);
+  std::string ply = fmt::format(
+      "ply\nformat binary_little_endian 1.0\ncomment crs {}\nelement vertex "
+      "{}\nproperty double x\nproperty double y\nproperty double z\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+      "end_header\n",
+      crs, point_ids.size());
+  for (size_t i = 0; i < point_ids.size(); ++i) {
+    const Eigen::Vector3d& p = xyz[ids.size() + i];
+    ply.append(reinterpret_cast<const char*>(p.data()), 3 * sizeof(double));
+    ply.append(reinterpret_cast<const char*>(rec.point(point_ids[i]).color.data()),
+               3);
+  }
+  WriteFileAtomically((folder / "points.ply").string(), ply);
+}
+
 // Mean colour of each point's observations.
 void ColourPoints(const std::string& folder, Reconstruction* rec) {
   std::map<int64_t, Eigen::Vector3d> sum;
@@ -69,8 +108,9 @@ void ColourPoints(const std::string& folder, Reconstruction* rec) {
 // image names before anything is computed.
 std::vector<GroundControlPoint> LoadGroundControl(
     const MapInput& input, const std::map<std::string, int64_t>& image_ids,
-    Eigen::Vector2d* origin) {
+    Eigen::Vector2d* origin, std::string* crs) {
   const GcpFile file = ReadGcpFile(input.gcp_path);
+  *crs = file.crs;
   for (const GcpObservation& o : file.observations) {
     if (!image_ids.count(o.image)) {
       throw InputError(input.gcp_path, o.line,
@@ -145,7 +185,7 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
       image_ids[image.name] = id;
     }
     Eigen::Vector2d origin;
-    gcps = LoadGroundControl(input, image_ids, &origin);
+    gcps = LoadGroundControl(input, image_ids, &origin, &summary.gcp_crs);
     summary.enu_origin_lat_lon = origin;
     summary.has_gcps = true;
   }
@@ -251,6 +291,10 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
         i == 0 ? out / "sparse" : out / "sparse" / std::to_string(i);
     WriteColmapTextModel(models[i], folder.string());
     WritePointsPly(models[i], (folder / "points.ply").string());
+  }
+  if (summary.has_gcps && summary.georeferenced && !models.empty()) {
+    ExportInCrs(models[0], *summary.enu_origin_lat_lon, summary.gcp_crs,
+                out / "georeferenced");
   }
   stage("export", t6);
   summary.timings_s.push_back({"total", total.ElapsedSeconds()});

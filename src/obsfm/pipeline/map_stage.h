@@ -43,6 +43,7 @@ struct MapSummary {
   GeoreferenceResult georeference;
   BundleAdjustmentSummary gnss_ba;
   bool has_gcps = false;
+  std::string gcp_crs;  // the GCP file's coordinate system
   GroundControlReport ground_control;
   std::optional<Eigen::Vector2d> enu_origin_lat_lon;      // of the output frame
   std::vector<std::pair<std::string, double>> timings_s;  // stage: seconds
@@ -66,7 +67,8 @@ struct MapInput {
 // Stage 5 in numbered, timed steps: (1) tracks from the database, (2)
 // incremental mapping with local and global BA, (3) similarity to the GNSS
 // priors, (4) BA with the priors, (4b) absolute BA with ground control
-// points and their residuals, (5) colours, (6) export: sparse/ (COLMAP
+// points and their residuals, (5) colours, (6) export (with GCPs also
+// georeferenced/cameras.csv and points.ply in the GCP file's CRS): sparse/ (COLMAP
 // text model of the largest model; further models in sparse/N/),
 // sparse/points.ply and summary.json. Too few matches, a split block or
 // images without pairs are reported in the summary, not errors.

@@ -96,9 +96,13 @@ GcpFile ReadGcpFile(const std::string& path) {
   return out;
 }
 
-std::vector<Eigen::Vector3d> CrsToWgs84(const std::string& crs,
-                                        const std::vector<Eigen::Vector3d>& xyz,
-                                        const std::string& where) {
+namespace {
+
+// Points between a CRS (x = easting or longitude) and WGS84 (latitude,
+// longitude) with PROJ; heights pass through.
+std::vector<Eigen::Vector3d> ProjTransform(
+    const std::string& crs, const std::vector<Eigen::Vector3d>& in,
+    PJ_DIRECTION direction, const std::string& where) {
   PJ_CONTEXT* ctx = proj_context_create();
   proj_log_level(ctx, PJ_LOG_NONE);
   PJ* raw = proj_create_crs_to_crs(ctx, ProjDefinitionOf(crs).c_str(),
@@ -110,22 +114,40 @@ std::vector<Eigen::Vector3d> CrsToWgs84(const std::string& crs,
     throw InputError(where + ": unknown coordinate system '" + crs + "'");
   }
   std::vector<Eigen::Vector3d> out;
-  out.reserve(xyz.size());
-  for (const Eigen::Vector3d& x : xyz) {
-    // Normalised axis order: (x = easting or longitude, y = northing or
-    // latitude) in, (longitude, latitude) out.
-    const PJ_COORD c = proj_trans(p, PJ_FWD, proj_coord(x.x(), x.y(), x.z(), 0));
+  out.reserve(in.size());
+  for (const Eigen::Vector3d& x : in) {
+    // Normalised axis order: (longitude, latitude) on the WGS84 side.
+    const PJ_COORD c =
+        direction == PJ_FWD
+            ? proj_trans(p, PJ_FWD, proj_coord(x.x(), x.y(), x.z(), 0))
+            : proj_trans(p, PJ_INV, proj_coord(x.y(), x.x(), x.z(), 0));
     if (c.xyz.x == HUGE_VAL || std::isnan(c.xyz.x)) {
       proj_destroy(p);
       proj_context_destroy(ctx);
       throw InputError(where + ": coordinates outside the domain of '" + crs +
                        "'");
     }
-    out.emplace_back(c.lpz.phi, c.lpz.lam, x.z());
+    out.push_back(direction == PJ_FWD
+                      ? Eigen::Vector3d(c.xyz.y, c.xyz.x, x.z())
+                      : Eigen::Vector3d(c.xyz.x, c.xyz.y, x.z()));
   }
   proj_destroy(p);
   proj_context_destroy(ctx);
   return out;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> CrsToWgs84(const std::string& crs,
+                                        const std::vector<Eigen::Vector3d>& xyz,
+                                        const std::string& where) {
+  return ProjTransform(crs, xyz, PJ_FWD, where);
+}
+
+std::vector<Eigen::Vector3d> Wgs84ToCrs(const std::string& crs,
+                                        const std::vector<Eigen::Vector3d>& llh,
+                                        const std::string& where) {
+  return ProjTransform(crs, llh, PJ_INV, where);
 }
 
 }  // namespace obsfm

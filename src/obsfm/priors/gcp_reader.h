@@ -39,6 +39,11 @@ std::vector<Eigen::Vector3d> CrsToWgs84(const std::string& crs,
                                         const std::vector<Eigen::Vector3d>& xyz,
                                         const std::string& where);
 
+// The inverse: WGS84 (latitude, longitude, height) to the CRS.
+std::vector<Eigen::Vector3d> Wgs84ToCrs(const std::string& crs,
+                                        const std::vector<Eigen::Vector3d>& llh,
+                                        const std::string& where);
+
 // The PROJ definition of a gcp_list.txt CRS line (ODM's forms included).
 std::string ProjDefinitionOf(const std::string& crs_line);
 

@@ -85,6 +85,9 @@ TEST(GcpReader, ProjectedCoordinatesToWgs84) {
     EXPECT_NEAR(out[0].y(), lon, 1e-8) << crs;
     EXPECT_EQ(out[0].z(), 42.0);
   }
+  const auto back = Wgs84ToCrs("EPSG:32630", {{lat, lon, 42.0}}, "test");
+  EXPECT_NEAR(back[0].x(), x, 1e-6);
+  EXPECT_NEAR(back[0].y(), y, 1e-6);
   // WGS84 lines give x = longitude, y = latitude (ODM).
   const auto geo = CrsToWgs84("WGS84", {{lon, lat, 5.0}}, "test");
   EXPECT_NEAR(geo[0].x(), lat, 1e-12);
