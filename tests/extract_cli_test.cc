@@ -196,7 +196,8 @@ TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
   EXPECT_TRUE(fs::exists(out_gcp + "/georeferenced/points.ply"));
   // A GCP in an image the database does not have: file:line, exit 2.
   const std::string bad = (dir_ / "bad_gcp.txt").string();
-  std::ofstream(bad) << "WGS84\n-91.99 46.84 200 10 10 nothere.jpg g1\n";
+  std::ofstream(bad) << "WGS84\n-91.99 46.84 200 10 10 nothere.jpg g1\n"
+                     << "-91.99 46.84 200 700 10 DJI_0018.JPG g1\n";
   const std::string log = (dir_ / "bad_gcp.log").string();
   const int rc = std::system((obsfm + "map --database " + db + " --images " +
                               (dir_ / "images").string() + " --out " + out_gcp +
@@ -210,6 +211,21 @@ TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
                           "database"),
             std::string::npos)
       << log_text;
+  // A pixel outside the image (640 px wide): file:line too.
+  std::ofstream(bad) << "WGS84\n-91.99 46.84 200 700 10 DJI_0018.JPG g1\n";
+  const int rc2 =
+      std::system((obsfm + "map --database " + db + " --images " +
+                   (dir_ / "images").string() + " --out " + out_gcp +
+                   "_bad --gcp " + bad + " > " + log + " 2>&1")
+                      .c_str());
+  EXPECT_EQ(WEXITSTATUS(rc2), 2);
+  std::ifstream log_in2(log);
+  const std::string log_text2((std::istreambuf_iterator<char>(log_in2)),
+                              std::istreambuf_iterator<char>());
+  EXPECT_NE(log_text2.find("bad_gcp.txt:2: pixel (700, 10) lies outside the "
+                           "640x360 image DJI_0018.JPG"),
+            std::string::npos)
+      << log_text2;
 }
 
 }  // namespace

@@ -404,6 +404,12 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
       "--single-model",
       [options](int64_t) { options->mapper.multiple_models = false; },
       "stop after the first model instead of mapping further components");
+  cmd->add_flag("--rig-constraints", options->rig_constraints,
+                "final adjustments with one pose per rig exposure (POS file "
+                "and rig)");
+  cmd->add_flag("--refine-rig", options->refine_cam_from_rig,
+                "with --rig-constraints, also refine each camera's pose in "
+                "the rig");
   cmd->add_flag("!--no-gnss-ba", options->gnss_bundle_adjustment,
                 "no bundle adjustment with the GNSS priors after the "
                 "similarity");
@@ -430,6 +436,7 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
         }
         const PriorBlock block = priors ? std::move(*priors) : PriorBlock{};
         for (const ImagePrior& image : block.images) {
+          input.exposures[image.name] = image.exposure;
           if (image.sigma_xy || image.sigma_z) {
             input.prior_sigmas[image.name] = {
                 image.sigma_xy.value_or(options->default_sigma_xy_m),

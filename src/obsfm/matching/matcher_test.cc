@@ -117,6 +117,17 @@ TEST(Matcher, FlannAgreesWithBruteForce) {
   EXPECT_LT(approximate.size(), 1.03 * exact.size());
 }
 
+// A 1000 x 800 pinhole camera, f = 900 px.
+CameraIntrinsics Camera1000x800() {
+  CameraIntrinsics camera;
+  camera.width = 1000;
+  camera.height = 800;
+  camera.focal_px = 900;
+  camera.cx = 500;
+  camera.cy = 400;
+  return camera;
+}
+
 TEST(TwoView, HomographyPairIsPlanarWithCorrectInliers) {
   const cv::Mat grey = ReadGreyImage(kImage);
   const cv::Mat h =
@@ -151,12 +162,7 @@ TEST(TwoView, HomographyPairIsPlanarWithCorrectInliers) {
 
 TEST(TwoView, GeneralMotionIsCalibratedWithTheTruePose) {
   // Random 3D points seen by two cameras 30 m apart with known intrinsics.
-  CameraIntrinsics camera;
-  camera.width = 1000;
-  camera.height = 800;
-  camera.focal_px = 900;
-  camera.cx = 500;
-  camera.cy = 400;
+  const CameraIntrinsics camera = Camera1000x800();
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> xy(-60, 60), depth(80, 160);
   std::normal_distribution<double> noise(0, 0.5);
@@ -210,12 +216,7 @@ TEST(TwoView, GeneralMotionIsCalibratedWithTheTruePose) {
 // A mark printed at the same place on two images (a logo, a timestamp):
 // matches in the border frames moved by one translation.
 TEST(TwoView, BorderMatchesOfOneTranslationAreAWatermark) {
-  CameraIntrinsics camera;
-  camera.width = 1000;
-  camera.height = 800;
-  camera.focal_px = 900;
-  camera.cx = 500;
-  camera.cy = 400;
+  const CameraIntrinsics camera = Camera1000x800();
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> x(0, 1000), y(0, 800);
   std::normal_distribution<double> noise(0, 0.3);

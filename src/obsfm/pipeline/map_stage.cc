@@ -40,11 +40,13 @@ void ExportInCrs(const Reconstruction& rec, const Eigen::Vector2d& origin,
   const LocalEnuFrame frame(origin.x(), origin.y(), 0.0);
   const std::vector<int64_t> ids = rec.RegisteredImageIds();
   std::vector<Eigen::Vector3d> llh;
-  for (const int64_t id : ids) llh.push_back(frame.ToGeodetic(rec.images.at(id).Center()));
+  for (const int64_t id : ids)
+    llh.push_back(frame.ToGeodetic(rec.images.at(id).Center()));
   std::vector<int64_t> point_ids;
   for (const auto& [id, p] : rec.points()) point_ids.push_back(id);
   std::sort(point_ids.begin(), point_ids.end());
-  for (const int64_t id : point_ids) llh.push_back(frame.ToGeodetic(rec.point(id).xyz));
+  for (const int64_t id : point_ids)
+    llh.push_back(frame.ToGeodetic(rec.point(id).xyz));
   const std::vector<Eigen::Vector3d> xyz = Wgs84ToCrs(crs, llh, "GCP CRS");
   std::string csv = "# " + crs + "\nimage,x,y,z,east,north,up\n";
   for (size_t i = 0; i < ids.size(); ++i) {
@@ -64,8 +66,8 @@ void ExportInCrs(const Reconstruction& rec, const Eigen::Vector2d& origin,
   for (size_t i = 0; i < point_ids.size(); ++i) {
     const Eigen::Vector3d& p = xyz[ids.size() + i];
     ply.append(reinterpret_cast<const char*>(p.data()), 3 * sizeof(double));
-    ply.append(reinterpret_cast<const char*>(rec.point(point_ids[i]).color.data()),
-               3);
+    ply.append(
+        reinterpret_cast<const char*>(rec.point(point_ids[i]).color.data()), 3);
   }
   WriteFileAtomically((folder / "points.ply").string(), ply);
 }
@@ -107,14 +109,27 @@ void ColourPoints(const std::string& folder, Reconstruction* rec) {
 // The GCP file in the model's ENU frame, checked against the database's
 // image names before anything is computed.
 std::vector<GroundControlPoint> LoadGroundControl(
-    const MapInput& input, const std::map<std::string, int64_t>& image_ids,
-    Eigen::Vector2d* origin, std::string* crs) {
+    const MapInput& input, const MapperInput& scene,
+    const std::map<std::string, int64_t>& image_ids, Eigen::Vector2d* origin,
+    std::string* crs) {
   const GcpFile file = ReadGcpFile(input.gcp_path);
   *crs = file.crs;
   for (const GcpObservation& o : file.observations) {
-    if (!image_ids.count(o.image)) {
+    auto it = image_ids.find(o.image);
+    if (it == image_ids.end()) {
       throw InputError(input.gcp_path, o.line,
                        "image '" + o.image + "' is not in the database");
+    }
+    const SfmImage& image = scene.scene.images.at(it->second);
+    const CameraIntrinsics& k =
+        scene.scene.cameras.at(image.camera_id).intrinsics;
+    if (o.pixel.x() < 0 || o.pixel.y() < 0 || o.pixel.x() > k.width ||
+        o.pixel.y() > k.height) {
+      throw InputError(
+          input.gcp_path, o.line,
+          fmt::format("pixel ({}, {}) lies outside the {}x{} "
+                      "image {}",
+                      o.pixel.x(), o.pixel.y(), k.width, k.height, o.image));
     }
   }
   std::vector<Eigen::Vector3d> geo;
@@ -185,13 +200,16 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
       image_ids[image.name] = id;
     }
     Eigen::Vector2d origin;
-    gcps = LoadGroundControl(input, image_ids, &origin, &summary.gcp_crs);
+    gcps = LoadGroundControl(input, mapper_input, image_ids, &origin,
+                             &summary.gcp_crs);
     summary.enu_origin_lat_lon = origin;
     summary.has_gcps = true;
   }
   summary.pairs_verified = mapper_input.pairs.size();
   summary.tracks = mapper_input.tracks.tracks.size();
   for (auto& [id, image] : mapper_input.scene.images) {
+    auto exposure = input.exposures.find(image.name);
+    if (exposure != input.exposures.end()) image.exposure = exposure->second;
     auto it = input.prior_sigmas.find(image.name);
     image.prior_sigma =
         it != input.prior_sigmas.end()
@@ -239,8 +257,15 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   }
   stage("georeference", t3);
   Timer t4;
+  auto use_rig = [&](BundleAdjustmentOptions* ba) {
+    if (!options.rig_constraints || models.empty()) return;
+    models[0].EstimateCamFromRig();
+    ba->rig_constraints = true;
+    ba->refine_cam_from_rig = options.refine_cam_from_rig;
+  };
   if (summary.georeferenced && options.gnss_bundle_adjustment) {
     BundleAdjustmentOptions ba = options.mapper.ba;
+    use_rig(&ba);
     ba.use_position_priors = true;
     ba.num_threads = options.num_threads;
     BundleAdjustmentConfig config;
@@ -263,6 +288,7 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
     const bool same_frame =
         summary.georeferenced && input.enu_origin_lat_lon.has_value();
     gcp_options.ba.use_position_priors = same_frame;
+    use_rig(&gcp_options.ba);
     summary.ground_control =
         AdjustWithGroundControl(gcp_options, same_frame, gcps, &models[0]);
     for (const std::string& w : summary.ground_control.warnings) {

@@ -22,6 +22,11 @@ struct MapStageOptions {
   double default_sigma_xy_m = 3.0;
   double default_sigma_z_m = 5.0;
   GroundControlOptions ground_control;
+  // Beyond the paper: in the final adjustments (GNSS, GCP) the images of one
+  // exposure share one rig pose; cam_from_rig estimated from the model and
+  // optionally refined.
+  bool rig_constraints = false;
+  bool refine_cam_from_rig = false;
   int num_threads = 0;
 
   void Check() const;
@@ -61,6 +66,8 @@ struct MapInput {
   // frame of the database's prior positions (the priors stage's), when the
   // priors are geodetic; without it the GCPs define the frame.
   std::string gcp_path;
+  // Per image name: its exposure (images of one rig exposure share it).
+  std::map<std::string, int64_t> exposures;
   std::optional<Eigen::Vector2d> enu_origin_lat_lon;
 };
 
@@ -68,8 +75,8 @@ struct MapInput {
 // incremental mapping with local and global BA, (3) similarity to the GNSS
 // priors, (4) BA with the priors, (4b) absolute BA with ground control
 // points and their residuals, (5) colours, (6) export (with GCPs also
-// georeferenced/cameras.csv and points.ply in the GCP file's CRS): sparse/ (COLMAP
-// text model of the largest model; further models in sparse/N/),
+// georeferenced/cameras.csv and points.ply in the GCP file's CRS): sparse/
+// (COLMAP text model of the largest model; further models in sparse/N/),
 // sparse/points.ply and summary.json. Too few matches, a split block or
 // images without pairs are reported in the summary, not errors.
 MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options);

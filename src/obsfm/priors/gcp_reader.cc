@@ -71,8 +71,8 @@ GcpFile ReadGcpFile(const std::string& path) {
       } else if (f[7] == "check") {
         o.role = GcpRole::kCheck;
       } else {
-        throw InputError(path, n, "role '" + f[7] +
-                                      "' is neither 'control' nor 'check'");
+        throw InputError(
+            path, n, "role '" + f[7] + "' is neither 'control' nor 'check'");
       }
     }
     out.observations.push_back(o);
@@ -83,7 +83,8 @@ GcpFile ReadGcpFile(const std::string& path) {
     const GcpObservation& a = *it->second;
     if ((a.geo - o.geo).norm() > 1e-6) {
       throw InputError(path, o.line,
-                       "GCP '" + o.gcp + "' has other coordinates than on line " +
+                       "GCP '" + o.gcp +
+                           "' has other coordinates than on line " +
                            std::to_string(a.line));
     }
     if (a.role != o.role) {
@@ -92,7 +93,8 @@ GcpFile ReadGcpFile(const std::string& path) {
                            std::to_string(a.line));
     }
   }
-  if (out.observations.empty()) throw InputError(path, 2, "no GCP observations");
+  if (out.observations.empty())
+    throw InputError(path, 2, "no GCP observations");
   return out;
 }
 

@@ -10,7 +10,7 @@ enum class GcpRole { kControl, kCheck };
 
 // One observation line of OpenDroneMap's gcp_list.txt.
 struct GcpObservation {
-  Eigen::Vector3d geo = Eigen::Vector3d::Zero();  // in the file's CRS
+  Eigen::Vector3d geo = Eigen::Vector3d::Zero();    // in the file's CRS
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // original image pixels
   std::string image;
   std::string gcp;

@@ -61,11 +61,11 @@ TEST(GcpReader, BadLinesNameFileAndLine) {
   EXPECT_NE(ErrorOf(Write(dir, "EPSG:32631\n1 2 3 4 5 a.jpg g maybe\n"))
                 .find("gcp_list.txt:2: role 'maybe'"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(Write(dir,
-                          "EPSG:32631\n1 2 3 4 5 a.jpg g\n1 2 4 4 5 b.jpg g\n"))
-                .find("gcp_list.txt:3: GCP 'g' has other coordinates than on "
-                      "line 2"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(Write(dir, "EPSG:32631\n1 2 3 4 5 a.jpg g\n1 2 4 4 5 b.jpg g\n"))
+          .find("gcp_list.txt:3: GCP 'g' has other coordinates than on "
+                "line 2"),
+      std::string::npos);
   EXPECT_NE(ErrorOf(Write(dir, "EPSG:32631\n")).find("no GCP observations"),
             std::string::npos);
 }

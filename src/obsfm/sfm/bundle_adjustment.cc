@@ -41,6 +41,58 @@ struct ReprojectionCost {
   Eigen::Vector2d observed;
 };
 
+// The same through a rig: cam_from_world = cam_from_rig * rig_from_world.
+struct RigReprojectionCost {
+  explicit RigReprojectionCost(const Eigen::Vector2d& observed)
+      : observed(observed) {}
+  template <typename T>
+  bool operator()(const T* camera, const T* rig_rotation,
+                  const T* rig_translation, const T* cam_rotation,
+                  const T* cam_translation, const T* point, T* residual) const {
+    T x[3], y[3];
+    ceres::QuaternionRotatePoint(rig_rotation, point, x);
+    for (int k = 0; k < 3; ++k) x[k] += rig_translation[k];
+    ceres::QuaternionRotatePoint(cam_rotation, x, y);
+    for (int k = 0; k < 3; ++k) y[k] += cam_translation[k];
+    if (y[2] <= T(1e-12)) {
+      residual[0] = residual[1] = T(1e6);
+      return true;
+    }
+    T pixel[2];
+    ProjectWithParams(camera, y, pixel);
+    residual[0] = pixel[0] - T(observed.x());
+    residual[1] = pixel[1] - T(observed.y());
+    return true;
+  }
+  Eigen::Vector2d observed;
+};
+
+// The centre of a rig camera against its GNSS prior, in sigmas:
+// -R_r^T (t_r + R_c^T t_c).
+struct RigPositionPriorCost {
+  RigPositionPriorCost(const Eigen::Vector3d& prior,
+                       const Eigen::Vector3d& sigma)
+      : prior(prior), sigma(sigma) {}
+  template <typename T>
+  bool operator()(const T* rig_rotation, const T* rig_translation,
+                  const T* cam_rotation, const T* cam_translation,
+                  T* residual) const {
+    const T cam_inverse[4] = {cam_rotation[0], -cam_rotation[1],
+                              -cam_rotation[2], -cam_rotation[3]};
+    const T rig_inverse[4] = {rig_rotation[0], -rig_rotation[1],
+                              -rig_rotation[2], -rig_rotation[3]};
+    T a[3], center[3];
+    ceres::QuaternionRotatePoint(cam_inverse, cam_translation, a);
+    for (int k = 0; k < 3; ++k) a[k] += rig_translation[k];
+    ceres::QuaternionRotatePoint(rig_inverse, a, center);
+    for (int k = 0; k < 3; ++k) {
+      residual[k] = (-center[k] - T(prior[k])) / T(sigma[k]);
+    }
+    return true;
+  }
+  Eigen::Vector3d prior, sigma;
+};
+
 // Camera centre -R^T t against its GNSS prior, in sigmas.
 struct PositionPriorCost {
   PositionPriorCost(const Eigen::Vector3d& prior, const Eigen::Vector3d& sigma)
@@ -87,6 +139,17 @@ struct FocalPriorCost {
 struct PoseBlock {
   std::array<double, 4> rotation;  // w, x, y, z
   std::array<double, 3> translation;
+
+  static PoseBlock From(const Rigid3d& t) {
+    return {{t.rotation.w(), t.rotation.x(), t.rotation.y(), t.rotation.z()},
+            {t.translation.x(), t.translation.y(), t.translation.z()}};
+  }
+  Rigid3d ToRigid() const {
+    return {
+        Eigen::Quaterniond(rotation[0], rotation[1], rotation[2], rotation[3])
+            .normalized(),
+        Eigen::Vector3d(translation[0], translation[1], translation[2])};
+  }
 };
 
 }  // namespace
@@ -128,35 +191,71 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
   std::map<int64_t, PoseBlock> poses;
   std::map<int64_t, std::array<double, kNumCameraParams>> cameras;
   auto pose_of = [&](int64_t image_id) -> PoseBlock& {
-    auto it = poses.find(image_id);
-    if (it != poses.end()) return it->second;
-    const Rigid3d& t = rec->images.at(image_id).cam_from_world;
-    PoseBlock& block = poses[image_id];
-    block.rotation = {t.rotation.w(), t.rotation.x(), t.rotation.y(),
-                      t.rotation.z()};
-    block.translation = {t.translation.x(), t.translation.y(),
-                         t.translation.z()};
-    return block;
+    auto [it, inserted] = poses.try_emplace(image_id);
+    if (inserted) {
+      it->second = PoseBlock::From(rec->images.at(image_id).cam_from_world);
+    }
+    return it->second;
+  };
+  // Rig mode: one rig_from_world per exposure, one cam_from_rig per camera.
+  std::map<int64_t, PoseBlock> rig_poses, rig_cameras;
+  std::map<int64_t, int64_t> rig_images;  // image id: exposure
+  auto in_rig = [&](const SfmImage& image) {
+    return options.rig_constraints && image.exposure >= 0 &&
+           rec->cam_from_rig.count(image.camera_id);
+  };
+  auto rig_blocks_of =
+      [&](const SfmImage& image) -> std::pair<PoseBlock*, PoseBlock*> {
+    const Rigid3d& cam_from_rig = rec->cam_from_rig.at(image.camera_id);
+    auto [c, c_new] = rig_cameras.try_emplace(image.camera_id);
+    if (c_new) c->second = PoseBlock::From(cam_from_rig);
+    auto [r, r_new] = rig_poses.try_emplace(image.exposure);
+    if (r_new) {
+      // rig_from_world = cam_from_rig^-1 * cam_from_world.
+      const Rigid3d rig_from_cam = cam_from_rig.Inverse();
+      const Rigid3d& c2w = image.cam_from_world;
+      r->second = PoseBlock::From(
+          {rig_from_cam.rotation * c2w.rotation,
+           rig_from_cam.rotation * c2w.translation + rig_from_cam.translation});
+    }
+    rig_images[image.image_id] = image.exposure;
+    return {&r->second, &c->second};
   };
   ceres::LossFunction* loss = new ceres::SoftLOneLoss(options.loss_scale_px);
+  auto add_observation = [&](int64_t image_id, const Eigen::Vector2d& observed,
+                             double* point) {
+    const SfmImage& image = rec->images.at(image_id);
+    auto [cam, inserted] = cameras.try_emplace(image.camera_id);
+    if (inserted) {
+      cam->second = rec->cameras.at(image.camera_id).intrinsics.Params();
+    }
+    if (in_rig(image)) {
+      auto [rig, cam_from_rig] = rig_blocks_of(image);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RigReprojectionCost, 2,
+                                          kNumCameraParams, 4, 3, 4, 3, 3>(
+              new RigReprojectionCost(observed)),
+          loss, cam->second.data(), rig->rotation.data(),
+          rig->translation.data(), cam_from_rig->rotation.data(),
+          cam_from_rig->translation.data(), point);
+      return;
+    }
+    PoseBlock& pose = pose_of(image_id);
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<ReprojectionCost, 2, kNumCameraParams,
+                                        4, 3, 3>(
+            new ReprojectionCost(observed)),
+        loss, cam->second.data(), pose.rotation.data(), pose.translation.data(),
+        point);
+  };
   double initial2 = 0;
   for (const int64_t pid : point_ids) {
     SfmPoint& point = rec->mutable_point(pid);
     for (const TrackElement& e : point.track) {
       const SfmImage& image = rec->images.at(e.image_id);
-      PoseBlock& pose = pose_of(e.image_id);
-      auto [cam, inserted] = cameras.try_emplace(image.camera_id);
-      if (inserted) {
-        cam->second = rec->cameras.at(image.camera_id).intrinsics.Params();
-      }
-      const Eigen::Vector2d& observed = image.points2D[e.point2D_idx];
       initial2 += std::pow(rec->ReprojectionError(point.xyz, e), 2);
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<ReprojectionCost, 2, kNumCameraParams,
-                                          4, 3, 3>(
-              new ReprojectionCost(observed)),
-          loss, cam->second.data(), pose.rotation.data(),
-          pose.translation.data(), point.xyz.data());
+      add_observation(e.image_id, image.points2D[e.point2D_idx],
+                      point.xyz.data());
       ++summary.residuals;
     }
   }
@@ -166,19 +265,8 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
     for (ControlPointBlock& cp : *config.control_points) {
       bool used = false;
       for (const auto& [image_id, pixel] : cp.observations) {
-        const SfmImage& image = rec->images.at(image_id);
-        if (!image.registered) continue;
-        PoseBlock& pose = pose_of(image_id);
-        auto [cam, inserted] = cameras.try_emplace(image.camera_id);
-        if (inserted) {
-          cam->second = rec->cameras.at(image.camera_id).intrinsics.Params();
-        }
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<ReprojectionCost, 2,
-                                            kNumCameraParams, 4, 3, 3>(
-                new ReprojectionCost(pixel)),
-            loss, cam->second.data(), pose.rotation.data(),
-            pose.translation.data(), cp.xyz.data());
+        if (!rec->images.at(image_id).registered) continue;
+        add_observation(image_id, pixel, cp.xyz.data());
         used = true;
       }
       if (!used) continue;
@@ -190,7 +278,7 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
     }
   }
   summary.points = point_ids.size();
-  summary.images = poses.size();
+  summary.images = poses.size() + rig_images.size();
   summary.initial_rmse_px = std::sqrt(initial2 / summary.residuals);
 
   const bool priors = options.use_position_priors || control >= 3;
@@ -221,6 +309,43 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
       }
       problem.SetManifold(pose.translation.data(),
                           new ceres::SubsetManifold(3, {largest}));
+    }
+  }
+  const int64_t reference_camera =
+      rec->cameras.empty() ? -1 : rec->cameras.begin()->first;
+  for (auto& [camera_id, block] : rig_cameras) {
+    problem.SetManifold(block.rotation.data(), new ceres::QuaternionManifold);
+    if (!options.refine_cam_from_rig || camera_id == reference_camera) {
+      problem.SetParameterBlockConstant(block.rotation.data());
+      problem.SetParameterBlockConstant(block.translation.data());
+    }
+  }
+  std::set<int64_t> fixed_exposures;
+  for (const auto& [image_id, exposure] : rig_images) {
+    if (!config.variable_images.count(image_id) ||
+        config.constant_images.count(image_id) ||
+        (!priors && image_id == config.gauge_image1)) {
+      fixed_exposures.insert(exposure);
+    }
+  }
+  for (auto& [exposure, block] : rig_poses) {
+    problem.SetManifold(block.rotation.data(), new ceres::QuaternionManifold);
+    if (fixed_exposures.count(exposure)) {
+      problem.SetParameterBlockConstant(block.rotation.data());
+      problem.SetParameterBlockConstant(block.translation.data());
+    }
+  }
+  if (options.use_position_priors) {
+    for (const auto& [image_id, exposure] : rig_images) {
+      const SfmImage& image = rec->images.at(image_id);
+      if (!image.prior_center || fixed_exposures.count(exposure)) continue;
+      PoseBlock& rig = rig_poses.at(exposure);
+      PoseBlock& cam = rig_cameras.at(image.camera_id);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RigPositionPriorCost, 3, 4, 3, 4, 3>(
+              new RigPositionPriorCost(*image.prior_center, image.prior_sigma)),
+          new ceres::HuberLoss(options.prior_loss_scale), rig.rotation.data(),
+          rig.translation.data(), cam.rotation.data(), cam.translation.data());
     }
   }
   std::vector<int> fixed;
@@ -283,12 +408,22 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
   summary.converged = result.termination_type == ceres::CONVERGENCE;
 
   for (const auto& [image_id, pose] : poses) {
-    Rigid3d& t = rec->images.at(image_id).cam_from_world;
-    t.rotation = Eigen::Quaterniond(pose.rotation[0], pose.rotation[1],
-                                    pose.rotation[2], pose.rotation[3])
-                     .normalized();
-    t.translation = Eigen::Vector3d(pose.translation[0], pose.translation[1],
-                                    pose.translation[2]);
+    rec->images.at(image_id).cam_from_world = pose.ToRigid();
+  }
+  for (const auto& [camera_id, block] : rig_cameras) {
+    rec->cam_from_rig[camera_id] = block.ToRigid();
+  }
+  // Every registered image of an adjusted exposure follows its rig.
+  for (auto& [image_id, image] : rec->images) {
+    if (!image.registered || !in_rig(image)) continue;
+    auto r = rig_poses.find(image.exposure);
+    if (r == rig_poses.end()) continue;
+    const Rigid3d rig_from_world = r->second.ToRigid();
+    const Rigid3d& cam_from_rig = rec->cam_from_rig.at(image.camera_id);
+    image.cam_from_world = {
+        (cam_from_rig.rotation * rig_from_world.rotation).normalized(),
+        cam_from_rig.rotation * rig_from_world.translation +
+            cam_from_rig.translation};
   }
   for (const auto& [camera_id, params] : cameras) {
     rec->cameras.at(camera_id).intrinsics.SetParams(params.data());

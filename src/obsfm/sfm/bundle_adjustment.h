@@ -29,6 +29,11 @@ struct BundleAdjustmentOptions {
   // the model must be in the priors' frame (see georeference.h).
   bool use_position_priors = false;
   double prior_loss_scale = 3.0;  // Huber, in sigmas
+  // Beyond the paper: the images of one exposure share one rig pose
+  // (SfmImage::exposure; cam_from_rig of the reconstruction, estimated from
+  // the images by EstimateCamFromRig), cam_from_rig fixed or refined.
+  bool rig_constraints = false;
+  bool refine_cam_from_rig = false;
   int max_num_iterations = 100;
   int num_threads = 0;  // 0: all cores
   // Linear solver: DENSE_SCHUR up to this many images, SPARSE_SCHUR up to

@@ -29,7 +29,7 @@ struct GroundControlOptions {
 struct GcpResidual {
   std::string name;
   bool check = false;
-  int observations = 0;  // in oriented images
+  int observations = 0;   // in oriented images
   bool measured = false;  // triangulated from >= 2 oriented images
   Eigen::Vector3d residual = Eigen::Vector3d::Zero();  // images - survey
 };

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 
+#include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/georeference.h"
 #include "obsfm/sfm/synthetic_scene.h"
 
@@ -94,6 +95,45 @@ TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
   }
   // The fit averages 90 priors: about 2 m / sqrt(90) x a few.
   EXPECT_LT(std::sqrt(error2 / n), 1.0);
+
+  // Rig constraints: one pose per exposure (five images), cam_from_rig
+  // estimated then refined, GNSS priors. The rig must match the true mounts
+  // and keep the poses as good as before.
+  Reconstruction rig = rec;
+  for (auto& [id, image] : rig.images) image.exposure = (id - 1) / 5;
+  rig.EstimateCamFromRig();
+  ASSERT_EQ(rig.cam_from_rig.size(), 5u);
+  BundleAdjustmentOptions rig_ba;
+  rig_ba.use_position_priors = true;
+  rig_ba.rig_constraints = true;
+  rig_ba.refine_cam_from_rig = true;
+  BundleAdjustmentConfig rig_config;
+  for (const int64_t id : rig.RegisteredImageIds()) {
+    rig_config.variable_images.insert(id);
+  }
+  rig_config.refine_intrinsics = true;
+  const BundleAdjustmentSummary rig_summary =
+      BundleAdjust(rig_ba, rig_config, &rig);
+  std::printf("rig BA: %s\n", rig_summary.BriefReport().c_str());
+  EXPECT_LT(rig_summary.final_rmse_px, 0.85);
+  const PoseErrors rig_errors = ErrorsAgainstTruth(rig, scene);
+  EXPECT_LT(rig_errors.center_rmse_m, 0.26);
+  EXPECT_LT(rig_errors.rotation_rmse_deg, 3 * 0.5 / 800 * 180 / M_PI);
+  for (int64_t e = 0; e < 18; ++e) {
+    const int64_t ref = 5 * e + 1;
+    for (int c = 0; c < 5; ++c) {
+      const int64_t id = ref + c;
+      const Rigid3d& cam_from_rig = rig.cam_from_rig.at(c + 1);
+      const Eigen::Quaterniond rel =
+          rig.images.at(id).cam_from_world.rotation *
+          rig.images.at(ref).cam_from_world.rotation.conjugate();
+      EXPECT_LT(rel.angularDistance(cam_from_rig.rotation), 1e-9);
+      const Eigen::Quaterniond truth =
+          scene.true_cam_from_world.at(id).rotation *
+          scene.true_cam_from_world.at(ref).rotation.conjugate();
+      EXPECT_LT(rel.angularDistance(truth) * 180 / M_PI, 0.05) << id;
+    }
+  }
 
   // Absolute BA with 4 control points (survey sigma 2 cm), 10 check points,
   // marked at 0.5 px: a check point is triangulated from >= 3 rays of

@@ -1,5 +1,6 @@
 #include "obsfm/sfm/reconstruction.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -140,6 +141,48 @@ size_t Reconstruction::FilterPoints(const std::vector<int64_t>& point_ids,
   return removed;
 }
 
+void Reconstruction::EstimateCamFromRig() {
+  cam_from_rig.clear();
+  if (cameras.empty()) return;
+  const int64_t reference = cameras.begin()->first;
+  std::map<int64_t, std::map<int64_t, const SfmImage*>> exposures;
+  for (const auto& [id, image] : images) {
+    if (image.registered && image.exposure >= 0) {
+      exposures[image.exposure][image.camera_id] = &image;
+    }
+  }
+  std::map<int64_t, std::vector<Rigid3d>> samples;
+  for (const auto& [exposure, by_camera] : exposures) {
+    auto ref = by_camera.find(reference);
+    if (ref == by_camera.end()) continue;
+    const Rigid3d world_from_ref = ref->second->cam_from_world.Inverse();
+    for (const auto& [camera_id, image] : by_camera) {
+      const Rigid3d& c = image->cam_from_world;
+      samples[camera_id].push_back(
+          {c.rotation * world_from_ref.rotation,
+           c.rotation * world_from_ref.translation + c.translation});
+    }
+  }
+  for (const auto& [camera_id, list] : samples) {
+    // Mean rotation: the principal eigenvector of the summed outer products
+    // of the quaternions (signs aligned to the first).
+    Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
+    Eigen::Vector3d t = Eigen::Vector3d::Zero();
+    for (const Rigid3d& r : list) {
+      Eigen::Vector4d q = r.rotation.coeffs();
+      if (q.dot(list[0].rotation.coeffs()) < 0) q = -q;
+      m += q * q.transpose();
+      t += r.translation;
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eigen(m);
+    const Eigen::Vector4d q = eigen.eigenvectors().col(3);
+    Rigid3d mean;
+    mean.rotation = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized();
+    mean.translation = t / static_cast<double>(list.size());
+    cam_from_rig[camera_id] = mean;
+  }
+}
+
 void Reconstruction::Transform(const Sim3d& sim) {
   for (auto& [id, p] : points_) p.xyz = sim * p.xyz;
   for (auto& [id, image] : images) {
@@ -151,6 +194,8 @@ void Reconstruction::Transform(const Sim3d& sim) {
     image.cam_from_world.translation =
         -(image.cam_from_world.rotation * center);
   }
+  // The rig frame scales with the model.
+  for (auto& [id, pose] : cam_from_rig) pose.translation *= sim.scale;
 }
 
 }  // namespace obsfm

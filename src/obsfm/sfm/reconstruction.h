@@ -58,6 +58,8 @@ struct SfmImage {
   std::string name;
   int64_t camera_id = -1;
   bool registered = false;
+  // Images of one rig exposure share it (-1: not part of a rig exposure).
+  int64_t exposure = -1;
   Rigid3d cam_from_world;
   std::vector<Eigen::Vector2d> points2D;  // COLMAP pixel convention
   std::vector<int64_t> point3D_ids;       // -1: none
@@ -85,6 +87,9 @@ class Reconstruction {
  public:
   std::map<int64_t, SfmCamera> cameras;
   std::map<int64_t, SfmImage> images;
+  // Rig: per camera id its pose in the rig frame (the frame of the first
+  // camera), for bundle adjustment with one pose per exposure.
+  std::map<int64_t, Rigid3d> cam_from_rig;
 
   const std::unordered_map<int64_t, SfmPoint>& points() const {
     return points_;
@@ -120,6 +125,12 @@ class Reconstruction {
   // The same for the points seen by the given images only.
   size_t FilterPoints(const std::vector<int64_t>& point_ids,
                       double max_error_px, double min_angle_deg);
+
+  // cam_from_rig of every camera from the registered images: the mean of
+  // cam_from_world * ref_from_world^-1 over the exposures where the first
+  // camera (the reference) and this one are both registered. Cameras without
+  // such an exposure get none.
+  void EstimateCamFromRig();
 
   // Applies x_new = sim * x to points and cameras.
   void Transform(const Sim3d& sim);
