@@ -21,3 +21,8 @@ add_executable(obsfm_compare_models bench/compare_models.cc)
 target_link_libraries(obsfm_compare_models PRIVATE obsfm_sfm)
 set_target_properties(obsfm_compare_models PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
+
+add_executable(obsfm_bench_mapper bench/bench_mapper.cc)
+target_link_libraries(obsfm_bench_mapper PRIVATE obsfm_sfm CLI11::CLI11)
+set_target_properties(obsfm_bench_mapper PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/tools/bench)

@@ -41,6 +41,24 @@ struct ReprojectionCost {
   Eigen::Vector2d observed;
 };
 
+// ReprojectionCost with the intrinsics held as constants: the derivatives
+// then carry 10 instead of 18 parameters (local BA, fixed calibration).
+struct FixedCameraReprojectionCost {
+  FixedCameraReprojectionCost(
+      const Eigen::Vector2d& observed,
+      const std::array<double, kNumCameraParams>& camera)
+      : cost(observed), camera(camera) {}
+  template <typename T>
+  bool operator()(const T* rotation, const T* translation, const T* point,
+                  T* residual) const {
+    T params[kNumCameraParams];
+    for (int k = 0; k < kNumCameraParams; ++k) params[k] = T(camera[k]);
+    return cost(params, rotation, translation, point, residual);
+  }
+  ReprojectionCost cost;
+  std::array<double, kNumCameraParams> camera;
+};
+
 // The same through a rig: cam_from_world = cam_from_rig * rig_from_world.
 struct RigReprojectionCost {
   explicit RigReprojectionCost(const Eigen::Vector2d& observed)
@@ -241,6 +259,14 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
       return;
     }
     PoseBlock& pose = pose_of(image_id);
+    if (!config.refine_intrinsics) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<FixedCameraReprojectionCost, 2, 4, 3,
+                                          3>(
+              new FixedCameraReprojectionCost(observed, cam->second)),
+          loss, pose.rotation.data(), pose.translation.data(), point);
+      return;
+    }
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<ReprojectionCost, 2, kNumCameraParams,
                                         4, 3, 3>(
@@ -366,6 +392,7 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
     }
   }
   for (auto& [camera_id, params] : cameras) {
+    if (!problem.HasParameterBlock(params.data())) continue;  // held fixed
     const SfmCamera& camera = rec->cameras.at(camera_id);
     if (config.refine_intrinsics && options.refine_focal &&
         options.focal_prior_sigma > 0 && camera.focal_known &&
