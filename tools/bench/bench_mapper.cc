@@ -6,9 +6,10 @@
 // keypoints, matches and two-view geometries), DIR/colmap.db (the same with
 // SIMPLE_RADIAL cameras) and DIR/truth/ (the true cameras and poses as a
 // COLMAP text model).
+#include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
 #include <filesystem>
-#include <fmt/format.h>
 
 #include "obsfm/io/database.h"
 #include "obsfm/sfm/colmap_model.h"

@@ -366,6 +366,16 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   cmd->add_option("--out", *out, "output folder (sparse/, summary.json)")
       ->required();
   cmd->add_option("--gcp", *gcp, "ground control points (ODM gcp_list.txt)");
+  cmd->add_option("--gcp-sigma-xy", options->ground_control.sigma_xy_m,
+                  "survey standard deviation of the control points, "
+                  "horizontal, metres")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--gcp-sigma-z", options->ground_control.sigma_z_m,
+                  "survey standard deviation of the control points, "
+                  "vertical, metres")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   auto& m = options->mapper;
   cmd->add_option("--init-min-inliers", m.init_min_num_inliers,
                   "initial pair: track-consistent inliers")
