@@ -91,14 +91,24 @@ TEST(Matcher, EpipolarGuideRemovesOffLineDistractors) {
   EXPECT_EQ(guided[0], (FeatureMatch{0, 0}));
 }
 
-// FLANN's approximate neighbours give nearly the brute-force matches.
-TEST(Matcher, FlannAgreesWithBruteForce) {
+// A homography that keeps most of the Brighton image in view.
+cv::Mat KnownHomography() {
+  return (cv::Mat_<double>(3, 3) << 0.95, 0.1, 25, -0.08, 0.97, 15, 5e-5, 2e-5,
+          1);
+}
+
+// Features of the test image and of its warp by h.
+std::pair<Features, Features> ImageAndWarp(const cv::Mat& h) {
   const cv::Mat grey = ReadGreyImage(kImage);
-  const cv::Mat h =
-      (cv::Mat_<double>(3, 3) << 0.95, 0.1, 25, -0.08, 0.97, 15, 5e-5, 2e-5, 1);
   cv::Mat warped;
   cv::warpPerspective(grey, warped, h, grey.size());
-  const Features a = Extract(grey), b = Extract(warped);
+  return {Extract(grey), Extract(warped)};
+}
+
+// FLANN's approximate neighbours give nearly the brute-force matches.
+TEST(Matcher, FlannAgreesWithBruteForce) {
+  const cv::Mat h = KnownHomography();
+  const auto [a, b] = ImageAndWarp(h);
   MatchingOptions brute, flann;
   brute.flann_min_features = 0;
   flann.flann_min_features = 1;
@@ -129,12 +139,8 @@ CameraIntrinsics Camera1000x800() {
 }
 
 TEST(TwoView, HomographyPairIsPlanarWithCorrectInliers) {
-  const cv::Mat grey = ReadGreyImage(kImage);
-  const cv::Mat h =
-      (cv::Mat_<double>(3, 3) << 0.95, 0.1, 25, -0.08, 0.97, 15, 5e-5, 2e-5, 1);
-  cv::Mat warped;
-  cv::warpPerspective(grey, warped, h, grey.size());
-  const Features a = Extract(grey), b = Extract(warped);
+  const cv::Mat h = KnownHomography();
+  const auto [a, b] = ImageAndWarp(h);
   const FeatureMatches matches =
       FeatureMatcher::Create({})->Match(a.descriptors, b.descriptors);
   CameraIntrinsics camera;
