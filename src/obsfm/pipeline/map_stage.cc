@@ -229,6 +229,7 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   std::vector<Reconstruction> models =
       RunIncrementalMapper(mapper_input, mapper_options, &mapper_summary);
   summary.unregistered = mapper_summary.unregistered;
+  summary.mapper = mapper_summary;
   stage("mapper", t2);
   if (models.empty()) {
     summary.warnings.push_back(
@@ -345,6 +346,13 @@ std::string MapSummaryToJson(const MapSummary& s) {
   for (const auto& [name, seconds] : s.timings_s) timings[name] = seconds;
   j["timings_s"] = timings;
   j["tracks"] = s.tracks;
+  j["mapper"] = {{"local_ba_runs", s.mapper.local_ba_runs},
+                 {"global_ba_runs", s.mapper.global_ba_runs},
+                 {"init_s", s.mapper.init_s},
+                 {"registration_s", s.mapper.registration_s},
+                 {"triangulation_s", s.mapper.triangulation_s},
+                 {"local_ba_s", s.mapper.local_ba_s},
+                 {"global_ba_s", s.mapper.global_ba_s}};
   nlohmann::ordered_json models = nlohmann::ordered_json::array();
   for (const ModelStats& m : s.models) {
     models.push_back({{"images", m.images},

@@ -44,6 +44,7 @@ struct MapSummary {
   size_t tracks = 0;
   std::vector<ModelStats> models;  // largest first; [0] is `sparse/`
   std::map<std::string, std::string> unregistered;  // name: why
+  MapperSummary mapper;
   bool georeferenced = false;
   GeoreferenceResult georeference;
   BundleAdjustmentSummary gnss_ba;

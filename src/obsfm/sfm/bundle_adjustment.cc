@@ -59,6 +59,34 @@ struct FixedCameraReprojectionCost {
   std::array<double, kNumCameraParams> camera;
 };
 
+// With the pose held as well: only the point is optimised (3 parameters in
+// the derivatives); the observations of a local BA's points in the images
+// outside it.
+struct FixedPoseReprojectionCost {
+  FixedPoseReprojectionCost(const Eigen::Vector2d& observed,
+                            const std::array<double, kNumCameraParams>& camera,
+                            const Rigid3d& cam_from_world)
+      : cost(observed), camera(camera) {
+    rotation = {cam_from_world.rotation.w(), cam_from_world.rotation.x(),
+                cam_from_world.rotation.y(), cam_from_world.rotation.z()};
+    translation = {cam_from_world.translation.x(),
+                   cam_from_world.translation.y(),
+                   cam_from_world.translation.z()};
+  }
+  template <typename T>
+  bool operator()(const T* point, T* residual) const {
+    T params[kNumCameraParams], r[4], t[3];
+    for (int k = 0; k < kNumCameraParams; ++k) params[k] = T(camera[k]);
+    for (int k = 0; k < 4; ++k) r[k] = T(rotation[k]);
+    for (int k = 0; k < 3; ++k) t[k] = T(translation[k]);
+    return cost(params, r, t, point, residual);
+  }
+  ReprojectionCost cost;
+  std::array<double, kNumCameraParams> camera;
+  std::array<double, 4> rotation;
+  std::array<double, 3> translation;
+};
+
 // The same through a rig: cam_from_world = cam_from_rig * rig_from_world.
 struct RigReprojectionCost {
   explicit RigReprojectionCost(const Eigen::Vector2d& observed)
@@ -258,6 +286,16 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
           cam_from_rig->translation.data(), point);
       return;
     }
+    const bool constant_pose = !config.variable_images.count(image_id) ||
+                               config.constant_images.count(image_id);
+    if (!config.refine_intrinsics && constant_pose) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<FixedPoseReprojectionCost, 2, 3>(
+              new FixedPoseReprojectionCost(observed, cam->second,
+                                            image.cam_from_world)),
+          loss, point);
+      return;
+    }
     PoseBlock& pose = pose_of(image_id);
     if (!config.refine_intrinsics) {
       problem.AddResidualBlock(
@@ -423,7 +461,13 @@ BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
     solver.preconditioner_type = ceres::SCHUR_JACOBI;
   }
   solver.max_num_iterations = options.max_num_iterations;
-  solver.num_threads = ResolveNumThreads(options.num_threads);
+  // Ceres's threads cost more in locking than they give on small problems
+  // (measured: a 90-image block maps in 22.6 s on one thread, 29.7 s on two).
+  solver.num_threads =
+      summary.residuals < static_cast<size_t>(options.min_residuals_per_thread)
+          ? 1
+          : std::min<int>(ResolveNumThreads(options.num_threads),
+                          summary.residuals / options.min_residuals_per_thread);
   solver.function_tolerance = 1e-6;
   solver.gradient_tolerance = 1e-10;
   solver.parameter_tolerance = 1e-8;

@@ -36,6 +36,8 @@ struct BundleAdjustmentOptions {
   bool refine_cam_from_rig = false;
   int max_num_iterations = 100;
   int num_threads = 0;  // 0: all cores
+  // One more thread for every this many residuals, up to num_threads.
+  int min_residuals_per_thread = 100000;
   // Linear solver: DENSE_SCHUR up to this many images, SPARSE_SCHUR up to
   // the next, ITERATIVE_SCHUR (Schur-Jacobi preconditioner) above.
   int max_images_dense = 50;

@@ -55,7 +55,10 @@ class Mapper {
     while (available.size() >= 2) {
       Reconstruction rec = input_.scene;
       track_point_.assign(input_.tracks.tracks.size(), -1);
-      if (!Initialize(&rec, available, &failed_init_pairs)) break;
+      Timer init_timer;
+      const bool initialized = Initialize(&rec, available, &failed_init_pairs);
+      summary_->init_s += init_timer.ElapsedSeconds();
+      if (!initialized) break;
       Grow(&rec, available);
       const std::vector<int64_t> registered = rec.RegisteredImageIds();
       for (const int64_t id : registered) available.erase(id);
@@ -247,12 +250,17 @@ class Mapper {
         }
         auto it = tried_at.find(id);
         if (it != tried_at.end() && visible < it->second * 1.2) continue;
-        if (!RegisterImage(rec, id)) {
+        Timer step;
+        const bool ok = RegisterImage(rec, id);
+        summary_->registration_s += step.ElapsedSeconds();
+        if (!ok) {
           tried_at[id] = visible;
           continue;
         }
         registered_one = true;
+        step.Restart();
         TriangulateImage(rec, id);
+        summary_->triangulation_s += step.ElapsedSeconds();
         if (options_.local_ba_every > 0 &&
             ++since_local >= static_cast<size_t>(options_.local_ba_every)) {
           since_local = 0;
@@ -407,6 +415,12 @@ class Mapper {
   }
 
   void LocalBundleAdjust(Reconstruction* rec, int64_t image_id) {
+    Timer timer;
+    LocalBundleAdjustImpl(rec, image_id);
+    summary_->local_ba_s += timer.ElapsedSeconds();
+  }
+
+  void LocalBundleAdjustImpl(Reconstruction* rec, int64_t image_id) {
     // The new image and the registered images sharing most points with it.
     std::map<int64_t, size_t> shared;
     for (const int64_t pid : rec->images.at(image_id).point3D_ids) {
@@ -441,6 +455,12 @@ class Mapper {
   }
 
   void GlobalBundleAdjust(Reconstruction* rec, bool refine_intrinsics) {
+    Timer timer;
+    GlobalBundleAdjustImpl(rec, refine_intrinsics);
+    summary_->global_ba_s += timer.ElapsedSeconds();
+  }
+
+  void GlobalBundleAdjustImpl(Reconstruction* rec, bool refine_intrinsics) {
     for (int round = 0; round < options_.global_ba_max_refinements; ++round) {
       BundleAdjustmentConfig config = BaseConfig();
       const std::vector<int64_t> ids = rec->RegisteredImageIds();

@@ -59,6 +59,9 @@ struct MapperSummary {
   std::map<std::string, std::string> unregistered;
   std::vector<std::string> log;  // one line per stage event
   size_t local_ba_runs = 0, global_ba_runs = 0;
+  // Where the time went (seconds).
+  double init_s = 0, registration_s = 0, triangulation_s = 0, local_ba_s = 0,
+         global_ba_s = 0;
   double time_s = 0;
 };
 
