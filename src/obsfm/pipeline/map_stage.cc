@@ -317,6 +317,7 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
     const fs::path folder =
         i == 0 ? out / "sparse" : out / "sparse" / std::to_string(i);
     WriteColmapTextModel(models[i], folder.string());
+    WriteColmapBinaryModel(models[i], folder.string());
     WritePointsPly(models[i], (folder / "points.ply").string());
   }
   if (summary.has_gcps && summary.georeferenced && !models.empty()) {

@@ -14,6 +14,12 @@ namespace obsfm {
 void WriteColmapTextModel(const Reconstruction& reconstruction,
                           const std::string& folder);
 
+// The same model in COLMAP's binary format (cameras.bin, images.bin,
+// points3D.bin; little-endian, COLMAP 3.8's layout), which COLMAP reads in
+// preference to the text files.
+void WriteColmapBinaryModel(const Reconstruction& reconstruction,
+                            const std::string& folder);
+
 // Reads a text model written by obsfm or COLMAP (models FULL_OPENCV, OPENCV,
 // PINHOLE, SIMPLE_RADIAL, SIMPLE_PINHOLE); errors name the file and line.
 Reconstruction ReadColmapTextModel(const std::string& folder);

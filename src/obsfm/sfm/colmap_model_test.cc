@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "obsfm/util/error.h"
@@ -69,6 +71,32 @@ TEST(ColmapModel, TextModelRoundTrips) {
   EXPECT_EQ(p.track, (std::vector<TrackElement>{{1, 0}, {2, 2}}));
   EXPECT_EQ(int(p.color[2]), 30);
   EXPECT_EQ(b.images.at(2).point3D_ids[2], b.points().begin()->first);
+}
+
+// COLMAP 3.8's binary layout, sizes counted by hand; `colmap
+// model_analyzer` reads these files in tests/extract_cli_test.
+TEST(ColmapModel, BinaryModelHasColmapsLayout) {
+  ScopedTestDir dir;
+  WriteColmapBinaryModel(SmallModel(), dir.path().string());
+  // count, then id u32, model i32, width u64, height u64, 12 doubles.
+  EXPECT_EQ(std::filesystem::file_size(dir / "cameras.bin"), 8u + 120u);
+  // count, then per image id u32, 7 doubles, camera u32, "img N.jpg\0",
+  // count u64, 3 x (x, y doubles, point id u64).
+  EXPECT_EQ(std::filesystem::file_size(dir / "images.bin"),
+            8u + 2 * (4u + 56u + 4u + 10u + 8u + 3 * 24u));
+  // count, then id u64, xyz, rgb, error, track length u64, 2 x (u32, u32).
+  EXPECT_EQ(std::filesystem::file_size(dir / "points3D.bin"),
+            8u + 8u + 24u + 3u + 8u + 8u + 2 * 8u);
+  std::ifstream in(dir / "images.bin", std::ios::binary);
+  uint64_t count = 0;
+  uint32_t id = 0;
+  double qw = 0;
+  in.read(reinterpret_cast<char*>(&count), 8);
+  in.read(reinterpret_cast<char*>(&id), 4);
+  in.read(reinterpret_cast<char*>(&qw), 8);
+  EXPECT_EQ(count, 2u);
+  EXPECT_EQ(id, 1u);
+  EXPECT_NEAR(qw, std::cos(0.05), 1e-15);
 }
 
 TEST(ColmapModel, BadLinesNameFileAndLine) {
