@@ -9,6 +9,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <set>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "obsfm/matching/two_view.h"
 #include "obsfm/util/timer.h"
@@ -55,6 +56,8 @@ class Mapper {
     while (available.size() >= 2) {
       Reconstruction rec = input_.scene;
       track_point_.assign(input_.tracks.tracks.size(), -1);
+      visible_.clear();
+      point_track_.clear();
       Timer init_timer;
       const bool initialized = Initialize(&rec, available, &failed_init_pairs);
       summary_->init_s += init_timer.ElapsedSeconds();
@@ -208,7 +211,7 @@ class Mapper {
       return false;
     }
     for (const auto& [track, x] : points) {
-      track_point_[track] = rec->AddPoint(x.xyz, x.inliers);
+      SetTrackPoint(track, rec->AddPoint(x.xyz, x.inliers));
     }
     gauge1_ = pair.image_id1;
     gauge2_ = pair.image_id2;
@@ -227,10 +230,10 @@ class Mapper {
     for (const int64_t id : available) {
       const SfmImage& image = rec.images.at(id);
       if (image.registered) continue;
-      const auto& tracks = input_.tracks.feature_track.at(id);
-      size_t visible = 0;
-      for (const int32_t t : tracks) visible += t >= 0 && track_point_[t] >= 0;
-      if (visible > 0) ranked.push_back({visible, id});
+      auto it = visible_.find(id);
+      if (it != visible_.end() && it->second > 0) {
+        ranked.push_back({it->second, id});
+      }
     }
     std::sort(ranked.rbegin(), ranked.rend());
     return ranked;
@@ -345,13 +348,15 @@ class Mapper {
     }
     if (kept < static_cast<size_t>(options_.abs_pose_min_num_inliers) ||
         kept < options_.abs_pose_min_inlier_ratio * features.size()) {
+      std::vector<int64_t> touched;
       for (size_t i = 0; i < image.point3D_ids.size(); ++i) {
         if (image.point3D_ids[i] >= 0) {
+          touched.push_back(image.point3D_ids[i]);
           rec->DeleteObservation(image.point3D_ids[i], {image_id, uint32_t(i)});
         }
       }
       image.registered = false;
-      SyncTrackPoints(*rec);
+      SyncTrackPoints(*rec, touched);
       return fail(fmt::format("pose estimation failed ({} of {} agree)", kept,
                               features.size()));
     }
@@ -396,14 +401,39 @@ class Mapper {
     if (free.size() < 2) return 0;
     const auto x = TriangulateTrack(*rec, free, options_.triangulation);
     if (!x) return 0;
-    track_point_[t] = rec->AddPoint(x->xyz, x->inliers);
+    SetTrackPoint(t, rec->AddPoint(x->xyz, x->inliers));
     return 1;
+  }
+
+  // The point of track t (-1: none), keeping the per-image counts of
+  // features whose track has a point (the ranking of NextImages) current.
+  void SetTrackPoint(int32_t t, int64_t pid) {
+    const bool had = track_point_[t] >= 0, has = pid >= 0;
+    if (had) point_track_.erase(track_point_[t]);
+    if (has) point_track_[pid] = t;
+    track_point_[t] = pid;
+    if (had == has) return;
+    for (const TrackElement& e : input_.tracks.tracks[t]) {
+      size_t& n = visible_[e.image_id];
+      n = has ? n + 1 : n - 1;
+    }
   }
 
   // Forgets points that filtering deleted.
   void SyncTrackPoints(const Reconstruction& rec) {
-    for (int64_t& pid : track_point_) {
-      if (pid >= 0 && !rec.points().count(pid)) pid = -1;
+    for (size_t t = 0; t < track_point_.size(); ++t) {
+      if (track_point_[t] >= 0 && !rec.points().count(track_point_[t])) {
+        SetTrackPoint(static_cast<int32_t>(t), -1);
+      }
+    }
+  }
+  // The same for these candidates only (after a local filter).
+  void SyncTrackPoints(const Reconstruction& rec,
+                       const std::vector<int64_t>& candidates) {
+    for (const int64_t pid : candidates) {
+      if (rec.points().count(pid)) continue;
+      auto it = point_track_.find(pid);
+      if (it != point_track_.end()) SetTrackPoint(it->second, -1);
     }
   }
 
@@ -451,7 +481,7 @@ class Mapper {
     }
     rec->FilterPoints(points, options_.filter_max_error_px,
                       options_.filter_min_tri_angle_deg);
-    SyncTrackPoints(*rec);
+    SyncTrackPoints(*rec, points);
   }
 
   void GlobalBundleAdjust(Reconstruction* rec, bool refine_intrinsics) {
@@ -494,6 +524,8 @@ class Mapper {
   MapperSummary* summary_;
   std::set<int64_t> paired_;
   std::vector<int64_t> track_point_;
+  std::map<int64_t, size_t> visible_;  // image: features with a point
+  std::unordered_map<int64_t, int32_t> point_track_;  // point: its track
   std::map<int64_t, std::string> last_failure_;
   int64_t gauge1_ = -1, gauge2_ = -1;
   size_t last_global_size_ = 2;
