@@ -194,38 +194,40 @@ TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
   for (std::string line; std::getline(crs_csv, line);) ++crs_lines;
   EXPECT_EQ(crs_lines, 20);
   EXPECT_TRUE(fs::exists(out_gcp + "/georeferenced/points.ply"));
-  // A GCP in an image the database does not have: file:line, exit 2.
+  // Bad GCP files: exit 2 and the file:line of the problem.
   const std::string bad = (dir_ / "bad_gcp.txt").string();
-  std::ofstream(bad) << "WGS84\n-91.99 46.84 200 10 10 nothere.jpg g1\n"
-                     << "-91.99 46.84 200 700 10 DJI_0018.JPG g1\n";
   const std::string log = (dir_ / "bad_gcp.log").string();
-  const int rc = std::system((obsfm + "map --database " + db + " --images " +
-                              (dir_ / "images").string() + " --out " + out_gcp +
-                              "_bad --gcp " + bad + " > " + log + " 2>&1")
-                                 .c_str());
-  EXPECT_EQ(WEXITSTATUS(rc), 2);
-  std::ifstream log_in(log);
-  const std::string log_text((std::istreambuf_iterator<char>(log_in)),
-                             std::istreambuf_iterator<char>());
-  EXPECT_NE(log_text.find("bad_gcp.txt:2: image 'nothere.jpg' is not in the "
-                          "database"),
+  auto map_with_gcps = [&](const std::string& gcp_text, int* exit_code) {
+    std::ofstream(bad) << gcp_text;
+    const int rc =
+        std::system((obsfm + "map --database " + db + " --images " +
+                     (dir_ / "images").string() + " --out " + out_gcp +
+                     "_bad --gcp " + bad + " > " + log + " 2>&1")
+                        .c_str());
+    *exit_code = WEXITSTATUS(rc);
+    std::ifstream in(log);
+    return std::string((std::istreambuf_iterator<char>(in)),
+                       std::istreambuf_iterator<char>());
+  };
+  int rc = 0;
+  // An image the database does not have.
+  const std::string unknown = map_with_gcps(
+      "WGS84\n-91.99 46.84 200 10 10 nothere.jpg g1\n"
+      "-91.99 46.84 200 700 10 DJI_0018.JPG g1\n",
+      &rc);
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(unknown.find("bad_gcp.txt:2: image 'nothere.jpg' is not in the "
+                         "database"),
             std::string::npos)
-      << log_text;
-  // A pixel outside the image (640 px wide): file:line too.
-  std::ofstream(bad) << "WGS84\n-91.99 46.84 200 700 10 DJI_0018.JPG g1\n";
-  const int rc2 =
-      std::system((obsfm + "map --database " + db + " --images " +
-                   (dir_ / "images").string() + " --out " + out_gcp +
-                   "_bad --gcp " + bad + " > " + log + " 2>&1")
-                      .c_str());
-  EXPECT_EQ(WEXITSTATUS(rc2), 2);
-  std::ifstream log_in2(log);
-  const std::string log_text2((std::istreambuf_iterator<char>(log_in2)),
-                              std::istreambuf_iterator<char>());
-  EXPECT_NE(log_text2.find("bad_gcp.txt:2: pixel (700, 10) lies outside the "
-                           "640x360 image DJI_0018.JPG"),
+      << unknown;
+  // A pixel outside the image (640 px wide).
+  const std::string outside =
+      map_with_gcps("WGS84\n-91.99 46.84 200 700 10 DJI_0018.JPG g1\n", &rc);
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(outside.find("bad_gcp.txt:2: pixel (700, 10) lies outside the "
+                         "640x360 image DJI_0018.JPG"),
             std::string::npos)
-      << log_text2;
+      << outside;
 }
 
 }  // namespace

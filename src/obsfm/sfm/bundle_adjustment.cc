@@ -87,58 +87,6 @@ struct FixedPoseReprojectionCost {
   std::array<double, 3> translation;
 };
 
-// The same through a rig: cam_from_world = cam_from_rig * rig_from_world.
-struct RigReprojectionCost {
-  explicit RigReprojectionCost(const Eigen::Vector2d& observed)
-      : observed(observed) {}
-  template <typename T>
-  bool operator()(const T* camera, const T* rig_rotation,
-                  const T* rig_translation, const T* cam_rotation,
-                  const T* cam_translation, const T* point, T* residual) const {
-    T x[3], y[3];
-    ceres::QuaternionRotatePoint(rig_rotation, point, x);
-    for (int k = 0; k < 3; ++k) x[k] += rig_translation[k];
-    ceres::QuaternionRotatePoint(cam_rotation, x, y);
-    for (int k = 0; k < 3; ++k) y[k] += cam_translation[k];
-    if (y[2] <= T(1e-12)) {
-      residual[0] = residual[1] = T(1e6);
-      return true;
-    }
-    T pixel[2];
-    ProjectWithParams(camera, y, pixel);
-    residual[0] = pixel[0] - T(observed.x());
-    residual[1] = pixel[1] - T(observed.y());
-    return true;
-  }
-  Eigen::Vector2d observed;
-};
-
-// The centre of a rig camera against its GNSS prior, in sigmas:
-// -R_r^T (t_r + R_c^T t_c).
-struct RigPositionPriorCost {
-  RigPositionPriorCost(const Eigen::Vector3d& prior,
-                       const Eigen::Vector3d& sigma)
-      : prior(prior), sigma(sigma) {}
-  template <typename T>
-  bool operator()(const T* rig_rotation, const T* rig_translation,
-                  const T* cam_rotation, const T* cam_translation,
-                  T* residual) const {
-    const T cam_inverse[4] = {cam_rotation[0], -cam_rotation[1],
-                              -cam_rotation[2], -cam_rotation[3]};
-    const T rig_inverse[4] = {rig_rotation[0], -rig_rotation[1],
-                              -rig_rotation[2], -rig_rotation[3]};
-    T a[3], center[3];
-    ceres::QuaternionRotatePoint(cam_inverse, cam_translation, a);
-    for (int k = 0; k < 3; ++k) a[k] += rig_translation[k];
-    ceres::QuaternionRotatePoint(rig_inverse, a, center);
-    for (int k = 0; k < 3; ++k) {
-      residual[k] = (-center[k] - T(prior[k])) / T(sigma[k]);
-    }
-    return true;
-  }
-  Eigen::Vector3d prior, sigma;
-};
-
 // Camera centre -R^T t against its GNSS prior, in sigmas.
 struct PositionPriorCost {
   PositionPriorCost(const Eigen::Vector3d& prior, const Eigen::Vector3d& sigma)
@@ -155,6 +103,49 @@ struct PositionPriorCost {
     return true;
   }
   Eigen::Vector3d prior, sigma;
+};
+
+// cam_from_world = cam_from_rig * rig_from_world, on any scalar type.
+template <typename T>
+void ComposeRig(const T* rig_rotation, const T* rig_translation,
+                const T* cam_rotation, const T* cam_translation, T* rotation,
+                T* translation) {
+  ceres::QuaternionProduct(cam_rotation, rig_rotation, rotation);
+  ceres::QuaternionRotatePoint(cam_rotation, rig_translation, translation);
+  for (int k = 0; k < 3; ++k) translation[k] += cam_translation[k];
+}
+
+// ReprojectionCost through a rig.
+struct RigReprojectionCost {
+  explicit RigReprojectionCost(const Eigen::Vector2d& observed)
+      : cost(observed) {}
+  template <typename T>
+  bool operator()(const T* camera, const T* rig_rotation,
+                  const T* rig_translation, const T* cam_rotation,
+                  const T* cam_translation, const T* point, T* residual) const {
+    T rotation[4], translation[3];
+    ComposeRig(rig_rotation, rig_translation, cam_rotation, cam_translation,
+               rotation, translation);
+    return cost(camera, rotation, translation, point, residual);
+  }
+  ReprojectionCost cost;
+};
+
+// PositionPriorCost through a rig.
+struct RigPositionPriorCost {
+  RigPositionPriorCost(const Eigen::Vector3d& prior,
+                       const Eigen::Vector3d& sigma)
+      : cost(prior, sigma) {}
+  template <typename T>
+  bool operator()(const T* rig_rotation, const T* rig_translation,
+                  const T* cam_rotation, const T* cam_translation,
+                  T* residual) const {
+    T rotation[4], translation[3];
+    ComposeRig(rig_rotation, rig_translation, cam_rotation, cam_translation,
+               rotation, translation);
+    return cost(rotation, translation, residual);
+  }
+  PositionPriorCost cost;
 };
 
 // A point against its surveyed position, in sigmas.

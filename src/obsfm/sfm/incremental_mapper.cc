@@ -308,7 +308,7 @@ class Mapper {
       ok = cv::solvePnPRansac(object, normalised, cv::Mat::eye(3, 3, CV_64F),
                               cv::noArray(), rvec, tvec, false, 2000, threshold,
                               0.9999, inliers, cv::SOLVEPNP_AP3P);
-    } catch (const cv::Exception& e) {
+    } catch (const cv::Exception&) {
       ok = false;
     }
     auto fail = [&](const std::string& why) {

@@ -127,8 +127,10 @@ size_t Reconstruction::FilterPoints(const std::vector<int64_t>& point_ids,
       if (ReprojectionError(it->second.xyz, e) > max_error_px) bad.push_back(e);
     }
     for (const TrackElement& e : bad) {
-      ++removed;
-      if (!points_.count(id)) break;
+      auto point = points_.find(id);
+      if (point == points_.end()) break;
+      // The last two observations go together with the point.
+      removed += point->second.track.size() == 2 ? 2 : 1;
       DeleteObservation(id, e);
     }
     it = points_.find(id);

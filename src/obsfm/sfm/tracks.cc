@@ -98,14 +98,6 @@ Tracks BuildTracks(const std::map<int64_t, size_t>& num_features,
   for (const uint32_t root : roots) {
     const std::vector<TrackElement>& elements = by_root[root];
     if (elements.size() < 2) continue;
-    bool conflict = false;
-    for (size_t i = 1; i < elements.size(); ++i) {
-      conflict |= elements[i].image_id == elements[i - 1].image_id;
-    }
-    if (conflict) {
-      ++tracks.dropped_conflicting;
-      continue;
-    }
     const int32_t index = static_cast<int32_t>(tracks.tracks.size());
     for (const TrackElement& e : elements) {
       tracks.feature_track[e.image_id][e.point2D_idx] = index;

@@ -17,7 +17,6 @@ struct Tracks {
   // Matches not joined because their track would get two features of one
   // image (one of them is a wrong match).
   size_t refused_matches = 0;
-  size_t dropped_conflicting = 0;  // none are formed; kept for the report
 
   int32_t TrackOf(int64_t image_id, uint32_t point2D_idx) const {
     auto it = feature_track.find(image_id);
