@@ -10,28 +10,16 @@
 #include <string>
 
 #include "obsfm/util/test_dir.h"
+#include "test_command.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out;  // stdout and stderr together
-};
+using Result = obsfm::CommandResult;
 
 Result RunObsfm(const std::string& args) {
-  const std::string cmd = std::string(OBSFM_BINARY) + " " + args + " 2>&1";
-  Result result;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) {
-    result.out.append(buffer.data(), n);
-  }
-  const int status = pclose(pipe);
-  result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+  return obsfm::RunCommand(std::string(OBSFM_BINARY) + " " + args);
 }
 
 class CliTest : public ::testing::Test {

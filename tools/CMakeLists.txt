@@ -26,3 +26,6 @@ add_executable(obsfm_bench_mapper bench/bench_mapper.cc)
 target_link_libraries(obsfm_bench_mapper PRIVATE obsfm_sfm CLI11::CLI11)
 set_target_properties(obsfm_bench_mapper PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
+
+add_executable(obsfm_render_block render_block.cc)
+target_link_libraries(obsfm_render_block PRIVATE obsfm_synthetic CLI11::CLI11)

@@ -16,7 +16,7 @@ PACKAGES=(
   libsqlite3-dev sqlite3 libproj-dev proj-bin libgeographiclib-dev
   libexiv2-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libvlfeat-dev
-  colmap
+  colmap chromium
 )
 
 if [[ "${OBSFM_SKIP_APT:-0}" != 1 ]]; then

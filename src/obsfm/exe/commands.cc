@@ -11,8 +11,11 @@
 #include "obsfm/pipeline/match_stage.h"
 #include "obsfm/pipeline/pairs_stage.h"
 #include "obsfm/pipeline/priors_stage.h"
+#include "obsfm/pipeline/run_pipeline.h"
 #include "obsfm/report/pair_figures.h"
+#include "obsfm/synthetic/synthetic_block.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/progress.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/timer.h"
 
@@ -350,6 +353,17 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
   });
 }
 
+// Ground truth of synthetic blocks: summary.json gets "gt".
+void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig) {
+  cmd->add_option("--truth", truth,
+                  "true poses (POS format, e.g. a rendered block's "
+                  "truth.csv): pose error after a similarity in summary.json")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--truth-rig", truth_rig,
+                  "the rig of the truth file (default: --rig)")
+      ->check(CLI::ExistingFile);
+}
+
 void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   auto* cmd = app.add_subcommand(
       "map", "incremental SfM + bundle adjustment + georeferencing");
@@ -366,6 +380,9 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   cmd->add_option("--out", *out, "output folder (sparse/, summary.json)")
       ->required();
   cmd->add_option("--gcp", *gcp, "ground control points (ODM gcp_list.txt)");
+  auto truth = std::make_shared<std::string>();
+  auto truth_rig = std::make_shared<std::string>();
+  AddTruthFlags(cmd, *truth, *truth_rig);
   cmd->add_option("--gcp-sigma-xy", options->ground_control.sigma_xy_m,
                   "survey standard deviation of the control points, "
                   "horizontal, metres")
@@ -423,8 +440,8 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   cmd->add_flag("!--no-gnss-ba", options->gnss_bundle_adjustment,
                 "no bundle adjustment with the GNSS priors after the "
                 "similarity");
-  cmd->callback([&run, flags, database, out, gcp, options] {
-    run = [flags, database, out, gcp, options]() {
+  cmd->callback([&run, flags, database, out, gcp, options, truth, truth_rig] {
+    run = [flags, database, out, gcp, options, truth, truth_rig]() {
       MapInput input;
       input.database_path = *database;
       input.image_folder = flags->images;
@@ -440,19 +457,11 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
           if (!flags->pos.empty()) throw;
           spdlog::warn("map: no GNSS frame from the images ({})", e.what());
         }
-        if (priors && priors->enu) {
-          input.enu_origin_lat_lon =
-              Eigen::Vector2d(priors->enu->lat0(), priors->enu->lon0());
-        }
-        const PriorBlock block = priors ? std::move(*priors) : PriorBlock{};
-        for (const ImagePrior& image : block.images) {
-          input.exposures[image.name] = image.exposure;
-          if (image.sigma_xy || image.sigma_z) {
-            input.prior_sigmas[image.name] = {
-                image.sigma_xy.value_or(options->default_sigma_xy_m),
-                image.sigma_z.value_or(options->default_sigma_z_m)};
-          }
-        }
+        if (priors) AddPriorsToMapInput(*priors, *options, &input);
+      }
+      if (!truth->empty()) {
+        input.truth =
+            ReadTruthFile(*truth, truth_rig->empty() ? flags->rig : *truth_rig);
       }
       MakeOutputFolder(*out);
       options->num_threads = flags->threads;
@@ -499,6 +508,160 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   });
 }
 
+// Flags of `run` (and the pipeline options of `demo`).
+void AddRunFlags(CLI::App* cmd, RunOptions& o, std::string& method,
+                 std::string& backend, bool& no_sdc) {
+  cmd->add_option("--method", method, "pair selection method")
+      ->check(CLI::IsMember(kMethods))
+      ->capture_default_str();
+  cmd->add_option("--backend", backend, "compute backend")
+      ->check(CLI::IsMember(kBackends))
+      ->capture_default_str();
+  cmd->add_option("--max-image-size", o.extraction.sift.max_image_size,
+                  "larger images are downsampled for detection")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 100000));
+  cmd->add_option("--max-features", o.extraction.sift.max_num_features,
+                  "features per image before extra orientations")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", o.num_threads, "worker threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--progress", o.progress,
+                  "-1: bars on a terminal, lines otherwise; 0: none; 1: bars")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1));
+  cmd->add_flag("--no-sdc", no_sdc,
+                "intersection tests against every other image");
+}
+
+void PrintRunSummary(const RunSummary& s) {
+  for (const std::string& w : s.warnings) {
+    fmt::print(stderr, "warning: {}\n", w);
+  }
+  fmt::print("{}", RunBriefReport(s));
+}
+
+void AddRunCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand("run", "the whole pipeline, resumable");
+  auto o = std::make_shared<RunOptions>();
+  auto method = std::make_shared<std::string>("mst-expansion");
+  auto backend = std::make_shared<std::string>("auto");
+  auto device = std::make_shared<std::string>();
+  auto no_sdc = std::make_shared<bool>(false);
+  cmd->add_option("--images", o->images, "image folder")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--pos", o->pos, "POS file (CSV flight log)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--rig", o->rig, "rig file (JSON cameras and mounts)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--gcp", o->gcp, "ground control points (ODM gcp_list.txt)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", o->out, "workspace folder")->required();
+  cmd->add_option("--from", o->from,
+                  "redo from this stage: priors, pairs, extract, match, map, "
+                  "report")
+      ->check(CLI::IsMember(RunStageNames()));
+  cmd->add_option("--device", *device, "device index or name (GPU backends)");
+  cmd->add_option("--max-images-without-priors", o->max_images_without_priors,
+                  "without GNSS priors every pair is matched, up to this "
+                  "many images")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 100000));
+  AddRunFlags(cmd, *o, *method, *backend, *no_sdc);
+  AddTruthFlags(cmd, o->truth, o->truth_rig);
+  cmd->callback([&run, o, method, backend, no_sdc] {
+    run = [o, method, backend, no_sdc]() {
+      o->pairs.method = ParsePairMethod(*method);
+      o->pairs.intertest.use_sdc = !*no_sdc;
+      o->pairs.intertest.num_threads = o->num_threads;
+      o->extraction.sift.backend = ParseBackend(*backend);
+      o->matching.matching.backend = ParseBackend(*backend);
+      PrintRunSummary(RunPipeline(*o));
+      return 0;
+    };
+  });
+}
+
+void AddDemoCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand(
+      "demo",
+      "synthesizes a small oblique 5-camera block and runs the whole pipeline "
+      "on it");
+  auto out = std::make_shared<std::string>("obsfm_demo");
+  auto block = std::make_shared<SyntheticBlockOptions>();
+  auto o = std::make_shared<RunOptions>();
+  auto method = std::make_shared<std::string>("mst-expansion");
+  auto backend = std::make_shared<std::string>("auto");
+  auto no_sdc = std::make_shared<bool>(false);
+  cmd->add_option("--out", *out,
+                  "output folder (block/: rendered images and truth, "
+                  "workspace/: the run)")
+      ->capture_default_str();
+  cmd->add_option("--strips", block->strips)
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--exposures", block->exposures_per_strip,
+                  "exposures per strip")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--width", block->image_width, "image width, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8000));
+  cmd->add_option("--height", block->image_height, "image height, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8000));
+  cmd->add_option("--seed", block->seed, "scene and flight seed")
+      ->capture_default_str();
+  AddRunFlags(cmd, *o, *method, *backend, *no_sdc);
+  cmd->callback([&run, out, block, o, method, backend, no_sdc] {
+    run = [out, block, o, method, backend, no_sdc]() {
+      const fs::path root(*out);
+      const fs::path block_dir = root / "block";
+      SyntheticBlock b;
+      b.images = (block_dir / "images").string();
+      b.pos = (block_dir / "pos.csv").string();
+      b.rig = (block_dir / "rig.json").string();
+      b.truth = (block_dir / "truth.csv").string();
+      b.truth_rig = (block_dir / "truth_rig.json").string();
+      if (fs::exists(b.truth_rig)) {
+        fmt::print("using the block rendered before in {}\n",
+                   block_dir.string());
+        if (fs::exists(block_dir / "gcp_list.txt")) {
+          b.gcp = (block_dir / "gcp_list.txt").string();
+        }
+      } else {
+        block->num_threads = o->num_threads;
+        const int n = block->strips * block->exposures_per_strip * 5;
+        fmt::print(
+            "rendering {} images ({} strips x {} exposures x 5 "
+            "cameras, {} x {} px) into {}\n",
+            n, block->strips, block->exposures_per_strip, block->image_width,
+            block->image_height, block_dir.string());
+        b = RenderSyntheticBlock(*block, block_dir.string());
+        fmt::print("rendered in {} ({} buildings, {} GCPs)\n",
+                   FormatDuration(b.time_s), b.num_buildings, b.num_gcps);
+      }
+      o->images = b.images;
+      o->pos = b.pos;
+      o->rig = b.rig;
+      o->gcp = b.gcp;
+      o->truth = b.truth;
+      o->truth_rig = b.truth_rig;
+      o->out = (root / "workspace").string();
+      o->pairs.method = ParsePairMethod(*method);
+      o->pairs.intertest.use_sdc = !*no_sdc;
+      o->pairs.intertest.num_threads = o->num_threads;
+      o->extraction.sift.backend = ParseBackend(*backend);
+      o->matching.matching.backend = ParseBackend(*backend);
+      PrintRunSummary(RunPipeline(*o));
+      return 0;
+    };
+  });
+}
+
 // A subcommand whose stage is not part of this build yet: full --help, and a
 // clear error when run.
 CLI::App* AddPendingCommand(CLI::App& app, std::function<int()>& run,
@@ -522,36 +685,18 @@ void RegisterCommands(CLI::App& app, std::function<int()>& run) {
   AddMatchCommand(app, run);
   AddMapCommand(app, run);
 
-  // Flag storage of the commands that only declare their interface for now.
-  static std::string s_images, s_database, s_pos, s_rig,
-      s_backend = "auto", s_pairs, s_out, s_gcp, s_method = "mst-expansion",
-      s_from, s_device;
-  static int s_threads = 0;
-
-  auto* run_cmd =
-      AddPendingCommand(app, run, "run", "the whole pipeline, resumable");
-  run_cmd->add_option("--images", s_images, "image folder")->required();
-  run_cmd->add_option("--pos", s_pos, "POS file");
-  run_cmd->add_option("--rig", s_rig, "rig file");
-  run_cmd->add_option("--gcp", s_gcp, "ground control points");
-  run_cmd->add_option("--out", s_out, "workspace folder")->required();
-  run_cmd->add_option("--method", s_method)->check(CLI::IsMember(kMethods));
-  run_cmd->add_option("--backend", s_backend)->check(CLI::IsMember(kBackends));
-  run_cmd->add_option("--device", s_device, "device index or name");
-  run_cmd->add_option("--from", s_from, "redo from this stage");
-  run_cmd->add_option("--threads", s_threads);
-
-  auto* demo = AddPendingCommand(
-      app, run, "demo",
-      "synthesizes a small oblique 5-camera block and runs the whole pipeline");
-  demo->add_option("--out", s_out, "output folder");
-  demo->add_option("--threads", s_threads);
-
-  auto* eval = AddPendingCommand(
-      app, run, "eval",
-      "the paper's comparison of pair-selection methods on synthetic blocks");
-  eval->add_option("--out", s_out, "output folder");
-  eval->add_option("--threads", s_threads);
+  AddRunCommand(app, run);
+  AddDemoCommand(app, run);
+  {
+    static std::string s_out;
+    static int s_threads = 0;
+    auto* eval = AddPendingCommand(
+        app, run, "eval",
+        "the paper's comparison of pair-selection methods on synthetic "
+        "blocks");
+    eval->add_option("--out", s_out, "output folder");
+    eval->add_option("--threads", s_threads);
+  }
 
   AddPendingCommand(app, run, "devices",
                     "lists compute backends and devices found (Vulkan, "

@@ -1,5 +1,6 @@
 #include "obsfm/io/database.h"
 
+#include <fmt/format.h>
 #include <sqlite3.h>
 
 #include <Eigen/Geometry>
@@ -502,6 +503,31 @@ size_t Database::NumRows(const std::string& table) const {
   Statement s(db_, Prepare("SELECT COUNT(*) FROM " + table + ";"), path_);
   s.Step();
   return static_cast<size_t>(s.Int(0));
+}
+
+size_t Database::DeletePairsNotIn(const std::set<uint64_t>& keep) {
+  std::set<uint64_t> stored;
+  for (const char* table : {"matches", "two_view_geometries"}) {
+    Statement s(db_, Prepare(std::string("SELECT pair_id FROM ") + table + ";"),
+                path_);
+    while (s.Step()) stored.insert(static_cast<uint64_t>(s.Int(0)));
+  }
+  size_t removed = 0;
+  DatabaseTransaction transaction(*this);
+  for (const uint64_t id : stored) {
+    if (keep.count(id)) continue;
+    Execute(fmt::format("DELETE FROM matches WHERE pair_id = {};", id));
+    Execute(
+        fmt::format("DELETE FROM two_view_geometries WHERE pair_id = {};", id));
+    ++removed;
+  }
+  transaction.Commit();
+  return removed;
+}
+
+void Database::DeleteAllMatches() {
+  Execute("DELETE FROM matches;");
+  Execute("DELETE FROM two_view_geometries;");
 }
 
 void Database::BeginTransaction() { Execute("BEGIN TRANSACTION;"); }

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -120,6 +121,12 @@ class Database {
   std::vector<VerifiedPair> ReadVerifiedPairs() const;
 
   size_t NumRows(const std::string& table) const;
+
+  // Removes the matches and two-view geometries of every pair not in
+  // `keep` (pair ids); returns how many pairs were removed.
+  size_t DeletePairsNotIn(const std::set<uint64_t>& keep);
+  // Removes all matches and two-view geometries (features stay).
+  void DeleteAllMatches();
 
   // Everything between Begin and Commit is one SQLite transaction: a crash
   // leaves the database as it was at the last commit.

@@ -201,6 +201,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
           if (!skip.empty()) {
             spdlog::warn("{}: {}; skipped", path, skip);
             summary.skipped.emplace_back(job.name, skip);
+            if (options.progress) options.progress(++done, todo.size());
             continue;
           }
           DatabaseTransaction transaction(db);
@@ -211,6 +212,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
           ++summary.images_extracted;
           spdlog::info("extract: [{}/{}] {}: {} features", ++done, todo.size(),
                        job.name, keypoints.size());
+          if (options.progress) options.progress(done, todo.size());
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(db_mutex);

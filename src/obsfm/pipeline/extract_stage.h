@@ -6,6 +6,7 @@
 
 #include "obsfm/feature/sift.h"
 #include "obsfm/pipeline/priors_stage.h"
+#include "obsfm/util/progress.h"
 
 namespace obsfm {
 
@@ -15,6 +16,7 @@ struct ExtractionOptions {
   // Fewer images are extracted at once when their estimated SIFT memory
   // would pass this (0: half of the physical memory).
   size_t memory_budget_bytes = 0;
+  ProgressCallback progress;  // (images done, images to do) of this run
 };
 
 // Images extracted at once within the budget: at least 1, at most `threads`.

@@ -112,8 +112,15 @@ std::vector<GroundControlPoint> LoadGroundControl(
     const MapInput& input, const MapperInput& scene,
     const std::map<std::string, int64_t>& image_ids, Eigen::Vector2d* origin,
     std::string* crs) {
-  const GcpFile file = ReadGcpFile(input.gcp_path);
+  GcpFile file = ReadGcpFile(input.gcp_path);
   *crs = file.crs;
+  // Observations in images the run has dropped (with a warning) go too.
+  std::erase_if(file.observations, [&](const GcpObservation& o) {
+    if (!input.dropped_images.count(o.image)) return false;
+    spdlog::warn("{}:{}: image '{}' was skipped; observation ignored",
+                 input.gcp_path, o.line, o.image);
+    return true;
+  });
   for (const GcpObservation& o : file.observations) {
     auto it = image_ids.find(o.image);
     if (it == image_ids.end()) {
@@ -169,6 +176,34 @@ void MapStageOptions::Check() const {
   if (!(default_sigma_xy_m > 0) || !(default_sigma_z_m > 0)) {
     throw std::invalid_argument("default GNSS sigmas must be > 0");
   }
+}
+
+void AddPriorsToMapInput(const PriorBlock& block,
+                         const MapStageOptions& options, MapInput* input) {
+  if (block.enu) {
+    input->enu_origin_lat_lon =
+        Eigen::Vector2d(block.enu->lat0(), block.enu->lon0());
+  }
+  for (const ImagePrior& image : block.images) {
+    input->exposures[image.name] = image.exposure;
+    if (image.sigma_xy || image.sigma_z) {
+      input->prior_sigmas[image.name] = {
+          image.sigma_xy.value_or(options.default_sigma_xy_m),
+          image.sigma_z.value_or(options.default_sigma_z_m)};
+    }
+  }
+}
+
+std::map<std::string, PoseSample> ReadTruthFile(const std::string& truth_path,
+                                                const std::string& rig_path) {
+  const PriorBlock block = BuildPriorBlock(
+      ReadPosFile(truth_path), ReadRigFile(rig_path), PriorOptions());
+  std::map<std::string, PoseSample> poses;
+  for (const ImagePrior& image : block.images) {
+    poses[image.name] = {Eigen::Quaterniond(image.pose.cam_from_world),
+                         image.pose.center};
+  }
+  return poses;
 }
 
 MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
@@ -325,6 +360,14 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
                 out / "georeferenced");
   }
   stage("export", t6);
+  if (!input.truth.empty() && !models.empty()) {
+    try {
+      summary.ground_truth =
+          ComparePoses(input.truth, PoseSamplesOf(models[0]));
+    } catch (const std::invalid_argument& e) {
+      summary.warnings.push_back(std::string("ground truth: ") + e.what());
+    }
+  }
   summary.timings_s.push_back({"total", total.ElapsedSeconds()});
   WriteFileAtomically((out / "summary.json").string(),
                       MapSummaryToJson(summary));
@@ -342,7 +385,7 @@ std::string MapSummaryToJson(const MapSummary& s) {
   j["reprojection_rmse_px"] = best.reprojection_rmse_px;
   j["pairs_selected"] = s.pairs_selected;
   j["pairs_verified"] = s.pairs_verified;
-  j["backend"] = "cpu";
+  j["backend"] = s.backend;
   nlohmann::ordered_json timings = nlohmann::ordered_json::object();
   for (const auto& [name, seconds] : s.timings_s) timings[name] = seconds;
   j["timings_s"] = timings;
@@ -381,6 +424,7 @@ std::string MapSummaryToJson(const MapSummary& s) {
                                   {"role", r.check ? "check" : "control"},
                                   {"observations", r.observations},
                                   {"measured", r.measured}};
+      p["position_enu_m"] = vec(r.known);
       if (r.measured) p["residual_m"] = vec(r.residual);
       points.push_back(p);
     }
@@ -394,6 +438,14 @@ std::string MapSummaryToJson(const MapSummary& s) {
   if (s.enu_origin_lat_lon) {
     j["enu_origin_lat_lon"] = {s.enu_origin_lat_lon->x(),
                                s.enu_origin_lat_lon->y()};
+  }
+  if (s.ground_truth) {
+    const PoseComparison& g = *s.ground_truth;
+    j["gt"] = {{"position_rmse_m", g.position_rmse},
+               {"rotation_rmse_deg", g.rotation_rmse_deg},
+               {"position_max_m", g.position_max},
+               {"rotation_max_deg", g.rotation_max_deg},
+               {"images", g.common_images}};
   }
   j["warnings"] = s.warnings;
   return j.dump(2) + "\n";

@@ -2,13 +2,16 @@
 
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
+#include "obsfm/priors/image_priors.h"
 #include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/georeference.h"
 #include "obsfm/sfm/ground_control.h"
 #include "obsfm/sfm/incremental_mapper.h"
+#include "obsfm/sfm/model_comparison.h"
 
 namespace obsfm {
 
@@ -54,6 +57,9 @@ struct MapSummary {
   std::optional<Eigen::Vector2d> enu_origin_lat_lon;      // of the output frame
   std::vector<std::pair<std::string, double>> timings_s;  // stage: seconds
   std::vector<std::string> warnings;
+  std::string backend = "cpu";  // of feature extraction and matching
+  // Against the true poses, when given (synthetic data).
+  std::optional<PoseComparison> ground_truth;
 };
 
 // Inputs of `obsfm map`.
@@ -70,7 +76,21 @@ struct MapInput {
   // Per image name: its exposure (images of one rig exposure share it).
   std::map<std::string, int64_t> exposures;
   std::optional<Eigen::Vector2d> enu_origin_lat_lon;
+  // True camera poses by image name (synthetic data): the largest model is
+  // compared with them after a similarity.
+  std::map<std::string, PoseSample> truth;
+  // Images skipped by earlier stages (missing, unreadable): their GCP
+  // observations are ignored with a warning instead of being an error.
+  std::set<std::string> dropped_images;
 };
+
+// GNSS sigmas, exposures and the ENU origin of the priors, for MapDatabase.
+void AddPriorsToMapInput(const PriorBlock& block,
+                         const MapStageOptions& options, MapInput* input);
+
+// True poses from a POS-format truth file and its rig (synthetic data).
+std::map<std::string, PoseSample> ReadTruthFile(const std::string& truth_path,
+                                                const std::string& rig_path);
 
 // Stage 5 in numbered, timed steps: (1) tracks from the database, (2)
 // incremental mapping with local and global BA, (3) similarity to the GNSS

@@ -256,6 +256,7 @@ MatchSummary MatchPairs(const std::string& database_path,
           if (++done % 50 == 0 || done == todo.size()) {
             spdlog::info("match: [{}/{}] pairs", done, todo.size());
           }
+          if (options.progress) options.progress(done, todo.size());
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(db_mutex);

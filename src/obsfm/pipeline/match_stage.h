@@ -6,6 +6,7 @@
 
 #include "obsfm/matching/matcher.h"
 #include "obsfm/matching/two_view.h"
+#include "obsfm/util/progress.h"
 
 namespace obsfm {
 
@@ -20,6 +21,7 @@ struct MatchStageOptions {
   // priors can be wrong (see the Brighton Beach images rotated by 180 deg).
   bool guided_by_priors = false;
   double guided_max_angle_deg = 3.0;  // half-width of the band
+  ProgressCallback progress;          // (pairs done, pairs to do) of this run
 
   void Check() const;  // throws std::invalid_argument
 };

@@ -125,16 +125,14 @@ std::vector<double> HeadingsFromTrack(
   return headings;
 }
 
-PriorBlock BuildPriorBlock(const PosData& pos, const Rig& rig,
+PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
                            const PriorOptions& options,
                            const std::string& image_folder,
                            std::optional<double> ground_from_exif) {
   options.Check();
   if (rig.cameras.empty()) throw InputError("the rig has no cameras");
-  const size_t n = pos.records.size();
   PriorBlock block;
   block.rig = rig;
-  block.images.resize(n);
 
   // Cameras and (optionally) files on disk, before any computation.
   std::unordered_set<std::string> on_disk;
@@ -151,6 +149,29 @@ PriorBlock BuildPriorBlock(const PosData& pos, const Rig& rig,
       }
     }
   }
+  PosData pos;  // the records whose image is there
+  pos.source = pos_in.source;
+  pos.geodetic = pos_in.geodetic;
+  for (const PosRecord& r : pos_in.records) {
+    if (!image_folder.empty() && !on_disk.count(r.image)) {
+      const InputError missing(
+          pos.source, r.line,
+          fmt::format("image \"{}\" is not in the image folder {}", r.image,
+                      image_folder));
+      if (!options.skip_missing_images) throw missing;
+      spdlog::warn("{}; skipped", missing.what());
+      block.missing_images.emplace_back(r.line, r.image);
+      continue;
+    }
+    pos.records.push_back(r);
+  }
+  if (pos.records.empty() && !pos_in.records.empty()) {
+    throw InputError(
+        pos.source, 0,
+        "none of its images is in the image folder " + image_folder);
+  }
+  const size_t n = pos.records.size();
+  block.images.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const PosRecord& r = pos.records[i];
     ImagePrior& image = block.images[i];
@@ -159,11 +180,6 @@ PriorBlock BuildPriorBlock(const PosData& pos, const Rig& rig,
     image.camera = AssignCamera(r, rig, pos.source);
     image.sigma_xy = r.sigma_xy;
     image.sigma_z = r.sigma_z;
-    if (!image_folder.empty() && !on_disk.count(r.image)) {
-      throw InputError(pos.source, r.line,
-                       fmt::format("image \"{}\" is not in the image folder {}",
-                                   r.image, image_folder));
-    }
   }
 
   // Positions in a local ENU frame around the block centre.

@@ -25,6 +25,9 @@ struct PriorOptions {
   double exposure_merge_distance = 1e-3;
   FootprintOptions footprint;
   int num_threads = 0;  // 0: all cores
+  // With an image folder: POS records whose image is not in it are dropped
+  // with a warning naming the line (else they are an InputError).
+  bool skip_missing_images = false;
 
   void Check() const;  // throws std::invalid_argument
 };
@@ -48,6 +51,8 @@ struct PriorBlock {
   double ground_z = 0.0;             // ground plane in ENU
   std::string ground_source;         // "option", "rig", "exif" or "assumed"
   std::vector<ImagePrior> images;
+  // POS records dropped by skip_missing_images: (line, image).
+  std::vector<std::pair<int, std::string>> missing_images;
 
   // Union of the envelopes of all valid footprints.
   Box2 FootprintExtent() const;

@@ -1,3 +1,4 @@
 obsfm_add_library(obsfm_report
-  SRCS pair_figures.cc
-  DEPS obsfm_priors obsfm_graph opencv_core opencv_imgproc opencv_imgcodecs)
+  SRCS pair_figures.cc run_report.cc
+  DEPS obsfm_priors obsfm_graph obsfm_sfm opencv_core opencv_imgproc
+       opencv_imgcodecs nlohmann_json::nlohmann_json)

@@ -1,7 +1,7 @@
 obsfm_add_library(obsfm_sfm
   SRCS reconstruction.cc tracks.cc triangulation.cc bundle_adjustment.cc
        incremental_mapper.cc georeference.cc synthetic_scene.cc
-       colmap_model.cc ground_control.cc
+       colmap_model.cc ground_control.cc model_comparison.cc
   DEPS obsfm_io obsfm_matching obsfm_geometry obsfm_util Ceres::ceres
        opencv_core opencv_calib3d)
 

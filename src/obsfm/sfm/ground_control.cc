@@ -80,6 +80,7 @@ GroundControlReport AdjustWithGroundControl(
   Eigen::Vector3d check2 = Eigen::Vector3d::Zero();
   for (const GroundControlPoint& g : gcps) {
     GcpResidual r;
+    r.known = g.known;
     r.name = g.name;
     r.check = g.check;
     for (const auto& [image_id, pixel] : g.observations) {

@@ -32,6 +32,7 @@ struct GcpResidual {
   int observations = 0;   // in oriented images
   bool measured = false;  // triangulated from >= 2 oriented images
   Eigen::Vector3d residual = Eigen::Vector3d::Zero();  // images - survey
+  Eigen::Vector3d known = Eigen::Vector3d::Zero();     // survey, model frame
 };
 
 struct GroundControlReport {

@@ -65,6 +65,7 @@ class Mapper {
       Grow(&rec, available);
       const std::vector<int64_t> registered = rec.RegisteredImageIds();
       for (const int64_t id : registered) available.erase(id);
+      registered_before_ += registered.size();
       if (registered.size() >= static_cast<size_t>(options_.min_model_size)) {
         models.push_back(std::move(rec));
       } else {
@@ -100,6 +101,13 @@ class Mapper {
   }
 
  private:
+  void ReportProgress(const Reconstruction& rec) const {
+    if (options_.progress) {
+      options_.progress(registered_before_ + rec.NumRegistered(),
+                        input_.scene.images.size());
+    }
+  }
+
   void Log(const std::string& line) {
     spdlog::info("map: {}", line);
     summary_->log.push_back(line);
@@ -219,6 +227,7 @@ class Mapper {
                     image1.name, image2.name, points.size(), median));
     GlobalBundleAdjust(rec, /*refine_intrinsics=*/false);
     last_global_size_ = 2;
+    ReportProgress(*rec);
     return true;
   }
 
@@ -363,6 +372,7 @@ class Mapper {
     last_failure_.erase(image_id);
     spdlog::info("map: registered {} ({} of {} correspondences), {} images",
                  image.name, kept, features.size(), rec->NumRegistered());
+    ReportProgress(*rec);
     return true;
   }
 
@@ -529,6 +539,7 @@ class Mapper {
   std::map<int64_t, std::string> last_failure_;
   int64_t gauge1_ = -1, gauge2_ = -1;
   size_t last_global_size_ = 2;
+  size_t registered_before_ = 0;  // images in the models finished so far
 };
 
 }  // namespace

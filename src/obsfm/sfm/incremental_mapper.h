@@ -9,6 +9,7 @@
 #include "obsfm/sfm/reconstruction.h"
 #include "obsfm/sfm/tracks.h"
 #include "obsfm/sfm/triangulation.h"
+#include "obsfm/util/progress.h"
 
 namespace obsfm {
 
@@ -42,6 +43,8 @@ struct IncrementalMapperOptions {
   int min_model_size = 3;
   bool multiple_models = true;
   BundleAdjustmentOptions ba;
+  // (images registered in all models so far, images in the input).
+  ProgressCallback progress;
 
   void Check() const;  // throws std::invalid_argument
 };

@@ -1,6 +1,6 @@
 obsfm_add_library(obsfm_util
   SRCS error.cc string_util.cc text_file.cc logging.cc json_lines.cc
-       threading.cc
+       threading.cc progress.cc
   DEPS fmt::fmt spdlog::spdlog Threads::Threads)
 
 obsfm_add_test(util string_util_test SRCS string_util_test.cc DEPS obsfm_util)

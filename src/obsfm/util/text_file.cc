@@ -12,7 +12,7 @@
 
 namespace obsfm {
 
-TextFile TextFile::Read(const std::string& path) {
+std::string ReadFileBytes(const std::string& path) {
   if (std::filesystem::is_directory(path)) {
     throw InputError(path, 0, "is a directory, expected a file");
   }
@@ -23,7 +23,11 @@ TextFile TextFile::Read(const std::string& path) {
   }
   std::stringstream buffer;
   buffer << in.rdbuf();
-  std::string content = buffer.str();
+  return buffer.str();
+}
+
+TextFile TextFile::Read(const std::string& path) {
+  std::string content = ReadFileBytes(path);
   if (content.rfind("\xEF\xBB\xBF", 0) == 0) content.erase(0, 3);
 
   TextFile file;

@@ -15,6 +15,9 @@ struct TextFile {
   static TextFile Read(const std::string& path);
 };
 
+// A whole file as bytes; throws InputError naming the path.
+std::string ReadFileBytes(const std::string& path);
+
 // Writes a file atomically: to PATH.tmp, then renamed over PATH, so that a
 // crash never leaves a half-written output. Throws std::runtime_error.
 void WriteFileAtomically(const std::string& path, const std::string& content);

@@ -1,0 +1,480 @@
+#include "obsfm/report/run_report.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "obsfm/sfm/colmap_model.h"
+#include "obsfm/util/text_file.h"
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace obsfm {
+namespace {
+
+std::string ReadBytes(const fs::path& path) {
+  return ReadFileBytes(path.string());
+}
+
+std::string Base64(const std::string& bytes) {
+  static const char* kTable =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const uint32_t v = (uint8_t(bytes[i]) << 16) | (uint8_t(bytes[i + 1]) << 8) |
+                       uint8_t(bytes[i + 2]);
+    out += kTable[v >> 18];
+    out += kTable[(v >> 12) & 63];
+    out += kTable[(v >> 6) & 63];
+    out += kTable[v & 63];
+  }
+  if (i + 1 == bytes.size()) {
+    const uint32_t v = uint8_t(bytes[i]) << 16;
+    out += kTable[v >> 18];
+    out += kTable[(v >> 12) & 63];
+    out += "==";
+  } else if (i + 2 == bytes.size()) {
+    const uint32_t v = (uint8_t(bytes[i]) << 16) | (uint8_t(bytes[i + 1]) << 8);
+    out += kTable[v >> 18];
+    out += kTable[(v >> 12) & 63];
+    out += kTable[(v >> 6) & 63];
+    out += '=';
+  }
+  return out;
+}
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+// A figure block of the page; `id` names it for the checks.
+std::string Figure(const std::string& id, const std::string& title,
+                   const std::string& body, const std::string& caption) {
+  return fmt::format(
+      "<section><h2>{}</h2><figure class=\"fig\" id=\"{}\">{}<figcaption>{}"
+      "</figcaption></figure></section>\n",
+      Escape(title), id, body, Escape(caption));
+}
+
+// An SVG file of the workspace, inline (its XML declaration dropped).
+std::string InlineSvg(const fs::path& path) {
+  std::string svg = ReadBytes(path);
+  const size_t start = svg.find("<svg");
+  return start == std::string::npos ? "" : svg.substr(start);
+}
+
+// Maps a data box onto a square-ish plot area, north up, equal scales.
+struct PlotFrame {
+  double min_x, min_y, scale, margin, height;
+  PlotFrame(double x0, double y0, double x1, double y1, double width_px,
+            double height_px, double margin_px)
+      : min_x(x0), min_y(y0), margin(margin_px), height(height_px) {
+    const double sx = (width_px - 2 * margin) / std::max(1e-9, x1 - x0);
+    const double sy = (height_px - 2 * margin) / std::max(1e-9, y1 - y0);
+    scale = std::min(sx, sy);
+  }
+  double X(double x) const { return margin + (x - min_x) * scale; }
+  double Y(double y) const { return height - margin - (y - min_y) * scale; }
+};
+
+std::string BarChart(const std::vector<std::pair<std::string, double>>& bars,
+                     const std::string& unit, const std::string& colour) {
+  const double row = 22, label_w = 230, width = 900;
+  const double height = 20 + row * bars.size();
+  double top = 0;
+  for (const auto& [n, v] : bars) top = std::max(top, v);
+  if (!(top > 0)) top = 1;
+  std::string svg = fmt::format(
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" "
+      "viewBox=\"0 0 {} {}\"><rect width=\"100%\" height=\"100%\" "
+      "fill=\"white\"/>",
+      width, height, width, height);
+  for (size_t i = 0; i < bars.size(); ++i) {
+    const double y = 10 + row * i;
+    const double w = (width - label_w - 110) * bars[i].second / top;
+    svg += fmt::format(
+        "<text x=\"{}\" y=\"{:.1f}\" font-family=\"sans-serif\" "
+        "font-size=\"12\" text-anchor=\"end\">{}</text>"
+        "<rect x=\"{}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{}\" "
+        "fill=\"{}\"/><text x=\"{:.1f}\" y=\"{:.1f}\" "
+        "font-family=\"sans-serif\" font-size=\"12\">{:.3g} {}</text>",
+        label_w - 6, y + 14, Escape(bars[i].first), label_w, y + 3,
+        std::max(1.0, w), row - 6, colour, label_w + std::max(1.0, w) + 6,
+        y + 14, bars[i].second, unit);
+  }
+  return svg + "</svg>";
+}
+
+// Mean reprojection error of every oriented image.
+std::vector<std::pair<std::string, double>> PerImageErrors(
+    const Reconstruction& model) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const auto& [id, image] : model.images) {
+    if (!image.registered) continue;
+    double sum = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < image.point3D_ids.size(); ++i) {
+      const int64_t p = image.point3D_ids[i];
+      if (p < 0 || !model.points().count(p)) continue;
+      const double e = model.ReprojectionError(
+          model.point(p).xyz, {id, static_cast<uint32_t>(i)});
+      if (std::isfinite(e)) {
+        sum += e;
+        ++n;
+      }
+    }
+    out.push_back({image.name, n ? sum / n : 0.0});
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::string TopView(const Reconstruction& model) {
+  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
+  for (const auto& [id, image] : model.images) {
+    if (!image.registered) continue;
+    lo = lo.cwiseMin(image.Center().head<2>());
+    hi = hi.cwiseMax(image.Center().head<2>());
+  }
+  std::vector<const SfmPoint*> points;
+  for (const auto& [id, p] : model.points()) points.push_back(&p);
+  // Points within the robust extent (far outliers would shrink the plot).
+  if (!points.empty()) {
+    std::vector<double> xs, ys;
+    for (const SfmPoint* p : points) {
+      xs.push_back(p->xyz.x());
+      ys.push_back(p->xyz.y());
+    }
+    auto quantile = [](std::vector<double> v, double q) {
+      std::nth_element(v.begin(), v.begin() + size_t(q * (v.size() - 1)),
+                       v.end());
+      return v[size_t(q * (v.size() - 1))];
+    };
+    lo = lo.cwiseMin(Eigen::Vector2d(quantile(xs, 0.01), quantile(ys, 0.01)));
+    hi = hi.cwiseMax(Eigen::Vector2d(quantile(xs, 0.99), quantile(ys, 0.99)));
+  }
+  if (lo.x() > hi.x()) return "";
+  const double w = 900, h = 700;
+  const PlotFrame f(lo.x(), lo.y(), hi.x(), hi.y(), w, h, 30);
+  std::string svg = fmt::format(
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" "
+      "viewBox=\"0 0 {} {}\"><rect width=\"100%\" height=\"100%\" "
+      "fill=\"#f4f4f4\"/>",
+      w, h, w, h);
+  const size_t step = std::max<size_t>(1, points.size() / 20000);
+  for (size_t i = 0; i < points.size(); i += step) {
+    const SfmPoint& p = *points[i];
+    if (p.xyz.x() < lo.x() || p.xyz.x() > hi.x() || p.xyz.y() < lo.y() ||
+        p.xyz.y() > hi.y()) {
+      continue;
+    }
+    svg += fmt::format(
+        "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"1.6\" height=\"1.6\" "
+        "fill=\"rgb({},{},{})\"/>",
+        f.X(p.xyz.x()), f.Y(p.xyz.y()), p.color[0], p.color[1], p.color[2]);
+  }
+  for (const auto& [id, image] : model.images) {
+    if (!image.registered) continue;
+    const Eigen::Vector3d c = image.Center();
+    // Viewing direction, horizontal part, 8 % of the plot.
+    const Eigen::Vector3d axis =
+        image.cam_from_world.rotation.conjugate() * Eigen::Vector3d::UnitZ();
+    const double len = 0.04 * std::max(hi.x() - lo.x(), hi.y() - lo.y());
+    svg += fmt::format(
+        "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" "
+        "stroke=\"#d62728\" stroke-width=\"1\"/><circle cx=\"{:.1f}\" "
+        "cy=\"{:.1f}\" r=\"2.5\" fill=\"#d62728\"><title>{}</title></circle>",
+        f.X(c.x()), f.Y(c.y()), f.X(c.x() + len * axis.x()),
+        f.Y(c.y() + len * axis.y()), f.X(c.x()), f.Y(c.y()),
+        Escape(image.name));
+  }
+  return svg + "</svg>";
+}
+
+std::string GcpMap(const Json& gcp, const Reconstruction* model) {
+  std::vector<Json> points;
+  for (const auto& p : gcp.value("points", Json::array())) {
+    if (p.contains("position_enu_m")) points.push_back(p);
+  }
+  if (points.empty()) return "";
+  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
+  double largest = 0;
+  for (const Json& p : points) {
+    const Eigen::Vector2d xy(p["position_enu_m"][0].get<double>(),
+                             p["position_enu_m"][1].get<double>());
+    lo = lo.cwiseMin(xy);
+    hi = hi.cwiseMax(xy);
+    if (p.contains("residual_m")) {
+      largest = std::max(largest, std::hypot(p["residual_m"][0].get<double>(),
+                                             p["residual_m"][1].get<double>()));
+    }
+  }
+  if (model) {
+    for (const auto& [id, image] : model->images) {
+      if (!image.registered) continue;
+      lo = lo.cwiseMin(image.Center().head<2>());
+      hi = hi.cwiseMax(image.Center().head<2>());
+    }
+  }
+  const double w = 900, h = 650;
+  const PlotFrame f(lo.x(), lo.y(), hi.x(), hi.y(), w, h, 60);
+  // Arrows: the largest horizontal residual drawn 80 px long.
+  const double arrow_scale = largest > 0 ? 80.0 / largest : 0;
+  std::string svg = fmt::format(
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" "
+      "viewBox=\"0 0 {} {}\"><rect width=\"100%\" height=\"100%\" "
+      "fill=\"white\"/><defs><marker id=\"arrow\" viewBox=\"0 0 10 10\" "
+      "refX=\"9\" refY=\"5\" markerWidth=\"6\" markerHeight=\"6\" "
+      "orient=\"auto\"><path d=\"M0,0 L10,5 L0,10 z\" fill=\"#333\"/></marker>"
+      "</defs>",
+      w, h, w, h);
+  if (model) {
+    for (const auto& [id, image] : model->images) {
+      if (!image.registered) continue;
+      svg += fmt::format(
+          "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"1.5\" fill=\"#bbb\"/>",
+          f.X(image.Center().x()), f.Y(image.Center().y()));
+    }
+  }
+  for (const Json& p : points) {
+    const double x = f.X(p["position_enu_m"][0].get<double>());
+    const double y = f.Y(p["position_enu_m"][1].get<double>());
+    const bool check = p.value("role", std::string()) == "check";
+    svg += fmt::format(
+        "<{} fill=\"{}\"><title>{}</title></{}>",
+        check ? fmt::format("circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"6\"", x, y)
+              : fmt::format("rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"11\" "
+                            "height=\"11\"",
+                            x - 5.5, y - 5.5),
+        check ? "#1f77b4" : "#ff7f0e", Escape(p.value("name", std::string())),
+        check ? "circle" : "rect");
+    std::string label = p.value("name", std::string());
+    if (p.contains("residual_m")) {
+      const double dx = p["residual_m"][0].get<double>();
+      const double dy = p["residual_m"][1].get<double>();
+      const double dz = p["residual_m"][2].get<double>();
+      svg += fmt::format(
+          "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" "
+          "stroke=\"#333\" stroke-width=\"1.5\" marker-end=\"url(#arrow)\"/>",
+          x, y, x + dx * arrow_scale, y - dy * arrow_scale);
+      label += fmt::format(" ({:.3f}, {:.3f}, {:.3f}) m", dx, dy, dz);
+    } else {
+      label += " (not measured)";
+    }
+    svg += fmt::format(
+        "<text x=\"{:.1f}\" y=\"{:.1f}\" font-family=\"sans-serif\" "
+        "font-size=\"11\">{}</text>",
+        x + 8, y - 8, Escape(label));
+  }
+  svg += fmt::format(
+      "<rect x=\"10\" y=\"10\" width=\"11\" height=\"11\" fill=\"#ff7f0e\"/>"
+      "<text x=\"26\" y=\"20\" font-family=\"sans-serif\" "
+      "font-size=\"12\">control</text><circle cx=\"96\" cy=\"16\" r=\"6\" "
+      "fill=\"#1f77b4\"/><text x=\"106\" y=\"20\" font-family=\"sans-serif\" "
+      "font-size=\"12\">check; arrows: horizontal residual, longest = {:.3f} "
+      "m</text>",
+      largest);
+  return svg + "</svg>";
+}
+
+// Checks that run in the page: every figure has a non-empty drawn box; the
+// result goes into body data attributes and the console.
+constexpr char kCheckScript[] = R"(<script>
+(function () {
+  var errors = [];
+  window.addEventListener('error', function (e) { errors.push(String(e.message)); });
+  window.addEventListener('load', function () {
+    var figures = document.querySelectorAll('figure.fig');
+    var drawn = 0, rects = [];
+    figures.forEach(function (f) {
+      var el = f.querySelector('svg, img');
+      var r = el ? el.getBoundingClientRect() : null;
+      var ok = r && r.width > 10 && r.height > 10 &&
+               (el.tagName.toLowerCase() !== 'img' || (el.complete && el.naturalWidth > 0));
+      if (ok) { drawn++; } else { errors.push('figure ' + f.id + ' not drawn'); }
+      if (r) rects.push(f.id + ':' + Math.round(r.left + window.scrollX) + ',' +
+                        Math.round(r.top + window.scrollY) + ',' +
+                        Math.round(r.width) + ',' + Math.round(r.height));
+    });
+    document.body.setAttribute('data-figures', drawn + '/' + figures.length);
+    document.body.setAttribute('data-rects', rects.join(';'));
+    document.body.setAttribute('data-errors', errors.join('; '));
+    if (errors.length) console.error('report: ' + errors.join('; '));
+  });
+})();
+</script>
+)";
+
+}  // namespace
+
+void WriteRunReport(const std::string& workspace, const std::string& path) {
+  const fs::path ws(workspace);
+  Json summary = Json::object();
+  if (fs::exists(ws / "summary.json")) {
+    summary = Json::parse(ReadBytes(ws / "summary.json"));
+  }
+  Json pairs = Json::object();
+  if (fs::exists(ws / "pairs" / "pairs.json")) {
+    pairs = Json::parse(ReadBytes(ws / "pairs" / "pairs.json"));
+  }
+  std::optional<Reconstruction> model;
+  if (fs::exists(ws / "sparse" / "images.txt")) {
+    try {
+      model = ReadColmapTextModel((ws / "sparse").string());
+    } catch (const std::exception& e) {
+      spdlog::warn("report: cannot read the model: {}", e.what());
+    }
+  }
+
+  std::string html =
+      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+      "<title>obsfm report</title><style>"
+      "body{font-family:sans-serif;margin:24px;max-width:1000px;color:#222}"
+      "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px "
+      "10px;text-align:left}figure{margin:0}figure svg,figure img{max-width:"
+      "100%;height:auto;border:1px solid #ddd}figcaption{color:#555;font-size:"
+      "13px;margin-top:4px}h2{margin-top:32px}</style></head><body>\n";
+  html += "<h1>obsfm report</h1>\n";
+  html += fmt::format("<p>Workspace: <code>{}</code></p>\n",
+                      Escape(fs::absolute(ws).string()));
+
+  // Summary table.
+  auto row = [](const std::string& k, const std::string& v) {
+    return fmt::format("<tr><th>{}</th><td>{}</td></tr>", Escape(k), Escape(v));
+  };
+  std::string table = "<table>";
+  table += row("images oriented",
+               fmt::format("{} of {}", summary.value("images_oriented", 0),
+                           summary.value("images_total", 0)));
+  table += row("points", std::to_string(summary.value("points", 0)));
+  table += row("observations", std::to_string(summary.value("observations", 0)));
+  table += row("mean track length",
+               fmt::format("{:.2f}", summary.value("mean_track_length", 0.0)));
+  table += row("reprojection RMSE",
+               fmt::format("{:.3f} px", summary.value("reprojection_rmse_px", 0.0)));
+  table += row("pair selection",
+               fmt::format("{} ({} pairs; {} intersection tests)",
+                           pairs.value("method", std::string("?")),
+                           pairs.value("pairs", 0),
+                           pairs.value("intersection_tests", 0)));
+  table += row("pairs verified", std::to_string(summary.value("pairs_verified", 0)));
+  table += row("backend", summary.value("backend", std::string("cpu")));
+  if (summary.contains("gt")) {
+    const Json& g = summary["gt"];
+    table += row("ground truth (after a similarity)",
+                 fmt::format("centres {:.3f} m RMSE (max {:.3f} m), rotations "
+                             "{:.4f} deg RMSE",
+                             g.value("position_rmse_m", 0.0),
+                             g.value("position_max_m", 0.0),
+                             g.value("rotation_rmse_deg", 0.0)));
+  }
+  if (summary.contains("gcp")) {
+    const Json& c = summary["gcp"]["control_rmse_m"];
+    const Json& k = summary["gcp"]["check_rmse_m"];
+    table += row("GCP RMSE X/Y/Z",
+                 fmt::format("control {:.3f} / {:.3f} / {:.3f} m, check {:.3f} "
+                             "/ {:.3f} / {:.3f} m",
+                             c[0].get<double>(), c[1].get<double>(),
+                             c[2].get<double>(), k[0].get<double>(),
+                             k[1].get<double>(), k[2].get<double>()));
+  }
+  table += "</table>\n";
+  html += "<section><h2>Summary</h2>" + table + "</section>\n";
+
+  // Time per stage.
+  std::vector<std::pair<std::string, double>> times;
+  for (const char* key : {"timings_s", "map_timings_s"}) {
+    if (!summary.contains(key)) continue;
+    for (const auto& [stage, seconds] : summary[key].items()) {
+      if (stage == "total") continue;
+      times.push_back({std::string(key) == "map_timings_s" ? "map: " + stage
+                                                           : stage,
+                       seconds.get<double>()});
+    }
+  }
+  if (!times.empty()) {
+    html += Figure("fig-times", "Time per stage", BarChart(times, "s", "#4c78a8"),
+                   "Seconds per pipeline stage, then the map stage's steps.");
+  }
+
+  // Footprints, match graph, weight matrix (from the pairs stage).
+  if (fs::exists(ws / "pairs" / "footprints.svg")) {
+    html += Figure("fig-footprints", "Footprints",
+                   InlineSvg(ws / "pairs" / "footprints.svg"),
+                   "Ground footprints of the prior poses, by rig camera.");
+  }
+  std::string method = pairs.value("method", std::string());
+  std::replace(method.begin(), method.end(), '-', '_');
+  if (!method.empty() &&
+      fs::exists(ws / "pairs" / ("graph_" + method + ".svg"))) {
+    html += Figure("fig-graph", "Match graph",
+                   InlineSvg(ws / "pairs" / ("graph_" + method + ".svg")),
+                   "Selected pairs over the footprint centres, coloured by "
+                   "edge weight.");
+  }
+  if (!method.empty() &&
+      fs::exists(ws / "pairs" / ("weights_" + method + ".png"))) {
+    html += Figure(
+        "fig-matrix", "Adjacency and weight matrix",
+        fmt::format("<img alt=\"weight matrix\" src=\"data:image/png;base64,{}\">",
+                    Base64(ReadBytes(ws / "pairs" / ("weights_" + method +
+                                                      ".png")))),
+        "Entry (i, j): weight of the pair of images i and j; white: not "
+        "selected.");
+  }
+
+  if (model) {
+    const auto errors = PerImageErrors(*model);
+    if (!errors.empty()) {
+      html += Figure("fig-residuals", "Reprojection error per image",
+                     BarChart(errors, "px", "#54a24b"),
+                     "Mean reprojection error of each oriented image.");
+    }
+    const std::string top = TopView(*model);
+    if (!top.empty()) {
+      html += Figure("fig-topview", "Points and cameras (top view)", top,
+                     "Sparse points in their colours, camera centres with "
+                     "their viewing directions (red); east right, north up.");
+    }
+  }
+  if (summary.contains("gcp")) {
+    const std::string map = GcpMap(summary["gcp"], model ? &*model : nullptr);
+    if (!map.empty()) {
+      html += Figure("fig-gcp", "Ground control residuals", map,
+                     "Control (squares) and check points (circles); arrows "
+                     "show the horizontal residual (images minus survey).");
+    }
+  }
+  if (summary.contains("unregistered") && !summary["unregistered"].empty()) {
+    std::string list = "<ul>";
+    for (const auto& [name, why] : summary["unregistered"].items()) {
+      list += fmt::format("<li><code>{}</code>: {}</li>", Escape(name),
+                          Escape(why.get<std::string>()));
+    }
+    html += "<section><h2>Images not oriented</h2>" + list + "</ul></section>\n";
+  }
+  html += kCheckScript;
+  html += "</body></html>\n";
+  WriteFileAtomically(path, html);
+}
+
+}  // namespace obsfm

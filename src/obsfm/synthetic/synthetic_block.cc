@@ -1,0 +1,265 @@
+#include "obsfm/synthetic/synthetic_block.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+#include <stdexcept>
+
+#include "obsfm/priors/gcp_reader.h"
+#include "obsfm/priors/image_priors.h"
+#include "obsfm/util/text_file.h"
+#include "obsfm/util/threading.h"
+#include "obsfm/util/timer.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm {
+namespace {
+
+RigCamera MakeCamera(const SyntheticBlockOptions& o, const std::string& id,
+                     double focal_mm, double pitch, double roll, double k1,
+                     double k2) {
+  RigCamera c;
+  c.id = id;
+  c.intrinsics.width = o.image_width;
+  c.intrinsics.height = o.image_height;
+  c.intrinsics.focal_px = focal_mm / o.sensor_width_mm * o.image_width;
+  c.intrinsics.cx = o.image_width / 2.0;
+  c.intrinsics.cy = o.image_height / 2.0;
+  c.intrinsics.k1 = k1;
+  c.intrinsics.k2 = k2;
+  c.mount.pitch = pitch;
+  c.mount.roll = roll;
+  c.image_pattern = "*_" + id + ".jpg";
+  return c;
+}
+
+struct GcpSite {
+  std::string name;
+  Eigen::Vector3d enu;
+  bool control = true;
+};
+
+}  // namespace
+
+void SyntheticBlockOptions::Check() const {
+  if (image_width < 64 || image_height < 64) {
+    throw std::invalid_argument("images must be at least 64 x 64 pixels");
+  }
+  if (!(nadir_focal_mm > 0) || !(oblique_focal_mm > 0) ||
+      !(sensor_width_mm > 0)) {
+    throw std::invalid_argument("focal lengths and sensor width must be > 0");
+  }
+  if (!(oblique_angle_deg >= 0 && oblique_angle_deg < 80)) {
+    throw std::invalid_argument("oblique_angle_deg must lie in [0, 80)");
+  }
+  if (strips < 1 || exposures_per_strip < 1) {
+    throw std::invalid_argument("strips and exposures_per_strip must be >= 1");
+  }
+  if (gcp_count < 0 || gcp_control < 0 || !(gcp_pixel_sigma >= 0)) {
+    throw std::invalid_argument("GCP counts and sigma must be >= 0");
+  }
+  if (!(lighting_jitter >= 0) || !(noise_sigma >= 0)) {
+    throw std::invalid_argument("lighting_jitter and noise_sigma must be >= 0");
+  }
+  if (jpeg_quality < 1 || jpeg_quality > 100) {
+    throw std::invalid_argument("jpeg_quality must lie in [1, 100]");
+  }
+  scene.Check();
+}
+
+Rig SyntheticRig(const SyntheticBlockOptions& o) {
+  Rig rig;
+  const double a = o.oblique_angle_deg;
+  rig.cameras = {
+      MakeCamera(o, "N", o.nadir_focal_mm, 0, 0, o.nadir_k1, o.nadir_k2),
+      MakeCamera(o, "F", o.oblique_focal_mm, a, 0, o.oblique_k1, o.oblique_k2),
+      MakeCamera(o, "B", o.oblique_focal_mm, -a, 0, o.oblique_k1,
+                 o.oblique_k2),
+      MakeCamera(o, "L", o.oblique_focal_mm, 0, -a, o.oblique_k1,
+                 o.oblique_k2),
+      MakeCamera(o, "R", o.oblique_focal_mm, 0, a, o.oblique_k1,
+                 o.oblique_k2)};
+  rig.ground_elevation = o.ground_elevation_m;
+  return rig;
+}
+
+SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
+                                    const std::string& folder) {
+  options.Check();
+  Timer timer;
+  FlightPlanOptions plan;
+  plan.rig = SyntheticRig(options);
+  plan.flight_height = options.flight_height_m;
+  plan.forward_overlap = options.forward_overlap;
+  plan.side_overlap = options.side_overlap;
+  plan.strips = options.strips;
+  plan.exposures_per_strip = options.exposures_per_strip;
+  plan.strip_heading = options.strip_heading_deg;
+  plan.ground_elevation = options.ground_elevation_m;
+  plan.origin_lat_lon = Eigen::Vector2d(options.origin_lat, options.origin_lon);
+  plan.attitude_wobble_deg = options.attitude_wobble_deg;
+  plan.sigma_xy = options.sigma_xy_m;
+  plan.sigma_z = options.sigma_z_m;
+  plan.sigma_attitude_deg = options.sigma_attitude_deg;
+  plan.name_prefix = "s";
+  plan.seed = options.seed;
+  const SimulatedFlight flight = SimulateFlight(plan);
+
+  // Exact poses and footprints in the truth's ENU frame: the scene's frame.
+  const PriorBlock truth =
+      BuildPriorBlock(flight.truth, flight.rig, PriorOptions());
+  Box2 extent = truth.FootprintExtent();
+  extent.min -= Eigen::Vector2d::Constant(options.scene_margin_m);
+  extent.max += Eigen::Vector2d::Constant(options.scene_margin_m);
+  UrbanSceneOptions scene_options = options.scene;
+  scene_options.ground_elevation = truth.ground_z;
+  const UrbanScene scene = UrbanScene::Create(extent, scene_options);
+  const SceneRenderer renderer(scene);
+
+  SyntheticBlock block;
+  block.folder = folder;
+  block.images = (fs::path(folder) / "images").string();
+  block.pos = (fs::path(folder) / "pos.csv").string();
+  block.rig = (fs::path(folder) / "rig.json").string();
+  block.truth = (fs::path(folder) / "truth.csv").string();
+  block.truth_rig = (fs::path(folder) / "truth_rig.json").string();
+  block.num_images = static_cast<int>(truth.images.size());
+  block.num_triangles = static_cast<int>(scene.triangles().size());
+  block.num_buildings = static_cast<int>(scene.buildings().size());
+  fs::create_directories(block.images);
+
+  // GCP sites on open ground, spread over the nadir coverage.
+  std::vector<GcpSite> sites;
+  if (options.gcp_count > 0) {
+    Box2 nadir = Box2::Empty();
+    for (const ImagePrior& image : truth.images) {
+      if (image.camera == 0) nadir.Extend(image.footprint.polygon.Envelope());
+    }
+    std::mt19937_64 rng(options.seed ^ 0x6c9u);
+    std::uniform_real_distribution<double> unit(0.1, 0.9);
+    for (int tries = 0; tries < 2000 &&
+                        static_cast<int>(sites.size()) < options.gcp_count;
+         ++tries) {
+      const Eigen::Vector2d xy(
+          nadir.min.x() + unit(rng) * nadir.Width(),
+          nadir.min.y() + unit(rng) * nadir.Height());
+      if (!scene.IsOpenGround(xy, 4.0)) continue;
+      bool far = true;
+      for (const GcpSite& s : sites) {
+        far &= (s.enu.head<2>() - xy).norm() > 0.15 * nadir.Width();
+      }
+      if (!far) continue;
+      GcpSite site;
+      site.name = fmt::format("gcp{:02d}", sites.size() + 1);
+      site.enu = Eigen::Vector3d(xy.x(), xy.y(), scene.TerrainHeight(xy));
+      site.control = static_cast<int>(sites.size()) < options.gcp_control;
+      sites.push_back(site);
+    }
+  }
+
+  std::vector<PixelRays> rays;
+  for (const RigCamera& camera : flight.rig.cameras) {
+    rays.push_back(PixelRays::Compute(camera.intrinsics));
+  }
+  // GCP observations (site, pixel) by image.
+  std::vector<std::vector<std::pair<size_t, Eigen::Vector2d>>> gcp_seen(
+      truth.images.size());
+  std::vector<Eigen::Vector3d> sites_wgs84;
+  for (const GcpSite& s : sites) {
+    const Eigen::Vector3d g = truth.enu->ToGeodetic(s.enu);
+    sites_wgs84.emplace_back(g.y(), g.x(), g.z());  // lon, lat, alt
+  }
+  ParallelFor(truth.images.size(), options.num_threads,
+              [&](size_t begin, size_t end) {
+                for (size_t i = begin; i < end; ++i) {
+                  const ImagePrior& image = truth.images[i];
+                  const RigCamera& camera = flight.rig.cameras[image.camera];
+                  std::mt19937_64 rng(options.seed * 7919 + i);
+                  std::normal_distribution<double> normal(0.0, 1.0);
+                  RenderOptions look;
+                  look.gain = static_cast<float>(std::clamp(
+                      1.0 + options.lighting_jitter * normal(rng), 0.6, 1.4));
+                  look.noise_sigma = options.noise_sigma;
+                  look.noise_seed = options.seed * 104729 + i;
+                  look.texture_seed = static_cast<uint32_t>(options.seed);
+                  const RenderedImage rendered = renderer.Render(
+                      camera.intrinsics, rays[image.camera], image.pose, look);
+                  const std::string path =
+                      (fs::path(block.images) / image.name).string();
+                  if (!cv::imwrite(path, rendered.image,
+                                   {cv::IMWRITE_JPEG_QUALITY,
+                                    options.jpeg_quality})) {
+                    throw std::runtime_error("cannot write " + path);
+                  }
+                  for (size_t g = 0; g < sites.size(); ++g) {
+                    const auto pixel = SceneRenderer::VisiblePixel(
+                        camera.intrinsics, image.pose, rendered.depth,
+                        sites[g].enu);
+                    if (!pixel) continue;
+                    const Eigen::Vector2d noisy =
+                        *pixel + options.gcp_pixel_sigma *
+                                     Eigen::Vector2d(normal(rng), normal(rng));
+                    if (noisy.x() < 0 || noisy.y() < 0 ||
+                        noisy.x() >= camera.intrinsics.width ||
+                        noisy.y() >= camera.intrinsics.height) {
+                      continue;
+                    }
+                    gcp_seen[i].emplace_back(g, noisy);
+                  }
+                }
+              });
+
+  WritePosFile(flight.observed, block.pos);
+  WritePosFile(flight.truth, block.truth);
+  WriteRigFile(flight.rig, block.truth_rig);
+  Rig nominal = flight.rig;
+  for (RigCamera& camera : nominal.cameras) {
+    CameraIntrinsics& k = camera.intrinsics;
+    k.focal_px *= 1.0 + options.rig_focal_error;
+    k.k1 = k.k2 = k.k3 = k.p1 = k.p2 = 0.0;
+  }
+  WriteRigFile(nominal, block.rig);
+
+  if (!sites.empty()) {
+    // Only points seen twice can be triangulated.
+    std::vector<int> views(sites.size(), 0);
+    for (const auto& seen : gcp_seen) {
+      for (const auto& [g, pixel] : seen) ++views[g];
+    }
+    std::string text = "WGS84\n";
+    for (size_t i = 0; i < gcp_seen.size(); ++i) {
+      for (const auto& [g, pixel] : gcp_seen[i]) {
+        if (views[g] < 2) continue;
+        text += fmt::format("{:.9f} {:.9f} {:.4f} {:.3f} {:.3f} {} {} {}\n",
+                            sites_wgs84[g].x(), sites_wgs84[g].y(),
+                            sites_wgs84[g].z(), pixel.x(), pixel.y(),
+                            truth.images[i].name, sites[g].name,
+                            sites[g].control ? "control" : "check");
+        ++block.num_gcp_observations;
+      }
+    }
+    for (int v : views) block.num_gcps += v >= 2;
+    if (block.num_gcps > 0) {
+      block.gcp = (fs::path(folder) / "gcp_list.txt").string();
+      WriteFileAtomically(block.gcp, text);
+    }
+  }
+  block.time_s = timer.ElapsedSeconds();
+  return block;
+}
+
+std::map<std::string, CameraPose> ReadTruthPoses(const std::string& truth_pos,
+                                                 const std::string& truth_rig) {
+  const PriorBlock block = BuildPriorBlock(
+      ReadPosFile(truth_pos), ReadRigFile(truth_rig), PriorOptions());
+  std::map<std::string, CameraPose> poses;
+  for (const ImagePrior& image : block.images) poses[image.name] = image.pose;
+  return poses;
+}
+
+}  // namespace obsfm

@@ -1,0 +1,231 @@
+// End to end: `obsfm demo` renders a small five-camera oblique block (30
+// images, 640 x 480) and runs the whole pipeline on the CPU; every image is
+// oriented with sub-pixel RMSE and camera centres within a tolerance from
+// the scene's ground sampling distance. Then `obsfm run` on the same
+// workspace: resumption, --from, report.html in headless Chromium, and bad
+// input.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+
+#include "obsfm/priors/rig.h"
+#include "obsfm/util/text_file.h"
+#include "test_command.h"
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+namespace obsfm {
+namespace {
+
+const std::string kObsfm = OBSFM_BINARY;
+
+class RunE2eTest : public ::testing::Test {
+ protected:
+  // One rendered block and run for the whole suite (the expensive part).
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() / "obsfm_run_e2e";
+    fs::remove_all(root_);
+    demo_ = RunCommand(kObsfm +
+                       " -v 0 demo --strips 2 --exposures 3 --width 640 "
+                       "--height 480 --progress 0 --out " +
+                       root_.string());
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+
+  static fs::path Block() { return root_ / "block"; }
+  static fs::path Workspace() { return root_ / "workspace"; }
+  static Json Summary() {
+    return Json::parse(ReadFileBytes((Workspace() / "summary.json").string()));
+  }
+  // `obsfm run` with the demo's inputs.
+  static std::string RunArgs(const fs::path& images, const fs::path& out) {
+    const fs::path b = Block();
+    return fmt::format(
+        "{} -v 0 run --progress 0 --images {} --pos {} --rig {} --gcp {} "
+        "--truth {} --truth-rig {} --out {}",
+        kObsfm, images.string(), (b / "pos.csv").string(),
+        (b / "rig.json").string(), (b / "gcp_list.txt").string(),
+        (b / "truth.csv").string(), (b / "truth_rig.json").string(),
+        out.string());
+  }
+
+  static fs::path root_;
+  static CommandResult demo_;
+};
+
+fs::path RunE2eTest::root_;
+CommandResult RunE2eTest::demo_;
+
+TEST_F(RunE2eTest, DemoOrientsEveryImageAccurately) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  EXPECT_NE(demo_.out.find("images: 30 of 30 oriented"), std::string::npos)
+      << demo_.out;
+  EXPECT_NE(demo_.out.find("report.html"), std::string::npos);
+  const Json s = Summary();
+  // The keys of the spec.
+  for (const char* key :
+       {"images_total", "images_oriented", "points", "observations",
+        "mean_track_length", "reprojection_rmse_px", "pairs_selected",
+        "pairs_verified", "backend", "timings_s", "gcp", "gt"}) {
+    EXPECT_TRUE(s.contains(key)) << key;
+  }
+  for (const char* stage : {"priors", "pairs", "extract", "match", "map"}) {
+    EXPECT_TRUE(s["timings_s"].contains(stage)) << stage;
+  }
+  EXPECT_EQ(s["images_total"], 30);
+  EXPECT_EQ(s["images_oriented"], 30);
+  EXPECT_LT(s["reprojection_rmse_px"].get<double>(), 1.0);
+  EXPECT_GT(s["points"].get<int>(), 3000);
+  // Tolerance from the scene: two ground pixels of the nadir camera at the
+  // flight height (the block is small, so focal length and height trade
+  // off a little).
+  const Rig truth = ReadRigFile((Block() / "truth_rig.json").string());
+  const double flight_height = 120.0;  // SyntheticBlockOptions default
+  const double gsd = flight_height / truth.cameras[0].intrinsics.focal_px;
+  EXPECT_EQ(s["gt"]["images"], 30);
+  EXPECT_LT(s["gt"]["position_rmse_m"].get<double>(), 2 * gsd)
+      << "GSD " << gsd << " m";
+  EXPECT_LT(s["gt"]["rotation_rmse_deg"].get<double>(), 0.5);
+  // Check points measured by the images against their survey, within a
+  // metre (the GNSS alone is off by more).
+  EXPECT_GT(s["gcp"]["check_used"].get<int>(), 0);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(s["gcp"]["check_rmse_m"][k].get<double>(), 1.0);
+  }
+  // pairs.txt is a COLMAP pair list of the images.
+  const TextFile pairs =
+      TextFile::Read((Workspace() / "pairs" / "pairs.txt").string());
+  EXPECT_EQ(pairs.lines.size(), s["pairs_selected"].get<size_t>());
+  EXPECT_TRUE(std::regex_match(pairs.lines[0],
+                               std::regex(R"(s\S+\.jpg s\S+\.jpg)")));
+}
+
+TEST_F(RunE2eTest, RerunSkipsFinishedStagesAndFromRedoes) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  const int points = Summary()["points"];
+  const auto rerun = RunCommand(RunArgs(Block() / "images", Workspace()));
+  ASSERT_EQ(rerun.code, 0) << rerun.out;
+  EXPECT_NE(rerun.out.find("done before (skipped): pairs, extract, match, map"),
+            std::string::npos)
+      << rerun.out;
+  EXPECT_EQ(Summary()["points"], points);
+
+  const auto from = RunCommand(RunArgs(Block() / "images", Workspace()) +
+                               " --from map");
+  ASSERT_EQ(from.code, 0) << from.out;
+  EXPECT_NE(from.out.find("done before (skipped): pairs, extract, match\n"),
+            std::string::npos)
+      << from.out;
+  EXPECT_EQ(Summary()["images_oriented"], 30);
+}
+
+TEST_F(RunE2eTest, ReportDrawsEveryFigureInHeadlessChromium) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  if (RunCommand("command -v chromium").code != 0) {
+    GTEST_SKIP() << "chromium is not installed (tools/setup.sh installs it)";
+  }
+  const std::string url = "file://" + (Workspace() / "report.html").string();
+  const std::string chromium =
+      "chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
+      "--window-size=1100,7000 --enable-logging=stderr --v=0 ";
+  const auto dom = RunCommand(chromium + "--dump-dom " + url);
+  ASSERT_EQ(dom.code, 0) << dom.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      dom.out, m, std::regex(R"re(data-figures="(\d+)/(\d+)")re")))
+      << dom.out.substr(0, 2000);
+  EXPECT_EQ(m[1], m[2]) << "figures drawn / figures";
+  // Summary, times, footprints, graph, matrix, residuals, top view, GCPs.
+  EXPECT_EQ(std::stoi(m[2]), 7);
+  EXPECT_NE(dom.out.find("data-errors=\"\""), std::string::npos);
+  // No console message at all (the page logs only its errors).
+  EXPECT_EQ(dom.out.find(":CONSOLE"), std::string::npos);
+  ASSERT_TRUE(std::regex_search(dom.out, m,
+                                std::regex(R"re(data-rects="([^"]*)")re")));
+  const std::string rects = m[1];
+
+  // Every figure's box in a screenshot has content (not one flat colour).
+  const fs::path png = root_ / "report.png";
+  const auto shot =
+      RunCommand(chromium + "--screenshot=" + png.string() + " " + url);
+  ASSERT_EQ(shot.code, 0) << shot.out;
+  const cv::Mat image = cv::imread(png.string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(image.empty());
+  const std::regex one(R"re(([\w-]+):(\d+),(\d+),(\d+),(\d+))re");
+  int checked = 0;
+  for (auto it = std::sregex_iterator(rects.begin(), rects.end(), one);
+       it != std::sregex_iterator(); ++it) {
+    const std::smatch& r = *it;
+    cv::Rect box(std::stoi(r[2]), std::stoi(r[3]), std::stoi(r[4]),
+                 std::stoi(r[5]));
+    box &= cv::Rect(0, 0, image.cols, image.rows);
+    ASSERT_GT(box.area(), 100) << r[1] << " is outside the screenshot";
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(image(box), mean, stddev);
+    EXPECT_GT(stddev[0], 3.0) << r[1] << " looks blank";
+    ++checked;
+  }
+  EXPECT_EQ(checked, 7);
+}
+
+TEST_F(RunE2eTest, BadInputIsReportedAndTheRestGoesOn) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  const fs::path images = root_ / "bad_images";
+  fs::remove_all(images);
+  fs::copy(Block() / "images", images);
+  // A file that is no image, a corrupt JPEG, an image the POS file lacks, a
+  // POS row whose image is gone.
+  std::ofstream(images / "notes.txt") << "flight notes\n";
+  const std::string corrupt = "s000_00001_N.jpg";
+  fs::resize_file(images / corrupt, 600);
+  fs::copy_file(images / "s000_00000_N.jpg", images / "extra.jpg");
+  fs::remove(images / "s001_00002_R.jpg");
+  const fs::path out = root_ / "bad_workspace";
+  const auto r = RunCommand(RunArgs(images, out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("notes.txt"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("extra.jpg"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(corrupt), std::string::npos) << r.out;
+  EXPECT_TRUE(std::regex_search(
+      r.out, std::regex(R"(pos\.csv:\d+: image "s001_00002_R\.jpg" is not)")))
+      << r.out;
+  const Json s = Json::parse(ReadFileBytes((out / "summary.json").string()));
+  EXPECT_EQ(s["images_total"], 29);
+  EXPECT_GE(s["images_oriented"].get<int>(), 27);
+
+  // An empty folder.
+  fs::create_directories(root_ / "empty");
+  const auto empty = RunCommand(RunArgs(root_ / "empty", root_ / "ws_empty"));
+  EXPECT_EQ(empty.code, 2) << empty.out;
+  EXPECT_NE(empty.out.find("error: " + (root_ / "empty").string() +
+                           ": the image folder is empty"),
+            std::string::npos)
+      << empty.out;
+
+  // A workspace of another dataset is not touched.
+  const auto before = fs::last_write_time(Workspace() / "summary.json");
+  const auto other = RunCommand(RunArgs(images, Workspace()));
+  EXPECT_EQ(other.code, 2) << other.out;
+  EXPECT_NE(other.out.find("made from other inputs"), std::string::npos)
+      << other.out;
+  EXPECT_EQ(fs::last_write_time(Workspace() / "summary.json"), before);
+
+  // A folder with other content is not a workspace.
+  fs::create_directories(root_ / "not_ws");
+  std::ofstream(root_ / "not_ws" / "thesis.tex") << "\\documentclass{book}\n";
+  const auto not_ws = RunCommand(RunArgs(Block() / "images", root_ / "not_ws"));
+  EXPECT_EQ(not_ws.code, 2) << not_ws.out;
+  EXPECT_NE(not_ws.out.find("not an obsfm workspace"), std::string::npos)
+      << not_ws.out;
+  EXPECT_TRUE(fs::exists(root_ / "not_ws" / "thesis.tex"));
+}
+
+}  // namespace
+}  // namespace obsfm
