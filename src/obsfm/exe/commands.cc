@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "obsfm/pipeline/eval_pipeline.h"
 #include "obsfm/pipeline/extract_stage.h"
 #include "obsfm/pipeline/map_stage.h"
 #include "obsfm/pipeline/match_stage.h"
@@ -662,6 +663,87 @@ void AddDemoCommand(CLI::App& app, std::function<int()>& run) {
   });
 }
 
+void AddEvalCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand(
+      "eval",
+      "the paper's comparison of pair-selection methods on synthetic blocks");
+  auto o = std::make_shared<EvalOptions>();
+  o->out = "obsfm_eval";
+  auto methods = std::make_shared<std::vector<std::string>>(
+      std::vector<std::string>{"full-tcn", "reduced-tcn", "mst",
+                               "mst-expansion", "knn"});
+  auto sweeps = std::make_shared<std::vector<std::string>>();
+  auto backend = std::make_shared<std::string>("auto");
+  cmd->add_option("--out", o->out,
+                  "output folder (block/, runs/, eval.json, eval.html)")
+      ->capture_default_str();
+  cmd->add_option("--methods", *methods, "methods to compare")
+      ->check(CLI::IsMember(kMethods))
+      ->capture_default_str();
+  cmd->add_option("--sweep", *sweeps,
+                  "parameter sweeps with MST-Expansion: ro (R_o 0..0.8), rw "
+                  "(R_w 0..1)")
+      ->check(CLI::IsMember({"ro", "rw"}));
+  cmd->add_option("--ro-values", o->ro_values, "R_o values of the sweep")
+      ->capture_default_str();
+  cmd->add_option("--rw-values", o->rw_values, "R_w values of the sweep")
+      ->capture_default_str();
+  cmd->add_option("--strips", o->block.strips)->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--exposures", o->block.exposures_per_strip,
+                  "exposures per strip")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--width", o->block.image_width, "image width, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8000));
+  cmd->add_option("--height", o->block.image_height, "image height, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8000));
+  cmd->add_option("--seed", o->block.seed, "scene and flight seed")
+      ->capture_default_str();
+  cmd->add_option("--backend", *backend, "compute backend")
+      ->check(CLI::IsMember(kBackends))
+      ->capture_default_str();
+  cmd->add_option("--threads", o->num_threads, "worker threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--progress", o->progress,
+                  "-1: bars on a terminal, lines otherwise; 0: none; 1: bars")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1));
+  cmd->callback([&run, o, methods, sweeps, backend] {
+    run = [o, methods, sweeps, backend]() {
+      o->methods.clear();
+      for (const std::string& m : *methods) {
+        o->methods.push_back(ParsePairMethod(m));
+      }
+      for (const std::string& s : *sweeps) {
+        (s == "ro" ? o->sweep_overlap_ratio : o->sweep_weight_ratio) = true;
+      }
+      o->extraction.sift.backend = ParseBackend(*backend);
+      o->matching.matching.backend = ParseBackend(*backend);
+      const EvalSummary s = RunEvaluation(*o);
+      fmt::print("{} images, {} intersection tests, {} distinct pairs matched "
+                 "once in {}; matching time per method: the sum of its "
+                 "pairs' times\n",
+                 s.images, s.intersection_tests, s.union_pairs,
+                 FormatDuration(s.match_union_s));
+      if (!s.methods.empty()) fmt::print("\n{}", EvalTable(s.methods));
+      if (!s.sweep_ro.empty()) {
+        fmt::print("\noverlap ratio R_o (MST-Expansion):\n{}",
+                   EvalTable(s.sweep_ro));
+      }
+      if (!s.sweep_rw.empty()) {
+        fmt::print("\nweight ratio R_w (MST-Expansion):\n{}",
+                   EvalTable(s.sweep_rw));
+      }
+      fmt::print("\nwrote {} and {}\n", s.json_path, s.html_path);
+      return 0;
+    };
+  });
+}
+
 // A subcommand whose stage is not part of this build yet: full --help, and a
 // clear error when run.
 CLI::App* AddPendingCommand(CLI::App& app, std::function<int()>& run,
@@ -687,16 +769,7 @@ void RegisterCommands(CLI::App& app, std::function<int()>& run) {
 
   AddRunCommand(app, run);
   AddDemoCommand(app, run);
-  {
-    static std::string s_out;
-    static int s_threads = 0;
-    auto* eval = AddPendingCommand(
-        app, run, "eval",
-        "the paper's comparison of pair-selection methods on synthetic "
-        "blocks");
-    eval->add_option("--out", s_out, "output folder");
-    eval->add_option("--threads", s_threads);
-  }
+  AddEvalCommand(app, run);
 
   AddPendingCommand(app, run, "devices",
                     "lists compute backends and devices found (Vulkan, "

@@ -119,6 +119,39 @@ TEST_F(DatabaseTest, RoundTripsEveryTable) {
   EXPECT_EQ(db.NumRows("images"), 2u);
 }
 
+TEST_F(DatabaseTest, DeletesPairsNotKept) {
+  Database db = Database::Open(path_);
+  DbCamera camera;
+  camera.width = 100;
+  camera.height = 100;
+  camera.params = {100, 100, 50, 50, 0, 0, 0, 0, 0, 0, 0, 0};
+  const int64_t c = db.WriteCamera(camera);
+  std::vector<int64_t> ids;
+  for (const char* name : {"a.jpg", "b.jpg", "c.jpg"}) {
+    DbImage image;
+    image.name = name;
+    image.camera_id = c;
+    ids.push_back(db.WriteImage(image));
+  }
+  const FeatureMatches matches = {{0, 1}, {2, 3}};
+  TwoViewGeometry geometry;
+  geometry.config = 2;
+  geometry.inlier_matches = matches;
+  for (auto [i, j] : {std::pair{0, 1}, {0, 2}, {1, 2}}) {
+    db.WriteMatches(ids[i], ids[j], matches);
+    db.WriteTwoViewGeometry(ids[i], ids[j], geometry);
+  }
+  EXPECT_EQ(db.DeletePairsNotIn({Database::PairId(ids[0], ids[2])}), 2u);
+  EXPECT_EQ(db.NumRows("matches"), 1u);
+  EXPECT_EQ(db.NumRows("two_view_geometries"), 1u);
+  EXPECT_TRUE(db.HasMatches(ids[0], ids[2]));
+  EXPECT_FALSE(db.HasTwoViewGeometry(ids[0], ids[1]));
+  db.DeleteAllMatches();
+  EXPECT_EQ(db.NumRows("matches"), 0u);
+  EXPECT_EQ(db.NumRows("two_view_geometries"), 0u);
+  EXPECT_EQ(db.ReadImages().size(), 3u);
+}
+
 TEST_F(DatabaseTest, UncommittedTransactionIsRolledBack) {
   Database db = Database::Open(path_);
   DbCamera camera;

@@ -223,8 +223,10 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   MapperInput mapper_input;
   {
     const Database db = Database::Open(input.database_path);
-    mapper_input = LoadMapperInput(db);
-    summary.pairs_selected = db.NumRows("matches");
+    mapper_input = LoadMapperInput(
+        db, input.only_pairs.empty() ? nullptr : &input.only_pairs);
+    summary.pairs_selected = input.only_pairs.empty() ? db.NumRows("matches")
+                                                      : input.only_pairs.size();
   }
   summary.images_total = mapper_input.scene.images.size();
   summary.enu_origin_lat_lon = input.enu_origin_lat_lon;

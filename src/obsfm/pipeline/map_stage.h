@@ -82,6 +82,8 @@ struct MapInput {
   // Images skipped by earlier stages (missing, unreadable): their GCP
   // observations are ignored with a warning instead of being an error.
   std::set<std::string> dropped_images;
+  // Map with these pairs of the database only (pair ids; empty: all).
+  std::set<uint64_t> only_pairs;
 };
 
 // GNSS sigmas, exposures and the ENU origin of the priors, for MapDatabase.

@@ -233,6 +233,7 @@ MatchSummary MatchPairs(const std::string& database_path,
           if (options.guided_by_priors) {
             guide = PriorGuide(*f1, *f2, options.guided_max_angle_deg);
           }
+          Timer pair_timer;
           PairResult r{id1,
                        id2,
                        matcher->Match(f1->descriptors, f2->descriptors,
@@ -241,7 +242,9 @@ MatchSummary MatchPairs(const std::string& database_path,
           r.geometry = EstimateTwoViewGeometry(
               f1->camera, f1->calibrated, f1->keypoints, f2->camera,
               f2->calibrated, f2->keypoints, r.matches, options.verification);
+          const double pair_s = pair_timer.ElapsedSeconds();
           std::lock_guard<std::mutex> lock(db_mutex);
+          summary.pair_seconds[Database::PairId(id1, id2)] = pair_s;
           summary.matches += r.matches.size();
           summary.inliers += r.geometry.inlier_matches.size();
           summary.pairs_verified += r.geometry.config >= 2;

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -36,6 +37,9 @@ struct MatchSummary {
   size_t matches = 0;         // raw matches of this run
   size_t inliers = 0;         // verified matches of this run
   double time_s = 0;
+  // Seconds of matching plus verification of each pair of this run, by
+  // Database::PairId (one thread each; for comparisons of pair sets).
+  std::map<uint64_t, double> pair_seconds;
 };
 
 // Reads a COLMAP pair list ("name1 name2" a line; '#' comments). Unknown

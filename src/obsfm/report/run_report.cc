@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "obsfm/report/html_page.h"
 #include "obsfm/sfm/colmap_model.h"
 #include "obsfm/util/text_file.h"
 
@@ -21,65 +22,6 @@ namespace {
 
 std::string ReadBytes(const fs::path& path) {
   return ReadFileBytes(path.string());
-}
-
-std::string Base64(const std::string& bytes) {
-  static const char* kTable =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  size_t i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
-    const uint32_t v = (uint8_t(bytes[i]) << 16) | (uint8_t(bytes[i + 1]) << 8) |
-                       uint8_t(bytes[i + 2]);
-    out += kTable[v >> 18];
-    out += kTable[(v >> 12) & 63];
-    out += kTable[(v >> 6) & 63];
-    out += kTable[v & 63];
-  }
-  if (i + 1 == bytes.size()) {
-    const uint32_t v = uint8_t(bytes[i]) << 16;
-    out += kTable[v >> 18];
-    out += kTable[(v >> 12) & 63];
-    out += "==";
-  } else if (i + 2 == bytes.size()) {
-    const uint32_t v = (uint8_t(bytes[i]) << 16) | (uint8_t(bytes[i + 1]) << 8);
-    out += kTable[v >> 18];
-    out += kTable[(v >> 12) & 63];
-    out += kTable[(v >> 6) & 63];
-    out += '=';
-  }
-  return out;
-}
-
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-// A figure block of the page; `id` names it for the checks.
-std::string Figure(const std::string& id, const std::string& title,
-                   const std::string& body, const std::string& caption) {
-  return fmt::format(
-      "<section><h2>{}</h2><figure class=\"fig\" id=\"{}\">{}<figcaption>{}"
-      "</figcaption></figure></section>\n",
-      Escape(title), id, body, Escape(caption));
-}
-
-// An SVG file of the workspace, inline (its XML declaration dropped).
-std::string InlineSvg(const fs::path& path) {
-  std::string svg = ReadBytes(path);
-  const size_t start = svg.find("<svg");
-  return start == std::string::npos ? "" : svg.substr(start);
 }
 
 // Maps a data box onto a square-ish plot area, north up, equal scales.
@@ -96,33 +38,8 @@ struct PlotFrame {
   double Y(double y) const { return height - margin - (y - min_y) * scale; }
 };
 
-std::string BarChart(const std::vector<std::pair<std::string, double>>& bars,
-                     const std::string& unit, const std::string& colour) {
-  const double row = 22, label_w = 230, width = 900;
-  const double height = 20 + row * bars.size();
-  double top = 0;
-  for (const auto& [n, v] : bars) top = std::max(top, v);
-  if (!(top > 0)) top = 1;
-  std::string svg = fmt::format(
-      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" "
-      "viewBox=\"0 0 {} {}\"><rect width=\"100%\" height=\"100%\" "
-      "fill=\"white\"/>",
-      width, height, width, height);
-  for (size_t i = 0; i < bars.size(); ++i) {
-    const double y = 10 + row * i;
-    const double w = (width - label_w - 110) * bars[i].second / top;
-    svg += fmt::format(
-        "<text x=\"{}\" y=\"{:.1f}\" font-family=\"sans-serif\" "
-        "font-size=\"12\" text-anchor=\"end\">{}</text>"
-        "<rect x=\"{}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{}\" "
-        "fill=\"{}\"/><text x=\"{:.1f}\" y=\"{:.1f}\" "
-        "font-family=\"sans-serif\" font-size=\"12\">{:.3g} {}</text>",
-        label_w - 6, y + 14, Escape(bars[i].first), label_w, y + 3,
-        std::max(1.0, w), row - 6, colour, label_w + std::max(1.0, w) + 6,
-        y + 14, bars[i].second, unit);
-  }
-  return svg + "</svg>";
-}
+// Above this many images the per-image errors are shown as a histogram.
+constexpr size_t kMaxImageBars = 150;
 
 // Mean reprojection error of every oriented image.
 std::vector<std::pair<std::string, double>> PerImageErrors(
@@ -205,7 +122,7 @@ std::string TopView(const Reconstruction& model) {
         "cy=\"{:.1f}\" r=\"2.5\" fill=\"#d62728\"><title>{}</title></circle>",
         f.X(c.x()), f.Y(c.y()), f.X(c.x() + len * axis.x()),
         f.Y(c.y() + len * axis.y()), f.X(c.x()), f.Y(c.y()),
-        Escape(image.name));
+        HtmlEscape(image.name));
   }
   return svg + "</svg>";
 }
@@ -265,7 +182,7 @@ std::string GcpMap(const Json& gcp, const Reconstruction* model) {
               : fmt::format("rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"11\" "
                             "height=\"11\"",
                             x - 5.5, y - 5.5),
-        check ? "#1f77b4" : "#ff7f0e", Escape(p.value("name", std::string())),
+        check ? "#1f77b4" : "#ff7f0e", HtmlEscape(p.value("name", std::string())),
         check ? "circle" : "rect");
     std::string label = p.value("name", std::string());
     if (p.contains("residual_m")) {
@@ -283,7 +200,7 @@ std::string GcpMap(const Json& gcp, const Reconstruction* model) {
     svg += fmt::format(
         "<text x=\"{:.1f}\" y=\"{:.1f}\" font-family=\"sans-serif\" "
         "font-size=\"11\">{}</text>",
-        x + 8, y - 8, Escape(label));
+        x + 8, y - 8, HtmlEscape(label));
   }
   svg += fmt::format(
       "<rect x=\"10\" y=\"10\" width=\"11\" height=\"11\" fill=\"#ff7f0e\"/>"
@@ -295,34 +212,6 @@ std::string GcpMap(const Json& gcp, const Reconstruction* model) {
       largest);
   return svg + "</svg>";
 }
-
-// Checks that run in the page: every figure has a non-empty drawn box; the
-// result goes into body data attributes and the console.
-constexpr char kCheckScript[] = R"(<script>
-(function () {
-  var errors = [];
-  window.addEventListener('error', function (e) { errors.push(String(e.message)); });
-  window.addEventListener('load', function () {
-    var figures = document.querySelectorAll('figure.fig');
-    var drawn = 0, rects = [];
-    figures.forEach(function (f) {
-      var el = f.querySelector('svg, img');
-      var r = el ? el.getBoundingClientRect() : null;
-      var ok = r && r.width > 10 && r.height > 10 &&
-               (el.tagName.toLowerCase() !== 'img' || (el.complete && el.naturalWidth > 0));
-      if (ok) { drawn++; } else { errors.push('figure ' + f.id + ' not drawn'); }
-      if (r) rects.push(f.id + ':' + Math.round(r.left + window.scrollX) + ',' +
-                        Math.round(r.top + window.scrollY) + ',' +
-                        Math.round(r.width) + ',' + Math.round(r.height));
-    });
-    document.body.setAttribute('data-figures', drawn + '/' + figures.length);
-    document.body.setAttribute('data-rects', rects.join(';'));
-    document.body.setAttribute('data-errors', errors.join('; '));
-    if (errors.length) console.error('report: ' + errors.join('; '));
-  });
-})();
-</script>
-)";
 
 }  // namespace
 
@@ -345,21 +234,13 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
     }
   }
 
-  std::string html =
-      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-      "<title>obsfm report</title><style>"
-      "body{font-family:sans-serif;margin:24px;max-width:1000px;color:#222}"
-      "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px "
-      "10px;text-align:left}figure{margin:0}figure svg,figure img{max-width:"
-      "100%;height:auto;border:1px solid #ddd}figcaption{color:#555;font-size:"
-      "13px;margin-top:4px}h2{margin-top:32px}</style></head><body>\n";
-  html += "<h1>obsfm report</h1>\n";
+  std::string html = HtmlPageStart("obsfm report");
   html += fmt::format("<p>Workspace: <code>{}</code></p>\n",
-                      Escape(fs::absolute(ws).string()));
+                      HtmlEscape(fs::absolute(ws).string()));
 
   // Summary table.
   auto row = [](const std::string& k, const std::string& v) {
-    return fmt::format("<tr><th>{}</th><td>{}</td></tr>", Escape(k), Escape(v));
+    return fmt::format("<tr><th>{}</th><td>{}</td></tr>", HtmlEscape(k), HtmlEscape(v));
   };
   std::string table = "<table>";
   table += row("images oriented",
@@ -412,28 +293,28 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
     }
   }
   if (!times.empty()) {
-    html += Figure("fig-times", "Time per stage", BarChart(times, "s", "#4c78a8"),
+    html += HtmlFigure("fig-times", "Time per stage", SvgBarChart(times, "s", "#4c78a8"),
                    "Seconds per pipeline stage, then the map stage's steps.");
   }
 
   // Footprints, match graph, weight matrix (from the pairs stage).
   if (fs::exists(ws / "pairs" / "footprints.svg")) {
-    html += Figure("fig-footprints", "Footprints",
-                   InlineSvg(ws / "pairs" / "footprints.svg"),
+    html += HtmlFigure("fig-footprints", "Footprints",
+                   InlineSvgFile((ws / "pairs" / "footprints.svg").string()),
                    "Ground footprints of the prior poses, by rig camera.");
   }
   std::string method = pairs.value("method", std::string());
   std::replace(method.begin(), method.end(), '-', '_');
   if (!method.empty() &&
       fs::exists(ws / "pairs" / ("graph_" + method + ".svg"))) {
-    html += Figure("fig-graph", "Match graph",
-                   InlineSvg(ws / "pairs" / ("graph_" + method + ".svg")),
+    html += HtmlFigure("fig-graph", "Match graph",
+                   InlineSvgFile((ws / "pairs" / ("graph_" + method + ".svg")).string()),
                    "Selected pairs over the footprint centres, coloured by "
                    "edge weight.");
   }
   if (!method.empty() &&
       fs::exists(ws / "pairs" / ("weights_" + method + ".png"))) {
-    html += Figure(
+    html += HtmlFigure(
         "fig-matrix", "Adjacency and weight matrix",
         fmt::format("<img alt=\"weight matrix\" src=\"data:image/png;base64,{}\">",
                     Base64(ReadBytes(ws / "pairs" / ("weights_" + method +
@@ -444,14 +325,32 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
 
   if (model) {
     const auto errors = PerImageErrors(*model);
-    if (!errors.empty()) {
-      html += Figure("fig-residuals", "Reprojection error per image",
-                     BarChart(errors, "px", "#54a24b"),
-                     "Mean reprojection error of each oriented image.");
+    if (!errors.empty() && errors.size() <= kMaxImageBars) {
+      html += HtmlFigure("fig-residuals", "Reprojection error per image",
+                         SvgBarChart(errors, "px", "#54a24b"),
+                         "Mean reprojection error of each oriented image.");
+    } else if (!errors.empty()) {
+      // Many images: a histogram of the per-image means.
+      double top = 0;
+      for (const auto& [name, e] : errors) top = std::max(top, e);
+      constexpr int kBins = 20;
+      const double width = std::max(top, 1e-6) / kBins;
+      std::vector<std::pair<std::string, double>> bins(kBins);
+      for (int b = 0; b < kBins; ++b) {
+        bins[b].first = fmt::format("{:.3f} - {:.3f} px", b * width,
+                                    (b + 1) * width);
+      }
+      for (const auto& [name, e] : errors) {
+        bins[std::min(kBins - 1, static_cast<int>(e / width))].second += 1;
+      }
+      html += HtmlFigure("fig-residuals", "Reprojection error per image",
+                         SvgBarChart(bins, "images", "#54a24b"),
+                         "Histogram of the mean reprojection error of the "
+                         "oriented images.");
     }
     const std::string top = TopView(*model);
     if (!top.empty()) {
-      html += Figure("fig-topview", "Points and cameras (top view)", top,
+      html += HtmlFigure("fig-topview", "Points and cameras (top view)", top,
                      "Sparse points in their colours, camera centres with "
                      "their viewing directions (red); east right, north up.");
     }
@@ -459,7 +358,7 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
   if (summary.contains("gcp")) {
     const std::string map = GcpMap(summary["gcp"], model ? &*model : nullptr);
     if (!map.empty()) {
-      html += Figure("fig-gcp", "Ground control residuals", map,
+      html += HtmlFigure("fig-gcp", "Ground control residuals", map,
                      "Control (squares) and check points (circles); arrows "
                      "show the horizontal residual (images minus survey).");
     }
@@ -467,13 +366,12 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
   if (summary.contains("unregistered") && !summary["unregistered"].empty()) {
     std::string list = "<ul>";
     for (const auto& [name, why] : summary["unregistered"].items()) {
-      list += fmt::format("<li><code>{}</code>: {}</li>", Escape(name),
-                          Escape(why.get<std::string>()));
+      list += fmt::format("<li><code>{}</code>: {}</li>", HtmlEscape(name),
+                          HtmlEscape(why.get<std::string>()));
     }
     html += "<section><h2>Images not oriented</h2>" + list + "</ul></section>\n";
   }
-  html += kCheckScript;
-  html += "</body></html>\n";
+  html += HtmlPageEnd();
   WriteFileAtomically(path, html);
 }
 

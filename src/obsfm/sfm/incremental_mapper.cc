@@ -557,7 +557,8 @@ std::vector<Reconstruction> RunIncrementalMapper(
   return models;
 }
 
-MapperInput LoadMapperInput(const Database& db) {
+MapperInput LoadMapperInput(const Database& db,
+                            const std::set<uint64_t>* only_pairs) {
   MapperInput input;
   for (const DbCamera& c : db.ReadCameras()) {
     SfmCamera camera;
@@ -582,6 +583,10 @@ MapperInput LoadMapperInput(const Database& db) {
     input.scene.images[d.image_id] = std::move(image);
   }
   for (Database::VerifiedPair& pair : db.ReadVerifiedPairs()) {
+    if (only_pairs &&
+        !only_pairs->count(Database::PairId(pair.image_id1, pair.image_id2))) {
+      continue;
+    }
     if (IsUsableTwoViewConfig(pair.config))
       input.pairs.push_back(std::move(pair));
   }

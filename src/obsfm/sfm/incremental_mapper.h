@@ -1,6 +1,7 @@
 #pragma once
 
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,9 @@ std::vector<Reconstruction> RunIncrementalMapper(
 
 // The mapper's input from a database: cameras (their intrinsics as priors),
 // images with keypoints and prior positions, tracks of the usable pairs.
-MapperInput LoadMapperInput(const Database& database);
+// `only_pairs` (pair ids), when given, restricts the pairs used (to map
+// subsets of one database, e.g. the pairs of one selection method).
+MapperInput LoadMapperInput(const Database& database,
+                            const std::set<uint64_t>* only_pairs = nullptr);
 
 }  // namespace obsfm
