@@ -227,5 +227,79 @@ TEST_F(RunE2eTest, BadInputIsReportedAndTheRestGoesOn) {
   EXPECT_TRUE(fs::exists(root_ / "not_ws" / "thesis.tex"));
 }
 
+TEST_F(RunE2eTest, WithoutPriorsEveryPairIsMatchedUpToALimit) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  // The rendered JPEGs carry no GPS: without a POS file there are no priors.
+  const fs::path images = root_ / "nadir_images";
+  fs::create_directories(images);
+  for (const auto& entry : fs::directory_iterator(Block() / "images")) {
+    if (entry.path().filename().string().ends_with("_N.jpg")) {
+      fs::copy_file(entry.path(), images / entry.path().filename());
+    }
+  }
+  const std::string base = fmt::format(
+      "{} -v 0 run --progress 0 --images {} --rig {} ", kObsfm,
+      images.string(), (Block() / "rig.json").string());
+  const auto limited = RunCommand(base + "--max-images-without-priors 5 --out " +
+                                  (root_ / "ws_limit").string());
+  EXPECT_EQ(limited.code, 2) << limited.out;
+  EXPECT_NE(limited.out.find("6 images without GNSS priors: matching every "
+                             "pair is limited to 5 images"),
+            std::string::npos)
+      << limited.out;
+
+  const fs::path out = root_ / "ws_no_priors";
+  const auto r = RunCommand(base + "--out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("no priors, every pair is matched"), std::string::npos)
+      << r.out;
+  const Json pairs =
+      Json::parse(ReadFileBytes((out / "pairs" / "pairs.json").string()));
+  EXPECT_EQ(pairs["method"], "exhaustive");
+  EXPECT_EQ(pairs["pairs"], 15);  // 6 choose 2
+  const Json s = Json::parse(ReadFileBytes((out / "summary.json").string()));
+  EXPECT_EQ(s["images_oriented"], 6);
+  EXPECT_FALSE(s["georeferenced"].get<bool>());
+}
+
+// `obsfm eval` on the demo's block: MST-Expansion matches far fewer pairs
+// than the Full-TCN and still orients every image; eval.html draws.
+TEST_F(RunE2eTest, EvalComparesMethods) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  const fs::path out = root_ / "eval";
+  fs::create_directories(out);
+  fs::copy(Block(), out / "block", fs::copy_options::recursive);
+  const auto r = RunCommand(
+      kObsfm + " -v 0 eval --progress 0 --methods full-tcn mst-expansion " +
+      "--out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Json j = Json::parse(ReadFileBytes((out / "eval.json").string()));
+  EXPECT_EQ(j["images"], 30);  // the demo's block, not a new default one
+  ASSERT_EQ(j["methods"].size(), 2u);
+  const Json& full = j["methods"][0];
+  const Json& mst_expansion = j["methods"][1];
+  EXPECT_EQ(full["label"], "full-tcn");
+  EXPECT_EQ(mst_expansion["label"], "mst-expansion");
+  EXPECT_LT(mst_expansion["pairs"].get<int>(), full["pairs"].get<int>());
+  EXPECT_LT(mst_expansion["match_time_s"].get<double>(),
+            full["match_time_s"].get<double>());
+  EXPECT_EQ(j["union_pairs"], full["pairs"]);  // MST-Expansion is a subset
+  for (const Json* m : {&full, &mst_expansion}) {
+    EXPECT_EQ((*m)["images_oriented"], 30) << (*m)["label"];
+    EXPECT_LT((*m)["reprojection_rmse_px"].get<double>(), 1.0);
+    EXPECT_TRUE((*m).contains("gt"));
+    EXPECT_TRUE(fs::exists(out / "runs" / (*m)["label"].get<std::string>() /
+                           "report.html"));
+  }
+  if (RunCommand("command -v chromium").code == 0) {
+    const auto dom = RunCommand(
+        "chromium --headless --no-sandbox --disable-gpu --dump-dom file://" +
+        (out / "eval.html").string());
+    EXPECT_NE(dom.out.find("data-figures=\"4/4\""), std::string::npos)
+        << dom.out.substr(0, 1000);
+    EXPECT_NE(dom.out.find("data-errors=\"\""), std::string::npos);
+  }
+}
+
 }  // namespace
 }  // namespace obsfm
