@@ -103,8 +103,8 @@ TEST_F(RunE2eTest, DemoOrientsEveryImageAccurately) {
   const TextFile pairs =
       TextFile::Read((Workspace() / "pairs" / "pairs.txt").string());
   EXPECT_EQ(pairs.lines.size(), s["pairs_selected"].get<size_t>());
-  EXPECT_TRUE(std::regex_match(pairs.lines[0],
-                               std::regex(R"(s\S+\.jpg s\S+\.jpg)")));
+  EXPECT_TRUE(
+      std::regex_match(pairs.lines[0], std::regex(R"(s\S+\.jpg s\S+\.jpg)")));
 }
 
 TEST_F(RunE2eTest, RerunSkipsFinishedStagesAndFromRedoes) {
@@ -117,8 +117,8 @@ TEST_F(RunE2eTest, RerunSkipsFinishedStagesAndFromRedoes) {
       << rerun.out;
   EXPECT_EQ(Summary()["points"], points);
 
-  const auto from = RunCommand(RunArgs(Block() / "images", Workspace()) +
-                               " --from map");
+  const auto from =
+      RunCommand(RunArgs(Block() / "images", Workspace()) + " --from map");
   ASSERT_EQ(from.code, 0) << from.out;
   EXPECT_NE(from.out.find("done before (skipped): pairs, extract, match\n"),
             std::string::npos)
@@ -147,8 +147,8 @@ TEST_F(RunE2eTest, ReportDrawsEveryFigureInHeadlessChromium) {
   EXPECT_NE(dom.out.find("data-errors=\"\""), std::string::npos);
   // No console message at all (the page logs only its errors).
   EXPECT_EQ(dom.out.find(":CONSOLE"), std::string::npos);
-  ASSERT_TRUE(std::regex_search(dom.out, m,
-                                std::regex(R"re(data-rects="([^"]*)")re")));
+  ASSERT_TRUE(
+      std::regex_search(dom.out, m, std::regex(R"re(data-rects="([^"]*)")re")));
   const std::string rects = m[1];
 
   // Every figure's box in a screenshot has content (not one flat colour).
@@ -237,11 +237,12 @@ TEST_F(RunE2eTest, WithoutPriorsEveryPairIsMatchedUpToALimit) {
       fs::copy_file(entry.path(), images / entry.path().filename());
     }
   }
-  const std::string base = fmt::format(
-      "{} -v 0 run --progress 0 --images {} --rig {} ", kObsfm,
-      images.string(), (Block() / "rig.json").string());
-  const auto limited = RunCommand(base + "--max-images-without-priors 5 --out " +
-                                  (root_ / "ws_limit").string());
+  const std::string base =
+      fmt::format("{} -v 0 run --progress 0 --images {} --rig {} ", kObsfm,
+                  images.string(), (Block() / "rig.json").string());
+  const auto limited =
+      RunCommand(base + "--max-images-without-priors 5 --out " +
+                 (root_ / "ws_limit").string());
   EXPECT_EQ(limited.code, 2) << limited.out;
   EXPECT_NE(limited.out.find("6 images without GNSS priors: matching every "
                              "pair is limited to 5 images"),

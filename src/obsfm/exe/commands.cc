@@ -509,32 +509,65 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   });
 }
 
-// Flags of `run` (and the pipeline options of `demo`).
-void AddRunFlags(CLI::App* cmd, RunOptions& o, std::string& method,
-                 std::string& backend, bool& no_sdc) {
-  cmd->add_option("--method", method, "pair selection method")
-      ->check(CLI::IsMember(kMethods))
+// Flags of `run` shared with `demo`, and what they set in RunOptions.
+struct RunFlags {
+  std::string method = "mst-expansion";
+  std::string backend = "auto";
+  bool no_sdc = false;
+
+  void Add(CLI::App* cmd, RunOptions& o) {
+    cmd->add_option("--method", method, "pair selection method")
+        ->check(CLI::IsMember(kMethods))
+        ->capture_default_str();
+    cmd->add_option("--backend", backend, "compute backend")
+        ->check(CLI::IsMember(kBackends))
+        ->capture_default_str();
+    cmd->add_option("--max-image-size", o.extraction.sift.max_image_size,
+                    "larger images are downsampled for detection")
+        ->capture_default_str()
+        ->check(CLI::Range(16, 100000));
+    cmd->add_option("--max-features", o.extraction.sift.max_num_features,
+                    "features per image before extra orientations")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--threads", o.num_threads,
+                    "worker threads (0 = all cores)")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--progress", o.progress,
+                    "-1: bars on a terminal, lines otherwise; 0: none; 1: bars")
+        ->capture_default_str()
+        ->check(CLI::Range(-1, 1));
+    cmd->add_flag("--no-sdc", no_sdc,
+                  "intersection tests against every other image");
+  }
+
+  void Apply(RunOptions& o) const {
+    o.pairs.method = ParsePairMethod(method);
+    o.pairs.intertest.use_sdc = !no_sdc;
+    o.pairs.intertest.num_threads = o.num_threads;
+    o.extraction.sift.backend = ParseBackend(backend);
+    o.matching.matching.backend = ParseBackend(backend);
+  }
+};
+
+// The size of a rendered block (demo, eval).
+void AddBlockFlags(CLI::App* cmd, SyntheticBlockOptions& block) {
+  cmd->add_option("--strips", block.strips)
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--exposures", block.exposures_per_strip,
+                  "exposures per strip")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--width", block.image_width, "image width, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8000));
+  cmd->add_option("--height", block.image_height, "image height, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8000));
+  cmd->add_option("--seed", block.seed, "scene and flight seed")
       ->capture_default_str();
-  cmd->add_option("--backend", backend, "compute backend")
-      ->check(CLI::IsMember(kBackends))
-      ->capture_default_str();
-  cmd->add_option("--max-image-size", o.extraction.sift.max_image_size,
-                  "larger images are downsampled for detection")
-      ->capture_default_str()
-      ->check(CLI::Range(16, 100000));
-  cmd->add_option("--max-features", o.extraction.sift.max_num_features,
-                  "features per image before extra orientations")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--threads", o.num_threads, "worker threads (0 = all cores)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--progress", o.progress,
-                  "-1: bars on a terminal, lines otherwise; 0: none; 1: bars")
-      ->capture_default_str()
-      ->check(CLI::Range(-1, 1));
-  cmd->add_flag("--no-sdc", no_sdc,
-                "intersection tests against every other image");
 }
 
 void PrintRunSummary(const RunSummary& s) {
@@ -547,10 +580,8 @@ void PrintRunSummary(const RunSummary& s) {
 void AddRunCommand(CLI::App& app, std::function<int()>& run) {
   auto* cmd = app.add_subcommand("run", "the whole pipeline, resumable");
   auto o = std::make_shared<RunOptions>();
-  auto method = std::make_shared<std::string>("mst-expansion");
-  auto backend = std::make_shared<std::string>("auto");
+  auto flags = std::make_shared<RunFlags>();
   auto device = std::make_shared<std::string>();
-  auto no_sdc = std::make_shared<bool>(false);
   cmd->add_option("--images", o->images, "image folder")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -571,15 +602,11 @@ void AddRunCommand(CLI::App& app, std::function<int()>& run) {
                   "many images")
       ->capture_default_str()
       ->check(CLI::Range(2, 100000));
-  AddRunFlags(cmd, *o, *method, *backend, *no_sdc);
+  flags->Add(cmd, *o);
   AddTruthFlags(cmd, o->truth, o->truth_rig);
-  cmd->callback([&run, o, method, backend, no_sdc] {
-    run = [o, method, backend, no_sdc]() {
-      o->pairs.method = ParsePairMethod(*method);
-      o->pairs.intertest.use_sdc = !*no_sdc;
-      o->pairs.intertest.num_threads = o->num_threads;
-      o->extraction.sift.backend = ParseBackend(*backend);
-      o->matching.matching.backend = ParseBackend(*backend);
+  cmd->callback([&run, o, flags] {
+    run = [o, flags]() {
+      flags->Apply(*o);
       PrintRunSummary(RunPipeline(*o));
       return 0;
     };
@@ -594,45 +621,23 @@ void AddDemoCommand(CLI::App& app, std::function<int()>& run) {
   auto out = std::make_shared<std::string>("obsfm_demo");
   auto block = std::make_shared<SyntheticBlockOptions>();
   auto o = std::make_shared<RunOptions>();
-  auto method = std::make_shared<std::string>("mst-expansion");
-  auto backend = std::make_shared<std::string>("auto");
-  auto no_sdc = std::make_shared<bool>(false);
+  auto flags = std::make_shared<RunFlags>();
   cmd->add_option("--out", *out,
                   "output folder (block/: rendered images and truth, "
                   "workspace/: the run)")
       ->capture_default_str();
-  cmd->add_option("--strips", block->strips)
-      ->capture_default_str()
-      ->check(CLI::Range(1, 100));
-  cmd->add_option("--exposures", block->exposures_per_strip,
-                  "exposures per strip")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1000));
-  cmd->add_option("--width", block->image_width, "image width, pixels")
-      ->capture_default_str()
-      ->check(CLI::Range(64, 8000));
-  cmd->add_option("--height", block->image_height, "image height, pixels")
-      ->capture_default_str()
-      ->check(CLI::Range(64, 8000));
-  cmd->add_option("--seed", block->seed, "scene and flight seed")
-      ->capture_default_str();
-  AddRunFlags(cmd, *o, *method, *backend, *no_sdc);
-  cmd->callback([&run, out, block, o, method, backend, no_sdc] {
-    run = [out, block, o, method, backend, no_sdc]() {
+  AddBlockFlags(cmd, *block);
+  flags->Add(cmd, *o);
+  cmd->callback([&run, out, block, o, flags] {
+    run = [out, block, o, flags]() {
       const fs::path root(*out);
       const fs::path block_dir = root / "block";
       SyntheticBlock b;
-      b.images = (block_dir / "images").string();
-      b.pos = (block_dir / "pos.csv").string();
-      b.rig = (block_dir / "rig.json").string();
-      b.truth = (block_dir / "truth.csv").string();
-      b.truth_rig = (block_dir / "truth_rig.json").string();
-      if (fs::exists(b.truth_rig)) {
+      if (const auto existing = ExistingSyntheticBlock(block_dir.string())) {
+        b = *existing;
         fmt::print("using the block rendered before in {}\n",
                    block_dir.string());
-        if (fs::exists(block_dir / "gcp_list.txt")) {
-          b.gcp = (block_dir / "gcp_list.txt").string();
-        }
+        std::fflush(stdout);
       } else {
         block->num_threads = o->num_threads;
         const int n = block->strips * block->exposures_per_strip * 5;
@@ -644,6 +649,7 @@ void AddDemoCommand(CLI::App& app, std::function<int()>& run) {
         b = RenderSyntheticBlock(*block, block_dir.string());
         fmt::print("rendered in {} ({} buildings, {} GCPs)\n",
                    FormatDuration(b.time_s), b.num_buildings, b.num_gcps);
+        std::fflush(stdout);
       }
       o->images = b.images;
       o->pos = b.pos;
@@ -652,11 +658,7 @@ void AddDemoCommand(CLI::App& app, std::function<int()>& run) {
       o->truth = b.truth;
       o->truth_rig = b.truth_rig;
       o->out = (root / "workspace").string();
-      o->pairs.method = ParsePairMethod(*method);
-      o->pairs.intertest.use_sdc = !*no_sdc;
-      o->pairs.intertest.num_threads = o->num_threads;
-      o->extraction.sift.backend = ParseBackend(*backend);
-      o->matching.matching.backend = ParseBackend(*backend);
+      flags->Apply(*o);
       PrintRunSummary(RunPipeline(*o));
       return 0;
     };
@@ -669,9 +671,9 @@ void AddEvalCommand(CLI::App& app, std::function<int()>& run) {
       "the paper's comparison of pair-selection methods on synthetic blocks");
   auto o = std::make_shared<EvalOptions>();
   o->out = "obsfm_eval";
-  auto methods = std::make_shared<std::vector<std::string>>(
-      std::vector<std::string>{"full-tcn", "reduced-tcn", "mst",
-                               "mst-expansion", "knn"});
+  auto methods =
+      std::make_shared<std::vector<std::string>>(std::vector<std::string>{
+          "full-tcn", "reduced-tcn", "mst", "mst-expansion", "knn"});
   auto sweeps = std::make_shared<std::vector<std::string>>();
   auto backend = std::make_shared<std::string>("auto");
   cmd->add_option("--out", o->out,
@@ -688,20 +690,7 @@ void AddEvalCommand(CLI::App& app, std::function<int()>& run) {
       ->capture_default_str();
   cmd->add_option("--rw-values", o->rw_values, "R_w values of the sweep")
       ->capture_default_str();
-  cmd->add_option("--strips", o->block.strips)->capture_default_str()
-      ->check(CLI::Range(1, 100));
-  cmd->add_option("--exposures", o->block.exposures_per_strip,
-                  "exposures per strip")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1000));
-  cmd->add_option("--width", o->block.image_width, "image width, pixels")
-      ->capture_default_str()
-      ->check(CLI::Range(64, 8000));
-  cmd->add_option("--height", o->block.image_height, "image height, pixels")
-      ->capture_default_str()
-      ->check(CLI::Range(64, 8000));
-  cmd->add_option("--seed", o->block.seed, "scene and flight seed")
-      ->capture_default_str();
+  AddBlockFlags(cmd, o->block);
   cmd->add_option("--backend", *backend, "compute backend")
       ->check(CLI::IsMember(kBackends))
       ->capture_default_str();
@@ -724,11 +713,12 @@ void AddEvalCommand(CLI::App& app, std::function<int()>& run) {
       o->extraction.sift.backend = ParseBackend(*backend);
       o->matching.matching.backend = ParseBackend(*backend);
       const EvalSummary s = RunEvaluation(*o);
-      fmt::print("{} images, {} intersection tests, {} distinct pairs matched "
-                 "once in {}; matching time per method: the sum of its "
-                 "pairs' times\n",
-                 s.images, s.intersection_tests, s.union_pairs,
-                 FormatDuration(s.match_union_s));
+      fmt::print(
+          "{} images, {} intersection tests, {} distinct pairs matched "
+          "once in {}; matching time per method: the sum of its "
+          "pairs' times\n",
+          s.images, s.intersection_tests, s.union_pairs,
+          FormatDuration(s.match_union_s));
       if (!s.methods.empty()) fmt::print("\n{}", EvalTable(s.methods));
       if (!s.sweep_ro.empty()) {
         fmt::print("\noverlap ratio R_o (MST-Expansion):\n{}",

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -84,21 +85,16 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
   // The block (rendered once; a rerun reuses it).
   const fs::path block_dir = out / "block";
   SyntheticBlock block;
-  block.images = (block_dir / "images").string();
-  block.pos = (block_dir / "pos.csv").string();
-  block.rig = (block_dir / "rig.json").string();
-  block.truth = (block_dir / "truth.csv").string();
-  block.truth_rig = (block_dir / "truth_rig.json").string();
-  if (!fs::exists(block.truth_rig)) {
+  if (const auto existing = ExistingSyntheticBlock(block_dir.string())) {
+    block = *existing;
+    note("eval: using the block rendered before in " + block_dir.string());
+  } else {
     SyntheticBlockOptions b = options.block;
     b.num_threads = options.num_threads;
     b.gcp_count = 0;  // the comparison is of relative orientation
     note(fmt::format("eval: rendering {} images into {}",
-                     b.strips * b.exposures_per_strip * 5,
-                     block_dir.string()));
+                     b.strips * b.exposures_per_strip * 5, block_dir.string()));
     block = RenderSyntheticBlock(b, block_dir.string());
-  } else {
-    note("eval: using the block rendered before in " + block_dir.string());
   }
   PriorsInput priors;
   priors.pos_path = block.pos;
@@ -119,29 +115,35 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
     c.rows = &summary.methods;
     configs.push_back(c);
   }
+  // A sweep: MST-Expansion with one parameter set to each value.
+  auto sweep =
+      [&](const std::vector<double>& values, const char* name,
+          const std::function<void(PairSelectionOptions&, double)>& set,
+          std::vector<EvalRow>* rows) {
+        for (double v : values) {
+          Config c;
+          c.label = fmt::format("{}={:.1f}", name, v);
+          c.options = options.pairs;
+          c.options.method = PairMethod::kMstExpansion;
+          set(c.options, v);
+          c.parameter = v;
+          c.rows = rows;
+          configs.push_back(c);
+        }
+      };
   if (options.sweep_overlap_ratio) {
-    for (double v : options.ro_values) {
-      Config c;
-      c.label = fmt::format("R_o={:.1f}", v);
-      c.options = options.pairs;
-      c.options.method = PairMethod::kMstExpansion;
-      c.options.intertest.overlap_ratio = v;
-      c.parameter = v;
-      c.rows = &summary.sweep_ro;
-      configs.push_back(c);
-    }
+    sweep(
+        options.ro_values, "R_o",
+        [](PairSelectionOptions& o, double v) {
+          o.intertest.overlap_ratio = v;
+        },
+        &summary.sweep_ro);
   }
   if (options.sweep_weight_ratio) {
-    for (double v : options.rw_values) {
-      Config c;
-      c.label = fmt::format("R_w={:.1f}", v);
-      c.options = options.pairs;
-      c.options.method = PairMethod::kMstExpansion;
-      c.options.graph.weight_ratio = v;
-      c.parameter = v;
-      c.rows = &summary.sweep_rw;
-      configs.push_back(c);
-    }
+    sweep(
+        options.rw_values, "R_w",
+        [](PairSelectionOptions& o, double v) { o.graph.weight_ratio = v; },
+        &summary.sweep_rw);
   }
   std::set<std::pair<size_t, size_t>> union_pairs;
   for (Config& c : configs) {
@@ -168,8 +170,8 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
   const fs::path times_path = out / "pair_seconds.json";
   std::map<uint64_t, double> pair_seconds;
   if (fs::exists(times_path)) {
-    for (const auto& [k, v] : Json::parse(ReadFileBytes(times_path.string()))
-                                  .items()) {
+    for (const auto& [k, v] :
+         Json::parse(ReadFileBytes(times_path.string())).items()) {
       pair_seconds[std::stoull(k)] = v.get<double>();
     }
   }
@@ -237,9 +239,9 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
       bar.Finish(fmt::format(
           "[{}/{}] {}: {} pairs, {}/{} oriented{}", k + 1, configs.size(),
           c.label, row.pairs, row.oriented, row.images,
-          row.ground_truth
-              ? fmt::format(", centres {:.3f} m", row.ground_truth->position_rmse)
-              : ""));
+          row.ground_truth ? fmt::format(", centres {:.3f} m",
+                                         row.ground_truth->position_rmse)
+                           : ""));
     }
     c.rows->push_back(row);
   }
@@ -252,10 +254,10 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
 }
 
 std::string EvalTable(const std::vector<EvalRow>& rows) {
-  std::string t = fmt::format(
-      "{:<14} {:>7} {:>8} {:>9} {:>10} {:>8} {:>9} {:>10} {:>9}\n", "method",
-      "pairs", "verified", "match s", "oriented", "points", "RMSE px",
-      "centre m", "rot deg");
+  std::string t =
+      fmt::format("{:<14} {:>7} {:>8} {:>9} {:>10} {:>8} {:>9} {:>10} {:>9}\n",
+                  "method", "pairs", "verified", "match s", "oriented",
+                  "points", "RMSE px", "centre m", "rot deg");
   for (const EvalRow& r : rows) {
     t += fmt::format(
         "{:<14} {:>7} {:>8} {:>9.1f} {:>10} {:>8} {:>9.3f} {:>10} {:>9}\n",

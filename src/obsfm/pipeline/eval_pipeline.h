@@ -23,15 +23,13 @@ namespace obsfm {
 struct EvalOptions {
   std::string out;  // block/, database.db, runs/<label>/, eval.json, eval.html
   SyntheticBlockOptions block;
-  std::vector<PairMethod> methods = {PairMethod::kFullTcn,
-                                     PairMethod::kReducedTcn, PairMethod::kMst,
-                                     PairMethod::kMstExpansion,
-                                     PairMethod::kKnn};
-  PairSelectionOptions pairs;  // the paper's parameters
+  std::vector<PairMethod> methods = {
+      PairMethod::kFullTcn, PairMethod::kReducedTcn, PairMethod::kMst,
+      PairMethod::kMstExpansion, PairMethod::kKnn};
+  PairSelectionOptions pairs;        // the paper's parameters
   bool sweep_overlap_ratio = false;  // R_o in ro_values (MST-Expansion)
   bool sweep_weight_ratio = false;   // R_w in rw_values (MST-Expansion)
-  std::vector<double> ro_values = {0.0, 0.1, 0.2, 0.3, 0.4,
-                                   0.5, 0.6, 0.7, 0.8};
+  std::vector<double> ro_values = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8};
   std::vector<double> rw_values = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5,
                                    0.6, 0.7, 0.8, 0.9, 1.0};
   ExtractionOptions extraction;

@@ -75,9 +75,9 @@ class Manifest {
     try {
       json_ = Json::parse(ReadFileBytes(path_.string()));
     } catch (const std::exception& e) {
-      throw InputError(path_.string(), 0,
-                       std::string("not a valid workspace record: ") +
-                           e.what());
+      throw InputError(
+          path_.string(), 0,
+          std::string("not a valid workspace record: ") + e.what());
     }
   }
   void Save() const {
@@ -147,10 +147,8 @@ std::string ExhaustivePairsJson(size_t images, size_t pairs, double time_s) {
   j["intersection_tests"] = 0;
   j["method"] = "exhaustive";
   j["pairs"] = pairs;
-  j["by_method"] = {{"full_tcn", 0},
-                    {"reduced_tcn", 0},
-                    {"mst", 0},
-                    {"mst_expansion", 0}};
+  j["by_method"] = {
+      {"full_tcn", 0}, {"reduced_tcn", 0}, {"mst", 0}, {"mst_expansion", 0}};
   j["components"] = images > 0 ? 1 : 0;
   j["time_s"] = time_s;
   j["priors"] = false;
@@ -160,8 +158,8 @@ std::string ExhaustivePairsJson(size_t images, size_t pairs, double time_s) {
 }  // namespace
 
 const std::vector<std::string>& RunStageNames() {
-  static const std::vector<std::string> names = {
-      "priors", "pairs", "extract", "match", "map", "report"};
+  static const std::vector<std::string> names = {"priors", "pairs", "extract",
+                                                 "match",  "map",   "report"};
   return names;
 }
 
@@ -207,10 +205,9 @@ RunSummary RunPipeline(const RunOptions& options) {
   Manifest manifest(out);
   int redo = kNumStages;  // first stage to redo
   if (!options.from.empty()) {
-    redo = static_cast<int>(
-        std::find(RunStageNames().begin(), RunStageNames().end(),
-                  options.from) -
-        RunStageNames().begin());
+    redo = static_cast<int>(std::find(RunStageNames().begin(),
+                                      RunStageNames().end(), options.from) -
+                            RunStageNames().begin());
   }
   const std::map<std::string, std::string> inputs = {
       {"images", Absolute(options.images)},
@@ -318,7 +315,8 @@ RunSummary RunPipeline(const RunOptions& options) {
       block = PriorsFromExif(exif, priors_input);
     } else {
       summary.priors = false;
-      for (const PosRecord& r : exif.pos.records) image_names.push_back(r.image);
+      for (const PosRecord& r : exif.pos.records)
+        image_names.push_back(r.image);
       summary.warnings.push_back(fmt::format(
           "{}: not every image has GPS and no POS file was given: no priors, "
           "every pair is matched",
@@ -393,16 +391,16 @@ RunSummary RunPipeline(const RunOptions& options) {
         }
       }
       WriteFileAtomically(pairs_txt.string(), text);
-      WriteFileAtomically(
-          (out / "pairs" / "pairs.json").string(),
-          ExhaustivePairsJson(image_names.size(), named.size(),
-                              t2.ElapsedSeconds()));
+      WriteFileAtomically((out / "pairs" / "pairs.json").string(),
+                          ExhaustivePairsJson(image_names.size(), named.size(),
+                                              t2.ElapsedSeconds()));
     }
     // Matches of pairs no longer selected leave the database.
     if (fs::exists(db_path)) {
       Database db = Database::Open(db_path.string());
       std::map<std::string, int64_t> ids;
-      for (const DbImage& image : db.ReadImages()) ids[image.name] = image.image_id;
+      for (const DbImage& image : db.ReadImages())
+        ids[image.name] = image.image_id;
       std::set<uint64_t> keep;
       for (const auto& [a, b] : named) {
         const auto ia = ids.find(a), ib = ids.find(b);
@@ -437,15 +435,15 @@ RunSummary RunPipeline(const RunOptions& options) {
     summary.extraction = ExtractFeatures(input, db_path.string(), extraction);
     const ExtractionSummary& e = summary.extraction;
     for (const auto& [name, why] : e.skipped) {
-      summary.warnings.push_back(fmt::format("{}/{}: {}; skipped",
-                                             options.images, name, why));
+      summary.warnings.push_back(
+          fmt::format("{}/{}: {}; skipped", options.images, name, why));
     }
     if (show) {
-      bar.Finish(fmt::format("{} features{}", e.features,
-                             e.images_already_done
-                                 ? fmt::format(", {} images done before",
-                                               e.images_already_done)
-                                 : ""));
+      bar.Finish(fmt::format(
+          "{} features{}", e.features,
+          e.images_already_done
+              ? fmt::format(", {} images done before", e.images_already_done)
+              : ""));
     }
     finish(kExtract, e.time_s);
   }
@@ -488,9 +486,9 @@ RunSummary RunPipeline(const RunOptions& options) {
       input.dropped_images.insert(name);
     }
     if (!options.truth.empty()) {
-      input.truth = ReadTruthFile(
-          options.truth,
-          options.truth_rig.empty() ? options.rig : options.truth_rig);
+      input.truth = ReadTruthFile(options.truth, options.truth_rig.empty()
+                                                     ? options.rig
+                                                     : options.truth_rig);
     }
     MapStageOptions map = options.map;
     map.num_threads = options.num_threads;
@@ -503,8 +501,8 @@ RunSummary RunPipeline(const RunOptions& options) {
     if (show) {
       const size_t oriented =
           summary.map.models.empty() ? 0 : summary.map.models[0].images;
-      bar.Finish(fmt::format("{} of {} oriented", oriented,
-                             summary.map.images_total));
+      bar.Finish(
+          fmt::format("{} of {} oriented", oriented, summary.map.images_total));
     }
     finish(kMap, t5.ElapsedSeconds());
   }
@@ -537,8 +535,8 @@ RunSummary RunPipeline(const RunOptions& options) {
 }
 
 std::string RunBriefReport(const RunSummary& s) {
-  const Json j = Json::parse(
-      ReadFileBytes((fs::path(s.out) / "summary.json").string()));
+  const Json j =
+      Json::parse(ReadFileBytes((fs::path(s.out) / "summary.json").string()));
   std::string r;
   r += fmt::format("images: {} of {} oriented", j.value("images_oriented", 0),
                    j.value("images_total", 0));
@@ -551,14 +549,14 @@ std::string RunBriefReport(const RunSummary& s) {
       "RMSE {:.3f} px\n",
       j.value("points", 0), j.value("observations", 0),
       j.value("mean_track_length", 0.0), j.value("reprojection_rmse_px", 0.0));
-  r += fmt::format("pairs: {} selected ({}), {} verified\n",
-                   j.value("pairs_selected", 0),
-                   j.value("method", std::string("?")),
-                   j.value("pairs_verified", 0));
+  r += fmt::format(
+      "pairs: {} selected ({}), {} verified\n", j.value("pairs_selected", 0),
+      j.value("method", std::string("?")), j.value("pairs_verified", 0));
   if (j.contains("gnss")) {
-    r += fmt::format("georeferenced: {} GNSS priors, similarity RMSE {:.2f} m\n",
-                     j["gnss"].value("inliers", 0),
-                     j["gnss"].value("similarity_rmse_m", 0.0));
+    r +=
+        fmt::format("georeferenced: {} GNSS priors, similarity RMSE {:.2f} m\n",
+                    j["gnss"].value("inliers", 0),
+                    j["gnss"].value("similarity_rmse_m", 0.0));
   }
   if (j.contains("gcp")) {
     const auto& c = j["gcp"]["control_rmse_m"];
@@ -585,7 +583,8 @@ std::string RunBriefReport(const RunSummary& s) {
   r += "time: " + times + "\n";
   if (!s.skipped_stages.empty()) {
     std::string list;
-    for (const auto& st : s.skipped_stages) list += (list.empty() ? "" : ", ") + st;
+    for (const auto& st : s.skipped_stages)
+      list += (list.empty() ? "" : ", ") + st;
     r += "done before (skipped): " + list + "\n";
   }
   if (!s.report_path.empty()) r += "report: " + s.report_path + "\n";

@@ -53,7 +53,7 @@ struct RunSummary {
   MatchSummary matching;         // of this run
   MapSummary map;                // from summary.json when skipped
   bool map_ran = false;
-  std::vector<std::string> skipped_stages;  // already done
+  std::vector<std::string> skipped_stages;                // already done
   std::vector<std::pair<std::string, double>> timings_s;  // this run
   std::vector<std::string> warnings;
   std::string report_path;

@@ -12,9 +12,8 @@ using Json = nlohmann::ordered_json;
 namespace obsfm {
 namespace {
 
-std::vector<std::pair<std::string, double>> Series(const Json& rows,
-                                                   const std::string& key,
-                                                   const std::string& sub = "") {
+std::vector<std::pair<std::string, double>> Series(
+    const Json& rows, const std::string& key, const std::string& sub = "") {
   std::vector<std::pair<std::string, double>> out;
   for (const Json& r : rows) {
     const Json* v = &r;
@@ -47,8 +46,7 @@ std::string Table(const Json& rows) {
             ? fmt::format("{:.3f} m", r["gt"].value("position_rmse_m", 0.0))
             : "-",
         r.contains("gt")
-            ? fmt::format("{:.4f} deg",
-                          r["gt"].value("rotation_rmse_deg", 0.0))
+            ? fmt::format("{:.4f} deg", r["gt"].value("rotation_rmse_deg", 0.0))
             : "-",
         HtmlEscape(label));
   }
@@ -72,18 +70,18 @@ void WriteEvalReport(const std::string& eval_json, const std::string& path) {
   if (!methods.empty()) {
     html += "<section><h2>Methods (Tables 2 and 3)</h2>" + Table(methods) +
             "</section>\n";
-    html += HtmlFigure("fig-pairs", "Pairs matched (Figure 16a)",
-                       SvgBarChart(Series(methods, "pairs"), "pairs",
-                                   "#4c78a8"),
-                       "Image pairs each method selects.");
-    html += HtmlFigure("fig-match-time", "Matching time (Figure 16b)",
-                       SvgBarChart(Series(methods, "match_time_s"), "s",
-                                   "#f58518"),
-                       "Descriptor matching and verification of the pairs.");
-    html += HtmlFigure("fig-oriented", "Images oriented (Table 2)",
-                       SvgBarChart(Series(methods, "images_oriented"),
-                                   "images", "#54a24b"),
-                       "Images in the largest model.");
+    html +=
+        HtmlFigure("fig-pairs", "Pairs matched (Figure 16a)",
+                   SvgBarChart(Series(methods, "pairs"), "pairs", "#4c78a8"),
+                   "Image pairs each method selects.");
+    html +=
+        HtmlFigure("fig-match-time", "Matching time (Figure 16b)",
+                   SvgBarChart(Series(methods, "match_time_s"), "s", "#f58518"),
+                   "Descriptor matching and verification of the pairs.");
+    html += HtmlFigure(
+        "fig-oriented", "Images oriented (Table 2)",
+        SvgBarChart(Series(methods, "images_oriented"), "images", "#54a24b"),
+        "Images in the largest model.");
     const auto centre = Series(methods, "position_rmse_m", "gt");
     if (!centre.empty()) {
       html += HtmlFigure("fig-centre-error", "Camera centre error",
@@ -97,18 +95,17 @@ void WriteEvalReport(const std::string& eval_json, const std::string& path) {
         {"sweep_weight_ratio", "Weight ratio R_w (Figure 11)", "rw"}}) {
     if (!j.contains(key) || j[key].empty()) continue;
     const Json& rows = j[key];
-    html += fmt::format("<section><h2>{}</h2>{}</section>\n", name,
-                        Table(rows));
-    html += HtmlFigure(fmt::format("fig-{}-oriented", id),
-                       std::string(name) + ": images connected",
-                       SvgBarChart(Series(rows, "images_oriented"), "images",
-                                   "#54a24b"),
-                       "Images in the largest model, MST-Expansion pairs.");
-    html += HtmlFigure(fmt::format("fig-{}-rmse", id),
-                       std::string(name) + ": BA RMSE",
-                       SvgBarChart(Series(rows, "reprojection_rmse_px"), "px",
-                                   "#b279a2"),
-                       "Reprojection RMSE of the bundle adjustment.");
+    html +=
+        fmt::format("<section><h2>{}</h2>{}</section>\n", name, Table(rows));
+    html += HtmlFigure(
+        fmt::format("fig-{}-oriented", id),
+        std::string(name) + ": images connected",
+        SvgBarChart(Series(rows, "images_oriented"), "images", "#54a24b"),
+        "Images in the largest model, MST-Expansion pairs.");
+    html += HtmlFigure(
+        fmt::format("fig-{}-rmse", id), std::string(name) + ": BA RMSE",
+        SvgBarChart(Series(rows, "reprojection_rmse_px"), "px", "#b279a2"),
+        "Reprojection RMSE of the bundle adjustment.");
   }
   html += HtmlPageEnd();
   WriteFileAtomically(path, html);

@@ -37,7 +37,6 @@ const char kCheckScript[] = R"(<script>
 </script>
 )";
 
-
 }  // namespace
 
 std::string Base64(const std::string& bytes) {
@@ -47,8 +46,8 @@ std::string Base64(const std::string& bytes) {
   out.reserve((bytes.size() + 2) / 3 * 4);
   size_t i = 0;
   for (; i + 2 < bytes.size(); i += 3) {
-    const uint32_t v = (uint8_t(bytes[i]) << 16) | (uint8_t(bytes[i + 1]) << 8) |
-                       uint8_t(bytes[i + 2]);
+    const uint32_t v = (uint8_t(bytes[i]) << 16) |
+                       (uint8_t(bytes[i + 1]) << 8) | uint8_t(bytes[i + 2]);
     out += kTable[v >> 18];
     out += kTable[(v >> 12) & 63];
     out += kTable[(v >> 6) & 63];
@@ -73,11 +72,20 @@ std::string HtmlEscape(const std::string& s) {
   std::string out;
   for (const char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -85,7 +93,7 @@ std::string HtmlEscape(const std::string& s) {
 
 // A figure block of the page; `id` names it for the checks.
 std::string HtmlFigure(const std::string& id, const std::string& title,
-                   const std::string& body, const std::string& caption) {
+                       const std::string& body, const std::string& caption) {
   return fmt::format(
       "<section><h2>{}</h2><figure class=\"fig\" id=\"{}\">{}<figcaption>{}"
       "</figcaption></figure></section>\n",
@@ -93,7 +101,7 @@ std::string HtmlFigure(const std::string& id, const std::string& title,
 }
 
 std::string SvgBarChart(const std::vector<std::pair<std::string, double>>& bars,
-                     const std::string& unit, const std::string& colour) {
+                        const std::string& unit, const std::string& colour) {
   const double row = 22, label_w = 230, width = 900;
   const double height = 20 + row * bars.size();
   double top = 0;
@@ -120,7 +128,6 @@ std::string SvgBarChart(const std::vector<std::pair<std::string, double>>& bars,
   return svg + "</svg>";
 }
 
-
 std::string InlineSvgFile(const std::string& path) {
   std::string svg;
   try {
@@ -145,6 +152,8 @@ std::string HtmlPageStart(const std::string& title) {
       HtmlEscape(title), HtmlEscape(title));
 }
 
-std::string HtmlPageEnd() { return std::string(kCheckScript) + "</body></html>\n"; }
+std::string HtmlPageEnd() {
+  return std::string(kCheckScript) + "</body></html>\n";
+}
 
 }  // namespace obsfm

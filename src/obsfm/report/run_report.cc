@@ -52,8 +52,8 @@ std::vector<std::pair<std::string, double>> PerImageErrors(
     for (size_t i = 0; i < image.point3D_ids.size(); ++i) {
       const int64_t p = image.point3D_ids[i];
       if (p < 0 || !model.points().count(p)) continue;
-      const double e = model.ReprojectionError(
-          model.point(p).xyz, {id, static_cast<uint32_t>(i)});
+      const double e = model.ReprojectionError(model.point(p).xyz,
+                                               {id, static_cast<uint32_t>(i)});
       if (std::isfinite(e)) {
         sum += e;
         ++n;
@@ -182,8 +182,8 @@ std::string GcpMap(const Json& gcp, const Reconstruction* model) {
               : fmt::format("rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"11\" "
                             "height=\"11\"",
                             x - 5.5, y - 5.5),
-        check ? "#1f77b4" : "#ff7f0e", HtmlEscape(p.value("name", std::string())),
-        check ? "circle" : "rect");
+        check ? "#1f77b4" : "#ff7f0e",
+        HtmlEscape(p.value("name", std::string())), check ? "circle" : "rect");
     std::string label = p.value("name", std::string());
     if (p.contains("residual_m")) {
       const double dx = p["residual_m"][0].get<double>();
@@ -240,24 +240,28 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
 
   // Summary table.
   auto row = [](const std::string& k, const std::string& v) {
-    return fmt::format("<tr><th>{}</th><td>{}</td></tr>", HtmlEscape(k), HtmlEscape(v));
+    return fmt::format("<tr><th>{}</th><td>{}</td></tr>", HtmlEscape(k),
+                       HtmlEscape(v));
   };
   std::string table = "<table>";
   table += row("images oriented",
                fmt::format("{} of {}", summary.value("images_oriented", 0),
                            summary.value("images_total", 0)));
   table += row("points", std::to_string(summary.value("points", 0)));
-  table += row("observations", std::to_string(summary.value("observations", 0)));
+  table +=
+      row("observations", std::to_string(summary.value("observations", 0)));
   table += row("mean track length",
                fmt::format("{:.2f}", summary.value("mean_track_length", 0.0)));
-  table += row("reprojection RMSE",
-               fmt::format("{:.3f} px", summary.value("reprojection_rmse_px", 0.0)));
-  table += row("pair selection",
-               fmt::format("{} ({} pairs; {} intersection tests)",
-                           pairs.value("method", std::string("?")),
-                           pairs.value("pairs", 0),
-                           pairs.value("intersection_tests", 0)));
-  table += row("pairs verified", std::to_string(summary.value("pairs_verified", 0)));
+  table +=
+      row("reprojection RMSE",
+          fmt::format("{:.3f} px", summary.value("reprojection_rmse_px", 0.0)));
+  table +=
+      row("pair selection", fmt::format("{} ({} pairs; {} intersection tests)",
+                                        pairs.value("method", std::string("?")),
+                                        pairs.value("pairs", 0),
+                                        pairs.value("intersection_tests", 0)));
+  table +=
+      row("pairs verified", std::to_string(summary.value("pairs_verified", 0)));
   table += row("backend", summary.value("backend", std::string("cpu")));
   if (summary.contains("gt")) {
     const Json& g = summary["gt"];
@@ -287,19 +291,21 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
     if (!summary.contains(key)) continue;
     for (const auto& [stage, seconds] : summary[key].items()) {
       if (stage == "total") continue;
-      times.push_back({std::string(key) == "map_timings_s" ? "map: " + stage
-                                                           : stage,
-                       seconds.get<double>()});
+      times.push_back(
+          {std::string(key) == "map_timings_s" ? "map: " + stage : stage,
+           seconds.get<double>()});
     }
   }
   if (!times.empty()) {
-    html += HtmlFigure("fig-times", "Time per stage", SvgBarChart(times, "s", "#4c78a8"),
-                   "Seconds per pipeline stage, then the map stage's steps.");
+    html += HtmlFigure(
+        "fig-times", "Time per stage", SvgBarChart(times, "s", "#4c78a8"),
+        "Seconds per pipeline stage, then the map stage's steps.");
   }
 
   // Footprints, match graph, weight matrix (from the pairs stage).
   if (fs::exists(ws / "pairs" / "footprints.svg")) {
-    html += HtmlFigure("fig-footprints", "Footprints",
+    html +=
+        HtmlFigure("fig-footprints", "Footprints",
                    InlineSvgFile((ws / "pairs" / "footprints.svg").string()),
                    "Ground footprints of the prior poses, by rig camera.");
   }
@@ -307,18 +313,19 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
   std::replace(method.begin(), method.end(), '-', '_');
   if (!method.empty() &&
       fs::exists(ws / "pairs" / ("graph_" + method + ".svg"))) {
-    html += HtmlFigure("fig-graph", "Match graph",
-                   InlineSvgFile((ws / "pairs" / ("graph_" + method + ".svg")).string()),
-                   "Selected pairs over the footprint centres, coloured by "
-                   "edge weight.");
+    html += HtmlFigure(
+        "fig-graph", "Match graph",
+        InlineSvgFile((ws / "pairs" / ("graph_" + method + ".svg")).string()),
+        "Selected pairs over the footprint centres, coloured by "
+        "edge weight.");
   }
   if (!method.empty() &&
       fs::exists(ws / "pairs" / ("weights_" + method + ".png"))) {
     html += HtmlFigure(
         "fig-matrix", "Adjacency and weight matrix",
-        fmt::format("<img alt=\"weight matrix\" src=\"data:image/png;base64,{}\">",
-                    Base64(ReadBytes(ws / "pairs" / ("weights_" + method +
-                                                      ".png")))),
+        fmt::format(
+            "<img alt=\"weight matrix\" src=\"data:image/png;base64,{}\">",
+            Base64(ReadBytes(ws / "pairs" / ("weights_" + method + ".png")))),
         "Entry (i, j): weight of the pair of images i and j; white: not "
         "selected.");
   }
@@ -337,8 +344,8 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
       const double width = std::max(top, 1e-6) / kBins;
       std::vector<std::pair<std::string, double>> bins(kBins);
       for (int b = 0; b < kBins; ++b) {
-        bins[b].first = fmt::format("{:.3f} - {:.3f} px", b * width,
-                                    (b + 1) * width);
+        bins[b].first =
+            fmt::format("{:.3f} - {:.3f} px", b * width, (b + 1) * width);
       }
       for (const auto& [name, e] : errors) {
         bins[std::min(kBins - 1, static_cast<int>(e / width))].second += 1;
@@ -350,7 +357,8 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
     }
     const std::string top = TopView(*model);
     if (!top.empty()) {
-      html += HtmlFigure("fig-topview", "Points and cameras (top view)", top,
+      html +=
+          HtmlFigure("fig-topview", "Points and cameras (top view)", top,
                      "Sparse points in their colours, camera centres with "
                      "their viewing directions (red); east right, north up.");
     }
@@ -359,8 +367,8 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
     const std::string map = GcpMap(summary["gcp"], model ? &*model : nullptr);
     if (!map.empty()) {
       html += HtmlFigure("fig-gcp", "Ground control residuals", map,
-                     "Control (squares) and check points (circles); arrows "
-                     "show the horizontal residual (images minus survey).");
+                         "Control (squares) and check points (circles); arrows "
+                         "show the horizontal residual (images minus survey).");
     }
   }
   if (summary.contains("unregistered") && !summary["unregistered"].empty()) {
@@ -369,7 +377,8 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
       list += fmt::format("<li><code>{}</code>: {}</li>", HtmlEscape(name),
                           HtmlEscape(why.get<std::string>()));
     }
-    html += "<section><h2>Images not oriented</h2>" + list + "</ul></section>\n";
+    html +=
+        "<section><h2>Images not oriented</h2>" + list + "</ul></section>\n";
   }
   html += HtmlPageEnd();
   WriteFileAtomically(path, html);

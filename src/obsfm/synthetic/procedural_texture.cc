@@ -98,15 +98,14 @@ float Speckles(double x, double y, double cell_m, double footprint_m,
                     cell_m;
   const float contrast = (h & 4u) ? 1.0f : -1.0f;
   const float strength = 0.5f + 0.5f * HashUnit(ix, iy, seed + 4);
-  const double d2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) /
-                    (radius * radius);
+  const double d2 =
+      ((x - cx) * (x - cx) + (y - cy) * (y - cy)) / (radius * radius);
   const float profile = d2 < 1.0 ? static_cast<float>((1 - d2) * (1 - d2)) : 0;
   // Mean of the profile over the cell: pi r^2 / 3 / cell^2.
   const float mean =
       static_cast<float>(M_PI * radius * radius / 3.0 / (cell_m * cell_m));
   const float resolved = Resolved(2 * radius, footprint_m);
-  return contrast * strength *
-         (resolved * profile + (1 - resolved) * mean);
+  return contrast * strength * (resolved * profile + (1 - resolved) * mean);
 }
 
 Eigen::Vector3f GroundAlbedo(double x, double y, double footprint_m,
@@ -159,13 +158,13 @@ Eigen::Vector3f FacadeAlbedo(double u, double z, double footprint_m,
   return albedo.cwiseMin(1.0f);
 }
 
-Eigen::Vector3f RoofAlbedo(double x, double y, double footprint_m,
-                           int building, uint32_t seed) {
+Eigen::Vector3f RoofAlbedo(double x, double y, double footprint_m, int building,
+                           uint32_t seed) {
   const float hue = HashUnit(building, 2, seed);
   const Eigen::Vector3f tar(0.30f + 0.35f * hue, 0.28f + 0.15f * hue,
                             0.27f + 0.1f * hue);
-  const float detail = BandLimitedNoise(x, y, 8.0, footprint_m,
-                                        seed ^ 0x77u ^ building, 0.72f);
+  const float detail =
+      BandLimitedNoise(x, y, 8.0, footprint_m, seed ^ 0x77u ^ building, 0.72f);
   const float spots = Speckles(x, y, 3.0, footprint_m, seed ^ 0x5cu ^ building);
   return (tar * std::clamp(0.8f + 0.5f * detail + 0.4f * spots, 0.2f, 1.7f))
       .cwiseMin(1.0f);

@@ -43,7 +43,7 @@ Eigen::Vector3f GroundAlbedo(double x, double y, double footprint_m,
 Eigen::Vector3f FacadeAlbedo(double u, double z, double footprint_m,
                              int building, uint32_t seed);
 // A flat roof with fixtures.
-Eigen::Vector3f RoofAlbedo(double x, double y, double footprint_m,
-                           int building, uint32_t seed);
+Eigen::Vector3f RoofAlbedo(double x, double y, double footprint_m, int building,
+                           uint32_t seed);
 
 }  // namespace obsfm

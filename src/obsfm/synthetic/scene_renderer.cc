@@ -13,8 +13,8 @@ namespace {
 constexpr double kNearZ = 0.5;  // metres
 
 struct ScreenVertex {
-  double x, y;    // buffer pixels
-  double inv_z;   // 1 / camera z (affine in screen space)
+  double x, y;   // buffer pixels
+  double inv_z;  // 1 / camera z (affine in screen space)
 };
 
 // Rasterises one screen triangle into the inverse-depth and id buffers.
@@ -24,14 +24,14 @@ void RasteriseTriangle(const ScreenVertex& a, const ScreenVertex& b,
                        std::vector<int32_t>& ids) {
   const double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
   if (std::abs(area) < 1e-12) return;
-  const int x0 = std::max(0, static_cast<int>(std::floor(
-                                 std::min({a.x, b.x, c.x}) - 0.5)));
-  const int x1 = std::min(width - 1, static_cast<int>(std::ceil(
-                                         std::max({a.x, b.x, c.x}) - 0.5)));
-  const int y0 = std::max(0, static_cast<int>(std::floor(
-                                 std::min({a.y, b.y, c.y}) - 0.5)));
-  const int y1 = std::min(height - 1, static_cast<int>(std::ceil(
-                                          std::max({a.y, b.y, c.y}) - 0.5)));
+  const int x0 = std::max(
+      0, static_cast<int>(std::floor(std::min({a.x, b.x, c.x}) - 0.5)));
+  const int x1 = std::min(
+      width - 1, static_cast<int>(std::ceil(std::max({a.x, b.x, c.x}) - 0.5)));
+  const int y0 = std::max(
+      0, static_cast<int>(std::floor(std::min({a.y, b.y, c.y}) - 0.5)));
+  const int y1 = std::min(
+      height - 1, static_cast<int>(std::ceil(std::max({a.y, b.y, c.y}) - 0.5)));
   if (x0 > x1 || y0 > y1) return;
   const double inv_area = 1.0 / area;
   for (int y = y0; y <= y1; ++y) {
@@ -93,8 +93,10 @@ RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
   const double f = camera.focal_px;
   // Pinhole buffer over the rays' bounds, at the camera's resolution.
   const Eigen::Vector2d origin = rays.min - Eigen::Vector2d::Constant(1.0 / f);
-  const int bw = static_cast<int>(std::ceil((rays.max.x() - origin.x()) * f)) + 2;
-  const int bh = static_cast<int>(std::ceil((rays.max.y() - origin.y()) * f)) + 2;
+  const int bw =
+      static_cast<int>(std::ceil((rays.max.x() - origin.x()) * f)) + 2;
+  const int bh =
+      static_cast<int>(std::ceil((rays.max.y() - origin.y()) * f)) + 2;
   std::vector<float> inv_depth(static_cast<size_t>(bw) * bh, 0.0f);
   std::vector<int32_t> ids(inv_depth.size(), -1);
   const Eigen::Matrix3d& R = pose.cam_from_world;
@@ -157,9 +159,8 @@ RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
     auto* row = out.image.ptr<cv::Vec3b>(y);
     auto* depth_row = out.depth.ptr<float>(y);
     for (int x = 0; x < camera.width; ++x) {
-      const Eigen::Vector2f& ray = rays.rays[static_cast<size_t>(y) *
-                                                 camera.width +
-                                             x];
+      const Eigen::Vector2f& ray =
+          rays.rays[static_cast<size_t>(y) * camera.width + x];
       const int bx = static_cast<int>((ray.x() - origin.x()) * f);
       const int by = static_cast<int>((ray.y() - origin.y()) * f);
       const int id = (bx >= 0 && by >= 0 && bx < bw && by < bh)
@@ -172,9 +173,9 @@ RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
         const Eigen::Vector3d d =
             world_from_cam * Eigen::Vector3d(ray.x(), ray.y(), 1.0);
         const double denom = tri.normal.dot(d);
-        const double t =
-            std::abs(denom) > 1e-12 ? tri.normal.dot(tri.v[0] - C) / denom
-                                    : -1.0;
+        const double t = std::abs(denom) > 1e-12
+                             ? tri.normal.dot(tri.v[0] - C) / denom
+                             : -1.0;
         if (t > 0) {
           z = static_cast<float>(t);  // d has camera z = 1
           const Eigen::Vector3d p = C + t * d;
@@ -196,7 +197,8 @@ RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
           }
           const float direct =
               static_cast<float>(std::max(0.0, tri.normal.dot(sun)));
-          radiance = albedo * (options.ambient + (1 - options.ambient) * direct);
+          radiance =
+              albedo * (options.ambient + (1 - options.ambient) * direct);
         }
       }
       depth_row[x] = z;
@@ -209,8 +211,8 @@ RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
           const float encoded =
               std::pow(std::clamp(v, 0.0f, 1.0f), 1.0f / 2.2f) * 255.0f +
               options.noise_sigma * noise(rng);
-          px[ch] = static_cast<uint8_t>(
-              std::clamp(std::lround(encoded), 0l, 255l));
+          px[ch] =
+              static_cast<uint8_t>(std::clamp(std::lround(encoded), 0l, 255l));
         } else {
           px[ch] = ToByte(v);
         }

@@ -15,11 +15,11 @@ namespace obsfm {
 struct RenderOptions {
   // Direction toward the sun (ENU, normalised on use).
   Eigen::Vector3d sun_direction{-0.45, -0.55, 0.70};
-  float ambient = 0.45f;        // share of light that is not direct sun
-  float gain = 1.0f;            // exposure: scales all radiance
-  float noise_sigma = 0.0f;     // Gaussian sensor noise, 8-bit grey levels
+  float ambient = 0.45f;     // share of light that is not direct sun
+  float gain = 1.0f;         // exposure: scales all radiance
+  float noise_sigma = 0.0f;  // Gaussian sensor noise, 8-bit grey levels
   uint64_t noise_seed = 1;
-  uint32_t texture_seed = 11;   // the scene's textures
+  uint32_t texture_seed = 11;                // the scene's textures
   Eigen::Vector3f sky{0.72f, 0.79f, 0.88f};  // where no surface is hit
 };
 

@@ -75,7 +75,8 @@ TEST(UrbanSceneTest, TerrainAndBuildingsAreConsistent) {
     bool on_triangle = false;
     for (const SceneTriangle& t : scene.triangles()) {
       if (t.kind != SurfaceKind::kGround) continue;
-      const double d = t.normal.dot(Eigen::Vector3d(xy.x(), xy.y(), z) - t.v[0]);
+      const double d =
+          t.normal.dot(Eigen::Vector3d(xy.x(), xy.y(), z) - t.v[0]);
       if (std::abs(d) > 1e-9) continue;
       // Inside the triangle's projection?
       auto side = [&](int a, int b) {
@@ -128,12 +129,14 @@ TEST(SceneRendererTest, PixelsAndProjectionsAgree) {
       const float z = r.depth.at<float>(y, x);
       if (!std::isfinite(z)) continue;
       ++finite;
-      const Eigen::Vector3d ray = k.PixelToRay(Eigen::Vector2d(x + 0.5, y + 0.5));
+      const Eigen::Vector3d ray =
+          k.PixelToRay(Eigen::Vector2d(x + 0.5, y + 0.5));
       const Eigen::Vector3d world =
           pose.center + pose.WorldFromCam() * (z * ray);
       const Eigen::Vector2d back =
           k.ProjectToPixel(pose.cam_from_world * (world - pose.center));
-      worst = std::max(worst, (back - Eigen::Vector2d(x + 0.5, y + 0.5)).norm());
+      worst =
+          std::max(worst, (back - Eigen::Vector2d(x + 0.5, y + 0.5)).norm());
     }
   }
   EXPECT_GT(finite, 2000);

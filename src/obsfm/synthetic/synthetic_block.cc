@@ -78,14 +78,37 @@ Rig SyntheticRig(const SyntheticBlockOptions& o) {
   rig.cameras = {
       MakeCamera(o, "N", o.nadir_focal_mm, 0, 0, o.nadir_k1, o.nadir_k2),
       MakeCamera(o, "F", o.oblique_focal_mm, a, 0, o.oblique_k1, o.oblique_k2),
-      MakeCamera(o, "B", o.oblique_focal_mm, -a, 0, o.oblique_k1,
-                 o.oblique_k2),
-      MakeCamera(o, "L", o.oblique_focal_mm, 0, -a, o.oblique_k1,
-                 o.oblique_k2),
-      MakeCamera(o, "R", o.oblique_focal_mm, 0, a, o.oblique_k1,
-                 o.oblique_k2)};
+      MakeCamera(o, "B", o.oblique_focal_mm, -a, 0, o.oblique_k1, o.oblique_k2),
+      MakeCamera(o, "L", o.oblique_focal_mm, 0, -a, o.oblique_k1, o.oblique_k2),
+      MakeCamera(o, "R", o.oblique_focal_mm, 0, a, o.oblique_k1, o.oblique_k2)};
   rig.ground_elevation = o.ground_elevation_m;
   return rig;
+}
+
+namespace {
+
+SyntheticBlock BlockPaths(const std::string& folder) {
+  SyntheticBlock block;
+  block.folder = folder;
+  block.images = (fs::path(folder) / "images").string();
+  block.pos = (fs::path(folder) / "pos.csv").string();
+  block.rig = (fs::path(folder) / "rig.json").string();
+  block.truth = (fs::path(folder) / "truth.csv").string();
+  block.truth_rig = (fs::path(folder) / "truth_rig.json").string();
+  return block;
+}
+
+}  // namespace
+
+std::optional<SyntheticBlock> ExistingSyntheticBlock(
+    const std::string& folder) {
+  SyntheticBlock block = BlockPaths(folder);
+  if (!fs::exists(block.truth_rig)) return std::nullopt;
+  if (fs::exists(fs::path(folder) / "gcp_list.txt")) {
+    block.gcp = (fs::path(folder) / "gcp_list.txt").string();
+  }
+  block.num_images = static_cast<int>(ReadPosFile(block.truth).records.size());
+  return block;
 }
 
 SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
@@ -121,13 +144,7 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
   const UrbanScene scene = UrbanScene::Create(extent, scene_options);
   const SceneRenderer renderer(scene);
 
-  SyntheticBlock block;
-  block.folder = folder;
-  block.images = (fs::path(folder) / "images").string();
-  block.pos = (fs::path(folder) / "pos.csv").string();
-  block.rig = (fs::path(folder) / "rig.json").string();
-  block.truth = (fs::path(folder) / "truth.csv").string();
-  block.truth_rig = (fs::path(folder) / "truth_rig.json").string();
+  SyntheticBlock block = BlockPaths(folder);
   block.num_images = static_cast<int>(truth.images.size());
   block.num_triangles = static_cast<int>(scene.triangles().size());
   block.num_buildings = static_cast<int>(scene.buildings().size());
@@ -142,12 +159,11 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
     }
     std::mt19937_64 rng(options.seed ^ 0x6c9u);
     std::uniform_real_distribution<double> unit(0.1, 0.9);
-    for (int tries = 0; tries < 2000 &&
-                        static_cast<int>(sites.size()) < options.gcp_count;
+    for (int tries = 0;
+         tries < 2000 && static_cast<int>(sites.size()) < options.gcp_count;
          ++tries) {
-      const Eigen::Vector2d xy(
-          nadir.min.x() + unit(rng) * nadir.Width(),
-          nadir.min.y() + unit(rng) * nadir.Height());
+      const Eigen::Vector2d xy(nadir.min.x() + unit(rng) * nadir.Width(),
+                               nadir.min.y() + unit(rng) * nadir.Height());
       if (!scene.IsOpenGround(xy, 4.0)) continue;
       bool far = true;
       for (const GcpSite& s : sites) {
@@ -174,49 +190,46 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
     const Eigen::Vector3d g = truth.enu->ToGeodetic(s.enu);
     sites_wgs84.emplace_back(g.y(), g.x(), g.z());  // lon, lat, alt
   }
-  ParallelFor(truth.images.size(), options.num_threads,
-              [&](size_t begin, size_t end) {
-                for (size_t i = begin; i < end; ++i) {
-                  const ImagePrior& image = truth.images[i];
-                  const RigCamera& camera = flight.rig.cameras[image.camera];
-                  std::mt19937_64 rng(options.seed * 7919 + i);
-                  std::normal_distribution<double> normal(0.0, 1.0);
-                  RenderOptions look;
-                  look.gain = static_cast<float>(std::clamp(
-                      1.0 + options.lighting_jitter * normal(rng), 0.6, 1.4));
-                  look.noise_sigma = options.noise_sigma;
-                  look.noise_seed = options.seed * 104729 + i;
-                  look.texture_seed = static_cast<uint32_t>(options.seed);
-                  const RenderedImage rendered = renderer.Render(
-                      camera.intrinsics, rays[image.camera], image.pose, look);
-                  const std::string path =
-                      (fs::path(block.images) / image.name).string();
-                  if (!cv::imwrite(path, rendered.image,
-                                   {cv::IMWRITE_JPEG_QUALITY,
-                                    options.jpeg_quality})) {
-                    throw std::runtime_error("cannot write " + path);
-                  }
-                  for (size_t g = 0; g < sites.size(); ++g) {
-                    const auto pixel = SceneRenderer::VisiblePixel(
-                        camera.intrinsics, image.pose, rendered.depth,
-                        sites[g].enu);
-                    if (!pixel) continue;
-                    const Eigen::Vector2d noisy =
-                        *pixel + options.gcp_pixel_sigma *
-                                     Eigen::Vector2d(normal(rng), normal(rng));
-                    if (noisy.x() < 0 || noisy.y() < 0 ||
-                        noisy.x() >= camera.intrinsics.width ||
-                        noisy.y() >= camera.intrinsics.height) {
-                      continue;
-                    }
-                    gcp_seen[i].emplace_back(g, noisy);
-                  }
-                }
-              });
+  ParallelFor(
+      truth.images.size(), options.num_threads, [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) {
+          const ImagePrior& image = truth.images[i];
+          const RigCamera& camera = flight.rig.cameras[image.camera];
+          std::mt19937_64 rng(options.seed * 7919 + i);
+          std::normal_distribution<double> normal(0.0, 1.0);
+          RenderOptions look;
+          look.gain = static_cast<float>(std::clamp(
+              1.0 + options.lighting_jitter * normal(rng), 0.6, 1.4));
+          look.noise_sigma = options.noise_sigma;
+          look.noise_seed = options.seed * 104729 + i;
+          look.texture_seed = static_cast<uint32_t>(options.seed);
+          const RenderedImage rendered = renderer.Render(
+              camera.intrinsics, rays[image.camera], image.pose, look);
+          const std::string path =
+              (fs::path(block.images) / image.name).string();
+          if (!cv::imwrite(path, rendered.image,
+                           {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality})) {
+            throw std::runtime_error("cannot write " + path);
+          }
+          for (size_t g = 0; g < sites.size(); ++g) {
+            const auto pixel = SceneRenderer::VisiblePixel(
+                camera.intrinsics, image.pose, rendered.depth, sites[g].enu);
+            if (!pixel) continue;
+            const Eigen::Vector2d noisy =
+                *pixel + options.gcp_pixel_sigma *
+                             Eigen::Vector2d(normal(rng), normal(rng));
+            if (noisy.x() < 0 || noisy.y() < 0 ||
+                noisy.x() >= camera.intrinsics.width ||
+                noisy.y() >= camera.intrinsics.height) {
+              continue;
+            }
+            gcp_seen[i].emplace_back(g, noisy);
+          }
+        }
+      });
 
   WritePosFile(flight.observed, block.pos);
   WritePosFile(flight.truth, block.truth);
-  WriteRigFile(flight.rig, block.truth_rig);
   Rig nominal = flight.rig;
   for (RigCamera& camera : nominal.cameras) {
     CameraIntrinsics& k = camera.intrinsics;
@@ -249,6 +262,8 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
       WriteFileAtomically(block.gcp, text);
     }
   }
+  // Last: its presence marks a complete block (ExistingSyntheticBlock).
+  WriteRigFile(flight.rig, block.truth_rig);
   block.time_s = timer.ElapsedSeconds();
   return block;
 }

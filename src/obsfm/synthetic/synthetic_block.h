@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "obsfm/priors/camera_pose.h"
@@ -76,6 +77,10 @@ Rig SyntheticRig(const SyntheticBlockOptions& options);
 // the local ENU frame of the true positions (the priors stage's frame).
 SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
                                     const std::string& folder);
+
+// The paths of a block rendered before into `folder` (truth_rig.json is
+// written last), or nullopt when there is none.
+std::optional<SyntheticBlock> ExistingSyntheticBlock(const std::string& folder);
 
 // True camera poses by image name, in the ENU frame of the truth file's
 // block centre: from truth.csv and truth_rig.json.

@@ -39,8 +39,7 @@ void UrbanSceneOptions::Check() const {
   if (!(building_probability >= 0 && building_probability <= 1)) {
     throw std::invalid_argument("building_probability must lie in [0, 1]");
   }
-  if (!(building_min_size_m > 0) ||
-      building_max_size_m < building_min_size_m ||
+  if (!(building_min_size_m > 0) || building_max_size_m < building_min_size_m ||
       building_max_size_m > 0.9 * building_spacing_m) {
     throw std::invalid_argument(
         "building sizes must satisfy 0 < min <= max <= 0.9 x spacing");
@@ -86,9 +85,8 @@ UrbanScene UrbanScene::Create(const Box2& extent,
   scene.heights_.resize(static_cast<size_t>(scene.cols_) * scene.rows_);
   auto vertex = [&](int c, int r) -> Eigen::Vector3d {
     const Eigen::Vector2d xy = extent.min + cell * Eigen::Vector2d(c, r);
-    return {xy.x(), xy.y(), scene.heights_[static_cast<size_t>(r) *
-                                               scene.cols_ +
-                                           c]};
+    return {xy.x(), xy.y(),
+            scene.heights_[static_cast<size_t>(r) * scene.cols_ + c]};
   };
   for (int r = 0; r < scene.rows_; ++r) {
     for (int c = 0; c < scene.cols_; ++c) {
@@ -185,8 +183,7 @@ UrbanScene UrbanScene::Create(const Box2& extent,
 double UrbanScene::TerrainHeight(const Eigen::Vector2d& xy) const {
   const double cell = options_.terrain_cell_m;
   const Eigen::Vector2d g = (xy - extent_.min) / cell;
-  if (!(g.x() >= 0 && g.y() >= 0 && g.x() <= cols_ - 1 &&
-        g.y() <= rows_ - 1)) {
+  if (!(g.x() >= 0 && g.y() >= 0 && g.x() <= cols_ - 1 && g.y() <= rows_ - 1)) {
     return options_.ground_elevation;
   }
   const int c = std::min(static_cast<int>(g.x()), cols_ - 2);
