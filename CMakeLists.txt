@@ -30,6 +30,7 @@ if(OBSFM_BUILD_TESTS)
 endif()
 
 add_subdirectory(src/obsfm)
+add_subdirectory(host)
 add_subdirectory(tools)
 if(OBSFM_BUILD_TESTS)
   add_subdirectory(tests)

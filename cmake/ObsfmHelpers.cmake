@@ -23,3 +23,70 @@ function(obsfm_add_test module name)
   add_test(NAME ${module}/${name} COMMAND ${target})
   set_tests_properties(${module}/${name} PROPERTIES TIMEOUT 600)
 endfunction()
+
+# GLSL compute shaders -> SPIR-V (glslangValidator, checked with spirv-val)
+# -> headers <name>_spv.h with uint32_t k<Name>Spv[] in OUT_DIR.
+function(obsfm_embed_shaders out_var)
+  cmake_parse_arguments(ARG "" "OUT_DIR;INCLUDE_DIR" "SHADERS" ${ARGN})
+  find_program(GLSLANG glslangValidator REQUIRED)
+  find_program(SPIRV_VAL spirv-val REQUIRED)
+  set(headers)
+  foreach(shader IN LISTS ARG_SHADERS)
+    get_filename_component(name ${shader} NAME_WE)
+    set(symbol "")
+    string(REPLACE "_" ";" words "${name}")
+    foreach(word IN LISTS words)
+      string(SUBSTRING "${word}" 0 1 first)
+      string(TOUPPER "${first}" first)
+      string(SUBSTRING "${word}" 1 -1 rest)
+      string(APPEND symbol "${first}${rest}")
+    endforeach()
+    set(spv ${ARG_OUT_DIR}/${name}.spv)
+    set(header ${ARG_OUT_DIR}/${name}_spv.h)
+    add_custom_command(
+      OUTPUT ${header}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUT_DIR}
+      COMMAND ${GLSLANG} -V --target-env vulkan1.1 -I${ARG_INCLUDE_DIR}
+              ${shader} -o ${spv}
+      COMMAND ${SPIRV_VAL} --target-env vulkan1.1 ${spv}
+      COMMAND ${CMAKE_COMMAND} -DMODE=SPV -DINPUT=${spv} -DOUTPUT=${header}
+              -DNAME=k${symbol}Spv -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
+      DEPENDS ${shader} ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
+              ${ARG_INCLUDE_DIR}/image_kernels.h
+      COMMENT "SPIR-V ${name}.comp"
+      VERBATIM)
+    list(APPEND headers ${header})
+  endforeach()
+  set(${out_var} ${headers} PARENT_SCOPE)
+endfunction()
+
+# OpenCL C sources -> headers <name>_cl.h with char k<Name>Cl[] in OUT_DIR,
+# their #include "x.h" of INCLUDE_DIR inlined.
+function(obsfm_embed_kernels out_var)
+  cmake_parse_arguments(ARG "" "OUT_DIR;INCLUDE_DIR" "KERNELS" ${ARGN})
+  set(headers)
+  foreach(kernel IN LISTS ARG_KERNELS)
+    get_filename_component(name ${kernel} NAME_WE)
+    set(symbol "")
+    string(REPLACE "_" ";" words "${name}")
+    foreach(word IN LISTS words)
+      string(SUBSTRING "${word}" 0 1 first)
+      string(TOUPPER "${first}" first)
+      string(SUBSTRING "${word}" 1 -1 rest)
+      string(APPEND symbol "${first}${rest}")
+    endforeach()
+    set(header ${ARG_OUT_DIR}/${name}_cl.h)
+    add_custom_command(
+      OUTPUT ${header}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUT_DIR}
+      COMMAND ${CMAKE_COMMAND} -DMODE=TEXT -DINPUT=${kernel} -DOUTPUT=${header}
+              -DNAME=k${symbol}Cl -DINCLUDE_DIR=${ARG_INCLUDE_DIR}
+              -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
+      DEPENDS ${kernel} ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
+              ${ARG_INCLUDE_DIR}/image_kernels.h
+      COMMENT "OpenCL ${name}.cl"
+      VERBATIM)
+    list(APPEND headers ${header})
+  endforeach()
+  set(${out_var} ${headers} PARENT_SCOPE)
+endfunction()

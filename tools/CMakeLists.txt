@@ -29,3 +29,8 @@ set_target_properties(obsfm_bench_mapper PROPERTIES RUNTIME_OUTPUT_DIRECTORY
 
 add_executable(obsfm_render_block render_block.cc)
 target_link_libraries(obsfm_render_block PRIVATE obsfm_synthetic CLI11::CLI11)
+
+add_executable(obsfm_bench_blur bench/bench_blur.cc)
+target_link_libraries(obsfm_bench_blur PRIVATE obsfm_host CLI11::CLI11)
+set_target_properties(obsfm_bench_blur PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/tools/bench)

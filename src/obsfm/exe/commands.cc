@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "compute_devices.h"
 #include "obsfm/pipeline/eval_pipeline.h"
 #include "obsfm/pipeline/extract_stage.h"
 #include "obsfm/pipeline/map_stage.h"
@@ -734,19 +735,31 @@ void AddEvalCommand(CLI::App& app, std::function<int()>& run) {
   });
 }
 
-// A subcommand whose stage is not part of this build yet: full --help, and a
-// clear error when run.
-CLI::App* AddPendingCommand(CLI::App& app, std::function<int()>& run,
-                            const std::string& name,
-                            const std::string& description) {
-  auto* cmd = app.add_subcommand(name, description);
-  cmd->callback([&run, name] {
-    run = [name]() -> int {
-      throw std::runtime_error(
-          fmt::format("'obsfm {}' is not available in this version yet", name));
+void AddDevicesCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand(
+      "devices",
+      "lists compute backends and devices found (Vulkan, OpenCL, "
+      "CPU)");
+  cmd->callback([&run] {
+    run = []() {
+      const ComputeInventory inv = ListComputeDevices();
+      fmt::print("{:<8} {:>3}  {:<16} {:>9}  {}\n", "backend", "#", "type",
+                 "memory", "device / driver");
+      for (const ComputeDevice& d : inv.devices) {
+        fmt::print(
+            "{:<8} {:>3}  {:<16} {:>9}  {}\n{:<40}{}\n", BackendName(d.backend),
+            d.index, d.type,
+            d.memory_bytes ? fmt::format("{} MB", d.memory_bytes >> 20) : "-",
+            d.name, "", d.driver);
+      }
+      for (const auto& [backend, why] : inv.unavailable) {
+        fmt::print("{}: unavailable: {}\n", backend, why);
+      }
+      fmt::print("auto: {} ({})\n", BackendName(inv.auto_backend),
+                 inv.auto_reason);
+      return 0;
     };
   });
-  return cmd;
 }
 
 }  // namespace
@@ -761,9 +774,7 @@ void RegisterCommands(CLI::App& app, std::function<int()>& run) {
   AddDemoCommand(app, run);
   AddEvalCommand(app, run);
 
-  AddPendingCommand(app, run, "devices",
-                    "lists compute backends and devices found (Vulkan, "
-                    "OpenCL, CPU)");
+  AddDevicesCommand(app, run);
 }
 
 }  // namespace obsfm

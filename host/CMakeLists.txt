@@ -1,0 +1,35 @@
+# The GPU runtime: Vulkan and OpenCL objects and the GPU implementations of
+# feature/ interfaces; shaders/ and kernels/ embedded at build time.
+set(generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(sources compute_devices.cc)
+set(libraries obsfm_feature obsfm_util)
+set(definitions)
+if(OBSFM_VULKAN)
+  obsfm_embed_shaders(spv_headers OUT_DIR ${generated}
+    INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
+    SHADERS ${PROJECT_SOURCE_DIR}/shaders/gaussian_blur.comp
+            ${PROJECT_SOURCE_DIR}/shaders/downsample2x.comp)
+  list(APPEND sources vulkan/vulkan_error.cc vulkan/instance.cc vulkan/device.cc
+       vulkan/buffer.cc vulkan/compute_pipeline.cc vulkan/command_buffer.cc
+       vulkan/vulkan_image_ops.cc ${spv_headers})
+  list(APPEND libraries Vulkan::Vulkan)
+  list(APPEND definitions OBSFM_HAVE_VULKAN)
+endif()
+if(OBSFM_OPENCL)
+  obsfm_embed_kernels(cl_headers OUT_DIR ${generated}
+    INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
+    KERNELS ${PROJECT_SOURCE_DIR}/kernels/gaussian_blur.cl
+            ${PROJECT_SOURCE_DIR}/kernels/downsample2x.cl)
+  list(APPEND sources opencl/opencl_devices.cc opencl/program_cache.cc
+       opencl/opencl_image_ops.cc ${cl_headers})
+  list(APPEND libraries OpenCL::OpenCL)
+  list(APPEND definitions OBSFM_HAVE_OPENCL)
+endif()
+add_library(obsfm_host STATIC ${sources})
+target_include_directories(obsfm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           PRIVATE ${generated})
+target_link_libraries(obsfm_host PUBLIC ${libraries})
+target_compile_definitions(obsfm_host PUBLIC ${definitions})
+
+obsfm_add_test(host image_ops_test SRCS image_ops_test.cc DEPS obsfm_host
+  opencv_imgcodecs opencv_imgproc)

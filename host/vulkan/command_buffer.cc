@@ -1,0 +1,137 @@
+#include "vulkan/command_buffer.h"
+
+#include <utility>
+
+#include "vulkan/vulkan_error.h"
+
+namespace obsfm::vk {
+
+CommandBuffer CommandBuffer::Create(const Device& device) {
+  CommandBuffer c;
+  c.device_ = &device;
+  VkCommandBufferAllocateInfo alloc{};
+  alloc.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
+  alloc.commandPool = device.command_pool();
+  alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  alloc.commandBufferCount = 1;
+  CheckVk(vkAllocateCommandBuffers(device.handle(), &alloc, &c.buffer_),
+          "vkAllocateCommandBuffers");
+  VkFenceCreateInfo fence{};
+  fence.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
+  CheckVk(vkCreateFence(device.handle(), &fence, nullptr, &c.fence_),
+          "vkCreateFence");
+  if (device.info().timestamp_period_ns > 0) {
+    VkQueryPoolCreateInfo q{};
+    q.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
+    q.queryType = VK_QUERY_TYPE_TIMESTAMP;
+    q.queryCount = 2;
+    CheckVk(vkCreateQueryPool(device.handle(), &q, nullptr, &c.queries_),
+            "vkCreateQueryPool");
+  }
+  return c;
+}
+
+void CommandBuffer::Begin() {
+  CheckVk(vkResetCommandBuffer(buffer_, 0), "vkResetCommandBuffer");
+  VkCommandBufferBeginInfo begin{};
+  begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+  begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  CheckVk(vkBeginCommandBuffer(buffer_, &begin), "vkBeginCommandBuffer");
+  if (queries_) {
+    vkCmdResetQueryPool(buffer_, queries_, 0, 2);
+    vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_,
+                        0);
+  }
+}
+
+void CommandBuffer::Copy(const Buffer& src, const Buffer& dst,
+                         VkDeviceSize bytes) {
+  const VkBufferCopy region{0, 0, bytes};
+  vkCmdCopyBuffer(buffer_, src.handle(), dst.handle(), 1, &region);
+}
+
+void CommandBuffer::Dispatch(const ComputePipeline& pipeline,
+                             VkDescriptorSet set, const void* push_constants,
+                             uint32_t push_bytes, uint32_t groups_x,
+                             uint32_t groups_y) {
+  vkCmdBindPipeline(buffer_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.handle());
+  vkCmdBindDescriptorSets(buffer_, VK_PIPELINE_BIND_POINT_COMPUTE,
+                          pipeline.layout(), 0, 1, &set, 0, nullptr);
+  if (push_bytes > 0) {
+    vkCmdPushConstants(buffer_, pipeline.layout(), VK_SHADER_STAGE_COMPUTE_BIT,
+                       0, push_bytes, push_constants);
+  }
+  vkCmdDispatch(buffer_, groups_x, groups_y, 1);
+}
+
+void CommandBuffer::Barrier() {
+  VkMemoryBarrier barrier{};
+  barrier.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+  barrier.srcAccessMask =
+      VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+  barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT |
+                          VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(
+      buffer_,
+      VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+      VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT |
+          VK_PIPELINE_STAGE_HOST_BIT,
+      0, 1, &barrier, 0, nullptr, 0, nullptr);
+}
+
+double CommandBuffer::SubmitAndWait() {
+  if (queries_) {
+    vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT,
+                        queries_, 1);
+  }
+  CheckVk(vkEndCommandBuffer(buffer_), "vkEndCommandBuffer");
+  VkSubmitInfo submit{};
+  submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+  submit.commandBufferCount = 1;
+  submit.pCommandBuffers = &buffer_;
+  const VkDevice device = device_->handle();
+  CheckVk(vkResetFences(device, 1, &fence_), "vkResetFences");
+  CheckVk(vkQueueSubmit(device_->queue(), 1, &submit, fence_), "vkQueueSubmit");
+  CheckVk(vkWaitForFences(device, 1, &fence_, VK_TRUE, UINT64_MAX),
+          "vkWaitForFences");
+  if (!queries_) return 0.0;
+  uint64_t stamps[2] = {0, 0};
+  CheckVk(vkGetQueryPoolResults(device, queries_, 0, 2, sizeof(stamps), stamps,
+                                sizeof(uint64_t),
+                                VK_QUERY_RESULT_64_BIT |
+                                    VK_QUERY_RESULT_WAIT_BIT),
+          "vkGetQueryPoolResults");
+  return (stamps[1] - stamps[0]) * 1e-9 * device_->info().timestamp_period_ns;
+}
+
+void CommandBuffer::Destroy() {
+  if (!device_) return;
+  const VkDevice device = device_->handle();
+  if (queries_) vkDestroyQueryPool(device, queries_, nullptr);
+  if (fence_) vkDestroyFence(device, fence_, nullptr);
+  if (buffer_) vkFreeCommandBuffers(device, device_->command_pool(), 1, &buffer_);
+  queries_ = VK_NULL_HANDLE;
+  fence_ = VK_NULL_HANDLE;
+  buffer_ = VK_NULL_HANDLE;
+}
+
+CommandBuffer::~CommandBuffer() { Destroy(); }
+
+CommandBuffer::CommandBuffer(CommandBuffer&& o) noexcept
+    : device_(std::exchange(o.device_, nullptr)),
+      buffer_(std::exchange(o.buffer_, VK_NULL_HANDLE)),
+      fence_(std::exchange(o.fence_, VK_NULL_HANDLE)),
+      queries_(std::exchange(o.queries_, VK_NULL_HANDLE)) {}
+
+CommandBuffer& CommandBuffer::operator=(CommandBuffer&& o) noexcept {
+  if (this != &o) {
+    Destroy();
+    device_ = std::exchange(o.device_, nullptr);
+    buffer_ = std::exchange(o.buffer_, VK_NULL_HANDLE);
+    fence_ = std::exchange(o.fence_, VK_NULL_HANDLE);
+    queries_ = std::exchange(o.queries_, VK_NULL_HANDLE);
+  }
+  return *this;
+}
+
+}  // namespace obsfm::vk

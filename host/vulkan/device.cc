@@ -1,0 +1,201 @@
+#include "vulkan/device.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <utility>
+
+#include "vulkan/vulkan_error.h"
+
+namespace obsfm::vk {
+namespace {
+
+const char* TypeName(VkPhysicalDeviceType type) {
+  switch (type) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return "discrete GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return "integrated GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return "virtual GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return "CPU";
+    default:
+      return "other";
+  }
+}
+
+int TypeRank(VkPhysicalDeviceType type) {
+  switch (type) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return 0;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return 1;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return 2;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return 3;
+    default:
+      return 4;
+  }
+}
+
+int ComputeQueueFamily(VkPhysicalDevice device, float* period_ns,
+                       bool* timestamps) {
+  uint32_t count = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(device, &count, nullptr);
+  std::vector<VkQueueFamilyProperties> families(count);
+  vkGetPhysicalDeviceQueueFamilyProperties(device, &count, families.data());
+  for (uint32_t i = 0; i < count; ++i) {
+    if (families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) {
+      *timestamps = families[i].timestampValidBits > 0;
+      return static_cast<int>(i);
+    }
+  }
+  (void)period_ns;
+  return -1;
+}
+
+}  // namespace
+
+std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
+    const Instance& instance) {
+  std::vector<PhysicalDeviceInfo> out;
+  const auto devices = instance.PhysicalDevices();
+  for (size_t i = 0; i < devices.size(); ++i) {
+    PhysicalDeviceInfo info;
+    info.index = static_cast<int>(i);
+    info.handle = devices[i];
+    VkPhysicalDeviceProperties p;
+    vkGetPhysicalDeviceProperties(devices[i], &p);
+    info.name = p.deviceName;
+    info.type = p.deviceType;
+    info.type_name = TypeName(p.deviceType);
+    info.api_version = p.apiVersion;
+    VkPhysicalDeviceDriverProperties driver{};
+    driver.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES;
+    VkPhysicalDeviceProperties2 p2{};
+    p2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
+    p2.pNext = &driver;
+    vkGetPhysicalDeviceProperties2(devices[i], &p2);
+    info.driver = fmt::format("{} {}", driver.driverName, driver.driverInfo);
+    VkPhysicalDeviceMemoryProperties memory;
+    vkGetPhysicalDeviceMemoryProperties(devices[i], &memory);
+    for (uint32_t h = 0; h < memory.memoryHeapCount; ++h) {
+      if (memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) {
+        info.device_local_bytes += memory.memoryHeaps[h].size;
+      }
+    }
+    bool timestamps = false;
+    float period = 0;
+    info.has_compute_queue =
+        ComputeQueueFamily(devices[i], &period, &timestamps) >= 0;
+    info.timestamp_period_ns = timestamps ? p.limits.timestampPeriod : 0.0f;
+    out.push_back(info);
+  }
+  return out;
+}
+
+int ChooseDevice(const std::vector<PhysicalDeviceInfo>& devices,
+                 const std::string& request) {
+  if (!request.empty()) {
+    const bool numeric =
+        std::all_of(request.begin(), request.end(), ::isdigit);
+    for (const auto& d : devices) {
+      if (!d.has_compute_queue) continue;
+      if (numeric ? d.index == std::stoi(request)
+                  : d.name.find(request) != std::string::npos) {
+        return d.index;
+      }
+    }
+    return -1;
+  }
+  int best = -1;
+  for (const auto& d : devices) {
+    if (!d.has_compute_queue) continue;
+    if (best < 0 || TypeRank(d.type) < TypeRank(devices[best].type)) {
+      best = d.index;
+    }
+  }
+  return best;
+}
+
+Device Device::Create(const PhysicalDeviceInfo& info) {
+  Device d;
+  d.info_ = info;
+  bool timestamps = false;
+  float period = 0;
+  const int family = ComputeQueueFamily(info.handle, &period, &timestamps);
+  if (family < 0) {
+    throw VulkanError(info.name + " has no compute queue",
+                      VK_ERROR_FEATURE_NOT_PRESENT);
+  }
+  d.queue_family_ = static_cast<uint32_t>(family);
+  const float priority = 1.0f;
+  VkDeviceQueueCreateInfo queue{};
+  queue.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO;
+  queue.queueFamilyIndex = d.queue_family_;
+  queue.queueCount = 1;
+  queue.pQueuePriorities = &priority;
+  VkDeviceCreateInfo create{};
+  create.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
+  create.queueCreateInfoCount = 1;
+  create.pQueueCreateInfos = &queue;
+  CheckVk(vkCreateDevice(info.handle, &create, nullptr, &d.device_),
+          "vkCreateDevice");
+  vkGetDeviceQueue(d.device_, d.queue_family_, 0, &d.queue_);
+  VkCommandPoolCreateInfo pool{};
+  pool.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
+  pool.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  pool.queueFamilyIndex = d.queue_family_;
+  CheckVk(vkCreateCommandPool(d.device_, &pool, nullptr, &d.pool_),
+          "vkCreateCommandPool");
+  vkGetPhysicalDeviceMemoryProperties(info.handle, &d.memory_);
+  return d;
+}
+
+void Device::Destroy() {
+  if (device_ == VK_NULL_HANDLE) return;
+  vkDeviceWaitIdle(device_);
+  if (pool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, pool_, nullptr);
+  vkDestroyDevice(device_, nullptr);
+  device_ = VK_NULL_HANDLE;
+  pool_ = VK_NULL_HANDLE;
+}
+
+Device::~Device() { Destroy(); }
+
+Device::Device(Device&& other) noexcept
+    : info_(other.info_),
+      device_(std::exchange(other.device_, VK_NULL_HANDLE)),
+      queue_(other.queue_),
+      pool_(std::exchange(other.pool_, VK_NULL_HANDLE)),
+      queue_family_(other.queue_family_),
+      memory_(other.memory_) {}
+
+Device& Device::operator=(Device&& other) noexcept {
+  if (this != &other) {
+    Destroy();
+    info_ = other.info_;
+    device_ = std::exchange(other.device_, VK_NULL_HANDLE);
+    queue_ = other.queue_;
+    pool_ = std::exchange(other.pool_, VK_NULL_HANDLE);
+    queue_family_ = other.queue_family_;
+    memory_ = other.memory_;
+  }
+  return *this;
+}
+
+uint32_t Device::FindMemoryType(uint32_t type_bits,
+                                VkMemoryPropertyFlags flags) const {
+  for (uint32_t i = 0; i < memory_.memoryTypeCount; ++i) {
+    if ((type_bits & (1u << i)) &&
+        (memory_.memoryTypes[i].propertyFlags & flags) == flags) {
+      return i;
+    }
+  }
+  throw VulkanError(info_.name + ": no memory type with the needed flags",
+                    VK_ERROR_FEATURE_NOT_PRESENT);
+}
+
+}  // namespace obsfm::vk

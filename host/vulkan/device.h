@@ -1,0 +1,65 @@
+#pragma once
+
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "vulkan/instance.h"
+
+namespace obsfm::vk {
+
+// What obsfm devices and the choice of a device need to know.
+struct PhysicalDeviceInfo {
+  int index = 0;
+  VkPhysicalDevice handle = VK_NULL_HANDLE;
+  std::string name;
+  VkPhysicalDeviceType type = VK_PHYSICAL_DEVICE_TYPE_OTHER;
+  std::string type_name;  // "discrete GPU", "CPU", ...
+  uint64_t device_local_bytes = 0;
+  std::string driver;  // name and version
+  uint32_t api_version = 0;
+  bool has_compute_queue = false;
+  float timestamp_period_ns = 0;  // 0: no timestamps on the compute queue
+};
+
+std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(const Instance& instance);
+
+// The best device with a compute queue (discrete > integrated > virtual >
+// CPU), or the one `request` names (index or a substring of the name);
+// -1 when none fits.
+int ChooseDevice(const std::vector<PhysicalDeviceInfo>& devices,
+                 const std::string& request = "");
+
+// A logical device with one compute queue and a command pool. Move-only.
+class Device {
+ public:
+  static Device Create(const PhysicalDeviceInfo& info);
+  ~Device();
+  Device(Device&& other) noexcept;
+  Device& operator=(Device&& other) noexcept;
+  Device(const Device&) = delete;
+  Device& operator=(const Device&) = delete;
+
+  VkDevice handle() const { return device_; }
+  VkQueue queue() const { return queue_; }
+  VkCommandPool command_pool() const { return pool_; }
+  const PhysicalDeviceInfo& info() const { return info_; }
+  // A memory type with all `flags` among `type_bits`; throws if none.
+  uint32_t FindMemoryType(uint32_t type_bits, VkMemoryPropertyFlags flags) const;
+  // A CPU device shares the host's memory: no staging copies.
+  bool is_cpu() const { return info_.type == VK_PHYSICAL_DEVICE_TYPE_CPU; }
+
+ private:
+  Device() = default;
+  void Destroy();
+  PhysicalDeviceInfo info_;
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  uint32_t queue_family_ = 0;
+  VkPhysicalDeviceMemoryProperties memory_{};
+};
+
+}  // namespace obsfm::vk

@@ -1,0 +1,38 @@
+#include "vulkan/vulkan_error.h"
+
+namespace obsfm::vk {
+
+VulkanError::VulkanError(const std::string& what, VkResult result)
+    : std::runtime_error(what + ": " + VkResultName(result)), result_(result) {}
+
+const char* VkResultName(VkResult result) {
+  switch (result) {
+#define OBSFM_VK_CASE(r) \
+  case r:                \
+    return #r;
+    OBSFM_VK_CASE(VK_SUCCESS)
+    OBSFM_VK_CASE(VK_NOT_READY)
+    OBSFM_VK_CASE(VK_TIMEOUT)
+    OBSFM_VK_CASE(VK_INCOMPLETE)
+    OBSFM_VK_CASE(VK_ERROR_OUT_OF_HOST_MEMORY)
+    OBSFM_VK_CASE(VK_ERROR_OUT_OF_DEVICE_MEMORY)
+    OBSFM_VK_CASE(VK_ERROR_INITIALIZATION_FAILED)
+    OBSFM_VK_CASE(VK_ERROR_DEVICE_LOST)
+    OBSFM_VK_CASE(VK_ERROR_MEMORY_MAP_FAILED)
+    OBSFM_VK_CASE(VK_ERROR_LAYER_NOT_PRESENT)
+    OBSFM_VK_CASE(VK_ERROR_EXTENSION_NOT_PRESENT)
+    OBSFM_VK_CASE(VK_ERROR_FEATURE_NOT_PRESENT)
+    OBSFM_VK_CASE(VK_ERROR_INCOMPATIBLE_DRIVER)
+    OBSFM_VK_CASE(VK_ERROR_TOO_MANY_OBJECTS)
+    OBSFM_VK_CASE(VK_ERROR_FORMAT_NOT_SUPPORTED)
+    OBSFM_VK_CASE(VK_ERROR_FRAGMENTED_POOL)
+    OBSFM_VK_CASE(VK_ERROR_OUT_OF_POOL_MEMORY)
+    OBSFM_VK_CASE(VK_ERROR_INVALID_EXTERNAL_HANDLE)
+    OBSFM_VK_CASE(VK_ERROR_UNKNOWN)
+#undef OBSFM_VK_CASE
+    default:
+      return "VK_RESULT_UNKNOWN";
+  }
+}
+
+}  // namespace obsfm::vk
