@@ -292,6 +292,14 @@ TEST_F(RunE2eTest, EvalComparesMethods) {
     EXPECT_TRUE(fs::exists(out / "runs" / (*m)["label"].get<std::string>() /
                            "report.html"));
   }
+  // A rerun reuses the features, matches and pair times.
+  const auto again = RunCommand(
+      kObsfm + " -v 0 eval --progress 0 --methods mst-expansion --out " +
+      out.string());
+  ASSERT_EQ(again.code, 0) << again.out;
+  const Json j2 = Json::parse(ReadFileBytes((out / "eval.json").string()));
+  ASSERT_EQ(j2["methods"].size(), 1u);
+  EXPECT_EQ(j2["methods"][0]["match_time_s"], mst_expansion["match_time_s"]);
   if (RunCommand("command -v chromium").code == 0) {
     const auto dom = RunCommand(
         "chromium --headless --no-sandbox --disable-gpu --dump-dom file://" +

@@ -170,8 +170,9 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
   const fs::path times_path = out / "pair_seconds.json";
   std::map<uint64_t, double> pair_seconds;
   if (fs::exists(times_path)) {
-    for (const auto& [k, v] :
-         Json::parse(ReadFileBytes(times_path.string())).items()) {
+    // Kept in a variable: items() of a temporary would dangle.
+    const Json stored = Json::parse(ReadFileBytes(times_path.string()));
+    for (const auto& [k, v] : stored.items()) {
       pair_seconds[std::stoull(k)] = v.get<double>();
     }
   }
