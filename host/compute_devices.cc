@@ -72,8 +72,8 @@ ComputeInventory ListComputeDevices() {
   inv.auto_reason =
       "no GPU: the native CPU path is faster than lavapipe and PoCL here "
       "(tools/bench/bench_blur)";
-  for (const ComputeBackend b : {ComputeBackend::kVulkan,
-                                 ComputeBackend::kOpenCl}) {
+  for (const ComputeBackend b :
+       {ComputeBackend::kVulkan, ComputeBackend::kOpenCl}) {
     for (const ComputeDevice& d : inv.devices) {
       if (d.backend == b && d.gpu) {
         inv.auto_backend = b;
@@ -115,8 +115,8 @@ std::unique_ptr<ImageOps> CreateImageOps(ComputeBackend backend,
     try {
       return CreateOn(backend, device);
     } catch (const std::exception& e) {
-      throw std::runtime_error(fmt::format("backend {}: {}",
-                                           BackendName(backend), e.what()));
+      throw std::runtime_error(
+          fmt::format("backend {}: {}", BackendName(backend), e.what()));
     }
   }
   const ComputeInventory inv = ListComputeDevices();

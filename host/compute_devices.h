@@ -12,10 +12,10 @@ namespace obsfm {
 
 struct ComputeDevice {
   ComputeBackend backend = ComputeBackend::kCpu;
-  int index = 0;         // within its backend (for --device)
+  int index = 0;  // within its backend (for --device)
   std::string name;
-  std::string type;      // "discrete GPU", "CPU", ...
-  bool gpu = false;      // a real GPU (not a CPU driver)
+  std::string type;  // "discrete GPU", "CPU", ...
+  bool gpu = false;  // a real GPU (not a CPU driver)
   uint64_t memory_bytes = 0;
   std::string driver;
 };

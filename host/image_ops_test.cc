@@ -21,9 +21,9 @@ cv::Mat RandomImage(int width, int height, uint32_t seed) {
 }
 
 cv::Mat RealImage() {
-  cv::Mat grey = cv::imread(std::string(OBSFM_TEST_DATA_DIR) +
-                                "/brighton_beach/images/DJI_0018.JPG",
-                            cv::IMREAD_GRAYSCALE);
+  cv::Mat grey = cv::imread(
+      std::string(OBSFM_TEST_DATA_DIR) + "/brighton_beach/images/DJI_0018.JPG",
+      cv::IMREAD_GRAYSCALE);
   cv::Mat f;
   grey.convertTo(f, CV_32F, 1.0 / 255.0);
   // An odd crop.

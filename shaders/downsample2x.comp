@@ -10,9 +10,10 @@ layout(std430, binding = 0) readonly buffer Source { float src[]; };
 layout(std430, binding = 1) writeonly buffer Destination { float dst[]; };
 
 layout(push_constant) uniform Params {
-  int width;   // of the source
+  int width;  // of the source
   int height;
-} p;
+}
+p;
 
 void main() {
   const int x = int(gl_GlobalInvocationID.x);

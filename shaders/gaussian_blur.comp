@@ -17,7 +17,8 @@ layout(push_constant) uniform Params {
   int width;
   int height;
   int radius;
-} p;
+}
+p;
 
 void main() {
   const int x = int(gl_GlobalInvocationID.x);

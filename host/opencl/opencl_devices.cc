@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "device_choice.h"
+
 namespace obsfm::cl_host {
 namespace {
 
@@ -22,7 +24,8 @@ std::vector<OpenClDeviceInfo> ListOpenClDevices(std::string* why) {
   try {
     cl::Platform::get(&platforms);
   } catch (const cl::Error& e) {
-    if (why) *why = fmt::format("no OpenCL platform ({} {})", e.what(), e.err());
+    if (why)
+      *why = fmt::format("no OpenCL platform ({} {})", e.what(), e.err());
     return out;
   }
   for (const cl::Platform& platform : platforms) {
@@ -39,10 +42,11 @@ std::vector<OpenClDeviceInfo> ListOpenClDevices(std::string* why) {
       info.platform = platform.getInfo<CL_PLATFORM_NAME>();
       info.name = d.getInfo<CL_DEVICE_NAME>();
       info.type = d.getInfo<CL_DEVICE_TYPE>();
-      info.type_name = (info.type & CL_DEVICE_TYPE_GPU)           ? "GPU"
-                       : (info.type & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator"
-                       : (info.type & CL_DEVICE_TYPE_CPU)         ? "CPU"
-                                                                  : "other";
+      info.type_name = (info.type & CL_DEVICE_TYPE_GPU) ? "GPU"
+                       : (info.type & CL_DEVICE_TYPE_ACCELERATOR)
+                           ? "accelerator"
+                       : (info.type & CL_DEVICE_TYPE_CPU) ? "CPU"
+                                                          : "other";
       info.global_memory_bytes = d.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
       info.driver = fmt::format("{} ({})", d.getInfo<CL_DRIVER_VERSION>(),
                                 d.getInfo<CL_DEVICE_VERSION>());
@@ -55,22 +59,9 @@ std::vector<OpenClDeviceInfo> ListOpenClDevices(std::string* why) {
 
 int ChooseOpenClDevice(const std::vector<OpenClDeviceInfo>& devices,
                        const std::string& request) {
-  if (!request.empty()) {
-    const bool numeric =
-        std::all_of(request.begin(), request.end(), ::isdigit);
-    for (const auto& d : devices) {
-      if (numeric ? d.index == std::stoi(request)
-                  : d.name.find(request) != std::string::npos) {
-        return d.index;
-      }
-    }
-    return -1;
-  }
-  int best = -1;
-  for (const auto& d : devices) {
-    if (best < 0 || Rank(d.type) < Rank(devices[best].type)) best = d.index;
-  }
-  return best;
+  return ChooseDeviceFor(
+      devices, request, [](const OpenClDeviceInfo&) { return true; },
+      [](const OpenClDeviceInfo& d) { return Rank(d.type); });
 }
 
 }  // namespace obsfm::cl_host

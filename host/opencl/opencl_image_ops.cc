@@ -35,14 +35,15 @@ class OpenClImageOps : public ImageOps {
     info_ = devices[index];
     try {
       context_ = cl::Context(info_.device);
-      queue_ = cl::CommandQueue(context_, info_.device,
-                                CL_QUEUE_PROFILING_ENABLE);
+      queue_ =
+          cl::CommandQueue(context_, info_.device, CL_QUEUE_PROFILING_ENABLE);
       cache_.emplace(context_, info_.device);
-      blur_rows_ = cl::Kernel(cache_->Get(kGaussianBlurCl, "-DAXIS=0"),
-                              "gaussian_blur");
-      blur_cols_ = cl::Kernel(cache_->Get(kGaussianBlurCl, "-DAXIS=1"),
-                              "gaussian_blur");
-      downsample_ = cl::Kernel(cache_->Get(kDownsample2xCl, ""), "downsample2x");
+      blur_rows_ =
+          cl::Kernel(cache_->Get(kGaussianBlurCl, "-DAXIS=0"), "gaussian_blur");
+      blur_cols_ =
+          cl::Kernel(cache_->Get(kGaussianBlurCl, "-DAXIS=1"), "gaussian_blur");
+      downsample_ =
+          cl::Kernel(cache_->Get(kDownsample2xCl, ""), "downsample2x");
     } catch (const cl::Error& e) {
       throw std::runtime_error(
           fmt::format("OpenCL: {} failed ({})", e.what(), e.err()));
@@ -69,11 +70,13 @@ class OpenClImageOps : public ImageOps {
       cl::Buffer dst(context_, CL_MEM_WRITE_ONLY, bytes);
       const int radius = static_cast<int>(w.size()) - 1;
       cl::Event e1, e2;
-      SetBlurArgs(blur_rows_, src, tmp, weights, image.cols, image.rows, radius);
+      SetBlurArgs(blur_rows_, src, tmp, weights, image.cols, image.rows,
+                  radius);
       queue_.enqueueNDRangeKernel(blur_rows_, cl::NullRange,
                                   Global(image.cols, image.rows), Local(),
                                   nullptr, &e1);
-      SetBlurArgs(blur_cols_, tmp, dst, weights, image.cols, image.rows, radius);
+      SetBlurArgs(blur_cols_, tmp, dst, weights, image.cols, image.rows,
+                  radius);
       queue_.enqueueNDRangeKernel(blur_cols_, cl::NullRange,
                                   Global(image.cols, image.rows), Local(),
                                   nullptr, &e2);

@@ -81,8 +81,8 @@ void CommandBuffer::Barrier() {
 
 double CommandBuffer::SubmitAndWait() {
   if (queries_) {
-    vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT,
-                        queries_, 1);
+    vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_,
+                        1);
   }
   CheckVk(vkEndCommandBuffer(buffer_), "vkEndCommandBuffer");
   VkSubmitInfo submit{};
@@ -96,10 +96,9 @@ double CommandBuffer::SubmitAndWait() {
           "vkWaitForFences");
   if (!queries_) return 0.0;
   uint64_t stamps[2] = {0, 0};
-  CheckVk(vkGetQueryPoolResults(device, queries_, 0, 2, sizeof(stamps), stamps,
-                                sizeof(uint64_t),
-                                VK_QUERY_RESULT_64_BIT |
-                                    VK_QUERY_RESULT_WAIT_BIT),
+  CheckVk(vkGetQueryPoolResults(
+              device, queries_, 0, 2, sizeof(stamps), stamps, sizeof(uint64_t),
+              VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
           "vkGetQueryPoolResults");
   return (stamps[1] - stamps[0]) * 1e-9 * device_->info().timestamp_period_ns;
 }
@@ -109,7 +108,8 @@ void CommandBuffer::Destroy() {
   const VkDevice device = device_->handle();
   if (queries_) vkDestroyQueryPool(device, queries_, nullptr);
   if (fence_) vkDestroyFence(device, fence_, nullptr);
-  if (buffer_) vkFreeCommandBuffers(device, device_->command_pool(), 1, &buffer_);
+  if (buffer_)
+    vkFreeCommandBuffers(device, device_->command_pool(), 1, &buffer_);
   queries_ = VK_NULL_HANDLE;
   fence_ = VK_NULL_HANDLE;
   buffer_ = VK_NULL_HANDLE;

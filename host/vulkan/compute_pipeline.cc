@@ -68,8 +68,8 @@ ComputePipeline ComputePipeline::Create(
   info.stage.pName = "main";
   info.stage.pSpecializationInfo = specialization.empty() ? nullptr : &spec;
   info.layout = p.layout_;
-  CheckVk(vkCreateComputePipelines(p.device_, VK_NULL_HANDLE, 1, &info,
-                                   nullptr, &p.pipeline_),
+  CheckVk(vkCreateComputePipelines(p.device_, VK_NULL_HANDLE, 1, &info, nullptr,
+                                   &p.pipeline_),
           "vkCreateComputePipelines");
 
   VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,

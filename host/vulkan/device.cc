@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "device_choice.h"
 #include "vulkan/vulkan_error.h"
 
 namespace obsfm::vk {
@@ -98,26 +99,10 @@ std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
 
 int ChooseDevice(const std::vector<PhysicalDeviceInfo>& devices,
                  const std::string& request) {
-  if (!request.empty()) {
-    const bool numeric =
-        std::all_of(request.begin(), request.end(), ::isdigit);
-    for (const auto& d : devices) {
-      if (!d.has_compute_queue) continue;
-      if (numeric ? d.index == std::stoi(request)
-                  : d.name.find(request) != std::string::npos) {
-        return d.index;
-      }
-    }
-    return -1;
-  }
-  int best = -1;
-  for (const auto& d : devices) {
-    if (!d.has_compute_queue) continue;
-    if (best < 0 || TypeRank(d.type) < TypeRank(devices[best].type)) {
-      best = d.index;
-    }
-  }
-  return best;
+  return ChooseDeviceFor(
+      devices, request,
+      [](const PhysicalDeviceInfo& d) { return d.has_compute_queue; },
+      [](const PhysicalDeviceInfo& d) { return TypeRank(d.type); });
 }
 
 Device Device::Create(const PhysicalDeviceInfo& info) {

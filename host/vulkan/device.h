@@ -24,7 +24,8 @@ struct PhysicalDeviceInfo {
   float timestamp_period_ns = 0;  // 0: no timestamps on the compute queue
 };
 
-std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(const Instance& instance);
+std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
+    const Instance& instance);
 
 // The best device with a compute queue (discrete > integrated > virtual >
 // CPU), or the one `request` names (index or a substring of the name);
@@ -47,7 +48,8 @@ class Device {
   VkCommandPool command_pool() const { return pool_; }
   const PhysicalDeviceInfo& info() const { return info_; }
   // A memory type with all `flags` among `type_bits`; throws if none.
-  uint32_t FindMemoryType(uint32_t type_bits, VkMemoryPropertyFlags flags) const;
+  uint32_t FindMemoryType(uint32_t type_bits,
+                          VkMemoryPropertyFlags flags) const;
   // A CPU device shares the host's memory: no staging copies.
   bool is_cpu() const { return info_.type == VK_PHYSICAL_DEVICE_TYPE_CPU; }
 

@@ -19,7 +19,8 @@ Instance Instance::Create(bool validation) {
     vkEnumerateInstanceLayerProperties(&count, nullptr);
     std::vector<VkLayerProperties> layers(count);
     vkEnumerateInstanceLayerProperties(&count, layers.data());
-    for (const auto& l : layers) have_layer |= std::strcmp(l.layerName, layer) == 0;
+    for (const auto& l : layers)
+      have_layer |= std::strcmp(l.layerName, layer) == 0;
   }
   VkInstanceCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO;

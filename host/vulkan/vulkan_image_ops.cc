@@ -3,8 +3,8 @@
 #include <cstdlib>
 #include <optional>
 
-#include "gaussian_blur_spv.h"
 #include "downsample2x_spv.h"
+#include "gaussian_blur_spv.h"
 #include "image_kernels.h"  // shared numerics
 #include "vulkan/buffer.h"
 #include "vulkan/command_buffer.h"
@@ -35,21 +35,21 @@ class VulkanImageOps : public ImageOps {
     const auto devices = vk::DescribePhysicalDevices(instance_);
     const int index = vk::ChooseDevice(devices, request);
     if (index < 0) {
-      throw vk::VulkanError(
-          request.empty() ? "no Vulkan device with a compute queue"
-                          : "no Vulkan device \"" + request + "\"",
-          VK_ERROR_INITIALIZATION_FAILED);
+      throw vk::VulkanError(request.empty()
+                                ? "no Vulkan device with a compute queue"
+                                : "no Vulkan device \"" + request + "\"",
+                            VK_ERROR_INITIALIZATION_FAILED);
     }
     device_.emplace(vk::Device::Create(devices[index]));
-    blur_rows_.emplace(vk::ComputePipeline::Create(
-        *device_, kGaussianBlurSpv, sizeof(kGaussianBlurSpv), 3,
-        sizeof(BlurPush), {0}));
-    blur_cols_.emplace(vk::ComputePipeline::Create(
-        *device_, kGaussianBlurSpv, sizeof(kGaussianBlurSpv), 3,
-        sizeof(BlurPush), {1}));
-    downsample_.emplace(vk::ComputePipeline::Create(
-        *device_, kDownsample2xSpv, sizeof(kDownsample2xSpv), 2,
-        sizeof(DownsamplePush)));
+    blur_rows_.emplace(vk::ComputePipeline::Create(*device_, kGaussianBlurSpv,
+                                                   sizeof(kGaussianBlurSpv), 3,
+                                                   sizeof(BlurPush), {0}));
+    blur_cols_.emplace(vk::ComputePipeline::Create(*device_, kGaussianBlurSpv,
+                                                   sizeof(kGaussianBlurSpv), 3,
+                                                   sizeof(BlurPush), {1}));
+    downsample_.emplace(vk::ComputePipeline::Create(*device_, kDownsample2xSpv,
+                                                    sizeof(kDownsample2xSpv), 2,
+                                                    sizeof(DownsamplePush)));
     commands_.emplace(vk::CommandBuffer::Create(*device_));
   }
 
@@ -111,16 +111,16 @@ class VulkanImageOps : public ImageOps {
   // (between Begin and the next Barrier).
   vk::Buffer Upload(const void* data, size_t bytes) {
     if (device_->is_cpu()) {
-      vk::Buffer b = vk::Buffer::Create(*device_, bytes,
-                                        vk::Buffer::Memory::kHostVisible);
+      vk::Buffer b =
+          vk::Buffer::Create(*device_, bytes, vk::Buffer::Memory::kHostVisible);
       b.Write(data, bytes);
       return b;
     }
-    vk::Buffer staging = vk::Buffer::Create(*device_, bytes,
-                                            vk::Buffer::Memory::kHostVisible);
+    vk::Buffer staging =
+        vk::Buffer::Create(*device_, bytes, vk::Buffer::Memory::kHostVisible);
     staging.Write(data, bytes);
-    vk::Buffer b = vk::Buffer::Create(*device_, bytes,
-                                      vk::Buffer::Memory::kDeviceLocal);
+    vk::Buffer b =
+        vk::Buffer::Create(*device_, bytes, vk::Buffer::Memory::kDeviceLocal);
     commands_->Copy(staging, b, bytes);
     staging_.push_back(std::move(staging));  // alive until the submission
     return b;

@@ -12,7 +12,7 @@
 #define OBSFM_BLUR_MAX_RADIUS 256
 
 // Borders replicate the edge pixel (clamp to edge).
-#define OBSFM_CLAMP_INDEX(i, n) ((i) < 0 ? 0 : ((i) >= (n) ? (n) - 1 : (i)))
+#define OBSFM_CLAMP_INDEX(i, n) ((i) < 0 ? 0 : ((i) >= (n) ? (n)-1 : (i)))
 
 // Output size of the 2x downsample: every other pixel from (0, 0), as
 // VLFeat and SiftGPU build the next octave.

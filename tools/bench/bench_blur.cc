@@ -20,8 +20,8 @@ int main(int argc, char** argv) {
   app.add_option("--sigma", sigma)->capture_default_str();
   app.add_option("--repeat", repeat)->capture_default_str();
   CLI11_PARSE(app, argc, argv);
-  fmt::print("{:<44} {:>10} {:>10} {:>11} {:>12}\n", "backend / device",
-             "size", "wall ms", "kernel ms", "MPixel/s");
+  fmt::print("{:<44} {:>10} {:>10} {:>11} {:>12}\n", "backend / device", "size",
+             "wall ms", "kernel ms", "MPixel/s");
   for (const ComputeBackend b : {ComputeBackend::kCpu, ComputeBackend::kVulkan,
                                  ComputeBackend::kOpenCl}) {
     std::unique_ptr<ImageOps> ops;

@@ -81,7 +81,8 @@ cv::Mat ReferenceGaussianBlur(const cv::Mat& image, double sigma) {
     for (int x = 0; x < width; ++x) {
       float sum = 0.0f;
       for (int k = -r; k <= r; ++k) {
-        sum += w[std::abs(k)] * src[y * width + OBSFM_CLAMP_INDEX(x + k, width)];
+        sum +=
+            w[std::abs(k)] * src[y * width + OBSFM_CLAMP_INDEX(x + k, width)];
       }
       t[y * width + x] = sum;
     }
