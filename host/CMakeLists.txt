@@ -11,8 +11,9 @@ if(OBSFM_VULKAN)
             ${PROJECT_SOURCE_DIR}/shaders/downsample2x.comp)
   list(APPEND sources vulkan/vulkan_error.cc vulkan/instance.cc vulkan/device.cc
        vulkan/buffer.cc vulkan/compute_pipeline.cc vulkan/command_buffer.cc
-       vulkan/vulkan_image_ops.cc ${spv_headers})
-  list(APPEND libraries Vulkan::Vulkan)
+       vulkan/vulkan_image_ops.cc vulkan/vulkan_loader.cc ${spv_headers})
+  # The loader is opened at run time (vulkan_loader.h): headers only here.
+  list(APPEND libraries Vulkan::Headers ${CMAKE_DL_LIBS})
   list(APPEND definitions OBSFM_HAVE_VULKAN)
 endif()
 if(OBSFM_OPENCL)
@@ -20,16 +21,22 @@ if(OBSFM_OPENCL)
     INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
     KERNELS ${PROJECT_SOURCE_DIR}/kernels/gaussian_blur.cl
             ${PROJECT_SOURCE_DIR}/kernels/downsample2x.cl)
-  list(APPEND sources opencl/opencl_devices.cc opencl/program_cache.cc
+  list(APPEND sources opencl/opencl_devices.cc opencl/opencl_loader.cc
+       opencl/program_cache.cc
        opencl/opencl_image_ops.cc ${cl_headers})
-  list(APPEND libraries OpenCL::OpenCL)
+  # The ICD loader is opened at run time (opencl_loader.cc): headers only.
+  list(APPEND libraries ${CMAKE_DL_LIBS})
+  set(opencl_includes ${OpenCL_INCLUDE_DIRS})
   list(APPEND definitions OBSFM_HAVE_OPENCL)
 endif()
 add_library(obsfm_host STATIC ${sources})
 target_include_directories(obsfm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                           PRIVATE ${generated})
+                           PRIVATE ${generated} ${opencl_includes})
 target_link_libraries(obsfm_host PUBLIC ${libraries})
 target_compile_definitions(obsfm_host PUBLIC ${definitions})
+if(OBSFM_VULKAN)
+  target_compile_definitions(obsfm_host PRIVATE VK_NO_PROTOTYPES)
+endif()
 
 obsfm_add_test(host image_ops_test SRCS image_ops_test.cc DEPS obsfm_host
   opencv_imgcodecs opencv_imgproc)

@@ -9,8 +9,8 @@ namespace obsfm {
 // name), or with an empty request the eligible device of lowest rank (a GPU
 // before a CPU); -1 when none fits. Info has `index` and `name`.
 template <typename Info, typename Eligible, typename Rank>
-int ChooseDeviceFor(const std::vector<Info>& devices, const std::string& request,
-                    Eligible eligible, Rank rank) {
+int ChooseDeviceFor(const std::vector<Info>& devices,
+                    const std::string& request, Eligible eligible, Rank rank) {
   int best = -1;
   for (const Info& d : devices) {
     if (!eligible(d)) continue;

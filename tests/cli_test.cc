@@ -46,6 +46,28 @@ TEST_F(CliTest, EverySubcommandHasHelp) {
   EXPECT_EQ(RunObsfm("--help").code, 0);
 }
 
+TEST_F(CliTest, DevicesListsBackendsAndSurvivesMissingLoaders) {
+  const Result r = RunObsfm("devices");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("native CPU code"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("auto: "), std::string::npos) << r.out;
+  // Without the Vulkan and OpenCL loaders obsfm still runs and says why.
+  const Result none = obsfm::RunCommand(
+      "OBSFM_VULKAN_LOADER=/nonexistent/libvulkan.so.1 "
+      "OBSFM_OPENCL_LOADER=/nonexistent/libOpenCL.so.1 " +
+      std::string(OBSFM_BINARY) + " devices");
+  ASSERT_EQ(none.code, 0) << none.out;
+  EXPECT_NE(none.out.find("vulkan: unavailable: cannot load the Vulkan "
+                          "loader /nonexistent/libvulkan.so.1"),
+            std::string::npos)
+      << none.out;
+  EXPECT_NE(none.out.find("opencl: unavailable: cannot load the OpenCL ICD "
+                          "loader /nonexistent/libOpenCL.so.1"),
+            std::string::npos)
+      << none.out;
+  EXPECT_NE(none.out.find("auto: cpu"), std::string::npos) << none.out;
+}
+
 TEST_F(CliTest, UnknownFlagsAndMissingArgumentsAreErrors) {
   Result r = RunObsfm("pairs --bogus");
   EXPECT_EQ(r.code, 2);

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "device_choice.h"
+#include "opencl/opencl_loader.h"
 
 namespace obsfm::cl_host {
 namespace {
@@ -21,6 +22,10 @@ int Rank(cl_device_type type) {
 std::vector<OpenClDeviceInfo> ListOpenClDevices(std::string* why) {
   std::vector<OpenClDeviceInfo> out;
   std::vector<cl::Platform> platforms;
+  if (const std::string error = OpenClLoaderError(); !error.empty()) {
+    if (why) *why = error;
+    return out;
+  }
   try {
     cl::Platform::get(&platforms);
   } catch (const cl::Error& e) {

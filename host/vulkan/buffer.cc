@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "vulkan/vulkan_error.h"
+#include "vulkan/vulkan_loader.h"
 
 namespace obsfm::vk {
 
@@ -20,10 +21,10 @@ Buffer Buffer::Create(const Device& device, VkDeviceSize bytes, Memory memory) {
                VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
                VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-  CheckVk(vkCreateBuffer(b.device_, &info, nullptr, &b.buffer_),
+  CheckVk(Vk().vkCreateBuffer(b.device_, &info, nullptr, &b.buffer_),
           "vkCreateBuffer");
   VkMemoryRequirements req;
-  vkGetBufferMemoryRequirements(b.device_, b.buffer_, &req);
+  Vk().vkGetBufferMemoryRequirements(b.device_, b.buffer_, &req);
   VkMemoryAllocateInfo alloc{};
   alloc.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
   alloc.allocationSize = req.size;
@@ -32,17 +33,18 @@ Buffer Buffer::Create(const Device& device, VkDeviceSize bytes, Memory memory) {
                               ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
                                     VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
                               : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-  CheckVk(vkAllocateMemory(b.device_, &alloc, nullptr, &b.memory_),
+  CheckVk(Vk().vkAllocateMemory(b.device_, &alloc, nullptr, &b.memory_),
           "vkAllocateMemory");
-  CheckVk(vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0),
+  CheckVk(Vk().vkBindBufferMemory(b.device_, b.buffer_, b.memory_, 0),
           "vkBindBufferMemory");
   return b;
 }
 
 void Buffer::Destroy() {
   if (device_ == VK_NULL_HANDLE) return;
-  if (buffer_ != VK_NULL_HANDLE) vkDestroyBuffer(device_, buffer_, nullptr);
-  if (memory_ != VK_NULL_HANDLE) vkFreeMemory(device_, memory_, nullptr);
+  if (buffer_ != VK_NULL_HANDLE)
+    Vk().vkDestroyBuffer(device_, buffer_, nullptr);
+  if (memory_ != VK_NULL_HANDLE) Vk().vkFreeMemory(device_, memory_, nullptr);
   buffer_ = VK_NULL_HANDLE;
   memory_ = VK_NULL_HANDLE;
 }
@@ -73,9 +75,10 @@ void Buffer::Write(const void* data, size_t bytes) {
     throw std::logic_error("Buffer::Write: not host visible or too large");
   }
   void* mapped = nullptr;
-  CheckVk(vkMapMemory(device_, memory_, 0, bytes, 0, &mapped), "vkMapMemory");
+  CheckVk(Vk().vkMapMemory(device_, memory_, 0, bytes, 0, &mapped),
+          "vkMapMemory");
   std::memcpy(mapped, data, bytes);
-  vkUnmapMemory(device_, memory_);
+  Vk().vkUnmapMemory(device_, memory_);
 }
 
 void Buffer::Read(void* data, size_t bytes) const {
@@ -83,9 +86,10 @@ void Buffer::Read(void* data, size_t bytes) const {
     throw std::logic_error("Buffer::Read: not host visible or too large");
   }
   void* mapped = nullptr;
-  CheckVk(vkMapMemory(device_, memory_, 0, bytes, 0, &mapped), "vkMapMemory");
+  CheckVk(Vk().vkMapMemory(device_, memory_, 0, bytes, 0, &mapped),
+          "vkMapMemory");
   std::memcpy(data, mapped, bytes);
-  vkUnmapMemory(device_, memory_);
+  Vk().vkUnmapMemory(device_, memory_);
 }
 
 }  // namespace obsfm::vk

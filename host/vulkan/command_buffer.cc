@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "vulkan/vulkan_error.h"
+#include "vulkan/vulkan_loader.h"
 
 namespace obsfm::vk {
 
@@ -14,54 +15,56 @@ CommandBuffer CommandBuffer::Create(const Device& device) {
   alloc.commandPool = device.command_pool();
   alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
   alloc.commandBufferCount = 1;
-  CheckVk(vkAllocateCommandBuffers(device.handle(), &alloc, &c.buffer_),
+  CheckVk(Vk().vkAllocateCommandBuffers(device.handle(), &alloc, &c.buffer_),
           "vkAllocateCommandBuffers");
   VkFenceCreateInfo fence{};
   fence.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
-  CheckVk(vkCreateFence(device.handle(), &fence, nullptr, &c.fence_),
+  CheckVk(Vk().vkCreateFence(device.handle(), &fence, nullptr, &c.fence_),
           "vkCreateFence");
   if (device.info().timestamp_period_ns > 0) {
     VkQueryPoolCreateInfo q{};
     q.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
     q.queryType = VK_QUERY_TYPE_TIMESTAMP;
     q.queryCount = 2;
-    CheckVk(vkCreateQueryPool(device.handle(), &q, nullptr, &c.queries_),
+    CheckVk(Vk().vkCreateQueryPool(device.handle(), &q, nullptr, &c.queries_),
             "vkCreateQueryPool");
   }
   return c;
 }
 
 void CommandBuffer::Begin() {
-  CheckVk(vkResetCommandBuffer(buffer_, 0), "vkResetCommandBuffer");
+  CheckVk(Vk().vkResetCommandBuffer(buffer_, 0), "vkResetCommandBuffer");
   VkCommandBufferBeginInfo begin{};
   begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  CheckVk(vkBeginCommandBuffer(buffer_, &begin), "vkBeginCommandBuffer");
+  CheckVk(Vk().vkBeginCommandBuffer(buffer_, &begin), "vkBeginCommandBuffer");
   if (queries_) {
-    vkCmdResetQueryPool(buffer_, queries_, 0, 2);
-    vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_,
-                        0);
+    Vk().vkCmdResetQueryPool(buffer_, queries_, 0, 2);
+    Vk().vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT,
+                             queries_, 0);
   }
 }
 
 void CommandBuffer::Copy(const Buffer& src, const Buffer& dst,
                          VkDeviceSize bytes) {
   const VkBufferCopy region{0, 0, bytes};
-  vkCmdCopyBuffer(buffer_, src.handle(), dst.handle(), 1, &region);
+  Vk().vkCmdCopyBuffer(buffer_, src.handle(), dst.handle(), 1, &region);
 }
 
 void CommandBuffer::Dispatch(const ComputePipeline& pipeline,
                              VkDescriptorSet set, const void* push_constants,
                              uint32_t push_bytes, uint32_t groups_x,
                              uint32_t groups_y) {
-  vkCmdBindPipeline(buffer_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.handle());
-  vkCmdBindDescriptorSets(buffer_, VK_PIPELINE_BIND_POINT_COMPUTE,
-                          pipeline.layout(), 0, 1, &set, 0, nullptr);
+  Vk().vkCmdBindPipeline(buffer_, VK_PIPELINE_BIND_POINT_COMPUTE,
+                         pipeline.handle());
+  Vk().vkCmdBindDescriptorSets(buffer_, VK_PIPELINE_BIND_POINT_COMPUTE,
+                               pipeline.layout(), 0, 1, &set, 0, nullptr);
   if (push_bytes > 0) {
-    vkCmdPushConstants(buffer_, pipeline.layout(), VK_SHADER_STAGE_COMPUTE_BIT,
-                       0, push_bytes, push_constants);
+    Vk().vkCmdPushConstants(buffer_, pipeline.layout(),
+                            VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes,
+                            push_constants);
   }
-  vkCmdDispatch(buffer_, groups_x, groups_y, 1);
+  Vk().vkCmdDispatch(buffer_, groups_x, groups_y, 1);
 }
 
 void CommandBuffer::Barrier() {
@@ -71,7 +74,7 @@ void CommandBuffer::Barrier() {
       VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
   barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT |
                           VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
-  vkCmdPipelineBarrier(
+  Vk().vkCmdPipelineBarrier(
       buffer_,
       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT |
@@ -81,22 +84,23 @@ void CommandBuffer::Barrier() {
 
 double CommandBuffer::SubmitAndWait() {
   if (queries_) {
-    vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_,
-                        1);
+    Vk().vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT,
+                             queries_, 1);
   }
-  CheckVk(vkEndCommandBuffer(buffer_), "vkEndCommandBuffer");
+  CheckVk(Vk().vkEndCommandBuffer(buffer_), "vkEndCommandBuffer");
   VkSubmitInfo submit{};
   submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   submit.commandBufferCount = 1;
   submit.pCommandBuffers = &buffer_;
   const VkDevice device = device_->handle();
-  CheckVk(vkResetFences(device, 1, &fence_), "vkResetFences");
-  CheckVk(vkQueueSubmit(device_->queue(), 1, &submit, fence_), "vkQueueSubmit");
-  CheckVk(vkWaitForFences(device, 1, &fence_, VK_TRUE, UINT64_MAX),
+  CheckVk(Vk().vkResetFences(device, 1, &fence_), "vkResetFences");
+  CheckVk(Vk().vkQueueSubmit(device_->queue(), 1, &submit, fence_),
+          "vkQueueSubmit");
+  CheckVk(Vk().vkWaitForFences(device, 1, &fence_, VK_TRUE, UINT64_MAX),
           "vkWaitForFences");
   if (!queries_) return 0.0;
   uint64_t stamps[2] = {0, 0};
-  CheckVk(vkGetQueryPoolResults(
+  CheckVk(Vk().vkGetQueryPoolResults(
               device, queries_, 0, 2, sizeof(stamps), stamps, sizeof(uint64_t),
               VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
           "vkGetQueryPoolResults");
@@ -106,10 +110,10 @@ double CommandBuffer::SubmitAndWait() {
 void CommandBuffer::Destroy() {
   if (!device_) return;
   const VkDevice device = device_->handle();
-  if (queries_) vkDestroyQueryPool(device, queries_, nullptr);
-  if (fence_) vkDestroyFence(device, fence_, nullptr);
+  if (queries_) Vk().vkDestroyQueryPool(device, queries_, nullptr);
+  if (fence_) Vk().vkDestroyFence(device, fence_, nullptr);
   if (buffer_)
-    vkFreeCommandBuffers(device, device_->command_pool(), 1, &buffer_);
+    Vk().vkFreeCommandBuffers(device, device_->command_pool(), 1, &buffer_);
   queries_ = VK_NULL_HANDLE;
   fence_ = VK_NULL_HANDLE;
   buffer_ = VK_NULL_HANDLE;

@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "vulkan/vulkan_error.h"
+#include "vulkan/vulkan_loader.h"
 
 namespace obsfm::vk {
 
@@ -18,7 +19,7 @@ ComputePipeline ComputePipeline::Create(
   module.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;
   module.codeSize = spirv_bytes;
   module.pCode = spirv;
-  CheckVk(vkCreateShaderModule(p.device_, &module, nullptr, &p.module_),
+  CheckVk(Vk().vkCreateShaderModule(p.device_, &module, nullptr, &p.module_),
           "vkCreateShaderModule");
 
   std::vector<VkDescriptorSetLayoutBinding> bindings(num_buffers);
@@ -33,8 +34,8 @@ ComputePipeline ComputePipeline::Create(
   set_layout.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
   set_layout.bindingCount = num_buffers;
   set_layout.pBindings = bindings.data();
-  CheckVk(vkCreateDescriptorSetLayout(p.device_, &set_layout, nullptr,
-                                      &p.set_layout_),
+  CheckVk(Vk().vkCreateDescriptorSetLayout(p.device_, &set_layout, nullptr,
+                                           &p.set_layout_),
           "vkCreateDescriptorSetLayout");
 
   VkPushConstantRange push{};
@@ -46,7 +47,7 @@ ComputePipeline ComputePipeline::Create(
   layout.pSetLayouts = &p.set_layout_;
   layout.pushConstantRangeCount = push_constant_bytes > 0 ? 1 : 0;
   layout.pPushConstantRanges = &push;
-  CheckVk(vkCreatePipelineLayout(p.device_, &layout, nullptr, &p.layout_),
+  CheckVk(Vk().vkCreatePipelineLayout(p.device_, &layout, nullptr, &p.layout_),
           "vkCreatePipelineLayout");
 
   std::vector<VkSpecializationMapEntry> entries(specialization.size());
@@ -68,8 +69,8 @@ ComputePipeline ComputePipeline::Create(
   info.stage.pName = "main";
   info.stage.pSpecializationInfo = specialization.empty() ? nullptr : &spec;
   info.layout = p.layout_;
-  CheckVk(vkCreateComputePipelines(p.device_, VK_NULL_HANDLE, 1, &info, nullptr,
-                                   &p.pipeline_),
+  CheckVk(Vk().vkCreateComputePipelines(p.device_, VK_NULL_HANDLE, 1, &info,
+                                        nullptr, &p.pipeline_),
           "vkCreateComputePipelines");
 
   VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
@@ -79,7 +80,7 @@ ComputePipeline ComputePipeline::Create(
   pool.maxSets = max_sets;
   pool.poolSizeCount = 1;
   pool.pPoolSizes = &size;
-  CheckVk(vkCreateDescriptorPool(p.device_, &pool, nullptr, &p.pool_),
+  CheckVk(Vk().vkCreateDescriptorPool(p.device_, &pool, nullptr, &p.pool_),
           "vkCreateDescriptorPool");
   return p;
 }
@@ -95,7 +96,7 @@ VkDescriptorSet ComputePipeline::BindBuffers(
   alloc.descriptorSetCount = 1;
   alloc.pSetLayouts = &set_layout_;
   VkDescriptorSet set;
-  CheckVk(vkAllocateDescriptorSets(device_, &alloc, &set),
+  CheckVk(Vk().vkAllocateDescriptorSets(device_, &alloc, &set),
           "vkAllocateDescriptorSets");
   std::vector<VkDescriptorBufferInfo> infos(buffers.size());
   std::vector<VkWriteDescriptorSet> writes(buffers.size());
@@ -109,22 +110,24 @@ VkDescriptorSet ComputePipeline::BindBuffers(
     writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     writes[i].pBufferInfo = &infos[i];
   }
-  vkUpdateDescriptorSets(device_, static_cast<uint32_t>(writes.size()),
-                         writes.data(), 0, nullptr);
+  Vk().vkUpdateDescriptorSets(device_, static_cast<uint32_t>(writes.size()),
+                              writes.data(), 0, nullptr);
   return set;
 }
 
 void ComputePipeline::ResetSets() {
-  CheckVk(vkResetDescriptorPool(device_, pool_, 0), "vkResetDescriptorPool");
+  CheckVk(Vk().vkResetDescriptorPool(device_, pool_, 0),
+          "vkResetDescriptorPool");
 }
 
 void ComputePipeline::Destroy() {
   if (device_ == VK_NULL_HANDLE) return;
-  if (pool_) vkDestroyDescriptorPool(device_, pool_, nullptr);
-  if (pipeline_) vkDestroyPipeline(device_, pipeline_, nullptr);
-  if (layout_) vkDestroyPipelineLayout(device_, layout_, nullptr);
-  if (set_layout_) vkDestroyDescriptorSetLayout(device_, set_layout_, nullptr);
-  if (module_) vkDestroyShaderModule(device_, module_, nullptr);
+  if (pool_) Vk().vkDestroyDescriptorPool(device_, pool_, nullptr);
+  if (pipeline_) Vk().vkDestroyPipeline(device_, pipeline_, nullptr);
+  if (layout_) Vk().vkDestroyPipelineLayout(device_, layout_, nullptr);
+  if (set_layout_)
+    Vk().vkDestroyDescriptorSetLayout(device_, set_layout_, nullptr);
+  if (module_) Vk().vkDestroyShaderModule(device_, module_, nullptr);
   pool_ = VK_NULL_HANDLE;
   pipeline_ = VK_NULL_HANDLE;
   layout_ = VK_NULL_HANDLE;

@@ -7,6 +7,7 @@
 
 #include "device_choice.h"
 #include "vulkan/vulkan_error.h"
+#include "vulkan/vulkan_loader.h"
 
 namespace obsfm::vk {
 namespace {
@@ -44,9 +45,10 @@ int TypeRank(VkPhysicalDeviceType type) {
 int ComputeQueueFamily(VkPhysicalDevice device, float* period_ns,
                        bool* timestamps) {
   uint32_t count = 0;
-  vkGetPhysicalDeviceQueueFamilyProperties(device, &count, nullptr);
+  Vk().vkGetPhysicalDeviceQueueFamilyProperties(device, &count, nullptr);
   std::vector<VkQueueFamilyProperties> families(count);
-  vkGetPhysicalDeviceQueueFamilyProperties(device, &count, families.data());
+  Vk().vkGetPhysicalDeviceQueueFamilyProperties(device, &count,
+                                                families.data());
   for (uint32_t i = 0; i < count; ++i) {
     if (families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) {
       *timestamps = families[i].timestampValidBits > 0;
@@ -68,7 +70,7 @@ std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
     info.index = static_cast<int>(i);
     info.handle = devices[i];
     VkPhysicalDeviceProperties p;
-    vkGetPhysicalDeviceProperties(devices[i], &p);
+    Vk().vkGetPhysicalDeviceProperties(devices[i], &p);
     info.name = p.deviceName;
     info.type = p.deviceType;
     info.type_name = TypeName(p.deviceType);
@@ -78,10 +80,10 @@ std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
     VkPhysicalDeviceProperties2 p2{};
     p2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
     p2.pNext = &driver;
-    vkGetPhysicalDeviceProperties2(devices[i], &p2);
+    Vk().vkGetPhysicalDeviceProperties2(devices[i], &p2);
     info.driver = fmt::format("{} {}", driver.driverName, driver.driverInfo);
     VkPhysicalDeviceMemoryProperties memory;
-    vkGetPhysicalDeviceMemoryProperties(devices[i], &memory);
+    Vk().vkGetPhysicalDeviceMemoryProperties(devices[i], &memory);
     for (uint32_t h = 0; h < memory.memoryHeapCount; ++h) {
       if (memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) {
         info.device_local_bytes += memory.memoryHeaps[h].size;
@@ -126,24 +128,25 @@ Device Device::Create(const PhysicalDeviceInfo& info) {
   create.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
   create.queueCreateInfoCount = 1;
   create.pQueueCreateInfos = &queue;
-  CheckVk(vkCreateDevice(info.handle, &create, nullptr, &d.device_),
+  CheckVk(Vk().vkCreateDevice(info.handle, &create, nullptr, &d.device_),
           "vkCreateDevice");
-  vkGetDeviceQueue(d.device_, d.queue_family_, 0, &d.queue_);
+  Vk().vkGetDeviceQueue(d.device_, d.queue_family_, 0, &d.queue_);
   VkCommandPoolCreateInfo pool{};
   pool.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
   pool.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
   pool.queueFamilyIndex = d.queue_family_;
-  CheckVk(vkCreateCommandPool(d.device_, &pool, nullptr, &d.pool_),
+  CheckVk(Vk().vkCreateCommandPool(d.device_, &pool, nullptr, &d.pool_),
           "vkCreateCommandPool");
-  vkGetPhysicalDeviceMemoryProperties(info.handle, &d.memory_);
+  Vk().vkGetPhysicalDeviceMemoryProperties(info.handle, &d.memory_);
   return d;
 }
 
 void Device::Destroy() {
   if (device_ == VK_NULL_HANDLE) return;
-  vkDeviceWaitIdle(device_);
-  if (pool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, pool_, nullptr);
-  vkDestroyDevice(device_, nullptr);
+  Vk().vkDeviceWaitIdle(device_);
+  if (pool_ != VK_NULL_HANDLE)
+    Vk().vkDestroyCommandPool(device_, pool_, nullptr);
+  Vk().vkDestroyDevice(device_, nullptr);
   device_ = VK_NULL_HANDLE;
   pool_ = VK_NULL_HANDLE;
 }

@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "vulkan/vulkan_error.h"
+#include "vulkan/vulkan_loader.h"
 
 namespace obsfm::vk {
 
@@ -16,9 +17,9 @@ Instance Instance::Create(bool validation) {
   bool have_layer = false;
   if (validation) {
     uint32_t count = 0;
-    vkEnumerateInstanceLayerProperties(&count, nullptr);
+    Vk().vkEnumerateInstanceLayerProperties(&count, nullptr);
     std::vector<VkLayerProperties> layers(count);
-    vkEnumerateInstanceLayerProperties(&count, layers.data());
+    Vk().vkEnumerateInstanceLayerProperties(&count, layers.data());
     for (const auto& l : layers)
       have_layer |= std::strcmp(l.layerName, layer) == 0;
   }
@@ -30,14 +31,14 @@ Instance Instance::Create(bool validation) {
     info.ppEnabledLayerNames = &layer;
   }
   Instance instance;
-  CheckVk(vkCreateInstance(&info, nullptr, &instance.instance_),
+  CheckVk(Vk().vkCreateInstance(&info, nullptr, &instance.instance_),
           "vkCreateInstance");
   instance.validation_ = have_layer;
   return instance;
 }
 
 Instance::~Instance() {
-  if (instance_ != VK_NULL_HANDLE) vkDestroyInstance(instance_, nullptr);
+  if (instance_ != VK_NULL_HANDLE) Vk().vkDestroyInstance(instance_, nullptr);
 }
 
 Instance::Instance(Instance&& other) noexcept
@@ -46,7 +47,7 @@ Instance::Instance(Instance&& other) noexcept
 
 Instance& Instance::operator=(Instance&& other) noexcept {
   if (this != &other) {
-    if (instance_ != VK_NULL_HANDLE) vkDestroyInstance(instance_, nullptr);
+    if (instance_ != VK_NULL_HANDLE) Vk().vkDestroyInstance(instance_, nullptr);
     instance_ = std::exchange(other.instance_, VK_NULL_HANDLE);
     validation_ = other.validation_;
   }
@@ -55,10 +56,10 @@ Instance& Instance::operator=(Instance&& other) noexcept {
 
 std::vector<VkPhysicalDevice> Instance::PhysicalDevices() const {
   uint32_t count = 0;
-  CheckVk(vkEnumeratePhysicalDevices(instance_, &count, nullptr),
+  CheckVk(Vk().vkEnumeratePhysicalDevices(instance_, &count, nullptr),
           "vkEnumeratePhysicalDevices");
   std::vector<VkPhysicalDevice> devices(count);
-  CheckVk(vkEnumeratePhysicalDevices(instance_, &count, devices.data()),
+  CheckVk(Vk().vkEnumeratePhysicalDevices(instance_, &count, devices.data()),
           "vkEnumeratePhysicalDevices");
   return devices;
 }
