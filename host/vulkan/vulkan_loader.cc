@@ -22,17 +22,16 @@ Loaded Load() {
   if (!name || !*name) name = "libvulkan.so.1";
   void* library = dlopen(name, RTLD_NOW | RTLD_LOCAL);
   if (!library) {
-    loaded.error = std::string("cannot load the Vulkan loader ") + name +
-                   " (" + dlerror() + ")";
+    loaded.error = std::string("cannot load the Vulkan loader ") + name + " (" +
+                   dlerror() + ")";
     return loaded;
   }
   // The loader exports every core function (trampolines dispatch on the
   // handle); the library stays loaded for the life of the process.
-#define OBSFM_VK_LOAD(name)                                               \
-  loaded.functions.name =                                                 \
-      reinterpret_cast<PFN_##name>(dlsym(library, #name));                \
-  if (!loaded.functions.name && loaded.error.empty()) {                   \
-    loaded.error = "libvulkan.so.1 lacks " #name " (Vulkan 1.1 needed)"; \
+#define OBSFM_VK_LOAD(name)                                                    \
+  loaded.functions.name = reinterpret_cast<PFN_##name>(dlsym(library, #name)); \
+  if (!loaded.functions.name && loaded.error.empty()) {                        \
+    loaded.error = "libvulkan.so.1 lacks " #name " (Vulkan 1.1 needed)";       \
   }
   OBSFM_VK_FUNCTIONS(OBSFM_VK_LOAD)
 #undef OBSFM_VK_LOAD

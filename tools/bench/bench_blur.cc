@@ -2,6 +2,7 @@
 // OpenCL) at SIFT's sigma 1.6: wall time per blur including transfers, and
 // the device's own kernel time.
 //   obsfm_bench_blur [--sizes 1000x750 4000x3000] [--sigma 1.6] [--repeat 3]
+//                    [--device N|NAME]
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -19,6 +20,9 @@ int main(int argc, char** argv) {
   app.add_option("--sizes", sizes, "WIDTHxHEIGHT")->capture_default_str();
   app.add_option("--sigma", sigma)->capture_default_str();
   app.add_option("--repeat", repeat)->capture_default_str();
+  std::string device;
+  app.add_option("--device", device,
+                 "device index or name for the Vulkan and OpenCL backends");
   CLI11_PARSE(app, argc, argv);
   fmt::print("{:<44} {:>10} {:>10} {:>11} {:>12}\n", "backend / device", "size",
              "wall ms", "kernel ms", "MPixel/s");
@@ -26,7 +30,7 @@ int main(int argc, char** argv) {
                                  ComputeBackend::kOpenCl}) {
     std::unique_ptr<ImageOps> ops;
     try {
-      ops = CreateImageOps(b);
+      ops = CreateImageOps(b, b == ComputeBackend::kCpu ? "" : device);
     } catch (const std::exception& e) {
       fmt::print("{:<44} unavailable: {}\n", BackendName(b), e.what());
       continue;
