@@ -9,18 +9,11 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "obsfm/util/string_util.h"
+
 namespace fs = std::filesystem;
 
 namespace obsfm::cl_host {
-namespace {
-
-uint64_t Fnv1a(const std::string& text, uint64_t h = 1469598103934665603ull) {
-  for (const unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-  return h;
-}
-
-}  // namespace
-
 ProgramCache::ProgramCache(cl::Context context, cl::Device device)
     : context_(std::move(context)), device_(std::move(device)) {}
 
@@ -37,7 +30,8 @@ std::string ProgramCache::Key(const std::string& source,
                               const std::string& options) const {
   const std::string device = device_.getInfo<CL_DEVICE_NAME>() + "|" +
                              device_.getInfo<CL_DRIVER_VERSION>();
-  return fmt::format("{:016x}", Fnv1a(device, Fnv1a(options, Fnv1a(source))));
+  return fmt::format("{:016x}",
+                     Fnv1a64(device, Fnv1a64(options, Fnv1a64(source))));
 }
 
 cl::Program ProgramCache::Get(const std::string& source,

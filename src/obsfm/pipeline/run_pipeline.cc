@@ -12,6 +12,7 @@
 #include "obsfm/report/run_report.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/progress.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/timer.h"
 
@@ -28,11 +29,7 @@ enum Stage { kPriors, kPairs, kExtract, kMatch, kMap, kReport, kNumStages };
 // FNV-1a of a file's bytes, as hex; "" for no file.
 std::string FileFingerprint(const std::string& path) {
   if (path.empty()) return "";
-  uint64_t h = 1469598103934665603ull;
-  for (const unsigned char c : ReadFileBytes(path)) {
-    h = (h ^ c) * 1099511628211ull;
-  }
-  return fmt::format("{:016x}", h);
+  return fmt::format("{:016x}", Fnv1a64(ReadFileBytes(path)));
 }
 
 std::string Absolute(const std::string& path) {

@@ -268,13 +268,4 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
   return block;
 }
 
-std::map<std::string, CameraPose> ReadTruthPoses(const std::string& truth_pos,
-                                                 const std::string& truth_rig) {
-  const PriorBlock block = BuildPriorBlock(
-      ReadPosFile(truth_pos), ReadRigFile(truth_rig), PriorOptions());
-  std::map<std::string, CameraPose> poses;
-  for (const ImagePrior& image : block.images) poses[image.name] = image.pose;
-  return poses;
-}
-
 }  // namespace obsfm

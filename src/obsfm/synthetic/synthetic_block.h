@@ -82,9 +82,4 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
 // written last), or nullopt when there is none.
 std::optional<SyntheticBlock> ExistingSyntheticBlock(const std::string& folder);
 
-// True camera poses by image name, in the ENU frame of the truth file's
-// block centre: from truth.csv and truth_rig.json.
-std::map<std::string, CameraPose> ReadTruthPoses(const std::string& truth_pos,
-                                                 const std::string& truth_rig);
-
 }  // namespace obsfm

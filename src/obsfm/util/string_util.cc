@@ -86,4 +86,9 @@ std::optional<std::vector<std::string>> SplitCsvLine(std::string_view line) {
   return fields;
 }
 
+uint64_t Fnv1a64(std::string_view bytes, uint64_t h) {
+  for (const unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
 }  // namespace obsfm

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -13,6 +14,10 @@ std::string ToLower(std::string_view s);
 // Parses a whole field as a finite double ("1.5", "-2e3"); nullopt on empty
 // fields, trailing garbage, NaN or infinity.
 std::optional<double> ParseFiniteDouble(std::string_view s);
+
+// 64-bit FNV-1a of bytes, continuing from `h` (chains several strings):
+// file fingerprints and cache keys, not for security.
+uint64_t Fnv1a64(std::string_view bytes, uint64_t h = 14695981039346656037ull);
 
 // Shell-style glob match ('*', '?', '[...]') on a whole file name.
 bool GlobMatch(const std::string& pattern, const std::string& name);

@@ -44,6 +44,13 @@ TEST(StringUtil, TrimAndLower) {
   EXPECT_EQ(ToLower("LaT"), "lat");
 }
 
+TEST(StringUtilTest, Fnv1aHasTheReferenceValues) {
+  EXPECT_EQ(Fnv1a64(""), 0xcbf29ce484222325ull);
+  EXPECT_EQ(Fnv1a64("a"), 0xaf63dc4c8601ec8cull);
+  // Chaining equals hashing the concatenation.
+  EXPECT_EQ(Fnv1a64("bc", Fnv1a64("a")), Fnv1a64("abc"));
+}
+
 }  // namespace
 }  // namespace obsfm
 
