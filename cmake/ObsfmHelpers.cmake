@@ -7,7 +7,8 @@ function(obsfm_add_library name)
 endfunction()
 
 # obsfm_add_test(MODULE NAME SRCS ... DEPS ...): a GoogleTest executable
-# registered with CTest as MODULE/NAME (e.g. priors/pos_reader_test).
+# registered with CTest as MODULE/NAME (e.g. priors/pos_reader_test), with
+# obsfm_gtest_main as its main.
 function(obsfm_add_test module name)
   if(NOT OBSFM_BUILD_TESTS)
     return()
@@ -16,12 +17,15 @@ function(obsfm_add_test module name)
   set(target ${module}_${name})
   add_executable(${target} ${ARG_SRCS})
   target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest
-                                          GTest::gtest_main)
+                                          obsfm_gtest_main)
   target_compile_definitions(
     ${target} PRIVATE OBSFM_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
                       OBSFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_test(NAME ${module}/${name} COMMAND ${target})
-  set_tests_properties(${module}/${name} PROPERTIES TIMEOUT 600)
+  # obsfm_gtest_main exits 77 when tests were skipped (a missing
+  # dependency): CTest then reports the program as skipped, not passed.
+  set_tests_properties(${module}/${name} PROPERTIES TIMEOUT 600
+                       SKIP_RETURN_CODE 77)
 endfunction()
 
 # gaussian_blur -> GaussianBlur (names of embedded symbols).

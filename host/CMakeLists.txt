@@ -1,8 +1,9 @@
 # The GPU runtime: Vulkan and OpenCL objects and the GPU implementations of
-# feature/ interfaces; shaders/ and kernels/ embedded at build time.
+# library interfaces, registered with obsfm/compute's registry by
+# host/register_backends.h; shaders/ and kernels/ embedded at build time.
 set(generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
-set(sources compute_devices.cc)
-set(libraries obsfm_feature obsfm_util)
+set(sources register_backends.cc)
+set(libraries obsfm_compute obsfm_util)
 set(definitions)
 if(OBSFM_VULKAN)
   obsfm_embed_shaders(spv_headers OUT_DIR ${generated}
@@ -30,7 +31,7 @@ if(OBSFM_OPENCL)
   list(APPEND definitions OBSFM_HAVE_OPENCL)
 endif()
 add_library(obsfm_host STATIC ${sources})
-target_include_directories(obsfm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+target_include_directories(obsfm_host PUBLIC ${PROJECT_SOURCE_DIR}
                            PRIVATE ${generated} ${opencl_includes})
 target_link_libraries(obsfm_host PUBLIC ${libraries})
 target_compile_definitions(obsfm_host PUBLIC ${definitions})

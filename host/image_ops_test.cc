@@ -1,16 +1,27 @@
 // Parity of the image kernels: Vulkan (lavapipe on CPU-only machines),
 // OpenCL (PoCL) and the CPU reference, on random and real images of odd
 // sizes; the CPU reference against OpenCV's separable filter.
+#include "obsfm/compute/image_ops.h"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "compute_devices.h"
+#include "host/register_backends.h"
 
 namespace obsfm {
 namespace {
+
+// The registry as the obsfm program fills it.
+const ComputeRegistry& Registry() {
+  static ComputeRegistry registry;
+  static const bool registered =
+      (host::RegisterComputeBackends(registry), true);
+  (void)registered;
+  return registry;
+}
 
 cv::Mat RandomImage(int width, int height, uint32_t seed) {
   cv::Mat m(height, width, CV_32F);
@@ -80,7 +91,8 @@ class GpuParityTest : public ::testing::TestWithParam<ComputeBackend> {};
 TEST_P(GpuParityTest, MatchesTheCpuReference) {
   std::unique_ptr<ImageOps> ops;
   try {
-    ops = CreateImageOps(GetParam());
+    // Named explicitly: auto never takes a software driver.
+    ops = CreateImageOps({GetParam(), ""}, Registry());
   } catch (const std::exception& e) {
     GTEST_SKIP() << e.what();
   }
@@ -115,16 +127,28 @@ TEST(ImageOpsTest, ExplicitBackendFailureSaysWhy) {
   // A device that does not exist: a clear error, never a silent fallback.
   for (const ComputeBackend b :
        {ComputeBackend::kVulkan, ComputeBackend::kOpenCl}) {
+    // With a driver: the devices are listed; without: why there is none.
     try {
-      CreateImageOps(b, "no such device 12345");
+      CreateImageOps({b, "no such device 12345"}, Registry());
       FAIL() << "expected an error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("--device no such device 12345 "
+                                           "matches no " +
+                                           BackendName(b) + " device"),
+                std::string::npos)
+          << e.what();
     } catch (const std::runtime_error& e) {
       EXPECT_NE(std::string(e.what()).find("backend " + BackendName(b)),
                 std::string::npos)
           << e.what();
     }
   }
-  EXPECT_NE(CreateImageOps(ComputeBackend::kAuto), nullptr);
+  // On a machine without a real GPU auto is the native CPU path.
+  const auto ops = CreateImageOps({ComputeBackend::kAuto, ""}, Registry());
+  ASSERT_NE(ops, nullptr);
+  EXPECT_EQ(ops->backend(), Registry().Inventory().AutoDevice()
+                                ? Registry().Inventory().AutoDevice()->backend
+                                : ComputeBackend::kCpu);
 }
 
 }  // namespace

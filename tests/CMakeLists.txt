@@ -11,7 +11,7 @@ target_compile_definitions(tests_extract_cli_test PRIVATE
   OBSFM_BINARY="$<TARGET_FILE:obsfm>")
 add_dependencies(tests_extract_cli_test obsfm)
 
-obsfm_add_test(tests run_e2e_test SRCS run_e2e_test.cc DEPS obsfm_priors
+obsfm_add_test(tests run_e2e_test SRCS run_e2e_test.cc DEPS obsfm_priors obsfm_io
   nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs)
 target_compile_definitions(tests_run_e2e_test PRIVATE
   OBSFM_BINARY="$<TARGET_FILE:obsfm>")

@@ -9,7 +9,7 @@
 #include <memory>
 #include <string>
 
-#include "obsfm/util/test_dir.h"
+#include "obsfm/testing/test_dir.h"
 #include "test_command.h"
 
 namespace fs = std::filesystem;

@@ -15,7 +15,7 @@
 #include "obsfm/geometry/geodetic.h"
 #include "obsfm/io/database.h"
 #include "obsfm/sfm/colmap_model.h"
-#include "obsfm/util/test_dir.h"
+#include "obsfm/testing/test_dir.h"
 
 namespace fs = std::filesystem;
 

@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <regex>
 
+#include "obsfm/io/database.h"
 #include "obsfm/priors/rig.h"
 #include "obsfm/util/text_file.h"
 #include "test_command.h"
@@ -282,10 +283,30 @@ TEST_F(RunE2eTest, EvalComparesMethods) {
   EXPECT_EQ(full["label"], "full-tcn");
   EXPECT_EQ(mst_expansion["label"], "mst-expansion");
   EXPECT_LT(mst_expansion["pairs"].get<int>(), full["pairs"].get<int>());
-  EXPECT_LT(mst_expansion["match_time_s"].get<double>(),
-            full["match_time_s"].get<double>());
   EXPECT_EQ(j["union_pairs"], full["pairs"]);  // MST-Expansion is a subset
+  // Each method's matching time is the sum of the recorded times of its own
+  // pairs (runs/<method>/pairs/pairs.txt), recomputed here from
+  // pair_seconds.json and the database's image ids.
+  const Json seconds =
+      Json::parse(ReadFileBytes((out / "pair_seconds.json").string()));
+  const Database db = Database::Open((out / "database.db").string());
   for (const Json* m : {&full, &mst_expansion}) {
+    const std::string label = (*m)["label"].get<std::string>();
+    std::ifstream list(out / "runs" / label / "pairs" / "pairs.txt");
+    std::string a, b;
+    double sum = 0;
+    int listed = 0;
+    while (list >> a >> b) {
+      const uint64_t id = Database::PairId(db.ReadImage(a)->image_id,
+                                           db.ReadImage(b)->image_id);
+      ASSERT_TRUE(seconds.contains(std::to_string(id))) << a << " " << b;
+      sum += seconds[std::to_string(id)].get<double>();
+      ++listed;
+    }
+    EXPECT_EQ(listed, (*m)["pairs"].get<int>()) << label;
+    EXPECT_NEAR((*m)["match_time_s"].get<double>(), sum, 1e-9 + 1e-9 * sum)
+        << label;
+    EXPECT_LE((*m)["pairs_verified"].get<int>(), listed) << label;
     EXPECT_EQ((*m)["images_oriented"], 30) << (*m)["label"];
     EXPECT_LT((*m)["reprojection_rmse_px"].get<double>(), 1.0);
     EXPECT_TRUE((*m).contains("gt"));

@@ -7,12 +7,12 @@ set_target_properties(obsfm_bench_pairs PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
 
 add_executable(obsfm_bench_features bench/bench_features.cc)
-target_link_libraries(obsfm_bench_features PRIVATE obsfm_matching opencv_imgproc)
+target_link_libraries(obsfm_bench_features PRIVATE obsfm_matching obsfm_io opencv_imgproc)
 set_target_properties(obsfm_bench_features PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
 
 add_executable(obsfm_bench_sift_homography bench/bench_sift_homography.cc)
-target_link_libraries(obsfm_bench_sift_homography PRIVATE obsfm_matching
+target_link_libraries(obsfm_bench_sift_homography PRIVATE obsfm_matching obsfm_io
                       opencv_imgproc opencv_imgcodecs)
 set_target_properties(obsfm_bench_sift_homography PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
@@ -23,7 +23,7 @@ set_target_properties(obsfm_compare_models PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
 
 add_executable(obsfm_bench_mapper bench/bench_mapper.cc)
-target_link_libraries(obsfm_bench_mapper PRIVATE obsfm_sfm CLI11::CLI11)
+target_link_libraries(obsfm_bench_mapper PRIVATE obsfm_testing obsfm_io CLI11::CLI11)
 set_target_properties(obsfm_bench_mapper PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
 

@@ -1,13 +1,12 @@
-#include "opencl/opencl_devices.h"
+#include "host/opencl/opencl_devices.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 
-#include "device_choice.h"
-#include "opencl/opencl_loader.h"
+#include "host/opencl/opencl_loader.h"
 
-namespace obsfm::cl_host {
+namespace obsfm::opencl {
 namespace {
 
 int Rank(cl_device_type type) {
@@ -47,6 +46,7 @@ std::vector<OpenClDeviceInfo> ListOpenClDevices(std::string* why) {
       info.platform = platform.getInfo<CL_PLATFORM_NAME>();
       info.name = d.getInfo<CL_DEVICE_NAME>();
       info.type = d.getInfo<CL_DEVICE_TYPE>();
+      info.rank = Rank(info.type);
       info.type_name = (info.type & CL_DEVICE_TYPE_GPU) ? "GPU"
                        : (info.type & CL_DEVICE_TYPE_ACCELERATOR)
                            ? "accelerator"
@@ -62,11 +62,4 @@ std::vector<OpenClDeviceInfo> ListOpenClDevices(std::string* why) {
   return out;
 }
 
-int ChooseOpenClDevice(const std::vector<OpenClDeviceInfo>& devices,
-                       const std::string& request) {
-  return ChooseDeviceFor(
-      devices, request, [](const OpenClDeviceInfo&) { return true; },
-      [](const OpenClDeviceInfo& d) { return Rank(d.type); });
-}
-
-}  // namespace obsfm::cl_host
+}  // namespace obsfm::opencl

@@ -1,4 +1,4 @@
-#include "opencl/opencl_image_ops.h"
+#include "host/opencl/opencl_image_ops.h"
 
 #include <fmt/format.h>
 
@@ -7,11 +7,11 @@
 
 #include "downsample2x_cl.h"
 #include "gaussian_blur_cl.h"
+#include "host/opencl/opencl_devices.h"
+#include "host/opencl/program_cache.h"
 #include "image_kernels.h"  // shared numerics
-#include "opencl/opencl_devices.h"
-#include "opencl/program_cache.h"
 
-namespace obsfm {
+namespace obsfm::opencl {
 namespace {
 
 cl::NDRange Global(int width, int height) {
@@ -24,13 +24,12 @@ cl::NDRange Global(int width, int height) {
 
 class OpenClImageOps : public ImageOps {
  public:
-  explicit OpenClImageOps(const std::string& request) {
+  explicit OpenClImageOps(int index) {
     std::string why;
-    const auto devices = cl_host::ListOpenClDevices(&why);
+    const auto devices = ListOpenClDevices(&why);
     if (devices.empty()) throw std::runtime_error("OpenCL: " + why);
-    const int index = cl_host::ChooseOpenClDevice(devices, request);
-    if (index < 0) {
-      throw std::runtime_error("OpenCL: no device \"" + request + "\"");
+    if (index < 0 || index >= static_cast<int>(devices.size())) {
+      throw std::runtime_error("OpenCL: no device " + std::to_string(index));
     }
     info_ = devices[index];
     try {
@@ -116,7 +115,7 @@ class OpenClImageOps : public ImageOps {
     return out;
   }
 
-  const cl_host::ProgramCache& cache() const { return *cache_; }
+  const ProgramCache& cache() const { return *cache_; }
 
  private:
   static cl::NDRange Local() {
@@ -138,17 +137,17 @@ class OpenClImageOps : public ImageOps {
     k.setArg(5, radius);
   }
 
-  cl_host::OpenClDeviceInfo info_;
+  OpenClDeviceInfo info_;
   cl::Context context_;
   cl::CommandQueue queue_;
-  std::optional<cl_host::ProgramCache> cache_;
+  std::optional<ProgramCache> cache_;
   cl::Kernel blur_rows_, blur_cols_, downsample_;
 };
 
 }  // namespace
 
-std::unique_ptr<ImageOps> CreateOpenClImageOps(const std::string& device) {
-  return std::make_unique<OpenClImageOps>(device);
+std::unique_ptr<ImageOps> CreateImageOps(int device_index) {
+  return std::make_unique<OpenClImageOps>(device_index);
 }
 
-}  // namespace obsfm
+}  // namespace obsfm::opencl

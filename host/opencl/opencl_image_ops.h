@@ -1,15 +1,14 @@
 #pragma once
 
 #include <memory>
-#include <string>
 
-#include "obsfm/feature/image_ops.h"
+#include "obsfm/compute/image_ops.h"
 
-namespace obsfm {
+namespace obsfm::opencl {
 
-// ImageOps on an OpenCL device (PoCL on CPU-only machines). Throws
-// std::runtime_error saying why when there is no ICD, no device, or a
-// program fails to build. `device`: index or name substring ("" = best).
-std::unique_ptr<ImageOps> CreateOpenClImageOps(const std::string& device = "");
+// ImageOps on OpenCL device `device_index` (over all platforms; PoCL on
+// CPU-only machines). Throws std::runtime_error saying why when there is no
+// ICD, no such device, or a program fails to build.
+std::unique_ptr<ImageOps> CreateImageOps(int device_index);
 
-}  // namespace obsfm
+}  // namespace obsfm::opencl

@@ -3,7 +3,7 @@
 // it still runs obsfm (the OpenCL backend reports "unavailable"). Generated
 // from /usr/include/CL/cl.h (OpenCL headers 3.0) for the functions obsfm
 // links; add a function here when the linker asks for it.
-#include "opencl/opencl_loader.h"
+#include "host/opencl/opencl_loader.h"
 
 #include <CL/cl_ext.h>
 #include <dlfcn.h>
@@ -11,9 +11,9 @@
 #include <cstdlib>
 #include <string>
 
-#include "opencl/opencl_config.h"
+#include "host/opencl/opencl_config.h"
 
-namespace obsfm::cl_host {
+namespace obsfm::opencl {
 namespace {
 
 struct Library {
@@ -47,9 +47,9 @@ F* Resolve(const char* name) {
 
 std::string OpenClLoaderError() { return Loader().error; }
 
-}  // namespace obsfm::cl_host
+}  // namespace obsfm::opencl
 
-using obsfm::cl_host::Resolve;
+using obsfm::opencl::Resolve;
 
 extern "C" {
 

@@ -2,11 +2,11 @@
 
 #include <string>
 
-namespace obsfm::cl_host {
+namespace obsfm::opencl {
 
 // Why the OpenCL ICD loader could not be opened ("" when it was). The
 // OpenCL C functions obsfm calls are defined in opencl_loader.cc and
 // forward to it.
 std::string OpenClLoaderError();
 
-}  // namespace obsfm::cl_host
+}  // namespace obsfm::opencl

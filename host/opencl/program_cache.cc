@@ -1,4 +1,4 @@
-#include "opencl/program_cache.h"
+#include "host/opencl/program_cache.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -13,7 +13,7 @@
 
 namespace fs = std::filesystem;
 
-namespace obsfm::cl_host {
+namespace obsfm::opencl {
 ProgramCache::ProgramCache(cl::Context context, cl::Device device)
     : context_(std::move(context)), device_(std::move(device)) {}
 
@@ -86,4 +86,4 @@ cl::Program ProgramCache::Get(const std::string& source,
   return program;
 }
 
-}  // namespace obsfm::cl_host
+}  // namespace obsfm::opencl

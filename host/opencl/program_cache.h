@@ -3,9 +3,9 @@
 #include <map>
 #include <string>
 
-#include "opencl/opencl_config.h"
+#include "host/opencl/opencl_config.h"
 
-namespace obsfm::cl_host {
+namespace obsfm::opencl {
 
 // Built programs keyed by (source hash, -D options, device, driver
 // version): in memory, and as binaries on disk under the user cache folder
@@ -32,4 +32,4 @@ class ProgramCache {
   size_t builds_ = 0, disk_hits_ = 0;
 };
 
-}  // namespace obsfm::cl_host
+}  // namespace obsfm::opencl

@@ -1,13 +1,13 @@
-#include "vulkan/buffer.h"
+#include "host/vulkan/buffer.h"
 
 #include <cstring>
 #include <stdexcept>
 #include <utility>
 
-#include "vulkan/vulkan_error.h"
-#include "vulkan/vulkan_loader.h"
+#include "host/vulkan/vulkan_error.h"
+#include "host/vulkan/vulkan_loader.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 Buffer Buffer::Create(const Device& device, VkDeviceSize bytes, Memory memory) {
   Buffer b;
@@ -92,4 +92,4 @@ void Buffer::Read(void* data, size_t bytes) const {
   Vk().vkUnmapMemory(device_, memory_);
 }
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

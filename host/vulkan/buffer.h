@@ -4,9 +4,9 @@
 
 #include <cstddef>
 
-#include "vulkan/device.h"
+#include "host/vulkan/device.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 // A storage buffer with its memory. Host-visible buffers (staging, or all
 // buffers on a CPU device) can be mapped; device-local ones are filled by
@@ -38,4 +38,4 @@ class Buffer {
   Memory memory_kind_ = Memory::kDeviceLocal;
 };
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

@@ -1,11 +1,11 @@
-#include "vulkan/command_buffer.h"
+#include "host/vulkan/command_buffer.h"
 
 #include <utility>
 
-#include "vulkan/vulkan_error.h"
-#include "vulkan/vulkan_loader.h"
+#include "host/vulkan/vulkan_error.h"
+#include "host/vulkan/vulkan_loader.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 CommandBuffer CommandBuffer::Create(const Device& device) {
   CommandBuffer c;
@@ -138,4 +138,4 @@ CommandBuffer& CommandBuffer::operator=(CommandBuffer&& o) noexcept {
   return *this;
 }
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

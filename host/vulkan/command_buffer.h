@@ -4,11 +4,11 @@
 
 #include <cstdint>
 
-#include "vulkan/buffer.h"
-#include "vulkan/compute_pipeline.h"
-#include "vulkan/device.h"
+#include "host/vulkan/buffer.h"
+#include "host/vulkan/compute_pipeline.h"
+#include "host/vulkan/device.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 // One primary command buffer with its fence and two timestamp queries (the
 // device time between Begin and the submission). Record, SubmitAndWait,
@@ -42,4 +42,4 @@ class CommandBuffer {
   VkQueryPool queries_ = VK_NULL_HANDLE;
 };
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

@@ -1,12 +1,12 @@
-#include "vulkan/compute_pipeline.h"
+#include "host/vulkan/compute_pipeline.h"
 
 #include <stdexcept>
 #include <utility>
 
-#include "vulkan/vulkan_error.h"
-#include "vulkan/vulkan_loader.h"
+#include "host/vulkan/vulkan_error.h"
+#include "host/vulkan/vulkan_loader.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 ComputePipeline ComputePipeline::Create(
     const Device& device, const uint32_t* spirv, size_t spirv_bytes,
@@ -160,4 +160,4 @@ ComputePipeline& ComputePipeline::operator=(ComputePipeline&& o) noexcept {
   return *this;
 }
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

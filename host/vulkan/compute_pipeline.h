@@ -5,10 +5,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "vulkan/buffer.h"
-#include "vulkan/device.h"
+#include "host/vulkan/buffer.h"
+#include "host/vulkan/device.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 // A compute pipeline from embedded SPIR-V: `num_buffers` storage buffers
 // at bindings 0..n-1, push constants, int specialization constants
@@ -45,4 +45,4 @@ class ComputePipeline {
   uint32_t num_buffers_ = 0;
 };
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

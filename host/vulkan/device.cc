@@ -1,15 +1,14 @@
-#include "vulkan/device.h"
+#include "host/vulkan/device.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <utility>
 
-#include "device_choice.h"
-#include "vulkan/vulkan_error.h"
-#include "vulkan/vulkan_loader.h"
+#include "host/vulkan/vulkan_error.h"
+#include "host/vulkan/vulkan_loader.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 namespace {
 
 const char* TypeName(VkPhysicalDeviceType type) {
@@ -74,6 +73,7 @@ std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
     info.name = p.deviceName;
     info.type = p.deviceType;
     info.type_name = TypeName(p.deviceType);
+    info.rank = TypeRank(p.deviceType);
     info.api_version = p.apiVersion;
     VkPhysicalDeviceDriverProperties driver{};
     driver.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES;
@@ -97,14 +97,6 @@ std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
     out.push_back(info);
   }
   return out;
-}
-
-int ChooseDevice(const std::vector<PhysicalDeviceInfo>& devices,
-                 const std::string& request) {
-  return ChooseDeviceFor(
-      devices, request,
-      [](const PhysicalDeviceInfo& d) { return d.has_compute_queue; },
-      [](const PhysicalDeviceInfo& d) { return TypeRank(d.type); });
 }
 
 Device Device::Create(const PhysicalDeviceInfo& info) {
@@ -186,4 +178,4 @@ uint32_t Device::FindMemoryType(uint32_t type_bits,
                     VK_ERROR_FEATURE_NOT_PRESENT);
 }
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

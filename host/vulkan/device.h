@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "vulkan/instance.h"
+#include "host/vulkan/instance.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 // What obsfm devices and the choice of a device need to know.
 struct PhysicalDeviceInfo {
@@ -22,16 +22,11 @@ struct PhysicalDeviceInfo {
   uint32_t api_version = 0;
   bool has_compute_queue = false;
   float timestamp_period_ns = 0;  // 0: no timestamps on the compute queue
+  int rank = 0;  // preference: discrete 0 > integrated > virtual > CPU
 };
 
 std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
     const Instance& instance);
-
-// The best device with a compute queue (discrete > integrated > virtual >
-// CPU), or the one `request` names (index or a substring of the name);
-// -1 when none fits.
-int ChooseDevice(const std::vector<PhysicalDeviceInfo>& devices,
-                 const std::string& request = "");
 
 // A logical device with one compute queue and a command pool. Move-only.
 class Device {
@@ -64,4 +59,4 @@ class Device {
   VkPhysicalDeviceMemoryProperties memory_{};
 };
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

@@ -1,12 +1,12 @@
-#include "vulkan/instance.h"
+#include "host/vulkan/instance.h"
 
 #include <cstring>
 #include <utility>
 
-#include "vulkan/vulkan_error.h"
-#include "vulkan/vulkan_loader.h"
+#include "host/vulkan/vulkan_error.h"
+#include "host/vulkan/vulkan_loader.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 Instance Instance::Create(bool validation) {
   VkApplicationInfo app{};
@@ -64,4 +64,4 @@ std::vector<VkPhysicalDevice> Instance::PhysicalDevices() const {
   return devices;
 }
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 // A headless Vulkan instance (no surface extensions). Validation layers
 // when asked and present (OBSFM_VK_VALIDATION=1). Move-only.
@@ -28,4 +28,4 @@ class Instance {
   bool validation_ = false;
 };
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

@@ -1,6 +1,6 @@
-#include "vulkan/vulkan_error.h"
+#include "host/vulkan/vulkan_error.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 VulkanError::VulkanError(const std::string& what, VkResult result)
     : std::runtime_error(what + ": " + VkResultName(result)), result_(result) {}
@@ -35,4 +35,4 @@ const char* VkResultName(VkResult result) {
   }
 }
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

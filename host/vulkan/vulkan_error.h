@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 // A failed Vulkan call: what was attempted and the VkResult's name.
 class VulkanError : public std::runtime_error {
@@ -24,4 +24,4 @@ inline void CheckVk(VkResult result, const char* what) {
   if (result != VK_SUCCESS) throw VulkanError(what, result);
 }
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

@@ -1,19 +1,19 @@
-#include "vulkan/vulkan_image_ops.h"
+#include "host/vulkan/vulkan_image_ops.h"
 
 #include <cstdlib>
 #include <optional>
 
 #include "downsample2x_spv.h"
 #include "gaussian_blur_spv.h"
+#include "host/vulkan/buffer.h"
+#include "host/vulkan/command_buffer.h"
+#include "host/vulkan/compute_pipeline.h"
+#include "host/vulkan/device.h"
+#include "host/vulkan/instance.h"
+#include "host/vulkan/vulkan_error.h"
 #include "image_kernels.h"  // shared numerics
-#include "vulkan/buffer.h"
-#include "vulkan/command_buffer.h"
-#include "vulkan/compute_pipeline.h"
-#include "vulkan/device.h"
-#include "vulkan/instance.h"
-#include "vulkan/vulkan_error.h"
 
-namespace obsfm {
+namespace obsfm::vulkan {
 namespace {
 
 struct BlurPush {
@@ -30,27 +30,26 @@ uint32_t Groups(int n) {
 
 class VulkanImageOps : public ImageOps {
  public:
-  explicit VulkanImageOps(const std::string& request)
-      : instance_(vk::Instance::Create(ValidationRequested())) {
-    const auto devices = vk::DescribePhysicalDevices(instance_);
-    const int index = vk::ChooseDevice(devices, request);
-    if (index < 0) {
-      throw vk::VulkanError(request.empty()
-                                ? "no Vulkan device with a compute queue"
-                                : "no Vulkan device \"" + request + "\"",
-                            VK_ERROR_INITIALIZATION_FAILED);
+  explicit VulkanImageOps(int index)
+      : instance_(Instance::Create(ValidationRequested())) {
+    const auto devices = DescribePhysicalDevices(instance_);
+    if (index < 0 || index >= static_cast<int>(devices.size()) ||
+        !devices[index].has_compute_queue) {
+      throw VulkanError(
+          "no Vulkan device " + std::to_string(index) + " with a compute queue",
+          VK_ERROR_INITIALIZATION_FAILED);
     }
-    device_.emplace(vk::Device::Create(devices[index]));
-    blur_rows_.emplace(vk::ComputePipeline::Create(*device_, kGaussianBlurSpv,
-                                                   sizeof(kGaussianBlurSpv), 3,
-                                                   sizeof(BlurPush), {0}));
-    blur_cols_.emplace(vk::ComputePipeline::Create(*device_, kGaussianBlurSpv,
-                                                   sizeof(kGaussianBlurSpv), 3,
-                                                   sizeof(BlurPush), {1}));
-    downsample_.emplace(vk::ComputePipeline::Create(*device_, kDownsample2xSpv,
-                                                    sizeof(kDownsample2xSpv), 2,
-                                                    sizeof(DownsamplePush)));
-    commands_.emplace(vk::CommandBuffer::Create(*device_));
+    device_.emplace(Device::Create(devices[index]));
+    blur_rows_.emplace(ComputePipeline::Create(*device_, kGaussianBlurSpv,
+                                               sizeof(kGaussianBlurSpv), 3,
+                                               sizeof(BlurPush), {0}));
+    blur_cols_.emplace(ComputePipeline::Create(*device_, kGaussianBlurSpv,
+                                               sizeof(kGaussianBlurSpv), 3,
+                                               sizeof(BlurPush), {1}));
+    downsample_.emplace(ComputePipeline::Create(*device_, kDownsample2xSpv,
+                                                sizeof(kDownsample2xSpv), 2,
+                                                sizeof(DownsamplePush)));
+    commands_.emplace(CommandBuffer::Create(*device_));
   }
 
   ComputeBackend backend() const override { return ComputeBackend::kVulkan; }
@@ -63,9 +62,9 @@ class VulkanImageOps : public ImageOps {
     const std::vector<float> w = GaussianHalfKernel(sigma);
     const size_t bytes = image.total() * sizeof(float);
     commands_->Begin();
-    vk::Buffer src = Upload(image.ptr<float>(), bytes);
-    vk::Buffer weights = Upload(w.data(), w.size() * sizeof(float));
-    vk::Buffer tmp = Work(bytes), dst = Work(bytes);
+    Buffer src = Upload(image.ptr<float>(), bytes);
+    Buffer weights = Upload(w.data(), w.size() * sizeof(float));
+    Buffer tmp = Work(bytes), dst = Work(bytes);
     commands_->Barrier();
     const BlurPush push{image.cols, image.rows, static_cast<int>(w.size()) - 1};
     commands_->Dispatch(*blur_rows_,
@@ -87,9 +86,9 @@ class VulkanImageOps : public ImageOps {
     cv::Mat out(OBSFM_HALF_SIZE(image.rows), OBSFM_HALF_SIZE(image.cols),
                 CV_32F);
     commands_->Begin();
-    vk::Buffer src = Upload(image.ptr<float>(), image.total() * sizeof(float));
+    Buffer src = Upload(image.ptr<float>(), image.total() * sizeof(float));
     const size_t out_bytes = out.total() * sizeof(float);
-    vk::Buffer dst = Work(out_bytes);
+    Buffer dst = Work(out_bytes);
     commands_->Barrier();
     const DownsamplePush push{image.cols, image.rows};
     commands_->Dispatch(*downsample_, downsample_->BindBuffers({&src, &dst}),
@@ -109,37 +108,34 @@ class VulkanImageOps : public ImageOps {
   // A buffer the kernels read: host-visible on a CPU device, else
   // device-local, filled by a copy from a staging buffer recorded now
   // (between Begin and the next Barrier).
-  vk::Buffer Upload(const void* data, size_t bytes) {
+  Buffer Upload(const void* data, size_t bytes) {
     if (device_->is_cpu()) {
-      vk::Buffer b =
-          vk::Buffer::Create(*device_, bytes, vk::Buffer::Memory::kHostVisible);
+      Buffer b = Buffer::Create(*device_, bytes, Buffer::Memory::kHostVisible);
       b.Write(data, bytes);
       return b;
     }
-    vk::Buffer staging =
-        vk::Buffer::Create(*device_, bytes, vk::Buffer::Memory::kHostVisible);
+    Buffer staging =
+        Buffer::Create(*device_, bytes, Buffer::Memory::kHostVisible);
     staging.Write(data, bytes);
-    vk::Buffer b =
-        vk::Buffer::Create(*device_, bytes, vk::Buffer::Memory::kDeviceLocal);
+    Buffer b = Buffer::Create(*device_, bytes, Buffer::Memory::kDeviceLocal);
     commands_->Copy(staging, b, bytes);
     staging_.push_back(std::move(staging));  // alive until the submission
     return b;
   }
 
-  vk::Buffer Work(size_t bytes) {
-    return vk::Buffer::Create(*device_, bytes,
-                              device_->is_cpu()
-                                  ? vk::Buffer::Memory::kHostVisible
-                                  : vk::Buffer::Memory::kDeviceLocal);
+  Buffer Work(size_t bytes) {
+    return Buffer::Create(*device_, bytes,
+                          device_->is_cpu() ? Buffer::Memory::kHostVisible
+                                            : Buffer::Memory::kDeviceLocal);
   }
 
   // Submits, waits, and reads `result` back (through staging on a GPU).
-  void Finish(const vk::Buffer& result, float* out, size_t bytes) {
-    std::optional<vk::Buffer> readback;
+  void Finish(const Buffer& result, float* out, size_t bytes) {
+    std::optional<Buffer> readback;
     commands_->Barrier();
     if (!result.host_visible()) {
-      readback.emplace(vk::Buffer::Create(*device_, bytes,
-                                          vk::Buffer::Memory::kHostVisible));
+      readback.emplace(
+          Buffer::Create(*device_, bytes, Buffer::Memory::kHostVisible));
       commands_->Copy(result, *readback, bytes);
       commands_->Barrier();
     }
@@ -148,17 +144,17 @@ class VulkanImageOps : public ImageOps {
     staging_.clear();
   }
 
-  vk::Instance instance_;
-  std::optional<vk::Device> device_;
-  std::optional<vk::ComputePipeline> blur_rows_, blur_cols_, downsample_;
-  std::optional<vk::CommandBuffer> commands_;
-  std::vector<vk::Buffer> staging_;
+  Instance instance_;
+  std::optional<Device> device_;
+  std::optional<ComputePipeline> blur_rows_, blur_cols_, downsample_;
+  std::optional<CommandBuffer> commands_;
+  std::vector<Buffer> staging_;
 };
 
 }  // namespace
 
-std::unique_ptr<ImageOps> CreateVulkanImageOps(const std::string& device) {
-  return std::make_unique<VulkanImageOps>(device);
+std::unique_ptr<ImageOps> CreateImageOps(int device_index) {
+  return std::make_unique<VulkanImageOps>(device_index);
 }
 
-}  // namespace obsfm
+}  // namespace obsfm::vulkan

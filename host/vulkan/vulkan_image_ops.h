@@ -1,15 +1,14 @@
 #pragma once
 
 #include <memory>
-#include <string>
 
-#include "obsfm/feature/image_ops.h"
+#include "obsfm/compute/image_ops.h"
 
-namespace obsfm {
+namespace obsfm::vulkan {
 
-// ImageOps on a Vulkan device (lavapipe on CPU-only machines). Throws
-// vk::VulkanError when there is no loader, ICD or device, or a pipeline
-// fails to build. `device`: index or name substring ("" = best).
-std::unique_ptr<ImageOps> CreateVulkanImageOps(const std::string& device = "");
+// ImageOps on Vulkan device `device_index` (lavapipe on CPU-only machines).
+// Throws VulkanError when there is no loader, ICD or such device, or a
+// pipeline fails to build.
+std::unique_ptr<ImageOps> CreateImageOps(int device_index);
 
-}  // namespace obsfm
+}  // namespace obsfm::vulkan

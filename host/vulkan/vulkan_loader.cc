@@ -1,13 +1,13 @@
-#include "vulkan/vulkan_loader.h"
+#include "host/vulkan/vulkan_loader.h"
 
 #include <dlfcn.h>
 
 #include <cstdlib>
 #include <string>
 
-#include "vulkan/vulkan_error.h"
+#include "host/vulkan/vulkan_error.h"
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 namespace {
 
 struct Loaded {
@@ -48,4 +48,4 @@ const Functions& Vk() {
   return loaded.functions;
 }
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

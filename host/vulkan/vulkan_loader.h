@@ -4,7 +4,7 @@
 // a machine without the Vulkan loader still runs obsfm (on other backends).
 #include <vulkan/vulkan.h>
 
-namespace obsfm::vk {
+namespace obsfm::vulkan {
 
 // The core functions obsfm calls.
 #define OBSFM_VK_FUNCTIONS(X)                 \
@@ -78,4 +78,4 @@ struct Functions {
 // library or function when it cannot be loaded.
 const Functions& Vk();
 
-}  // namespace obsfm::vk
+}  // namespace obsfm::vulkan

@@ -1,6 +1,7 @@
 // Gaussian blur throughput of each compute backend (CPU reference, Vulkan,
 // OpenCL) at SIFT's sigma 1.6: wall time per blur including transfers, and
-// the device's own kernel time.
+// the device's own kernel time. ImageOps come through the compute registry,
+// as in the obsfm program.
 //   obsfm_bench_blur [--sizes 1000x750 4000x3000] [--sigma 1.6] [--repeat 3]
 //                    [--device N|NAME]
 #include <fmt/format.h>
@@ -8,7 +9,8 @@
 #include <CLI/CLI.hpp>
 #include <random>
 
-#include "compute_devices.h"
+#include "host/register_backends.h"
+#include "obsfm/compute/image_ops.h"
 #include "obsfm/util/timer.h"
 
 int main(int argc, char** argv) {
@@ -24,13 +26,14 @@ int main(int argc, char** argv) {
   app.add_option("--device", device,
                  "device index or name for the Vulkan and OpenCL backends");
   CLI11_PARSE(app, argc, argv);
+  host::RegisterComputeBackends(ComputeRegistry::Default());
   fmt::print("{:<44} {:>10} {:>10} {:>11} {:>12}\n", "backend / device", "size",
              "wall ms", "kernel ms", "MPixel/s");
   for (const ComputeBackend b : {ComputeBackend::kCpu, ComputeBackend::kVulkan,
                                  ComputeBackend::kOpenCl}) {
     std::unique_ptr<ImageOps> ops;
     try {
-      ops = CreateImageOps(b, b == ComputeBackend::kCpu ? "" : device);
+      ops = CreateImageOps({b, b == ComputeBackend::kCpu ? "" : device});
     } catch (const std::exception& e) {
       fmt::print("{:<44} unavailable: {}\n", BackendName(b), e.what());
       continue;

@@ -13,7 +13,7 @@
 
 #include "obsfm/io/database.h"
 #include "obsfm/sfm/colmap_model.h"
-#include "obsfm/sfm/synthetic_scene.h"
+#include "obsfm/testing/synthetic_scene.h"
 
 int main(int argc, char** argv) {
   using namespace obsfm;
@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
         }
         db.WriteKeypoints(id, keypoints);
       }
-      for (const Database::VerifiedPair& pair : scene.input.pairs) {
+      for (const VerifiedPair& pair : scene.input.pairs) {
         db.WriteMatches(pair.image_id1, pair.image_id2, pair.inlier_matches);
         TwoViewGeometry g;
         g.config = pair.config;

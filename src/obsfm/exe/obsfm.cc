@@ -7,6 +7,8 @@
 #include <iostream>
 #include <map>
 
+#include "host/register_backends.h"  // the one include of host/ in src/
+#include "obsfm/compute/registry.h"
 #include "obsfm/exe/commands.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/logging.h"
@@ -40,6 +42,7 @@ int main(int argc, char** argv) {
   }
 
   InitLogging(verbosity);
+  host::RegisterComputeBackends(ComputeRegistry::Default());
   try {
     return run ? run() : 0;
   } catch (const InputError& e) {

@@ -377,8 +377,11 @@ void SiftExtractionOptions::Check() const {
 std::unique_ptr<FeatureExtractor> FeatureExtractor::Create(
     const SiftExtractionOptions& options) {
   options.Check();
-  ResolveBackend(options.backend, "SIFT");  // only the CPU so far
-  return std::make_unique<VlfeatSiftExtractor>(options);
+  return ComputeRegistry::Default()
+      .Create<FeatureExtractor, SiftExtractionOptions>(
+          options.compute, "SIFT", options, [](const SiftExtractionOptions& o) {
+            return std::make_unique<VlfeatSiftExtractor>(o);
+          });
 }
 
 void FeatureExtractor::Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,

@@ -4,14 +4,16 @@
 #include <opencv2/core.hpp>
 #include <string>
 
-#include "obsfm/feature/backend.h"
-#include "obsfm/feature/types.h"
+#include "obsfm/compute/backend.h"
+#include "obsfm/compute/registry.h"
+#include "obsfm/scene/features.h"
 
 namespace obsfm {
 
 // SIFT options with COLMAP 3.8's defaults (SiftExtractionOptions).
 struct SiftExtractionOptions {
-  ComputeBackend backend = ComputeBackend::kAuto;
+  // Backend and device (`--backend`, `--device`; ComputeRegistry).
+  ComputeRequest compute;
   // Larger images are downsampled for detection; keypoints are scaled back
   // to the original pixels.
   int max_image_size = 3200;
@@ -42,9 +44,10 @@ class FeatureExtractor {
  public:
   virtual ~FeatureExtractor() = default;
 
-  // The extractor of the requested backend. `auto` takes the best one
-  // available (the CPU path until the GPU backends exist); an explicit
-  // backend that is not available throws std::runtime_error saying why.
+  // The extractor of options.compute through ComputeRegistry::Default():
+  // `auto` takes a GPU backend that implements SIFT, else the CPU (VLFeat);
+  // an explicit backend that cannot serve throws std::runtime_error saying
+  // why.
   static std::unique_ptr<FeatureExtractor> Create(
       const SiftExtractionOptions& options);
 

@@ -6,4 +6,4 @@ obsfm_add_test(geometry rotation_test SRCS rotation_test.cc DEPS obsfm_geometry)
 obsfm_add_test(geometry geodetic_test SRCS geodetic_test.cc DEPS obsfm_geometry)
 obsfm_add_test(geometry camera_model_test SRCS camera_model_test.cc
   DEPS obsfm_geometry opencv_core opencv_calib3d)
-obsfm_add_test(geometry polygon_test SRCS polygon_test.cc DEPS obsfm_geometry)
+obsfm_add_test(geometry polygon_test SRCS polygon_test.cc DEPS obsfm_testing)

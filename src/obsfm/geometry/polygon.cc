@@ -33,26 +33,6 @@ BgPolygon ToBoost(const ConvexPolygon& polygon) {
   return out;
 }
 
-}  // namespace
-
-namespace internal {
-
-bool BoostIntersects(const ConvexPolygon& a, const ConvexPolygon& b) {
-  return bg::intersects(ToBoost(a), ToBoost(b));
-}
-
-double BoostIntersectionArea(const ConvexPolygon& a, const ConvexPolygon& b) {
-  std::vector<BgPolygon> pieces;
-  bg::intersection(ToBoost(a), ToBoost(b), pieces);
-  double area = 0.0;
-  for (const auto& piece : pieces) area += bg::area(piece);
-  return area;
-}
-
-}  // namespace internal
-
-namespace {
-
 ConvexPolygon FromBoost(const BgPolygon& polygon) {
   ConvexPolygon out;
   out.vertices.reserve(polygon.outer().size());

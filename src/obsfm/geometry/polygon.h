@@ -56,10 +56,4 @@ int ClipConvex(const Eigen::Vector2d* a, int na, const Eigen::Vector2d* b,
 // non-collinear points give an empty polygon.
 ConvexPolygon ConvexHull(const std::vector<Eigen::Vector2d>& points);
 
-namespace internal {
-// Boost.Geometry's general overlay, the reference for tests.
-bool BoostIntersects(const ConvexPolygon& a, const ConvexPolygon& b);
-double BoostIntersectionArea(const ConvexPolygon& a, const ConvexPolygon& b);
-}  // namespace internal
-
 }  // namespace obsfm

@@ -4,6 +4,8 @@
 
 #include <random>
 
+#include "obsfm/testing/polygon_reference.h"
+
 namespace obsfm {
 namespace {
 
@@ -75,7 +77,7 @@ TEST(ConvexPolygon, ClippingAgreesWithBoostOnRandomPolygons) {
     };
     const ConvexPolygon a = random_hull(0), b = random_hull(coord(rng) * 0.6);
     if (a.IsEmpty() || b.IsEmpty()) continue;
-    const double expected = internal::BoostIntersectionArea(a, b);
+    const double expected = reference::BoostIntersectionArea(a, b);
     const ConvexPolygon c = a.Intersection(b);
     EXPECT_NEAR(c.Area(), expected, 1e-9 * (1 + expected));
     EXPECT_EQ(a.Intersects(b), expected > 1e-9) << trial;

@@ -12,8 +12,6 @@
 namespace obsfm {
 namespace {
 
-constexpr int64_t kMaxImageId = 2147483647;
-
 // COLMAP 3.8's schema, as `colmap database_creator` writes it.
 const char* const kSchema = R"sql(
 CREATE TABLE IF NOT EXISTS cameras   (camera_id            INTEGER  PRIMARY KEY AUTOINCREMENT  NOT NULL,    model                INTEGER                             NOT NULL,    width                INTEGER                             NOT NULL,    height               INTEGER                             NOT NULL,    params               BLOB,    prior_focal_length   INTEGER                             NOT NULL);
@@ -107,12 +105,6 @@ Matrix ReadMatrix(const Statement& s, int col) {
   return row_major;
 }
 
-void CheckImageId(int64_t id) {
-  if (id < 0 || id >= kMaxImageId) {
-    throw std::invalid_argument("image id out of COLMAP's range");
-  }
-}
-
 }  // namespace
 
 Database Database::Open(const std::string& path) {
@@ -172,16 +164,11 @@ sqlite3_stmt* Database::Prepare(const std::string& sql) const {
 }
 
 uint64_t Database::PairId(int64_t image_id1, int64_t image_id2) {
-  CheckImageId(image_id1);
-  CheckImageId(image_id2);
-  if (image_id1 > image_id2) std::swap(image_id1, image_id2);
-  return static_cast<uint64_t>(kMaxImageId) * image_id1 + image_id2;
+  return ImagePairId(image_id1, image_id2);
 }
 
 std::pair<int64_t, int64_t> Database::ImagePair(uint64_t pair_id) {
-  const int64_t id2 = static_cast<int64_t>(pair_id % kMaxImageId);
-  const int64_t id1 = static_cast<int64_t>((pair_id - id2) / kMaxImageId);
-  return {id1, id2};
+  return ImagesOfPairId(pair_id);
 }
 
 int64_t Database::WriteCamera(const DbCamera& camera) {
@@ -464,7 +451,7 @@ TwoViewGeometry Database::ReadTwoViewGeometry(int64_t id1, int64_t id2) const {
   TwoViewGeometry g;
   if (!s.Step()) return g;
   g.inlier_matches = MatchesFromData(id1, id2, s, 0, 1);
-  g.config = static_cast<int>(s.Int(2));
+  g.config = TwoViewConfigFromCode(s.Int(2));
   g.F = ReadMatrix<Eigen::Matrix3d>(s, 3);
   g.E = ReadMatrix<Eigen::Matrix3d>(s, 4);
   g.H = ReadMatrix<Eigen::Matrix3d>(s, 5);
@@ -482,7 +469,7 @@ TwoViewGeometry Database::ReadTwoViewGeometry(int64_t id1, int64_t id2) const {
   return g;
 }
 
-std::vector<Database::VerifiedPair> Database::ReadVerifiedPairs() const {
+std::vector<VerifiedPair> Database::ReadVerifiedPairs() const {
   Statement s(db_,
               Prepare("SELECT pair_id, rows, data, config FROM "
                       "two_view_geometries ORDER BY pair_id;"),
@@ -493,7 +480,7 @@ std::vector<Database::VerifiedPair> Database::ReadVerifiedPairs() const {
     std::tie(p.image_id1, p.image_id2) =
         ImagePair(static_cast<uint64_t>(s.Int(0)));
     p.inlier_matches = MatchesFromData(p.image_id1, p.image_id2, s, 1, 2);
-    p.config = static_cast<int>(s.Int(3));
+    p.config = TwoViewConfigFromCode(s.Int(3));
     pairs.push_back(std::move(p));
   }
   return pairs;
@@ -552,6 +539,11 @@ DatabaseTransaction::~DatabaseTransaction() {
 void DatabaseTransaction::Commit() {
   database_.Commit();
   done_ = true;
+}
+
+CameraIntrinsics IntrinsicsOf(const DbCamera& camera) {
+  return IntrinsicsFromColmap(camera.model, camera.params, camera.width,
+                              camera.height);
 }
 
 }  // namespace obsfm

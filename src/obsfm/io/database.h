@@ -8,18 +8,15 @@
 #include <utility>
 #include <vector>
 
-#include "obsfm/feature/types.h"
+#include "obsfm/geometry/camera_model.h"
+#include "obsfm/scene/colmap_camera.h"
+#include "obsfm/scene/features.h"
+#include "obsfm/scene/two_view_geometry.h"
 
 struct sqlite3;
 struct sqlite3_stmt;
 
 namespace obsfm {
-
-// COLMAP camera model ids used by obsfm.
-enum class CameraModelId : int {
-  kSimpleRadial = 2,  // f, cx, cy, k
-  kFullOpenCv = 6,    // fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6
-};
 
 struct DbCamera {
   int64_t camera_id = -1;
@@ -38,29 +35,6 @@ struct DbImage {
   // the camera centre in the local ENU frame, metres). NaN: none.
   Eigen::Vector4d prior_q = Eigen::Vector4d::Constant(std::nan(""));
   Eigen::Vector3d prior_t = Eigen::Vector3d::Constant(std::nan(""));
-};
-
-// COLMAP's two-view geometry configurations.
-enum class TwoViewConfig : int {
-  kUndefined = 0,
-  kDegenerate = 1,
-  kCalibrated = 2,
-  kUncalibrated = 3,
-  kPlanar = 4,
-  kPanoramic = 5,
-  kPlanarOrPanoramic = 6,
-  kWatermark = 7,
-  kMultiple = 8,
-};
-
-struct TwoViewGeometry {
-  int config = static_cast<int>(TwoViewConfig::kUndefined);
-  FeatureMatches inlier_matches;
-  Eigen::Matrix3d F = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d E = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  Eigen::Vector4d qvec = Eigen::Vector4d(1, 0, 0, 0);
-  Eigen::Vector3d tvec = Eigen::Vector3d::Zero();
 };
 
 // The SQLite database of a workspace, with COLMAP 3.8's schema exactly, so
@@ -112,12 +86,8 @@ class Database {
                                       int64_t image_id2) const;
 
   // Every stored two-view geometry's pair (id1 < id2), config and inlier
-  // matches (the matrices are left out), in pair id order.
-  struct VerifiedPair {
-    int64_t image_id1 = -1, image_id2 = -1;
-    int config = 0;
-    FeatureMatches inlier_matches;
-  };
+  // matches (the matrices are left out), in pair id order; a config code
+  // COLMAP 3.8 does not have reads as kUndefined.
   std::vector<VerifiedPair> ReadVerifiedPairs() const;
 
   size_t NumRows(const std::string& table) const;
@@ -143,6 +113,9 @@ class Database {
   sqlite3* db_ = nullptr;
   std::string path_;
 };
+
+// The intrinsics of a database camera (IntrinsicsFromColmap).
+CameraIntrinsics IntrinsicsOf(const DbCamera& camera);
 
 // RAII transaction: commits in Commit(), rolls back when destroyed without.
 class DatabaseTransaction {

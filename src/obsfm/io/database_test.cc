@@ -69,7 +69,7 @@ TEST_F(DatabaseTest, RoundTripsEveryTable) {
     // Matches given as (b, a) are stored for (a, b) with swapped columns.
     db.WriteMatches(ib, ia, {{5, 0}, {6, 1}});
     TwoViewGeometry g;
-    g.config = static_cast<int>(TwoViewConfig::kCalibrated);
+    g.config = TwoViewConfig::kCalibrated;
     g.inlier_matches = {{0, 5}};
     g.F << 0, -1, 2, 1, 0, -3, -2, 3, 0;
     g.E = g.F;
@@ -107,7 +107,7 @@ TEST_F(DatabaseTest, RoundTripsEveryTable) {
   EXPECT_EQ(db.ReadMatches(2, 1), (FeatureMatches{{5, 0}, {6, 1}}));
   EXPECT_TRUE(db.HasMatches(2, 1));
   const TwoViewGeometry g12 = db.ReadTwoViewGeometry(1, 2);
-  EXPECT_EQ(g12.config, 2);
+  EXPECT_EQ(g12.config, TwoViewConfig::kCalibrated);
   EXPECT_EQ(g12.inlier_matches, (FeatureMatches{{0, 5}}));
   EXPECT_DOUBLE_EQ(g12.F(0, 2), 2);  // row-major blob
   // Read the other way round: the inverse geometry.
@@ -135,7 +135,7 @@ TEST_F(DatabaseTest, DeletesPairsNotKept) {
   }
   const FeatureMatches matches = {{0, 1}, {2, 3}};
   TwoViewGeometry geometry;
-  geometry.config = 2;
+  geometry.config = TwoViewConfig::kCalibrated;
   geometry.inlier_matches = matches;
   for (auto [i, j] : {std::pair{0, 1}, {0, 2}, {1, 2}}) {
     db.WriteMatches(ids[i], ids[j], matches);

@@ -166,17 +166,10 @@ void MatchingOptions::Check() const {
 std::unique_ptr<FeatureMatcher> FeatureMatcher::Create(
     const MatchingOptions& options) {
   options.Check();
-  switch (options.backend) {
-    case ComputeBackend::kAuto:
-    case ComputeBackend::kCpu:
-      return std::make_unique<BruteForceMatcher>(options);
-    case ComputeBackend::kVulkan:
-    case ComputeBackend::kOpenCl:
-      throw std::runtime_error(
-          "the " + BackendName(options.backend) +
-          " matching backend is not available in this build");
-  }
-  return nullptr;
+  return ComputeRegistry::Default().Create<FeatureMatcher, MatchingOptions>(
+      options.compute, "matching", options, [](const MatchingOptions& o) {
+        return std::make_unique<BruteForceMatcher>(o);
+      });
 }
 
 }  // namespace obsfm

@@ -5,13 +5,14 @@
 #include <vector>
 
 #include "obsfm/feature/sift.h"
-#include "obsfm/feature/types.h"
+#include "obsfm/scene/features.h"
 
 namespace obsfm {
 
 // Descriptor matching with COLMAP 3.8's defaults (SiftMatchingOptions).
 struct MatchingOptions {
-  ComputeBackend backend = ComputeBackend::kAuto;
+  // Backend and device (`--backend`, `--device`; ComputeRegistry).
+  ComputeRequest compute;
   double max_ratio = 0.8;     // Lowe's ratio on angular descriptor distance
   double max_distance = 0.7;  // radians between unit descriptors
   bool cross_check = true;
@@ -40,8 +41,9 @@ struct EpipolarGuide {
 class FeatureMatcher {
  public:
   virtual ~FeatureMatcher() = default;
-  // As FeatureExtractor::Create: `auto` takes the best available backend,
-  // an unavailable explicit one throws std::runtime_error.
+  // As FeatureExtractor::Create, through ComputeRegistry::Default(): `auto`
+  // takes a GPU backend that implements matching, else the CPU; an explicit
+  // backend that cannot serve throws std::runtime_error saying why.
   static std::unique_ptr<FeatureMatcher> Create(const MatchingOptions& options);
   virtual ComputeBackend backend() const = 0;
   // Matches of descriptors1 to descriptors2 (idx1 into the first).

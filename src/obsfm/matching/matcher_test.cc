@@ -64,7 +64,7 @@ TEST(Matcher, RatioDistanceAndCrossCheck) {
   // Nothing to match against: no matches, no crash.
   EXPECT_TRUE(matcher->Match(d1, FeatureDescriptors(0, 128)).empty());
   MatchingOptions options;
-  options.backend = ComputeBackend::kOpenCl;
+  options.compute.backend = ComputeBackend::kOpenCl;
   EXPECT_THROW(FeatureMatcher::Create(options), std::runtime_error);
 }
 
@@ -151,7 +151,7 @@ TEST(TwoView, HomographyPairIsPlanarWithCorrectInliers) {
   camera.cy = 180;
   const TwoViewGeometry g = EstimateTwoViewGeometry(
       camera, false, a.keypoints, camera, false, b.keypoints, matches, {});
-  EXPECT_EQ(g.config, static_cast<int>(TwoViewConfig::kPlanarOrPanoramic));
+  EXPECT_EQ(g.config, TwoViewConfig::kPlanarOrPanoramic);
   ASSERT_GT(g.inlier_matches.size(), 300u);
   // Every inlier agrees with the known homography within the RANSAC error.
   int agree = 0;
@@ -198,7 +198,7 @@ TEST(TwoView, GeneralMotionIsCalibratedWithTheTruePose) {
     k2[i] = {float(pixel(rng)), float(pixel(rng)), 1, 0, 0, 1};
   const TwoViewGeometry g =
       EstimateTwoViewGeometry(camera, true, k1, camera, true, k2, matches, {});
-  EXPECT_EQ(g.config, static_cast<int>(TwoViewConfig::kCalibrated));
+  EXPECT_EQ(g.config, TwoViewConfig::kCalibrated);
   EXPECT_NEAR(static_cast<double>(g.inlier_matches.size()), 240.0, 15.0);
   const Eigen::Quaterniond q(g.qvec[0], g.qvec[1], g.qvec[2], g.qvec[3]);
   EXPECT_LT(Eigen::AngleAxisd(q.toRotationMatrix().transpose() * r).angle(),
@@ -210,13 +210,13 @@ TEST(TwoView, GeneralMotionIsCalibratedWithTheTruePose) {
   wrong.focal_px = 450;
   const TwoViewGeometry u =
       EstimateTwoViewGeometry(wrong, true, k1, wrong, true, k2, matches, {});
-  EXPECT_EQ(u.config, static_cast<int>(TwoViewConfig::kUncalibrated));
+  EXPECT_EQ(u.config, TwoViewConfig::kUncalibrated);
   EXPECT_NEAR(static_cast<double>(u.inlier_matches.size()), 240.0, 15.0);
   // Too few matches: degenerate.
   const FeatureMatches few(matches.begin(), matches.begin() + 10);
   EXPECT_EQ(EstimateTwoViewGeometry(camera, true, k1, camera, true, k2, few, {})
                 .config,
-            static_cast<int>(TwoViewConfig::kDegenerate));
+            TwoViewConfig::kDegenerate);
 }
 
 // A mark printed at the same place on two images (a logo, a timestamp):
@@ -246,13 +246,13 @@ TEST(TwoView, BorderMatchesOfOneTranslationAreAWatermark) {
   EXPECT_EQ(EstimateTwoViewGeometry(camera, false, b1, camera, false, b2,
                                     border_matches, {})
                 .config,
-            static_cast<int>(TwoViewConfig::kWatermark));
+            TwoViewConfig::kWatermark);
   VerificationOptions no_test;
   no_test.detect_watermark = false;
   EXPECT_EQ(EstimateTwoViewGeometry(camera, false, b1, camera, false, b2,
                                     border_matches, no_test)
                 .config,
-            static_cast<int>(TwoViewConfig::kPlanarOrPanoramic));
+            TwoViewConfig::kPlanarOrPanoramic);
   // A large shift of border points is strip overlap, not a mark: the mark
   // stays in place (the border matches above moved 2.2 px).
   FeatureKeypoints s2 = b2;
@@ -260,13 +260,13 @@ TEST(TwoView, BorderMatchesOfOneTranslationAreAWatermark) {
   EXPECT_NE(EstimateTwoViewGeometry(camera, false, b1, camera, false, s2,
                                     border_matches, {})
                 .config,
-            static_cast<int>(TwoViewConfig::kWatermark));
+            TwoViewConfig::kWatermark);
   // The same motion over the whole image is the scene, not a mark.
   const auto [w1, w2, whole_matches] = make(false);
   EXPECT_EQ(EstimateTwoViewGeometry(camera, false, w1, camera, false, w2,
                                     whole_matches, {})
                 .config,
-            static_cast<int>(TwoViewConfig::kPlanarOrPanoramic));
+            TwoViewConfig::kPlanarOrPanoramic);
 }
 
 }  // namespace

@@ -84,40 +84,6 @@ void VerificationOptions::Check() const {
   }
 }
 
-CameraIntrinsics IntrinsicsOf(const DbCamera& c) {
-  CameraIntrinsics in;
-  in.width = c.width;
-  in.height = c.height;
-  const auto& p = c.params;
-  switch (c.model) {
-    case 0:  // SIMPLE_PINHOLE f, cx, cy
-    case 2:  // SIMPLE_RADIAL f, cx, cy, k
-      in.focal_px = p.at(0);
-      in.cx = p.at(1);
-      in.cy = p.at(2);
-      if (c.model == 2) in.k1 = p.at(3);
-      break;
-    case 1:  // PINHOLE fx, fy, cx, cy
-    case 4:  // OPENCV fx, fy, cx, cy, k1, k2, p1, p2
-    case 6:  // FULL_OPENCV ... k3, k4, k5, k6
-      in.focal_px = 0.5 * (p.at(0) + p.at(1));
-      in.cx = p.at(2);
-      in.cy = p.at(3);
-      if (c.model >= 4) {
-        in.k1 = p.at(4);
-        in.k2 = p.at(5);
-        in.p1 = p.at(6);
-        in.p2 = p.at(7);
-      }
-      if (c.model == 6) in.k3 = p.at(8);
-      break;
-    default:
-      throw std::runtime_error("camera model " + std::to_string(c.model) +
-                               " is not supported");
-  }
-  return in;
-}
-
 TwoViewGeometry EstimateTwoViewGeometry(
     const CameraIntrinsics& camera1, bool calibrated1,
     const FeatureKeypoints& keypoints1, const CameraIntrinsics& camera2,
@@ -127,7 +93,7 @@ TwoViewGeometry EstimateTwoViewGeometry(
   TwoViewGeometry g;
   const size_t n = matches.size();
   if (n < static_cast<size_t>(options.min_num_inliers)) {
-    g.config = static_cast<int>(TwoViewConfig::kDegenerate);
+    g.config = TwoViewConfig::kDegenerate;
     return g;
   }
   // Pixels (OpenCV's centre convention does not matter for F and H) and
@@ -202,7 +168,7 @@ TwoViewGeometry EstimateTwoViewGeometry(
   }
   if (best == nullptr || best_count < min_inliers ||
       best_count < options.min_inlier_ratio * n) {
-    g.config = static_cast<int>(TwoViewConfig::kDegenerate);
+    g.config = TwoViewConfig::kDegenerate;
     return g;
   }
   g.inlier_matches = Select(matches, *best);
@@ -210,7 +176,7 @@ TwoViewGeometry EstimateTwoViewGeometry(
       IsWatermark(camera1, p1, camera2, p2, *best, best_count, options)) {
     config = TwoViewConfig::kWatermark;
   }
-  g.config = static_cast<int>(config);
+  g.config = config;
 
   // The relative pose cam2_from_cam1 from E (beyond COLMAP's matcher, which
   // leaves it empty), on E's inliers.

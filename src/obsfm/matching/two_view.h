@@ -1,8 +1,8 @@
 #pragma once
 
-#include "obsfm/feature/types.h"
 #include "obsfm/geometry/camera_model.h"
-#include "obsfm/io/database.h"
+#include "obsfm/scene/features.h"
+#include "obsfm/scene/two_view_geometry.h"
 
 namespace obsfm {
 
@@ -46,9 +46,5 @@ TwoViewGeometry EstimateTwoViewGeometry(
     const FeatureKeypoints& keypoints1, const CameraIntrinsics& camera2,
     bool calibrated2, const FeatureKeypoints& keypoints2,
     const FeatureMatches& matches, const VerificationOptions& options);
-
-// The intrinsics of a database camera (FULL_OPENCV, OPENCV, PINHOLE,
-// SIMPLE_RADIAL, SIMPLE_PINHOLE).
-CameraIntrinsics IntrinsicsOf(const DbCamera& camera);
 
 }  // namespace obsfm

@@ -68,11 +68,16 @@ int ThreadsWithinMemory(int threads, size_t bytes_per_image,
   return static_cast<int>(std::clamp<size_t>(fit, 1, std::max(1, threads)));
 }
 
+void ExtractionOptions::Check() const {
+  sift.Check();
+  if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
+}
+
 ExtractionSummary ExtractFeatures(const PriorsInput& input,
                                   const std::string& database_path,
                                   const ExtractionOptions& options) {
   Timer timer;
-  options.sift.Check();
+  options.Check();
   if (input.image_folder.empty()) throw InputError("extract needs --images");
   const auto extractor = FeatureExtractor::Create(options.sift);
   ExtractionSummary summary;

@@ -17,6 +17,8 @@ struct ExtractionOptions {
   // would pass this (0: half of the physical memory).
   size_t memory_budget_bytes = 0;
   ProgressCallback progress;  // (images done, images to do) of this run
+
+  void Check() const;  // throws std::invalid_argument
 };
 
 // Images extracted at once within the budget: at least 1, at most `threads`.

@@ -9,7 +9,7 @@
 #include <set>
 
 #include "obsfm/io/database.h"
-#include "obsfm/util/test_dir.h"
+#include "obsfm/testing/test_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -149,7 +149,7 @@ TEST_F(ExtractStageTest, ExplicitUnavailableBackendIsAnError) {
   PriorsInput input;
   input.image_folder = (dir_ / "images").string();
   ExtractionOptions options;
-  options.sift.backend = ComputeBackend::kVulkan;
+  options.sift.compute.backend = ComputeBackend::kVulkan;
   EXPECT_THROW(ExtractFeatures(input, (dir_ / "d.db").string(), options),
                std::runtime_error);
   EXPECT_FALSE(fs::exists(dir_ / "d.db"));

@@ -10,6 +10,7 @@
 
 #include "obsfm/geometry/geodetic.h"
 #include "obsfm/io/database.h"
+#include "obsfm/pipeline/mapper_input.h"
 #include "obsfm/priors/gcp_reader.h"
 #include "obsfm/sfm/colmap_model.h"
 #include "obsfm/util/error.h"

@@ -247,12 +247,13 @@ MatchSummary MatchPairs(const std::string& database_path,
           summary.pair_seconds[Database::PairId(id1, id2)] = pair_s;
           summary.matches += r.matches.size();
           summary.inliers += r.geometry.inlier_matches.size();
-          summary.pairs_verified += r.geometry.config >= 2;
+          summary.pairs_verified += IsUsableTwoViewConfig(r.geometry.config);
           summary.pairs_guided += guide.has_value();
           ++summary.pairs_matched;
           spdlog::debug("match: pair {}-{}: {} matches, {} inliers, config {}",
                         id1, id2, r.matches.size(),
-                        r.geometry.inlier_matches.size(), r.geometry.config);
+                        r.geometry.inlier_matches.size(),
+                        TwoViewConfigName(r.geometry.config));
           pending.push_back(std::move(r));
           if (pending.size() >= static_cast<size_t>(options.batch_size))
             flush();

@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "obsfm/io/database.h"
 #include "obsfm/matching/matcher.h"
 #include "obsfm/matching/two_view.h"
 #include "obsfm/util/progress.h"

@@ -5,8 +5,8 @@
 #include <GeographicLib/UTMUPS.hpp>
 #include <fstream>
 
+#include "obsfm/testing/test_dir.h"
 #include "obsfm/util/error.h"
-#include "obsfm/util/test_dir.h"
 
 namespace obsfm {
 namespace {

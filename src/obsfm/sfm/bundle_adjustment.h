@@ -4,7 +4,7 @@
 #include <set>
 #include <string>
 
-#include "obsfm/sfm/reconstruction.h"
+#include "obsfm/scene/reconstruction.h"
 
 namespace obsfm {
 

@@ -6,8 +6,7 @@
 #include <limits>
 #include <sstream>
 
-#include "obsfm/io/database.h"
-#include "obsfm/matching/two_view.h"
+#include "obsfm/scene/colmap_camera.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
@@ -200,21 +199,20 @@ Reconstruction ReadColmapTextModel(const std::string& folder) {
                          "expected CAMERA_ID MODEL WIDTH HEIGHT "
                          "PARAMS with a supported model");
       }
-      DbCamera c;
-      c.camera_id = static_cast<int64_t>(Number(path, n, f[0]));
-      c.model = kModels.at(f[1]);
-      c.width = static_cast<int>(Number(path, n, f[2]));
-      c.height = static_cast<int>(Number(path, n, f[3]));
-      for (size_t k = 4; k < f.size(); ++k)
-        c.params.push_back(Number(path, n, f[k]));
       SfmCamera camera;
-      camera.camera_id = c.camera_id;
+      camera.camera_id = static_cast<int64_t>(Number(path, n, f[0]));
+      const int width = static_cast<int>(Number(path, n, f[2]));
+      const int height = static_cast<int>(Number(path, n, f[3]));
+      std::vector<double> params;
+      for (size_t k = 4; k < f.size(); ++k)
+        params.push_back(Number(path, n, f[k]));
       try {
-        camera.intrinsics = IntrinsicsOf(c);
+        camera.intrinsics =
+            IntrinsicsFromColmap(kModels.at(f[1]), params, width, height);
       } catch (const std::exception& e) {
-        throw InputError(path, n, "too few camera parameters");
+        throw InputError(path, n, e.what());
       }
-      rec.cameras[c.camera_id] = camera;
+      rec.cameras[camera.camera_id] = camera;
     }
   }
   {

@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "obsfm/sfm/reconstruction.h"
+#include "obsfm/scene/reconstruction.h"
 
 namespace obsfm {
 

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "obsfm/testing/test_dir.h"
 #include "obsfm/util/error.h"
-#include "obsfm/util/test_dir.h"
 
 namespace obsfm {
 namespace {

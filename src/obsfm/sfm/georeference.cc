@@ -25,8 +25,17 @@ Sim3d EstimateSim3(const std::vector<Eigen::Vector3d>& src,
   return sim;
 }
 
+void GeoreferenceOptions::Check() const {
+  if (!(max_error_m >= 0) || ransac_trials < 1 || min_inliers < 3) {
+    throw std::invalid_argument(
+        "georeference max_error_m must be >= 0, ransac_trials >= 1 and "
+        "min_inliers >= 3 (a similarity needs three centres)");
+  }
+}
+
 GeoreferenceResult GeoreferenceToPriors(const GeoreferenceOptions& options,
                                         Reconstruction* rec) {
+  options.Check();
   GeoreferenceResult result;
   std::vector<Eigen::Vector3d> centers, priors;
   std::vector<double> max_error;

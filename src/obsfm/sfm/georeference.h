@@ -3,7 +3,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "obsfm/sfm/reconstruction.h"
+#include "obsfm/scene/reconstruction.h"
 
 namespace obsfm {
 
@@ -19,6 +19,8 @@ struct GeoreferenceOptions {
   int ransac_trials = 500;
   int min_inliers = 3;
   unsigned seed = 0;
+
+  void Check() const;  // throws std::invalid_argument
 };
 
 struct GeoreferenceResult {

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <stdexcept>
+
 #include "obsfm/sfm/georeference.h"
 #include "obsfm/sfm/triangulation.h"
 
@@ -23,9 +25,18 @@ std::optional<Eigen::Vector3d> TriangulateGcp(const Reconstruction& rec,
   return TriangulateDlt(poses, rays);
 }
 
+void GroundControlOptions::Check() const {
+  if (!(sigma_xy_m > 0) || !(sigma_z_m > 0)) {
+    throw std::invalid_argument(
+        "ground control sigmas (--gcp-sigma-xy, --gcp-sigma-z) must be > 0");
+  }
+  ba.Check();
+}
+
 GroundControlReport AdjustWithGroundControl(
     const GroundControlOptions& options, bool model_in_gcp_frame,
     const std::vector<GroundControlPoint>& gcps, Reconstruction* rec) {
+  options.Check();
   GroundControlReport report;
   // Control points the images can place.
   std::vector<const GroundControlPoint*> control;

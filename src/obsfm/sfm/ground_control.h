@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "obsfm/scene/reconstruction.h"
 #include "obsfm/sfm/bundle_adjustment.h"
-#include "obsfm/sfm/reconstruction.h"
 
 namespace obsfm {
 
@@ -24,6 +24,8 @@ struct GroundControlOptions {
   double sigma_xy_m = 0.02;
   double sigma_z_m = 0.03;
   BundleAdjustmentOptions ba;
+
+  void Check() const;  // throws std::invalid_argument
 };
 
 struct GcpResidual {

@@ -22,7 +22,7 @@ void IncrementalMapperOptions::Check() const {
         "init_min_num_inliers must be >= 8 and abs_pose_min_num_inliers >= 4");
   }
   if (!(init_min_tri_angle_deg > 0) || !(abs_pose_max_error_px > 0) ||
-      !(filter_max_error_px > 0) || !(triangulation.max_error_px > 0)) {
+      !(filter_max_error_px > 0)) {
     throw std::invalid_argument("mapper angles and errors must be > 0");
   }
   if (local_ba_every < 0 || local_ba_num_images < 1 || min_model_size < 2 ||
@@ -31,6 +31,7 @@ void IncrementalMapperOptions::Check() const {
         "local_ba_every >= 0, local_ba_num_images >= 1, min_model_size >= 2, "
         "global_ba_growth > 1 needed");
   }
+  triangulation.Check();
   ba.Check();
 }
 
@@ -115,7 +116,7 @@ class Mapper {
 
   // Track-consistent correspondences of a verified pair.
   std::vector<std::pair<TrackElement, TrackElement>> PairCorrespondences(
-      const Database::VerifiedPair& pair) const {
+      const VerifiedPair& pair) const {
     std::vector<std::pair<TrackElement, TrackElement>> out;
     for (const FeatureMatch& m : pair.inlier_matches) {
       const int32_t t1 = input_.tracks.TrackOf(pair.image_id1, m.idx1);
@@ -128,7 +129,7 @@ class Mapper {
 
   bool Initialize(Reconstruction* rec, const std::set<int64_t>& available,
                   std::set<uint64_t>* failed) {
-    std::vector<const Database::VerifiedPair*> candidates;
+    std::vector<const VerifiedPair*> candidates;
     for (const auto& pair : input_.pairs) {
       if (!IsUsableTwoViewConfig(pair.config)) continue;
       if (!available.count(pair.image_id1) || !available.count(pair.image_id2))
@@ -147,18 +148,18 @@ class Mapper {
       int tried = 0;
       for (const auto* pair : candidates) {
         if (tried++ >= options_.init_max_pairs_tried) break;
-        const uint64_t key = Database::PairId(pair->image_id1, pair->image_id2);
+        const uint64_t key = ImagePairId(pair->image_id1, pair->image_id2);
         if (failed->count(key)) continue;
         if (TryInitialPair(rec, *pair, min_angle)) return true;
       }
     }
     for (const auto* pair : candidates) {
-      failed->insert(Database::PairId(pair->image_id1, pair->image_id2));
+      failed->insert(ImagePairId(pair->image_id1, pair->image_id2));
     }
     return false;
   }
 
-  bool TryInitialPair(Reconstruction* rec, const Database::VerifiedPair& pair,
+  bool TryInitialPair(Reconstruction* rec, const VerifiedPair& pair,
                       double min_angle) {
     const auto corr = PairCorrespondences(pair);
     if (corr.size() < static_cast<size_t>(options_.init_min_num_inliers))
@@ -555,43 +556,6 @@ std::vector<Reconstruction> RunIncrementalMapper(
   std::vector<Reconstruction> models = mapper.Run();
   summary->time_s = timer.ElapsedSeconds();
   return models;
-}
-
-MapperInput LoadMapperInput(const Database& db,
-                            const std::set<uint64_t>* only_pairs) {
-  MapperInput input;
-  for (const DbCamera& c : db.ReadCameras()) {
-    SfmCamera camera;
-    camera.camera_id = c.camera_id;
-    camera.intrinsics = IntrinsicsOf(c);
-    camera.focal_known = c.prior_focal_length;
-    camera.prior_focal_px = camera.intrinsics.focal_px;
-    input.scene.cameras[c.camera_id] = camera;
-  }
-  std::map<int64_t, size_t> num_features;
-  for (const DbImage& d : db.ReadImages()) {
-    SfmImage image;
-    image.image_id = d.image_id;
-    image.name = d.name;
-    image.camera_id = d.camera_id;
-    for (const FeatureKeypoint& k : db.ReadKeypoints(d.image_id)) {
-      image.points2D.emplace_back(k.x, k.y);
-    }
-    image.point3D_ids.assign(image.points2D.size(), -1);
-    if (d.prior_t.allFinite()) image.prior_center = d.prior_t;
-    num_features[d.image_id] = image.points2D.size();
-    input.scene.images[d.image_id] = std::move(image);
-  }
-  for (Database::VerifiedPair& pair : db.ReadVerifiedPairs()) {
-    if (only_pairs &&
-        !only_pairs->count(Database::PairId(pair.image_id1, pair.image_id2))) {
-      continue;
-    }
-    if (IsUsableTwoViewConfig(pair.config))
-      input.pairs.push_back(std::move(pair));
-  }
-  input.tracks = BuildTracks(num_features, input.pairs);
-  return input;
 }
 
 }  // namespace obsfm

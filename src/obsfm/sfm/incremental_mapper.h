@@ -5,9 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "obsfm/io/database.h"
+#include "obsfm/scene/reconstruction.h"
 #include "obsfm/sfm/bundle_adjustment.h"
-#include "obsfm/sfm/reconstruction.h"
 #include "obsfm/sfm/tracks.h"
 #include "obsfm/sfm/triangulation.h"
 #include "obsfm/util/progress.h"
@@ -53,7 +52,7 @@ struct IncrementalMapperOptions {
 struct MapperInput {
   Reconstruction scene;  // cameras and images (2D points, priors), no poses
   Tracks tracks;
-  std::vector<Database::VerifiedPair> pairs;  // usable configs only
+  std::vector<VerifiedPair> pairs;  // usable configs only
 };
 
 struct MapperSummary {
@@ -73,12 +72,5 @@ struct MapperSummary {
 std::vector<Reconstruction> RunIncrementalMapper(
     const MapperInput& input, const IncrementalMapperOptions& options,
     MapperSummary* summary);
-
-// The mapper's input from a database: cameras (their intrinsics as priors),
-// images with keypoints and prior positions, tracks of the usable pairs.
-// `only_pairs` (pair ids), when given, restricts the pairs used (to map
-// subsets of one database, e.g. the pairs of one selection method).
-MapperInput LoadMapperInput(const Database& database,
-                            const std::set<uint64_t>* only_pairs = nullptr);
 
 }  // namespace obsfm

@@ -6,7 +6,7 @@
 
 #include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/georeference.h"
-#include "obsfm/sfm/synthetic_scene.h"
+#include "obsfm/testing/synthetic_scene.h"
 
 namespace obsfm {
 namespace {

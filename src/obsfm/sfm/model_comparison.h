@@ -5,7 +5,7 @@
 #include <map>
 #include <string>
 
-#include "obsfm/sfm/reconstruction.h"
+#include "obsfm/scene/reconstruction.h"
 
 namespace obsfm {
 

@@ -8,21 +8,8 @@
 
 namespace obsfm {
 
-bool IsUsableTwoViewConfig(int config) {
-  switch (static_cast<TwoViewConfig>(config)) {
-    case TwoViewConfig::kCalibrated:
-    case TwoViewConfig::kUncalibrated:
-    case TwoViewConfig::kPlanar:
-    case TwoViewConfig::kPanoramic:
-    case TwoViewConfig::kPlanarOrPanoramic:
-      return true;
-    default:
-      return false;
-  }
-}
-
 Tracks BuildTracks(const std::map<int64_t, size_t>& num_features,
-                   const std::vector<Database::VerifiedPair>& pairs) {
+                   const std::vector<VerifiedPair>& pairs) {
   // Features of all images in one index space.
   std::map<int64_t, uint32_t> offset;
   std::vector<int64_t> image_of;
@@ -42,8 +29,8 @@ Tracks BuildTracks(const std::map<int64_t, size_t>& num_features,
     if (inserted) it->second = {image_id};
     return it->second;
   };
-  std::vector<const Database::VerifiedPair*> order;
-  for (const Database::VerifiedPair& pair : pairs) {
+  std::vector<const VerifiedPair*> order;
+  for (const VerifiedPair& pair : pairs) {
     if (IsUsableTwoViewConfig(pair.config)) order.push_back(&pair);
   }
   std::stable_sort(order.begin(), order.end(),
@@ -51,7 +38,7 @@ Tracks BuildTracks(const std::map<int64_t, size_t>& num_features,
                      return a->inlier_matches.size() > b->inlier_matches.size();
                    });
   size_t refused = 0;
-  for (const Database::VerifiedPair* pair : order) {
+  for (const VerifiedPair* pair : order) {
     auto a = offset.find(pair->image_id1), b = offset.find(pair->image_id2);
     if (a == offset.end() || b == offset.end()) continue;
     const size_t na = num_features.at(pair->image_id1);

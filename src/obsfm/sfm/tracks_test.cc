@@ -5,19 +5,19 @@
 namespace obsfm {
 namespace {
 
-Database::VerifiedPair Pair(int64_t a, int64_t b, FeatureMatches matches,
-                            TwoViewConfig config = TwoViewConfig::kCalibrated) {
-  Database::VerifiedPair p;
+VerifiedPair Pair(int64_t a, int64_t b, FeatureMatches matches,
+                  TwoViewConfig config = TwoViewConfig::kCalibrated) {
+  VerifiedPair p;
   p.image_id1 = a;
   p.image_id2 = b;
-  p.config = static_cast<int>(config);
+  p.config = config;
   p.inlier_matches = std::move(matches);
   return p;
 }
 
 TEST(Tracks, ChainsJoinAndConflictsAreDropped) {
   const std::map<int64_t, size_t> features = {{1, 4}, {2, 4}, {3, 4}};
-  const std::vector<Database::VerifiedPair> pairs = {
+  const std::vector<VerifiedPair> pairs = {
       // 1:0 - 2:1 - 3:2 is one track of three.
       Pair(1, 2, {{0, 1}, {1, 0}, {2, 2}}),
       Pair(2, 3, {{1, 2}, {2, 3}}),

@@ -3,8 +3,19 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace obsfm {
+
+void TriangulationOptions::Check() const {
+  if (!(max_error_px > 0) || !(min_angle_deg >= 0) || !(min_angle_deg < 90)) {
+    throw std::invalid_argument(
+        "triangulation max_error_px must be > 0 and min_angle_deg in [0, 90)");
+  }
+  if (max_pair_samples < 1) {
+    throw std::invalid_argument("triangulation max_pair_samples must be >= 1");
+  }
+}
 
 std::optional<Eigen::Vector3d> TriangulateDlt(
     const std::vector<Rigid3d>& poses,

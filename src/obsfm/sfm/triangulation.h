@@ -4,7 +4,7 @@
 #include <optional>
 #include <vector>
 
-#include "obsfm/sfm/reconstruction.h"
+#include "obsfm/scene/reconstruction.h"
 
 namespace obsfm {
 
@@ -18,6 +18,8 @@ struct TriangulationOptions {
   double max_error_px = 4.0;   // reprojection error of every kept ray
   double min_angle_deg = 1.5;  // largest angle between kept rays
   int max_pair_samples = 40;   // view pairs tried as hypotheses
+
+  void Check() const;  // throws std::invalid_argument
 };
 
 // Robust triangulation of one track in a reconstruction: view pairs as

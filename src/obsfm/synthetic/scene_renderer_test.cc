@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -145,6 +146,105 @@ TEST(SceneRendererTest, PixelsAndProjectionsAgree) {
   cv::Scalar mean, stddev;
   cv::meanStdDev(r.image, mean, stddev);
   EXPECT_GT(stddev[1], 15.0);
+}
+
+// Möller-Trumbore: the ray parameter t of the hit of origin + t * dir with
+// the triangle, or +inf. Independent of the renderer's rasteriser.
+double RayTriangle(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                   const SceneTriangle& tri) {
+  const Eigen::Vector3d e1 = tri.v[1] - tri.v[0], e2 = tri.v[2] - tri.v[0];
+  const Eigen::Vector3d p = dir.cross(e2);
+  const double det = e1.dot(p);
+  if (std::abs(det) < 1e-12) return INFINITY;
+  const Eigen::Vector3d s = origin - tri.v[0];
+  const double u = s.dot(p) / det;
+  if (u < 0 || u > 1) return INFINITY;
+  const Eigen::Vector3d q = s.cross(e1);
+  const double v = dir.dot(q) / det;
+  if (v < 0 || u + v > 1) return INFINITY;
+  const double t = e2.dot(q) / det;
+  return t > 1e-9 ? t : INFINITY;
+}
+
+// The nearest triangle the ray meets, or nullptr (sky); its t in *t.
+const SceneTriangle* NearestHit(const UrbanScene& scene,
+                                const Eigen::Vector3d& origin,
+                                const Eigen::Vector3d& dir, double* t) {
+  const SceneTriangle* hit = nullptr;
+  *t = INFINITY;
+  for (const SceneTriangle& tri : scene.triangles()) {
+    const double ti = RayTriangle(origin, dir, tri);
+    if (ti < *t) {
+      *t = ti;
+      hit = &tri;
+    }
+  }
+  return hit;
+}
+
+// The depth buffer against a brute-force intersection of each sampled
+// pixel's exact ray with every triangle of the scene (nearest hit's camera
+// z; +inf where the ray meets nothing). Visibility is rasterised at one
+// sample per pixel, so next to a silhouette a pixel may take the surface a
+// neighbouring ray (within one pixel) meets: such a depth must be that
+// surface's plane along the pixel's own ray; the other pixels must agree.
+TEST(SceneRendererTest, DepthMatchesIndependentRayMeshIntersection) {
+  const UrbanScene scene = Scene();
+  const SceneRenderer renderer(scene);
+  const CameraIntrinsics k = Camera(240, 160);
+  const PixelRays rays = PixelRays::Compute(k);
+  // Oblique enough to see walls, roofs, ground and sky.
+  const CameraPose pose = LookDown(Eigen::Vector3d(0, -150, 90), 74);
+  const RenderedImage r = renderer.Render(k, rays, pose, RenderOptions());
+  auto dir_of = [&](double u, double v) {
+    return Eigen::Vector3d(pose.WorldFromCam() *
+                           k.PixelToRay(Eigen::Vector2d(u, v)));  // z = 1
+  };
+  int samples = 0, exact = 0, silhouette = 0, sky = 0, walls = 0;
+  for (int y = 2; y < k.height; y += 6) {
+    for (int x = 2; x < k.width; x += 6) {
+      const Eigen::Vector3d dir = dir_of(x + 0.5, y + 0.5);
+      double t = 0;
+      const SceneTriangle* hit = NearestHit(scene, pose.center, dir, &t);
+      const double depth = r.depth.at<float>(y, x);
+      ++samples;
+      sky += hit == nullptr;
+      walls += hit && hit->kind == SurfaceKind::kWall;
+      if (!hit ? !std::isfinite(depth) : std::abs(depth - t) < 1e-4 * t) {
+        ++exact;
+        continue;
+      }
+      // A silhouette: some ray within a pixel meets the surface the depth
+      // belongs to (or the sky, for an infinite depth).
+      bool explained = false;
+      for (int dy = -1; dy <= 1 && !explained; ++dy) {
+        for (int dx = -1; dx <= 1 && !explained; ++dx) {
+          double tn = 0;
+          const SceneTriangle* n = NearestHit(
+              scene, pose.center, dir_of(x + 0.5 + dx, y + 0.5 + dy), &tn);
+          if (!n) {
+            explained = !std::isfinite(depth);
+            continue;
+          }
+          const double plane_t =
+              n->normal.dot(n->v[0] - pose.center) / n->normal.dot(dir);
+          explained = std::abs(depth - plane_t) < 1e-4 * plane_t;
+        }
+      }
+      silhouette += explained;
+      if (!explained) {
+        std::printf(
+            "pixel %d,%d: depth %.3f, the ray meets the scene at %.3f\n", x, y,
+            depth, t);
+      }
+    }
+  }
+  EXPECT_GT(walls, 100);  // facades, roofs, ground and sky are all seen
+  EXPECT_GT(sky, 100);
+  EXPECT_GE(exact, 0.95 * samples) << silhouette << " silhouette pixels";
+  // A sub-pixel sliver (a far roof seen edge-on) may cover no raster sample
+  // and leave the surface behind it: at most 1 % of the pixels.
+  EXPECT_LE(samples - exact - silhouette, 0.01 * samples);
 }
 
 TEST(SceneRendererTest, VisiblePixelSeesOcclusion) {

@@ -1,4 +1,4 @@
-#include "obsfm/feature/image_ops.h"
+#include "obsfm/compute/image_ops.h"
 
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -113,6 +113,13 @@ cv::Mat ReferenceDownsample2x(const cv::Mat& image) {
 
 std::unique_ptr<ImageOps> CreateCpuImageOps() {
   return std::make_unique<CpuImageOps>();
+}
+
+std::unique_ptr<ImageOps> CreateImageOps(const ComputeRequest& request,
+                                         const ComputeRegistry& registry) {
+  return registry.Create<ImageOps, ImageOpsOptions>(
+      request, "image operations", ImageOpsOptions{},
+      [](const ImageOpsOptions&) { return CreateCpuImageOps(); });
 }
 
 }  // namespace obsfm

@@ -1,4 +1,4 @@
-#include "obsfm/sfm/synthetic_scene.h"
+#include "obsfm/testing/synthetic_scene.h"
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -162,10 +162,10 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
   }
   for (auto a = seen.begin(); a != seen.end(); ++a) {
     for (auto b = std::next(a); b != seen.end(); ++b) {
-      Database::VerifiedPair pair;
+      VerifiedPair pair;
       pair.image_id1 = a->first;
       pair.image_id2 = b->first;
-      pair.config = static_cast<int>(TwoViewConfig::kCalibrated);
+      pair.config = TwoViewConfig::kCalibrated;
       for (const auto& [p, feature1] : a->second) {
         auto it = b->second.find(p);
         if (it != b->second.end())

@@ -1,4 +1,4 @@
-#include "obsfm/sfm/reconstruction.h"
+#include "obsfm/scene/reconstruction.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>

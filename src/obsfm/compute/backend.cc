@@ -1,4 +1,4 @@
-#include "obsfm/feature/backend.h"
+#include "obsfm/compute/backend.h"
 
 #include <stdexcept>
 
@@ -25,15 +25,6 @@ std::string BackendName(ComputeBackend backend) {
       return "cpu";
   }
   return "?";
-}
-
-ComputeBackend ResolveBackend(ComputeBackend requested,
-                              const std::string& what) {
-  if (requested == ComputeBackend::kAuto || requested == ComputeBackend::kCpu) {
-    return ComputeBackend::kCpu;
-  }
-  throw std::runtime_error("the " + BackendName(requested) + " " + what +
-                           " backend is not available in this build");
 }
 
 }  // namespace obsfm

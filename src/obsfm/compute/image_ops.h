@@ -5,13 +5,15 @@
 #include <string>
 #include <vector>
 
-#include "obsfm/feature/backend.h"
+#include "obsfm/compute/backend.h"
+#include "obsfm/compute/registry.h"
 
 namespace obsfm {
 
 // Float image operations of the SIFT pyramid on a compute backend. The CPU
-// reference here; the Vulkan and OpenCL ones in host/ (CreateImageOps).
-// All share the numerics of shaders/include/image_kernels.h.
+// code here; the Vulkan and OpenCL ones in host/, reached through the
+// registry (CreateImageOps). All share the numerics of
+// shaders/include/image_kernels.h.
 class ImageOps {
  public:
   virtual ~ImageOps() = default;
@@ -37,8 +39,18 @@ class ImageOps {
 // backend uses. Throws std::invalid_argument for sigma <= 0.
 std::vector<float> GaussianHalfKernel(double sigma);
 
+// What an ImageOps backend is made with (nothing to choose yet).
+struct ImageOpsOptions {};
+
 // The native CPU path (OpenCV's separable filter: fast, multi-threaded).
 std::unique_ptr<ImageOps> CreateCpuImageOps();
+
+// ImageOps on the backend and device of `request` (ComputeRegistry's rules;
+// under auto the CPU path on CPU-only machines, the fastest there in
+// tools/bench/bench_blur).
+std::unique_ptr<ImageOps> CreateImageOps(
+    const ComputeRequest& request,
+    const ComputeRegistry& registry = ComputeRegistry::Default());
 
 // Plain loops with the kernels' exact indexing and summation order: the
 // reference of the parity tests.

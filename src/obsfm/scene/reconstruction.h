@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "obsfm/geometry/camera_model.h"
+#include "obsfm/scene/correspondences.h"
 
 namespace obsfm {
 
@@ -43,14 +44,6 @@ struct SfmCamera {
   CameraIntrinsics intrinsics;
   bool focal_known = false;   // the prior came from a rig file or EXIF
   double prior_focal_px = 0;  // the focal length of the prior
-};
-
-struct TrackElement {
-  int64_t image_id = -1;
-  uint32_t point2D_idx = 0;
-  bool operator==(const TrackElement& o) const {
-    return image_id == o.image_id && point2D_idx == o.point2D_idx;
-  }
 };
 
 struct SfmImage {

@@ -1,0 +1,66 @@
+// obsfm extract
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "obsfm/exe/commands.h"
+#include "obsfm/exe/flags.h"
+#include "obsfm/pipeline/extract_stage.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm::cli {
+
+void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand(
+      "extract",
+      "SIFT features into the database; cameras and prior positions from the "
+      "rig/POS files (else EXIF)");
+  auto flags = std::make_shared<PriorFlags>();
+  auto database = std::make_shared<std::string>();
+  auto compute = std::make_shared<ComputeFlags>();
+  auto options = std::make_shared<ExtractionOptions>();
+  flags->Add(cmd, /*images_required=*/true);
+  cmd->add_option("--database", *database,
+                  "SQLite database (COLMAP 3.8 schema)")
+      ->required();
+  compute->Add(cmd);
+  AddFeatureFlags(cmd, options->sift);
+  cmd->add_option("--sift-tile-size", options->sift.tile_size,
+                  "octaves larger than this are processed in tiles of this "
+                  "size (octave pixels; same features, bounded memory; 0 = "
+                  "whole octaves as COLMAP)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1 << 20));
+  auto memory_mb = std::make_shared<size_t>(0);
+  cmd->add_option("--max-memory-mb", *memory_mb,
+                  "fewer images at once when their SIFT memory would pass this "
+                  "(0 = half the physical memory)")
+      ->capture_default_str();
+  cmd->callback([&run, flags, database, compute, options, memory_mb] {
+    run = [flags, database, compute, options, memory_mb]() {
+      options->memory_budget_bytes = *memory_mb << 20;
+      options->sift.compute = compute->Request();
+      options->num_threads = flags->threads;
+      PriorsInput input = flags->ToInput();
+      const ExtractionSummary s = ExtractFeatures(input, *database, *options);
+      fmt::print("images: {} ({} extracted now, {} already done, {} skipped)\n",
+                 s.images_total, s.images_extracted, s.images_already_done,
+                 s.skipped.size());
+      for (const auto& [name, why] : s.skipped) {
+        fmt::print("  skipped {}: {}\n", name, why);
+      }
+      fmt::print(
+          "features: {} ({:.0f} per image), backend {}, priors {}\n",
+          s.features,
+          s.images_extracted ? double(s.features) / s.images_extracted : 0.0,
+          s.backend, s.priors ? "written" : "none");
+      fmt::print("time: {:.2f} s\n", s.time_s);
+      return 0;
+    };
+  });
+}
+
+}  // namespace obsfm::cli

@@ -1,0 +1,91 @@
+#include "obsfm/exe/flags.h"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+
+#include "obsfm/util/error.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm::cli {
+
+const std::vector<std::string> kMethods = {
+    "mst-expansion", "mst", "reduced-tcn", "full-tcn", "knn", "exhaustive"};
+
+void AddThreadsFlag(CLI::App* cmd, int& threads) {
+  cmd->add_option("--threads", threads, "worker threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+}
+
+void AddFeatureFlags(CLI::App* cmd, SiftExtractionOptions& sift) {
+  cmd->add_option("--max-image-size", sift.max_image_size,
+                  "larger images are downsampled for detection")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 100000));
+  cmd->add_option("--max-features", sift.max_num_features,
+                  "features per image before extra orientations")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+}
+
+void ComputeFlags::Add(CLI::App* cmd) {
+  cmd->add_option("--backend", backend,
+                  "compute backend: auto (a GPU through Vulkan, else OpenCL, "
+                  "else the CPU), vulkan, opencl, cpu")
+      ->check(CLI::IsMember({"auto", "vulkan", "opencl", "cpu"}))
+      ->capture_default_str();
+  cmd->add_option("--device", device,
+                  "device index or name substring (obsfm devices)");
+}
+
+ComputeRequest ComputeFlags::Request() const {
+  return {ParseBackend(backend), device};
+}
+
+void MakeOutputFolder(const std::string& out) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
+    throw InputError(out, 0, "exists and is not a folder");
+  }
+  fs::create_directories(out, ec);
+  if (ec) throw InputError(out, 0, "cannot create folder: " + ec.message());
+}
+
+void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig) {
+  cmd->add_option("--truth", truth,
+                  "true poses (POS format, e.g. a rendered block's "
+                  "truth.csv): pose error after a similarity in summary.json")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--truth-rig", truth_rig,
+                  "the rig of the truth file (default: --rig)")
+      ->check(CLI::ExistingFile);
+}
+
+void AddBlockFlags(CLI::App* cmd, SyntheticBlockOptions& block) {
+  cmd->add_option("--strips", block.strips)
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--exposures", block.exposures_per_strip,
+                  "exposures per strip")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--width", block.image_width, "image width, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8000));
+  cmd->add_option("--height", block.image_height, "image height, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8000));
+  cmd->add_option("--seed", block.seed, "scene and flight seed")
+      ->capture_default_str();
+}
+
+void PrintRunSummary(const RunSummary& s) {
+  for (const std::string& w : s.warnings) {
+    fmt::print(stderr, "warning: {}\n", w);
+  }
+  fmt::print("{}", RunBriefReport(s));
+}
+
+}  // namespace obsfm::cli

@@ -1,0 +1,117 @@
+#pragma once
+
+// Flag groups several subcommands share (priors, compute backend and device,
+// features, threads, run, block, truth), each declared once.
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+#include "obsfm/compute/backend.h"
+#include "obsfm/feature/sift.h"
+#include "obsfm/pipeline/priors_stage.h"
+#include "obsfm/pipeline/run_pipeline.h"
+#include "obsfm/synthetic/synthetic_block.h"
+
+namespace obsfm::cli {
+
+// The pair selection methods of --method.
+extern const std::vector<std::string> kMethods;
+
+// --threads (0 = all cores).
+void AddThreadsFlag(CLI::App* cmd, int& threads);
+
+// --max-image-size, --max-features.
+void AddFeatureFlags(CLI::App* cmd, SiftExtractionOptions& sift);
+
+// --backend and --device: where SIFT and matching run (ComputeRegistry).
+struct ComputeFlags {
+  std::string backend = "auto";
+  std::string device;
+
+  void Add(CLI::App* cmd);
+  ComputeRequest Request() const;
+};
+
+// --pos, --rig, --images, --ground-elevation, --max-range-factor,
+// --threads: the commands that read priors.
+struct PriorFlags {
+  std::string pos, rig, images;
+  std::optional<double> ground_elevation;
+  double max_range_factor = FootprintOptions().max_range_factor;
+  int threads = 0;
+
+  void Add(CLI::App* cmd, bool images_required = false) {
+    cmd->add_option("--pos", pos, "POS file (CSV flight log)")
+        ->check(CLI::ExistingFile);
+    cmd->add_option("--rig", rig, "rig file (JSON cameras and mounts)")
+        ->check(CLI::ExistingFile);
+    auto* opt = cmd->add_option("--images", images, "image folder")
+                    ->check(CLI::ExistingDirectory);
+    if (images_required) opt->required();
+    cmd->add_option("--ground-elevation", ground_elevation,
+                    "mean ground elevation in the frame of the POS positions "
+                    "(overrides the rig file)");
+    cmd->add_option("--max-range-factor", max_range_factor,
+                    "footprint rays are clipped at this many flight heights "
+                    "from the nadir point")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    AddThreadsFlag(cmd, threads);
+  }
+
+  PriorsInput ToInput() const {
+    PriorsInput input;
+    input.pos_path = pos;
+    input.rig_path = rig;
+    input.image_folder = images;
+    input.options.ground_elevation = ground_elevation;
+    input.options.footprint.max_range_factor = max_range_factor;
+    input.options.num_threads = threads;
+    return input;
+  }
+};
+
+// Flags of `run` shared with `demo`, and what they set in RunOptions.
+struct RunFlags {
+  std::string method = "mst-expansion";
+  ComputeFlags compute;
+  bool no_sdc = false;
+
+  void Add(CLI::App* cmd, RunOptions& o) {
+    cmd->add_option("--method", method, "pair selection method")
+        ->check(CLI::IsMember(kMethods))
+        ->capture_default_str();
+    compute.Add(cmd);
+    AddFeatureFlags(cmd, o.extraction.sift);
+    AddThreadsFlag(cmd, o.num_threads);
+    cmd->add_option("--progress", o.progress,
+                    "-1: bars on a terminal, lines otherwise; 0: none; 1: bars")
+        ->capture_default_str()
+        ->check(CLI::Range(-1, 1));
+    cmd->add_flag("--no-sdc", no_sdc,
+                  "intersection tests against every other image");
+  }
+
+  void Apply(RunOptions& o) const {
+    o.pairs.method = ParsePairMethod(method);
+    o.pairs.intertest.use_sdc = !no_sdc;
+    o.pairs.intertest.num_threads = o.num_threads;
+    o.extraction.sift.compute = compute.Request();
+    o.matching.matching.compute = compute.Request();
+  }
+};
+
+// Creates the output folder; refuses a path that is a file.
+void MakeOutputFolder(const std::string& out);
+
+// --truth, --truth-rig: ground truth of synthetic blocks (summary.json "gt").
+void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig);
+
+// --strips, --exposures, --width, --height, --seed: a rendered block (demo,
+// eval).
+void AddBlockFlags(CLI::App* cmd, SyntheticBlockOptions& block);
+
+// Warnings and the brief report of a run.
+void PrintRunSummary(const RunSummary& s);
+
+}  // namespace obsfm::cli

@@ -1,0 +1,163 @@
+// obsfm map
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "obsfm/exe/commands.h"
+#include "obsfm/exe/flags.h"
+#include "obsfm/pipeline/map_stage.h"
+#include "obsfm/util/error.h"
+#include "obsfm/util/progress.h"
+#include "obsfm/util/timer.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm::cli {
+
+void AddMapCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand(
+      "map", "incremental SfM + bundle adjustment + georeferencing");
+  auto flags = std::make_shared<PriorFlags>();
+  auto database = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto gcp = std::make_shared<std::string>();
+  auto options = std::make_shared<MapStageOptions>();
+  flags->Add(cmd, /*images_required=*/true);
+  cmd->add_option("--database", *database,
+                  "SQLite database (COLMAP 3.8 schema) with verified pairs")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", *out, "output folder (sparse/, summary.json)")
+      ->required();
+  cmd->add_option("--gcp", *gcp, "ground control points (ODM gcp_list.txt)");
+  auto truth = std::make_shared<std::string>();
+  auto truth_rig = std::make_shared<std::string>();
+  AddTruthFlags(cmd, *truth, *truth_rig);
+  cmd->add_option("--gcp-sigma-xy", options->ground_control.sigma_xy_m,
+                  "survey standard deviation of the control points, "
+                  "horizontal, metres")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--gcp-sigma-z", options->ground_control.sigma_z_m,
+                  "survey standard deviation of the control points, "
+                  "vertical, metres")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  auto& m = options->mapper;
+  cmd->add_option("--init-min-inliers", m.init_min_num_inliers,
+                  "initial pair: track-consistent inliers")
+      ->capture_default_str()
+      ->check(CLI::Range(8, 1000000));
+  cmd->add_option("--init-min-tri-angle", m.init_min_tri_angle_deg,
+                  "initial pair: median triangulation angle, degrees")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--abs-pose-min-inliers", m.abs_pose_min_num_inliers,
+                  "registration: 2D-3D inliers")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 1000000));
+  cmd->add_option("--local-ba-every", m.local_ba_every,
+                  "local bundle adjustment after every N registrations (0 = "
+                  "none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--max-reprojection-error", m.filter_max_error_px,
+                  "observations above this are filtered, pixels")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--min-tri-angle", m.filter_min_tri_angle_deg,
+                  "points below this triangulation angle are filtered, degrees")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--refine-principal-point", m.ba.refine_principal_point,
+                "self-calibration also refines cx, cy");
+  cmd->add_flag("!--no-refine-focal", m.ba.refine_focal,
+                "keep the focal lengths of the priors");
+  cmd->add_flag("!--no-refine-distortion", m.ba.refine_radial,
+                "keep k1, k2 of the priors");
+  cmd->add_flag("--refine-tangential", m.ba.refine_tangential,
+                "self-calibration also refines p1, p2");
+  cmd->add_flag(
+      "--single-model",
+      [options](int64_t) { options->mapper.multiple_models = false; },
+      "stop after the first model instead of mapping further components");
+  cmd->add_flag("--rig-constraints", options->rig_constraints,
+                "final adjustments with one pose per rig exposure (POS file "
+                "and rig)");
+  cmd->add_flag("--refine-rig", options->refine_cam_from_rig,
+                "with --rig-constraints, also refine each camera's pose in "
+                "the rig");
+  cmd->add_flag("!--no-gnss-ba", options->gnss_bundle_adjustment,
+                "no bundle adjustment with the GNSS priors after the "
+                "similarity");
+  cmd->callback([&run, flags, database, out, gcp, options, truth, truth_rig] {
+    run = [flags, database, out, gcp, options, truth, truth_rig]() {
+      MapInput input;
+      input.database_path = *database;
+      input.image_folder = flags->images;
+      input.out_folder = *out;
+      input.gcp_path = *gcp;
+      {
+        // GNSS sigmas from the POS file and the ENU origin of the priors
+        // (the positions themselves come from the database).
+        std::optional<PriorBlock> priors;
+        try {
+          priors = LoadPriors(flags->ToInput());
+        } catch (const InputError& e) {
+          if (!flags->pos.empty()) throw;
+          spdlog::warn("map: no GNSS frame from the images ({})", e.what());
+        }
+        if (priors) AddPriorsToMapInput(*priors, *options, &input);
+      }
+      if (!truth->empty()) {
+        input.truth =
+            ReadTruthFile(*truth, truth_rig->empty() ? flags->rig : *truth_rig);
+      }
+      MakeOutputFolder(*out);
+      options->num_threads = flags->threads;
+      const MapSummary s = MapDatabase(input, *options);
+      const ModelStats best = s.models.empty() ? ModelStats{} : s.models[0];
+      fmt::print("images: {} of {} oriented in {} model{}\n", best.images,
+                 s.images_total, s.models.size(),
+                 s.models.size() == 1 ? "" : "s");
+      fmt::print(
+          "points: {}, observations {}, mean track length {:.2f}, "
+          "reprojection RMSE {:.3f} px\n",
+          best.points, best.observations, best.mean_track_length,
+          best.reprojection_rmse_px);
+      if (s.georeferenced) {
+        fmt::print(
+            "georeferenced to {} GNSS priors ({} inliers, RMSE {:.2f} m)\n",
+            s.georeference.images_with_priors, s.georeference.inliers,
+            s.georeference.rmse_m);
+      }
+      if (s.has_gcps) {
+        const GroundControlReport& g = s.ground_control;
+        fmt::print(
+            "GCP: {} control, {} check points; RMSE control X {:.3f} Y {:.3f} "
+            "Z {:.3f} m, check X {:.3f} Y {:.3f} Z {:.3f} m\n",
+            g.control_used, g.check_used, g.control_rmse_m.x(),
+            g.control_rmse_m.y(), g.control_rmse_m.z(), g.check_rmse_m.x(),
+            g.check_rmse_m.y(), g.check_rmse_m.z());
+      }
+      for (const auto& [name, why] : s.unregistered) {
+        fmt::print("  not oriented {}: {}\n", name, why);
+      }
+      for (const std::string& w : s.warnings) {
+        fmt::print(stderr, "warning: {}\n", w);
+      }
+      std::string times;
+      for (const auto& [stage, seconds] : s.timings_s) {
+        times += fmt::format("{}{} {:.2f} s", times.empty() ? "" : ", ", stage,
+                             seconds);
+      }
+      fmt::print("time: {}\n", times);
+      fmt::print("wrote {}/sparse/ and {}/summary.json\n", *out, *out);
+      return 0;
+    };
+  });
+}
+
+}  // namespace obsfm::cli

@@ -1,0 +1,85 @@
+// obsfm match
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "obsfm/exe/commands.h"
+#include "obsfm/exe/flags.h"
+#include "obsfm/pipeline/match_stage.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm::cli {
+
+void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand(
+      "match",
+      "descriptor matching + geometric verification of the listed pairs");
+  auto database = std::make_shared<std::string>();
+  auto pairs = std::make_shared<std::string>();
+  auto compute = std::make_shared<ComputeFlags>();
+  auto options = std::make_shared<MatchStageOptions>();
+  cmd->add_option("--database", *database,
+                  "SQLite database (COLMAP 3.8 schema)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--pairs", *pairs, "pair list, \"name1 name2\" a line")
+      ->required()
+      ->check(CLI::ExistingFile);
+  compute->Add(cmd);
+  cmd->add_option("--max-ratio", options->matching.max_ratio, "Lowe's ratio")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 1.0));
+  cmd->add_option("--max-distance", options->matching.max_distance,
+                  "descriptor distance, radians")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--flann-min-features", options->matching.flann_min_features,
+                  "FLANN kd-trees instead of brute force when both images have "
+                  "this many features (0 = always brute force)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag(
+      "--no-watermark-test",
+      [options](int64_t) { options->verification.detect_watermark = false; },
+      "do not mark pairs matched only by a border translation as WATERMARK");
+  cmd->add_option("--max-error", options->verification.max_error,
+                  "RANSAC threshold, pixels")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--min-inliers", options->verification.min_num_inliers,
+                  "verified pairs need this many inliers")
+      ->capture_default_str()
+      ->check(CLI::Range(8, 1000000));
+  cmd->add_flag("--guided", options->guided_by_priors,
+                "only candidates near the epipolar lines of the prior poses");
+  cmd->add_option("--guided-max-angle", options->guided_max_angle_deg,
+                  "half-width of the epipolar band, degrees")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 89.0));
+  AddThreadsFlag(cmd, options->num_threads);
+  cmd->callback([&run, database, pairs, compute, options] {
+    run = [database, pairs, compute, options]() {
+      options->matching.compute = compute->Request();
+      const MatchSummary s = MatchPairs(*database, *pairs, *options);
+      fmt::print("pairs: {} ({} matched now, {} already done), {} verified{}\n",
+                 s.pairs_total, s.pairs_matched, s.pairs_already_done,
+                 s.pairs_verified,
+                 options->guided_by_priors
+                     ? fmt::format(", {} guided by prior poses", s.pairs_guided)
+                     : std::string());
+      fmt::print(
+          "matches: {} raw, {} inliers ({:.0f} per verified pair), backend "
+          "{}\n",
+          s.matches, s.inliers,
+          s.pairs_verified ? double(s.inliers) / s.pairs_verified : 0.0,
+          s.backend);
+      fmt::print("time: {:.2f} s\n", s.time_s);
+      return 0;
+    };
+  });
+}
+
+}  // namespace obsfm::cli

@@ -1,0 +1,50 @@
+// obsfm run
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "obsfm/exe/commands.h"
+#include "obsfm/exe/flags.h"
+#include "obsfm/pipeline/run_pipeline.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm::cli {
+
+void AddRunCommand(CLI::App& app, std::function<int()>& run) {
+  auto* cmd = app.add_subcommand("run", "the whole pipeline, resumable");
+  auto o = std::make_shared<RunOptions>();
+  auto flags = std::make_shared<RunFlags>();
+  cmd->add_option("--images", o->images, "image folder")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--pos", o->pos, "POS file (CSV flight log)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--rig", o->rig, "rig file (JSON cameras and mounts)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--gcp", o->gcp, "ground control points (ODM gcp_list.txt)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", o->out, "workspace folder")->required();
+  cmd->add_option("--from", o->from,
+                  "redo from this stage: priors, pairs, extract, match, map, "
+                  "report")
+      ->check(CLI::IsMember(RunStageNames()));
+  cmd->add_option("--max-images-without-priors", o->max_images_without_priors,
+                  "without GNSS priors every pair is matched, up to this "
+                  "many images")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 100000));
+  flags->Add(cmd, *o);
+  AddTruthFlags(cmd, o->truth, o->truth_rig);
+  cmd->callback([&run, o, flags] {
+    run = [o, flags]() {
+      flags->Apply(*o);
+      PrintRunSummary(RunPipeline(*o));
+      return 0;
+    };
+  });
+}
+
+}  // namespace obsfm::cli

@@ -1,0 +1,5 @@
+# The types several modules share: features, matches, two-view geometries,
+# verified pairs, tracks and the reconstruction.
+obsfm_add_library(obsfm_scene
+  SRCS two_view_geometry.cc colmap_camera.cc reconstruction.cc
+  DEPS obsfm_geometry Eigen3::Eigen)
