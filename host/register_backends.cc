@@ -22,20 +22,19 @@ std::vector<ComputeDevice> ListVulkanDevices() {
   const vulkan::Instance instance = vulkan::Instance::Create(false);
   std::vector<ComputeDevice> out;
   for (const auto& d : vulkan::DescribePhysicalDevices(instance)) {
-    ComputeDevice c;
-    c.backend = ComputeBackend::kVulkan;
-    c.index = d.index;
-    c.name = d.name;
-    c.type = d.type_name + (d.has_compute_queue ? "" : ", no compute queue");
-    c.gpu = d.type == VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU ||
-            d.type == VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU ||
-            d.type == VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU;
+    const bool gpu_type = d.type == VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU ||
+                          d.type == VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU ||
+                          d.type == VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU;
     // A device without a compute queue is listed but never chosen.
-    c.rank = d.has_compute_queue ? d.rank : 1000;
-    if (!d.has_compute_queue) c.gpu = false;
-    c.memory_bytes = d.device_local_bytes;
-    c.driver = d.driver;
-    out.push_back(c);
+    const bool usable = d.has_compute_queue;
+    out.push_back({.backend = ComputeBackend::kVulkan,
+                   .index = d.index,
+                   .name = d.name,
+                   .type = d.type_name + (usable ? "" : ", no compute queue"),
+                   .gpu = gpu_type && usable,
+                   .rank = usable ? d.rank : 1000,
+                   .memory_bytes = d.device_local_bytes,
+                   .driver = d.driver});
   }
   return out;
 }
@@ -57,16 +56,14 @@ std::vector<ComputeDevice> ListOpenClDevices() {
   if (devices.empty()) throw std::runtime_error(why);
   std::vector<ComputeDevice> out;
   for (const auto& d : devices) {
-    ComputeDevice c;
-    c.backend = ComputeBackend::kOpenCl;
-    c.index = d.index;
-    c.name = d.name + " (" + d.platform + ")";
-    c.type = d.type_name;
-    c.gpu = (d.type & CL_DEVICE_TYPE_GPU) != 0;
-    c.rank = d.rank;
-    c.memory_bytes = d.global_memory_bytes;
-    c.driver = d.driver;
-    out.push_back(c);
+    out.push_back({.backend = ComputeBackend::kOpenCl,
+                   .index = d.index,
+                   .name = d.name + " (" + d.platform + ")",
+                   .type = d.type_name,
+                   .gpu = (d.type & CL_DEVICE_TYPE_GPU) != 0,
+                   .rank = d.rank,
+                   .memory_bytes = d.global_memory_bytes,
+                   .driver = d.driver});
   }
   return out;
 }

@@ -10,6 +10,7 @@
 
 #include "obsfm/io/database.h"
 #include "obsfm/pipeline/priors_stage.h"
+#include "obsfm/pipeline/stage_steps.h"
 #include "obsfm/report/eval_report.h"
 #include "obsfm/report/run_report.h"
 #include "obsfm/util/error.h"
@@ -75,8 +76,8 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
   options.Check();
   const fs::path out(options.out);
   fs::create_directories(out);
-  const bool show = options.progress != 0;
-  const int interactive = options.progress < 0 ? -1 : options.progress;
+  const ProgressDisplay display = ProgressDisplay::FromFlag(options.progress);
+  const bool show = display.show;
   auto note = [&](const std::string& text) {
     if (show) fmt::print(stderr, "{}\n", text);
   };
@@ -159,13 +160,9 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
 
   // Features once, the union of the pairs once.
   const fs::path db_path = out / "database.db";
-  {
-    ProgressBar bar("extract", "images", stderr, show ? interactive : 0);
-    ExtractionOptions e = options.extraction;
-    e.num_threads = options.num_threads;
-    if (show) e.progress = bar.Callback();
-    summary.extract_s = ExtractFeatures(priors, db_path.string(), e).time_s;
-  }
+  summary.extract_s = ExtractStep(priors, db_path.string(), options.extraction,
+                                  options.num_threads, display)
+                          .time_s;
   // Per-pair times persist so that a resumed evaluation keeps them.
   const fs::path times_path = out / "pair_seconds.json";
   std::map<uint64_t, double> pair_seconds;
@@ -177,11 +174,9 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
     }
   }
   {
-    ProgressBar bar("match", "pairs", stderr, show ? interactive : 0);
-    MatchStageOptions m = options.matching;
-    m.num_threads = options.num_threads;
-    if (show) m.progress = bar.Callback();
-    const MatchSummary ms = MatchPairs(db_path.string(), pairs_txt.string(), m);
+    const MatchSummary ms =
+        MatchStep(db_path.string(), pairs_txt.string(), options.matching,
+                  options.num_threads, display);
     summary.match_union_s = ms.time_s;
     for (const auto& [id, s] : ms.pair_seconds) pair_seconds[id] = s;
     Json j = Json::object();
@@ -221,11 +216,17 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
       if (t != pair_seconds.end()) row.match_s += t->second;
     }
     Timer map_timer;
-    MapStageOptions map = options.map;
-    map.num_threads = options.num_threads;
-    ProgressBar bar("map", "images", stderr, show ? interactive : 0);
-    if (show) map.mapper.progress = bar.Callback();
-    const MapSummary ms = MapDatabase(input, map);
+    const MapSummary ms = MapStep(
+        input, options.map, options.num_threads, display,
+        [&](const MapSummary& m) {
+          const size_t oriented = m.models.empty() ? 0 : m.models[0].images;
+          return fmt::format(
+              "[{}/{}] {}: {} pairs, {}/{} oriented{}", k + 1, configs.size(),
+              c.label, row.pairs, oriented, row.images,
+              m.ground_truth ? fmt::format(", centres {:.3f} m",
+                                           m.ground_truth->position_rmse)
+                             : "");
+        });
     row.map_s = map_timer.ElapsedSeconds();
     row.pairs_verified = ms.pairs_verified;
     row.models = ms.models.size();
@@ -236,14 +237,6 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
     }
     row.ground_truth = ms.ground_truth;
     WriteRunReport(run.string(), (run / "report.html").string());
-    if (show) {
-      bar.Finish(fmt::format(
-          "[{}/{}] {}: {} pairs, {}/{} oriented{}", k + 1, configs.size(),
-          c.label, row.pairs, row.oriented, row.images,
-          row.ground_truth ? fmt::format(", centres {:.3f} m",
-                                         row.ground_truth->position_rmse)
-                           : ""));
-    }
     c.rows->push_back(row);
   }
 

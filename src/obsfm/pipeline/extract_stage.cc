@@ -6,16 +6,15 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
-#include <thread>
 
 #include "obsfm/io/database.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
+#include "obsfm/util/work_queue.h"
 
 namespace fs = std::filesystem;
 
@@ -162,9 +161,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
                  summary.images_already_done, jobs.size());
   }
 
-  // Workers extract; writes go through one lock, one transaction an image.
-  std::mutex db_mutex;
-  std::atomic<size_t> next{0}, done{0};
+  // Workers extract; each image is committed in one transaction.
   size_t bytes_per_image = 0;
   for (const RigCamera& camera : rig.cameras) {
     bytes_per_image =
@@ -183,51 +180,47 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
         "extract: {} images at once, not {}: about {} MB each within {} MB",
         threads, wanted, bytes_per_image >> 20, budget >> 20);
   }
-  std::vector<std::thread> workers;
-  std::exception_ptr error;
-  for (int t = 0; t < threads; ++t) {
-    workers.emplace_back([&] {
-      try {
-        for (size_t k; (k = next.fetch_add(1)) < todo.size();) {
-          const ImageJob& job = jobs[todo[k]];
-          const std::string path =
-              (fs::path(input.image_folder) / job.name).string();
-          const cv::Mat grey = ReadGreyImage(path);
-          std::string skip;
-          if (grey.empty()) {
-            skip = "not a readable image (cannot decode it)";
-          } else if (grey.cols < 16 || grey.rows < 16) {
-            skip = fmt::format("too small ({} x {} px)", grey.cols, grey.rows);
-          }
-          FeatureKeypoints keypoints;
-          FeatureDescriptors descriptors(0, 128);
-          if (skip.empty()) extractor->Extract(grey, &keypoints, &descriptors);
-          std::lock_guard<std::mutex> lock(db_mutex);
-          if (!skip.empty()) {
-            spdlog::warn("{}: {}; skipped", path, skip);
-            summary.skipped.emplace_back(job.name, skip);
-            if (options.progress) options.progress(++done, todo.size());
-            continue;
-          }
-          DatabaseTransaction transaction(db);
-          db.WriteKeypoints(image_ids[todo[k]], keypoints);
-          db.WriteDescriptors(image_ids[todo[k]], descriptors);
-          transaction.Commit();
-          summary.features += keypoints.size();
-          ++summary.images_extracted;
-          spdlog::info("extract: [{}/{}] {}: {} features", ++done, todo.size(),
-                       job.name, keypoints.size());
-          if (options.progress) options.progress(done, todo.size());
+  struct Extracted {
+    std::string skip;  // why the image is skipped, or empty
+    FeatureKeypoints keypoints;
+    FeatureDescriptors descriptors{0, 128};
+  };
+  size_t done = 0;
+  WorkQueue(threads).Run<Extracted>(
+      todo.size(),
+      [&](size_t k) {
+        const cv::Mat grey = ReadGreyImage(
+            (fs::path(input.image_folder) / jobs[todo[k]].name).string());
+        Extracted e;
+        if (grey.empty()) {
+          e.skip = "not a readable image (cannot decode it)";
+        } else if (grey.cols < 16 || grey.rows < 16) {
+          e.skip = fmt::format("too small ({} x {} px)", grey.cols, grey.rows);
+        } else {
+          extractor->Extract(grey, &e.keypoints, &e.descriptors);
         }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(db_mutex);
-        if (!error) error = std::current_exception();
-        next = todo.size();
-      }
-    });
-  }
-  for (auto& w : workers) w.join();
-  if (error) std::rethrow_exception(error);
+        return e;
+      },
+      [&](size_t k, Extracted& e) {
+        const ImageJob& job = jobs[todo[k]];
+        ++done;
+        if (!e.skip.empty()) {
+          spdlog::warn("{}: {}; skipped",
+                       (fs::path(input.image_folder) / job.name).string(),
+                       e.skip);
+          summary.skipped.emplace_back(job.name, e.skip);
+        } else {
+          DatabaseTransaction transaction(db);
+          db.WriteKeypoints(image_ids[todo[k]], e.keypoints);
+          db.WriteDescriptors(image_ids[todo[k]], e.descriptors);
+          transaction.Commit();
+          summary.features += e.keypoints.size();
+          ++summary.images_extracted;
+          spdlog::info("extract: [{}/{}] {}: {} features", done, todo.size(),
+                       job.name, e.keypoints.size());
+        }
+        if (options.progress) options.progress(done, todo.size());
+      });
   summary.time_s = timer.ElapsedSeconds();
   return summary;
 }

@@ -4,7 +4,6 @@
 #include <spdlog/spdlog.h>
 
 #include <Eigen/Geometry>
-#include <atomic>
 #include <cmath>
 #include <deque>
 #include <map>
@@ -12,7 +11,6 @@
 #include <mutex>
 #include <optional>
 #include <set>
-#include <thread>
 
 #include "obsfm/priors/camera_pose.h"
 #include "obsfm/util/error.h"
@@ -20,6 +18,7 @@
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
+#include "obsfm/util/work_queue.h"
 
 namespace obsfm {
 namespace {
@@ -202,12 +201,13 @@ MatchSummary MatchPairs(const std::string& database_path,
                  summary.pairs_already_done, pairs.size());
   }
 
-  std::mutex db_mutex;
+  WorkQueue queue(options.num_threads);
   const int threads = std::min<int>(ResolveNumThreads(options.num_threads),
                                     std::max<size_t>(1, todo.size()));
-  FeatureCache cache(db, db_mutex, 8 + 4 * threads);
+  // The cache reads the database under the queue's commit lock.
+  FeatureCache cache(db, queue.commit_mutex(), 8 + 4 * threads);
   std::vector<PairResult> pending;
-  auto flush = [&] {  // db_mutex held
+  auto flush = [&] {  // under the commit lock
     if (pending.empty()) return;
     DatabaseTransaction transaction(db);
     for (const PairResult& r : pending) {
@@ -217,15 +217,16 @@ MatchSummary MatchPairs(const std::string& database_path,
     transaction.Commit();
     pending.clear();
   };
-
-  std::atomic<size_t> next{0};
+  struct Matched {
+    PairResult result;
+    bool guided = false;
+    double seconds = 0;
+  };
   size_t done = 0;
-  std::exception_ptr error;
-  std::vector<std::thread> workers;
-  for (int t = 0; t < threads; ++t) {
-    workers.emplace_back([&] {
-      try {
-        for (size_t k; (k = next.fetch_add(1)) < todo.size();) {
+  try {
+    queue.Run<Matched>(
+        todo.size(),
+        [&](size_t k) {
           const auto [id1, id2] = todo[k];
           const auto f1 = cache.Get(id1);
           const auto f2 = cache.Get(id2);
@@ -234,47 +235,46 @@ MatchSummary MatchPairs(const std::string& database_path,
             guide = PriorGuide(*f1, *f2, options.guided_max_angle_deg);
           }
           Timer pair_timer;
-          PairResult r{id1,
-                       id2,
-                       matcher->Match(f1->descriptors, f2->descriptors,
-                                      guide ? &*guide : nullptr),
-                       {}};
-          r.geometry = EstimateTwoViewGeometry(
-              f1->camera, f1->calibrated, f1->keypoints, f2->camera,
-              f2->calibrated, f2->keypoints, r.matches, options.verification);
-          const double pair_s = pair_timer.ElapsedSeconds();
-          std::lock_guard<std::mutex> lock(db_mutex);
-          summary.pair_seconds[Database::PairId(id1, id2)] = pair_s;
+          Matched m{{id1,
+                     id2,
+                     matcher->Match(f1->descriptors, f2->descriptors,
+                                    guide ? &*guide : nullptr),
+                     {}},
+                    guide.has_value()};
+          m.result.geometry =
+              EstimateTwoViewGeometry(f1->camera, f1->calibrated, f1->keypoints,
+                                      f2->camera, f2->calibrated, f2->keypoints,
+                                      m.result.matches, options.verification);
+          m.seconds = pair_timer.ElapsedSeconds();
+          return m;
+        },
+        [&](size_t, Matched& m) {
+          PairResult& r = m.result;
+          summary.pair_seconds[Database::PairId(r.id1, r.id2)] = m.seconds;
           summary.matches += r.matches.size();
           summary.inliers += r.geometry.inlier_matches.size();
           summary.pairs_verified += IsUsableTwoViewConfig(r.geometry.config);
-          summary.pairs_guided += guide.has_value();
+          summary.pairs_guided += m.guided;
           ++summary.pairs_matched;
           spdlog::debug("match: pair {}-{}: {} matches, {} inliers, config {}",
-                        id1, id2, r.matches.size(),
+                        r.id1, r.id2, r.matches.size(),
                         r.geometry.inlier_matches.size(),
                         TwoViewConfigName(r.geometry.config));
           pending.push_back(std::move(r));
-          if (pending.size() >= static_cast<size_t>(options.batch_size))
+          if (pending.size() >= static_cast<size_t>(options.batch_size)) {
             flush();
+          }
           if (++done % 50 == 0 || done == todo.size()) {
             spdlog::info("match: [{}/{}] pairs", done, todo.size());
           }
           if (options.progress) options.progress(done, todo.size());
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(db_mutex);
-        if (!error) error = std::current_exception();
-        next = todo.size();
-      }
-    });
-  }
-  for (auto& w : workers) w.join();
-  {
-    std::lock_guard<std::mutex> lock(db_mutex);
+        });
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(queue.commit_mutex());
     flush();  // what was verified stays, also when a worker failed
+    throw;
   }
-  if (error) std::rethrow_exception(error);
+  flush();
   summary.time_s = timer.ElapsedSeconds();
   return summary;
 }

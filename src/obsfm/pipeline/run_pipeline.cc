@@ -5,10 +5,14 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 
 #include "obsfm/io/database.h"
+#include "obsfm/pipeline/stage_steps.h"
+#include "obsfm/pipeline/workspace.h"
+#include "obsfm/report/brief_report.h"
 #include "obsfm/report/run_report.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/progress.h"
@@ -21,10 +25,6 @@ using Json = nlohmann::ordered_json;
 
 namespace obsfm {
 namespace {
-
-constexpr char kManifest[] = "obsfm_run.json";
-
-enum Stage { kPriors, kPairs, kExtract, kMatch, kMap, kReport, kNumStages };
 
 // FNV-1a of a file's bytes, as hex; "" for no file.
 std::string FileFingerprint(const std::string& path) {
@@ -62,57 +62,6 @@ std::string FirstFew(const std::vector<std::string>& names, size_t count = 5) {
   return s;
 }
 
-// obsfm_run.json: the inputs a workspace was made from and the stages done.
-class Manifest {
- public:
-  explicit Manifest(fs::path folder) : path_(folder / kManifest) {}
-
-  bool Exists() const { return fs::exists(path_); }
-  void Load() {
-    try {
-      json_ = Json::parse(ReadFileBytes(path_.string()));
-    } catch (const std::exception& e) {
-      throw InputError(
-          path_.string(), 0,
-          std::string("not a valid workspace record: ") + e.what());
-    }
-  }
-  void Save() const {
-    WriteFileAtomically(path_.string(), json_.dump(2) + "\n");
-  }
-  const std::string path() const { return path_.string(); }
-
-  std::string Input(const std::string& key) const {
-    const auto it = json_.find("inputs");
-    if (it == json_.end() || !it->contains(key)) return "";
-    return (*it)[key].get<std::string>();
-  }
-  void SetInput(const std::string& key, const std::string& value) {
-    json_["inputs"][key] = value;
-  }
-  bool HasInputs() const { return json_.contains("inputs"); }
-  bool Done(Stage s) const {
-    const auto it = json_.find("stages");
-    if (it == json_.end()) return false;
-    const auto st = it->find(RunStageNames()[s]);
-    return st != it->end() && st->value("done", false);
-  }
-  double TimeOf(Stage s) const {
-    const auto it = json_.find("stages");
-    if (it == json_.end()) return 0;
-    const auto st = it->find(RunStageNames()[s]);
-    return st != it->end() ? st->value("time_s", 0.0) : 0.0;
-  }
-  void SetDone(Stage s, bool done, double time_s = 0) {
-    json_["stages"][RunStageNames()[s]] = {{"done", done}, {"time_s", time_s}};
-    Save();
-  }
-
- private:
-  fs::path path_;
-  Json json_ = Json::object();
-};
-
 // Lowers info logging to warnings while progress bars show the same.
 class QuietInfoLogs {
  public:
@@ -127,17 +76,6 @@ class QuietInfoLogs {
   spdlog::level::level_enum level_;
 };
 
-void RemoveIfExists(const fs::path& path, const std::string& why) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return;
-  spdlog::warn("run: {}: removing {}", why, path.string());
-  fs::remove_all(path, ec);
-  if (ec) {
-    throw std::runtime_error("cannot remove " + path.string() + ": " +
-                             ec.message());
-  }
-}
-
 std::string ExhaustivePairsJson(size_t images, size_t pairs, double time_s) {
   Json j;
   j["images"] = images;
@@ -150,6 +88,388 @@ std::string ExhaustivePairsJson(size_t images, size_t pairs, double time_s) {
   j["time_s"] = time_s;
   j["priors"] = false;
   return j.dump(2) + "\n";
+}
+
+// One stage of the table: whether an earlier run finished it (and its
+// outputs are there), what redoing it removes, and the work (seconds).
+struct RunStage {
+  std::string name;
+  std::function<bool()> done;
+  std::function<void(const std::string& why)> invalidate;
+  std::function<double()> run;
+};
+
+// Where a rerun starts over: `from` (kNumStages: nowhere) and whether the
+// features and matches are kept (a changed pair method: extraction and
+// matching resume, the pairs stage drops the matches no longer selected).
+struct Redo {
+  size_t from = 0;
+  bool keep_features = false;
+};
+
+// One `obsfm run`: the stage table over a workspace.
+class PipelineRun {
+ public:
+  explicit PipelineRun(const RunOptions& options)
+      : o_(options),
+        ws_(Workspace::Open(options.out)),
+        display_(ProgressDisplay::FromFlag(options.progress)) {}
+
+  RunSummary Run();
+
+ private:
+  enum StageIndex { kPriors, kPairs, kExtract, kMatch, kMap, kReport };
+
+  std::vector<RunStage> Stages();
+  Redo CheckInputs(size_t num_stages);
+  double Priors();
+  double Pairs();
+  double Extract();
+  double Match();
+  double Map();
+  double Report();
+  void WriteRunTimings() const;
+  void Note(const std::string& stage, const std::string& text) const {
+    if (display_.show) fmt::print(stderr, "{:<8} {}\n", stage, text);
+  }
+
+  const RunOptions& o_;
+  Workspace ws_;
+  ProgressDisplay display_;
+  RunSummary summary_;
+  std::vector<std::string> files_;  // in the image folder
+  PriorsInput priors_input_;
+  std::optional<PriorBlock> block_;  // none without GNSS priors
+  std::vector<std::string> image_names_;
+};
+
+std::vector<RunStage> PipelineRun::Stages() {
+  const auto never = [] { return false; };
+  const auto nothing = [](const std::string&) {};
+  return {
+      {"priors", never, nothing, [this] { return Priors(); }},
+      {"pairs",
+       [this] { return ws_.Done("pairs") && fs::exists(ws_.pairs_list()); },
+       [this](const std::string& why) { ws_.Remove(ws_.pairs_folder(), why); },
+       [this] { return Pairs(); }},
+      {"extract",
+       [this] { return ws_.Done("extract") && fs::exists(ws_.database()); },
+       [this](const std::string& why) { ws_.Remove(ws_.database(), why); },
+       [this] { return Extract(); }},
+      {"match", [this] { return ws_.Done("match"); },
+       [this](const std::string& why) {
+         if (!fs::exists(ws_.database())) return;
+         spdlog::warn("run: {}: removing the matches of {}", why,
+                      ws_.database().string());
+         Database::Open(ws_.database().string()).DeleteAllMatches();
+       },
+       [this] { return Match(); }},
+      {"map",
+       [this] { return ws_.Done("map") && fs::exists(ws_.summary_json()); },
+       [this](const std::string& why) {
+         ws_.Remove(ws_.folder() / "sparse", why);
+         ws_.Remove(ws_.folder() / "georeferenced", why);
+         ws_.Remove(ws_.summary_json(), why);
+       },
+       [this] { return Map(); }},
+      {"report", never, nothing, [this] { return Report(); }},
+  };
+}
+
+// The inputs against the workspace's record: other images, POS or rig is
+// an error (unless everything from extract on is redone); another GCP or
+// truth file redoes from map, another pair method from pairs.
+Redo PipelineRun::CheckInputs(size_t num_stages) {
+  Redo redo{num_stages, false};
+  if (!o_.from.empty()) {
+    const auto& names = RunStageNames();
+    redo.from = std::find(names.begin(), names.end(), o_.from) - names.begin();
+  }
+  const std::map<std::string, std::string> inputs = {
+      {"images", Absolute(o_.images)},
+      {"pos", FileFingerprint(o_.pos)},
+      {"rig", FileFingerprint(o_.rig)}};
+  const std::map<std::string, std::string> map_inputs = {
+      {"gcp", FileFingerprint(o_.gcp)}, {"truth", FileFingerprint(o_.truth)}};
+  if (ws_.HasInputs()) {
+    const std::vector<std::string> changed = ws_.ChangedInputs(inputs);
+    if (!changed.empty() && redo.from > kExtract) {
+      throw InputError(
+          ws_.record_path(), 0,
+          fmt::format("this workspace was made from other inputs ({} differ; "
+                      "images were {}); give a new --out, or --from priors to "
+                      "redo it with these",
+                      Join(changed, ", "), ws_.Input("images")));
+    }
+    for (const std::string& key : ws_.ChangedInputs(map_inputs)) {
+      if (redo.from > kMap) {
+        spdlog::warn("run: the {} file changed: redoing from map", key);
+        redo.from = kMap;
+      }
+    }
+    const std::string method = ws_.Input("method");
+    const std::string wanted = PairMethodName(o_.pairs.method);
+    if (!method.empty() && method != wanted && redo.from > kPairs) {
+      spdlog::warn("run: pair method {} -> {}: redoing from pairs", method,
+                   wanted);
+      redo = {kPairs, /*keep_features=*/true};
+    }
+  }
+  for (const auto& [key, value] : inputs) ws_.SetInput(key, value);
+  for (const auto& [key, value] : map_inputs) ws_.SetInput(key, value);
+  return redo;
+}
+
+RunSummary PipelineRun::Run() {
+  summary_.out = o_.out;
+  std::error_code ec;
+  if (!fs::is_directory(o_.images, ec)) {
+    throw InputError(o_.images, 0, "is not a readable folder");
+  }
+  files_ = ListFiles(o_.images);
+  if (files_.empty()) {
+    throw InputError(o_.images, 0, "the image folder is empty");
+  }
+  summary_.images_in_folder = files_.size();
+
+  const std::vector<RunStage> stages = Stages();
+  const Redo redo = CheckInputs(stages.size());
+  // Undo what a redo replaces (each removal is logged).
+  for (size_t s = redo.from; s < stages.size(); ++s) {
+    const bool kept = redo.keep_features && (s == kExtract || s == kMatch);
+    if (!kept) stages[s].invalidate("redo from " + stages[redo.from].name);
+    ws_.SetDone(stages[s].name, false);
+  }
+
+  QuietInfoLogs quiet(display_.show);
+  Timer total;
+  for (const RunStage& stage : stages) {
+    if (stage.done()) {
+      summary_.skipped_stages.push_back(stage.name);
+      summary_.timings_s.push_back({stage.name, ws_.TimeOf(stage.name)});
+      Note(stage.name, "done before, skipped");
+      continue;
+    }
+    const double seconds = stage.run();
+    summary_.timings_s.push_back({stage.name, seconds});
+    ws_.SetDone(stage.name, true, seconds);
+  }
+  summary_.timings_s.push_back({"total", total.ElapsedSeconds()});
+  return summary_;
+}
+
+// 1. Priors (always read: later stages need them; cheap).
+double PipelineRun::Priors() {
+  Timer timer;
+  priors_input_ = o_.priors;
+  priors_input_.pos_path = o_.pos;
+  priors_input_.rig_path = o_.rig;
+  priors_input_.image_folder = o_.images;
+  priors_input_.options.num_threads = o_.num_threads;
+  priors_input_.options.skip_missing_images = true;
+  if (o_.pos.empty()) {
+    const ExifBlock exif =
+        ReadExifBlock(o_.images, {o_.num_threads, /*require_gps=*/false});
+    if (exif.has_gps) {
+      block_ = PriorsFromExif(exif, priors_input_);
+    } else {
+      summary_.priors = false;
+      for (const PosRecord& r : exif.pos.records)
+        image_names_.push_back(r.image);
+      summary_.warnings.push_back(fmt::format(
+          "{}: not every image has GPS and no POS file was given: no priors, "
+          "every pair is matched",
+          o_.images));
+      spdlog::warn("run: {}", summary_.warnings.back());
+    }
+  } else {
+    block_ = LoadPriors(priors_input_);
+  }
+  if (block_) {
+    for (const ImagePrior& image : block_->images) {
+      image_names_.push_back(image.name);
+    }
+    for (const auto& [line, name] : block_->missing_images) {
+      summary_.warnings.push_back(
+          fmt::format("{}:{}: image \"{}\" is not in the image folder; "
+                      "skipped",
+                      o_.pos, line, name));
+    }
+    std::set<std::string> used(image_names_.begin(), image_names_.end());
+    std::vector<std::string> unused;
+    for (const std::string& f : files_) {
+      if (!used.count(f)) unused.push_back(f);
+    }
+    if (!unused.empty()) {
+      summary_.warnings.push_back(
+          fmt::format("{} file{} in {} not in the {} and not used: {}",
+                      unused.size(), unused.size() == 1 ? "" : "s", o_.images,
+                      o_.pos.empty() ? "readable images" : "POS file " + o_.pos,
+                      FirstFew(unused)));
+      spdlog::warn("run: {}", summary_.warnings.back());
+    }
+  }
+  summary_.images_used = image_names_.size();
+  Note("priors", fmt::format("{} images{}, {:.2f} s", image_names_.size(),
+                             summary_.priors ? "" : " (no GNSS priors)",
+                             timer.ElapsedSeconds()));
+  return timer.ElapsedSeconds();
+}
+
+// 2. Pairs: the selection method's pairs, or every pair without priors.
+double PipelineRun::Pairs() {
+  Timer timer;
+  summary_.method = summary_.priors ? PairMethodName(o_.pairs.method)
+                                    : std::string("exhaustive");
+  std::vector<std::pair<std::string, std::string>> named;
+  fs::create_directories(ws_.pairs_folder());
+  if (block_) {
+    const PairSelection selection = SelectPairs(*block_, o_.pairs);
+    WritePairSelection(*block_, selection, o_.pairs,
+                       ws_.pairs_folder().string());
+    for (const ImagePair& p : selection.pairs) {
+      named.push_back(
+          {block_->images[p.first].name, block_->images[p.second].name});
+    }
+  } else {
+    if (image_names_.size() >
+        static_cast<size_t>(o_.max_images_without_priors)) {
+      throw InputError(
+          o_.images, 0,
+          fmt::format("{} images without GNSS priors: matching every pair "
+                      "is limited to {} images; give a POS file (--pos) or "
+                      "GPS-tagged images",
+                      image_names_.size(), o_.max_images_without_priors));
+    }
+    std::string text;
+    for (size_t i = 0; i < image_names_.size(); ++i) {
+      for (size_t j = i + 1; j < image_names_.size(); ++j) {
+        named.push_back({image_names_[i], image_names_[j]});
+        text += image_names_[i] + " " + image_names_[j] + "\n";
+      }
+    }
+    WriteFileAtomically(ws_.pairs_list().string(), text);
+    WriteFileAtomically((ws_.pairs_folder() / "pairs.json").string(),
+                        ExhaustivePairsJson(image_names_.size(), named.size(),
+                                            timer.ElapsedSeconds()));
+  }
+  // Matches of pairs no longer selected leave the database.
+  if (fs::exists(ws_.database())) {
+    Database db = Database::Open(ws_.database().string());
+    std::map<std::string, int64_t> ids;
+    for (const DbImage& image : db.ReadImages())
+      ids[image.name] = image.image_id;
+    std::set<uint64_t> keep;
+    for (const auto& [a, b] : named) {
+      const auto ia = ids.find(a), ib = ids.find(b);
+      if (ia != ids.end() && ib != ids.end()) {
+        keep.insert(Database::PairId(ia->second, ib->second));
+      }
+    }
+    const size_t removed = db.DeletePairsNotIn(keep);
+    if (removed > 0) {
+      spdlog::warn("run: {} matched pairs are no longer selected: removed",
+                   removed);
+    }
+  }
+  ws_.SetInput("method", summary_.method);
+  Note("pairs", fmt::format("{} pairs ({}), {:.2f} s", named.size(),
+                            summary_.method, timer.ElapsedSeconds()));
+  return timer.ElapsedSeconds();
+}
+
+// 3. Features.
+double PipelineRun::Extract() {
+  PriorsInput input = priors_input_;
+  if (!block_) input.pos_path.clear();
+  summary_.extraction = ExtractStep(
+      input, ws_.database().string(), o_.extraction, o_.num_threads, display_,
+      [](const ExtractionSummary& e) {
+        return fmt::format(
+            "{} features{}", e.features,
+            e.images_already_done
+                ? fmt::format(", {} images done before", e.images_already_done)
+                : "");
+      });
+  for (const auto& [name, why] : summary_.extraction.skipped) {
+    summary_.warnings.push_back(
+        fmt::format("{}/{}: {}; skipped", o_.images, name, why));
+  }
+  return summary_.extraction.time_s;
+}
+
+// 4. Matching and geometric verification.
+double PipelineRun::Match() {
+  summary_.matching =
+      MatchStep(ws_.database().string(), ws_.pairs_list().string(), o_.matching,
+                o_.num_threads, display_, [](const MatchSummary& m) {
+                  return fmt::format("{} verified", m.pairs_verified);
+                });
+  return summary_.matching.time_s;
+}
+
+// 5. Mapping, georeferencing, export.
+double PipelineRun::Map() {
+  Timer timer;
+  MapInput input;
+  input.database_path = ws_.database().string();
+  input.image_folder = o_.images;
+  input.out_folder = o_.out;
+  input.gcp_path = o_.gcp;
+  if (block_) {
+    AddPriorsToMapInput(*block_, o_.map, &input);
+    for (const auto& [line, name] : block_->missing_images) {
+      input.dropped_images.insert(name);
+    }
+  }
+  for (const auto& [name, why] : summary_.extraction.skipped) {
+    input.dropped_images.insert(name);
+  }
+  if (!o_.truth.empty()) {
+    input.truth =
+        ReadTruthFile(o_.truth, o_.truth_rig.empty() ? o_.rig : o_.truth_rig);
+  }
+  summary_.map =
+      MapStep(input, o_.map, o_.num_threads, display_, [](const MapSummary& m) {
+        const size_t oriented = m.models.empty() ? 0 : m.models[0].images;
+        return fmt::format("{} of {} oriented", oriented, m.images_total);
+      });
+  summary_.map_ran = true;
+  for (const std::string& w : summary_.map.warnings) {
+    summary_.warnings.push_back(w);
+  }
+  return timer.ElapsedSeconds();
+}
+
+// summary.json: the run's stage times (the map's own steps kept apart).
+void PipelineRun::WriteRunTimings() const {
+  const std::string path = ws_.summary_json().string();
+  Json j = Json::parse(ReadFileBytes(path));
+  if (!j.contains("map_timings_s")) j["map_timings_s"] = j["timings_s"];
+  Json timings = Json::object();
+  for (const std::string& stage :
+       {"priors", "pairs", "extract", "match", "map"}) {
+    timings[stage] = ws_.TimeOf(stage);
+  }
+  j["timings_s"] = timings;
+  j["pairs_selected"] = summary_.pairs_selected;
+  j["method"] = summary_.method;
+  j["backend"] = summary_.matching.backend.empty()
+                     ? j.value("backend", std::string("cpu"))
+                     : summary_.matching.backend;
+  WriteFileAtomically(path, j.dump(2) + "\n");
+}
+
+// 6. Report.
+double PipelineRun::Report() {
+  Timer timer;
+  summary_.pairs_selected =
+      TextFile::Read(ws_.pairs_list().string()).lines.size();
+  WriteRunTimings();
+  summary_.report_path = ws_.report_html().string();
+  WriteRunReport(o_.out, summary_.report_path);
+  Note("report", summary_.report_path);
+  return timer.ElapsedSeconds();
 }
 
 }  // namespace
@@ -182,410 +502,13 @@ void RunOptions::Check() const {
 
 RunSummary RunPipeline(const RunOptions& options) {
   options.Check();
-  RunSummary summary;
-  summary.out = options.out;
-  const fs::path out(options.out);
-  std::error_code ec;
-  if (!fs::is_directory(options.images, ec)) {
-    throw InputError(options.images, 0, "is not a readable folder");
-  }
-  const std::vector<std::string> files = ListFiles(options.images);
-  if (files.empty()) {
-    throw InputError(options.images, 0, "the image folder is empty");
-  }
-  summary.images_in_folder = files.size();
-
-  // The workspace: new, or made from the same inputs.
-  if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
-    throw InputError(options.out, 0, "exists and is not a folder");
-  }
-  Manifest manifest(out);
-  int redo = kNumStages;  // first stage to redo
-  if (!options.from.empty()) {
-    redo = static_cast<int>(std::find(RunStageNames().begin(),
-                                      RunStageNames().end(), options.from) -
-                            RunStageNames().begin());
-  }
-  const std::map<std::string, std::string> inputs = {
-      {"images", Absolute(options.images)},
-      {"pos", FileFingerprint(options.pos)},
-      {"rig", FileFingerprint(options.rig)}};
-  const std::map<std::string, std::string> map_inputs = {
-      {"gcp", FileFingerprint(options.gcp)},
-      {"truth", FileFingerprint(options.truth)}};
-  if (manifest.Exists()) {
-    manifest.Load();
-    std::vector<std::string> changed;
-    for (const auto& [key, value] : inputs) {
-      if (manifest.Input(key) != value) changed.push_back(key);
-    }
-    if (!changed.empty() && redo > kExtract) {
-      std::string what;
-      for (const auto& key : changed) what += (what.empty() ? "" : ", ") + key;
-      throw InputError(
-          manifest.path(), 0,
-          fmt::format("this workspace was made from other inputs ({} differ; "
-                      "images were {}); give a new --out, or --from priors to "
-                      "redo it with these",
-                      what, manifest.Input("images")));
-    }
-    for (const auto& [key, value] : map_inputs) {
-      if (manifest.Input(key) != value && redo > kMap) {
-        spdlog::warn("run: the {} file changed: redoing from map", key);
-        redo = kMap;
-      }
-    }
-    const std::string method = manifest.Input("method");
-    const std::string wanted = PairMethodName(options.pairs.method);
-    if (!method.empty() && method != wanted && redo > kPairs) {
-      spdlog::warn("run: pair method {} -> {}: redoing from pairs", method,
-                   wanted);
-      redo = kPairs;
-    }
-  } else if (fs::exists(out, ec) && !fs::is_empty(out, ec)) {
-    throw InputError(options.out, 0,
-                     fmt::format("exists, is not empty and is not an obsfm "
-                                 "workspace (no {}); give a new or empty --out",
-                                 kManifest));
-  }
-  fs::create_directories(out, ec);
-  if (ec) {
-    throw InputError(options.out, 0, "cannot create folder: " + ec.message());
-  }
-  for (const auto& [key, value] : inputs) manifest.SetInput(key, value);
-  for (const auto& [key, value] : map_inputs) manifest.SetInput(key, value);
-  manifest.Save();
-
-  const fs::path db_path = out / "database.db";
-  const fs::path pairs_txt = out / "pairs" / "pairs.txt";
-  // Undo what a redo replaces (each removal is logged).
-  if (redo < kNumStages) {
-    const std::string why = "redo from " + RunStageNames()[redo];
-    if (redo <= kExtract) RemoveIfExists(db_path, why);
-    if (redo <= kPairs) RemoveIfExists(out / "pairs", why);
-    if (redo == kMatch && fs::exists(db_path)) {
-      spdlog::warn("run: {}: removing the matches of {}", why,
-                   db_path.string());
-      Database::Open(db_path.string()).DeleteAllMatches();
-    }
-    if (redo <= kMap) {
-      RemoveIfExists(out / "sparse", why);
-      RemoveIfExists(out / "georeferenced", why);
-      RemoveIfExists(out / "summary.json", why);
-    }
-    for (int s = redo; s < kNumStages; ++s) {
-      manifest.SetDone(static_cast<Stage>(s), false);
-    }
-  }
-
-  const bool show = options.progress != 0;
-  const int interactive = options.progress < 0 ? -1 : options.progress;
-  QuietInfoLogs quiet(show);
-  auto note = [&](const std::string& stage, const std::string& text) {
-    if (show) fmt::print(stderr, "{:<8} {}\n", stage, text);
-  };
-  Timer total;
-  auto finish = [&](Stage s, double seconds) {
-    summary.timings_s.push_back({RunStageNames()[s], seconds});
-    manifest.SetDone(s, true, seconds);
-  };
-  auto skipped = [&](Stage s) {
-    summary.skipped_stages.push_back(RunStageNames()[s]);
-    summary.timings_s.push_back({RunStageNames()[s], manifest.TimeOf(s)});
-    note(RunStageNames()[s], "done before, skipped");
-  };
-
-  // 1. Priors (always read: later stages need them; cheap).
-  Timer t1;
-  PriorsInput priors_input = options.priors;
-  priors_input.pos_path = options.pos;
-  priors_input.rig_path = options.rig;
-  priors_input.image_folder = options.images;
-  priors_input.options.num_threads = options.num_threads;
-  priors_input.options.skip_missing_images = true;
-  std::optional<PriorBlock> block;
-  std::vector<std::string> image_names;
-  if (options.pos.empty()) {
-    const ExifBlock exif = ReadExifBlock(
-        options.images, {options.num_threads, /*require_gps=*/false});
-    if (exif.has_gps) {
-      block = PriorsFromExif(exif, priors_input);
-    } else {
-      summary.priors = false;
-      for (const PosRecord& r : exif.pos.records)
-        image_names.push_back(r.image);
-      summary.warnings.push_back(fmt::format(
-          "{}: not every image has GPS and no POS file was given: no priors, "
-          "every pair is matched",
-          options.images));
-      spdlog::warn("run: {}", summary.warnings.back());
-    }
-  } else {
-    block = LoadPriors(priors_input);
-  }
-  if (block) {
-    for (const ImagePrior& image : block->images) {
-      image_names.push_back(image.name);
-    }
-    for (const auto& [line, name] : block->missing_images) {
-      summary.warnings.push_back(
-          fmt::format("{}:{}: image \"{}\" is not in the image folder; "
-                      "skipped",
-                      options.pos, line, name));
-    }
-    std::set<std::string> used(image_names.begin(), image_names.end());
-    std::vector<std::string> unused;
-    for (const std::string& f : files) {
-      if (!used.count(f)) unused.push_back(f);
-    }
-    if (!unused.empty()) {
-      summary.warnings.push_back(fmt::format(
-          "{} file{} in {} not in the {} and not used: {}", unused.size(),
-          unused.size() == 1 ? "" : "s", options.images,
-          options.pos.empty() ? "readable images" : "POS file " + options.pos,
-          FirstFew(unused)));
-      spdlog::warn("run: {}", summary.warnings.back());
-    }
-  }
-  summary.images_used = image_names.size();
-  finish(kPriors, t1.ElapsedSeconds());
-  note("priors", fmt::format("{} images{}, {:.2f} s", image_names.size(),
-                             summary.priors ? "" : " (no GNSS priors)",
-                             t1.ElapsedSeconds()));
-
-  // 2. Pairs.
-  Timer t2;
-  summary.method = summary.priors ? PairMethodName(options.pairs.method)
-                                  : std::string("exhaustive");
-  if (manifest.Done(kPairs) && fs::exists(pairs_txt)) {
-    skipped(kPairs);
-  } else {
-    std::vector<std::pair<std::string, std::string>> named;
-    fs::create_directories(out / "pairs");
-    if (block) {
-      const PairSelection selection = SelectPairs(*block, options.pairs);
-      WritePairSelection(*block, selection, options.pairs,
-                         (out / "pairs").string());
-      for (const ImagePair& p : selection.pairs) {
-        named.push_back(
-            {block->images[p.first].name, block->images[p.second].name});
-      }
-    } else {
-      if (image_names.size() >
-          static_cast<size_t>(options.max_images_without_priors)) {
-        throw InputError(
-            options.images, 0,
-            fmt::format("{} images without GNSS priors: matching every pair "
-                        "is limited to {} images; give a POS file (--pos) or "
-                        "GPS-tagged images",
-                        image_names.size(), options.max_images_without_priors));
-      }
-      std::string text;
-      for (size_t i = 0; i < image_names.size(); ++i) {
-        for (size_t j = i + 1; j < image_names.size(); ++j) {
-          named.push_back({image_names[i], image_names[j]});
-          text += image_names[i] + " " + image_names[j] + "\n";
-        }
-      }
-      WriteFileAtomically(pairs_txt.string(), text);
-      WriteFileAtomically((out / "pairs" / "pairs.json").string(),
-                          ExhaustivePairsJson(image_names.size(), named.size(),
-                                              t2.ElapsedSeconds()));
-    }
-    // Matches of pairs no longer selected leave the database.
-    if (fs::exists(db_path)) {
-      Database db = Database::Open(db_path.string());
-      std::map<std::string, int64_t> ids;
-      for (const DbImage& image : db.ReadImages())
-        ids[image.name] = image.image_id;
-      std::set<uint64_t> keep;
-      for (const auto& [a, b] : named) {
-        const auto ia = ids.find(a), ib = ids.find(b);
-        if (ia != ids.end() && ib != ids.end()) {
-          keep.insert(Database::PairId(ia->second, ib->second));
-        }
-      }
-      const size_t removed = db.DeletePairsNotIn(keep);
-      if (removed > 0) {
-        spdlog::warn("run: {} matched pairs are no longer selected: removed",
-                     removed);
-      }
-    }
-    manifest.SetInput("method", summary.method);
-    manifest.Save();
-    finish(kPairs, t2.ElapsedSeconds());
-    note("pairs", fmt::format("{} pairs ({}), {:.2f} s", named.size(),
-                              summary.method, t2.ElapsedSeconds()));
-  }
-  summary.pairs_selected = TextFile::Read(pairs_txt.string()).lines.size();
-
-  // 3. Features.
-  if (manifest.Done(kExtract) && fs::exists(db_path)) {
-    skipped(kExtract);
-  } else {
-    ProgressBar bar("extract", "images", stderr, show ? interactive : 0);
-    ExtractionOptions extraction = options.extraction;
-    extraction.num_threads = options.num_threads;
-    if (show) extraction.progress = bar.Callback();
-    PriorsInput input = priors_input;
-    if (!block) input.pos_path.clear();
-    summary.extraction = ExtractFeatures(input, db_path.string(), extraction);
-    const ExtractionSummary& e = summary.extraction;
-    for (const auto& [name, why] : e.skipped) {
-      summary.warnings.push_back(
-          fmt::format("{}/{}: {}; skipped", options.images, name, why));
-    }
-    if (show) {
-      bar.Finish(fmt::format(
-          "{} features{}", e.features,
-          e.images_already_done
-              ? fmt::format(", {} images done before", e.images_already_done)
-              : ""));
-    }
-    finish(kExtract, e.time_s);
-  }
-
-  // 4. Matching and geometric verification.
-  if (manifest.Done(kMatch)) {
-    skipped(kMatch);
-  } else {
-    ProgressBar bar("match", "pairs", stderr, show ? interactive : 0);
-    MatchStageOptions matching = options.matching;
-    matching.num_threads = options.num_threads;
-    if (show) matching.progress = bar.Callback();
-    summary.matching =
-        MatchPairs(db_path.string(), pairs_txt.string(), matching);
-    if (show) {
-      bar.Finish(fmt::format("{} verified", summary.matching.pairs_verified));
-    }
-    finish(kMatch, summary.matching.time_s);
-  }
-
-  // 5. Mapping, georeferencing, export.
-  const fs::path summary_json = out / "summary.json";
-  if (manifest.Done(kMap) && fs::exists(summary_json)) {
-    skipped(kMap);
-  } else {
-    Timer t5;
-    ProgressBar bar("map", "images", stderr, show ? interactive : 0);
-    MapInput input;
-    input.database_path = db_path.string();
-    input.image_folder = options.images;
-    input.out_folder = options.out;
-    input.gcp_path = options.gcp;
-    if (block) {
-      AddPriorsToMapInput(*block, options.map, &input);
-      for (const auto& [line, name] : block->missing_images) {
-        input.dropped_images.insert(name);
-      }
-    }
-    for (const auto& [name, why] : summary.extraction.skipped) {
-      input.dropped_images.insert(name);
-    }
-    if (!options.truth.empty()) {
-      input.truth = ReadTruthFile(options.truth, options.truth_rig.empty()
-                                                     ? options.rig
-                                                     : options.truth_rig);
-    }
-    MapStageOptions map = options.map;
-    map.num_threads = options.num_threads;
-    if (show) map.mapper.progress = bar.Callback();
-    summary.map = MapDatabase(input, map);
-    summary.map_ran = true;
-    for (const std::string& w : summary.map.warnings) {
-      summary.warnings.push_back(w);
-    }
-    if (show) {
-      const size_t oriented =
-          summary.map.models.empty() ? 0 : summary.map.models[0].images;
-      bar.Finish(
-          fmt::format("{} of {} oriented", oriented, summary.map.images_total));
-    }
-    finish(kMap, t5.ElapsedSeconds());
-  }
-
-  // summary.json: the run's stage times (the map's own steps kept apart).
-  {
-    Json j = Json::parse(ReadFileBytes(summary_json.string()));
-    if (!j.contains("map_timings_s")) j["map_timings_s"] = j["timings_s"];
-    Json timings = Json::object();
-    for (int s = kPriors; s <= kMap; ++s) {
-      timings[RunStageNames()[s]] = manifest.TimeOf(static_cast<Stage>(s));
-    }
-    j["timings_s"] = timings;
-    j["pairs_selected"] = summary.pairs_selected;
-    j["method"] = summary.method;
-    j["backend"] = summary.matching.backend.empty()
-                       ? j.value("backend", std::string("cpu"))
-                       : summary.matching.backend;
-    WriteFileAtomically(summary_json.string(), j.dump(2) + "\n");
-  }
-
-  // 6. Report.
-  Timer t6;
-  summary.report_path = (out / "report.html").string();
-  WriteRunReport(options.out, summary.report_path);
-  finish(kReport, t6.ElapsedSeconds());
-  note("report", summary.report_path);
-  summary.timings_s.push_back({"total", total.ElapsedSeconds()});
-  return summary;
+  return PipelineRun(options).Run();
 }
 
 std::string RunBriefReport(const RunSummary& s) {
-  const Json j =
-      Json::parse(ReadFileBytes((fs::path(s.out) / "summary.json").string()));
-  std::string r;
-  r += fmt::format("images: {} of {} oriented", j.value("images_oriented", 0),
-                   j.value("images_total", 0));
-  if (j.contains("models") && j["models"].size() > 1) {
-    r += fmt::format(" (largest of {} models)", j["models"].size());
-  }
-  r += "\n";
-  r += fmt::format(
-      "points: {}, observations {}, mean track length {:.2f}, reprojection "
-      "RMSE {:.3f} px\n",
-      j.value("points", 0), j.value("observations", 0),
-      j.value("mean_track_length", 0.0), j.value("reprojection_rmse_px", 0.0));
-  r += fmt::format(
-      "pairs: {} selected ({}), {} verified\n", j.value("pairs_selected", 0),
-      j.value("method", std::string("?")), j.value("pairs_verified", 0));
-  if (j.contains("gnss")) {
-    r +=
-        fmt::format("georeferenced: {} GNSS priors, similarity RMSE {:.2f} m\n",
-                    j["gnss"].value("inliers", 0),
-                    j["gnss"].value("similarity_rmse_m", 0.0));
-  }
-  if (j.contains("gcp")) {
-    const auto& c = j["gcp"]["control_rmse_m"];
-    const auto& k = j["gcp"]["check_rmse_m"];
-    r += fmt::format(
-        "GCP RMSE: control X {:.3f} Y {:.3f} Z {:.3f} m, check X {:.3f} Y "
-        "{:.3f} Z {:.3f} m\n",
-        c[0].get<double>(), c[1].get<double>(), c[2].get<double>(),
-        k[0].get<double>(), k[1].get<double>(), k[2].get<double>());
-  }
-  if (j.contains("gt")) {
-    r += fmt::format(
-        "ground truth: camera centres {:.3f} m RMSE (max {:.3f} m), rotations "
-        "{:.4f} deg RMSE, after a similarity\n",
-        j["gt"].value("position_rmse_m", 0.0),
-        j["gt"].value("position_max_m", 0.0),
-        j["gt"].value("rotation_rmse_deg", 0.0));
-  }
-  std::string times;
-  for (const auto& [stage, seconds] : s.timings_s) {
-    times += fmt::format("{}{} {}", times.empty() ? "" : ", ", stage,
-                         FormatDuration(seconds));
-  }
-  r += "time: " + times + "\n";
-  if (!s.skipped_stages.empty()) {
-    std::string list;
-    for (const auto& st : s.skipped_stages)
-      list += (list.empty() ? "" : ", ") + st;
-    r += "done before (skipped): " + list + "\n";
-  }
-  if (!s.report_path.empty()) r += "report: " + s.report_path + "\n";
-  return r;
+  return BriefReport(
+      Json::parse(ReadFileBytes((fs::path(s.out) / "summary.json").string())),
+      s.timings_s, s.skipped_stages, s.report_path);
 }
 
 }  // namespace obsfm

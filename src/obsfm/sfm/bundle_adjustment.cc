@@ -189,6 +189,363 @@ struct PoseBlock {
   }
 };
 
+// One adjustment, in steps: the points of the variable images and their
+// observations, control points, then the parameterisation of poses (gauge,
+// GNSS priors), rigs and cameras (self-calibration), the solve, and the
+// write-back into the reconstruction.
+class BundleAdjuster {
+ public:
+  BundleAdjuster(const BundleAdjustmentOptions& options,
+                 const BundleAdjustmentConfig& config, Reconstruction* rec)
+      : options_(options), config_(config), rec_(rec), problem_([] {
+          ceres::Problem::Options o;
+          o.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+          return o;
+        }()) {}
+
+  BundleAdjustmentSummary Run() {
+    options_.Check();
+    Timer timer;
+    if (!CollectPoints()) return summary_;
+    loss_ = new ceres::SoftLOneLoss(options_.loss_scale_px);
+    AddPointObservations();
+    AddControlPoints();
+    summary_.points = point_ids_.size();
+    summary_.images = poses_.size() + rig_images_.size();
+    summary_.initial_rmse_px = std::sqrt(initial2_ / summary_.residuals);
+    // Three control points or the GNSS priors fix the gauge.
+    gauge_from_priors_ = options_.use_position_priors || control_ >= 3;
+    ParameterizePoses();
+    ParameterizeRig();
+    ParameterizeCameras();
+    Solve();
+    WriteBack();
+    summary_.time_s = timer.ElapsedSeconds();
+    return summary_;
+  }
+
+ private:
+  // The points seen by the variable images; false when there are none.
+  bool CollectPoints() {
+    for (const int64_t id : config_.variable_images) {
+      for (const int64_t p : rec_->images.at(id).point3D_ids) {
+        if (p >= 0) point_ids_.insert(p);
+      }
+    }
+    return !point_ids_.empty();
+  }
+
+  PoseBlock& PoseOf(int64_t image_id) {
+    auto [it, inserted] = poses_.try_emplace(image_id);
+    if (inserted) {
+      it->second = PoseBlock::From(rec_->images.at(image_id).cam_from_world);
+    }
+    return it->second;
+  }
+
+  // Rig mode: one rig_from_world per exposure, one cam_from_rig per camera.
+  bool InRig(const SfmImage& image) const {
+    return options_.rig_constraints && image.exposure >= 0 &&
+           rec_->cam_from_rig.count(image.camera_id);
+  }
+
+  std::pair<PoseBlock*, PoseBlock*> RigBlocksOf(const SfmImage& image) {
+    const Rigid3d& cam_from_rig = rec_->cam_from_rig.at(image.camera_id);
+    auto [c, c_new] = rig_cameras_.try_emplace(image.camera_id);
+    if (c_new) c->second = PoseBlock::From(cam_from_rig);
+    auto [r, r_new] = rig_poses_.try_emplace(image.exposure);
+    if (r_new) {
+      // rig_from_world = cam_from_rig^-1 * cam_from_world.
+      const Rigid3d rig_from_cam = cam_from_rig.Inverse();
+      const Rigid3d& c2w = image.cam_from_world;
+      r->second = PoseBlock::From(
+          {rig_from_cam.rotation * c2w.rotation,
+           rig_from_cam.rotation * c2w.translation + rig_from_cam.translation});
+    }
+    rig_images_[image.image_id] = image.exposure;
+    return {&r->second, &c->second};
+  }
+
+  // One reprojection residual, with the cost whose blocks vary here.
+  void AddObservation(int64_t image_id, const Eigen::Vector2d& observed,
+                      double* point) {
+    const SfmImage& image = rec_->images.at(image_id);
+    auto [cam, inserted] = cameras_.try_emplace(image.camera_id);
+    if (inserted) {
+      cam->second = rec_->cameras.at(image.camera_id).intrinsics.Params();
+    }
+    if (InRig(image)) {
+      auto [rig, cam_from_rig] = RigBlocksOf(image);
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RigReprojectionCost, 2,
+                                          kNumCameraParams, 4, 3, 4, 3, 3>(
+              new RigReprojectionCost(observed)),
+          loss_, cam->second.data(), rig->rotation.data(),
+          rig->translation.data(), cam_from_rig->rotation.data(),
+          cam_from_rig->translation.data(), point);
+      return;
+    }
+    const bool constant_pose = !config_.variable_images.count(image_id) ||
+                               config_.constant_images.count(image_id);
+    if (!config_.refine_intrinsics && constant_pose) {
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<FixedPoseReprojectionCost, 2, 3>(
+              new FixedPoseReprojectionCost(observed, cam->second,
+                                            image.cam_from_world)),
+          loss_, point);
+      return;
+    }
+    PoseBlock& pose = PoseOf(image_id);
+    if (!config_.refine_intrinsics) {
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<FixedCameraReprojectionCost, 2, 4, 3,
+                                          3>(
+              new FixedCameraReprojectionCost(observed, cam->second)),
+          loss_, pose.rotation.data(), pose.translation.data(), point);
+      return;
+    }
+    problem_.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<ReprojectionCost, 2, kNumCameraParams,
+                                        4, 3, 3>(
+            new ReprojectionCost(observed)),
+        loss_, cam->second.data(), pose.rotation.data(),
+        pose.translation.data(), point);
+  }
+
+  void AddPointObservations() {
+    for (const int64_t pid : point_ids_) {
+      SfmPoint& point = rec_->mutable_point(pid);
+      for (const TrackElement& e : point.track) {
+        const SfmImage& image = rec_->images.at(e.image_id);
+        initial2_ += std::pow(rec_->ReprojectionError(point.xyz, e), 2);
+        AddObservation(e.image_id, image.points2D[e.point2D_idx],
+                       point.xyz.data());
+        ++summary_.residuals;
+      }
+    }
+  }
+
+  // Control points: observations in registered images, and the survey.
+  void AddControlPoints() {
+    if (!config_.control_points) return;
+    for (ControlPointBlock& cp : *config_.control_points) {
+      bool used = false;
+      for (const auto& [image_id, pixel] : cp.observations) {
+        if (!rec_->images.at(image_id).registered) continue;
+        AddObservation(image_id, pixel, cp.xyz.data());
+        used = true;
+      }
+      if (!used) continue;
+      ++control_;
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PointPriorCost, 3, 3>(
+              new PointPriorCost(cp.known, cp.sigma)),
+          new ceres::HuberLoss(options_.prior_loss_scale), cp.xyz.data());
+    }
+  }
+
+  bool FixedByGauge(int64_t image_id) const {
+    return !config_.variable_images.count(image_id) ||
+           config_.constant_images.count(image_id) ||
+           (!gauge_from_priors_ && image_id == config_.gauge_image1);
+  }
+
+  // Single-image poses: constant ones, GNSS priors, and the scale gauge.
+  void ParameterizePoses() {
+    for (auto& [image_id, pose] : poses_) {
+      problem_.SetManifold(pose.rotation.data(), new ceres::QuaternionManifold);
+      if (FixedByGauge(image_id)) {
+        problem_.SetParameterBlockConstant(pose.rotation.data());
+        problem_.SetParameterBlockConstant(pose.translation.data());
+        continue;
+      }
+      const SfmImage& image = rec_->images.at(image_id);
+      if (options_.use_position_priors && image.prior_center) {
+        problem_.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<PositionPriorCost, 3, 4, 3>(
+                new PositionPriorCost(*image.prior_center, image.prior_sigma)),
+            new ceres::HuberLoss(options_.prior_loss_scale),
+            pose.rotation.data(), pose.translation.data());
+      }
+      if (!gauge_from_priors_ && image_id == config_.gauge_image2) {
+        // Scale: the largest component of the translation stays.
+        int largest = 0;
+        for (int k = 1; k < 3; ++k) {
+          if (std::abs(pose.translation[k]) >
+              std::abs(pose.translation[largest]))
+            largest = k;
+        }
+        problem_.SetManifold(pose.translation.data(),
+                             new ceres::SubsetManifold(3, {largest}));
+      }
+    }
+  }
+
+  // Rig cameras (the reference fixed), exposures and their GNSS priors.
+  void ParameterizeRig() {
+    const int64_t reference_camera =
+        rec_->cameras.empty() ? -1 : rec_->cameras.begin()->first;
+    for (auto& [camera_id, block] : rig_cameras_) {
+      problem_.SetManifold(block.rotation.data(),
+                           new ceres::QuaternionManifold);
+      if (!options_.refine_cam_from_rig || camera_id == reference_camera) {
+        problem_.SetParameterBlockConstant(block.rotation.data());
+        problem_.SetParameterBlockConstant(block.translation.data());
+      }
+    }
+    std::set<int64_t> fixed_exposures;
+    for (const auto& [image_id, exposure] : rig_images_) {
+      if (FixedByGauge(image_id)) fixed_exposures.insert(exposure);
+    }
+    for (auto& [exposure, block] : rig_poses_) {
+      problem_.SetManifold(block.rotation.data(),
+                           new ceres::QuaternionManifold);
+      if (fixed_exposures.count(exposure)) {
+        problem_.SetParameterBlockConstant(block.rotation.data());
+        problem_.SetParameterBlockConstant(block.translation.data());
+      }
+    }
+    if (!options_.use_position_priors) return;
+    for (const auto& [image_id, exposure] : rig_images_) {
+      const SfmImage& image = rec_->images.at(image_id);
+      if (!image.prior_center || fixed_exposures.count(exposure)) continue;
+      PoseBlock& rig = rig_poses_.at(exposure);
+      PoseBlock& cam = rig_cameras_.at(image.camera_id);
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RigPositionPriorCost, 3, 4, 3, 4, 3>(
+              new RigPositionPriorCost(*image.prior_center, image.prior_sigma)),
+          new ceres::HuberLoss(options_.prior_loss_scale), rig.rotation.data(),
+          rig.translation.data(), cam.rotation.data(), cam.translation.data());
+    }
+  }
+
+  // The intrinsics a self-calibration holds (per the options).
+  std::vector<int> FixedIntrinsics() const {
+    std::vector<int> fixed;
+    if (!config_.refine_intrinsics) return fixed;
+    if (!options_.refine_focal) fixed.push_back(kFocal);
+    if (!options_.refine_principal_point) {
+      fixed.push_back(kCx);
+      fixed.push_back(kCy);
+    }
+    if (!options_.refine_radial) {
+      fixed.push_back(kK1);
+      fixed.push_back(kK2);
+    }
+    if (!options_.refine_k3) fixed.push_back(kK3);
+    if (!options_.refine_tangential) {
+      fixed.push_back(kP1);
+      fixed.push_back(kP2);
+    }
+    return fixed;
+  }
+
+  // Cameras: constant, or refined in part with a soft focal prior.
+  void ParameterizeCameras() {
+    const std::vector<int> fixed = FixedIntrinsics();
+    for (auto& [camera_id, params] : cameras_) {
+      if (!problem_.HasParameterBlock(params.data())) continue;  // held fixed
+      const SfmCamera& camera = rec_->cameras.at(camera_id);
+      if (config_.refine_intrinsics && options_.refine_focal &&
+          options_.focal_prior_sigma > 0 && camera.focal_known &&
+          camera.prior_focal_px > 0) {
+        problem_.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<FocalPriorCost, 1,
+                                            kNumCameraParams>(
+                new FocalPriorCost(camera.prior_focal_px,
+                                   options_.focal_prior_sigma)),
+            nullptr, params.data());
+      }
+      if (!config_.refine_intrinsics ||
+          fixed.size() == static_cast<size_t>(kNumCameraParams)) {
+        problem_.SetParameterBlockConstant(params.data());
+      } else if (!fixed.empty()) {
+        problem_.SetManifold(
+            params.data(), new ceres::SubsetManifold(kNumCameraParams, fixed));
+      }
+    }
+  }
+
+  void Solve() {
+    ceres::Solver::Options solver;
+    const size_t n = summary_.images;
+    if (n <= static_cast<size_t>(options_.max_images_dense)) {
+      solver.linear_solver_type = ceres::DENSE_SCHUR;
+    } else if (n <= static_cast<size_t>(options_.max_images_sparse)) {
+      solver.linear_solver_type = ceres::SPARSE_SCHUR;
+    } else {
+      solver.linear_solver_type = ceres::ITERATIVE_SCHUR;
+      solver.preconditioner_type = ceres::SCHUR_JACOBI;
+    }
+    solver.max_num_iterations = options_.max_num_iterations;
+    // Ceres's threads cost more in locking than they give on small problems
+    // (measured: a 90-image block maps in 22.6 s on one thread, 29.7 s on
+    // two).
+    const size_t per_thread = options_.min_residuals_per_thread;
+    solver.num_threads =
+        summary_.residuals < per_thread
+            ? 1
+            : std::min<int>(ResolveNumThreads(options_.num_threads),
+                            summary_.residuals / per_thread);
+    solver.function_tolerance = 1e-6;
+    solver.gradient_tolerance = 1e-10;
+    solver.parameter_tolerance = 1e-8;
+    solver.minimizer_progress_to_stdout = false;
+    solver.logging_type = ceres::SILENT;
+    ceres::Solver::Summary result;
+    ceres::Solve(solver, &problem_, &result);
+    summary_.iterations = static_cast<int>(result.iterations.size());
+    summary_.converged = result.termination_type == ceres::CONVERGENCE;
+  }
+
+  void WriteBack() {
+    for (const auto& [image_id, pose] : poses_) {
+      rec_->images.at(image_id).cam_from_world = pose.ToRigid();
+    }
+    for (const auto& [camera_id, block] : rig_cameras_) {
+      rec_->cam_from_rig[camera_id] = block.ToRigid();
+    }
+    // Every registered image of an adjusted exposure follows its rig.
+    for (auto& [image_id, image] : rec_->images) {
+      if (!image.registered || !InRig(image)) continue;
+      auto r = rig_poses_.find(image.exposure);
+      if (r == rig_poses_.end()) continue;
+      const Rigid3d rig_from_world = r->second.ToRigid();
+      const Rigid3d& cam_from_rig = rec_->cam_from_rig.at(image.camera_id);
+      image.cam_from_world = {
+          (cam_from_rig.rotation * rig_from_world.rotation).normalized(),
+          cam_from_rig.rotation * rig_from_world.translation +
+              cam_from_rig.translation};
+    }
+    for (const auto& [camera_id, params] : cameras_) {
+      rec_->cameras.at(camera_id).intrinsics.SetParams(params.data());
+    }
+    double final2 = 0;
+    for (const int64_t pid : point_ids_) {
+      const SfmPoint& point = rec_->point(pid);
+      for (const TrackElement& e : point.track) {
+        final2 += std::pow(rec_->ReprojectionError(point.xyz, e), 2);
+      }
+    }
+    summary_.final_rmse_px = std::sqrt(final2 / summary_.residuals);
+  }
+
+  const BundleAdjustmentOptions& options_;
+  const BundleAdjustmentConfig& config_;
+  Reconstruction* rec_;
+  ceres::Problem problem_;
+  ceres::LossFunction* loss_ = nullptr;  // owned by problem_
+  BundleAdjustmentSummary summary_;
+  std::unordered_set<int64_t> point_ids_;
+  std::map<int64_t, PoseBlock> poses_;
+  std::map<int64_t, std::array<double, kNumCameraParams>> cameras_;
+  std::map<int64_t, PoseBlock> rig_poses_, rig_cameras_;
+  std::map<int64_t, int64_t> rig_images_;  // image id: exposure
+  size_t control_ = 0;
+  double initial2_ = 0;
+  bool gauge_from_priors_ = false;
+};
+
 }  // namespace
 
 void BundleAdjustmentOptions::Check() const {
@@ -210,296 +567,7 @@ std::string BundleAdjustmentSummary::BriefReport() const {
 BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
                                      const BundleAdjustmentConfig& config,
                                      Reconstruction* rec) {
-  options.Check();
-  Timer timer;
-  BundleAdjustmentSummary summary;
-  // Points seen by the variable images.
-  std::unordered_set<int64_t> point_ids;
-  for (const int64_t id : config.variable_images) {
-    for (const int64_t p : rec->images.at(id).point3D_ids) {
-      if (p >= 0) point_ids.insert(p);
-    }
-  }
-  if (point_ids.empty()) return summary;
-
-  ceres::Problem::Options problem_options;
-  problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  std::map<int64_t, PoseBlock> poses;
-  std::map<int64_t, std::array<double, kNumCameraParams>> cameras;
-  auto pose_of = [&](int64_t image_id) -> PoseBlock& {
-    auto [it, inserted] = poses.try_emplace(image_id);
-    if (inserted) {
-      it->second = PoseBlock::From(rec->images.at(image_id).cam_from_world);
-    }
-    return it->second;
-  };
-  // Rig mode: one rig_from_world per exposure, one cam_from_rig per camera.
-  std::map<int64_t, PoseBlock> rig_poses, rig_cameras;
-  std::map<int64_t, int64_t> rig_images;  // image id: exposure
-  auto in_rig = [&](const SfmImage& image) {
-    return options.rig_constraints && image.exposure >= 0 &&
-           rec->cam_from_rig.count(image.camera_id);
-  };
-  auto rig_blocks_of =
-      [&](const SfmImage& image) -> std::pair<PoseBlock*, PoseBlock*> {
-    const Rigid3d& cam_from_rig = rec->cam_from_rig.at(image.camera_id);
-    auto [c, c_new] = rig_cameras.try_emplace(image.camera_id);
-    if (c_new) c->second = PoseBlock::From(cam_from_rig);
-    auto [r, r_new] = rig_poses.try_emplace(image.exposure);
-    if (r_new) {
-      // rig_from_world = cam_from_rig^-1 * cam_from_world.
-      const Rigid3d rig_from_cam = cam_from_rig.Inverse();
-      const Rigid3d& c2w = image.cam_from_world;
-      r->second = PoseBlock::From(
-          {rig_from_cam.rotation * c2w.rotation,
-           rig_from_cam.rotation * c2w.translation + rig_from_cam.translation});
-    }
-    rig_images[image.image_id] = image.exposure;
-    return {&r->second, &c->second};
-  };
-  ceres::LossFunction* loss = new ceres::SoftLOneLoss(options.loss_scale_px);
-  auto add_observation = [&](int64_t image_id, const Eigen::Vector2d& observed,
-                             double* point) {
-    const SfmImage& image = rec->images.at(image_id);
-    auto [cam, inserted] = cameras.try_emplace(image.camera_id);
-    if (inserted) {
-      cam->second = rec->cameras.at(image.camera_id).intrinsics.Params();
-    }
-    if (in_rig(image)) {
-      auto [rig, cam_from_rig] = rig_blocks_of(image);
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RigReprojectionCost, 2,
-                                          kNumCameraParams, 4, 3, 4, 3, 3>(
-              new RigReprojectionCost(observed)),
-          loss, cam->second.data(), rig->rotation.data(),
-          rig->translation.data(), cam_from_rig->rotation.data(),
-          cam_from_rig->translation.data(), point);
-      return;
-    }
-    const bool constant_pose = !config.variable_images.count(image_id) ||
-                               config.constant_images.count(image_id);
-    if (!config.refine_intrinsics && constant_pose) {
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<FixedPoseReprojectionCost, 2, 3>(
-              new FixedPoseReprojectionCost(observed, cam->second,
-                                            image.cam_from_world)),
-          loss, point);
-      return;
-    }
-    PoseBlock& pose = pose_of(image_id);
-    if (!config.refine_intrinsics) {
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<FixedCameraReprojectionCost, 2, 4, 3,
-                                          3>(
-              new FixedCameraReprojectionCost(observed, cam->second)),
-          loss, pose.rotation.data(), pose.translation.data(), point);
-      return;
-    }
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<ReprojectionCost, 2, kNumCameraParams,
-                                        4, 3, 3>(
-            new ReprojectionCost(observed)),
-        loss, cam->second.data(), pose.rotation.data(), pose.translation.data(),
-        point);
-  };
-  double initial2 = 0;
-  for (const int64_t pid : point_ids) {
-    SfmPoint& point = rec->mutable_point(pid);
-    for (const TrackElement& e : point.track) {
-      const SfmImage& image = rec->images.at(e.image_id);
-      initial2 += std::pow(rec->ReprojectionError(point.xyz, e), 2);
-      add_observation(e.image_id, image.points2D[e.point2D_idx],
-                      point.xyz.data());
-      ++summary.residuals;
-    }
-  }
-  // Control points: observations in registered images, and the survey.
-  size_t control = 0;
-  if (config.control_points) {
-    for (ControlPointBlock& cp : *config.control_points) {
-      bool used = false;
-      for (const auto& [image_id, pixel] : cp.observations) {
-        if (!rec->images.at(image_id).registered) continue;
-        add_observation(image_id, pixel, cp.xyz.data());
-        used = true;
-      }
-      if (!used) continue;
-      ++control;
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<PointPriorCost, 3, 3>(
-              new PointPriorCost(cp.known, cp.sigma)),
-          new ceres::HuberLoss(options.prior_loss_scale), cp.xyz.data());
-    }
-  }
-  summary.points = point_ids.size();
-  summary.images = poses.size() + rig_images.size();
-  summary.initial_rmse_px = std::sqrt(initial2 / summary.residuals);
-
-  const bool priors = options.use_position_priors || control >= 3;
-  for (auto& [image_id, pose] : poses) {
-    problem.SetManifold(pose.rotation.data(), new ceres::QuaternionManifold);
-    const bool variable = config.variable_images.count(image_id) &&
-                          !config.constant_images.count(image_id) &&
-                          (priors || image_id != config.gauge_image1);
-    if (!variable) {
-      problem.SetParameterBlockConstant(pose.rotation.data());
-      problem.SetParameterBlockConstant(pose.translation.data());
-      continue;
-    }
-    const SfmImage& image = rec->images.at(image_id);
-    if (options.use_position_priors && image.prior_center) {
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<PositionPriorCost, 3, 4, 3>(
-              new PositionPriorCost(*image.prior_center, image.prior_sigma)),
-          new ceres::HuberLoss(options.prior_loss_scale), pose.rotation.data(),
-          pose.translation.data());
-    }
-    if (!priors && image_id == config.gauge_image2) {
-      // Scale: the largest component of the translation stays.
-      int largest = 0;
-      for (int k = 1; k < 3; ++k) {
-        if (std::abs(pose.translation[k]) > std::abs(pose.translation[largest]))
-          largest = k;
-      }
-      problem.SetManifold(pose.translation.data(),
-                          new ceres::SubsetManifold(3, {largest}));
-    }
-  }
-  const int64_t reference_camera =
-      rec->cameras.empty() ? -1 : rec->cameras.begin()->first;
-  for (auto& [camera_id, block] : rig_cameras) {
-    problem.SetManifold(block.rotation.data(), new ceres::QuaternionManifold);
-    if (!options.refine_cam_from_rig || camera_id == reference_camera) {
-      problem.SetParameterBlockConstant(block.rotation.data());
-      problem.SetParameterBlockConstant(block.translation.data());
-    }
-  }
-  std::set<int64_t> fixed_exposures;
-  for (const auto& [image_id, exposure] : rig_images) {
-    if (!config.variable_images.count(image_id) ||
-        config.constant_images.count(image_id) ||
-        (!priors && image_id == config.gauge_image1)) {
-      fixed_exposures.insert(exposure);
-    }
-  }
-  for (auto& [exposure, block] : rig_poses) {
-    problem.SetManifold(block.rotation.data(), new ceres::QuaternionManifold);
-    if (fixed_exposures.count(exposure)) {
-      problem.SetParameterBlockConstant(block.rotation.data());
-      problem.SetParameterBlockConstant(block.translation.data());
-    }
-  }
-  if (options.use_position_priors) {
-    for (const auto& [image_id, exposure] : rig_images) {
-      const SfmImage& image = rec->images.at(image_id);
-      if (!image.prior_center || fixed_exposures.count(exposure)) continue;
-      PoseBlock& rig = rig_poses.at(exposure);
-      PoseBlock& cam = rig_cameras.at(image.camera_id);
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RigPositionPriorCost, 3, 4, 3, 4, 3>(
-              new RigPositionPriorCost(*image.prior_center, image.prior_sigma)),
-          new ceres::HuberLoss(options.prior_loss_scale), rig.rotation.data(),
-          rig.translation.data(), cam.rotation.data(), cam.translation.data());
-    }
-  }
-  std::vector<int> fixed;
-  if (config.refine_intrinsics) {
-    if (!options.refine_focal) fixed.push_back(kFocal);
-    if (!options.refine_principal_point) {
-      fixed.push_back(kCx);
-      fixed.push_back(kCy);
-    }
-    if (!options.refine_radial) {
-      fixed.push_back(kK1);
-      fixed.push_back(kK2);
-    }
-    if (!options.refine_k3) fixed.push_back(kK3);
-    if (!options.refine_tangential) {
-      fixed.push_back(kP1);
-      fixed.push_back(kP2);
-    }
-  }
-  for (auto& [camera_id, params] : cameras) {
-    if (!problem.HasParameterBlock(params.data())) continue;  // held fixed
-    const SfmCamera& camera = rec->cameras.at(camera_id);
-    if (config.refine_intrinsics && options.refine_focal &&
-        options.focal_prior_sigma > 0 && camera.focal_known &&
-        camera.prior_focal_px > 0) {
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<FocalPriorCost, 1, kNumCameraParams>(
-              new FocalPriorCost(camera.prior_focal_px,
-                                 options.focal_prior_sigma)),
-          nullptr, params.data());
-    }
-    if (!config.refine_intrinsics ||
-        fixed.size() == static_cast<size_t>(kNumCameraParams)) {
-      problem.SetParameterBlockConstant(params.data());
-    } else if (!fixed.empty()) {
-      problem.SetManifold(params.data(),
-                          new ceres::SubsetManifold(kNumCameraParams, fixed));
-    }
-  }
-
-  ceres::Solver::Options solver;
-  const size_t n = summary.images;
-  if (n <= static_cast<size_t>(options.max_images_dense)) {
-    solver.linear_solver_type = ceres::DENSE_SCHUR;
-  } else if (n <= static_cast<size_t>(options.max_images_sparse)) {
-    solver.linear_solver_type = ceres::SPARSE_SCHUR;
-  } else {
-    solver.linear_solver_type = ceres::ITERATIVE_SCHUR;
-    solver.preconditioner_type = ceres::SCHUR_JACOBI;
-  }
-  solver.max_num_iterations = options.max_num_iterations;
-  // Ceres's threads cost more in locking than they give on small problems
-  // (measured: a 90-image block maps in 22.6 s on one thread, 29.7 s on two).
-  solver.num_threads =
-      summary.residuals < static_cast<size_t>(options.min_residuals_per_thread)
-          ? 1
-          : std::min<int>(ResolveNumThreads(options.num_threads),
-                          summary.residuals / options.min_residuals_per_thread);
-  solver.function_tolerance = 1e-6;
-  solver.gradient_tolerance = 1e-10;
-  solver.parameter_tolerance = 1e-8;
-  solver.minimizer_progress_to_stdout = false;
-  solver.logging_type = ceres::SILENT;
-  ceres::Solver::Summary result;
-  ceres::Solve(solver, &problem, &result);
-  summary.iterations = static_cast<int>(result.iterations.size());
-  summary.converged = result.termination_type == ceres::CONVERGENCE;
-
-  for (const auto& [image_id, pose] : poses) {
-    rec->images.at(image_id).cam_from_world = pose.ToRigid();
-  }
-  for (const auto& [camera_id, block] : rig_cameras) {
-    rec->cam_from_rig[camera_id] = block.ToRigid();
-  }
-  // Every registered image of an adjusted exposure follows its rig.
-  for (auto& [image_id, image] : rec->images) {
-    if (!image.registered || !in_rig(image)) continue;
-    auto r = rig_poses.find(image.exposure);
-    if (r == rig_poses.end()) continue;
-    const Rigid3d rig_from_world = r->second.ToRigid();
-    const Rigid3d& cam_from_rig = rec->cam_from_rig.at(image.camera_id);
-    image.cam_from_world = {
-        (cam_from_rig.rotation * rig_from_world.rotation).normalized(),
-        cam_from_rig.rotation * rig_from_world.translation +
-            cam_from_rig.translation};
-  }
-  for (const auto& [camera_id, params] : cameras) {
-    rec->cameras.at(camera_id).intrinsics.SetParams(params.data());
-  }
-  double final2 = 0;
-  for (const int64_t pid : point_ids) {
-    const SfmPoint& point = rec->point(pid);
-    for (const TrackElement& e : point.track) {
-      final2 += std::pow(rec->ReprojectionError(point.xyz, e), 2);
-    }
-  }
-  summary.final_rmse_px = std::sqrt(final2 / summary.residuals);
-  summary.time_s = timer.ElapsedSeconds();
-  return summary;
+  return BundleAdjuster(options, config, rec).Run();
 }
 
 }  // namespace obsfm

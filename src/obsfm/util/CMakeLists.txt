@@ -6,3 +6,4 @@ obsfm_add_library(obsfm_util
 obsfm_add_test(util string_util_test SRCS string_util_test.cc DEPS obsfm_util)
 obsfm_add_test(util json_lines_test SRCS json_lines_test.cc DEPS obsfm_util)
 obsfm_add_test(util progress_test SRCS progress_test.cc DEPS obsfm_util)
+obsfm_add_test(util work_queue_test SRCS work_queue_test.cc DEPS obsfm_util)

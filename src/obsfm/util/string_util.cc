@@ -91,4 +91,14 @@ uint64_t Fnv1a64(std::string_view bytes, uint64_t h) {
   return h;
 }
 
+std::string Join(const std::vector<std::string>& parts,
+                 std::string_view separator) {
+  std::string out;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    if (i) out += separator;
+    out += parts[i];
+  }
+  return out;
+}
+
 }  // namespace obsfm

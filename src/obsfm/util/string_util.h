@@ -22,6 +22,10 @@ uint64_t Fnv1a64(std::string_view bytes, uint64_t h = 14695981039346656037ull);
 // Shell-style glob match ('*', '?', '[...]') on a whole file name.
 bool GlobMatch(const std::string& pattern, const std::string& name);
 
+// The parts with `separator` between them ("a, b, c").
+std::string Join(const std::vector<std::string>& parts,
+                 std::string_view separator);
+
 // Splits text into lines at '\n' (a trailing '\r' removed from each).
 std::vector<std::string> SplitLines(std::string_view text);
 

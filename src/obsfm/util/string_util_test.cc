@@ -63,5 +63,11 @@ TEST(StringUtil, SplitLines) {
   EXPECT_TRUE(SplitLines("").empty());
 }
 
+TEST(StringUtil, JoinPutsTheSeparatorBetweenParts) {
+  EXPECT_EQ(Join({}, ", "), "");
+  EXPECT_EQ(Join({"a"}, ", "), "a");
+  EXPECT_EQ(Join({"a", "", "c"}, "/"), "a//c");
+}
+
 }  // namespace
 }  // namespace obsfm

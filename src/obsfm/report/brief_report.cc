@@ -1,0 +1,65 @@
+#include "obsfm/report/brief_report.h"
+
+#include <fmt/format.h>
+
+#include "obsfm/util/progress.h"
+#include "obsfm/util/string_util.h"
+
+namespace obsfm {
+
+std::string BriefReport(
+    const nlohmann::ordered_json& j,
+    const std::vector<std::pair<std::string, double>>& timings_s,
+    const std::vector<std::string>& skipped_stages,
+    const std::string& report_path) {
+  std::string r;
+  r += fmt::format("images: {} of {} oriented", j.value("images_oriented", 0),
+                   j.value("images_total", 0));
+  if (j.contains("models") && j["models"].size() > 1) {
+    r += fmt::format(" (largest of {} models)", j["models"].size());
+  }
+  r += "\n";
+  r += fmt::format(
+      "points: {}, observations {}, mean track length {:.2f}, reprojection "
+      "RMSE {:.3f} px\n",
+      j.value("points", 0), j.value("observations", 0),
+      j.value("mean_track_length", 0.0), j.value("reprojection_rmse_px", 0.0));
+  r += fmt::format(
+      "pairs: {} selected ({}), {} verified\n", j.value("pairs_selected", 0),
+      j.value("method", std::string("?")), j.value("pairs_verified", 0));
+  if (j.contains("gnss")) {
+    r +=
+        fmt::format("georeferenced: {} GNSS priors, similarity RMSE {:.2f} m\n",
+                    j["gnss"].value("inliers", 0),
+                    j["gnss"].value("similarity_rmse_m", 0.0));
+  }
+  if (j.contains("gcp")) {
+    const auto& c = j["gcp"]["control_rmse_m"];
+    const auto& k = j["gcp"]["check_rmse_m"];
+    r += fmt::format(
+        "GCP RMSE: control X {:.3f} Y {:.3f} Z {:.3f} m, check X {:.3f} Y "
+        "{:.3f} Z {:.3f} m\n",
+        c[0].get<double>(), c[1].get<double>(), c[2].get<double>(),
+        k[0].get<double>(), k[1].get<double>(), k[2].get<double>());
+  }
+  if (j.contains("gt")) {
+    r += fmt::format(
+        "ground truth: camera centres {:.3f} m RMSE (max {:.3f} m), rotations "
+        "{:.4f} deg RMSE, after a similarity\n",
+        j["gt"].value("position_rmse_m", 0.0),
+        j["gt"].value("position_max_m", 0.0),
+        j["gt"].value("rotation_rmse_deg", 0.0));
+  }
+  std::vector<std::string> times;
+  for (const auto& [stage, seconds] : timings_s) {
+    times.push_back(stage + " " + FormatDuration(seconds));
+  }
+  r += "time: " + Join(times, ", ") + "\n";
+  if (!skipped_stages.empty()) {
+    r += "done before (skipped): " + Join(skipped_stages, ", ") + "\n";
+  }
+  if (!report_path.empty()) r += "report: " + report_path + "\n";
+  return r;
+}
+
+}  // namespace obsfm
