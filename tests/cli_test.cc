@@ -132,6 +132,11 @@ TEST_F(CliTest, PairsMethodsAndNoSdc) {
       << r.out;  // 90 images
   r = RunObsfm("pairs" + in + (dir_ / "c").string() + " --overlap-ratio 2");
   EXPECT_EQ(r.code, 2);
+  // The flag's range is the library's rule (SrcInterTestOptions::Check).
+  EXPECT_NE(r.out.find("--overlap-ratio: overlap_ratio (R_o) must lie in "
+                       "[0, 1]"),
+            std::string::npos)
+      << r.out;
   EXPECT_FALSE(fs::exists(dir_ / "c"));
 }
 

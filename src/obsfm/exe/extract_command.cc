@@ -33,7 +33,7 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
                   "size (octave pixels; same features, bounded memory; 0 = "
                   "whole octaves as COLMAP)")
       ->capture_default_str()
-      ->check(CLI::Range(0, 1 << 20));
+      ->check(CheckedBy(&SiftExtractionOptions::tile_size));
   auto memory_mb = std::make_shared<size_t>(0);
   cmd->add_option("--max-memory-mb", *memory_mb,
                   "fewer images at once when their SIFT memory would pass this "

@@ -23,11 +23,11 @@ void AddFeatureFlags(CLI::App* cmd, SiftExtractionOptions& sift) {
   cmd->add_option("--max-image-size", sift.max_image_size,
                   "larger images are downsampled for detection")
       ->capture_default_str()
-      ->check(CLI::Range(16, 100000));
+      ->check(CheckedBy(&SiftExtractionOptions::max_image_size));
   cmd->add_option("--max-features", sift.max_num_features,
                   "features per image before extra orientations")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&SiftExtractionOptions::max_num_features));
 }
 
 void ComputeFlags::Add(CLI::App* cmd) {

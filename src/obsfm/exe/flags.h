@@ -14,6 +14,29 @@
 
 namespace obsfm::cli {
 
+// A CLI check that runs the options' own Check() with the given value (the
+// other fields at their defaults): a flag's range is the library's rule,
+// written once, and its message names the flag.
+template <typename Options, typename Field>
+CLI::Validator CheckedBy(Field Options::*field) {
+  return CLI::Validator(
+      [field](std::string& text) -> std::string {
+        Options options;
+        Field value{};
+        if (!CLI::detail::lexical_cast(text, value)) {
+          return "not a valid value: " + text;
+        }
+        options.*field = value;
+        try {
+          options.Check();
+        } catch (const std::exception& e) {
+          return e.what();
+        }
+        return "";
+      },
+      "");
+}
+
 // The pair selection methods of --method.
 extern const std::vector<std::string> kMethods;
 

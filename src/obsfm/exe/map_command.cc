@@ -39,38 +39,38 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
                   "survey standard deviation of the control points, "
                   "horizontal, metres")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&GroundControlOptions::sigma_xy_m));
   cmd->add_option("--gcp-sigma-z", options->ground_control.sigma_z_m,
                   "survey standard deviation of the control points, "
                   "vertical, metres")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&GroundControlOptions::sigma_z_m));
   auto& m = options->mapper;
   cmd->add_option("--init-min-inliers", m.init_min_num_inliers,
                   "initial pair: track-consistent inliers")
       ->capture_default_str()
-      ->check(CLI::Range(8, 1000000));
+      ->check(CheckedBy(&IncrementalMapperOptions::init_min_num_inliers));
   cmd->add_option("--init-min-tri-angle", m.init_min_tri_angle_deg,
                   "initial pair: median triangulation angle, degrees")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&IncrementalMapperOptions::init_min_tri_angle_deg));
   cmd->add_option("--abs-pose-min-inliers", m.abs_pose_min_num_inliers,
                   "registration: 2D-3D inliers")
       ->capture_default_str()
-      ->check(CLI::Range(4, 1000000));
+      ->check(CheckedBy(&IncrementalMapperOptions::abs_pose_min_num_inliers));
   cmd->add_option("--local-ba-every", m.local_ba_every,
                   "local bundle adjustment after every N registrations (0 = "
                   "none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CheckedBy(&IncrementalMapperOptions::local_ba_every));
   cmd->add_option("--max-reprojection-error", m.filter_max_error_px,
                   "observations above this are filtered, pixels")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&IncrementalMapperOptions::filter_max_error_px));
   cmd->add_option("--min-tri-angle", m.filter_min_tri_angle_deg,
                   "points below this triangulation angle are filtered, degrees")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&IncrementalMapperOptions::filter_min_tri_angle_deg));
   cmd->add_flag("--refine-principal-point", m.ba.refine_principal_point,
                 "self-calibration also refines cx, cy");
   cmd->add_flag("!--no-refine-focal", m.ba.refine_focal,

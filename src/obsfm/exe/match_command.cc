@@ -31,16 +31,16 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
   compute->Add(cmd);
   cmd->add_option("--max-ratio", options->matching.max_ratio, "Lowe's ratio")
       ->capture_default_str()
-      ->check(CLI::Range(0.01, 1.0));
+      ->check(CheckedBy(&MatchingOptions::max_ratio));
   cmd->add_option("--max-distance", options->matching.max_distance,
                   "descriptor distance, radians")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&MatchingOptions::max_distance));
   cmd->add_option("--flann-min-features", options->matching.flann_min_features,
                   "FLANN kd-trees instead of brute force when both images have "
                   "this many features (0 = always brute force)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CheckedBy(&MatchingOptions::flann_min_features));
   cmd->add_flag(
       "--no-watermark-test",
       [options](int64_t) { options->verification.detect_watermark = false; },
@@ -48,17 +48,17 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
   cmd->add_option("--max-error", options->verification.max_error,
                   "RANSAC threshold, pixels")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&VerificationOptions::max_error));
   cmd->add_option("--min-inliers", options->verification.min_num_inliers,
                   "verified pairs need this many inliers")
       ->capture_default_str()
-      ->check(CLI::Range(8, 1000000));
+      ->check(CheckedBy(&VerificationOptions::min_num_inliers));
   cmd->add_flag("--guided", options->guided_by_priors,
                 "only candidates near the epipolar lines of the prior poses");
   cmd->add_option("--guided-max-angle", options->guided_max_angle_deg,
                   "half-width of the epipolar band, degrees")
       ->capture_default_str()
-      ->check(CLI::Range(0.01, 89.0));
+      ->check(CheckedBy(&MatchStageOptions::guided_max_angle_deg));
   AddThreadsFlag(cmd, options->num_threads);
   cmd->callback([&run, database, pairs, compute, options] {
     run = [database, pairs, compute, options]() {

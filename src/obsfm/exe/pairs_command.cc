@@ -53,42 +53,42 @@ void AddPairSelectionFlags(CLI::App* cmd, PairSelectionOptions& o,
   cmd->add_option("--max-misses", o.intertest.max_consecutive_misses,
                   "SDC: consecutive non-intersections that stop a search (T_I)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&SrcInterTestOptions::max_consecutive_misses));
   cmd->add_option("--overlap-ratio", o.intertest.overlap_ratio,
                   "SOC overlap ratio (R_o)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(CheckedBy(&SrcInterTestOptions::overlap_ratio));
   cmd->add_option("--weight-ratio", o.graph.weight_ratio,
                   "edge weight: share of the overlap area (R_w)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(CheckedBy(&MatchGraphOptions::weight_ratio));
   cmd->add_option("--eigenvalue-ratio", o.graph.eigenvalue_ratio,
                   "MST-Expansion eigenvalue ratio (R_e)")
       ->capture_default_str()
-      ->check(CLI::Range(1.0, 1e9));
+      ->check(CheckedBy(&MatchGraphOptions::eigenvalue_ratio));
   cmd->add_option("--expansion-angle", o.graph.expansion_angle_deg,
                   "MST-Expansion region half-angle, degrees (alpha)")
       ->capture_default_str()
-      ->check(CLI::Range(1e-6, 90.0));
+      ->check(CheckedBy(&MatchGraphOptions::expansion_angle_deg));
   cmd->add_option("--expansion-threshold", o.graph.expansion_threshold,
                   "MST-Expansion connections per region (T_e)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&MatchGraphOptions::expansion_threshold));
   cmd->add_flag("!--paper-graphs", o.keep_connected,
                 "the paper's graphs exactly: no Full-TCN edges to join parts "
                 "that SOC separates");
   cmd->add_option("--max-neighbors", o.intertest.max_neighbors,
                   "cap on neighbours one search visits")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&SrcInterTestOptions::max_neighbors));
   cmd->add_option("--knn-neighbors", o.knn.max_num_neighbors,
                   "knn: nearest camera positions per image")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&KnnPairOptions::max_num_neighbors));
   cmd->add_option("--knn-max-distance", o.knn.max_distance,
                   "knn: maximum distance, metres")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CheckedBy(&KnnPairOptions::max_distance));
 }
 
 void PrintPairSummary(const PriorBlock& block, const PairSelection& s) {

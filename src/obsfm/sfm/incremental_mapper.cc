@@ -25,6 +25,9 @@ void IncrementalMapperOptions::Check() const {
       !(filter_max_error_px > 0)) {
     throw std::invalid_argument("mapper angles and errors must be > 0");
   }
+  if (!(filter_min_tri_angle_deg >= 0 && filter_min_tri_angle_deg < 90)) {
+    throw std::invalid_argument("filter_min_tri_angle_deg must lie in [0, 90)");
+  }
   if (local_ba_every < 0 || local_ba_num_images < 1 || min_model_size < 2 ||
       !(global_ba_growth > 1)) {
     throw std::invalid_argument(
