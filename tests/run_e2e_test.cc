@@ -13,6 +13,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <regex>
+#include <set>
 
 #include "obsfm/io/database.h"
 #include "obsfm/priors/rig.h"
@@ -125,6 +126,45 @@ TEST_F(RunE2eTest, RerunSkipsFinishedStagesAndFromRedoes) {
             std::string::npos)
       << from.out;
   EXPECT_EQ(Summary()["images_oriented"], 30);
+}
+
+// Another --method redoes from pairs, keeps the features (extraction and
+// matching resume) and drops only the matches of pairs no longer selected.
+TEST_F(RunE2eTest, AnotherMethodKeepsFeaturesAndDropsUnselectedPairs) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  const fs::path ws = root_ / "method_ws";
+  fs::remove_all(ws);
+  fs::copy(Workspace(), ws, fs::copy_options::recursive);
+  // The MST is a subset of MST-Expansion's pairs: some are dropped.
+  const auto r = RunCommand(RunArgs(Block() / "images", ws) + " --method mst");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("pair method mst-expansion -> mst: redoing from pairs"),
+            std::string::npos)
+      << r.out;
+  EXPECT_TRUE(std::regex_search(
+      r.out, std::regex("[1-9][0-9]* matched pairs are no longer selected")))
+      << r.out;
+  EXPECT_EQ(r.out.find("database.db"), std::string::npos) << r.out;
+  const Database db = Database::Open((ws / "database.db").string());
+  for (const DbImage& image : db.ReadImages()) {
+    EXPECT_TRUE(db.HasKeypoints(image.image_id)) << image.name;
+  }
+  // Exactly the new selection's pairs are in the database.
+  std::ifstream list(ws / "pairs" / "pairs.txt");
+  std::set<uint64_t> selected;
+  for (std::string a, b; list >> a >> b;) {
+    selected.insert(
+        Database::PairId(db.ReadImage(a)->image_id, db.ReadImage(b)->image_id));
+  }
+  EXPECT_EQ(db.NumRows("two_view_geometries"), selected.size());
+  for (const VerifiedPair& pair : db.ReadVerifiedPairs()) {
+    EXPECT_TRUE(
+        selected.count(Database::PairId(pair.image_id1, pair.image_id2)));
+  }
+  const Json s = Json::parse(ReadFileBytes((ws / "summary.json").string()));
+  EXPECT_EQ(s["method"], "mst");
+  // A spanning tree alone may lose an image or two (as in the paper).
+  EXPECT_GE(s["images_oriented"].get<int>(), 25);
 }
 
 TEST_F(RunE2eTest, ReportDrawsEveryFigureInHeadlessChromium) {

@@ -40,7 +40,9 @@ class ImageOps {
 std::vector<float> GaussianHalfKernel(double sigma);
 
 // What an ImageOps backend is made with (nothing to choose yet).
-struct ImageOpsOptions {};
+struct ImageOpsOptions {
+  void Check() const {}  // every value is valid
+};
 
 // The native CPU path (OpenCV's separable filter: fast, multi-threaded).
 std::unique_ptr<ImageOps> CreateCpuImageOps();

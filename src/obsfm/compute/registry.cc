@@ -72,6 +72,23 @@ ComputeRegistry::Implementations() const {
   return implementations_;
 }
 
+std::optional<ComputeDevice> ComputeRegistry::AutoDeviceFor(
+    const std::string& what) const {
+  const auto implementations = Implementations();
+  const auto it = implementations.find(what);
+  if (it == implementations.end()) return std::nullopt;
+  const ComputeInventory inv = Inventory();
+  for (const ComputeBackend b :
+       {ComputeBackend::kVulkan, ComputeBackend::kOpenCl}) {
+    if (!it->second.count(b)) continue;
+    const std::vector<ComputeDevice> devices = inv.DevicesOf(b);
+    if (const ComputeDevice* d = FindDevice(devices, "", /*gpu_only=*/true)) {
+      return *d;
+    }
+  }
+  return std::nullopt;
+}
+
 bool ComputeRegistry::HasFactory(std::type_index interface,
                                  ComputeBackend backend) const {
   std::lock_guard lock(mutex_);

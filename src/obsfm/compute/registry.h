@@ -63,6 +63,10 @@ class ComputeRegistry {
   ComputeInventory Inventory() const;
   // Per interface name, the GPU backends that implement it.
   std::map<std::string, std::set<ComputeBackend>> Implementations() const;
+  // What `--backend auto` runs the interface named `what` on: the best real
+  // GPU of the first backend (Vulkan, OpenCL) that implements it; nothing
+  // for the native CPU code.
+  std::optional<ComputeDevice> AutoDeviceFor(const std::string& what) const;
 
   // Interface on the backend and device of `request` (see the class
   // comment); `create_cpu` makes the native CPU one.

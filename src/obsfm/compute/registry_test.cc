@@ -75,6 +75,9 @@ TEST(ComputeRegistry, AutoTakesAVulkanGpuThenAnOpenClGpuThenTheCpu) {
   p = Make(r, ComputeBackend::kAuto);
   EXPECT_EQ(p->backend, ComputeBackend::kVulkan);
   EXPECT_EQ(p->device, 1);  // the GPU, not lavapipe
+  ASSERT_TRUE(r.AutoDeviceFor("probe").has_value());
+  EXPECT_EQ(r.AutoDeviceFor("probe")->name, "NVIDIA H100");
+  EXPECT_FALSE(r.AutoDeviceFor("SIFT").has_value());
   // Every GPU factory failing: warnings, then the CPU.
   EXPECT_EQ(Make(r, ComputeBackend::kAuto, "", {true})->backend,
             ComputeBackend::kCpu);

@@ -31,33 +31,24 @@ void AddDevicesCommand(CLI::App& app, std::function<int()>& run) {
         fmt::print("{}: unavailable: {}\n", BackendName(backend), why);
       }
       // What each interface runs on under --backend auto.
-      const ComputeDevice* gpu = inv.AutoDevice();
+      const bool any_gpu = inv.AutoDevice() != nullptr;
       const auto implementations = registry.Implementations();
       for (const std::string what : {"image operations", "SIFT", "matching"}) {
-        const auto it = implementations.find(what);
         std::string backends;
-        const ComputeDevice* chosen = nullptr;
-        if (it != implementations.end()) {
+        if (const auto it = implementations.find(what);
+            it != implementations.end()) {
           for (const ComputeBackend b : it->second) {
             backends += BackendName(b) + ", ";
           }
-          for (const ComputeBackend b :
-               {ComputeBackend::kVulkan, ComputeBackend::kOpenCl}) {
-            if (chosen || !it->second.count(b)) continue;
-            for (const ComputeDevice& d : inv.devices) {
-              if (d.backend == b && d.gpu &&
-                  (!chosen || d.rank < chosen->rank)) {
-                chosen = &d;
-              }
-            }
-          }
         }
+        const auto chosen = registry.AutoDeviceFor(what);
         fmt::print("{}: on {}cpu; auto: {}\n", what, backends,
                    chosen ? DescribeDevice(*chosen)
-                          : std::string(gpu ? "cpu (no GPU backend has it yet)"
-                                            : "cpu (no GPU: the native CPU "
-                                              "code is faster than lavapipe "
-                                              "and PoCL, tools/bench)"));
+                   : any_gpu
+                       ? std::string("cpu (no GPU backend has it yet)")
+                       : std::string("cpu (no GPU: the native CPU code is "
+                                     "faster than lavapipe and PoCL, "
+                                     "tools/bench)"));
       }
       return 0;
     };

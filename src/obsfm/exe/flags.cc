@@ -66,17 +66,17 @@ void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig) {
 void AddBlockFlags(CLI::App* cmd, SyntheticBlockOptions& block) {
   cmd->add_option("--strips", block.strips)
       ->capture_default_str()
-      ->check(CLI::Range(1, 100));
+      ->check(CheckedBy(&SyntheticBlockOptions::strips));
   cmd->add_option("--exposures", block.exposures_per_strip,
                   "exposures per strip")
       ->capture_default_str()
-      ->check(CLI::Range(1, 1000));
+      ->check(CheckedBy(&SyntheticBlockOptions::exposures_per_strip));
   cmd->add_option("--width", block.image_width, "image width, pixels")
       ->capture_default_str()
-      ->check(CLI::Range(64, 8000));
+      ->check(CheckedBy(&SyntheticBlockOptions::image_width));
   cmd->add_option("--height", block.image_height, "image height, pixels")
       ->capture_default_str()
-      ->check(CLI::Range(64, 8000));
+      ->check(CheckedBy(&SyntheticBlockOptions::image_height));
   cmd->add_option("--seed", block.seed, "scene and flight seed")
       ->capture_default_str();
 }

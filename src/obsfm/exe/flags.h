@@ -78,7 +78,7 @@ struct PriorFlags {
                     "footprint rays are clipped at this many flight heights "
                     "from the nadir point")
         ->capture_default_str()
-        ->check(CLI::PositiveNumber);
+        ->check(CheckedBy(&FootprintOptions::max_range_factor));
     AddThreadsFlag(cmd, threads);
   }
 

@@ -9,6 +9,7 @@
 #include <map>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
 
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
@@ -17,6 +18,10 @@
 namespace fs = std::filesystem;
 
 namespace obsfm {
+
+void ExifBlockOptions::Check() const {
+  if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
+}
 namespace {
 
 void InitExiv2Once() {
@@ -176,6 +181,7 @@ double FocalFromExif(const ImageMetadata& meta, double default_focal_factor) {
 
 ExifBlock ReadExifBlock(const std::string& folder,
                         const ExifBlockOptions& options) {
+  options.Check();
   const std::vector<std::string> names = ListImageFiles(folder);
   if (names.empty()) throw InputError(folder, 0, "holds no images");
 

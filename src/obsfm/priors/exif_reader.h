@@ -60,6 +60,8 @@ struct ExifBlock {
 struct ExifBlockOptions {
   int num_threads = 0;
   bool require_gps = true;  // an image without GPS is an error naming it
+
+  void Check() const;  // throws std::invalid_argument
 };
 
 // Reads every image of a folder; files that cannot be decoded are skipped

@@ -217,6 +217,7 @@ class BundleAdjuster {
     gauge_from_priors_ = options_.use_position_priors || control_ >= 3;
     ParameterizePoses();
     ParameterizeRig();
+    AddPositionPriors();
     ParameterizeCameras();
     Solve();
     WriteBack();
@@ -350,7 +351,7 @@ class BundleAdjuster {
            (!gauge_from_priors_ && image_id == config_.gauge_image1);
   }
 
-  // Single-image poses: constant ones, GNSS priors, and the scale gauge.
+  // Single-image poses: constant ones and the scale gauge.
   void ParameterizePoses() {
     for (auto& [image_id, pose] : poses_) {
       problem_.SetManifold(pose.rotation.data(), new ceres::QuaternionManifold);
@@ -358,14 +359,6 @@ class BundleAdjuster {
         problem_.SetParameterBlockConstant(pose.rotation.data());
         problem_.SetParameterBlockConstant(pose.translation.data());
         continue;
-      }
-      const SfmImage& image = rec_->images.at(image_id);
-      if (options_.use_position_priors && image.prior_center) {
-        problem_.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<PositionPriorCost, 3, 4, 3>(
-                new PositionPriorCost(*image.prior_center, image.prior_sigma)),
-            new ceres::HuberLoss(options_.prior_loss_scale),
-            pose.rotation.data(), pose.translation.data());
       }
       if (!gauge_from_priors_ && image_id == config_.gauge_image2) {
         // Scale: the largest component of the translation stays.
@@ -381,7 +374,7 @@ class BundleAdjuster {
     }
   }
 
-  // Rig cameras (the reference fixed), exposures and their GNSS priors.
+  // Rig cameras (the reference fixed) and exposures.
   void ParameterizeRig() {
     const int64_t reference_camera =
         rec_->cameras.empty() ? -1 : rec_->cameras.begin()->first;
@@ -393,22 +386,34 @@ class BundleAdjuster {
         problem_.SetParameterBlockConstant(block.translation.data());
       }
     }
-    std::set<int64_t> fixed_exposures;
     for (const auto& [image_id, exposure] : rig_images_) {
-      if (FixedByGauge(image_id)) fixed_exposures.insert(exposure);
+      if (FixedByGauge(image_id)) fixed_exposures_.insert(exposure);
     }
     for (auto& [exposure, block] : rig_poses_) {
       problem_.SetManifold(block.rotation.data(),
                            new ceres::QuaternionManifold);
-      if (fixed_exposures.count(exposure)) {
+      if (fixed_exposures_.count(exposure)) {
         problem_.SetParameterBlockConstant(block.rotation.data());
         problem_.SetParameterBlockConstant(block.translation.data());
       }
     }
+  }
+
+  // GNSS camera-centre priors of the variable poses and exposures.
+  void AddPositionPriors() {
     if (!options_.use_position_priors) return;
+    for (auto& [image_id, pose] : poses_) {
+      const SfmImage& image = rec_->images.at(image_id);
+      if (FixedByGauge(image_id) || !image.prior_center) continue;
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PositionPriorCost, 3, 4, 3>(
+              new PositionPriorCost(*image.prior_center, image.prior_sigma)),
+          new ceres::HuberLoss(options_.prior_loss_scale), pose.rotation.data(),
+          pose.translation.data());
+    }
     for (const auto& [image_id, exposure] : rig_images_) {
       const SfmImage& image = rec_->images.at(image_id);
-      if (!image.prior_center || fixed_exposures.count(exposure)) continue;
+      if (!image.prior_center || fixed_exposures_.count(exposure)) continue;
       PoseBlock& rig = rig_poses_.at(exposure);
       PoseBlock& cam = rig_cameras_.at(image.camera_id);
       problem_.AddResidualBlock(
@@ -541,6 +546,7 @@ class BundleAdjuster {
   std::map<int64_t, std::array<double, kNumCameraParams>> cameras_;
   std::map<int64_t, PoseBlock> rig_poses_, rig_cameras_;
   std::map<int64_t, int64_t> rig_images_;  // image id: exposure
+  std::set<int64_t> fixed_exposures_;
   size_t control_ = 0;
   double initial2_ = 0;
   bool gauge_from_priors_ = false;

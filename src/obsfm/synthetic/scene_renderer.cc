@@ -4,10 +4,21 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
 
 #include "obsfm/synthetic/procedural_texture.h"
 
 namespace obsfm {
+
+void RenderOptions::Check() const {
+  if (!(ambient >= 0 && ambient <= 1) || !(gain > 0) || !(noise_sigma >= 0)) {
+    throw std::invalid_argument(
+        "render ambient must lie in [0, 1], gain be > 0 and noise_sigma >= 0");
+  }
+  if (!(sun_direction.norm() > 0)) {
+    throw std::invalid_argument("render sun_direction must not be zero");
+  }
+}
 namespace {
 
 constexpr double kNearZ = 0.5;  // metres
@@ -90,6 +101,7 @@ RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
                                     const PixelRays& rays,
                                     const CameraPose& pose,
                                     const RenderOptions& options) const {
+  options.Check();
   const double f = camera.focal_px;
   // Pinhole buffer over the rays' bounds, at the camera's resolution.
   const Eigen::Vector2d origin = rays.min - Eigen::Vector2d::Constant(1.0 / f);

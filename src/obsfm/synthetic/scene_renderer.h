@@ -21,6 +21,8 @@ struct RenderOptions {
   uint64_t noise_seed = 1;
   uint32_t texture_seed = 11;                // the scene's textures
   Eigen::Vector3f sky{0.72f, 0.79f, 0.88f};  // where no surface is hit
+
+  void Check() const;  // throws std::invalid_argument
 };
 
 // The undistorted ray (x/z, y/z) of every pixel centre of a camera,

@@ -47,8 +47,10 @@ struct GcpSite {
 }  // namespace
 
 void SyntheticBlockOptions::Check() const {
-  if (image_width < 64 || image_height < 64) {
-    throw std::invalid_argument("images must be at least 64 x 64 pixels");
+  if (image_width < 64 || image_height < 64 || image_width > 8000 ||
+      image_height > 8000) {
+    throw std::invalid_argument(
+        "image width and height must lie in [64, 8000] pixels");
   }
   if (!(nadir_focal_mm > 0) || !(oblique_focal_mm > 0) ||
       !(sensor_width_mm > 0)) {
@@ -57,8 +59,10 @@ void SyntheticBlockOptions::Check() const {
   if (!(oblique_angle_deg >= 0 && oblique_angle_deg < 80)) {
     throw std::invalid_argument("oblique_angle_deg must lie in [0, 80)");
   }
-  if (strips < 1 || exposures_per_strip < 1) {
-    throw std::invalid_argument("strips and exposures_per_strip must be >= 1");
+  if (strips < 1 || strips > 100 || exposures_per_strip < 1 ||
+      exposures_per_strip > 1000) {
+    throw std::invalid_argument(
+        "strips must lie in [1, 100] and exposures_per_strip in [1, 1000]");
   }
   if (gcp_count < 0 || gcp_control < 0 || !(gcp_pixel_sigma >= 0)) {
     throw std::invalid_argument("GCP counts and sigma must be >= 0");

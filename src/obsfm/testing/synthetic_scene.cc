@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 namespace obsfm {
 namespace {
@@ -18,7 +19,22 @@ Eigen::Matrix3d NadirWorldFromCam() {
 
 }  // namespace
 
+void SyntheticSceneOptions::Check() const {
+  if (strips < 1 || exposures_per_strip < 1 || width < 16 || height < 16 ||
+      num_points < 1 || min_shared_points < 0) {
+    throw std::invalid_argument(
+        "synthetic scene: strips, exposures, points >= 1, images >= 16 px");
+  }
+  if (!(flying_height_m > 0) || !(focal_px > 0) || !(pixel_noise >= 0) ||
+      !(outlier_ratio >= 0 && outlier_ratio < 1) || !(gnss_sigma_m >= 0)) {
+    throw std::invalid_argument(
+        "synthetic scene: height and focal > 0, noise >= 0, outlier_ratio in "
+        "[0, 1)");
+  }
+}
+
 SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
+  o.Check();
   SyntheticScene scene;
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> gauss(0, 1);

@@ -29,6 +29,8 @@ struct SyntheticSceneOptions {
   double gnss_sigma_m = 2.0;   // prior centre noise (each axis)
   int min_shared_points = 20;  // pairs with fewer are left out
   unsigned seed = 1;
+
+  void Check() const;  // throws std::invalid_argument
 };
 
 struct SyntheticScene {
