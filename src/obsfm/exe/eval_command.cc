@@ -45,7 +45,7 @@ void AddEvalCommand(CLI::App& app, std::function<int()>& run) {
   cmd->add_option("--progress", o->progress,
                   "-1: bars on a terminal, lines otherwise; 0: none; 1: bars")
       ->capture_default_str()
-      ->check(CLI::Range(-1, 1));
+      ->check(CheckedBy(&RunOptions::progress));
   cmd->callback([&run, o, methods, sweeps, compute] {
     run = [o, methods, sweeps, compute]() {
       o->methods.clear();

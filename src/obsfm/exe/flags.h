@@ -110,7 +110,7 @@ struct RunFlags {
     cmd->add_option("--progress", o.progress,
                     "-1: bars on a terminal, lines otherwise; 0: none; 1: bars")
         ->capture_default_str()
-        ->check(CLI::Range(-1, 1));
+        ->check(CheckedBy(&RunOptions::progress));
     cmd->add_flag("--no-sdc", no_sdc,
                   "intersection tests against every other image");
   }

@@ -35,7 +35,7 @@ void AddRunCommand(CLI::App& app, std::function<int()>& run) {
                   "without GNSS priors every pair is matched, up to this "
                   "many images")
       ->capture_default_str()
-      ->check(CLI::Range(2, 100000));
+      ->check(CheckedBy(&RunOptions::max_images_without_priors));
   flags->Add(cmd, *o);
   AddTruthFlags(cmd, o->truth, o->truth_rig);
   cmd->callback([&run, o, flags] {

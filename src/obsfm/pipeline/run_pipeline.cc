@@ -481,8 +481,6 @@ const std::vector<std::string>& RunStageNames() {
 }
 
 void RunOptions::Check() const {
-  if (images.empty()) throw InputError("give --images (the image folder)");
-  if (out.empty()) throw InputError("give --out (the workspace folder)");
   if (!from.empty()) {
     const auto& names = RunStageNames();
     if (std::find(names.begin(), names.end(), from) == names.end()) {
@@ -495,12 +493,21 @@ void RunOptions::Check() const {
   if (max_images_without_priors < 2) {
     throw std::invalid_argument("max_images_without_priors must be >= 2");
   }
+  if (progress < -1 || progress > 1) {
+    throw std::invalid_argument("progress must be -1 (auto), 0 or 1");
+  }
+  if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
   pairs.Check();
   matching.Check();
   map.Check();
 }
 
 RunSummary RunPipeline(const RunOptions& options) {
+  if (options.images.empty()) {
+    throw InputError("give --images (the image folder)");
+  }
+  if (options.out.empty())
+    throw InputError("give --out (the workspace folder)");
   options.Check();
   return PipelineRun(options).Run();
 }

@@ -39,7 +39,9 @@ struct RunOptions {
   // Progress display: -1 bars on a terminal, lines otherwise; 0 none.
   int progress = -1;
 
-  void Check() const;  // throws InputError / std::invalid_argument
+  // The values (not the paths, which RunPipeline requires); throws
+  // std::invalid_argument.
+  void Check() const;
 };
 
 struct RunSummary {
