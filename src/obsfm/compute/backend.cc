@@ -2,15 +2,30 @@
 
 #include <stdexcept>
 
+#include "obsfm/util/string_util.h"
+
 namespace obsfm {
 
+namespace {
+
+constexpr ComputeBackend kBackends[] = {
+    ComputeBackend::kAuto, ComputeBackend::kVulkan, ComputeBackend::kOpenCl,
+    ComputeBackend::kCpu};
+
+}  // namespace
+
 ComputeBackend ParseBackend(const std::string& name) {
-  if (name == "auto") return ComputeBackend::kAuto;
-  if (name == "vulkan") return ComputeBackend::kVulkan;
-  if (name == "opencl") return ComputeBackend::kOpenCl;
-  if (name == "cpu") return ComputeBackend::kCpu;
-  throw std::invalid_argument("unknown backend \"" + name +
-                              "\" (auto, vulkan, opencl, cpu)");
+  for (const ComputeBackend b : kBackends) {
+    if (BackendName(b) == name) return b;
+  }
+  throw std::invalid_argument("unknown backend \"" + name + "\" (" +
+                              Join(BackendNames(), ", ") + ")");
+}
+
+std::vector<std::string> BackendNames() {
+  std::vector<std::string> names;
+  for (const ComputeBackend b : kBackends) names.push_back(BackendName(b));
+  return names;
 }
 
 std::string BackendName(ComputeBackend backend) {

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace obsfm {
 
@@ -12,6 +13,8 @@ enum class ComputeBackend { kAuto, kVulkan, kOpenCl, kCpu };
 // "auto", "vulkan", "opencl", "cpu"; std::invalid_argument otherwise.
 ComputeBackend ParseBackend(const std::string& name);
 std::string BackendName(ComputeBackend backend);
+// "auto", "vulkan", "opencl", "cpu": what --backend takes.
+std::vector<std::string> BackendNames();
 
 // What a component asks for: a backend and, optionally, a device of it by
 // index or a substring of its name (`--backend`, `--device`).

@@ -18,20 +18,23 @@ std::vector<ComputeDevice> ComputeInventory::DevicesOf(
   return out;
 }
 
-const ComputeDevice* ComputeInventory::AutoDevice() const {
-  for (const ComputeBackend b :
-       {ComputeBackend::kVulkan, ComputeBackend::kOpenCl}) {
-    const ComputeDevice* best = nullptr;
-    for (const ComputeDevice& d : devices) {
-      if (d.backend == b && d.gpu && (!best || d.rank < best->rank)) best = &d;
+const ComputeDevice* ComputeInventory::BestGpu(ComputeBackend backend) const {
+  const ComputeDevice* best = nullptr;
+  for (const ComputeDevice& d : devices) {
+    if (d.backend == backend && d.gpu && (!best || d.rank < best->rank)) {
+      best = &d;
     }
-    if (best) return best;
   }
-  return nullptr;
+  return best;
+}
+
+const ComputeDevice* ComputeInventory::AutoDevice() const {
+  const ComputeDevice* vulkan = BestGpu(ComputeBackend::kVulkan);
+  return vulkan ? vulkan : BestGpu(ComputeBackend::kOpenCl);
 }
 
 const ComputeDevice* FindDevice(const std::vector<ComputeDevice>& devices,
-                                const std::string& request, bool gpu_only) {
+                                const std::string& request) {
   const ComputeDevice* best = nullptr;
   for (const ComputeDevice& d : devices) {
     if (!request.empty()) {
@@ -39,7 +42,7 @@ const ComputeDevice* FindDevice(const std::vector<ComputeDevice>& devices,
           d.name.find(request) != std::string::npos) {
         return &d;
       }
-    } else if ((d.gpu || !gpu_only) && (!best || d.rank < best->rank)) {
+    } else if (!best || d.rank < best->rank) {
       best = &d;
     }
   }

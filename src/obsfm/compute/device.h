@@ -34,6 +34,8 @@ struct ComputeInventory {
 
   // The devices of `backend`, in index order.
   std::vector<ComputeDevice> DevicesOf(ComputeBackend backend) const;
+  // The real GPU of lowest rank of `backend`; nullptr when it has none.
+  const ComputeDevice* BestGpu(ComputeBackend backend) const;
   // What `auto` runs on when every backend has the implementation: the best
   // real GPU of Vulkan, else of OpenCL; nullptr: the native CPU code.
   const ComputeDevice* AutoDevice() const;
@@ -41,8 +43,8 @@ struct ComputeInventory {
 
 // The device `request` names among `devices` (its decimal index within its
 // backend, or a substring of its name), or with an empty request the one of
-// lowest rank, a real GPU only when `gpu_only`; nullptr when none fits.
+// lowest rank; nullptr when none fits.
 const ComputeDevice* FindDevice(const std::vector<ComputeDevice>& devices,
-                                const std::string& request, bool gpu_only);
+                                const std::string& request);
 
 }  // namespace obsfm

@@ -72,21 +72,27 @@ ComputeRegistry::Implementations() const {
   return implementations_;
 }
 
+std::vector<ComputeDevice> ComputeRegistry::AutoChoices(
+    const std::function<bool(ComputeBackend)>& implemented) const {
+  const ComputeInventory inv = Inventory();
+  std::vector<ComputeDevice> out;
+  for (const ComputeBackend b :
+       {ComputeBackend::kVulkan, ComputeBackend::kOpenCl}) {
+    const ComputeDevice* d = inv.BestGpu(b);
+    if (d && implemented(b)) out.push_back(*d);
+  }
+  return out;
+}
+
 std::optional<ComputeDevice> ComputeRegistry::AutoDeviceFor(
     const std::string& what) const {
   const auto implementations = Implementations();
   const auto it = implementations.find(what);
   if (it == implementations.end()) return std::nullopt;
-  const ComputeInventory inv = Inventory();
-  for (const ComputeBackend b :
-       {ComputeBackend::kVulkan, ComputeBackend::kOpenCl}) {
-    if (!it->second.count(b)) continue;
-    const std::vector<ComputeDevice> devices = inv.DevicesOf(b);
-    if (const ComputeDevice* d = FindDevice(devices, "", /*gpu_only=*/true)) {
-      return *d;
-    }
-  }
-  return std::nullopt;
+  const auto choices =
+      AutoChoices([&](ComputeBackend b) { return it->second.count(b) > 0; });
+  if (choices.empty()) return std::nullopt;
+  return choices.front();
 }
 
 bool ComputeRegistry::HasFactory(std::type_index interface,
@@ -125,7 +131,7 @@ std::vector<ComputeDevice> ComputeRegistry::Candidates(
       }
     }
     const std::vector<ComputeDevice> devices = inv.DevicesOf(backend);
-    const ComputeDevice* d = FindDevice(devices, request.device, false);
+    const ComputeDevice* d = FindDevice(devices, request.device);
     if (!d) {
       throw std::invalid_argument(fmt::format(
           "--device {} matches no {} device (devices: {})", request.device,
@@ -134,7 +140,7 @@ std::vector<ComputeDevice> ComputeRegistry::Candidates(
     return {*d};
   }
   if (!request.device.empty()) {
-    const ComputeDevice* d = FindDevice(inv.devices, request.device, false);
+    const ComputeDevice* d = FindDevice(inv.devices, request.device);
     if (!d || d->backend == ComputeBackend::kCpu) {
       throw std::invalid_argument(
           fmt::format("--device {} matches no device (devices: {})",
@@ -147,16 +153,8 @@ std::vector<ComputeDevice> ComputeRegistry::Candidates(
     }
     return {*d};
   }
-  std::vector<ComputeDevice> out;
-  for (const ComputeBackend b :
-       {ComputeBackend::kVulkan, ComputeBackend::kOpenCl}) {
-    if (!HasFactory(interface, b)) continue;
-    const std::vector<ComputeDevice> devices = inv.DevicesOf(b);
-    if (const ComputeDevice* d = FindDevice(devices, "", /*gpu_only=*/true)) {
-      out.push_back(*d);
-    }
-  }
-  return out;
+  return AutoChoices(
+      [&](ComputeBackend b) { return HasFactory(interface, b); });
 }
 
 void ComputeRegistry::WarnFallback(const ComputeDevice& device,

@@ -84,6 +84,10 @@ class ComputeRegistry {
   std::vector<ComputeDevice> Candidates(const ComputeRequest& request,
                                         const std::string& what,
                                         std::type_index interface) const;
+  // Auto's choices without --device: the best real GPU of each backend
+  // (Vulkan, then OpenCL) that `implemented` accepts.
+  std::vector<ComputeDevice> AutoChoices(
+      const std::function<bool(ComputeBackend)>& implemented) const;
   bool HasFactory(std::type_index interface, ComputeBackend backend) const;
   std::any FindFactory(std::type_index interface, ComputeBackend b) const;
   static void WarnFallback(const ComputeDevice& device, const std::string& what,

@@ -29,7 +29,7 @@ void AddEvalCommand(CLI::App& app, std::function<int()>& run) {
                   "output folder (block/, runs/, eval.json, eval.html)")
       ->capture_default_str();
   cmd->add_option("--methods", *methods, "methods to compare")
-      ->check(CLI::IsMember(kMethods))
+      ->check(CLI::IsMember(PairMethodNames()))
       ->capture_default_str();
   cmd->add_option("--sweep", *sweeps,
                   "parameter sweeps with MST-Expansion: ro (R_o 0..0.8), rw "

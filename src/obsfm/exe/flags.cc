@@ -10,8 +10,11 @@ namespace fs = std::filesystem;
 
 namespace obsfm::cli {
 
-const std::vector<std::string> kMethods = {
-    "mst-expansion", "mst", "reduced-tcn", "full-tcn", "knn", "exhaustive"};
+void AddMethodFlag(CLI::App* cmd, std::string& method) {
+  cmd->add_option("--method", method, "pair selection method")
+      ->check(CLI::IsMember(PairMethodNames()))
+      ->capture_default_str();
+}
 
 void AddThreadsFlag(CLI::App* cmd, int& threads) {
   cmd->add_option("--threads", threads, "worker threads (0 = all cores)")
@@ -34,7 +37,7 @@ void ComputeFlags::Add(CLI::App* cmd) {
   cmd->add_option("--backend", backend,
                   "compute backend: auto (a GPU through Vulkan, else OpenCL, "
                   "else the CPU), vulkan, opencl, cpu")
-      ->check(CLI::IsMember({"auto", "vulkan", "opencl", "cpu"}))
+      ->check(CLI::IsMember(BackendNames()))
       ->capture_default_str();
   cmd->add_option("--device", device,
                   "device index or name substring (obsfm devices)");

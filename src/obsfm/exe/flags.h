@@ -37,8 +37,8 @@ CLI::Validator CheckedBy(Field Options::*field) {
       "");
 }
 
-// The pair selection methods of --method.
-extern const std::vector<std::string> kMethods;
+// --method: a pair selection method (PairMethodNames).
+void AddMethodFlag(CLI::App* cmd, std::string& method);
 
 // --threads (0 = all cores).
 void AddThreadsFlag(CLI::App* cmd, int& threads);
@@ -101,9 +101,7 @@ struct RunFlags {
   bool no_sdc = false;
 
   void Add(CLI::App* cmd, RunOptions& o) {
-    cmd->add_option("--method", method, "pair selection method")
-        ->check(CLI::IsMember(kMethods))
-        ->capture_default_str();
+    AddMethodFlag(cmd, method);
     compute.Add(cmd);
     AddFeatureFlags(cmd, o.extraction.sift);
     AddThreadsFlag(cmd, o.num_threads);

@@ -44,9 +44,7 @@ void PrintPriorSummary(const PriorBlock& block) {
 // Flags of the pair selection, with the paper's defaults.
 void AddPairSelectionFlags(CLI::App* cmd, PairSelectionOptions& o,
                            std::string& method, bool& no_sdc) {
-  cmd->add_option("--method", method, "pair selection method")
-      ->check(CLI::IsMember(kMethods))
-      ->capture_default_str();
+  AddMethodFlag(cmd, method);
   cmd->add_flag("--no-sdc", no_sdc,
                 "intersection tests against every other image (the exhaustive "
                 "test), to check SDC");

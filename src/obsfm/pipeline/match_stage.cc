@@ -201,9 +201,9 @@ MatchSummary MatchPairs(const std::string& database_path,
                  summary.pairs_already_done, pairs.size());
   }
 
-  WorkQueue queue(options.num_threads);
   const int threads = std::min<int>(ResolveNumThreads(options.num_threads),
                                     std::max<size_t>(1, todo.size()));
+  WorkQueue queue(threads);
   // The cache reads the database under the queue's commit lock.
   FeatureCache cache(db, queue.commit_mutex(), 8 + 4 * threads);
   std::vector<PairResult> pending;

@@ -57,6 +57,12 @@ PairMethod ParsePairMethod(const std::string& name) {
   throw std::invalid_argument("unknown pair selection method \"" + name + "\"");
 }
 
+std::vector<std::string> PairMethodNames() {
+  std::vector<std::string> names;
+  for (const auto& [method, text] : kMethodNames) names.push_back(text);
+  return names;
+}
+
 std::string PairMethodName(PairMethod method) {
   for (const auto& [m, text] : kMethodNames) {
     if (m == method) return text;

@@ -22,6 +22,8 @@ enum class PairMethod {
 // "mst-expansion", "mst", "reduced-tcn", "full-tcn", "knn", "exhaustive".
 PairMethod ParsePairMethod(const std::string& name);  // std::invalid_argument
 std::string PairMethodName(PairMethod method);
+// Every method's name, as --method takes them.
+std::vector<std::string> PairMethodNames();
 
 struct PairSelectionOptions {
   PairMethod method = PairMethod::kMstExpansion;

@@ -90,11 +90,12 @@ std::string ExhaustivePairsJson(size_t images, size_t pairs, double time_s) {
   return j.dump(2) + "\n";
 }
 
-// One stage of the table: whether an earlier run finished it (and its
-// outputs are there), what redoing it removes, and the work (seconds).
+// One stage of the table: whether the outputs an earlier run recorded as
+// done are still there (false: always run), what redoing it removes, and
+// the work (seconds).
 struct RunStage {
   std::string name;
-  std::function<bool()> done;
+  std::function<bool()> outputs_present;
   std::function<void(const std::string& why)> invalidate;
   std::function<double()> run;
 };
@@ -145,18 +146,18 @@ class PipelineRun {
 
 std::vector<RunStage> PipelineRun::Stages() {
   const auto never = [] { return false; };
+  const auto always = [] { return true; };
   const auto nothing = [](const std::string&) {};
+  const std::vector<std::string>& name = RunStageNames();
   return {
-      {"priors", never, nothing, [this] { return Priors(); }},
-      {"pairs",
-       [this] { return ws_.Done("pairs") && fs::exists(ws_.pairs_list()); },
+      {name[kPriors], never, nothing, [this] { return Priors(); }},
+      {name[kPairs], [this] { return fs::exists(ws_.pairs_list()); },
        [this](const std::string& why) { ws_.Remove(ws_.pairs_folder(), why); },
        [this] { return Pairs(); }},
-      {"extract",
-       [this] { return ws_.Done("extract") && fs::exists(ws_.database()); },
+      {name[kExtract], [this] { return fs::exists(ws_.database()); },
        [this](const std::string& why) { ws_.Remove(ws_.database(), why); },
        [this] { return Extract(); }},
-      {"match", [this] { return ws_.Done("match"); },
+      {name[kMatch], always,
        [this](const std::string& why) {
          if (!fs::exists(ws_.database())) return;
          spdlog::warn("run: {}: removing the matches of {}", why,
@@ -164,15 +165,14 @@ std::vector<RunStage> PipelineRun::Stages() {
          Database::Open(ws_.database().string()).DeleteAllMatches();
        },
        [this] { return Match(); }},
-      {"map",
-       [this] { return ws_.Done("map") && fs::exists(ws_.summary_json()); },
+      {name[kMap], [this] { return fs::exists(ws_.summary_json()); },
        [this](const std::string& why) {
          ws_.Remove(ws_.folder() / "sparse", why);
          ws_.Remove(ws_.folder() / "georeferenced", why);
          ws_.Remove(ws_.summary_json(), why);
        },
        [this] { return Map(); }},
-      {"report", never, nothing, [this] { return Report(); }},
+      {name[kReport], never, nothing, [this] { return Report(); }},
   };
 }
 
@@ -215,8 +215,8 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
       redo = {kPairs, /*keep_features=*/true};
     }
   }
-  for (const auto& [key, value] : inputs) ws_.SetInput(key, value);
-  for (const auto& [key, value] : map_inputs) ws_.SetInput(key, value);
+  ws_.SetInputs(inputs);
+  ws_.SetInputs(map_inputs);
   return redo;
 }
 
@@ -244,7 +244,7 @@ RunSummary PipelineRun::Run() {
   QuietInfoLogs quiet(display_.show);
   Timer total;
   for (const RunStage& stage : stages) {
-    if (stage.done()) {
+    if (ws_.Done(stage.name) && stage.outputs_present()) {
       summary_.skipped_stages.push_back(stage.name);
       summary_.timings_s.push_back({stage.name, ws_.TimeOf(stage.name)});
       Note(stage.name, "done before, skipped");
@@ -447,9 +447,8 @@ void PipelineRun::WriteRunTimings() const {
   Json j = Json::parse(ReadFileBytes(path));
   if (!j.contains("map_timings_s")) j["map_timings_s"] = j["timings_s"];
   Json timings = Json::object();
-  for (const std::string& stage :
-       {"priors", "pairs", "extract", "match", "map"}) {
-    timings[stage] = ws_.TimeOf(stage);
+  for (int s = kPriors; s <= kMap; ++s) {
+    timings[RunStageNames()[s]] = ws_.TimeOf(RunStageNames()[s]);
   }
   j["timings_s"] = timings;
   j["pairs_selected"] = summary_.pairs_selected;

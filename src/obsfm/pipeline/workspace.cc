@@ -47,6 +47,11 @@ void Workspace::SetInput(const std::string& key, const std::string& value) {
   Save();
 }
 
+void Workspace::SetInputs(const std::map<std::string, std::string>& inputs) {
+  for (const auto& [key, value] : inputs) record_["inputs"][key] = value;
+  Save();
+}
+
 std::vector<std::string> Workspace::ChangedInputs(
     const std::map<std::string, std::string>& inputs) const {
   std::vector<std::string> changed;

@@ -37,6 +37,7 @@ class Workspace {
   bool HasInputs() const { return record_.contains("inputs"); }
   std::string Input(const std::string& key) const;
   void SetInput(const std::string& key, const std::string& value);
+  void SetInputs(const std::map<std::string, std::string>& inputs);
   // The keys of `inputs` whose recorded values differ.
   std::vector<std::string> ChangedInputs(
       const std::map<std::string, std::string>& inputs) const;

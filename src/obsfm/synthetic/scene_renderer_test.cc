@@ -239,6 +239,8 @@ TEST(SceneRendererTest, DepthMatchesIndependentRayMeshIntersection) {
       }
     }
   }
+  std::printf("%d samples: %d exact, %d silhouette, %d sky, %d walls\n",
+              samples, exact, silhouette, sky, walls);
   EXPECT_GT(walls, 100);  // facades, roofs, ground and sky are all seen
   EXPECT_GT(sky, 100);
   EXPECT_GE(exact, 0.95 * samples) << silhouette << " silhouette pixels";
