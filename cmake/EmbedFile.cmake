@@ -5,6 +5,8 @@
 #     -> inline constexpr char kXCl[] = R"...";  with each
 #        #include "name.h" of INCLUDE_DIR replaced by that file's text, so
 #        the run-time compiler needs no include path.
+# Script mode starts with no policies: IN_LIST and while() need 3.20 rules.
+cmake_minimum_required(VERSION 3.20)
 if(MODE STREQUAL "SPV")
   file(READ "${INPUT}" hex HEX)
   string(LENGTH "${hex}" length)
@@ -32,12 +34,26 @@ if(MODE STREQUAL "SPV")
        "inline constexpr uint32_t ${NAME}[] = {\n${body}};\n")
 elseif(MODE STREQUAL "TEXT")
   file(READ "${INPUT}" text)
-  string(REGEX MATCHALL "#include \"[A-Za-z0-9_]+\\.h\"" includes "${text}")
-  foreach(inc IN LISTS includes)
+  # Inline includes of INCLUDE_DIR, nested ones too, each file once (the
+  # headers have include guards; later copies would be empty).
+  set(seen "")
+  string(REGEX MATCH "#include \"[A-Za-z0-9_]+\\.h\"" inc "${text}")
+  while(NOT "${inc}" STREQUAL "")
     string(REGEX REPLACE "#include \"([A-Za-z0-9_]+\\.h)\"" "\\1" name "${inc}")
-    file(READ "${INCLUDE_DIR}/${name}" header)
-    string(REPLACE "${inc}" "${header}" text "${text}")
-  endforeach()
+    if(name IN_LIST seen)
+      set(header "")
+    else()
+      file(READ "${INCLUDE_DIR}/${name}" header)
+      list(APPEND seen "${name}")
+    endif()
+    string(FIND "${text}" "${inc}" at)
+    string(LENGTH "${inc}" inc_length)
+    string(SUBSTRING "${text}" 0 ${at} before)
+    math(EXPR after_at "${at} + ${inc_length}")
+    string(SUBSTRING "${text}" ${after_at} -1 after)
+    set(text "${before}${header}${after}")
+    string(REGEX MATCH "#include \"[A-Za-z0-9_]+\\.h\"" inc "${text}")
+  endwhile()
   file(WRITE "${OUTPUT}"
        "// Generated from ${INPUT} by cmake/EmbedFile.cmake. Do not edit.\n"
        "#pragma once\n"

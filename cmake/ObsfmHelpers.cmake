@@ -47,6 +47,7 @@ function(obsfm_embed_shaders out_var)
   cmake_parse_arguments(ARG "" "OUT_DIR;INCLUDE_DIR" "SHADERS" ${ARGN})
   find_program(GLSLANG glslangValidator REQUIRED)
   find_program(SPIRV_VAL spirv-val REQUIRED)
+  file(GLOB shared_headers CONFIGURE_DEPENDS ${ARG_INCLUDE_DIR}/*.h)
   set(headers)
   foreach(shader IN LISTS ARG_SHADERS)
     get_filename_component(name ${shader} NAME_WE)
@@ -62,8 +63,37 @@ function(obsfm_embed_shaders out_var)
       COMMAND ${CMAKE_COMMAND} -DMODE=SPV -DINPUT=${spv} -DOUTPUT=${header}
               -DNAME=k${symbol}Spv -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
       DEPENDS ${shader} ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
-              ${ARG_INCLUDE_DIR}/image_kernels.h
+              ${shared_headers}
       COMMENT "SPIR-V ${name}.comp"
+      VERBATIM)
+    list(APPEND headers ${header})
+  endforeach()
+  set(${out_var} ${headers} PARENT_SCOPE)
+endfunction()
+
+# One GLSL file holding several kernels -> one SPIR-V module a kernel,
+# compiled with -DOBSFM_ONLY_<kernel> -> <kernel>_spv.h, k<Kernel>Spv.
+function(obsfm_embed_shader_kernels out_var)
+  cmake_parse_arguments(ARG "" "OUT_DIR;INCLUDE_DIR;SHADER" "KERNELS" ${ARGN})
+  find_program(GLSLANG glslangValidator REQUIRED)
+  find_program(SPIRV_VAL spirv-val REQUIRED)
+  file(GLOB shared_headers CONFIGURE_DEPENDS ${ARG_INCLUDE_DIR}/*.h)
+  set(headers)
+  foreach(name IN LISTS ARG_KERNELS)
+    obsfm_camel_case(symbol ${name})
+    set(spv ${ARG_OUT_DIR}/${name}.spv)
+    set(header ${ARG_OUT_DIR}/${name}_spv.h)
+    add_custom_command(
+      OUTPUT ${header}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUT_DIR}
+      COMMAND ${GLSLANG} -V --target-env vulkan1.1 -I${ARG_INCLUDE_DIR}
+              -DOBSFM_ONLY_${name} ${ARG_SHADER} -o ${spv}
+      COMMAND ${SPIRV_VAL} --target-env vulkan1.1 ${spv}
+      COMMAND ${CMAKE_COMMAND} -DMODE=SPV -DINPUT=${spv} -DOUTPUT=${header}
+              -DNAME=k${symbol}Spv -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
+      DEPENDS ${ARG_SHADER} ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
+              ${shared_headers}
+      COMMENT "SPIR-V ${name} (${ARG_SHADER})"
       VERBATIM)
     list(APPEND headers ${header})
   endforeach()
@@ -74,6 +104,7 @@ endfunction()
 # their #include "x.h" of INCLUDE_DIR inlined.
 function(obsfm_embed_kernels out_var)
   cmake_parse_arguments(ARG "" "OUT_DIR;INCLUDE_DIR" "KERNELS" ${ARGN})
+  file(GLOB shared_headers CONFIGURE_DEPENDS ${ARG_INCLUDE_DIR}/*.h)
   set(headers)
   foreach(kernel IN LISTS ARG_KERNELS)
     get_filename_component(name ${kernel} NAME_WE)
@@ -86,7 +117,7 @@ function(obsfm_embed_kernels out_var)
               -DNAME=k${symbol}Cl -DINCLUDE_DIR=${ARG_INCLUDE_DIR}
               -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
       DEPENDS ${kernel} ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
-              ${ARG_INCLUDE_DIR}/image_kernels.h
+              ${shared_headers}
       COMMENT "OpenCL ${name}.cl"
       VERBATIM)
     list(APPEND headers ${header})

@@ -2,16 +2,20 @@
 
 #include <stdexcept>
 
+#include "host/gpu_sift/gpu_sift_extractor.h"
 #include "obsfm/compute/image_ops.h"
+#include "obsfm/feature/sift.h"
 
 #ifdef OBSFM_HAVE_VULKAN
 #include "host/vulkan/device.h"
 #include "host/vulkan/instance.h"
 #include "host/vulkan/vulkan_image_ops.h"
+#include "host/vulkan/vulkan_kernel_device.h"
 #endif
 #ifdef OBSFM_HAVE_OPENCL
 #include "host/opencl/opencl_devices.h"
 #include "host/opencl/opencl_image_ops.h"
+#include "host/opencl/opencl_kernel_device.h"
 #endif
 
 namespace obsfm::host {
@@ -46,6 +50,12 @@ void RegisterVulkan(ComputeRegistry& registry) {
       [](const ComputeDevice& d, const ImageOpsOptions&) {
         return vulkan::CreateImageOps(d.index);
       });
+  registry.AddFactory<FeatureExtractor, SiftExtractionOptions>(
+      ComputeBackend::kVulkan, "SIFT",
+      [](const ComputeDevice& d, const SiftExtractionOptions& options) {
+        return gpu::CreateGpuSiftExtractor(vulkan::CreateKernelDevice(d.index),
+                                           options);
+      });
 }
 #endif
 
@@ -74,6 +84,12 @@ void RegisterOpenCl(ComputeRegistry& registry) {
       ComputeBackend::kOpenCl, "image operations",
       [](const ComputeDevice& d, const ImageOpsOptions&) {
         return opencl::CreateImageOps(d.index);
+      });
+  registry.AddFactory<FeatureExtractor, SiftExtractionOptions>(
+      ComputeBackend::kOpenCl, "SIFT",
+      [](const ComputeDevice& d, const SiftExtractionOptions& options) {
+        return gpu::CreateGpuSiftExtractor(opencl::CreateKernelDevice(d.index),
+                                           options);
       });
 }
 #endif

@@ -34,3 +34,9 @@ add_executable(obsfm_bench_blur bench/bench_blur.cc)
 target_link_libraries(obsfm_bench_blur PRIVATE obsfm_host CLI11::CLI11)
 set_target_properties(obsfm_bench_blur PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
+
+add_executable(obsfm_bench_sift bench/bench_sift.cc)
+target_link_libraries(obsfm_bench_sift PRIVATE obsfm_host obsfm_feature obsfm_util
+                      opencv_features2d opencv_imgproc CLI11::CLI11)
+set_target_properties(obsfm_bench_sift PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/tools/bench)

@@ -7,9 +7,10 @@
 
 namespace obsfm::vulkan {
 
-CommandBuffer CommandBuffer::Create(const Device& device) {
+CommandBuffer CommandBuffer::Create(const Device& device, uint32_t max_stamps) {
   CommandBuffer c;
   c.device_ = &device;
+  c.capacity_ = 2 + max_stamps;
   VkCommandBufferAllocateInfo alloc{};
   alloc.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
   alloc.commandPool = device.command_pool();
@@ -25,7 +26,7 @@ CommandBuffer CommandBuffer::Create(const Device& device) {
     VkQueryPoolCreateInfo q{};
     q.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
     q.queryType = VK_QUERY_TYPE_TIMESTAMP;
-    q.queryCount = 2;
+    q.queryCount = c.capacity_;
     CheckVk(Vk().vkCreateQueryPool(device.handle(), &q, nullptr, &c.queries_),
             "vkCreateQueryPool");
   }
@@ -38,11 +39,19 @@ void CommandBuffer::Begin() {
   begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   CheckVk(Vk().vkBeginCommandBuffer(buffer_, &begin), "vkBeginCommandBuffer");
+  used_ = 0;
   if (queries_) {
-    Vk().vkCmdResetQueryPool(buffer_, queries_, 0, 2);
+    Vk().vkCmdResetQueryPool(buffer_, queries_, 0, capacity_);
     Vk().vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT,
-                             queries_, 0);
+                             queries_, used_++);
   }
+}
+
+bool CommandBuffer::Stamp() {
+  if (!queries_ || used_ + 1 >= capacity_) return false;
+  Vk().vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT,
+                           queries_, used_++);
+  return true;
 }
 
 void CommandBuffer::Copy(const Buffer& src, const Buffer& dst,
@@ -85,7 +94,7 @@ void CommandBuffer::Barrier() {
 double CommandBuffer::SubmitAndWait() {
   if (queries_) {
     Vk().vkCmdWriteTimestamp(buffer_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT,
-                             queries_, 1);
+                             queries_, used_++);
   }
   CheckVk(Vk().vkEndCommandBuffer(buffer_), "vkEndCommandBuffer");
   VkSubmitInfo submit{};
@@ -98,13 +107,19 @@ double CommandBuffer::SubmitAndWait() {
           "vkQueueSubmit");
   CheckVk(Vk().vkWaitForFences(device, 1, &fence_, VK_TRUE, UINT64_MAX),
           "vkWaitForFences");
+  stamp_seconds_.clear();
   if (!queries_) return 0.0;
-  uint64_t stamps[2] = {0, 0};
+  std::vector<uint64_t> stamps(used_);
   CheckVk(Vk().vkGetQueryPoolResults(
-              device, queries_, 0, 2, sizeof(stamps), stamps, sizeof(uint64_t),
+              device, queries_, 0, used_, stamps.size() * sizeof(uint64_t),
+              stamps.data(), sizeof(uint64_t),
               VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
           "vkGetQueryPoolResults");
-  return (stamps[1] - stamps[0]) * 1e-9 * device_->info().timestamp_period_ns;
+  const double period = 1e-9 * device_->info().timestamp_period_ns;
+  for (uint32_t i = 1; i + 1 < used_; ++i) {
+    stamp_seconds_.push_back((stamps[i] - stamps[0]) * period);
+  }
+  return (stamps[used_ - 1] - stamps[0]) * period;
 }
 
 void CommandBuffer::Destroy() {
@@ -125,7 +140,9 @@ CommandBuffer::CommandBuffer(CommandBuffer&& o) noexcept
     : device_(std::exchange(o.device_, nullptr)),
       buffer_(std::exchange(o.buffer_, VK_NULL_HANDLE)),
       fence_(std::exchange(o.fence_, VK_NULL_HANDLE)),
-      queries_(std::exchange(o.queries_, VK_NULL_HANDLE)) {}
+      queries_(std::exchange(o.queries_, VK_NULL_HANDLE)),
+      capacity_(o.capacity_),
+      used_(o.used_) {}
 
 CommandBuffer& CommandBuffer::operator=(CommandBuffer&& o) noexcept {
   if (this != &o) {
@@ -134,6 +151,8 @@ CommandBuffer& CommandBuffer::operator=(CommandBuffer&& o) noexcept {
     buffer_ = std::exchange(o.buffer_, VK_NULL_HANDLE);
     fence_ = std::exchange(o.fence_, VK_NULL_HANDLE);
     queries_ = std::exchange(o.queries_, VK_NULL_HANDLE);
+    capacity_ = o.capacity_;
+    used_ = o.used_;
   }
   return *this;
 }

@@ -3,6 +3,7 @@
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
+#include <vector>
 
 #include "host/vulkan/buffer.h"
 #include "host/vulkan/compute_pipeline.h"
@@ -10,12 +11,14 @@
 
 namespace obsfm::vulkan {
 
-// One primary command buffer with its fence and two timestamp queries (the
-// device time between Begin and the submission). Record, SubmitAndWait,
+// One primary command buffer with its fence and timestamp queries: the
+// device time between Begin and the submission, and optional stamps in
+// between (Stamp) for a per-dispatch profile. Record, SubmitAndWait,
 // record again. Move-only.
 class CommandBuffer {
  public:
-  static CommandBuffer Create(const Device& device);
+  // Room for `max_stamps` Stamp() calls a submission.
+  static CommandBuffer Create(const Device& device, uint32_t max_stamps = 0);
   ~CommandBuffer();
   CommandBuffer(CommandBuffer&& other) noexcept;
   CommandBuffer& operator=(CommandBuffer&& other) noexcept;
@@ -29,6 +32,11 @@ class CommandBuffer {
                 uint32_t groups_x, uint32_t groups_y);
   // Makes earlier shader and transfer writes visible to later reads.
   void Barrier();
+  // A timestamp once the work recorded so far is done; false when there is
+  // no room or no timestamp support.
+  bool Stamp();
+  // After SubmitAndWait: seconds from Begin to each Stamp, in order.
+  const std::vector<double>& stamp_seconds() const { return stamp_seconds_; }
   // Ends, submits, waits for the fence. Returns the device seconds between
   // Begin and the end (0 without timestamp support).
   double SubmitAndWait();
@@ -40,6 +48,9 @@ class CommandBuffer {
   VkCommandBuffer buffer_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
   VkQueryPool queries_ = VK_NULL_HANDLE;
+  uint32_t capacity_ = 2;  // queries in the pool: begin, stamps, end
+  uint32_t used_ = 0;      // queries written since Begin
+  std::vector<double> stamp_seconds_;
 };
 
 }  // namespace obsfm::vulkan

@@ -94,6 +94,7 @@ std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
     info.has_compute_queue =
         ComputeQueueFamily(devices[i], &period, &timestamps) >= 0;
     info.timestamp_period_ns = timestamps ? p.limits.timestampPeriod : 0.0f;
+    info.max_storage_buffer_range = p.limits.maxStorageBufferRange;
     out.push_back(info);
   }
   return out;

@@ -22,6 +22,7 @@ struct PhysicalDeviceInfo {
   uint32_t api_version = 0;
   bool has_compute_queue = false;
   float timestamp_period_ns = 0;  // 0: no timestamps on the compute queue
+  uint64_t max_storage_buffer_range = 0;  // bytes one binding may span
   int rank = 0;  // preference: discrete 0 > integrated > virtual > CPU
 };
 

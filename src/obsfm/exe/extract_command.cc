@@ -57,6 +57,10 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
           s.features,
           s.images_extracted ? double(s.features) / s.images_extracted : 0.0,
           s.backend, s.priors ? "written" : "none");
+      for (const std::string& name : s.cpu_fallback) {
+        fmt::print("  {}: the {} backend failed, features from the cpu path\n",
+                   name, s.backend);
+      }
       fmt::print("time: {:.2f} s\n", s.time_s);
       return 0;
     };

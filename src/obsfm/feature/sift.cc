@@ -7,39 +7,14 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "obsfm/feature/sift_plan.h"
+
 extern "C" {
 #include <vl/sift.h>
 }
 
 namespace obsfm {
 namespace {
-
-using DescriptorBytes = Eigen::Matrix<uint8_t, 1, 128>;
-
-// A VLFeat descriptor as COLMAP stores it: normalised (DescriptorsToBytes)
-// and in Lowe's (UBC) layout, which SiftGPU and COLMAP use; VLFeat orders
-// the 8 orientation bins of each spatial cell the other way round.
-DescriptorBytes VlfeatToUbcBytes(const Eigen::Matrix<float, 1, 128>& vlfeat,
-                                 bool root_sift) {
-  static constexpr int kBin[8] = {0, 7, 6, 5, 4, 3, 2, 1};
-  const FeatureDescriptors bytes =
-      DescriptorsToBytes(Eigen::MatrixXf(vlfeat), root_sift);
-  DescriptorBytes ubc;
-  for (int cell = 0; cell < 16; ++cell) {
-    for (int b = 0; b < 8; ++b)
-      ubc[8 * cell + kBin[b]] = bytes(0, 8 * cell + b);
-  }
-  return ubc;
-}
-
-// Features of one DoG level (VLFeat's `is`) of one octave.
-// Descriptors are bytes at once: all levels are held until the finest
-// ones are dropped for max_num_features.
-struct SiftLevel {
-  int detected = 0;  // before extra orientations
-  FeatureKeypoints keypoints;
-  std::vector<DescriptorBytes> descriptors;
-};
 
 using VlSiftPtr = std::unique_ptr<VlSiftFilt, void (*)(VlSiftFilt*)>;
 
@@ -62,18 +37,11 @@ struct TileFrame {
   double core_x0 = -1e300, core_y0 = -1e300, core_x1 = 1e300, core_y1 = 1e300;
 };
 
-struct Detection {
-  int level = 0;
-  int iy = 0, ix = 0;          // octave pixel, for VLFeat's scan order
-  FeatureKeypoints keypoints;  // one per orientation
-  std::vector<DescriptorBytes> descriptors;
-};
-
 // Detects in the octave VLFeat has just built and appends what lies in the
 // core, with orientations and descriptors, in VLFeat's order.
 void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
                    const SiftExtractionOptions& options,
-                   std::vector<Detection>* out) {
+                   std::vector<SiftDetection>* out) {
   vl_sift_detect(sift);
   const VlSiftKeypoint* detected = vl_sift_get_keypoints(sift);
   const int count = vl_sift_get_nkeypoints(sift);
@@ -86,7 +54,7 @@ void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
         v >= frame.core_y1) {
       continue;
     }
-    Detection d;
+    SiftDetection d;
     d.level = k.is;
     d.ix = k.ix + static_cast<int>(frame.octave_x0);
     d.iy = k.iy + static_cast<int>(frame.octave_y0);
@@ -102,45 +70,23 @@ void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
       // VLFeat puts pixel centres at integers; COLMAP at +0.5.
       d.keypoints.push_back(FeatureKeypoint::FromScaleOrientation(
           x + 0.5f, y + 0.5f, sigma, static_cast<float>(angles[o])));
-      Eigen::Matrix<float, 1, 128> descriptor;
-      vl_sift_calc_keypoint_descriptor(sift, descriptor.data(), &k, angles[o]);
-      d.descriptors.push_back(VlfeatToUbcBytes(descriptor, options.root_sift));
+      // VLFeat leaves the descriptor untouched for keypoints on the last
+      // row or column (COLMAP then stores whatever memory held): zeros.
+      float descriptor[128] = {};
+      vl_sift_calc_keypoint_descriptor(sift, descriptor, &k, angles[o]);
+      d.descriptors.push_back(
+          QuantizeVlfeatDescriptor(descriptor, options.root_sift));
     }
     out->push_back(std::move(d));
   }
 }
 
-// Groups one octave's detections by level, in VLFeat's scan order.
-void AppendLevels(std::vector<Detection>* detections,
-                  std::vector<SiftLevel>* levels) {
-  std::stable_sort(detections->begin(), detections->end(),
-                   [](const Detection& a, const Detection& b) {
-                     return std::tie(a.level, a.iy, a.ix) <
-                            std::tie(b.level, b.iy, b.ix);
-                   });
-  int previous = INT32_MIN;
-  for (Detection& d : *detections) {
-    if (d.level != previous) {
-      levels->emplace_back();
-      previous = d.level;
-    }
-    SiftLevel& level = levels->back();
-    ++level.detected;
-    for (size_t o = 0; o < d.keypoints.size(); ++o) {
-      level.keypoints.push_back(d.keypoints[o]);
-      level.descriptors.push_back(d.descriptors[o]);
-    }
-  }
-  detections->clear();
-}
-
 // The whole scale space at once, as COLMAP runs VLFeat.
-std::vector<SiftLevel> DetectWhole(const cv::Mat& image,
-                                   const SiftExtractionOptions& options) {
+void DetectWhole(const cv::Mat& image, const SiftExtractionOptions& options,
+                 SiftFeatureCollector* collector) {
   VlSiftPtr sift = NewVlSift(image.cols, image.rows, options.num_octaves,
                              options.first_octave, options);
-  std::vector<SiftLevel> levels;
-  std::vector<Detection> detections;
+  std::vector<SiftDetection> detections;
   bool first = true;
   while (true) {
     const int status =
@@ -151,13 +97,8 @@ std::vector<SiftLevel> DetectWhole(const cv::Mat& image,
     TileFrame frame;
     frame.octave_scale = std::pow(2.0, vl_sift_get_octave_index(sift.get()));
     CollectOctave(sift.get(), frame, options, &detections);
-    AppendLevels(&detections, &levels);
+    collector->AddOctave(&detections);
   }
-  return levels;
-}
-
-int OctaveSize(int image_size, int octave) {
-  return octave < 0 ? image_size << -octave : image_size >> octave;
 }
 
 }  // namespace
@@ -195,78 +136,66 @@ namespace {
 // margin wide enough that every kept value equals the whole-image one; the
 // next octave's base is stitched from the tiles' cores. Peak memory is one
 // tile's scale space plus two float images of the input size.
-std::vector<SiftLevel> DetectTiled(const cv::Mat& image,
-                                   const SiftExtractionOptions& options) {
-  const int tile = options.tile_size, margin = SiftTileMargin(options);
-  const int S = options.octave_resolution;
-  const int s_best = S - 1;  // VLFeat: min(s_min + S, s_max)
-  std::vector<SiftLevel> levels;
-  std::vector<Detection> detections;
+void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
+                 SiftFeatureCollector* collector) {
+  const int s_best = options.octave_resolution - 1;  // min(s_min + S, s_max)
+  std::vector<SiftDetection> detections;
   cv::Mat base;  // octave's level s_min; empty for the first octave
-  for (int i = 0; i < options.num_octaves; ++i) {
-    const int octave = options.first_octave + i;
-    const int width = OctaveSize(image.cols, octave);
-    const int height = OctaveSize(image.rows, octave);
-    if (width < 1 || height < 1) break;
-    const bool last = i + 1 == options.num_octaves;
+  for (const SiftOctave& octave :
+       PlanSiftOctaves(image.cols, image.rows, options, true)) {
     cv::Mat next;
-    if (!last) next.create(height >> 1, width >> 1, CV_32F);
-    const double scale = std::pow(2.0, octave);
-    for (int cy0 = 0; cy0 < height; cy0 += tile) {
-      for (int cx0 = 0; cx0 < width; cx0 += tile) {
-        const int cx1 = std::min(width, cx0 + tile);
-        const int cy1 = std::min(height, cy0 + tile);
-        int rx0 = std::max(0, cx0 - margin), ry0 = std::max(0, cy0 - margin);
-        int rx1 = std::min(width, cx1 + margin);
-        int ry1 = std::min(height, cy1 + margin);
-        VlSiftPtr sift(nullptr, &vl_sift_delete);
-        cv::Mat pixels;
-        if (base.empty() && octave == -1) {
-          // Input pixels; VLFeat upsamples the tile.
-          const cv::Rect input(rx0 / 2, ry0 / 2, (rx1 + 1) / 2 - rx0 / 2,
-                               (ry1 + 1) / 2 - ry0 / 2);
-          pixels = image(input).clone();
-          sift = NewVlSift(input.width, input.height, 1, -1, options);
-        } else {
-          const cv::Mat& source = base.empty() ? image : base;
-          pixels = source(cv::Rect(rx0, ry0, rx1 - rx0, ry1 - ry0)).clone();
-          sift = NewVlSift(pixels.cols, pixels.rows, 1, 0, options);
-          // The base is already blurred to level s_min: no blur on top.
-          if (!base.empty()) {
-            sift->sigman = sift->sigma0 * std::pow(sift->sigmak, sift->s_min);
-          }
+    if (!octave.last) {
+      next.create(octave.height >> 1, octave.width >> 1, CV_32F);
+    }
+    for (const SiftTile& t : octave.tiles) {
+      VlSiftPtr sift(nullptr, &vl_sift_delete);
+      cv::Mat pixels;
+      if (base.empty() && octave.octave == -1) {
+        // Input pixels; VLFeat upsamples the tile.
+        const cv::Rect input(t.rx0 / 2, t.ry0 / 2, (t.rx1 + 1) / 2 - t.rx0 / 2,
+                             (t.ry1 + 1) / 2 - t.ry0 / 2);
+        pixels = image(input).clone();
+        sift = NewVlSift(input.width, input.height, 1, -1, options);
+      } else {
+        const cv::Mat& source = base.empty() ? image : base;
+        pixels = source(cv::Rect(t.rx0, t.ry0, t.rx1 - t.rx0, t.ry1 - t.ry0))
+                     .clone();
+        sift = NewVlSift(pixels.cols, pixels.rows, 1, 0, options);
+        // The base is already blurred to level s_min: no blur on top.
+        if (!base.empty()) {
+          sift->sigman = sift->sigma0 * std::pow(sift->sigmak, sift->s_min);
         }
-        if (vl_sift_process_first_octave(sift.get(), pixels.ptr<float>()) !=
-            VL_ERR_OK) {
-          continue;
-        }
-        TileFrame frame;
-        frame.octave_x0 = rx0;
-        frame.octave_y0 = ry0;
-        frame.octave_scale = scale;
-        frame.core_x0 = cx0 == 0 ? -1e300 : cx0;
-        frame.core_y0 = cy0 == 0 ? -1e300 : cy0;
-        frame.core_x1 = cx1 == width ? 1e300 : cx1;
-        frame.core_y1 = cy1 == height ? 1e300 : cy1;
-        CollectOctave(sift.get(), frame, options, &detections);
-        if (last) continue;
-        // Next base = level s_best sampled at even pixels (VLFeat's
-        // copy_and_downsample).
-        const float* level = vl_sift_get_octave(sift.get(), s_best);
-        const int stride = vl_sift_get_octave_width(sift.get());
-        for (int y = cy0 / 2; y < std::min(next.rows, (cy1 + 1) / 2); ++y) {
-          float* row = next.ptr<float>(y);
-          const float* in = level + static_cast<size_t>(2 * y - ry0) * stride;
-          for (int x = cx0 / 2; x < std::min(next.cols, (cx1 + 1) / 2); ++x) {
-            row[x] = in[2 * x - rx0];
-          }
+      }
+      if (vl_sift_process_first_octave(sift.get(), pixels.ptr<float>()) !=
+          VL_ERR_OK) {
+        continue;
+      }
+      TileFrame frame;
+      frame.octave_x0 = t.rx0;
+      frame.octave_y0 = t.ry0;
+      frame.octave_scale = octave.scale();
+      frame.core_x0 = t.core_x0();
+      frame.core_y0 = t.core_y0();
+      frame.core_x1 = t.core_x1();
+      frame.core_y1 = t.core_y1();
+      CollectOctave(sift.get(), frame, options, &detections);
+      if (octave.last) continue;
+      // Next base = level s_best sampled at even pixels (VLFeat's
+      // copy_and_downsample).
+      const float* level = vl_sift_get_octave(sift.get(), s_best);
+      const int stride = vl_sift_get_octave_width(sift.get());
+      for (int y = t.cy0 / 2; y < std::min(next.rows, (t.cy1 + 1) / 2); ++y) {
+        float* row = next.ptr<float>(y);
+        const float* in = level + static_cast<size_t>(2 * y - t.ry0) * stride;
+        for (int x = t.cx0 / 2; x < std::min(next.cols, (t.cx1 + 1) / 2);
+             ++x) {
+          row[x] = in[2 * x - t.rx0];
         }
       }
     }
-    AppendLevels(&detections, &levels);
+    collector->AddOctave(&detections);
     base = next;
   }
-  return levels;
 }
 
 // The CPU backend: VLFeat's SIFT, driven as COLMAP 3.8 drives it, so its
@@ -278,55 +207,29 @@ class VlfeatSiftExtractor : public FeatureExtractor {
   ComputeBackend backend() const override { return ComputeBackend::kCpu; }
 
  protected:
-  void Detect(const cv::Mat& gray, FeatureKeypoints* keypoints,
-              FeatureDescriptors* descriptors) const override;
+  ComputeBackend Detect(const cv::Mat& gray, FeatureKeypoints* keypoints,
+                        FeatureDescriptors* descriptors) const override;
 };
 
-void VlfeatSiftExtractor::Detect(const cv::Mat& gray,
-                                 FeatureKeypoints* keypoints,
-                                 FeatureDescriptors* descriptors) const {
+ComputeBackend VlfeatSiftExtractor::Detect(
+    const cv::Mat& gray, FeatureKeypoints* keypoints,
+    FeatureDescriptors* descriptors) const {
   keypoints->clear();
   *descriptors = FeatureDescriptors(0, 128);
-  if (gray.cols < 16 || gray.rows < 16) return;
+  if (gray.cols < 16 || gray.rows < 16) return ComputeBackend::kCpu;
+  std::vector<float> table = SiftPixelTable();
   cv::Mat image;
-  gray.convertTo(image, CV_32F, 1.0 / 255.0);
-  if (!image.isContinuous()) image = image.clone();
-
+  cv::LUT(gray, cv::Mat(1, 256, CV_32F, table.data()), image);
   // Tiles only where an octave is larger than one tile, and for the usual
   // first octaves (-1: upsampled, 0); else the whole scale space at once.
-  const int first_width = OctaveSize(gray.cols, options_.first_octave);
-  const int first_height = OctaveSize(gray.rows, options_.first_octave);
-  const int one_tile = options_.tile_size + 2 * SiftTileMargin(options_);
-  const bool tiled = options_.tile_size > 0 && options_.first_octave >= -1 &&
-                     options_.first_octave <= 0 &&
-                     std::max(first_width, first_height) > one_tile;
-  std::vector<SiftLevel> levels =
-      tiled ? DetectTiled(image, options_) : DetectWhole(image, options_);
-
-  // Keep whole levels from the coarsest down until max_num_features is
-  // passed (COLMAP's rule: the limit counts detections, not orientations).
-  size_t first_kept = 0;
-  int total = 0;
-  for (size_t i = levels.size(); i-- > 0;) {
-    total += levels[i].detected;
-    if (total > options_.max_num_features) {
-      first_kept = i;
-      break;
-    }
+  SiftFeatureCollector collector;
+  if (SiftUsesTiles(gray.cols, gray.rows, options_)) {
+    DetectTiled(image, options_, &collector);
+  } else {
+    DetectWhole(image, options_, &collector);
   }
-  size_t kept = 0;
-  for (size_t i = first_kept; i < levels.size(); ++i) {
-    kept += levels[i].keypoints.size();
-  }
-  descriptors->resize(kept, 128);
-  keypoints->reserve(kept);
-  size_t row = 0;
-  for (size_t i = first_kept; i < levels.size(); ++i) {
-    for (size_t k = 0; k < levels[i].keypoints.size(); ++k) {
-      keypoints->push_back(levels[i].keypoints[k]);
-      descriptors->row(row++) = levels[i].descriptors[k];
-    }
-  }
+  collector.Finish(options_.max_num_features, keypoints, descriptors);
+  return ComputeBackend::kCpu;
 }
 
 }  // namespace
@@ -374,6 +277,12 @@ void SiftExtractionOptions::Check() const {
   }
 }
 
+std::unique_ptr<FeatureExtractor> CreateVlfeatSiftExtractor(
+    const SiftExtractionOptions& options) {
+  options.Check();
+  return std::make_unique<VlfeatSiftExtractor>(options);
+}
+
 std::unique_ptr<FeatureExtractor> FeatureExtractor::Create(
     const SiftExtractionOptions& options) {
   options.Check();
@@ -384,15 +293,15 @@ std::unique_ptr<FeatureExtractor> FeatureExtractor::Create(
           });
 }
 
-void FeatureExtractor::Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,
-                               FeatureDescriptors* descriptors) const {
+ComputeBackend FeatureExtractor::Extract(const cv::Mat& gray,
+                                         FeatureKeypoints* keypoints,
+                                         FeatureDescriptors* descriptors) const {
   if (gray.type() != CV_8UC1) {
     throw std::invalid_argument("FeatureExtractor needs an 8-bit grey image");
   }
   const int max_side = std::max(gray.cols, gray.rows);
   if (max_side <= options_.max_image_size) {
-    Detect(gray, keypoints, descriptors);
-    return;
+    return Detect(gray, keypoints, descriptors);
   }
   const double factor = static_cast<double>(options_.max_image_size) / max_side;
   const int width =
@@ -401,7 +310,7 @@ void FeatureExtractor::Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,
       std::max(1, static_cast<int>(std::round(gray.rows * factor)));
   cv::Mat small;
   cv::resize(gray, small, cv::Size(width, height), 0, 0, cv::INTER_AREA);
-  Detect(small, keypoints, descriptors);
+  const ComputeBackend backend = Detect(small, keypoints, descriptors);
   // Back to original pixels (corner-origin convention: plain scaling).
   const float sx = static_cast<float>(gray.cols) / width;
   const float sy = static_cast<float>(gray.rows) / height;
@@ -413,6 +322,7 @@ void FeatureExtractor::Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,
     k.a21 *= sy;
     k.a22 *= sy;
   }
+  return backend;
 }
 
 cv::Mat ReadGreyImage(const std::string& path) {
@@ -431,27 +341,6 @@ cv::Mat ReadGreyImage(const std::string& path) {
     }
   }
   return grey;
-}
-
-FeatureDescriptors DescriptorsToBytes(const Eigen::MatrixXf& raw,
-                                      bool root_sift) {
-  FeatureDescriptors out(raw.rows(), 128);
-  for (Eigen::Index r = 0; r < raw.rows(); ++r) {
-    Eigen::Matrix<float, 1, 128> d = raw.row(r);
-    if (root_sift) {
-      const float l1 = d.lpNorm<1>();
-      if (l1 > 0) d /= l1;
-      d = d.array().sqrt();
-    } else {
-      const float l2 = d.norm();
-      if (l2 > 0) d /= l2;
-    }
-    for (int c = 0; c < 128; ++c) {
-      out(r, c) =
-          static_cast<uint8_t>(std::min(255.0f, std::round(512.0f * d[c])));
-    }
-  }
-  return out;
 }
 
 }  // namespace obsfm

@@ -54,19 +54,27 @@ class FeatureExtractor {
   virtual ComputeBackend backend() const = 0;
 
   // Keypoints in COLMAP's pixel convention of `gray` (CV_8UC1) and their
-  // uint8 descriptors, one row each.
-  void Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,
-               FeatureDescriptors* descriptors) const;
+  // uint8 descriptors, one row each. Returns the backend that produced
+  // them: backend(), or kCpu where a GPU backend fell back for this image.
+  ComputeBackend Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,
+                         FeatureDescriptors* descriptors) const;
 
  protected:
   explicit FeatureExtractor(const SiftExtractionOptions& options)
       : options_(options) {}
-  // Detection on an image no larger than max_image_size.
-  virtual void Detect(const cv::Mat& gray, FeatureKeypoints* keypoints,
-                      FeatureDescriptors* descriptors) const = 0;
+  // Detection on an image no larger than max_image_size; returns the
+  // backend that ran it.
+  virtual ComputeBackend Detect(const cv::Mat& gray,
+                                FeatureKeypoints* keypoints,
+                                FeatureDescriptors* descriptors) const = 0;
 
   SiftExtractionOptions options_;
 };
+
+// The CPU path (VLFeat, as COLMAP 3.8 runs it), whatever options.compute
+// says: the reference of the GPU backends and their fallback.
+std::unique_ptr<FeatureExtractor> CreateVlfeatSiftExtractor(
+    const SiftExtractionOptions& options);
 
 // Margin (octave pixels) around a tile's core within which VLFeat's blur,
 // refinement and descriptor windows reach: kept values equal the whole
@@ -82,10 +90,5 @@ size_t EstimateSiftBytes(int width, int height,
 // An image as 8-bit grey the way COLMAP reads it (Rec. 709 luma); empty when
 // the file is not a readable image.
 cv::Mat ReadGreyImage(const std::string& path);
-
-// COLMAP's conversion of float descriptors to bytes: L1-root (or L2)
-// normalised, then min(255, round(512 * value)).
-FeatureDescriptors DescriptorsToBytes(const Eigen::MatrixXf& descriptors,
-                                      bool root_sift);
 
 }  // namespace obsfm

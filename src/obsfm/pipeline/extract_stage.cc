@@ -182,6 +182,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   }
   struct Extracted {
     std::string skip;  // why the image is skipped, or empty
+    ComputeBackend backend = ComputeBackend::kCpu;  // that produced them
     FeatureKeypoints keypoints;
     FeatureDescriptors descriptors{0, 128};
   };
@@ -197,7 +198,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
         } else if (grey.cols < 16 || grey.rows < 16) {
           e.skip = fmt::format("too small ({} x {} px)", grey.cols, grey.rows);
         } else {
-          extractor->Extract(grey, &e.keypoints, &e.descriptors);
+          e.backend = extractor->Extract(grey, &e.keypoints, &e.descriptors);
         }
         return e;
       },
@@ -216,6 +217,10 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
           transaction.Commit();
           summary.features += e.keypoints.size();
           ++summary.images_extracted;
+          ++summary.images_by_backend[BackendName(e.backend)];
+          if (e.backend != extractor->backend()) {
+            summary.cpu_fallback.push_back(job.name);
+          }
           spdlog::info("extract: [{}/{}] {}: {} features", done, todo.size(),
                        job.name, e.keypoints.size());
         }

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -26,7 +27,11 @@ int ThreadsWithinMemory(int threads, size_t bytes_per_image,
                         size_t budget_bytes);
 
 struct ExtractionSummary {
-  std::string backend;
+  std::string backend;  // the extractor's (--backend)
+  // Images of this run by the backend that produced their features, and
+  // those a GPU backend failed on (redone on the CPU path).
+  std::map<std::string, size_t> images_by_backend;
+  std::vector<std::string> cpu_fallback;
   size_t images_total = 0;
   size_t images_extracted = 0;  // in this run
   size_t images_already_done = 0;

@@ -453,6 +453,14 @@ void PipelineRun::WriteRunTimings() const {
   j["timings_s"] = timings;
   j["pairs_selected"] = summary_.pairs_selected;
   j["method"] = summary_.method;
+  if (summary_.extraction.images_extracted > 0) {
+    // Which backend produced each image's features (a GPU that failed on
+    // an image leaves it to the CPU path).
+    j["extraction"] = {
+        {"backend", summary_.extraction.backend},
+        {"images_by_backend", summary_.extraction.images_by_backend},
+        {"cpu_fallback", summary_.extraction.cpu_fallback}};
+  }
   j["backend"] = summary_.matching.backend.empty()
                      ? j.value("backend", std::string("cpu"))
                      : summary_.matching.backend;

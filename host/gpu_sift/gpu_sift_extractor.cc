@@ -1,0 +1,492 @@
+#include "host/gpu_sift/gpu_sift_extractor.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+#include <vector>
+
+#include "obsfm/feature/sift_plan.h"
+#include "sift_numerics.h"  // shaders/include: the expn table
+#include "sift_params.h"    // shaders/include: the kernels' parameters
+
+namespace obsfm::gpu {
+namespace {
+
+// The kernels' parameter structs, from the fields the kernels declare.
+struct IngestParams {
+  sift_ingest_PARAMS
+};
+struct CropParams {
+  sift_crop_PARAMS
+};
+struct BlurParams {
+  sift_blur_PARAMS
+};
+struct DogParams {
+  sift_dog_PARAMS
+};
+struct ExtremaParams {
+  sift_extrema_PARAMS
+};
+struct RefineParams {
+  sift_refine_PARAMS
+};
+struct GradientParams {
+  sift_gradient_PARAMS
+};
+struct OrientationParams {
+  sift_orientation_PARAMS
+};
+struct DescriptorParams {
+  sift_descriptor_PARAMS
+};
+struct FinishParams {
+  sift_finish_PARAMS
+};
+struct DownsampleParams {
+  sift_downsample_PARAMS
+};
+struct CompactCountParams {
+  compact_count_PARAMS
+};
+struct CompactScanParams {
+  compact_scan_PARAMS
+};
+struct CompactWriteParams {
+  compact_write_PARAMS
+};
+
+constexpr int kGaussLevels = 6;     // s = -1 .. S + 1 (S = 3)
+constexpr int kDogLevels = 5;       // s = -1 .. S
+constexpr int kDetectLevels = 3;    // s = 0 .. S - 1
+constexpr double kCoreSlack = 0.01;  // px: the host decides exactly
+
+// The smallest float >= v: `f >= v` for floats f, as VLFeat compares
+// float DoG values with the double 0.8 * peak_threshold.
+float FloatAtLeast(double v) {
+  float f = static_cast<float>(v);
+  if (f < v) f = std::nextafter(f, INFINITY);
+  return f;
+}
+
+// A device buffer that grows to what a tile needs.
+struct Slot {
+  KernelDevice::BufferId id = -1;
+  size_t bytes = 0;
+};
+
+class GpuSiftExtractor : public FeatureExtractor {
+ public:
+  GpuSiftExtractor(std::unique_ptr<KernelDevice> device,
+                   const SiftExtractionOptions& options)
+      : FeatureExtractor(options),
+        device_(std::move(device)),
+        cpu_(CreateVlfeatSiftExtractor(options)) {
+    if (options.first_octave < -1 || options.first_octave > 0) {
+      throw std::invalid_argument(
+          "the GPU SIFT implements first_octave -1 and 0 only");
+    }
+    if (options.octave_resolution != 3) {
+      throw std::invalid_argument(
+          "the GPU SIFT implements octave_resolution 3 only");
+    }
+    const std::vector<float> table = SiftPixelTable();
+    lut_ = Upload(table.data(), table.size() * sizeof(float));
+    const std::vector<float> expn = SiftExpnTable();
+    expn_ = Upload(expn.data(), expn.size() * sizeof(float));
+    for (bool first : {true, false}) {
+      const SiftBlurs blurs = SiftOctaveBlurs(options, first);
+      std::vector<Weights>& out = first ? first_blurs_ : blurs_;
+      if (blurs.base > 0) out.push_back(MakeWeights(blurs.base));
+      for (double sigma : blurs.levels) out.push_back(MakeWeights(sigma));
+      (first ? first_base_blur_ : base_blur_) = blurs.base > 0;
+    }
+  }
+
+  ComputeBackend backend() const override { return device_->backend(); }
+
+  SiftFirstOctave FirstOctave(const cv::Mat& gray) const;
+  KernelDevice* device() const { return device_.get(); }
+
+ protected:
+  ComputeBackend Detect(const cv::Mat& gray, FeatureKeypoints* keypoints,
+                        FeatureDescriptors* descriptors) const override {
+    keypoints->clear();
+    *descriptors = FeatureDescriptors(0, 128);
+    if (gray.cols < 16 || gray.rows < 16) return backend();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      try {
+        DetectOnDevice(gray, keypoints, descriptors);
+        return backend();
+      } catch (const std::exception& e) {
+        // Device lost, out of memory, a driver fault: this image on the
+        // CPU path, which gives the same features.
+        spdlog::warn("{}: SIFT failed on the device ({}); this image on the CPU",
+                     device_->name(), e.what());
+      }
+    }
+    return cpu_->Extract(gray, keypoints, descriptors);
+  }
+
+ private:
+  struct Weights {
+    KernelDevice::BufferId id;
+    int radius;
+  };
+
+  Weights MakeWeights(double sigma) {
+    const std::vector<float> w = VlfeatGaussianKernel(sigma);
+    return {Upload(w.data(), w.size() * sizeof(float)),
+            static_cast<int>(w.size() / 2)};
+  }
+
+  KernelDevice::BufferId Upload(const void* data, size_t bytes) {
+    const KernelDevice::BufferId id = device_->Create(bytes);
+    device_->Write(id, data, bytes);
+    return id;
+  }
+
+  // The buffer of `slot`, at least `bytes` (new when it grows).
+  KernelDevice::BufferId Ensure(Slot& slot, size_t bytes) const {
+    bytes = std::max<size_t>(bytes, 16);
+    if (bytes > device_->max_buffer_bytes()) {
+      throw std::runtime_error("a SIFT buffer of " + std::to_string(bytes) +
+                               " bytes exceeds the device's binding limit");
+    }
+    if (slot.bytes < bytes) {
+      slot.id = device_->Create(bytes);
+      slot.bytes = bytes;
+    }
+    return slot.id;
+  }
+
+  template <typename Params>
+  void Run(Kernel kernel, std::initializer_list<KernelDevice::BufferId> bufs,
+           const Params& params, size_t items) const {
+    device_->Run(kernel, bufs, &params, sizeof(params), items);
+  }
+
+  // Ordered compaction of n counts into `items` (4 i + j); returns the
+  // number of items.
+  uint32_t Compact(KernelDevice::BufferId counts, int n, Slot& items) const {
+    if (n == 0) return 0;
+    const int blocks = (n + OBSFM_COMPACT_BLOCK - 1) / OBSFM_COMPACT_BLOCK;
+    const auto sums = Ensure(sums_, blocks * sizeof(uint32_t));
+    const auto total = Ensure(total_, sizeof(uint32_t));
+    Run(Kernel::kCompactCount, {counts, sums}, CompactCountParams{n},
+        static_cast<size_t>(blocks) * OBSFM_GROUP_SIZE);
+    Run(Kernel::kCompactScan, {sums, total}, CompactScanParams{blocks},
+        OBSFM_GROUP_SIZE);
+    uint32_t count = 0;
+    device_->Read(total, &count, sizeof(count));
+    if (count == 0) return 0;
+    const auto out = Ensure(items, count * sizeof(uint32_t));
+    Run(Kernel::kCompactWrite, {counts, sums, out}, CompactWriteParams{n},
+        static_cast<size_t>(blocks) * OBSFM_GROUP_SIZE);
+    return count;
+  }
+
+  void UploadImage(const cv::Mat& gray) const;
+  void DetectOnDevice(const cv::Mat& gray, FeatureKeypoints* keypoints,
+                      FeatureDescriptors* descriptors) const;
+  void BuildLevels(const SiftOctave& octave, const SiftTile& tile,
+                   bool first) const;
+  void DetectTile(const SiftOctave& octave, const SiftTile& tile,
+                  std::vector<SiftDetection>* out) const;
+
+  std::unique_ptr<KernelDevice> device_;
+  std::unique_ptr<FeatureExtractor> cpu_;
+  KernelDevice::BufferId lut_ = -1, expn_ = -1;
+  std::vector<Weights> first_blurs_, blurs_;
+  bool first_base_blur_ = false, base_blur_ = false;
+  mutable std::mutex mutex_;
+  // Per-tile buffers, grown on demand.
+  mutable Slot image_, bases_[2], gauss_, tmp_, dog_, flags_, grad_;
+  mutable Slot candidates_, records_, keep_, kept_, angles_, counts_,
+      features_, raw_, descriptors_, sums_, total_;
+  mutable int base_ = 0;  // which of bases_ holds this octave's base
+};
+
+// The 8-bit image, rows packed, padded to whole words.
+void GpuSiftExtractor::UploadImage(const cv::Mat& gray) const {
+  const size_t bytes = static_cast<size_t>(gray.cols) * gray.rows;
+  std::vector<uint8_t> packed((bytes + 3) / 4 * 4, 0);
+  for (int y = 0; y < gray.rows; ++y) {
+    std::copy(gray.ptr<uint8_t>(y), gray.ptr<uint8_t>(y) + gray.cols,
+              packed.data() + static_cast<size_t>(y) * gray.cols);
+  }
+  device_->Write(Ensure(image_, packed.size()), packed.data(), packed.size());
+}
+
+SiftFirstOctave GpuSiftExtractor::FirstOctave(const cv::Mat& gray) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  UploadImage(gray);
+  const SiftOctave octave =
+      PlanSiftOctaves(gray.cols, gray.rows, options_, false).front();
+  const SiftTile& t = octave.tiles.front();
+  BuildLevels(octave, t, true);
+  const int w = octave.width, h = octave.height, pixels = w * h;
+  const auto dog = Ensure(dog_, kDogLevels * pixels * sizeof(float));
+  const auto flags = Ensure(flags_, kDetectLevels * pixels * sizeof(uint32_t));
+  Run(Kernel::kSiftDog, {gauss_.id, dog}, DogParams{pixels, kDogLevels},
+      static_cast<size_t>(kDogLevels) * pixels);
+  Run(Kernel::kSiftExtrema, {dog, flags},
+      ExtremaParams{w, h, kDetectLevels,
+                    FloatAtLeast(0.8 * options_.peak_threshold)},
+      static_cast<size_t>(kDetectLevels) * pixels);
+  const uint32_t n = Compact(flags, kDetectLevels * pixels, candidates_);
+  const auto grad = Ensure(grad_, 2 * kDetectLevels * pixels * sizeof(float));
+  Run(Kernel::kSiftGradient, {gauss_.id, grad},
+      GradientParams{w, h, kDetectLevels},
+      static_cast<size_t>(kDetectLevels) * pixels);
+  SiftFirstOctave out;
+  std::vector<float> levels(kGaussLevels * static_cast<size_t>(pixels));
+  device_->Read(gauss_.id, levels.data(), levels.size() * sizeof(float));
+  for (int l = 0; l < kGaussLevels; ++l) {
+    out.gauss.push_back(cv::Mat(h, w, CV_32F, &levels[l * pixels]).clone());
+  }
+  device_->Read(dog, levels.data(), kDogLevels * pixels * sizeof(float));
+  for (int l = 0; l < kDogLevels; ++l) {
+    out.dog.push_back(cv::Mat(h, w, CV_32F, &levels[l * pixels]).clone());
+  }
+  std::vector<float> gradients(2 * kDetectLevels * static_cast<size_t>(pixels));
+  device_->Read(grad, gradients.data(), gradients.size() * sizeof(float));
+  for (int l = 0; l < kDetectLevels; ++l) {
+    out.grad.push_back(
+        cv::Mat(h, w, CV_32FC2, &gradients[2 * l * pixels]).clone());
+  }
+  std::vector<uint32_t> items(n);
+  if (n > 0) device_->Read(candidates_.id, items.data(), n * sizeof(uint32_t));
+  for (uint32_t item : items) {
+    const int i = static_cast<int>(item / 4);
+    out.candidates.emplace_back(i / pixels, (i / w) % h, i % w);
+  }
+  return out;
+}
+
+void GpuSiftExtractor::DetectOnDevice(const cv::Mat& gray,
+                                      FeatureKeypoints* keypoints,
+                                      FeatureDescriptors* descriptors) const {
+  UploadImage(gray);
+
+  const bool tiled = SiftUsesTiles(gray.cols, gray.rows, options_);
+  SiftFeatureCollector collector;
+  std::vector<SiftDetection> detections;
+  bool first = true;
+  for (const SiftOctave& octave :
+       PlanSiftOctaves(gray.cols, gray.rows, options_, tiled)) {
+    if (!octave.last) {
+      Ensure(bases_[1 - base_], static_cast<size_t>(octave.width >> 1) *
+                                    (octave.height >> 1) * sizeof(float));
+    }
+    for (const SiftTile& tile : octave.tiles) {
+      BuildLevels(octave, tile, first);
+      DetectTile(octave, tile, &detections);
+    }
+    collector.AddOctave(&detections);
+    base_ = 1 - base_;
+    first = false;
+  }
+  collector.Finish(options_.max_num_features, keypoints, descriptors);
+}
+
+// Level s_min of the tile (from the image, or the octave's base), then the
+// Gaussian levels, each blurred from the one before, columns then rows.
+void GpuSiftExtractor::BuildLevels(const SiftOctave& octave,
+                                   const SiftTile& t, bool first) const {
+  const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0, pixels = w * h;
+  const auto gauss = Ensure(gauss_, kGaussLevels * pixels * sizeof(float));
+  const auto tmp = Ensure(tmp_, pixels * sizeof(float));
+  if (first) {
+    const bool up = octave.octave == -1;
+    IngestParams p{};
+    p.image_width = up ? octave.width / 2 : octave.width;
+    p.x0 = up ? t.rx0 / 2 : t.rx0;
+    p.y0 = up ? t.ry0 / 2 : t.ry0;
+    p.in_width = up ? (t.rx1 + 1) / 2 - t.rx0 / 2 : w;
+    p.in_height = up ? (t.ry1 + 1) / 2 - t.ry0 / 2 : h;
+    p.upsample = up ? 1 : 0;
+    p.dst_offset = 0;
+    Run(Kernel::kSiftIngest, {image_.id, lut_, gauss}, p, pixels);
+  } else {
+    const CropParams p{octave.width, t.rx0, t.ry0, w, h};
+    Run(Kernel::kSiftCrop, {bases_[base_].id, gauss}, p, pixels);
+  }
+  const std::vector<Weights>& blurs = first ? first_blurs_ : blurs_;
+  const bool base_blur = first ? first_base_blur_ : base_blur_;
+  for (size_t b = 0; b < blurs.size(); ++b) {
+    const int level = base_blur ? static_cast<int>(b) - 1 : static_cast<int>(b);
+    const int src = std::max(level, 0) * pixels;
+    const int dst = (level + 1) * pixels;
+    Run(Kernel::kSiftBlur, {gauss, tmp, blurs[b].id},
+        BlurParams{w, h, blurs[b].radius, src, 0, 1}, pixels);
+    Run(Kernel::kSiftBlur, {tmp, gauss, blurs[b].id},
+        BlurParams{w, h, blurs[b].radius, 0, dst, 0}, pixels);
+  }
+}
+
+void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,
+                                  std::vector<SiftDetection>* out) const {
+  const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0, pixels = w * h;
+  const int S = options_.octave_resolution;
+  const auto gauss = gauss_.id;
+  const auto dog = Ensure(dog_, kDogLevels * pixels * sizeof(float));
+  const auto flags = Ensure(flags_, kDetectLevels * pixels * sizeof(uint32_t));
+  Run(Kernel::kSiftDog, {gauss, dog}, DogParams{pixels, kDogLevels},
+      static_cast<size_t>(kDogLevels) * pixels);
+  Run(Kernel::kSiftExtrema, {dog, flags},
+      ExtremaParams{w, h, kDetectLevels,
+                    FloatAtLeast(0.8 * options_.peak_threshold)},
+      static_cast<size_t>(kDetectLevels) * pixels);
+  const int candidates =
+      Compact(flags, kDetectLevels * pixels, candidates_);
+
+  int kept = 0;
+  if (candidates > 0) {
+    const auto records =
+        Ensure(records_, candidates * OBSFM_SIFT_RECORD * sizeof(float));
+    const auto keep = Ensure(keep_, candidates * sizeof(uint32_t));
+    RefineParams p{};
+    p.count = candidates;
+    p.width = w;
+    p.height = h;
+    p.levels = S;
+    p.peak_threshold = static_cast<float>(options_.peak_threshold);
+    p.edge_threshold = static_cast<float>(options_.edge_threshold);
+    p.sigma0 = static_cast<float>(SiftSigma0(options_));
+    p.octave_resolution = static_cast<float>(S);
+    p.core_x0 = static_cast<float>(t.core_x0() - t.rx0 - kCoreSlack);
+    p.core_y0 = static_cast<float>(t.core_y0() - t.ry0 - kCoreSlack);
+    p.core_x1 = static_cast<float>(t.core_x1() - t.rx0 + kCoreSlack);
+    p.core_y1 = static_cast<float>(t.core_y1() - t.ry0 + kCoreSlack);
+    Run(Kernel::kSiftRefine, {dog, candidates_.id, records, keep}, p,
+        candidates);
+    kept = Compact(keep, candidates, kept_);
+  }
+
+  std::vector<float> records;
+  std::vector<uint32_t> kept_items, counts;
+  std::vector<float> angles;
+  std::vector<uint32_t> words;
+  int features = 0;
+  if (kept > 0) {
+    const auto grad = Ensure(grad_, 2 * kDetectLevels * pixels * sizeof(float));
+    const auto angle_buf = Ensure(angles_, 4 * kept * sizeof(float));
+    const auto count_buf = Ensure(counts_, kept * sizeof(uint32_t));
+    Run(Kernel::kSiftGradient, {gauss, grad},
+        GradientParams{w, h, kDetectLevels},
+        static_cast<size_t>(kDetectLevels) * pixels);
+    Run(Kernel::kSiftOrientation,
+        {grad, records_.id, kept_.id, angle_buf, count_buf, expn_},
+        OrientationParams{kept, w, h, options_.max_num_orientations,
+                          options_.upright ? 1 : 0},
+        kept);
+    features = Compact(count_buf, kept, features_);
+    if (features > 0) {
+      const auto raw = Ensure(raw_, features * 128 * sizeof(float));
+      const auto desc = Ensure(descriptors_, features * 32 * sizeof(uint32_t));
+      Run(Kernel::kSiftDescriptor,
+          {grad, records_.id, kept_.id, angle_buf, features_.id, raw, expn_},
+          DescriptorParams{features, w, h}, features * size_t{16});
+      Run(Kernel::kSiftFinish, {raw, desc},
+          FinishParams{features, options_.root_sift ? 1 : 0}, features);
+      words.resize(static_cast<size_t>(features) * 32);
+      device_->Read(desc, words.data(), words.size() * sizeof(uint32_t));
+    }
+    records.resize(static_cast<size_t>(candidates) * OBSFM_SIFT_RECORD);
+    device_->Read(records_.id, records.data(), records.size() * sizeof(float));
+    kept_items.resize(kept);
+    device_->Read(kept_.id, kept_items.data(), kept * sizeof(uint32_t));
+    counts.resize(kept);
+    device_->Read(count_buf, counts.data(), kept * sizeof(uint32_t));
+    angles.resize(4 * static_cast<size_t>(kept));
+    device_->Read(angle_buf, angles.data(), angles.size() * sizeof(float));
+  }
+  if (!octave.last) {
+    DownsampleParams p{};
+    p.tile_width = w;
+    p.level_offset = S * pixels;  // level s_best = S - 1, index S
+    p.rx0 = t.rx0;
+    p.ry0 = t.ry0;
+    p.x_begin = t.cx0 / 2;
+    p.y_begin = t.cy0 / 2;
+    p.x_end = std::min(octave.width >> 1, (t.cx1 + 1) / 2);
+    p.y_end = std::min(octave.height >> 1, (t.cy1 + 1) / 2);
+    p.base_width = octave.width >> 1;
+    if (p.x_end > p.x_begin && p.y_end > p.y_begin) {
+      Run(Kernel::kSiftDownsample, {gauss, bases_[1 - base_].id}, p,
+          static_cast<size_t>(p.x_end - p.x_begin) * (p.y_end - p.y_begin));
+    }
+  }
+
+  // Keypoints in image pixels as CollectOctave makes them; the core test in
+  // double as the CPU path does.
+  const double scale = octave.scale();
+  const double sigma0 = SiftSigma0(options_);
+  size_t feature = 0;
+  for (int k = 0; k < kept; ++k) {
+    const float* r = &records[(kept_items[k] / 4) * OBSFM_SIFT_RECORD];
+    const double u = r[0] + static_cast<double>(r[3]) + t.rx0;
+    const double v = r[1] + static_cast<double>(r[4]) + t.ry0;
+    const size_t first_feature = feature;
+    feature += counts[k];
+    if (u < t.core_x0() || u >= t.core_x1() || v < t.core_y0() ||
+        v >= t.core_y1()) {
+      continue;
+    }
+    SiftDetection d;
+    d.level = static_cast<int>(r[2]);
+    d.ix = static_cast<int>(r[0]) + t.rx0;
+    d.iy = static_cast<int>(r[1]) + t.ry0;
+    const double sn = r[2] + static_cast<double>(r[5]);
+    const float sigma =
+        static_cast<float>(sigma0 * std::pow(2.0, sn / S) * scale);
+    const float x = static_cast<float>(u * scale);
+    const float y = static_cast<float>(v * scale);
+    for (uint32_t o = 0; o < counts[k]; ++o) {
+      d.keypoints.push_back(FeatureKeypoint::FromScaleOrientation(
+          x + 0.5f, y + 0.5f, sigma, angles[4 * k + o]));
+      SiftDescriptorBytes bytes;
+      const uint32_t* wds = &words[(first_feature + o) * 32];
+      for (int b = 0; b < 128; ++b) {
+        bytes[b] = static_cast<uint8_t>(wds[b / 4] >> (8 * (b % 4)));
+      }
+      d.descriptors.push_back(bytes);
+    }
+    out->push_back(std::move(d));
+  }
+}
+
+}  // namespace
+
+SiftFirstOctave BuildFirstOctave(const FeatureExtractor& extractor,
+                                 const cv::Mat& gray) {
+  const auto* gpu = dynamic_cast<const GpuSiftExtractor*>(&extractor);
+  if (!gpu) throw std::invalid_argument("not a GPU SIFT extractor");
+  return gpu->FirstOctave(gray);
+}
+
+std::vector<float> SiftExpnTable() {
+  std::vector<float> table(OBSFM_SIFT_EXPN_TABLE_SIZE);
+  for (int i = 0; i < OBSFM_SIFT_EXPN_TABLE_SIZE; ++i) {
+    table[i] = obsfm_expn_table(i);
+  }
+  return table;
+}
+
+KernelDevice* GpuSiftDevice(const FeatureExtractor& extractor) {
+  const auto* gpu = dynamic_cast<const GpuSiftExtractor*>(&extractor);
+  return gpu ? gpu->device() : nullptr;
+}
+
+std::unique_ptr<FeatureExtractor> CreateGpuSiftExtractor(
+    std::unique_ptr<KernelDevice> device,
+    const SiftExtractionOptions& options) {
+  options.Check();
+  return std::make_unique<GpuSiftExtractor>(std::move(device), options);
+}
+
+}  // namespace obsfm::gpu

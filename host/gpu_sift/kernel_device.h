@@ -1,0 +1,81 @@
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <initializer_list>
+#include <string>
+
+#include "obsfm/compute/backend.h"
+
+namespace obsfm::gpu {
+
+// The kernels of shaders/include/sift_kernels.h and compact_kernels.h.
+enum class Kernel {
+  kSiftIngest,
+  kSiftCrop,
+  kSiftBlur,
+  kSiftDog,
+  kSiftExtrema,
+  kSiftRefine,
+  kSiftGradient,
+  kSiftOrientation,
+  kSiftDescriptor,
+  kSiftFinish,
+  kSiftDownsample,
+  kCompactCount,
+  kCompactScan,
+  kCompactWrite,
+  kSiftProbe,
+};
+inline constexpr int kNumKernels = 15;
+const char* KernelName(Kernel kernel);  // "sift_blur", as in the sources
+
+// What the GPU SIFT needs of a device: buffers, and 1D dispatches of the
+// kernels in submission order (each sees the writes of those before it).
+// Vulkan and OpenCL implement it (host/vulkan, host/opencl), so one
+// GpuSiftExtractor drives both. Errors throw std::runtime_error naming the
+// kernel or call and the driver's code.
+class KernelDevice {
+ public:
+  using BufferId = int;
+  virtual ~KernelDevice() = default;
+
+  virtual ComputeBackend backend() const = 0;
+  virtual std::string name() const = 0;
+  // Largest buffer the kernels may bind (lavapipe: 128 MiB).
+  virtual uint64_t max_buffer_bytes() const = 0;
+
+  // A device buffer of at least `bytes`, contents undefined, alive as long
+  // as the device.
+  virtual BufferId Create(size_t bytes) = 0;
+  // Host data into a buffer before the dispatches that follow.
+  virtual void Write(BufferId buffer, const void* data, size_t bytes) = 0;
+  // Waits for everything submitted, then copies `bytes` of the buffer out.
+  virtual void Read(BufferId buffer, void* data, size_t bytes) = 0;
+  // `items` work-items of `kernel` (groups of OBSFM_GROUP_SIZE) with its
+  // buffers in binding order and its parameter struct.
+  virtual void Run(Kernel kernel, std::initializer_list<BufferId> buffers,
+                   const void* params, size_t param_bytes, size_t items) = 0;
+
+  // Device seconds spent in each kernel since the last ResetProfile (GPU
+  // timestamps / profiling events; complete after a Read).
+  const std::array<double, kNumKernels>& kernel_seconds() const {
+    return kernel_seconds_;
+  }
+  void ResetProfile() { kernel_seconds_.fill(0); }
+  // Bytes of all buffers created so far.
+  uint64_t allocated_bytes() const { return allocated_bytes_; }
+
+ protected:
+  std::array<double, kNumKernels> kernel_seconds_{};
+  uint64_t allocated_bytes_ = 0;
+};
+
+// Groups for `items` work-items: x at most 65535, y the rest.
+struct GroupGrid {
+  uint32_t x = 1, y = 1;
+};
+GroupGrid GroupsFor(size_t items);
+
+}  // namespace obsfm::gpu

@@ -1,0 +1,145 @@
+#include "host/opencl/opencl_kernel_device.h"
+
+#include <fmt/format.h>
+
+#include <optional>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "host/opencl/opencl_devices.h"
+#include "host/opencl/program_cache.h"
+#include "obsfm_kernel.h"  // OBSFM_GROUP_SIZE
+#include "sift_cl.h"
+
+namespace obsfm::opencl {
+namespace {
+
+using gpu::Kernel;
+
+std::runtime_error ClFailure(const std::string& what, const cl::Error& e) {
+  return std::runtime_error(
+      fmt::format("OpenCL {}: {} failed ({})", what, e.what(), e.err()));
+}
+
+class OpenClKernelDevice : public gpu::KernelDevice {
+ public:
+  explicit OpenClKernelDevice(int index) {
+    std::string why;
+    const auto devices = ListOpenClDevices(&why);
+    if (devices.empty()) throw std::runtime_error("OpenCL: " + why);
+    if (index < 0 || index >= static_cast<int>(devices.size())) {
+      throw std::runtime_error("OpenCL: no device " + std::to_string(index));
+    }
+    info_ = devices[index];
+    try {
+      context_ = cl::Context(info_.device);
+      queue_ =
+          cl::CommandQueue(context_, info_.device, CL_QUEUE_PROFILING_ENABLE);
+      cache_.emplace(context_, info_.device);
+      max_alloc_ = info_.device.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
+    } catch (const cl::Error& e) {
+      throw ClFailure("device setup", e);
+    }
+    cl::Program program;
+    try {
+      program = cache_->Get(kSiftCl, BuildOptions());
+    } catch (const std::exception& e) {
+      throw std::runtime_error(std::string("kernels/sift.cl: ") + e.what());
+    }
+    try {
+      for (int k = 0; k < gpu::kNumKernels; ++k) {
+        kernels_.emplace_back(program,
+                              gpu::KernelName(static_cast<Kernel>(k)));
+      }
+    } catch (const cl::Error& e) {
+      throw ClFailure("kernels/sift.cl kernels", e);
+    }
+  }
+
+  ComputeBackend backend() const override { return ComputeBackend::kOpenCl; }
+  std::string name() const override {
+    return info_.name + " (OpenCL, " + info_.platform + ")";
+  }
+  uint64_t max_buffer_bytes() const override { return max_alloc_; }
+
+  BufferId Create(size_t bytes) override {
+    allocated_bytes_ += bytes;
+    try {
+      buffers_.emplace_back(context_, CL_MEM_READ_WRITE, bytes);
+    } catch (const cl::Error& e) {
+      throw ClFailure(fmt::format("buffer of {} bytes", bytes), e);
+    }
+    return static_cast<BufferId>(buffers_.size() - 1);
+  }
+
+  void Write(BufferId id, const void* data, size_t bytes) override {
+    try {
+      queue_.enqueueWriteBuffer(buffers_.at(id), CL_TRUE, 0, bytes, data);
+    } catch (const cl::Error& e) {
+      throw ClFailure("write", e);
+    }
+  }
+
+  void Read(BufferId id, void* data, size_t bytes) override {
+    try {
+      queue_.enqueueReadBuffer(buffers_.at(id), CL_TRUE, 0, bytes, data);
+      for (auto& [kernel, event] : events_) {
+        kernel_seconds_[static_cast<int>(kernel)] +=
+            (event.getProfilingInfo<CL_PROFILING_COMMAND_END>() -
+             event.getProfilingInfo<CL_PROFILING_COMMAND_START>()) *
+            1e-9;
+      }
+      events_.clear();
+    } catch (const cl::Error& e) {
+      throw ClFailure("read", e);
+    }
+  }
+
+  void Run(Kernel kernel, std::initializer_list<BufferId> ids,
+           const void* params, size_t param_bytes, size_t items) override {
+    cl::Kernel& k = kernels_[static_cast<int>(kernel)];
+    try {
+      cl_uint arg = 0;
+      for (BufferId id : ids) k.setArg(arg++, buffers_.at(id));
+      k.setArg(arg, param_bytes, params);
+      const gpu::GroupGrid grid = gpu::GroupsFor(items);
+      cl::Event event;
+      queue_.enqueueNDRangeKernel(
+          k, cl::NullRange,
+          cl::NDRange(static_cast<size_t>(grid.x) * OBSFM_GROUP_SIZE, grid.y),
+          cl::NDRange(OBSFM_GROUP_SIZE, 1), nullptr, &event);
+      events_.emplace_back(kernel, std::move(event));
+    } catch (const cl::Error& e) {
+      throw ClFailure(gpu::KernelName(kernel), e);
+    }
+  }
+
+ private:
+  // Correctly rounded division and sqrt where the device offers them (as
+  // the CPU path and VLFeat compute).
+  std::string BuildOptions() const {
+    const cl_device_fp_config fp =
+        info_.device.getInfo<CL_DEVICE_SINGLE_FP_CONFIG>();
+    return (fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT)
+               ? "-cl-fp32-correctly-rounded-divide-sqrt"
+               : "";
+  }
+
+  OpenClDeviceInfo info_;
+  cl::Context context_;
+  cl::CommandQueue queue_;
+  std::optional<ProgramCache> cache_;
+  uint64_t max_alloc_ = 0;
+  std::vector<cl::Kernel> kernels_;
+  std::vector<cl::Buffer> buffers_;
+  std::vector<std::pair<Kernel, cl::Event>> events_;
+};
+
+}  // namespace
+
+std::unique_ptr<gpu::KernelDevice> CreateKernelDevice(int device_index) {
+  return std::make_unique<OpenClKernelDevice>(device_index);
+}
+
+}  // namespace obsfm::opencl

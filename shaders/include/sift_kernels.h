@@ -1,0 +1,509 @@
+// The SIFT kernels, one body each for GLSL and OpenCL (obsfm_kernel.h),
+// following VLFeat 0.9.21 (vl/sift.c) step by step; the numerics are in
+// sift_numerics.h. An octave tile's buffers: gauss (6 levels s = -1..4 of
+// `pixels` floats), dog (5 levels), grad (levels s = 0..2, magnitude and
+// angle interleaved), as VLFeat lays them out.
+#ifndef OBSFM_SIFT_KERNELS_H_
+#define OBSFM_SIFT_KERNELS_H_
+
+#include "obsfm_kernel.h"
+#include "sift_numerics.h"
+#include "sift_params.h"
+
+#define sift_ingest_BUFFERS(B) \
+  B(0, R, uint, image) B(1, R, float, lut) B(2, W, float, dst)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_ingest)
+OBSFM_KERNEL(sift_ingest) {
+  const int scale = p.upsample != 0 ? 2 : 1;
+  const int out_width = p.in_width * scale;
+  const int i = OBSFM_ITEM;
+  if (i >= out_width * p.in_height * scale) return;
+  const int X = i % out_width;
+  const int Y = i / out_width;
+  // Source pixels: (x, y) and, for odd X / Y, the next one (clamped: the
+  // last row and column repeat, as VLFeat's upsampling does).
+  const int x = X / scale;
+  const int y = Y / scale;
+  const int xn = (X % scale) == 1 && x + 1 < p.in_width ? x + 1 : x;
+  const int yn = (Y % scale) == 1 && y + 1 < p.in_height ? y + 1 : y;
+  float v[4];
+  for (int k = 0; k < 4; ++k) {
+    const int px = p.x0 + ((k & 1) != 0 ? xn : x);
+    const int py = p.y0 + ((k & 2) != 0 ? yn : y);
+    const int byte_index = py * p.image_width + px;
+    const uint word = image[byte_index / 4];
+    v[k] = lut[(word >> OBSFM_UINT(8 * (byte_index % 4))) & 255u];
+  }
+  // Rows first, then columns (VLFeat upsamples rows and transposes twice);
+  // an even X (or Y) takes the pixel itself.
+  OBSFM_PRECISE float top = (X % scale) == 1 && xn != x
+                                ? 0.5f * (v[0] + v[1])
+                                : v[0];
+  OBSFM_PRECISE float bottom = (X % scale) == 1 && xn != x
+                                   ? 0.5f * (v[2] + v[3])
+                                   : v[2];
+  OBSFM_PRECISE float value = (Y % scale) == 1 && yn != y
+                                ? 0.5f * (top + bottom)
+                                : top;
+  dst[p.dst_offset + i] = value;
+}
+#endif
+
+#define sift_crop_BUFFERS(B) B(0, R, float, src) B(1, W, float, dst)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_crop)
+OBSFM_KERNEL(sift_crop) {
+  const int i = OBSFM_ITEM;
+  if (i >= p.width * p.height) return;
+  dst[i] = src[(p.y0 + i / p.width) * p.src_width + p.x0 + i % p.width];
+}
+#endif
+
+#define sift_blur_BUFFERS(B) \
+  B(0, R, float, src) B(1, W, float, dst) B(2, R, float, weights)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_blur)
+OBSFM_KERNEL(sift_blur) {
+  const int i = OBSFM_ITEM;
+  if (i >= p.width * p.height) return;
+  const int x = i % p.width;
+  const int y = i / p.width;
+  // vl_imconvcol_vf: taps from -radius to +radius, the border pixel
+  // repeated, weights[radius - k] (the kernel is symmetric).
+  OBSFM_PRECISE float acc = 0.0f;
+  for (int k = -p.radius; k <= p.radius; ++k) {
+    int xx = x;
+    int yy = y;
+    if (p.axis == 1) {
+      yy = y + k < 0 ? 0 : (y + k >= p.height ? p.height - 1 : y + k);
+    } else {
+      xx = x + k < 0 ? 0 : (x + k >= p.width ? p.width - 1 : x + k);
+    }
+    OBSFM_PRECISE float term =
+        src[p.src_offset + yy * p.width + xx] * weights[p.radius - k];
+    acc = acc + term;
+  }
+  dst[p.dst_offset + i] = acc;
+}
+#endif
+
+#define sift_dog_BUFFERS(B) B(0, R, float, gauss) B(1, W, float, dog)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_dog)
+OBSFM_KERNEL(sift_dog) {
+  const int i = OBSFM_ITEM;
+  if (i >= p.pixels * p.levels) return;
+  OBSFM_PRECISE float d = gauss[i + p.pixels] - gauss[i];
+  dog[i] = d;
+}
+#endif
+
+#define sift_extrema_BUFFERS(B) B(0, R, float, dog) B(1, W, uint, flags)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_extrema)
+OBSFM_KERNEL(sift_extrema) {
+  const int plane = p.width * p.height;
+  const int i = OBSFM_ITEM;
+  if (i >= plane * p.levels) return;
+  const int x = i % p.width;
+  const int y = (i / p.width) % p.height;
+  const int c = i + plane;  // DoG level l + 1
+  uint flag = 0u;
+  if (x >= 1 && x < p.width - 1 && y >= 1 && y < p.height - 1) {
+    const float v = dog[c];
+    bool is_max = v >= p.threshold;
+    bool is_min = v <= -p.threshold;
+    for (int ds = -1; ds <= 1 && (is_max || is_min); ++ds) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (ds == 0 && dy == 0 && dx == 0) continue;
+          const float n = dog[c + ds * plane + dy * p.width + dx];
+          is_max = is_max && v > n;
+          is_min = is_min && v < n;
+        }
+      }
+    }
+    flag = is_max || is_min ? 1u : 0u;
+  }
+  flags[i] = flag;
+}
+#endif
+
+#define sift_refine_BUFFERS(B)                                         \
+  B(0, R, float, dog) B(1, R, uint, candidates) B(2, W, float, records) \
+  B(3, W, uint, keep)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_refine)
+OBSFM_KERNEL(sift_refine) {
+  const int i = OBSFM_ITEM;
+  if (i >= p.count) return;
+  const int plane = p.width * p.height;
+  const int flag = OBSFM_INT(candidates[i] / 4u);
+  int x = flag % p.width;
+  int y = (flag / p.width) % p.height;
+  const int level = flag / plane;  // DoG level - 1 = VLFeat's s (s_min -1)
+  int dx = 0;
+  int dy = 0;
+  float c[27];
+  float g[9];
+  float b[3];
+  // VLFeat: up to 5 Newton steps, moving a pixel while an offset > 0.6.
+  for (int iter = 0; iter < 5; ++iter) {
+    x += dx;
+    y += dy;
+    const int center = (level + 1) * plane + y * p.width + x;
+    for (int k = 0; k < 27; ++k) {
+      c[k] = dog[center + (k / 9 - 1) * plane + ((k / 3) % 3 - 1) * p.width +
+                 k % 3 - 1];
+    }
+    obsfm_sift_refine_step(c, g, b);
+    dx = (b[0] > 0.6f && x < p.width - 2 ? 1 : 0) +
+         (b[0] < -0.6f && x > 1 ? -1 : 0);
+    dy = (b[1] > 0.6f && y < p.height - 2 ? 1 : 0) +
+         (b[1] < -0.6f && y > 1 ? -1 : 0);
+    if (dx == 0 && dy == 0) break;
+  }
+  OBSFM_PRECISE float xn = OBSFM_FLOAT(x) + b[0];
+  OBSFM_PRECISE float yn = OBSFM_FLOAT(y) + b[1];
+  const bool core = xn >= p.core_x0 && xn < p.core_x1 && yn >= p.core_y0 &&
+                    yn < p.core_y1;
+  const bool good = obsfm_sift_keep(g, b, c[13], x, y, level, p.width,
+                                    p.height, -1, p.levels + 1,
+                                    p.peak_threshold, p.edge_threshold);
+  OBSFM_PRECISE float sn = OBSFM_FLOAT(level) + b[2];
+  sn = sn / p.octave_resolution;
+  OBSFM_PRECISE float sigma = p.sigma0 * obsfm_exp2(sn);
+  const int r = i * OBSFM_SIFT_RECORD;
+  records[r + 0] = OBSFM_FLOAT(x);
+  records[r + 1] = OBSFM_FLOAT(y);
+  records[r + 2] = OBSFM_FLOAT(level);
+  records[r + 3] = b[0];
+  records[r + 4] = b[1];
+  records[r + 5] = b[2];
+  records[r + 6] = sigma;
+  records[r + 7] = 0.0f;
+  keep[i] = good && core ? 1u : 0u;
+}
+#endif
+
+#define sift_gradient_BUFFERS(B) B(0, R, float, gauss) B(1, W, float, grad)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_gradient)
+OBSFM_KERNEL(sift_gradient) {
+  const int plane = p.width * p.height;
+  const int i = OBSFM_ITEM;
+  if (i >= plane * p.levels) return;
+  const int x = i % p.width;
+  const int y = (i / p.width) % p.height;
+  const int c = i + plane;  // Gaussian level s + 1 (s_min = -1)
+  // VLFeat's update_gradient: central differences, one-sided on borders.
+  const int xl = x > 0 ? c - 1 : c;
+  const int xr = x < p.width - 1 ? c + 1 : c;
+  const int yu = y > 0 ? c - p.width : c;
+  const int yd = y < p.height - 1 ? c + p.width : c;
+  OBSFM_PRECISE float gx = gauss[xr] - gauss[xl];
+  OBSFM_PRECISE float gy = gauss[yd] - gauss[yu];
+  if (x > 0 && x < p.width - 1) gx = 0.5f * gx;
+  if (y > 0 && y < p.height - 1) gy = 0.5f * gy;
+  OBSFM_PRECISE float gx2 = gx * gx;
+  OBSFM_PRECISE float gy2 = gy * gy;
+  OBSFM_PRECISE float sum = gx2 + gy2;
+  grad[2 * i] = obsfm_fast_sqrt(sum);
+  grad[2 * i + 1] = obsfm_sift_gradient_angle(gy, gx);
+}
+#endif
+
+#define sift_orientation_BUFFERS(B)                                \
+  B(0, R, float, grad) B(1, R, float, records) B(2, R, uint, kept) \
+  B(3, W, float, angles) B(4, W, uint, counts) B(5, R, float, expn)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_orientation)
+OBSFM_KERNEL(sift_orientation) {
+  const int i = OBSFM_ITEM;
+  if (i >= p.count) return;
+  const int r = OBSFM_INT(kept[i] / 4u) * OBSFM_SIFT_RECORD;
+  const int ix = OBSFM_INT(records[r]);
+  const int iy = OBSFM_INT(records[r + 1]);
+  const int level = OBSFM_INT(records[r + 2]);
+  const float bx = records[r + 3];
+  const float by = records[r + 4];
+  const float sigma = records[r + 6];
+  for (int k = 0; k < 4; ++k) angles[4 * i + k] = 0.0f;
+  if (p.upright != 0) {
+    counts[i] = 1u;
+    return;
+  }
+  // VLFeat's vl_sift_calc_keypoint_orientations, x = ix + bx kept apart
+  // so that pixel offsets from it are exact.
+  OBSFM_PRECISE float xf = OBSFM_FLOAT(ix) + bx;
+  OBSFM_PRECISE float yf = OBSFM_FLOAT(iy) + by;
+  const int xi = OBSFM_INT(xf + 0.5f);
+  const int yi = OBSFM_INT(yf + 0.5f);
+  OBSFM_PRECISE float sigmaw = 1.5f * sigma;
+  OBSFM_PRECISE float w3 = 3.0f * sigmaw;
+  const int W = OBSFM_FLOOR(w3) > 1.0f ? OBSFM_INT(OBSFM_FLOOR(w3)) : 1;
+  const int plane = p.width * p.height;
+  float hist[36];
+  for (int k = 0; k < 36; ++k) hist[k] = 0.0f;
+  if (xi >= 0 && xi <= p.width - 1 && yi >= 0 && yi <= p.height - 1) {
+    OBSFM_PRECISE float two_s2 = 2.0f * sigmaw;
+    two_s2 = two_s2 * sigmaw;
+    OBSFM_PRECISE float limit = OBSFM_FLOAT(W * W) + 0.6f;
+    const int y0 = -W > -yi ? -W : -yi;
+    const int y1 = W < p.height - 1 - yi ? W : p.height - 1 - yi;
+    const int x0 = -W > -xi ? -W : -xi;
+    const int x1 = W < p.width - 1 - xi ? W : p.width - 1 - xi;
+    for (int ys = y0; ys <= y1; ++ys) {
+      for (int xs = x0; xs <= x1; ++xs) {
+        OBSFM_PRECISE float ddx = OBSFM_FLOAT(xi + xs - ix) - bx;
+        OBSFM_PRECISE float ddy = OBSFM_FLOAT(yi + ys - iy) - by;
+        OBSFM_PRECISE float r2 = ddx * ddx;
+        OBSFM_PRECISE float r2y = ddy * ddy;
+        r2 = r2 + r2y;
+        if (r2 >= limit) continue;
+        OBSFM_PRECISE float e = r2 / two_s2;
+        OBSFM_PRECISE float wgt = OBSFM_FAST_EXPN(expn, e);
+        const int g = 2 * (level * plane + (yi + ys) * p.width + xi + xs);
+        OBSFM_PRECISE float fbin = 36.0f * grad[g + 1];
+        fbin = fbin / (2.0f * OBSFM_SIFT_PI);
+        // VLFeat's VL_SIFT_BILINEAR_ORIENTATIONS: two bins, linearly.
+        const int bin = OBSFM_INT(OBSFM_FLOOR(fbin - 0.5f));
+        OBSFM_PRECISE float rbin = fbin - OBSFM_FLOAT(bin);
+        rbin = rbin - 0.5f;
+        OBSFM_PRECISE float lower = (1.0f - rbin) * grad[g];
+        lower = lower * wgt;
+        OBSFM_PRECISE float upper = rbin * grad[g];
+        upper = upper * wgt;
+        hist[(bin + 36) % 36] = hist[(bin + 36) % 36] + lower;
+        hist[(bin + 1) % 36] = hist[(bin + 1) % 36] + upper;
+      }
+    }
+  }
+  float found[4];
+  const int n = obsfm_sift_orientation_peaks(hist, found);
+  for (int k = 0; k < 4; ++k) angles[4 * i + k] = found[k];
+  counts[i] = OBSFM_UINT(n < p.max_orientations ? n : p.max_orientations);
+}
+#endif
+
+#define sift_descriptor_BUFFERS(B)                                 \
+  B(0, R, float, grad) B(1, R, float, records) B(2, R, uint, kept) \
+  B(3, R, float, angles) B(4, R, uint, features) B(5, W, float, raw)   \
+  B(6, R, float, expn)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_descriptor)
+// VLFeat's vl_sift_calc_keypoint_descriptor (magnif 3, 4 x 4 cells x 8
+// orientations), one work-item a (feature, cell): each visits the window's
+// pixels in raster order and keeps the contributions to its own cell, so
+// every bin sums the same terms in the same order as VLFeat's loop, with no
+// per-item array (which CPU drivers spill).
+OBSFM_KERNEL(sift_descriptor) {
+  const int item = OBSFM_ITEM;
+  if (item >= p.count * 16) return;
+  const int i = item / 16;
+  const int cell_x = (item % 16) % 4 - 2;  // VLFeat's binx of the cell
+  const int cell_y = (item % 16) / 4 - 2;
+  const int k_index = OBSFM_INT(features[i] / 4u);
+  const int o = OBSFM_INT(features[i] % 4u);
+  const int r = OBSFM_INT(kept[k_index] / 4u) * OBSFM_SIFT_RECORD;
+  const int ix = OBSFM_INT(records[r]);
+  const int iy = OBSFM_INT(records[r + 1]);
+  const int level = OBSFM_INT(records[r + 2]);
+  const float bx = records[r + 3];
+  const float by = records[r + 4];
+  const float sigma = records[r + 6];
+  const float angle0 = angles[4 * k_index + o];
+  OBSFM_PRECISE float xf = OBSFM_FLOAT(ix) + bx;
+  OBSFM_PRECISE float yf = OBSFM_FLOAT(iy) + by;
+  const int xi = OBSFM_INT(xf + 0.5f);
+  const int yi = OBSFM_INT(yf + 0.5f);
+  OBSFM_PRECISE float st0 = obsfm_sin_or_cos(angle0, false);
+  OBSFM_PRECISE float ct0 = obsfm_sin_or_cos(angle0, true);
+  OBSFM_PRECISE float SBP = 3.0f * sigma;
+  OBSFM_PRECISE float wr = 1.41421356f * SBP;
+  wr = wr * 5.0f;
+  wr = wr / 2.0f;
+  const int W = OBSFM_INT(OBSFM_FLOOR(wr + 0.5f));
+  const int plane = p.width * p.height;
+  OBSFM_PRECISE float h0 = 0.0f;
+  OBSFM_PRECISE float h1 = 0.0f;
+  OBSFM_PRECISE float h2 = 0.0f;
+  OBSFM_PRECISE float h3 = 0.0f;
+  OBSFM_PRECISE float h4 = 0.0f;
+  OBSFM_PRECISE float h5 = 0.0f;
+  OBSFM_PRECISE float h6 = 0.0f;
+  OBSFM_PRECISE float h7 = 0.0f;
+  if (xi >= 0 && xi < p.width && yi >= 0 && yi < p.height - 1) {
+    // Only pixels within the bounding box of the cell's 2 x 2 bins (the
+    // rotated square nx in [cell_x - 0.5, cell_x + 1.5), same for ny) can
+    // reach it; 2 px of slack, as membership is decided exactly below.
+    const float ccx = OBSFM_FLOAT(cell_x) + 0.5f;
+    const float ccy = OBSFM_FLOAT(cell_y) + 0.5f;
+    const float cx = (ct0 * ccx - st0 * ccy) * SBP;
+    const float cy = (st0 * ccx + ct0 * ccy) * SBP;
+    const float extent = (OBSFM_FABS(ct0) + OBSFM_FABS(st0)) * SBP + 2.0f;
+    const int bx0 = OBSFM_INT(OBSFM_FLOOR(cx - extent));
+    const int bx1 = OBSFM_INT(OBSFM_FLOOR(cx + extent)) + 1;
+    const int by0 = OBSFM_INT(OBSFM_FLOOR(cy - extent));
+    const int by1 = OBSFM_INT(OBSFM_FLOOR(cy + extent)) + 1;
+    int y0 = -W > 1 - yi ? -W : 1 - yi;
+    int y1 = W < p.height - yi - 2 ? W : p.height - yi - 2;
+    int x0 = -W > 1 - xi ? -W : 1 - xi;
+    int x1 = W < p.width - xi - 2 ? W : p.width - xi - 2;
+    x0 = x0 > bx0 ? x0 : bx0;
+    x1 = x1 < bx1 ? x1 : bx1;
+    y0 = y0 > by0 ? y0 : by0;
+    y1 = y1 < by1 ? y1 : by1;
+    for (int dyi = y0; dyi <= y1; ++dyi) {
+      for (int dxi = x0; dxi <= x1; ++dxi) {
+        OBSFM_PRECISE float ddx = OBSFM_FLOAT(xi + dxi - ix) - bx;
+        OBSFM_PRECISE float ddy = OBSFM_FLOAT(yi + dyi - iy) - by;
+        OBSFM_PRECISE float t1 = ct0 * ddx;
+        OBSFM_PRECISE float t2 = st0 * ddy;
+        OBSFM_PRECISE float nx = t1 + t2;
+        nx = nx / SBP;
+        const int binx = OBSFM_INT(OBSFM_FLOOR(nx - 0.5f));
+        // This cell takes dbinx = cell_x - binx (0 or 1), else nothing.
+        const int dbinx = cell_x - binx;
+        if (dbinx < 0 || dbinx > 1) continue;
+        t1 = -st0 * ddx;
+        t2 = ct0 * ddy;
+        OBSFM_PRECISE float ny = t1 + t2;
+        ny = ny / SBP;
+        const int biny = OBSFM_INT(OBSFM_FLOOR(ny - 0.5f));
+        const int dbiny = cell_y - biny;
+        if (dbiny < 0 || dbiny > 1) continue;
+        const int g = 2 * (level * plane + (yi + dyi) * p.width + xi + dxi);
+        OBSFM_PRECISE float mod = grad[g];
+        OBSFM_PRECISE float theta = obsfm_mod_2pi(grad[g + 1] - angle0);
+        OBSFM_PRECISE float nt = 8.0f * theta;
+        nt = nt / (2.0f * OBSFM_SIFT_PI);
+        OBSFM_PRECISE float r2 = nx * nx;
+        t1 = ny * ny;
+        r2 = r2 + t1;
+        OBSFM_PRECISE float e = r2 / 8.0f;
+        OBSFM_PRECISE float win = OBSFM_FAST_EXPN(expn, e);
+        const int bint = OBSFM_INT(OBSFM_FLOOR(nt));
+        OBSFM_PRECISE float rbinx = nx - (OBSFM_FLOAT(binx) + 0.5f);
+        OBSFM_PRECISE float rbiny = ny - (OBSFM_FLOAT(biny) + 0.5f);
+        OBSFM_PRECISE float rbint = nt - OBSFM_FLOAT(bint);
+        OBSFM_PRECISE float wxy = win * mod;
+        wxy = wxy * OBSFM_FABS(OBSFM_FLOAT(1 - dbinx) - rbinx);
+        wxy = wxy * OBSFM_FABS(OBSFM_FLOAT(1 - dbiny) - rbiny);
+        OBSFM_PRECISE float w0 = wxy * OBSFM_FABS(1.0f - rbint);
+        OBSFM_PRECISE float w1 = wxy * OBSFM_FABS(-rbint);
+        const int t0 = bint % 8;
+        const int tn = (bint + 1) % 8;
+        // Selects instead of an indexed array; adding 0 leaves a bin as is.
+        h0 = h0 + (t0 == 0 ? w0 : (tn == 0 ? w1 : 0.0f));
+        h1 = h1 + (t0 == 1 ? w0 : (tn == 1 ? w1 : 0.0f));
+        h2 = h2 + (t0 == 2 ? w0 : (tn == 2 ? w1 : 0.0f));
+        h3 = h3 + (t0 == 3 ? w0 : (tn == 3 ? w1 : 0.0f));
+        h4 = h4 + (t0 == 4 ? w0 : (tn == 4 ? w1 : 0.0f));
+        h5 = h5 + (t0 == 5 ? w0 : (tn == 5 ? w1 : 0.0f));
+        h6 = h6 + (t0 == 6 ? w0 : (tn == 6 ? w1 : 0.0f));
+        h7 = h7 + (t0 == 7 ? w0 : (tn == 7 ? w1 : 0.0f));
+      }
+    }
+  }
+  const int at = 128 * i + (cell_y + 2) * 32 + (cell_x + 2) * 8;
+  raw[at + 0] = h0;
+  raw[at + 1] = h1;
+  raw[at + 2] = h2;
+  raw[at + 3] = h3;
+  raw[at + 4] = h4;
+  raw[at + 5] = h5;
+  raw[at + 6] = h6;
+  raw[at + 7] = h7;
+}
+#endif
+
+#define sift_finish_BUFFERS(B) B(0, R, float, raw) B(1, W, uint, descriptors)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_finish)
+// A raw descriptor to COLMAP's bytes: VLFeat's normalise, clamp at 0.2,
+// normalise (obsfm_sift_finish_descriptor), then obsfm_sift_quantize, each
+// pass recomputing the values from the raw bins in the same operations,
+// with no per-item array.
+OBSFM_KERNEL(sift_finish) {
+  const int i = OBSFM_ITEM;
+  if (i >= p.count) return;
+  const int at = 128 * i;
+  OBSFM_PRECISE float n1 = 0.0f;
+  for (int k = 0; k < 128; ++k) {
+    OBSFM_PRECISE float sq = raw[at + k] * raw[at + k];
+    n1 = n1 + sq;
+  }
+  n1 = obsfm_fast_sqrt(n1) + OBSFM_SIFT_EPSILON_F;
+  OBSFM_PRECISE float n2 = 0.0f;
+  for (int k = 0; k < 128; ++k) {
+    OBSFM_PRECISE float c = raw[at + k] / n1;
+    c = c > 0.2f ? 0.2f : c;
+    OBSFM_PRECISE float sq = c * c;
+    n2 = n2 + sq;
+  }
+  n2 = obsfm_fast_sqrt(n2) + OBSFM_SIFT_EPSILON_F;
+  const bool root_sift = p.root_sift != 0;
+  OBSFM_PRECISE float n3 = 0.0f;
+  for (int k = 0; k < 128; ++k) {
+    OBSFM_PRECISE float c = raw[at + k] / n1;
+    c = c > 0.2f ? 0.2f : c;
+    OBSFM_PRECISE float v = c / n2;
+    OBSFM_PRECISE float sq = root_sift ? OBSFM_FABS(v) : v * v;
+    n3 = n3 + sq;
+  }
+  if (!root_sift) n3 = OBSFM_SQRT(n3);
+  for (int w = 0; w < 32; ++w) {
+    uint word = 0u;
+    for (int b = 0; b < 4; ++b) {
+      // Byte 4 w + b of the UBC layout comes from VLFeat's bin k.
+      const int k = obsfm_sift_ubc_index(4 * w + b);
+      OBSFM_PRECISE float c = raw[at + k] / n1;
+      c = c > 0.2f ? 0.2f : c;
+      OBSFM_PRECISE float v = c / n2;
+      v = n3 > 0.0f ? v / n3 : v;
+      if (root_sift) v = OBSFM_SQRT(v);
+      OBSFM_PRECISE float q = obsfm_round_half_away(512.0f * v);
+      word = word | (OBSFM_UINT(q > 255.0f ? 255.0f : q) << OBSFM_UINT(8 * b));
+    }
+    descriptors[32 * i + w] = word;
+  }
+}
+#endif
+
+#define sift_downsample_BUFFERS(B) B(0, R, float, gauss) B(1, W, float, base)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_downsample)
+OBSFM_KERNEL(sift_downsample) {
+  const int w = p.x_end - p.x_begin;
+  const int i = OBSFM_ITEM;
+  if (i >= w * (p.y_end - p.y_begin)) return;
+  const int x = p.x_begin + i % w;
+  const int y = p.y_begin + i / w;
+  base[y * p.base_width + x] =
+      gauss[p.level_offset + (2 * y - p.ry0) * p.tile_width + 2 * x - p.rx0];
+}
+#endif
+
+#define sift_probe_BUFFERS(B) \
+  B(0, R, float, in_values) B(1, W, float, out_values) B(2, R, float, expn)
+#if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_probe)
+OBSFM_KERNEL(sift_probe) {
+  const int i = OBSFM_ITEM;
+  if (i >= p.count) return;
+  if (p.function == 0) {
+    out_values[i] = obsfm_fast_atan2(in_values[2 * i], in_values[2 * i + 1]);
+  } else if (p.function == 1) {
+    out_values[i] = obsfm_fast_sqrt(in_values[i]);
+  } else if (p.function == 2) {
+    out_values[i] = OBSFM_FAST_EXPN(expn, in_values[i]);
+  } else if (p.function == 3 || p.function == 4) {
+    out_values[i] = obsfm_sin_or_cos(in_values[i], p.function == 4);
+  } else if (p.function == 7) {
+    out_values[i] = obsfm_exp2(in_values[i]);
+  } else if (p.function == 5) {
+    out_values[i] =
+        obsfm_sift_gradient_angle(in_values[2 * i], in_values[2 * i + 1]);
+  } else {
+    float hist[36];
+    for (int k = 0; k < 36; ++k) hist[k] = in_values[36 * i + k];
+    float found[4];
+    for (int k = 0; k < 4; ++k) found[k] = 0.0f;
+    const int n = obsfm_sift_orientation_peaks(hist, found);
+    for (int k = 0; k < 4; ++k) out_values[5 * i + k] = found[k];
+    out_values[5 * i + 4] = OBSFM_FLOAT(n);
+  }
+}
+#endif
+
+#endif  // OBSFM_SIFT_KERNELS_H_

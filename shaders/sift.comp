@@ -1,0 +1,7 @@
+#version 450
+// The SIFT and compaction kernels (shaders/include/sift_kernels.h,
+// compact_kernels.h), one SPIR-V module each: CMake compiles this file once
+// a kernel with -DOBSFM_ONLY_<kernel>.
+#extension GL_GOOGLE_include_directive : require
+#include "sift_kernels.h"
+#include "compact_kernels.h"

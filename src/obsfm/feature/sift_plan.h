@@ -1,0 +1,103 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "obsfm/feature/sift.h"
+#include "obsfm/scene/features.h"
+
+namespace obsfm {
+
+// What every SIFT backend shares so that they find the same features: the
+// octaves and tiles of the scale space, VLFeat's blur kernels, and COLMAP's
+// order and feature budget over the detections.
+
+// One tile of an octave, in octave pixels: the region whose scale space is
+// built, and the core whose keypoints it keeps (tiles' cores partition the
+// octave; the region adds SiftTileMargin around it).
+struct SiftTile {
+  int rx0 = 0, ry0 = 0, rx1 = 0, ry1 = 0;  // region [rx0, rx1) x [ry0, ry1)
+  int cx0 = 0, cy0 = 0, cx1 = 0, cy1 = 0;  // core
+  // Core bounds as keypoint tests use them: open at the octave's borders.
+  double core_x0() const;
+  double core_y0() const;
+  double core_x1() const;
+  double core_y1() const;
+  bool first_x = false, first_y = false, last_x = false, last_y = false;
+};
+
+struct SiftOctave {
+  int octave = 0;  // VLFeat's o: -1 upsampled, 0 input pixels, ...
+  int width = 0, height = 0;
+  bool last = false;  // no next octave to build
+  std::vector<SiftTile> tiles;
+  double scale() const;  // image pixels per octave pixel
+};
+
+// The octaves of an image of width x height, each in tiles of
+// options.tile_size (one tile when `tiled` is false).
+std::vector<SiftOctave> PlanSiftOctaves(int width, int height,
+                                        const SiftExtractionOptions& options,
+                                        bool tiled);
+
+// Whether the CPU path tiles this image (octaves larger than one tile).
+bool SiftUsesTiles(int width, int height, const SiftExtractionOptions& options);
+
+// VLFeat's Gaussian of _vl_sift_smooth: 2 r + 1 weights, r = max(1,
+// ceil(4 sigma)), computed in float as VLFeat does (bit for bit).
+std::vector<float> VlfeatGaussianKernel(double sigma);
+
+// The blurs of an octave: the first octave's base (0 if none) and levels
+// s = s_min + 1 .. s_max, each from the one before.
+struct SiftBlurs {
+  double base = 0;
+  std::vector<double> levels;
+};
+SiftBlurs SiftOctaveBlurs(const SiftExtractionOptions& options,
+                          bool first_octave);
+
+// VLFeat's sigma0 (1.6 * 2^(1/S)).
+double SiftSigma0(const SiftExtractionOptions& options);
+
+// The table converting 8-bit pixels to floats, as the CPU path converts
+// (OpenCV's v * (1/255.f)).
+std::vector<float> SiftPixelTable();
+
+using SiftDescriptorBytes = Eigen::Matrix<uint8_t, 1, 128>;
+
+// A keypoint found at DoG level `level` of an octave, at octave pixel
+// (ix, iy) after refinement, with one feature a kept orientation.
+struct SiftDetection {
+  int level = 0;
+  int iy = 0, ix = 0;
+  FeatureKeypoints keypoints;
+  std::vector<SiftDescriptorBytes> descriptors;
+};
+
+// Collects detections octave by octave and applies COLMAP's rule: whole
+// DoG levels from the coarsest down until max_num_features detections
+// (before orientations) are passed.
+class SiftFeatureCollector {
+ public:
+  // One octave's detections, any order (sorted here by level, then VLFeat's
+  // scan order, stable).
+  void AddOctave(std::vector<SiftDetection>* detections);
+  void Finish(int max_num_features, FeatureKeypoints* keypoints,
+              FeatureDescriptors* descriptors);
+
+ private:
+  struct Level {
+    int detected = 0;
+    FeatureKeypoints keypoints;
+    std::vector<SiftDescriptorBytes> descriptors;
+  };
+  std::vector<Level> levels_;
+};
+
+// COLMAP's bytes of a VLFeat float descriptor, in UBC order
+// (shaders/include/sift_numerics.h: the GPU kernels' own quantiser).
+SiftDescriptorBytes QuantizeVlfeatDescriptor(const float* vlfeat,
+                                             bool root_sift);
+
+}  // namespace obsfm

@@ -1,0 +1,159 @@
+// SIFT extraction per image on every backend of this machine, in one run:
+//   obsfm_bench_sift IMAGE [--sizes 1000x750,2000x1500,3200x2400]
+// e.g. IMAGE = ../shared/data/brighton_beach/images/DJI_0018.JPG, resized
+// to each size. Rows: the VLFeat CPU path on 1 thread, on all threads (one
+// image a thread, seconds an image = wall / images), OpenCV's SIFT (its own
+// threads), then each Vulkan and OpenCL device (lavapipe and PoCL on a
+// CPU-only machine) with its kernel profile, device bytes, and agreement
+// with the CPU path (features within 0.01 px). Peak host RSS at the end.
+#include <fmt/format.h>
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+
+#include "host/gpu_sift/gpu_sift_extractor.h"
+#include "host/register_backends.h"
+#include "obsfm/feature/sift.h"
+#include "obsfm/util/timer.h"
+
+namespace obsfm {
+namespace {
+
+struct Features {
+  FeatureKeypoints keypoints;
+  FeatureDescriptors descriptors;
+};
+
+Features Run(const FeatureExtractor& e, const cv::Mat& image, double* s) {
+  Features f;
+  Timer timer;
+  e.Extract(image, &f.keypoints, &f.descriptors);
+  *s = timer.ElapsedSeconds();
+  return f;
+}
+
+// Fraction of the reference's features the other list has at the same
+// index within 0.01 px.
+double Agreement(const Features& reference, const Features& other) {
+  size_t same = 0;
+  for (size_t i = 0;
+       i < std::min(reference.keypoints.size(), other.keypoints.size()); ++i) {
+    const auto& a = reference.keypoints[i];
+    const auto& b = other.keypoints[i];
+    same += std::hypot(a.x - b.x, a.y - b.y) < 0.01;
+  }
+  return reference.keypoints.empty()
+             ? 1.0
+             : static_cast<double>(same) / reference.keypoints.size();
+}
+
+void PrintProfile(const gpu::KernelDevice& device) {
+  double total = 0;
+  for (double s : device.kernel_seconds()) total += s;
+  std::string line;
+  for (int k = 0; k < gpu::kNumKernels; ++k) {
+    const double s = device.kernel_seconds()[k];
+    if (s <= 0) continue;
+    line += fmt::format(" {} {:.0f}%", gpu::KernelName(static_cast<gpu::Kernel>(k)),
+                        100 * s / total);
+  }
+  fmt::print("    kernels {:.3f} s:{}\n", total, line);
+}
+
+int Main(int argc, char** argv) {
+  CLI::App app("SIFT extraction time per image on every backend");
+  std::string path, sizes_flag = "1000x750,2000x1500,3200x2400";
+  app.add_option("image", path, "an image, resized to each size")->required();
+  app.add_option("--sizes", sizes_flag, "WxH list");
+  CLI11_PARSE(app, argc, argv);
+  const cv::Mat grey = ReadGreyImage(path);
+  if (grey.empty()) {
+    fmt::print(stderr, "error: {}: not a readable image\n", path);
+    return 2;
+  }
+  std::vector<cv::Size> sizes;
+  for (size_t at = 0; at < sizes_flag.size();) {
+    const size_t comma = std::min(sizes_flag.find(',', at), sizes_flag.size());
+    int w = 0, h = 0;
+    if (std::sscanf(sizes_flag.substr(at, comma - at).c_str(), "%dx%d", &w,
+                    &h) != 2) {
+      fmt::print(stderr, "error: --sizes: {} is not WxH\n", sizes_flag);
+      return 2;
+    }
+    sizes.emplace_back(w, h);
+    at = comma + 1;
+  }
+  ComputeRegistry registry;
+  host::RegisterComputeBackends(registry);
+  const int threads =
+      std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  SiftExtractionOptions options;
+  const auto cpu = CreateVlfeatSiftExtractor(options);
+  for (const cv::Size size : sizes) {
+    cv::Mat image;
+    cv::resize(grey, image, size, 0, 0, cv::INTER_AREA);
+    fmt::print("{}x{}:\n", size.width, size.height);
+    double s = 0;
+    const Features reference = Run(*cpu, image, &s);
+    fmt::print("  vlfeat 1 thread      {:7.3f} s  {} features\n", s,
+               reference.keypoints.size());
+    {
+      Timer timer;
+      std::vector<std::thread> pool;
+      for (int t = 0; t < threads; ++t) {
+        pool.emplace_back([&] {
+          double unused;
+          Run(*cpu, image, &unused);
+        });
+      }
+      for (auto& t : pool) t.join();
+      fmt::print("  vlfeat {} threads     {:7.3f} s an image\n", threads,
+                 timer.ElapsedSeconds() / threads);
+    }
+    {
+      const auto sift = cv::SIFT::create();
+      std::vector<cv::KeyPoint> keypoints;
+      cv::Mat descriptors;
+      Timer timer;
+      sift->detectAndCompute(image, cv::noArray(), keypoints, descriptors);
+      fmt::print("  opencv sift          {:7.3f} s  {} features\n",
+                 timer.ElapsedSeconds(), keypoints.size());
+    }
+    for (const ComputeDevice& d : registry.Inventory().devices) {
+      if (d.backend == ComputeBackend::kCpu) continue;
+      SiftExtractionOptions o = options;
+      o.compute = {d.backend, std::to_string(d.index)};
+      std::unique_ptr<FeatureExtractor> gpu;
+      try {
+        gpu = registry.Create<FeatureExtractor, SiftExtractionOptions>(
+            o.compute, "SIFT", o, [](const SiftExtractionOptions& c) {
+              return CreateVlfeatSiftExtractor(c);
+            });
+      } catch (const std::exception& e) {
+        fmt::print("  {} {}: {}\n", BackendName(d.backend), d.name, e.what());
+        continue;
+      }
+      gpu::KernelDevice* device = gpu::GpuSiftDevice(*gpu);
+      Run(*gpu, image, &s);  // warm-up: pipelines, buffers
+      device->ResetProfile();
+      const Features f = Run(*gpu, image, &s);
+      fmt::print("  {:6} {:30.30} {:7.3f} s  {} features, {:.4f} as the CPU "
+                 "path's, {} MB device buffers\n",
+                 BackendName(d.backend), d.name, s, f.keypoints.size(),
+                 Agreement(reference, f), device->allocated_bytes() >> 20);
+      PrintProfile(*device);
+    }
+  }
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  fmt::print("peak RSS {} MB\n", usage.ru_maxrss >> 10);
+  return 0;
+}
+
+}  // namespace
+}  // namespace obsfm
+
+int main(int argc, char** argv) { return obsfm::Main(argc, argv); }
