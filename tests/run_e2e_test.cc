@@ -109,6 +109,30 @@ TEST_F(RunE2eTest, DemoOrientsEveryImageAccurately) {
       std::regex_match(pairs.lines[0], std::regex(R"(s\S+\.jpg s\S+\.jpg)")));
 }
 
+// The GPU SIFT backends (lavapipe and PoCL on CPU-only machines) orient the
+// block as the CPU path does: the same images, the reprojection RMSE within
+// 5 %, every image's features from the backend asked for.
+TEST_F(RunE2eTest, GpuBackendsOrientTheBlockAsTheCpuPathDoes) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  const Json cpu = Summary();
+  for (const std::string backend : {"vulkan", "opencl"}) {
+    const fs::path out = root_ / ("backend_" + backend);
+    const CommandResult r = RunCommand(
+        RunArgs(Block() / "images", out) + " --backend " + backend);
+    ASSERT_EQ(r.code, 0) << r.out;
+    const Json s =
+        Json::parse(ReadFileBytes((out / "summary.json").string()));
+    EXPECT_EQ(s["images_oriented"], cpu["images_oriented"]) << backend;
+    const double rmse = s["reprojection_rmse_px"].get<double>();
+    const double cpu_rmse = cpu["reprojection_rmse_px"].get<double>();
+    EXPECT_NEAR(rmse, cpu_rmse, 0.05 * cpu_rmse) << backend;
+    EXPECT_EQ(s["extraction"]["backend"], backend);
+    EXPECT_EQ(s["extraction"]["images_by_backend"][backend], 30) << s.dump();
+    EXPECT_TRUE(s["extraction"]["cpu_fallback"].empty());
+    fs::remove_all(out);
+  }
+}
+
 TEST_F(RunE2eTest, RerunSkipsFinishedStagesAndFromRedoes) {
   ASSERT_EQ(demo_.code, 0) << demo_.out;
   const int points = Summary()["points"];

@@ -56,7 +56,7 @@ void AddEvalCommand(CLI::App& app, std::function<int()>& run) {
         (s == "ro" ? o->sweep_overlap_ratio : o->sweep_weight_ratio) = true;
       }
       o->extraction.sift.compute = compute->Request();
-      o->matching.matching.compute = compute->Request();
+      o->matching.matching.compute = compute->RequestFor("matching");
       const EvalSummary s = RunEvaluation(*o);
       fmt::print(
           "{} images, {} intersection tests, {} distinct pairs matched "

@@ -1,5 +1,7 @@
 #include "obsfm/exe/flags.h"
 
+#include <spdlog/spdlog.h>
+
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -45,6 +47,22 @@ void ComputeFlags::Add(CLI::App* cmd) {
 
 ComputeRequest ComputeFlags::Request() const {
   return {ParseBackend(backend), device};
+}
+
+ComputeRequest ComputeFlags::RequestFor(const std::string& what) const {
+  const ComputeRequest request = Request();
+  if (request.backend != ComputeBackend::kVulkan &&
+      request.backend != ComputeBackend::kOpenCl) {
+    return request;
+  }
+  const auto implementations = ComputeRegistry::Default().Implementations();
+  const auto it = implementations.find(what);
+  if (it != implementations.end() && it->second.count(request.backend)) {
+    return request;
+  }
+  spdlog::info("{}: no {} implementation yet; that stage runs on the cpu",
+               backend, what);
+  return {ComputeBackend::kCpu, ""};
 }
 
 void MakeOutputFolder(const std::string& out) {

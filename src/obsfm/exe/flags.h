@@ -53,6 +53,10 @@ struct ComputeFlags {
 
   void Add(CLI::App* cmd);
   ComputeRequest Request() const;
+  // Request() for one stage of a multi-stage command: a GPU backend with
+  // no implementation of `what` (an interface name of the registry) yet
+  // leaves that stage to the CPU, said once, rather than failing the run.
+  ComputeRequest RequestFor(const std::string& what) const;
 };
 
 // --pos, --rig, --images, --ground-elevation, --max-range-factor,
@@ -118,7 +122,7 @@ struct RunFlags {
     o.pairs.intertest.use_sdc = !no_sdc;
     o.pairs.intertest.num_threads = o.num_threads;
     o.extraction.sift.compute = compute.Request();
-    o.matching.matching.compute = compute.Request();
+    o.matching.matching.compute = compute.RequestFor("matching");
   }
 };
 

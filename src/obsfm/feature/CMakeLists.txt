@@ -6,3 +6,6 @@ obsfm_add_library(obsfm_feature
 
 obsfm_add_test(feature sift_test SRCS sift_test.cc
   DEPS obsfm_feature obsfm_io opencv_imgcodecs opencv_calib3d opencv_features2d)
+
+obsfm_add_test(feature sift_numerics_test SRCS sift_numerics_test.cc
+  DEPS obsfm_feature)
