@@ -41,36 +41,6 @@ function(obsfm_camel_case out_var name)
   set(${out_var} ${symbol} PARENT_SCOPE)
 endfunction()
 
-# GLSL compute shaders -> SPIR-V (glslangValidator, checked with spirv-val)
-# -> headers <name>_spv.h with uint32_t k<Name>Spv[] in OUT_DIR.
-function(obsfm_embed_shaders out_var)
-  cmake_parse_arguments(ARG "" "OUT_DIR;INCLUDE_DIR" "SHADERS" ${ARGN})
-  find_program(GLSLANG glslangValidator REQUIRED)
-  find_program(SPIRV_VAL spirv-val REQUIRED)
-  file(GLOB shared_headers CONFIGURE_DEPENDS ${ARG_INCLUDE_DIR}/*.h)
-  set(headers)
-  foreach(shader IN LISTS ARG_SHADERS)
-    get_filename_component(name ${shader} NAME_WE)
-    obsfm_camel_case(symbol ${name})
-    set(spv ${ARG_OUT_DIR}/${name}.spv)
-    set(header ${ARG_OUT_DIR}/${name}_spv.h)
-    add_custom_command(
-      OUTPUT ${header}
-      COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUT_DIR}
-      COMMAND ${GLSLANG} -V --target-env vulkan1.1 -I${ARG_INCLUDE_DIR}
-              ${shader} -o ${spv}
-      COMMAND ${SPIRV_VAL} --target-env vulkan1.1 ${spv}
-      COMMAND ${CMAKE_COMMAND} -DMODE=SPV -DINPUT=${spv} -DOUTPUT=${header}
-              -DNAME=k${symbol}Spv -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
-      DEPENDS ${shader} ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
-              ${shared_headers}
-      COMMENT "SPIR-V ${name}.comp"
-      VERBATIM)
-    list(APPEND headers ${header})
-  endforeach()
-  set(${out_var} ${headers} PARENT_SCOPE)
-endfunction()
-
 # One GLSL file holding several kernels -> one SPIR-V module a kernel,
 # compiled with -DOBSFM_ONLY_<kernel> -> <kernel>_spv.h, k<Kernel>Spv.
 function(obsfm_embed_shader_kernels out_var)

@@ -3,7 +3,7 @@
 # host/register_backends.h; shaders/ and kernels/ embedded at build time.
 set(generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(sources register_backends.cc gpu_sift/kernel_device.cc
-    gpu_sift/gpu_sift_extractor.cc)
+    gpu_sift/gpu_sift_extractor.cc gpu_sift/kernel_image_ops.cc)
 set(libraries obsfm_feature obsfm_compute obsfm_util spdlog::spdlog)
 set(sift_kernels sift_ingest sift_crop sift_blur sift_dog sift_extrema
     sift_refine sift_gradient sift_orientation sift_descriptor sift_finish
@@ -11,17 +11,13 @@ set(sift_kernels sift_ingest sift_crop sift_blur sift_dog sift_extrema
     compact_count compact_scan compact_write sift_probe)
 set(definitions)
 if(OBSFM_VULKAN)
-  obsfm_embed_shaders(spv_headers OUT_DIR ${generated}
-    INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
-    SHADERS ${PROJECT_SOURCE_DIR}/shaders/gaussian_blur.comp
-            ${PROJECT_SOURCE_DIR}/shaders/downsample2x.comp)
   obsfm_embed_shader_kernels(sift_spv_headers OUT_DIR ${generated}
     INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
     SHADER ${PROJECT_SOURCE_DIR}/shaders/sift.comp KERNELS ${sift_kernels})
   list(APPEND sources vulkan/vulkan_error.cc vulkan/instance.cc vulkan/device.cc
        vulkan/buffer.cc vulkan/compute_pipeline.cc vulkan/command_buffer.cc
-       vulkan/vulkan_image_ops.cc vulkan/vulkan_kernel_device.cc
-       vulkan/vulkan_loader.cc ${spv_headers} ${sift_spv_headers})
+       vulkan/vulkan_kernel_device.cc vulkan/vulkan_loader.cc
+       ${sift_spv_headers})
   # The loader is opened at run time (vulkan_loader.h): headers only here.
   list(APPEND libraries Vulkan::Headers ${CMAKE_DL_LIBS})
   list(APPEND definitions OBSFM_HAVE_VULKAN)
@@ -29,12 +25,9 @@ endif()
 if(OBSFM_OPENCL)
   obsfm_embed_kernels(cl_headers OUT_DIR ${generated}
     INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
-    KERNELS ${PROJECT_SOURCE_DIR}/kernels/gaussian_blur.cl
-            ${PROJECT_SOURCE_DIR}/kernels/downsample2x.cl
-            ${PROJECT_SOURCE_DIR}/kernels/sift.cl)
+    KERNELS ${PROJECT_SOURCE_DIR}/kernels/sift.cl)
   list(APPEND sources opencl/opencl_devices.cc opencl/opencl_loader.cc
-       opencl/program_cache.cc
-       opencl/opencl_image_ops.cc opencl/opencl_kernel_device.cc ${cl_headers})
+       opencl/program_cache.cc opencl/opencl_kernel_device.cc ${cl_headers})
   # The ICD loader is opened at run time (opencl_loader.cc): headers only.
   list(APPEND libraries ${CMAKE_DL_LIBS})
   set(opencl_includes ${OpenCL_INCLUDE_DIRS})

@@ -54,12 +54,9 @@ double MaxRelativeError(const cv::Mat& a, const cv::Mat& reference) {
 TEST(ImageOpsTest, ReferenceBlurMatchesOpenCv) {
   const cv::Mat image = RandomImage(131, 77, 1);
   for (const double sigma : {0.6, 1.6, 4.0}) {
-    const std::vector<float> half = GaussianHalfKernel(sigma);
-    cv::Mat kernel(2 * half.size() - 1, 1, CV_32F);
-    for (size_t k = 0; k < half.size(); ++k) {
-      kernel.at<float>(half.size() - 1 + k) = half[k];
-      kernel.at<float>(half.size() - 1 - k) = half[k];
-    }
+    std::vector<float> weights = GaussianKernel(sigma);
+    const cv::Mat kernel(static_cast<int>(weights.size()), 1, CV_32F,
+                         weights.data());
     cv::Mat expected;
     cv::sepFilter2D(image, expected, CV_32F, kernel, kernel, cv::Point(-1, -1),
                     0, cv::BORDER_REPLICATE);
@@ -71,10 +68,11 @@ TEST(ImageOpsTest, ReferenceBlurMatchesOpenCv) {
               1e-5);
   }
   double sum = 0;
-  for (float w : GaussianHalfKernel(2.0)) sum += w;
-  EXPECT_NEAR(2 * sum - GaussianHalfKernel(2.0)[0], 1.0, 1e-6);
-  EXPECT_EQ(GaussianHalfKernel(2.0).size(), 9u);  // radius ceil(4 sigma)
-  EXPECT_THROW(GaussianHalfKernel(0), std::invalid_argument);
+  for (float w : GaussianKernel(2.0)) sum += w;
+  EXPECT_NEAR(sum, 1.0, 1e-6);
+  EXPECT_EQ(GaussianKernel(2.0).size(), 17u);  // radius ceil(4 sigma)
+  EXPECT_EQ(GaussianKernel(0.1).size(), 3u);   // radius at least 1
+  EXPECT_THROW(GaussianKernel(0), std::invalid_argument);
 }
 
 TEST(ImageOpsTest, CpuDownsampleTakesEveryOtherPixel) {
@@ -104,7 +102,8 @@ TEST_P(GpuParityTest, MatchesTheCpuReference) {
       const cv::Mat a = ops->GaussianBlur(image, sigma);
       const cv::Mat b = ReferenceGaussianBlur(image, sigma);
       ASSERT_EQ(a.size(), b.size());
-      EXPECT_LE(MaxRelativeError(a, b), 1e-5)
+      // The reference's loops and order: the same floats.
+      EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0)
           << ops->device_name() << " " << image.cols << "x" << image.rows
           << " sigma " << sigma;
     }

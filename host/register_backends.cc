@@ -3,18 +3,17 @@
 #include <stdexcept>
 
 #include "host/gpu_sift/gpu_sift_extractor.h"
+#include "host/gpu_sift/kernel_image_ops.h"
 #include "obsfm/compute/image_ops.h"
 #include "obsfm/feature/sift.h"
 
 #ifdef OBSFM_HAVE_VULKAN
 #include "host/vulkan/device.h"
 #include "host/vulkan/instance.h"
-#include "host/vulkan/vulkan_image_ops.h"
 #include "host/vulkan/vulkan_kernel_device.h"
 #endif
 #ifdef OBSFM_HAVE_OPENCL
 #include "host/opencl/opencl_devices.h"
-#include "host/opencl/opencl_image_ops.h"
 #include "host/opencl/opencl_kernel_device.h"
 #endif
 
@@ -48,7 +47,7 @@ void RegisterVulkan(ComputeRegistry& registry) {
   registry.AddFactory<ImageOps, ImageOpsOptions>(
       ComputeBackend::kVulkan, "image operations",
       [](const ComputeDevice& d, const ImageOpsOptions&) {
-        return vulkan::CreateImageOps(d.index);
+        return gpu::CreateKernelImageOps(vulkan::CreateKernelDevice(d.index));
       });
   registry.AddFactory<FeatureExtractor, SiftExtractionOptions>(
       ComputeBackend::kVulkan, "SIFT",
@@ -83,7 +82,7 @@ void RegisterOpenCl(ComputeRegistry& registry) {
   registry.AddFactory<ImageOps, ImageOpsOptions>(
       ComputeBackend::kOpenCl, "image operations",
       [](const ComputeDevice& d, const ImageOpsOptions&) {
-        return opencl::CreateImageOps(d.index);
+        return gpu::CreateKernelImageOps(opencl::CreateKernelDevice(d.index));
       });
   registry.AddFactory<FeatureExtractor, SiftExtractionOptions>(
       ComputeBackend::kOpenCl, "SIFT",

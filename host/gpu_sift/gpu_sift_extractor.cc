@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "obsfm/compute/image_ops.h"
 #include "obsfm/feature/sift_plan.h"
 #include "sift_numerics.h"  // shaders/include: the expn table
 #include "sift_params.h"    // shaders/include: the kernels' parameters
@@ -138,7 +139,7 @@ class GpuSiftExtractor : public FeatureExtractor {
   };
 
   Weights MakeWeights(double sigma) {
-    const std::vector<float> w = VlfeatGaussianKernel(sigma);
+    const std::vector<float> w = GaussianKernel(sigma);
     return {Upload(w.data(), w.size() * sizeof(float)),
             static_cast<int>(w.size() / 2)};
   }
@@ -157,6 +158,7 @@ class GpuSiftExtractor : public FeatureExtractor {
                                " bytes exceeds the device's binding limit");
     }
     if (slot.bytes < bytes) {
+      if (slot.id >= 0) device_->Release(slot.id);
       slot.id = device_->Create(bytes);
       slot.bytes = bytes;
     }

@@ -49,6 +49,8 @@ class KernelDevice {
   // A device buffer of at least `bytes`, contents undefined, alive as long
   // as the device.
   virtual BufferId Create(size_t bytes) = 0;
+  // Frees a buffer once the work submitted so far is done with it.
+  virtual void Release(BufferId buffer) = 0;
   // Host data into a buffer before the dispatches that follow.
   virtual void Write(BufferId buffer, const void* data, size_t bytes) = 0;
   // Waits for everything submitted, then copies `bytes` of the buffer out.

@@ -73,6 +73,10 @@ class OpenClKernelDevice : public gpu::KernelDevice {
     return static_cast<BufferId>(buffers_.size() - 1);
   }
 
+  // The queue is in order and OpenCL keeps a released buffer until the
+  // commands using it are done.
+  void Release(BufferId id) override { buffers_.at(id) = cl::Buffer(); }
+
   void Write(BufferId id, const void* data, size_t bytes) override {
     try {
       queue_.enqueueWriteBuffer(buffers_.at(id), CL_TRUE, 0, bytes, data);

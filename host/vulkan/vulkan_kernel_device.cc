@@ -103,8 +103,13 @@ class VulkanKernelDevice : public gpu::KernelDevice {
     return static_cast<BufferId>(buffers_.size() - 1);
   }
 
+  void Release(BufferId id) override {
+    Submit();  // recorded work may still use it
+    buffers_.at(id).reset();
+  }
+
   void Write(BufferId id, const void* data, size_t bytes) override {
-    Buffer& b = buffers_.at(id);
+    Buffer& b = At(id);
     if (b.host_visible()) {
       Submit();  // recorded work may still read the old contents
       b.Write(data, bytes);
@@ -120,7 +125,7 @@ class VulkanKernelDevice : public gpu::KernelDevice {
   }
 
   void Read(BufferId id, void* data, size_t bytes) override {
-    const Buffer& b = buffers_.at(id);
+    const Buffer& b = At(id);
     if (b.host_visible()) {
       Submit();
       b.Read(data, bytes);
@@ -139,7 +144,7 @@ class VulkanKernelDevice : public gpu::KernelDevice {
            const void* params, size_t param_bytes, size_t items) override {
     ComputePipeline& pipeline = pipelines_[static_cast<int>(kernel)];
     std::vector<const Buffer*> bound;
-    for (BufferId id : ids) bound.push_back(&buffers_.at(id));
+    for (BufferId id : ids) bound.push_back(&At(id));
     Record();
     if (++sets_used_ >= kSetsPerSubmission) {
       Submit();
@@ -153,6 +158,12 @@ class VulkanKernelDevice : public gpu::KernelDevice {
   }
 
  private:
+  Buffer& At(BufferId id) {
+    std::optional<Buffer>& b = buffers_.at(id);
+    if (!b) throw std::logic_error("buffer used after Release");
+    return *b;
+  }
+
   void Record() {
     if (recording_) return;
     commands_->Begin();
@@ -182,7 +193,7 @@ class VulkanKernelDevice : public gpu::KernelDevice {
   std::optional<Device> device_;
   std::vector<ComputePipeline> pipelines_;
   std::optional<CommandBuffer> commands_;
-  std::vector<Buffer> buffers_;
+  std::vector<std::optional<Buffer>> buffers_;
   std::vector<Buffer> staging_;
   std::vector<Kernel> recorded_kernels_;
   bool recording_ = false;

@@ -1,10 +1,10 @@
 #include "obsfm/compute/image_ops.h"
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "image_kernels.h"  // shaders/include: the shared numerics
 #include "obsfm/util/timer.h"
 
 namespace obsfm {
@@ -20,12 +20,9 @@ class CpuImageOps : public ImageOps {
   cv::Mat GaussianBlur(const cv::Mat& image, double sigma) override {
     CheckFloatImage(image, "GaussianBlur");
     Timer timer;
-    const std::vector<float> half = GaussianHalfKernel(sigma);
-    const int r = static_cast<int>(half.size()) - 1;
-    cv::Mat kernel(2 * r + 1, 1, CV_32F);
-    for (int k = 0; k <= r; ++k) {
-      kernel.at<float>(r + k) = kernel.at<float>(r - k) = half[k];
-    }
+    std::vector<float> weights = GaussianKernel(sigma);
+    const cv::Mat kernel(static_cast<int>(weights.size()), 1, CV_32F,
+                         weights.data());
     cv::Mat out;
     cv::sepFilter2D(image, out, CV_32F, kernel, kernel, cv::Point(-1, -1), 0,
                     cv::BORDER_REPLICATE);
@@ -43,21 +40,20 @@ class CpuImageOps : public ImageOps {
 
 }  // namespace
 
-std::vector<float> GaussianHalfKernel(double sigma) {
+std::vector<float> GaussianKernel(double sigma) {
   if (!(sigma > 0) || !std::isfinite(sigma)) {
     throw std::invalid_argument("blur sigma must be > 0");
   }
-  const int radius = std::min<int>(OBSFM_BLUR_MAX_RADIUS,
-                                   static_cast<int>(std::ceil(4.0 * sigma)));
-  std::vector<double> w(radius + 1);
-  double sum = 0;
-  for (int k = 0; k <= radius; ++k) {
-    w[k] = std::exp(-0.5 * k * k / (sigma * sigma));
-    sum += k == 0 ? w[k] : 2 * w[k];
+  const int radius = std::max(static_cast<int>(std::ceil(4.0 * sigma)), 1);
+  std::vector<float> filter(2 * radius + 1);
+  float acc = 0;
+  for (int j = 0; j < 2 * radius + 1; ++j) {
+    const float d = static_cast<float>(j - radius) / static_cast<float>(sigma);
+    filter[j] = static_cast<float>(std::exp(-0.5 * (d * d)));
+    acc += filter[j];
   }
-  std::vector<float> out(radius + 1);
-  for (int k = 0; k <= radius; ++k) out[k] = static_cast<float>(w[k] / sum);
-  return out;
+  for (float& w : filter) w /= acc;
+  return filter;
 }
 
 void CheckFloatImage(const cv::Mat& image, const char* what) {
@@ -69,31 +65,28 @@ void CheckFloatImage(const cv::Mat& image, const char* what) {
 
 cv::Mat ReferenceGaussianBlur(const cv::Mat& image, double sigma) {
   CheckFloatImage(image, "GaussianBlur");
-  const std::vector<float> w = GaussianHalfKernel(sigma);
-  const int r = static_cast<int>(w.size()) - 1;
+  const std::vector<float> w = GaussianKernel(sigma);
+  const int r = static_cast<int>(w.size()) / 2;
   const int width = image.cols, height = image.rows;
   cv::Mat tmp(height, width, CV_32F), out(height, width, CV_32F);
-  const float* src = image.ptr<float>();
-  float* t = tmp.ptr<float>();
-  float* dst = out.ptr<float>();
-  // The same loops, clamping and summation order as the kernels.
+  auto clamp = [](int i, int n) { return std::clamp(i, 0, n - 1); };
+  // vl_imconvcol_vf twice: columns, then rows; taps -r..r in order.
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       float sum = 0.0f;
       for (int k = -r; k <= r; ++k) {
-        sum +=
-            w[std::abs(k)] * src[y * width + OBSFM_CLAMP_INDEX(x + k, width)];
+        sum += image.at<float>(clamp(y + k, height), x) * w[r - k];
       }
-      t[y * width + x] = sum;
+      tmp.at<float>(y, x) = sum;
     }
   }
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       float sum = 0.0f;
       for (int k = -r; k <= r; ++k) {
-        sum += w[std::abs(k)] * t[OBSFM_CLAMP_INDEX(y + k, height) * width + x];
+        sum += tmp.at<float>(y, clamp(x + k, width)) * w[r - k];
       }
-      dst[y * width + x] = sum;
+      out.at<float>(y, x) = sum;
     }
   }
   return out;
@@ -102,7 +95,7 @@ cv::Mat ReferenceGaussianBlur(const cv::Mat& image, double sigma) {
 cv::Mat ReferenceDownsample2x(const cv::Mat& image) {
   CheckFloatImage(image, "Downsample2x");
   const int width = image.cols;
-  cv::Mat out(OBSFM_HALF_SIZE(image.rows), OBSFM_HALF_SIZE(width), CV_32F);
+  cv::Mat out((image.rows + 1) / 2, (width + 1) / 2, CV_32F);
   for (int y = 0; y < out.rows; ++y) {
     for (int x = 0; x < out.cols; ++x) {
       out.at<float>(y, x) = image.ptr<float>()[(2 * y) * width + 2 * x];

@@ -11,17 +11,17 @@
 namespace obsfm {
 
 // Float image operations of the SIFT pyramid on a compute backend. The CPU
-// code here; the Vulkan and OpenCL ones in host/, reached through the
-// registry (CreateImageOps). All share the numerics of
-// shaders/include/image_kernels.h.
+// code here; the Vulkan and OpenCL ones in host/ (the SIFT kernels of
+// shaders/include/sift_kernels.h), reached through the registry
+// (CreateImageOps).
 class ImageOps {
  public:
   virtual ~ImageOps() = default;
   virtual ComputeBackend backend() const = 0;
   virtual std::string device_name() const = 0;
 
-  // Separable Gaussian blur of a CV_32FC1 image (rows, then columns),
-  // borders clamped, with GaussianHalfKernel(sigma). sigma > 0.
+  // VLFeat's separable Gaussian blur of a CV_32FC1 image (columns, then
+  // rows), borders clamped, with GaussianKernel(sigma). sigma > 0.
   virtual cv::Mat GaussianBlur(const cv::Mat& image, double sigma) = 0;
   // Every other pixel from (0, 0): ((w + 1) / 2) x ((h + 1) / 2).
   virtual cv::Mat Downsample2x(const cv::Mat& image) = 0;
@@ -34,10 +34,11 @@ class ImageOps {
   double last_kernel_seconds_ = 0;
 };
 
-// Weights w[0..r] of a normalised Gaussian, w[k] for offsets +-k, radius
-// r = ceil(4 sigma) (at most OBSFM_BLUR_MAX_RADIUS): the one kernel every
-// backend uses. Throws std::invalid_argument for sigma <= 0.
-std::vector<float> GaussianHalfKernel(double sigma);
+// VLFeat's Gaussian (_vl_sift_smooth): 2 r + 1 weights for offsets -r..r,
+// r = max(1, ceil(4 sigma)), computed in float as VLFeat does, bit for bit:
+// the one kernel every backend and the SIFT use. Throws
+// std::invalid_argument for sigma <= 0.
+std::vector<float> GaussianKernel(double sigma);
 
 // What an ImageOps backend is made with (nothing to choose yet).
 struct ImageOpsOptions {

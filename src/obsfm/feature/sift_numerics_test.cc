@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "obsfm/compute/image_ops.h"
 #include "obsfm/feature/sift_plan.h"
 #include "sift_numerics.h"
 
@@ -105,7 +106,7 @@ TEST(SiftNumerics, QuantiserIsColmapsWithinAByte) {
 
 TEST(SiftNumerics, VlfeatsBlurKernelIsNormalisedAndSymmetric) {
   for (double sigma : {0.5, 1.2489, 1.6, 3.2}) {
-    const std::vector<float> w = VlfeatGaussianKernel(sigma);
+    const std::vector<float> w = GaussianKernel(sigma);
     const int r = static_cast<int>(w.size()) / 2;
     EXPECT_EQ(r, std::max(1, static_cast<int>(std::ceil(4 * sigma))));
     double sum = 0;

@@ -68,19 +68,6 @@ std::vector<SiftOctave> PlanSiftOctaves(int width, int height,
   return octaves;
 }
 
-std::vector<float> VlfeatGaussianKernel(double sigma) {
-  const int radius = std::max(static_cast<int>(std::ceil(4.0 * sigma)), 1);
-  std::vector<float> filter(2 * radius + 1);
-  float acc = 0;
-  for (int j = 0; j < 2 * radius + 1; ++j) {
-    const float d = static_cast<float>(j - radius) / static_cast<float>(sigma);
-    filter[j] = static_cast<float>(std::exp(-0.5 * (d * d)));
-    acc += filter[j];
-  }
-  for (float& w : filter) w /= acc;
-  return filter;
-}
-
 double SiftSigma0(const SiftExtractionOptions& options) {
   return 1.6 * std::pow(2.0, 1.0 / options.octave_resolution);
 }

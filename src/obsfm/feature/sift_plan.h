@@ -44,11 +44,7 @@ std::vector<SiftOctave> PlanSiftOctaves(int width, int height,
 // Whether the CPU path tiles this image (octaves larger than one tile).
 bool SiftUsesTiles(int width, int height, const SiftExtractionOptions& options);
 
-// VLFeat's Gaussian of _vl_sift_smooth: 2 r + 1 weights, r = max(1,
-// ceil(4 sigma)), computed in float as VLFeat does (bit for bit).
-std::vector<float> VlfeatGaussianKernel(double sigma);
-
-// The blurs of an octave: the first octave's base (0 if none) and levels
+// The blurs of an octave (each with GaussianKernel, compute/image_ops.h): the first octave's base (0 if none) and levels
 // s = s_min + 1 .. s_max, each from the one before.
 struct SiftBlurs {
   double base = 0;
