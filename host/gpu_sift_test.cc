@@ -34,13 +34,7 @@ extern "C" {
 namespace obsfm {
 namespace {
 
-const ComputeRegistry& Registry() {
-  static ComputeRegistry registry;
-  static const bool registered =
-      (host::RegisterComputeBackends(registry), true);
-  (void)registered;
-  return registry;
-}
+const ComputeRegistry& Registry() { return host::BuiltRegistry(); }
 
 cv::Mat Brighton(const char* name) {
   return ReadGreyImage(std::string(OBSFM_TEST_DATA_DIR) +
@@ -61,8 +55,8 @@ Features Extract(const FeatureExtractor& e, const cv::Mat& grey) {
 // Two feature lists taken in order (the backends keep the CPU path's).
 struct Agreement {
   size_t reference = 0, compared = 0;
-  size_t within_1e4_px = 0;     // keypoint position
-  size_t within_1e5_rad = 0;    // orientation
+  size_t within_1e4_px = 0;   // keypoint position
+  size_t within_1e5_rad = 0;  // orientation
   size_t within_1e3_rad = 0;
   size_t bytes = 0, identical_bytes = 0, max_byte_diff = 0;
   double Fraction(size_t n) const {
@@ -79,8 +73,8 @@ Agreement Compare(const Features& reference, const Features& other) {
     const FeatureKeypoint& r = reference.keypoints[i];
     const FeatureKeypoint& o = other.keypoints[i];
     const double d = std::hypot(r.x - o.x, r.y - o.y) / r.Scale();
-    const double angle = std::abs(
-        std::remainder(r.Orientation() - o.Orientation(), 2 * M_PI));
+    const double angle =
+        std::abs(std::remainder(r.Orientation() - o.Orientation(), 2 * M_PI));
     a.within_1e4_px += d <= 1e-4;
     a.within_1e5_rad += angle <= 1e-5;
     a.within_1e3_rad += angle <= 1e-3;
@@ -168,15 +162,15 @@ TEST_P(GpuSiftTest, NumericsOnTheDeviceEqualTheirCppBuild) {
   const auto device = Device();
   ASSERT_TRUE(device);
   std::mt19937 rng(7);
-  std::uniform_real_distribution<float> u(-1, 1), angle(0, 6.3f),
-      expn(0, 26);
+  std::uniform_real_distribution<float> u(-1, 1), angle(0, 6.3f), expn(0, 26);
   const int n = 4096;
   std::vector<float> pairs(2 * n), angles(n), args(n), squares(n),
       hist(36 * 256);
   for (float& v : pairs) v = u(rng);
   for (float& v : angles) v = angle(rng);
   for (float& v : args) v = expn(rng);
-  for (float& v : squares) v = std::abs(u(rng)) * std::pow(10.f, -9 * std::abs(u(rng)));
+  for (float& v : squares)
+    v = std::abs(u(rng)) * std::pow(10.f, -9 * std::abs(u(rng)));
   for (float& v : hist) v = std::abs(u(rng));
   const auto atan2s = Probe(*device, 0, pairs, n, 1);
   const auto roots = Probe(*device, 1, squares, n, 1);
@@ -236,7 +230,8 @@ TEST_P(GpuSiftTest, FirstOctaveIsVlfeatsBitForBit) {
     vl_sift_detect(f);
     const float* dog = f->dog;
     for (int s = -1; s <= 3; ++s) {
-      const cv::Mat level(h, w, CV_32F, const_cast<float*>(dog) + (s + 1) * w * h);
+      const cv::Mat level(h, w, CV_32F,
+                          const_cast<float*>(dog) + (s + 1) * w * h);
       EXPECT_EQ(Differences(octave.dog[s + 1], level), 0) << "dog " << s;
     }
     // Extrema: VLFeat's rule (>= 0.8 tp, strict against 26 neighbours) on
@@ -277,18 +272,23 @@ TEST_P(GpuSiftTest, FirstOctaveIsVlfeatsBitForBit) {
 }
 
 TEST_P(GpuSiftTest, ImagesGiveTheCpuPathsFeatures) {
-  const auto gpu = Gpu();
-  const auto cpu = CreateVlfeatSiftExtractor({});
   const cv::Mat full = Brighton("DJI_0018.JPG");
   // A crop, the whole image (first octave 1280 x 720: tiled), and another
-  // image with an odd size.
+  // image with an odd size; then with a budget that drops the finer levels
+  // (the GPU stops detecting once the budget is passed).
   const cv::Mat odd = Brighton("DJI_0025.JPG")(cv::Rect(1, 2, 517, 301));
-  for (const cv::Mat& grey :
-       {cv::Mat(full(cv::Rect(100, 80, 320, 240))), full, odd}) {
-    const cv::Mat image = grey.clone();
-    std::printf("%s %dx%d\n", BackendName(GetParam()).c_str(), image.cols,
-                image.rows);
-    ExpectSameFeatures(Compare(Extract(*cpu, image), Extract(*gpu, image)));
+  for (const int budget : {8192, 700}) {
+    SiftExtractionOptions options;
+    options.max_num_features = budget;
+    const auto gpu = Gpu(options);
+    const auto cpu = CreateVlfeatSiftExtractor(options);
+    for (const cv::Mat& grey :
+         {cv::Mat(full(cv::Rect(100, 80, 320, 240))), full, odd}) {
+      const cv::Mat image = grey.clone();
+      std::printf("%s %dx%d, budget %d\n", BackendName(GetParam()).c_str(),
+                  image.cols, image.rows, budget);
+      ExpectSameFeatures(Compare(Extract(*cpu, image), Extract(*gpu, image)));
+    }
   }
 }
 
@@ -316,7 +316,8 @@ TEST_P(GpuSiftTest, CorrectMatchesUnderAHomographyAsTheCpuPaths) {
       (cv::Mat_<double>(3, 3) << 0.9, 0.15, 30, -0.1, 0.95, 20, 1e-4, 5e-5, 1);
   cv::Mat warped;
   cv::warpPerspective(grey, warped, h, grey.size(), cv::INTER_LINEAR);
-  const int cpu = CorrectMatches(*CreateVlfeatSiftExtractor({}), grey, warped, h);
+  const int cpu =
+      CorrectMatches(*CreateVlfeatSiftExtractor({}), grey, warped, h);
   const int gpu = CorrectMatches(*Gpu(), grey, warped, h);
   std::printf("correct matches: cpu %d, %s %d\n", cpu,
               BackendName(GetParam()).c_str(), gpu);
@@ -392,7 +393,8 @@ class LostDevice : public gpu::KernelDevice {
 TEST(GpuSift, AFailingDeviceGivesTheCpuFeaturesForThatImage) {
   const auto gpu =
       gpu::CreateGpuSiftExtractor(std::make_unique<LostDevice>(), {});
-  const cv::Mat grey = Brighton("DJI_0018.JPG")(cv::Rect(0, 0, 320, 240)).clone();
+  const cv::Mat grey =
+      Brighton("DJI_0018.JPG")(cv::Rect(0, 0, 320, 240)).clone();
   Features f;
   EXPECT_EQ(gpu->Extract(grey, &f.keypoints, &f.descriptors),
             ComputeBackend::kCpu);

@@ -15,13 +15,7 @@ namespace obsfm {
 namespace {
 
 // The registry as the obsfm program fills it.
-const ComputeRegistry& Registry() {
-  static ComputeRegistry registry;
-  static const bool registered =
-      (host::RegisterComputeBackends(registry), true);
-  (void)registered;
-  return registry;
-}
+const ComputeRegistry& Registry() { return host::BuiltRegistry(); }
 
 cv::Mat RandomImage(int width, int height, uint32_t seed) {
   cv::Mat m(height, width, CV_32F);

@@ -116,4 +116,13 @@ void RegisterComputeBackends(ComputeRegistry& registry) {
 #endif
 }
 
+const ComputeRegistry& BuiltRegistry() {
+  static const ComputeRegistry* registry = [] {
+    auto* r = new ComputeRegistry;
+    RegisterComputeBackends(*r);
+    return r;
+  }();
+  return *registry;
+}
+
 }  // namespace obsfm::host

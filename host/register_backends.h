@@ -10,4 +10,8 @@ namespace obsfm::host {
 // never includes host/.
 void RegisterComputeBackends(ComputeRegistry& registry);
 
+// A registry of its own with this build's backends, made on first use: for
+// tests and tools that leave the program's default registry alone.
+const ComputeRegistry& BuiltRegistry();
+
 }  // namespace obsfm::host

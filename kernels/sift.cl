@@ -1,4 +1,4 @@
 // The SIFT and compaction kernels, the same bodies as the Vulkan shaders
 // (shaders/include/sift_kernels.h, compact_kernels.h): one program.
-#include "sift_kernels.h"
 #include "compact_kernels.h"
+#include "sift_kernels.h"

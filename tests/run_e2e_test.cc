@@ -117,11 +117,10 @@ TEST_F(RunE2eTest, GpuBackendsOrientTheBlockAsTheCpuPathDoes) {
   const Json cpu = Summary();
   for (const std::string backend : {"vulkan", "opencl"}) {
     const fs::path out = root_ / ("backend_" + backend);
-    const CommandResult r = RunCommand(
-        RunArgs(Block() / "images", out) + " --backend " + backend);
+    const CommandResult r =
+        RunCommand(RunArgs(Block() / "images", out) + " --backend " + backend);
     ASSERT_EQ(r.code, 0) << r.out;
-    const Json s =
-        Json::parse(ReadFileBytes((out / "summary.json").string()));
+    const Json s = Json::parse(ReadFileBytes((out / "summary.json").string()));
     EXPECT_EQ(s["images_oriented"], cpu["images_oriented"]) << backend;
     const double rmse = s["reprojection_rmse_px"].get<double>();
     const double cpu_rmse = cpu["reprojection_rmse_px"].get<double>();

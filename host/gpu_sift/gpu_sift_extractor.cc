@@ -59,9 +59,9 @@ struct CompactWriteParams {
   compact_write_PARAMS
 };
 
-constexpr int kGaussLevels = 6;     // s = -1 .. S + 1 (S = 3)
-constexpr int kDogLevels = 5;       // s = -1 .. S
-constexpr int kDetectLevels = 3;    // s = 0 .. S - 1
+constexpr int kGaussLevels = 6;      // s = -1 .. S + 1 (S = 3)
+constexpr int kDogLevels = 5;        // s = -1 .. S
+constexpr int kDetectLevels = 3;     // s = 0 .. S - 1
 constexpr double kCoreSlack = 0.01;  // px: the host decides exactly
 
 // The smallest float >= v: `f >= v` for floats f, as VLFeat compares
@@ -125,8 +125,9 @@ class GpuSiftExtractor : public FeatureExtractor {
       } catch (const std::exception& e) {
         // Device lost, out of memory, a driver fault: this image on the
         // CPU path, which gives the same features.
-        spdlog::warn("{}: SIFT failed on the device ({}); this image on the CPU",
-                     device_->name(), e.what());
+        spdlog::warn(
+            "{}: SIFT failed on the device ({}); this image on the CPU",
+            device_->name(), e.what());
       }
     }
     return cpu_->Extract(gray, keypoints, descriptors);
@@ -194,8 +195,12 @@ class GpuSiftExtractor : public FeatureExtractor {
   void UploadImage(const cv::Mat& gray) const;
   void DetectOnDevice(const cv::Mat& gray, FeatureKeypoints* keypoints,
                       FeatureDescriptors* descriptors) const;
+  // `index`: the octave's place in the plan (0: from the image).
   void BuildLevels(const SiftOctave& octave, const SiftTile& tile,
-                   bool first) const;
+                   int index) const;
+  void Downsample(const SiftOctave& octave, const SiftTile& tile,
+                  KernelDevice::BufferId next_base) const;
+  uint32_t FindCandidates(int width, int height) const;
   void DetectTile(const SiftOctave& octave, const SiftTile& tile,
                   std::vector<SiftDetection>* out) const;
 
@@ -206,10 +211,10 @@ class GpuSiftExtractor : public FeatureExtractor {
   bool first_base_blur_ = false, base_blur_ = false;
   mutable std::mutex mutex_;
   // Per-tile buffers, grown on demand.
-  mutable Slot image_, bases_[2], gauss_, tmp_, dog_, flags_, grad_;
-  mutable Slot candidates_, records_, keep_, kept_, angles_, counts_,
-      features_, raw_, descriptors_, sums_, total_;
-  mutable int base_ = 0;  // which of bases_ holds this octave's base
+  mutable Slot image_, gauss_, tmp_, dog_, flags_, grad_;
+  mutable std::vector<Slot> bases_;  // octave i's base (i > 0)
+  mutable Slot candidates_, records_, keep_, kept_, angles_, counts_, features_,
+      raw_, descriptors_, sums_, total_;
 };
 
 // The 8-bit image, rows packed, padded to whole words.
@@ -229,17 +234,10 @@ SiftFirstOctave GpuSiftExtractor::FirstOctave(const cv::Mat& gray) const {
   const SiftOctave octave =
       PlanSiftOctaves(gray.cols, gray.rows, options_, false).front();
   const SiftTile& t = octave.tiles.front();
-  BuildLevels(octave, t, true);
+  BuildLevels(octave, t, 0);
   const int w = octave.width, h = octave.height, pixels = w * h;
-  const auto dog = Ensure(dog_, kDogLevels * pixels * sizeof(float));
-  const auto flags = Ensure(flags_, kDetectLevels * pixels * sizeof(uint32_t));
-  Run(Kernel::kSiftDog, {gauss_.id, dog}, DogParams{pixels, kDogLevels},
-      static_cast<size_t>(kDogLevels) * pixels);
-  Run(Kernel::kSiftExtrema, {dog, flags},
-      ExtremaParams{w, h, kDetectLevels,
-                    FloatAtLeast(0.8 * options_.peak_threshold)},
-      static_cast<size_t>(kDetectLevels) * pixels);
-  const uint32_t n = Compact(flags, kDetectLevels * pixels, candidates_);
+  const uint32_t n = FindCandidates(w, h);
+  const auto dog = dog_.id;
   const auto grad = Ensure(grad_, 2 * kDetectLevels * pixels * sizeof(float));
   Run(Kernel::kSiftGradient, {gauss_.id, grad},
       GradientParams{w, h, kDetectLevels},
@@ -269,36 +267,51 @@ SiftFirstOctave GpuSiftExtractor::FirstOctave(const cv::Mat& gray) const {
   return out;
 }
 
+// COLMAP keeps whole DoG levels from the coarsest down until
+// max_num_features detections are passed, so finer octaves past that point
+// are never needed: first every octave's base, finest first (blurs only),
+// then detection from the coarsest octave down, stopping after the octave
+// that passes the budget. The same features as detecting everything (the
+// collector applies the rule to what was detected); on a 3200 x 2400
+// image the upsampled first octave is then blurred but never described.
 void GpuSiftExtractor::DetectOnDevice(const cv::Mat& gray,
                                       FeatureKeypoints* keypoints,
                                       FeatureDescriptors* descriptors) const {
   UploadImage(gray);
-
   const bool tiled = SiftUsesTiles(gray.cols, gray.rows, options_);
-  SiftFeatureCollector collector;
-  std::vector<SiftDetection> detections;
-  bool first = true;
-  for (const SiftOctave& octave :
-       PlanSiftOctaves(gray.cols, gray.rows, options_, tiled)) {
-    if (!octave.last) {
-      Ensure(bases_[1 - base_], static_cast<size_t>(octave.width >> 1) *
-                                    (octave.height >> 1) * sizeof(float));
-    }
+  const std::vector<SiftOctave> octaves =
+      PlanSiftOctaves(gray.cols, gray.rows, options_, tiled);
+  const int n = static_cast<int>(octaves.size());
+  if (static_cast<int>(bases_.size()) < n) bases_.resize(n);
+  for (int o = 0; o + 1 < n; ++o) {
+    const SiftOctave& octave = octaves[o];
+    Ensure(bases_[o + 1], static_cast<size_t>(octave.width >> 1) *
+                              (octave.height >> 1) * sizeof(float));
     for (const SiftTile& tile : octave.tiles) {
-      BuildLevels(octave, tile, first);
-      DetectTile(octave, tile, &detections);
+      BuildLevels(octave, tile, o);
+      Downsample(octave, tile, bases_[o + 1].id);
     }
-    collector.AddOctave(&detections);
-    base_ = 1 - base_;
-    first = false;
   }
+  std::vector<std::vector<SiftDetection>> detections(n);
+  size_t detected = 0;
+  for (int o = n - 1; o >= 0; --o) {
+    for (const SiftTile& tile : octaves[o].tiles) {
+      BuildLevels(octaves[o], tile, o);
+      DetectTile(octaves[o], tile, &detections[o]);
+    }
+    detected += detections[o].size();
+    if (detected > static_cast<size_t>(options_.max_num_features)) break;
+  }
+  SiftFeatureCollector collector;
+  for (auto& octave : detections) collector.AddOctave(&octave);
   collector.Finish(options_.max_num_features, keypoints, descriptors);
 }
 
 // Level s_min of the tile (from the image, or the octave's base), then the
 // Gaussian levels, each blurred from the one before, columns then rows.
-void GpuSiftExtractor::BuildLevels(const SiftOctave& octave,
-                                   const SiftTile& t, bool first) const {
+void GpuSiftExtractor::BuildLevels(const SiftOctave& octave, const SiftTile& t,
+                                   int index) const {
+  const bool first = index == 0;
   const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0, pixels = w * h;
   const auto gauss = Ensure(gauss_, kGaussLevels * pixels * sizeof(float));
   const auto tmp = Ensure(tmp_, pixels * sizeof(float));
@@ -315,7 +328,7 @@ void GpuSiftExtractor::BuildLevels(const SiftOctave& octave,
     Run(Kernel::kSiftIngest, {image_.id, lut_, gauss}, p, pixels);
   } else {
     const CropParams p{octave.width, t.rx0, t.ry0, w, h};
-    Run(Kernel::kSiftCrop, {bases_[base_].id, gauss}, p, pixels);
+    Run(Kernel::kSiftCrop, {bases_[index].id, gauss}, p, pixels);
   }
   const std::vector<Weights>& blurs = first ? first_blurs_ : blurs_;
   const bool base_blur = first ? first_base_blur_ : base_blur_;
@@ -330,21 +343,49 @@ void GpuSiftExtractor::BuildLevels(const SiftOctave& octave,
   }
 }
 
-void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,
-                                  std::vector<SiftDetection>* out) const {
-  const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0, pixels = w * h;
-  const int S = options_.octave_resolution;
-  const auto gauss = gauss_.id;
+// DoG of the Gaussian levels, extrema flags, and their ordered list in
+// candidates_ (VLFeat's scan order); returns their number.
+uint32_t GpuSiftExtractor::FindCandidates(int w, int h) const {
+  const int pixels = w * h;
   const auto dog = Ensure(dog_, kDogLevels * pixels * sizeof(float));
   const auto flags = Ensure(flags_, kDetectLevels * pixels * sizeof(uint32_t));
-  Run(Kernel::kSiftDog, {gauss, dog}, DogParams{pixels, kDogLevels},
+  Run(Kernel::kSiftDog, {gauss_.id, dog}, DogParams{pixels, kDogLevels},
       static_cast<size_t>(kDogLevels) * pixels);
   Run(Kernel::kSiftExtrema, {dog, flags},
       ExtremaParams{w, h, kDetectLevels,
                     FloatAtLeast(0.8 * options_.peak_threshold)},
       static_cast<size_t>(kDetectLevels) * pixels);
-  const int candidates =
-      Compact(flags, kDetectLevels * pixels, candidates_);
+  return Compact(flags, kDetectLevels * pixels, candidates_);
+}
+
+// The next octave's base from this tile's core: level s_best = S - 1 at
+// even pixels (VLFeat's copy_and_downsample).
+void GpuSiftExtractor::Downsample(const SiftOctave& octave, const SiftTile& t,
+                                  KernelDevice::BufferId next_base) const {
+  const int w = t.rx1 - t.rx0, pixels = w * (t.ry1 - t.ry0);
+  DownsampleParams p{};
+  p.tile_width = w;
+  p.level_offset = options_.octave_resolution * pixels;  // index S
+  p.rx0 = t.rx0;
+  p.ry0 = t.ry0;
+  p.x_begin = t.cx0 / 2;
+  p.y_begin = t.cy0 / 2;
+  p.x_end = std::min(octave.width >> 1, (t.cx1 + 1) / 2);
+  p.y_end = std::min(octave.height >> 1, (t.cy1 + 1) / 2);
+  p.base_width = octave.width >> 1;
+  if (p.x_end > p.x_begin && p.y_end > p.y_begin) {
+    Run(Kernel::kSiftDownsample, {gauss_.id, next_base}, p,
+        static_cast<size_t>(p.x_end - p.x_begin) * (p.y_end - p.y_begin));
+  }
+}
+
+void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,
+                                  std::vector<SiftDetection>* out) const {
+  const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0, pixels = w * h;
+  const int S = options_.octave_resolution;
+  const auto gauss = gauss_.id;
+  const int candidates = static_cast<int>(FindCandidates(w, h));
+  const auto dog = dog_.id;
 
   int kept = 0;
   if (candidates > 0) {
@@ -407,23 +448,6 @@ void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,
     angles.resize(4 * static_cast<size_t>(kept));
     device_->Read(angle_buf, angles.data(), angles.size() * sizeof(float));
   }
-  if (!octave.last) {
-    DownsampleParams p{};
-    p.tile_width = w;
-    p.level_offset = S * pixels;  // level s_best = S - 1, index S
-    p.rx0 = t.rx0;
-    p.ry0 = t.ry0;
-    p.x_begin = t.cx0 / 2;
-    p.y_begin = t.cy0 / 2;
-    p.x_end = std::min(octave.width >> 1, (t.cx1 + 1) / 2);
-    p.y_end = std::min(octave.height >> 1, (t.cy1 + 1) / 2);
-    p.base_width = octave.width >> 1;
-    if (p.x_end > p.x_begin && p.y_end > p.y_begin) {
-      Run(Kernel::kSiftDownsample, {gauss, bases_[1 - base_].id}, p,
-          static_cast<size_t>(p.x_end - p.x_begin) * (p.y_end - p.y_begin));
-    }
-  }
-
   // Keypoints in image pixels as CollectOctave makes them; the core test in
   // double as the CPU path does.
   const double scale = octave.scale();

@@ -8,11 +8,10 @@ namespace obsfm::gpu {
 
 const char* KernelName(Kernel kernel) {
   static constexpr const char* kNames[kNumKernels] = {
-      "sift_ingest",     "sift_crop",       "sift_blur",
-      "sift_dog",        "sift_extrema",    "sift_refine",
-      "sift_gradient",   "sift_orientation", "sift_descriptor", "sift_finish",
-      "sift_downsample", "compact_count",   "compact_scan",
-      "compact_write",   "sift_probe"};
+      "sift_ingest",     "sift_crop",     "sift_blur",       "sift_dog",
+      "sift_extrema",    "sift_refine",   "sift_gradient",   "sift_orientation",
+      "sift_descriptor", "sift_finish",   "sift_downsample", "compact_count",
+      "compact_scan",    "compact_write", "sift_probe"};
   return kNames[static_cast<int>(kernel)];
 }
 

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -66,12 +67,19 @@ class KernelDevice {
     return kernel_seconds_;
   }
   void ResetProfile() { kernel_seconds_.fill(0); }
-  // Bytes of all buffers created so far.
-  uint64_t allocated_bytes() const { return allocated_bytes_; }
+  // Bytes of the buffers alive now, and the most alive at once.
+  uint64_t live_bytes() const { return live_bytes_; }
+  uint64_t peak_bytes() const { return peak_bytes_; }
 
  protected:
+  void Allocated(uint64_t bytes) {
+    live_bytes_ += bytes;
+    peak_bytes_ = std::max(peak_bytes_, live_bytes_);
+  }
+  void Freed(uint64_t bytes) { live_bytes_ -= bytes; }
+
   std::array<double, kNumKernels> kernel_seconds_{};
-  uint64_t allocated_bytes_ = 0;
+  uint64_t live_bytes_ = 0, peak_bytes_ = 0;
 };
 
 // Groups for `items` work-items: x at most 65535, y the rest.

@@ -49,8 +49,7 @@ class OpenClKernelDevice : public gpu::KernelDevice {
     }
     try {
       for (int k = 0; k < gpu::kNumKernels; ++k) {
-        kernels_.emplace_back(program,
-                              gpu::KernelName(static_cast<Kernel>(k)));
+        kernels_.emplace_back(program, gpu::KernelName(static_cast<Kernel>(k)));
       }
     } catch (const cl::Error& e) {
       throw ClFailure("kernels/sift.cl kernels", e);
@@ -64,9 +63,10 @@ class OpenClKernelDevice : public gpu::KernelDevice {
   uint64_t max_buffer_bytes() const override { return max_alloc_; }
 
   BufferId Create(size_t bytes) override {
-    allocated_bytes_ += bytes;
+    Allocated(bytes);
     try {
       buffers_.emplace_back(context_, CL_MEM_READ_WRITE, bytes);
+      sizes_.push_back(bytes);
     } catch (const cl::Error& e) {
       throw ClFailure(fmt::format("buffer of {} bytes", bytes), e);
     }
@@ -75,7 +75,11 @@ class OpenClKernelDevice : public gpu::KernelDevice {
 
   // The queue is in order and OpenCL keeps a released buffer until the
   // commands using it are done.
-  void Release(BufferId id) override { buffers_.at(id) = cl::Buffer(); }
+  void Release(BufferId id) override {
+    Freed(sizes_.at(id));
+    sizes_.at(id) = 0;
+    buffers_.at(id) = cl::Buffer();
+  }
 
   void Write(BufferId id, const void* data, size_t bytes) override {
     try {
@@ -137,6 +141,7 @@ class OpenClKernelDevice : public gpu::KernelDevice {
   uint64_t max_alloc_ = 0;
   std::vector<cl::Kernel> kernels_;
   std::vector<cl::Buffer> buffers_;
+  std::vector<size_t> sizes_;  // of buffers_, 0 once released
   std::vector<std::pair<Kernel, cl::Event>> events_;
 };
 

@@ -163,11 +163,11 @@ CL_API_ENTRY cl_int CL_API_CALL clEnqueueReadBuffer(
            num_events_in_wait_list, event_wait_list, event);
 }
 
-CL_API_ENTRY cl_int CL_API_CALL clEnqueueWriteBuffer(
-    cl_command_queue command_queue, cl_mem buffer, cl_bool blocking_write,
-    size_t offset, size_t size, const void* ptr,
-    cl_uint num_events_in_wait_list, const cl_event* event_wait_list,
-    cl_event* event) {
+CL_API_ENTRY cl_int CL_API_CALL
+clEnqueueWriteBuffer(cl_command_queue command_queue, cl_mem buffer,
+                     cl_bool blocking_write, size_t offset, size_t size,
+                     const void* ptr, cl_uint num_events_in_wait_list,
+                     const cl_event* event_wait_list, cl_event* event) {
   static auto* f =
       Resolve<decltype(clEnqueueWriteBuffer)>("clEnqueueWriteBuffer");
   if (!f) return CL_INVALID_OPERATION;

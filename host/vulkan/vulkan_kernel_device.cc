@@ -45,14 +45,11 @@ constexpr Module M(const uint32_t (&spv)[N], uint32_t buffers) {
 
 // In gpu::Kernel order, with each kernel's number of buffers.
 const Module kModules[gpu::kNumKernels] = {
-    M(kSiftIngestSpv, 3),      M(kSiftCropSpv, 2),
-    M(kSiftBlurSpv, 3),        M(kSiftDogSpv, 2),
-    M(kSiftExtremaSpv, 2),     M(kSiftRefineSpv, 4),
-    M(kSiftGradientSpv, 2),    M(kSiftOrientationSpv, 6),
-    M(kSiftDescriptorSpv, 7),  M(kSiftFinishSpv, 2),
-    M(kSiftDownsampleSpv, 2),
-    M(kCompactCountSpv, 2),    M(kCompactScanSpv, 2),
-    M(kCompactWriteSpv, 3),    M(kSiftProbeSpv, 3)};
+    M(kSiftIngestSpv, 3),   M(kSiftCropSpv, 2),        M(kSiftBlurSpv, 3),
+    M(kSiftDogSpv, 2),      M(kSiftExtremaSpv, 2),     M(kSiftRefineSpv, 4),
+    M(kSiftGradientSpv, 2), M(kSiftOrientationSpv, 6), M(kSiftDescriptorSpv, 7),
+    M(kSiftFinishSpv, 2),   M(kSiftDownsampleSpv, 2),  M(kCompactCountSpv, 2),
+    M(kCompactScanSpv, 2),  M(kCompactWriteSpv, 3),    M(kSiftProbeSpv, 3)};
 
 // Descriptor sets a pipeline may use between two submissions.
 constexpr uint32_t kSetsPerSubmission = 1024;
@@ -60,9 +57,9 @@ constexpr uint32_t kSetsPerSubmission = 1024;
 class VulkanKernelDevice : public gpu::KernelDevice {
  public:
   explicit VulkanKernelDevice(int index)
-      : instance_(Instance::Create(std::getenv("OBSFM_VK_VALIDATION") &&
-                                   std::string(std::getenv(
-                                       "OBSFM_VK_VALIDATION")) == "1")) {
+      : instance_(Instance::Create(
+            std::getenv("OBSFM_VK_VALIDATION") &&
+            std::string(std::getenv("OBSFM_VK_VALIDATION")) == "1")) {
     const auto devices = DescribePhysicalDevices(instance_);
     if (index < 0 || index >= static_cast<int>(devices.size()) ||
         !devices[index].has_compute_queue) {
@@ -74,9 +71,9 @@ class VulkanKernelDevice : public gpu::KernelDevice {
     for (int k = 0; k < gpu::kNumKernels; ++k) {
       const Module& m = kModules[k];
       try {
-        pipelines_.push_back(ComputePipeline::Create(
-            *device_, m.words, m.bytes, m.buffers, 128, {},
-            kSetsPerSubmission));
+        pipelines_.push_back(ComputePipeline::Create(*device_, m.words, m.bytes,
+                                                     m.buffers, 128, {},
+                                                     kSetsPerSubmission));
       } catch (const std::exception& e) {
         throw std::runtime_error(std::string("shaders/sift.comp (") +
                                  gpu::KernelName(static_cast<Kernel>(k)) +
@@ -95,16 +92,17 @@ class VulkanKernelDevice : public gpu::KernelDevice {
   }
 
   BufferId Create(size_t bytes) override {
-    allocated_bytes_ += bytes;
-    buffers_.push_back(Buffer::Create(
-        *device_, bytes,
-        device_->is_cpu() ? Buffer::Memory::kHostVisible
-                          : Buffer::Memory::kDeviceLocal));
+    Allocated(bytes);
+    buffers_.push_back(Buffer::Create(*device_, bytes,
+                                      device_->is_cpu()
+                                          ? Buffer::Memory::kHostVisible
+                                          : Buffer::Memory::kDeviceLocal));
     return static_cast<BufferId>(buffers_.size() - 1);
   }
 
   void Release(BufferId id) override {
     Submit();  // recorded work may still use it
+    Freed(At(id).size());
     buffers_.at(id).reset();
   }
 

@@ -10,20 +10,25 @@
 #include "obsfm_kernel.h"
 #include "sift_params.h"
 
+// This work-item's OBSFM_COMPACT_PER_ITEM counts from `first` summed into
+// scratch[t], then a barrier (every item of the group reaches it).
+#define OBSFM_COMPACT_ITEM_SUM                                       \
+  const int t = OBSFM_LOCAL_ID;                                      \
+  const int first =                                                  \
+      OBSFM_GROUP_ID * OBSFM_COMPACT_BLOCK + t * OBSFM_COMPACT_PER_ITEM; \
+  uint sum = 0u;                                                     \
+  for (int k = 0; k < OBSFM_COMPACT_PER_ITEM; ++k) {                 \
+    if (first + k < p.n) sum += counts[first + k];                   \
+  }                                                                  \
+  scratch[t] = sum;                                                  \
+  OBSFM_BARRIER();
+
 #define compact_count_BUFFERS(B) B(0, R, uint, counts) B(1, W, uint, sums)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_compact_count)
 OBSFM_SHARED_GLSL(uint scratch[OBSFM_GROUP_SIZE])
 OBSFM_KERNEL(compact_count) {
   OBSFM_SHARED_CL(uint scratch[OBSFM_GROUP_SIZE])
-  const int t = OBSFM_LOCAL_ID;
-  const int first = OBSFM_GROUP_ID * OBSFM_COMPACT_BLOCK +
-                    t * OBSFM_COMPACT_PER_ITEM;
-  uint sum = 0u;
-  for (int k = 0; k < OBSFM_COMPACT_PER_ITEM; ++k) {
-    if (first + k < p.n) sum += counts[first + k];
-  }
-  scratch[t] = sum;
-  OBSFM_BARRIER();
+  OBSFM_COMPACT_ITEM_SUM
   // The grid may hold more groups than blocks (obsfm_kernel.h).
   if (t == 0 && OBSFM_GROUP_ID * OBSFM_COMPACT_BLOCK < p.n) {
     uint total = 0u;
@@ -71,19 +76,10 @@ OBSFM_KERNEL(compact_scan) {
 OBSFM_SHARED_GLSL(uint scratch[OBSFM_GROUP_SIZE])
 OBSFM_KERNEL(compact_write) {
   OBSFM_SHARED_CL(uint scratch[OBSFM_GROUP_SIZE])
-  const int t = OBSFM_LOCAL_ID;
-  const int first = OBSFM_GROUP_ID * OBSFM_COMPACT_BLOCK +
-                    t * OBSFM_COMPACT_PER_ITEM;
-  uint sum = 0u;
-  for (int k = 0; k < OBSFM_COMPACT_PER_ITEM; ++k) {
-    if (first + k < p.n) sum += counts[first + k];
-  }
-  scratch[t] = sum;
-  OBSFM_BARRIER();
+  OBSFM_COMPACT_ITEM_SUM
   if (t == 0) {
-    uint running = OBSFM_GROUP_ID * OBSFM_COMPACT_BLOCK < p.n
-                       ? sums[OBSFM_GROUP_ID]
-                       : 0u;
+    uint running =
+        OBSFM_GROUP_ID * OBSFM_COMPACT_BLOCK < p.n ? sums[OBSFM_GROUP_ID] : 0u;
     for (int k = 0; k < OBSFM_GROUP_SIZE; ++k) {
       const uint v = scratch[k];
       scratch[k] = running;

@@ -20,21 +20,18 @@
 #define OBSFM_ACCESS_R readonly
 #define OBSFM_ACCESS_W writeonly
 #define OBSFM_ACCESS_RW
-#define OBSFM_BUFFER(b, access, type, name)                           \
+#define OBSFM_BUFFER(b, access, type, name)                              \
   layout(std430, binding = b) OBSFM_ACCESS_##access buffer ObsfmBuf##b { \
-    type name[];                                                      \
+    type name[];                                                         \
   };
-#define OBSFM_KERNEL(name)                                    \
-  name##_BUFFERS(OBSFM_BUFFER) layout(push_constant) uniform \
-      ObsfmParams {                                           \
-    name##_PARAMS                                             \
-  }                                                           \
-  p;                                                          \
-  layout(local_size_x = OBSFM_GROUP_SIZE) in;                 \
+#define OBSFM_KERNEL(name)                           \
+  name##_BUFFERS(OBSFM_BUFFER) layout(push_constant) \
+      uniform ObsfmParams{name##_PARAMS} p;          \
+  layout(local_size_x = OBSFM_GROUP_SIZE) in;        \
   void main()
-#define OBSFM_ITEM                                                    \
+#define OBSFM_ITEM                                                 \
   int((gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * \
-          uint(OBSFM_GROUP_SIZE) +                                  \
+          uint(OBSFM_GROUP_SIZE) +                                 \
       gl_LocalInvocationID.x)
 #define OBSFM_LOCAL_ID int(gl_LocalInvocationID.x)
 #define OBSFM_GROUP_ID \
@@ -47,14 +44,14 @@
 #define OBSFM_ACCESS_W
 #define OBSFM_ACCESS_RW
 #define OBSFM_BUFFER(b, access, type, name) \
-  __global OBSFM_ACCESS_##access type* restrict name,
-#define OBSFM_KERNEL(name)                                             \
-  typedef struct {                                                     \
-    name##_PARAMS                                                      \
-  } name##_params;                                                     \
-  __kernel __attribute__((reqd_work_group_size(OBSFM_GROUP_SIZE, 1, 1))) \
-  void name(name##_BUFFERS(OBSFM_BUFFER) const name##_params p)
-#define OBSFM_ITEM                                                   \
+  __global OBSFM_ACCESS_##access type *restrict name,
+#define OBSFM_KERNEL(name)                                                    \
+  typedef struct {                                                            \
+    name##_PARAMS                                                             \
+  } name##_params;                                                            \
+  __kernel __attribute__((reqd_work_group_size(OBSFM_GROUP_SIZE, 1, 1))) void \
+  name(name##_BUFFERS(OBSFM_BUFFER) const name##_params p)
+#define OBSFM_ITEM                                                 \
   ((int)((get_group_id(1) * get_num_groups(0) + get_group_id(0)) * \
              OBSFM_GROUP_SIZE +                                    \
          get_local_id(0)))

@@ -10,6 +10,32 @@
 #include "sift_numerics.h"
 #include "sift_params.h"
 
+// Work-item i over `levels` planes of width x height from the plane after
+// the first (DoG level l + 1, Gaussian level s + 1): its x, y and the index
+// c of its pixel in that plane; items past the planes return.
+#define OBSFM_PLANE_ITEM(levels)                \
+  const int plane = p.width * p.height;         \
+  const int i = OBSFM_ITEM;                     \
+  if (i >= plane * (levels)) return;            \
+  const int x = i % p.width;                    \
+  const int y = (i / p.width) % p.height;       \
+  const int c = i + plane;
+
+// A refined keypoint's record r (sift_refine): pixel (ix, iy), level, the
+// offsets kept apart from the pixel (so offsets from it are exact), sigma,
+// and VLFeat's rounded position (xi, yi) = (int)(x + 0.5).
+#define OBSFM_SIFT_KEYPOINT(r)                         \
+  const int ix = OBSFM_INT(records[r]);                \
+  const int iy = OBSFM_INT(records[(r) + 1]);          \
+  const int level = OBSFM_INT(records[(r) + 2]);       \
+  const float bx = records[(r) + 3];                   \
+  const float by = records[(r) + 4];                   \
+  const float sigma = records[(r) + 6];                \
+  OBSFM_PRECISE float xf = OBSFM_FLOAT(ix) + bx;       \
+  OBSFM_PRECISE float yf = OBSFM_FLOAT(iy) + by;       \
+  const int xi = OBSFM_INT(xf + 0.5f);                 \
+  const int yi = OBSFM_INT(yf + 0.5f);
+
 #define sift_ingest_BUFFERS(B) \
   B(0, R, uint, image) B(1, R, float, lut) B(2, W, float, dst)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_ingest)
@@ -36,15 +62,12 @@ OBSFM_KERNEL(sift_ingest) {
   }
   // Rows first, then columns (VLFeat upsamples rows and transposes twice);
   // an even X (or Y) takes the pixel itself.
-  OBSFM_PRECISE float top = (X % scale) == 1 && xn != x
-                                ? 0.5f * (v[0] + v[1])
-                                : v[0];
-  OBSFM_PRECISE float bottom = (X % scale) == 1 && xn != x
-                                   ? 0.5f * (v[2] + v[3])
-                                   : v[2];
-  OBSFM_PRECISE float value = (Y % scale) == 1 && yn != y
-                                ? 0.5f * (top + bottom)
-                                : top;
+  OBSFM_PRECISE float top =
+      (X % scale) == 1 && xn != x ? 0.5f * (v[0] + v[1]) : v[0];
+  OBSFM_PRECISE float bottom =
+      (X % scale) == 1 && xn != x ? 0.5f * (v[2] + v[3]) : v[2];
+  OBSFM_PRECISE float value =
+      (Y % scale) == 1 && yn != y ? 0.5f * (top + bottom) : top;
   dst[p.dst_offset + i] = value;
 }
 #endif
@@ -67,19 +90,40 @@ OBSFM_KERNEL(sift_blur) {
   const int x = i % p.width;
   const int y = i / p.width;
   // vl_imconvcol_vf: taps from -radius to +radius, the border pixel
-  // repeated, weights[radius - k] (the kernel is symmetric).
+  // repeated, weights[radius - k] (the kernel is symmetric). Interior
+  // pixels skip the clamps (the same taps in the same order).
   OBSFM_PRECISE float acc = 0.0f;
-  for (int k = -p.radius; k <= p.radius; ++k) {
-    int xx = x;
-    int yy = y;
-    if (p.axis == 1) {
-      yy = y + k < 0 ? 0 : (y + k >= p.height ? p.height - 1 : y + k);
+  const int r = p.radius;
+  if (p.axis == 1) {
+    const int base = p.src_offset + x;
+    if (y - r >= 0 && y + r < p.height) {
+      for (int k = -r; k <= r; ++k) {
+        OBSFM_PRECISE float term =
+            src[base + (y + k) * p.width] * weights[r - k];
+        acc = acc + term;
+      }
     } else {
-      xx = x + k < 0 ? 0 : (x + k >= p.width ? p.width - 1 : x + k);
+      for (int k = -r; k <= r; ++k) {
+        const int yy =
+            y + k < 0 ? 0 : (y + k >= p.height ? p.height - 1 : y + k);
+        OBSFM_PRECISE float term = src[base + yy * p.width] * weights[r - k];
+        acc = acc + term;
+      }
     }
-    OBSFM_PRECISE float term =
-        src[p.src_offset + yy * p.width + xx] * weights[p.radius - k];
-    acc = acc + term;
+  } else {
+    const int base = p.src_offset + y * p.width;
+    if (x - r >= 0 && x + r < p.width) {
+      for (int k = -r; k <= r; ++k) {
+        OBSFM_PRECISE float term = src[base + x + k] * weights[r - k];
+        acc = acc + term;
+      }
+    } else {
+      for (int k = -r; k <= r; ++k) {
+        const int xx = x + k < 0 ? 0 : (x + k >= p.width ? p.width - 1 : x + k);
+        OBSFM_PRECISE float term = src[base + xx] * weights[r - k];
+        acc = acc + term;
+      }
+    }
   }
   dst[p.dst_offset + i] = acc;
 }
@@ -98,12 +142,7 @@ OBSFM_KERNEL(sift_dog) {
 #define sift_extrema_BUFFERS(B) B(0, R, float, dog) B(1, W, uint, flags)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_extrema)
 OBSFM_KERNEL(sift_extrema) {
-  const int plane = p.width * p.height;
-  const int i = OBSFM_ITEM;
-  if (i >= plane * p.levels) return;
-  const int x = i % p.width;
-  const int y = (i / p.width) % p.height;
-  const int c = i + plane;  // DoG level l + 1
+  OBSFM_PLANE_ITEM(p.levels)  // c: DoG level l + 1
   uint flag = 0u;
   if (x >= 1 && x < p.width - 1 && y >= 1 && y < p.height - 1) {
     const float v = dog[c];
@@ -125,9 +164,9 @@ OBSFM_KERNEL(sift_extrema) {
 }
 #endif
 
-#define sift_refine_BUFFERS(B)                                         \
-  B(0, R, float, dog) B(1, R, uint, candidates) B(2, W, float, records) \
-  B(3, W, uint, keep)
+#define sift_refine_BUFFERS(B) \
+  B(0, R, float, dog)          \
+  B(1, R, uint, candidates) B(2, W, float, records) B(3, W, uint, keep)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_refine)
 OBSFM_KERNEL(sift_refine) {
   const int i = OBSFM_ITEM;
@@ -160,11 +199,11 @@ OBSFM_KERNEL(sift_refine) {
   }
   OBSFM_PRECISE float xn = OBSFM_FLOAT(x) + b[0];
   OBSFM_PRECISE float yn = OBSFM_FLOAT(y) + b[1];
-  const bool core = xn >= p.core_x0 && xn < p.core_x1 && yn >= p.core_y0 &&
-                    yn < p.core_y1;
-  const bool good = obsfm_sift_keep(g, b, c[13], x, y, level, p.width,
-                                    p.height, -1, p.levels + 1,
-                                    p.peak_threshold, p.edge_threshold);
+  const bool core =
+      xn >= p.core_x0 && xn < p.core_x1 && yn >= p.core_y0 && yn < p.core_y1;
+  const bool good =
+      obsfm_sift_keep(g, b, c[13], x, y, level, p.width, p.height, -1,
+                      p.levels + 1, p.peak_threshold, p.edge_threshold);
   OBSFM_PRECISE float sn = OBSFM_FLOAT(level) + b[2];
   sn = sn / p.octave_resolution;
   OBSFM_PRECISE float sigma = p.sigma0 * obsfm_exp2(sn);
@@ -184,12 +223,7 @@ OBSFM_KERNEL(sift_refine) {
 #define sift_gradient_BUFFERS(B) B(0, R, float, gauss) B(1, W, float, grad)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_gradient)
 OBSFM_KERNEL(sift_gradient) {
-  const int plane = p.width * p.height;
-  const int i = OBSFM_ITEM;
-  if (i >= plane * p.levels) return;
-  const int x = i % p.width;
-  const int y = (i / p.width) % p.height;
-  const int c = i + plane;  // Gaussian level s + 1 (s_min = -1)
+  OBSFM_PLANE_ITEM(p.levels)  // c: Gaussian level s + 1 (s_min = -1)
   // VLFeat's update_gradient: central differences, one-sided on borders.
   const int xl = x > 0 ? c - 1 : c;
   const int xr = x < p.width - 1 ? c + 1 : c;
@@ -207,31 +241,22 @@ OBSFM_KERNEL(sift_gradient) {
 }
 #endif
 
-#define sift_orientation_BUFFERS(B)                                \
-  B(0, R, float, grad) B(1, R, float, records) B(2, R, uint, kept) \
-  B(3, W, float, angles) B(4, W, uint, counts) B(5, R, float, expn)
+#define sift_orientation_BUFFERS(B)                                  \
+  B(0, R, float, grad)                                               \
+  B(1, R, float, records) B(2, R, uint, kept) B(3, W, float, angles) \
+      B(4, W, uint, counts) B(5, R, float, expn)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_orientation)
 OBSFM_KERNEL(sift_orientation) {
   const int i = OBSFM_ITEM;
   if (i >= p.count) return;
   const int r = OBSFM_INT(kept[i] / 4u) * OBSFM_SIFT_RECORD;
-  const int ix = OBSFM_INT(records[r]);
-  const int iy = OBSFM_INT(records[r + 1]);
-  const int level = OBSFM_INT(records[r + 2]);
-  const float bx = records[r + 3];
-  const float by = records[r + 4];
-  const float sigma = records[r + 6];
   for (int k = 0; k < 4; ++k) angles[4 * i + k] = 0.0f;
   if (p.upright != 0) {
     counts[i] = 1u;
     return;
   }
-  // VLFeat's vl_sift_calc_keypoint_orientations, x = ix + bx kept apart
-  // so that pixel offsets from it are exact.
-  OBSFM_PRECISE float xf = OBSFM_FLOAT(ix) + bx;
-  OBSFM_PRECISE float yf = OBSFM_FLOAT(iy) + by;
-  const int xi = OBSFM_INT(xf + 0.5f);
-  const int yi = OBSFM_INT(yf + 0.5f);
+  // VLFeat's vl_sift_calc_keypoint_orientations.
+  OBSFM_SIFT_KEYPOINT(r)
   OBSFM_PRECISE float sigmaw = 1.5f * sigma;
   OBSFM_PRECISE float w3 = 3.0f * sigmaw;
   const int W = OBSFM_FLOOR(w3) > 1.0f ? OBSFM_INT(OBSFM_FLOOR(w3)) : 1;
@@ -279,10 +304,10 @@ OBSFM_KERNEL(sift_orientation) {
 }
 #endif
 
-#define sift_descriptor_BUFFERS(B)                                 \
-  B(0, R, float, grad) B(1, R, float, records) B(2, R, uint, kept) \
-  B(3, R, float, angles) B(4, R, uint, features) B(5, W, float, raw)   \
-  B(6, R, float, expn)
+#define sift_descriptor_BUFFERS(B)                                   \
+  B(0, R, float, grad)                                               \
+  B(1, R, float, records) B(2, R, uint, kept) B(3, R, float, angles) \
+      B(4, R, uint, features) B(5, W, float, raw) B(6, R, float, expn)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_descriptor)
 // VLFeat's vl_sift_calc_keypoint_descriptor (magnif 3, 4 x 4 cells x 8
 // orientations), one work-item a (feature, cell): each visits the window's
@@ -298,17 +323,8 @@ OBSFM_KERNEL(sift_descriptor) {
   const int k_index = OBSFM_INT(features[i] / 4u);
   const int o = OBSFM_INT(features[i] % 4u);
   const int r = OBSFM_INT(kept[k_index] / 4u) * OBSFM_SIFT_RECORD;
-  const int ix = OBSFM_INT(records[r]);
-  const int iy = OBSFM_INT(records[r + 1]);
-  const int level = OBSFM_INT(records[r + 2]);
-  const float bx = records[r + 3];
-  const float by = records[r + 4];
-  const float sigma = records[r + 6];
+  OBSFM_SIFT_KEYPOINT(r)
   const float angle0 = angles[4 * k_index + o];
-  OBSFM_PRECISE float xf = OBSFM_FLOAT(ix) + bx;
-  OBSFM_PRECISE float yf = OBSFM_FLOAT(iy) + by;
-  const int xi = OBSFM_INT(xf + 0.5f);
-  const int yi = OBSFM_INT(yf + 0.5f);
   OBSFM_PRECISE float st0 = obsfm_sin_or_cos(angle0, false);
   OBSFM_PRECISE float ct0 = obsfm_sin_or_cos(angle0, true);
   OBSFM_PRECISE float SBP = 3.0f * sigma;
@@ -328,12 +344,12 @@ OBSFM_KERNEL(sift_descriptor) {
   if (xi >= 0 && xi < p.width && yi >= 0 && yi < p.height - 1) {
     // Only pixels within the bounding box of the cell's 2 x 2 bins (the
     // rotated square nx in [cell_x - 0.5, cell_x + 1.5), same for ny) can
-    // reach it; 2 px of slack, as membership is decided exactly below.
+    // reach it; 1 px of slack, as membership is decided exactly below.
     const float ccx = OBSFM_FLOAT(cell_x) + 0.5f;
     const float ccy = OBSFM_FLOAT(cell_y) + 0.5f;
     const float cx = (ct0 * ccx - st0 * ccy) * SBP;
     const float cy = (st0 * ccx + ct0 * ccy) * SBP;
-    const float extent = (OBSFM_FABS(ct0) + OBSFM_FABS(st0)) * SBP + 2.0f;
+    const float extent = (OBSFM_FABS(ct0) + OBSFM_FABS(st0)) * SBP + 1.0f;
     const int bx0 = OBSFM_INT(OBSFM_FLOOR(cx - extent));
     const int bx1 = OBSFM_INT(OBSFM_FLOOR(cx + extent)) + 1;
     const int by0 = OBSFM_INT(OBSFM_FLOOR(cy - extent));

@@ -57,8 +57,9 @@ void PrintProfile(const gpu::KernelDevice& device) {
   for (int k = 0; k < gpu::kNumKernels; ++k) {
     const double s = device.kernel_seconds()[k];
     if (s <= 0) continue;
-    line += fmt::format(" {} {:.0f}%", gpu::KernelName(static_cast<gpu::Kernel>(k)),
-                        100 * s / total);
+    line +=
+        fmt::format(" {} {:.0f}%", gpu::KernelName(static_cast<gpu::Kernel>(k)),
+                    100 * s / total);
   }
   fmt::print("    kernels {:.3f} s:{}\n", total, line);
 }
@@ -86,8 +87,7 @@ int Main(int argc, char** argv) {
     sizes.emplace_back(w, h);
     at = comma + 1;
   }
-  ComputeRegistry registry;
-  host::RegisterComputeBackends(registry);
+  const ComputeRegistry& registry = host::BuiltRegistry();
   const int threads =
       std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   SiftExtractionOptions options;
@@ -140,10 +140,11 @@ int Main(int argc, char** argv) {
       Run(*gpu, image, &s);  // warm-up: pipelines, buffers
       device->ResetProfile();
       const Features f = Run(*gpu, image, &s);
-      fmt::print("  {:6} {:30.30} {:7.3f} s  {} features, {:.4f} as the CPU "
-                 "path's, {} MB device buffers\n",
-                 BackendName(d.backend), d.name, s, f.keypoints.size(),
-                 Agreement(reference, f), device->allocated_bytes() >> 20);
+      fmt::print(
+          "  {:6} {:30.30} {:7.3f} s  {} features, {:.4f} as the CPU "
+          "path's, {} MB device buffers\n",
+          BackendName(d.backend), d.name, s, f.keypoints.size(),
+          Agreement(reference, f), device->peak_bytes() >> 20);
       PrintProfile(*device);
     }
   }

@@ -1,8 +1,7 @@
 #include "obsfm/exe/flags.h"
 
-#include <spdlog/spdlog.h>
-
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <filesystem>
 

@@ -187,8 +187,7 @@ void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
       for (int y = t.cy0 / 2; y < std::min(next.rows, (t.cy1 + 1) / 2); ++y) {
         float* row = next.ptr<float>(y);
         const float* in = level + static_cast<size_t>(2 * y - t.ry0) * stride;
-        for (int x = t.cx0 / 2; x < std::min(next.cols, (t.cx1 + 1) / 2);
-             ++x) {
+        for (int x = t.cx0 / 2; x < std::min(next.cols, (t.cx1 + 1) / 2); ++x) {
           row[x] = in[2 * x - t.rx0];
         }
       }
@@ -293,9 +292,9 @@ std::unique_ptr<FeatureExtractor> FeatureExtractor::Create(
           });
 }
 
-ComputeBackend FeatureExtractor::Extract(const cv::Mat& gray,
-                                         FeatureKeypoints* keypoints,
-                                         FeatureDescriptors* descriptors) const {
+ComputeBackend FeatureExtractor::Extract(
+    const cv::Mat& gray, FeatureKeypoints* keypoints,
+    FeatureDescriptors* descriptors) const {
   if (gray.type() != CV_8UC1) {
     throw std::invalid_argument("FeatureExtractor needs an 8-bit grey image");
   }

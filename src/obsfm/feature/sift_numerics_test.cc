@@ -1,6 +1,8 @@
 // shaders/include/sift_numerics.h built as C++ against VLFeat's own
 // functions (vl/mathop.h) and formulas (vl/sift.c, COLMAP's quantiser): the
 // oracle the device kernels are held to in host/gpu_sift_test.
+#include "sift_numerics.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 
 #include "obsfm/compute/image_ops.h"
 #include "obsfm/feature/sift_plan.h"
-#include "sift_numerics.h"
 
 extern "C" {
 #include <vl/mathop.h>

@@ -44,8 +44,9 @@ std::vector<SiftOctave> PlanSiftOctaves(int width, int height,
 // Whether the CPU path tiles this image (octaves larger than one tile).
 bool SiftUsesTiles(int width, int height, const SiftExtractionOptions& options);
 
-// The blurs of an octave (each with GaussianKernel, compute/image_ops.h): the first octave's base (0 if none) and levels
-// s = s_min + 1 .. s_max, each from the one before.
+// The blurs of an octave (each with GaussianKernel, compute/image_ops.h): the
+// first octave's base (0 if none) and levels s = s_min + 1 .. s_max, each from
+// the one before.
 struct SiftBlurs {
   double base = 0;
   std::vector<double> levels;
