@@ -379,6 +379,7 @@ class LostDevice : public gpu::KernelDevice {
   uint64_t max_buffer_bytes() const override { return 1ull << 30; }
   BufferId Create(size_t) override { return next_++; }
   void Release(BufferId) override {}
+  void DiscardPending() override {}
   void Write(BufferId, const void*, size_t) override {}
   void Read(BufferId, void*, size_t) override {
     throw std::runtime_error("vkQueueSubmit: VK_ERROR_DEVICE_LOST");

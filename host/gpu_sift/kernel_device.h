@@ -56,6 +56,9 @@ class KernelDevice {
   virtual void Write(BufferId buffer, const void* data, size_t bytes) = 0;
   // Waits for everything submitted, then copies `bytes` of the buffer out.
   virtual void Read(BufferId buffer, void* data, size_t bytes) = 0;
+  // Drops work recorded but not yet submitted (after a failure), so the
+  // next image starts clean.
+  virtual void DiscardPending() = 0;
   // `items` work-items of `kernel` (groups of OBSFM_GROUP_SIZE) with its
   // buffers in binding order and its parameter struct.
   virtual void Run(Kernel kernel, std::initializer_list<BufferId> buffers,

@@ -104,6 +104,15 @@ class OpenClKernelDevice : public gpu::KernelDevice {
     }
   }
 
+  // Enqueued work cannot be withdrawn: wait it out, keep no events.
+  void DiscardPending() override {
+    try {
+      queue_.finish();
+    } catch (const cl::Error&) {
+    }
+    events_.clear();
+  }
+
   void Run(Kernel kernel, std::initializer_list<BufferId> ids,
            const void* params, size_t param_bytes, size_t items) override {
     cl::Kernel& k = kernels_[static_cast<int>(kernel)];

@@ -175,6 +175,12 @@ clEnqueueWriteBuffer(cl_command_queue command_queue, cl_mem buffer,
            num_events_in_wait_list, event_wait_list, event);
 }
 
+CL_API_ENTRY cl_int CL_API_CALL clFinish(cl_command_queue command_queue) {
+  static auto* f = Resolve<decltype(clFinish)>("clFinish");
+  if (!f) return CL_INVALID_OPERATION;
+  return f(command_queue);
+}
+
 CL_API_ENTRY cl_int CL_API_CALL clGetDeviceIDs(cl_platform_id platform,
                                                cl_device_type device_type,
                                                cl_uint num_entries,

@@ -138,6 +138,14 @@ class VulkanKernelDevice : public gpu::KernelDevice {
     readback.Read(data, bytes);
   }
 
+  void DiscardPending() override {
+    recording_ = false;  // Begin resets the command buffer
+    recorded_kernels_.clear();
+    for (ComputePipeline& p : pipelines_) p.ResetSets();
+    sets_used_ = 0;
+    staging_.clear();
+  }
+
   void Run(Kernel kernel, std::initializer_list<BufferId> ids,
            const void* params, size_t param_bytes, size_t items) override {
     ComputePipeline& pipeline = pipelines_[static_cast<int>(kernel)];

@@ -12,15 +12,15 @@
 
 // This work-item's OBSFM_COMPACT_PER_ITEM counts from `first` summed into
 // scratch[t], then a barrier (every item of the group reaches it).
-#define OBSFM_COMPACT_ITEM_SUM                                       \
-  const int t = OBSFM_LOCAL_ID;                                      \
-  const int first =                                                  \
+#define OBSFM_COMPACT_ITEM_SUM                                           \
+  const int t = OBSFM_LOCAL_ID;                                          \
+  const int first =                                                      \
       OBSFM_GROUP_ID * OBSFM_COMPACT_BLOCK + t * OBSFM_COMPACT_PER_ITEM; \
-  uint sum = 0u;                                                     \
-  for (int k = 0; k < OBSFM_COMPACT_PER_ITEM; ++k) {                 \
-    if (first + k < p.n) sum += counts[first + k];                   \
-  }                                                                  \
-  scratch[t] = sum;                                                  \
+  uint sum = 0u;                                                         \
+  for (int k = 0; k < OBSFM_COMPACT_PER_ITEM; ++k) {                     \
+    if (first + k < p.n) sum += counts[first + k];                       \
+  }                                                                      \
+  scratch[t] = sum;                                                      \
   OBSFM_BARRIER();
 
 #define compact_count_BUFFERS(B) B(0, R, uint, counts) B(1, W, uint, sums)

@@ -13,27 +13,27 @@
 // Work-item i over `levels` planes of width x height from the plane after
 // the first (DoG level l + 1, Gaussian level s + 1): its x, y and the index
 // c of its pixel in that plane; items past the planes return.
-#define OBSFM_PLANE_ITEM(levels)                \
-  const int plane = p.width * p.height;         \
-  const int i = OBSFM_ITEM;                     \
-  if (i >= plane * (levels)) return;            \
-  const int x = i % p.width;                    \
-  const int y = (i / p.width) % p.height;       \
+#define OBSFM_PLANE_ITEM(levels)          \
+  const int plane = p.width * p.height;   \
+  const int i = OBSFM_ITEM;               \
+  if (i >= plane * (levels)) return;      \
+  const int x = i % p.width;              \
+  const int y = (i / p.width) % p.height; \
   const int c = i + plane;
 
 // A refined keypoint's record r (sift_refine): pixel (ix, iy), level, the
 // offsets kept apart from the pixel (so offsets from it are exact), sigma,
 // and VLFeat's rounded position (xi, yi) = (int)(x + 0.5).
-#define OBSFM_SIFT_KEYPOINT(r)                         \
-  const int ix = OBSFM_INT(records[r]);                \
-  const int iy = OBSFM_INT(records[(r) + 1]);          \
-  const int level = OBSFM_INT(records[(r) + 2]);       \
-  const float bx = records[(r) + 3];                   \
-  const float by = records[(r) + 4];                   \
-  const float sigma = records[(r) + 6];                \
-  OBSFM_PRECISE float xf = OBSFM_FLOAT(ix) + bx;       \
-  OBSFM_PRECISE float yf = OBSFM_FLOAT(iy) + by;       \
-  const int xi = OBSFM_INT(xf + 0.5f);                 \
+#define OBSFM_SIFT_KEYPOINT(r)                   \
+  const int ix = OBSFM_INT(records[r]);          \
+  const int iy = OBSFM_INT(records[(r) + 1]);    \
+  const int level = OBSFM_INT(records[(r) + 2]); \
+  const float bx = records[(r) + 3];             \
+  const float by = records[(r) + 4];             \
+  const float sigma = records[(r) + 6];          \
+  OBSFM_PRECISE float xf = OBSFM_FLOAT(ix) + bx; \
+  OBSFM_PRECISE float yf = OBSFM_FLOAT(iy) + by; \
+  const int xi = OBSFM_INT(xf + 0.5f);           \
   const int yi = OBSFM_INT(yf + 0.5f);
 
 #define sift_ingest_BUFFERS(B) \
@@ -241,10 +241,15 @@ OBSFM_KERNEL(sift_gradient) {
 }
 #endif
 
-#define sift_orientation_BUFFERS(B)                                  \
-  B(0, R, float, grad)                                               \
-  B(1, R, float, records) B(2, R, uint, kept) B(3, W, float, angles) \
-      B(4, W, uint, counts) B(5, R, float, expn)
+// clang-format off
+#define sift_orientation_BUFFERS(B) \
+  B(0, R, float, grad) \
+  B(1, R, float, records) \
+  B(2, R, uint, kept) \
+  B(3, W, float, angles) \
+  B(4, W, uint, counts) \
+  B(5, R, float, expn)
+// clang-format on
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_orientation)
 OBSFM_KERNEL(sift_orientation) {
   const int i = OBSFM_ITEM;
@@ -304,10 +309,16 @@ OBSFM_KERNEL(sift_orientation) {
 }
 #endif
 
-#define sift_descriptor_BUFFERS(B)                                   \
-  B(0, R, float, grad)                                               \
-  B(1, R, float, records) B(2, R, uint, kept) B(3, R, float, angles) \
-      B(4, R, uint, features) B(5, W, float, raw) B(6, R, float, expn)
+// clang-format off
+#define sift_descriptor_BUFFERS(B) \
+  B(0, R, float, grad) \
+  B(1, R, float, records) \
+  B(2, R, uint, kept) \
+  B(3, R, float, angles) \
+  B(4, R, uint, features) \
+  B(5, W, float, raw) \
+  B(6, R, float, expn)
+// clang-format on
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_descriptor)
 // VLFeat's vl_sift_calc_keypoint_descriptor (magnif 3, 4 x 4 cells x 8
 // orientations), one work-item a (feature, cell): each visits the window's
