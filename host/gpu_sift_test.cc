@@ -425,5 +425,34 @@ TEST(GpuSift, AutoTakesAGpuOnlyWhenThereIsOne) {
   if (gpu) EXPECT_NE(e->backend(), ComputeBackend::kCpu);
 }
 
+// Without a GPU, auto takes PoCL for large images (faster there than the
+// native code, tools/bench) and the CPU path for small ones; the same
+// features either way.
+TEST(GpuSift, AutoWithoutAGpuTakesPoclForLargeImages) {
+  const ComputeInventory& inventory = Registry().Inventory();
+  if (inventory.BestGpu(ComputeBackend::kVulkan) ||
+      inventory.BestGpu(ComputeBackend::kOpenCl)) {
+    GTEST_SKIP() << "this machine has a GPU: auto takes it";
+  }
+  ASSERT_FALSE(inventory.DevicesOf(ComputeBackend::kOpenCl).empty());
+  SiftExtractionOptions o;
+  o.compute = {ComputeBackend::kAuto, ""};
+  const auto e = Registry().Create<FeatureExtractor, SiftExtractionOptions>(
+      o.compute, "SIFT", o, [](const SiftExtractionOptions& c) {
+        return CreateVlfeatSiftExtractor(c);
+      });
+  EXPECT_EQ(e->backend(), ComputeBackend::kCpu);
+  const cv::Mat small = Brighton("DJI_0018.JPG");
+  cv::Mat large;
+  cv::resize(small, large, cv::Size(1800, 1013), 0, 0, cv::INTER_CUBIC);
+  Features f;
+  EXPECT_EQ(e->Extract(small, &f.keypoints, &f.descriptors),
+            ComputeBackend::kCpu);
+  EXPECT_EQ(e->Extract(large, &f.keypoints, &f.descriptors),
+            ComputeBackend::kOpenCl);
+  ExpectSameFeatures(
+      Compare(Extract(*CreateVlfeatSiftExtractor({}), large), f));
+}
+
 }  // namespace
 }  // namespace obsfm

@@ -90,6 +90,27 @@ void RegisterOpenCl(ComputeRegistry& registry) {
         return gpu::CreateGpuSiftExtractor(opencl::CreateKernelDevice(d.index),
                                            options);
       });
+  // Without a GPU, auto still takes PoCL (an OpenCL CPU device) for large
+  // images, where it beats the native code (README, tools/bench).
+  registry.AddAutoFallback<FeatureExtractor, SiftExtractionOptions>(
+      [](const SiftExtractionOptions& options)
+          -> std::unique_ptr<FeatureExtractor> {
+        if (options.first_octave < -1 || options.first_octave > 0 ||
+            options.octave_resolution != 3) {
+          return nullptr;  // what the GPU SIFT does not implement
+        }
+        for (const auto& d : opencl::ListOpenClDevices()) {
+          if (!(d.type & CL_DEVICE_TYPE_CPU)) continue;
+          const int index = d.index;
+          return gpu::CreateSizeSplitSiftExtractor(
+              [index, options] {
+                return gpu::CreateGpuSiftExtractor(
+                    opencl::CreateKernelDevice(index), options);
+              },
+              CreateVlfeatSiftExtractor(options), options);
+        }
+        return nullptr;
+      });
 }
 #endif
 

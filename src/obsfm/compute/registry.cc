@@ -157,11 +157,16 @@ std::vector<ComputeDevice> ComputeRegistry::Candidates(
       [&](ComputeBackend b) { return HasFactory(interface, b); });
 }
 
-void ComputeRegistry::WarnFallback(const ComputeDevice& device,
+void ComputeRegistry::WarnFallback(const std::optional<ComputeDevice>& device,
                                    const std::string& what,
                                    const std::string& why) {
+  if (!device) {
+    spdlog::warn("backend auto: {} failed ({}); the native CPU code", what,
+                 why);
+    return;
+  }
   spdlog::warn("backend auto: {} on {} failed ({}); trying the next", what,
-               DescribeDevice(device), why);
+               DescribeDevice(*device), why);
 }
 
 }  // namespace obsfm

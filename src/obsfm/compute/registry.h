@@ -31,7 +31,9 @@ namespace obsfm {
 // - `auto`: a real GPU through Vulkan, else through OpenCL, else the CPU; a
 //   GPU backend that fails to start is one warning and the next choice. A
 //   `--device` under auto must name a device of some backend; software
-//   drivers (lavapipe, PoCL) are used only when named so.
+//   drivers (lavapipe, PoCL) are used only when named so, or where an
+//   interface's auto fallback (AddAutoFallback) takes one because it is
+//   faster there (SIFT on large images on PoCL).
 class ComputeRegistry {
  public:
   // A backend's devices; throws std::runtime_error saying why it has none
@@ -56,6 +58,18 @@ class ComputeRegistry {
     factories_[{std::type_index(typeid(Interface)), backend}] =
         std::move(factory);
     implementations_[what].insert(backend);
+  }
+
+  // What `auto` makes of Interface on a machine where no GPU serves it,
+  // before the native CPU code: a factory that may decline (nullptr), e.g.
+  // SIFT on PoCL for large images, where it is faster than the native
+  // code. Not used when --device is given.
+  template <typename Interface, typename Options>
+  void AddAutoFallback(
+      const std::function<std::unique_ptr<Interface>(const Options&)>&
+          factory) {
+    std::lock_guard lock(mutex_);
+    auto_fallbacks_[std::type_index(typeid(Interface))] = factory;
   }
 
   // Devices of every registered backend (listed once, then cached) and the
@@ -90,13 +104,15 @@ class ComputeRegistry {
       const std::function<bool(ComputeBackend)>& implemented) const;
   bool HasFactory(std::type_index interface, ComputeBackend backend) const;
   std::any FindFactory(std::type_index interface, ComputeBackend b) const;
-  static void WarnFallback(const ComputeDevice& device, const std::string& what,
-                           const std::string& why);
+  // A device of auto's that failed (none: the auto fallback).
+  static void WarnFallback(const std::optional<ComputeDevice>& device,
+                           const std::string& what, const std::string& why);
 
   mutable std::mutex mutex_;
   std::map<ComputeBackend, DeviceLister> backends_;
   std::map<Key, std::any> factories_;
   std::map<std::string, std::set<ComputeBackend>> implementations_;
+  std::map<std::type_index, std::any> auto_fallbacks_;
   mutable std::optional<ComputeInventory> inventory_;
 };
 
@@ -118,6 +134,25 @@ std::unique_ptr<Interface> ComputeRegistry::Create(
                                  ": " + e.what());
       }
       WarnFallback(device, what, e.what());
+    }
+  }
+  if (request.backend == ComputeBackend::kAuto && request.device.empty()) {
+    std::any fallback;
+    {
+      std::lock_guard lock(mutex_);
+      const auto it = auto_fallbacks_.find(interface);
+      if (it != auto_fallbacks_.end()) fallback = it->second;
+    }
+    if (fallback.has_value()) {
+      using Fallback =
+          std::function<std::unique_ptr<Interface>(const Options&)>;
+      try {
+        if (auto made = std::any_cast<Fallback>(fallback)(options)) {
+          return made;
+        }
+      } catch (const std::exception& e) {
+        WarnFallback(std::nullopt, what, e.what());
+      }
     }
   }
   return create_cpu(options);

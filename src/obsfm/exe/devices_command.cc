@@ -46,9 +46,11 @@ void AddDevicesCommand(CLI::App& app, std::function<int()>& run) {
                    chosen ? DescribeDevice(*chosen)
                    : any_gpu
                        ? std::string("cpu (no GPU backend has it yet)")
-                       : std::string("cpu (no GPU: the native CPU code is "
-                                     "faster than lavapipe and PoCL, "
-                                     "tools/bench)"));
+                       : std::string(what == "SIFT"
+                                         ? "cpu (no GPU; images detected at "
+                                           "1600 px or more on PoCL when "
+                                           "there is an OpenCL CPU device)"
+                                         : "cpu (no GPU)"));
       }
       return 0;
     };

@@ -57,6 +57,13 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
           s.features,
           s.images_extracted ? double(s.features) / s.images_extracted : 0.0,
           s.backend, s.priors ? "written" : "none");
+      std::string by_backend;
+      for (const auto& [backend, images] : s.images_by_backend) {
+        by_backend += fmt::format("{}{} {}", by_backend.empty() ? "" : ", ",
+                                  backend, images);
+      }
+      if (!by_backend.empty())
+        fmt::print("images by backend: {}\n", by_backend);
       for (const std::string& name : s.cpu_fallback) {
         fmt::print("  {}: the {} backend failed, features from the cpu path\n",
                    name, s.backend);

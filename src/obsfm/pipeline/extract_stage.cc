@@ -218,7 +218,10 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
           summary.features += e.keypoints.size();
           ++summary.images_extracted;
           ++summary.images_by_backend[BackendName(e.backend)];
-          if (e.backend != extractor->backend()) {
+          // A GPU backend that left this image to the CPU path (auto's
+          // split by size reports kCpu itself: not a fallback).
+          if (extractor->backend() != ComputeBackend::kCpu &&
+              e.backend == ComputeBackend::kCpu) {
             summary.cpu_fallback.push_back(job.name);
           }
           spdlog::info("extract: [{}/{}] {}: {} features", done, todo.size(),
