@@ -83,6 +83,7 @@ TEST_F(RunE2eTest, DemoOrientsEveryImageAccurately) {
   }
   EXPECT_EQ(s["images_total"], 30);
   EXPECT_EQ(s["images_oriented"], 30);
+  EXPECT_EQ(s["features_backend"], Json({{"cpu", 30}}));
   EXPECT_LT(s["reprojection_rmse_px"].get<double>(), 1.0);
   EXPECT_GT(s["points"].get<int>(), 3000);
   // Tolerance from the scene: two ground pixels of the nadir camera at the
@@ -125,9 +126,9 @@ TEST_F(RunE2eTest, GpuBackendsOrientTheBlockAsTheCpuPathDoes) {
     const double rmse = s["reprojection_rmse_px"].get<double>();
     const double cpu_rmse = cpu["reprojection_rmse_px"].get<double>();
     EXPECT_NEAR(rmse, cpu_rmse, 0.05 * cpu_rmse) << backend;
-    EXPECT_EQ(s["extraction"]["backend"], backend);
-    EXPECT_EQ(s["extraction"]["images_by_backend"][backend], 30) << s.dump();
-    EXPECT_TRUE(s["extraction"]["cpu_fallback"].empty());
+    // The spec's key: backend -> images whose features it produced.
+    EXPECT_EQ(s["features_backend"], Json({{backend, 30}})) << s.dump();
+    EXPECT_TRUE(s["features_cpu_fallback"].empty());
     fs::remove_all(out);
   }
 }

@@ -126,6 +126,7 @@ class PipelineRun {
   double Priors();
   double Pairs();
   double Extract();
+  void RecordFeaturesBackend(const ExtractionSummary& e);
   double Match();
   double Map();
   double Report();
@@ -395,7 +396,23 @@ double PipelineRun::Extract() {
     summary_.warnings.push_back(
         fmt::format("{}/{}: {}; skipped", o_.images, name, why));
   }
+  RecordFeaturesBackend(summary_.extraction);
   return summary_.extraction.time_s;
+}
+
+// Which backend produced how many images' features (summary.json
+// `features_backend`), kept in the workspace record so that a resumed run
+// adds to it and a run that skips extraction still reports it.
+void PipelineRun::RecordFeaturesBackend(const ExtractionSummary& e) {
+  Json counts = Json::object();
+  const std::string stored = ws_.Input("features_backend");
+  if (e.images_already_done > 0 && !stored.empty()) {
+    counts = Json::parse(stored);
+  }
+  for (const auto& [backend, images] : e.images_by_backend) {
+    counts[backend] = counts.value(backend, size_t{0}) + images;
+  }
+  ws_.SetInput("features_backend", counts.dump());
 }
 
 // 4. Matching and geometric verification.
@@ -453,13 +470,13 @@ void PipelineRun::WriteRunTimings() const {
   j["timings_s"] = timings;
   j["pairs_selected"] = summary_.pairs_selected;
   j["method"] = summary_.method;
+  const std::string features_backend = ws_.Input("features_backend");
+  if (!features_backend.empty()) {
+    j["features_backend"] = Json::parse(features_backend);
+  }
   if (summary_.extraction.images_extracted > 0) {
-    // Which backend produced each image's features (a GPU that failed on
-    // an image leaves it to the CPU path).
-    j["extraction"] = {
-        {"backend", summary_.extraction.backend},
-        {"images_by_backend", summary_.extraction.images_by_backend},
-        {"cpu_fallback", summary_.extraction.cpu_fallback}};
+    // Images a GPU backend left to the CPU path in this run.
+    j["features_cpu_fallback"] = summary_.extraction.cpu_fallback;
   }
   j["backend"] = summary_.matching.backend.empty()
                      ? j.value("backend", std::string("cpu"))
