@@ -200,7 +200,19 @@ class GpuSiftExtractor : public FeatureExtractor {
                    int index) const;
   void Downsample(const SiftOctave& octave, const SiftTile& tile,
                   KernelDevice::BufferId next_base) const;
+  // A tile's kept keypoints as read back: candidate records, the kept
+  // list (4 x candidate), orientation counts and angles (4 a keypoint),
+  // descriptor words (32 a feature).
+  struct TileFeatures {
+    std::vector<float> records, angles;
+    std::vector<uint32_t> kept, counts, words;
+  };
   uint32_t FindCandidates(int width, int height) const;
+  int Refine(const SiftTile& tile, int candidates) const;
+  TileFeatures Describe(int width, int height, int candidates, int kept) const;
+  void AppendDetections(const SiftOctave& octave, const SiftTile& tile,
+                        const TileFeatures& features,
+                        std::vector<SiftDetection>* out) const;
   void DetectTile(const SiftOctave& octave, const SiftTile& tile,
                   std::vector<SiftDetection>* out) const;
 
@@ -381,84 +393,99 @@ void GpuSiftExtractor::Downsample(const SiftOctave& octave, const SiftTile& t,
 
 void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,
                                   std::vector<SiftDetection>* out) const {
-  const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0, pixels = w * h;
-  const int S = options_.octave_resolution;
-  const auto gauss = gauss_.id;
+  const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0;
   const int candidates = static_cast<int>(FindCandidates(w, h));
-  const auto dog = dog_.id;
-
-  int kept = 0;
-  if (candidates > 0) {
-    const auto records =
-        Ensure(records_, candidates * OBSFM_SIFT_RECORD * sizeof(float));
-    const auto keep = Ensure(keep_, candidates * sizeof(uint32_t));
-    RefineParams p{};
-    p.count = candidates;
-    p.width = w;
-    p.height = h;
-    p.levels = S;
-    p.peak_threshold = static_cast<float>(options_.peak_threshold);
-    p.edge_threshold = static_cast<float>(options_.edge_threshold);
-    p.sigma0 = static_cast<float>(SiftSigma0(options_));
-    p.octave_resolution = static_cast<float>(S);
-    p.core_x0 = static_cast<float>(t.core_x0() - t.rx0 - kCoreSlack);
-    p.core_y0 = static_cast<float>(t.core_y0() - t.ry0 - kCoreSlack);
-    p.core_x1 = static_cast<float>(t.core_x1() - t.rx0 + kCoreSlack);
-    p.core_y1 = static_cast<float>(t.core_y1() - t.ry0 + kCoreSlack);
-    Run(Kernel::kSiftRefine, {dog, candidates_.id, records, keep}, p,
-        candidates);
-    kept = Compact(keep, candidates, kept_);
-  }
-
-  std::vector<float> records;
-  std::vector<uint32_t> kept_items, counts;
-  std::vector<float> angles;
-  std::vector<uint32_t> words;
-  int features = 0;
+  const int kept = candidates > 0 ? Refine(t, candidates) : 0;
   if (kept > 0) {
-    const auto grad = Ensure(grad_, 2 * kDetectLevels * pixels * sizeof(float));
-    const auto angle_buf = Ensure(angles_, 4 * kept * sizeof(float));
-    const auto count_buf = Ensure(counts_, kept * sizeof(uint32_t));
-    Run(Kernel::kSiftGradient, {gauss, grad},
-        GradientParams{w, h, kDetectLevels},
-        static_cast<size_t>(kDetectLevels) * pixels);
-    Run(Kernel::kSiftOrientation,
-        {grad, records_.id, kept_.id, angle_buf, count_buf, expn_},
-        OrientationParams{kept, w, h, options_.max_num_orientations,
-                          options_.upright ? 1 : 0},
-        kept);
-    features = Compact(count_buf, kept, features_);
-    if (features > 0) {
-      const auto raw = Ensure(raw_, features * 128 * sizeof(float));
-      const auto desc = Ensure(descriptors_, features * 32 * sizeof(uint32_t));
-      Run(Kernel::kSiftDescriptor,
-          {grad, records_.id, kept_.id, angle_buf, features_.id, raw, expn_},
-          DescriptorParams{features, w, h}, features * size_t{16});
-      Run(Kernel::kSiftFinish, {raw, desc},
-          FinishParams{features, options_.root_sift ? 1 : 0}, features);
-      words.resize(static_cast<size_t>(features) * 32);
-      device_->Read(desc, words.data(), words.size() * sizeof(uint32_t));
-    }
-    records.resize(static_cast<size_t>(candidates) * OBSFM_SIFT_RECORD);
-    device_->Read(records_.id, records.data(), records.size() * sizeof(float));
-    kept_items.resize(kept);
-    device_->Read(kept_.id, kept_items.data(), kept * sizeof(uint32_t));
-    counts.resize(kept);
-    device_->Read(count_buf, counts.data(), kept * sizeof(uint32_t));
-    angles.resize(4 * static_cast<size_t>(kept));
-    device_->Read(angle_buf, angles.data(), angles.size() * sizeof(float));
+    AppendDetections(octave, t, Describe(w, h, candidates, kept), out);
   }
+}
+
+// VLFeat's refinement of the candidates and the ordered list of those kept
+// (in kept_, their records in records_); returns how many.
+int GpuSiftExtractor::Refine(const SiftTile& t, int candidates) const {
+  const int S = options_.octave_resolution;
+  const auto records =
+      Ensure(records_, candidates * OBSFM_SIFT_RECORD * sizeof(float));
+  const auto keep = Ensure(keep_, candidates * sizeof(uint32_t));
+  RefineParams p{};
+  p.count = candidates;
+  p.width = t.rx1 - t.rx0;
+  p.height = t.ry1 - t.ry0;
+  p.levels = S;
+  p.peak_threshold = static_cast<float>(options_.peak_threshold);
+  p.edge_threshold = static_cast<float>(options_.edge_threshold);
+  p.sigma0 = static_cast<float>(SiftSigma0(options_));
+  p.octave_resolution = static_cast<float>(S);
+  p.core_x0 = static_cast<float>(t.core_x0() - t.rx0 - kCoreSlack);
+  p.core_y0 = static_cast<float>(t.core_y0() - t.ry0 - kCoreSlack);
+  p.core_x1 = static_cast<float>(t.core_x1() - t.rx0 + kCoreSlack);
+  p.core_y1 = static_cast<float>(t.core_y1() - t.ry0 + kCoreSlack);
+  Run(Kernel::kSiftRefine, {dog_.id, candidates_.id, records, keep}, p,
+      candidates);
+  return static_cast<int>(Compact(keep, candidates, kept_));
+}
+
+// Gradients, orientations and descriptors of the kept keypoints, read
+// back with their records.
+GpuSiftExtractor::TileFeatures GpuSiftExtractor::Describe(int w, int h,
+                                                          int candidates,
+                                                          int kept) const {
+  const int pixels = w * h;
+  const auto grad = Ensure(grad_, 2 * kDetectLevels * pixels * sizeof(float));
+  const auto angles = Ensure(angles_, 4 * kept * sizeof(float));
+  const auto counts = Ensure(counts_, kept * sizeof(uint32_t));
+  Run(Kernel::kSiftGradient, {gauss_.id, grad},
+      GradientParams{w, h, kDetectLevels},
+      static_cast<size_t>(kDetectLevels) * pixels);
+  Run(Kernel::kSiftOrientation,
+      {grad, records_.id, kept_.id, angles, counts, expn_},
+      OrientationParams{kept, w, h, options_.max_num_orientations,
+                        options_.upright ? 1 : 0},
+      kept);
+  TileFeatures f;
+  const uint32_t features = Compact(counts, kept, features_);
+  if (features > 0) {
+    const auto raw = Ensure(raw_, features * 128 * sizeof(float));
+    const auto desc = Ensure(descriptors_, features * 32 * sizeof(uint32_t));
+    Run(Kernel::kSiftDescriptor,
+        {grad, records_.id, kept_.id, angles, features_.id, raw, expn_},
+        DescriptorParams{static_cast<int>(features), w, h},
+        features * size_t{16});
+    Run(Kernel::kSiftFinish, {raw, desc},
+        FinishParams{static_cast<int>(features), options_.root_sift ? 1 : 0},
+        features);
+    f.words.resize(static_cast<size_t>(features) * 32);
+    device_->Read(desc, f.words.data(), f.words.size() * sizeof(uint32_t));
+  }
+  auto read = [&](auto& v, KernelDevice::BufferId id, size_t n) {
+    v.resize(n);
+    device_->Read(id, v.data(), n * sizeof(v[0]));
+  };
+  read(f.records, records_.id,
+       static_cast<size_t>(candidates) * OBSFM_SIFT_RECORD);
+  read(f.kept, kept_.id, kept);
+  read(f.counts, counts, kept);
+  read(f.angles, angles, 4 * static_cast<size_t>(kept));
+  return f;
+}
+
+void GpuSiftExtractor::AppendDetections(const SiftOctave& octave,
+                                        const SiftTile& t,
+                                        const TileFeatures& f,
+                                        std::vector<SiftDetection>* out) const {
+  const int S = options_.octave_resolution;
   // Keypoints in image pixels as CollectOctave makes them; the core test in
   // double as the CPU path does.
   const double scale = octave.scale();
   const double sigma0 = SiftSigma0(options_);
   size_t feature = 0;
-  for (int k = 0; k < kept; ++k) {
-    const float* r = &records[(kept_items[k] / 4) * OBSFM_SIFT_RECORD];
+  for (size_t k = 0; k < f.kept.size(); ++k) {
+    const float* r = &f.records[(f.kept[k] / 4) * OBSFM_SIFT_RECORD];
     const double u = r[0] + static_cast<double>(r[3]) + t.rx0;
     const double v = r[1] + static_cast<double>(r[4]) + t.ry0;
     const size_t first_feature = feature;
-    feature += counts[k];
+    feature += f.counts[k];
     if (u < t.core_x0() || u >= t.core_x1() || v < t.core_y0() ||
         v >= t.core_y1()) {
       continue;
@@ -472,11 +499,11 @@ void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,
         static_cast<float>(sigma0 * std::pow(2.0, sn / S) * scale);
     const float x = static_cast<float>(u * scale);
     const float y = static_cast<float>(v * scale);
-    for (uint32_t o = 0; o < counts[k]; ++o) {
+    for (uint32_t o = 0; o < f.counts[k]; ++o) {
       d.keypoints.push_back(FeatureKeypoint::FromScaleOrientation(
-          x + 0.5f, y + 0.5f, sigma, angles[4 * k + o]));
+          x + 0.5f, y + 0.5f, sigma, f.angles[4 * k + o]));
       SiftDescriptorBytes bytes;
-      const uint32_t* wds = &words[(first_feature + o) * 32];
+      const uint32_t* wds = &f.words[(first_feature + o) * 32];
       for (int b = 0; b < 128; ++b) {
         bytes[b] = static_cast<uint8_t>(wds[b / 4] >> (8 * (b % 4)));
       }
