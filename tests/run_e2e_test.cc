@@ -70,6 +70,9 @@ TEST_F(RunE2eTest, DemoOrientsEveryImageAccurately) {
   EXPECT_NE(demo_.out.find("images: 30 of 30 oriented"), std::string::npos)
       << demo_.out;
   EXPECT_NE(demo_.out.find("report.html"), std::string::npos);
+  EXPECT_NE(ReadFileBytes((Workspace() / "report.html").string())
+                .find("cpu 30 images"),
+            std::string::npos);
   const Json s = Summary();
   // The keys of the spec.
   for (const char* key :
@@ -187,6 +190,8 @@ TEST_F(RunE2eTest, AnotherMethodKeepsFeaturesAndDropsUnselectedPairs) {
   }
   const Json s = Json::parse(ReadFileBytes((ws / "summary.json").string()));
   EXPECT_EQ(s["method"], "mst");
+  // Extraction was skipped: which backend made the features is still known.
+  EXPECT_EQ(s["features_backend"], Json({{"cpu", 30}}));
   // A spanning tree alone may lose an image or two (as in the paper).
   EXPECT_GE(s["images_oriented"].get<int>(), 25);
 }

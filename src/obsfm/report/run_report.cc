@@ -263,6 +263,15 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
   table +=
       row("pairs verified", std::to_string(summary.value("pairs_verified", 0)));
   table += row("backend", summary.value("backend", std::string("cpu")));
+  if (summary.contains("features_backend")) {
+    // Which backend produced how many images' features.
+    std::string features;
+    for (const auto& [backend, images] : summary["features_backend"].items()) {
+      features += fmt::format("{}{} {} images", features.empty() ? "" : ", ",
+                              backend, images.get<size_t>());
+    }
+    table += row("features from", features);
+  }
   if (summary.contains("gt")) {
     const Json& g = summary["gt"];
     table += row("ground truth (after a similarity)",
