@@ -112,10 +112,7 @@ class GpuSiftTest : public testing::TestWithParam<ComputeBackend> {
       const SiftExtractionOptions& options = {}) {
     SiftExtractionOptions o = options;
     o.compute = {GetParam(), ""};
-    auto e = Registry().Create<FeatureExtractor, SiftExtractionOptions>(
-        o.compute, "SIFT", o, [](const SiftExtractionOptions& c) {
-          return CreateVlfeatSiftExtractor(c);
-        });
+    auto e = FeatureExtractor::Create(o, Registry());
     EXPECT_EQ(e->backend(), GetParam());
     return e;
   }
@@ -356,10 +353,7 @@ TEST(GpuSift, VulkanAndOpenClAgreeOnTheSameDeviceClass) {
   auto make = [](ComputeBackend b) {
     SiftExtractionOptions o;
     o.compute = {b, ""};
-    return Registry().Create<FeatureExtractor, SiftExtractionOptions>(
-        o.compute, "SIFT", o, [](const SiftExtractionOptions& c) {
-          return CreateVlfeatSiftExtractor(c);
-        });
+    return FeatureExtractor::Create(o, Registry());
   };
   const cv::Mat grey = Brighton("DJI_0018.JPG");
   const Features v = Extract(*make(ComputeBackend::kVulkan), grey);
@@ -414,10 +408,7 @@ TEST(GpuSift, UnsupportedOptionsAreRefused) {
 TEST(GpuSift, AutoTakesAGpuOnlyWhenThereIsOne) {
   SiftExtractionOptions o;
   o.compute = {ComputeBackend::kAuto, ""};
-  const auto e = Registry().Create<FeatureExtractor, SiftExtractionOptions>(
-      o.compute, "SIFT", o, [](const SiftExtractionOptions& c) {
-        return CreateVlfeatSiftExtractor(c);
-      });
+  const auto e = FeatureExtractor::Create(o, Registry());
   const ComputeInventory& inventory = Registry().Inventory();
   const bool gpu = inventory.BestGpu(ComputeBackend::kVulkan) ||
                    inventory.BestGpu(ComputeBackend::kOpenCl);
@@ -437,10 +428,7 @@ TEST(GpuSift, AutoWithoutAGpuTakesPoclForLargeImages) {
   ASSERT_FALSE(inventory.DevicesOf(ComputeBackend::kOpenCl).empty());
   SiftExtractionOptions o;
   o.compute = {ComputeBackend::kAuto, ""};
-  const auto e = Registry().Create<FeatureExtractor, SiftExtractionOptions>(
-      o.compute, "SIFT", o, [](const SiftExtractionOptions& c) {
-        return CreateVlfeatSiftExtractor(c);
-      });
+  const auto e = FeatureExtractor::Create(o, Registry());
   EXPECT_EQ(e->backend(), ComputeBackend::kCpu);
   const cv::Mat small = Brighton("DJI_0018.JPG");
   cv::Mat large;

@@ -95,10 +95,7 @@ void RegisterOpenCl(ComputeRegistry& registry) {
   registry.AddAutoFallback<FeatureExtractor, SiftExtractionOptions>(
       [](const SiftExtractionOptions& options)
           -> std::unique_ptr<FeatureExtractor> {
-        if (options.first_octave < -1 || options.first_octave > 0 ||
-            options.octave_resolution != 3) {
-          return nullptr;  // what the GPU SIFT does not implement
-        }
+        if (!gpu::GpuSiftImplements(options)) return nullptr;
         for (const auto& d : opencl::ListOpenClDevices()) {
           if (!(d.type & CL_DEVICE_TYPE_CPU)) continue;
           const int index = d.index;

@@ -85,13 +85,10 @@ class GpuSiftExtractor : public FeatureExtractor {
       : FeatureExtractor(options),
         device_(std::move(device)),
         cpu_(CreateVlfeatSiftExtractor(options)) {
-    if (options.first_octave < -1 || options.first_octave > 0) {
+    if (!GpuSiftImplements(options)) {
       throw std::invalid_argument(
-          "the GPU SIFT implements first_octave -1 and 0 only");
-    }
-    if (options.octave_resolution != 3) {
-      throw std::invalid_argument(
-          "the GPU SIFT implements octave_resolution 3 only");
+          "the GPU SIFT implements first_octave -1 and 0 and "
+          "octave_resolution 3 only");
     }
     const std::vector<float> table = SiftPixelTable();
     lut_ = Upload(table.data(), table.size() * sizeof(float));
@@ -502,12 +499,8 @@ void GpuSiftExtractor::AppendDetections(const SiftOctave& octave,
     for (uint32_t o = 0; o < f.counts[k]; ++o) {
       d.keypoints.push_back(FeatureKeypoint::FromScaleOrientation(
           x + 0.5f, y + 0.5f, sigma, f.angles[4 * k + o]));
-      SiftDescriptorBytes bytes;
-      const uint32_t* wds = &f.words[(first_feature + o) * 32];
-      for (int b = 0; b < 128; ++b) {
-        bytes[b] = static_cast<uint8_t>(wds[b / 4] >> (8 * (b % 4)));
-      }
-      d.descriptors.push_back(bytes);
+      d.descriptors.push_back(
+          UnpackSiftDescriptor(&f.words[(first_feature + o) * 32]));
     }
     out->push_back(std::move(d));
   }
@@ -578,6 +571,11 @@ std::vector<float> SiftExpnTable() {
     table[i] = obsfm_expn_table(i);
   }
   return table;
+}
+
+bool GpuSiftImplements(const SiftExtractionOptions& options) {
+  return options.first_octave >= -1 && options.first_octave <= 0 &&
+         options.octave_resolution == 3;
 }
 
 KernelDevice* GpuSiftDevice(const FeatureExtractor& extractor) {

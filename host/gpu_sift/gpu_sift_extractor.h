@@ -19,6 +19,10 @@ namespace obsfm::gpu {
 std::unique_ptr<FeatureExtractor> CreateGpuSiftExtractor(
     std::unique_ptr<KernelDevice> device, const SiftExtractionOptions& options);
 
+// Whether the GPU SIFT implements these options (CreateGpuSiftExtractor
+// refuses the others).
+bool GpuSiftImplements(const SiftExtractionOptions& options);
+
 // Detection images of at least this many pixels on their longer side go to
 // a software driver's GPU SIFT under auto (PoCL: faster than the native
 // code from about 2000 x 1500 on, tools/bench/bench_sift); smaller ones to

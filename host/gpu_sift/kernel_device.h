@@ -70,8 +70,7 @@ class KernelDevice {
     return kernel_seconds_;
   }
   void ResetProfile() { kernel_seconds_.fill(0); }
-  // Bytes of the buffers alive now, and the most alive at once.
-  uint64_t live_bytes() const { return live_bytes_; }
+  // The most bytes of buffers alive at once.
   uint64_t peak_bytes() const { return peak_bytes_; }
 
  protected:

@@ -24,7 +24,6 @@
 #define OBSFM_FN
 #define OBSFM_INOUT inout
 #define OBSFM_PRECISE precise
-#define OBSFM_CONST_ARRAY const
 #define OBSFM_INT(x) int(x)
 #define OBSFM_UINT(x) uint(x)
 #define OBSFM_FLOAT(x) float(x)
@@ -38,7 +37,6 @@
 #define OBSFM_FN static inline
 #define OBSFM_INOUT
 #define OBSFM_PRECISE
-#define OBSFM_CONST_ARRAY __constant
 #define OBSFM_INT(x) ((int)(x))
 #define OBSFM_UINT(x) ((uint)(x))
 #define OBSFM_FLOAT(x) ((float)(x))
@@ -54,7 +52,6 @@
 #define OBSFM_FN inline
 #define OBSFM_INOUT
 #define OBSFM_PRECISE
-#define OBSFM_CONST_ARRAY static const
 #define OBSFM_INT(x) static_cast<int>(x)
 #define OBSFM_UINT(x) static_cast<uint>(x)
 #define OBSFM_FLOAT(x) static_cast<float>(x)

@@ -440,52 +440,16 @@ OBSFM_KERNEL(sift_descriptor) {
 #define sift_finish_BUFFERS(B) B(0, R, float, raw) B(1, W, uint, descriptors)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_finish)
 // A raw descriptor to COLMAP's bytes: VLFeat's normalise, clamp at 0.2,
-// normalise (obsfm_sift_finish_descriptor), then obsfm_sift_quantize, each
-// pass recomputing the values from the raw bins in the same operations,
-// with no per-item array.
+// normalise, then COLMAP's quantiser, as the CPU path runs them.
 OBSFM_KERNEL(sift_finish) {
   const int i = OBSFM_ITEM;
   if (i >= p.count) return;
-  const int at = 128 * i;
-  OBSFM_PRECISE float n1 = 0.0f;
-  for (int k = 0; k < 128; ++k) {
-    OBSFM_PRECISE float sq = raw[at + k] * raw[at + k];
-    n1 = n1 + sq;
-  }
-  n1 = obsfm_fast_sqrt(n1) + OBSFM_SIFT_EPSILON_F;
-  OBSFM_PRECISE float n2 = 0.0f;
-  for (int k = 0; k < 128; ++k) {
-    OBSFM_PRECISE float c = raw[at + k] / n1;
-    c = c > 0.2f ? 0.2f : c;
-    OBSFM_PRECISE float sq = c * c;
-    n2 = n2 + sq;
-  }
-  n2 = obsfm_fast_sqrt(n2) + OBSFM_SIFT_EPSILON_F;
-  const bool root_sift = p.root_sift != 0;
-  OBSFM_PRECISE float n3 = 0.0f;
-  for (int k = 0; k < 128; ++k) {
-    OBSFM_PRECISE float c = raw[at + k] / n1;
-    c = c > 0.2f ? 0.2f : c;
-    OBSFM_PRECISE float v = c / n2;
-    OBSFM_PRECISE float sq = root_sift ? OBSFM_FABS(v) : v * v;
-    n3 = n3 + sq;
-  }
-  if (!root_sift) n3 = OBSFM_SQRT(n3);
-  for (int w = 0; w < 32; ++w) {
-    uint word = 0u;
-    for (int b = 0; b < 4; ++b) {
-      // Byte 4 w + b of the UBC layout comes from VLFeat's bin k.
-      const int k = obsfm_sift_ubc_index(4 * w + b);
-      OBSFM_PRECISE float c = raw[at + k] / n1;
-      c = c > 0.2f ? 0.2f : c;
-      OBSFM_PRECISE float v = c / n2;
-      v = n3 > 0.0f ? v / n3 : v;
-      if (root_sift) v = OBSFM_SQRT(v);
-      OBSFM_PRECISE float q = obsfm_round_half_away(512.0f * v);
-      word = word | (OBSFM_UINT(q > 255.0f ? 255.0f : q) << OBSFM_UINT(8 * b));
-    }
-    descriptors[32 * i + w] = word;
-  }
+  float d[128];
+  for (int k = 0; k < 128; ++k) d[k] = raw[128 * i + k];
+  obsfm_sift_finish_descriptor(d);
+  uint words[32];
+  obsfm_sift_quantize(d, p.root_sift != 0, words);
+  for (int w = 0; w < 32; ++w) descriptors[32 * i + w] = words[w];
 }
 #endif
 

@@ -27,7 +27,7 @@
 // exp(-k * 25 / 256), k = 0..256: VLFeat's fast_expn table, rounded to
 // float (checked against exp() in sift_numerics_test); the host uploads it.
 #if defined(OBSFM_CPP)
-OBSFM_CONST_ARRAY float kObsfmSiftExpn[OBSFM_SIFT_EXPN_SIZE + 1] = {
+inline constexpr float kObsfmSiftExpn[OBSFM_SIFT_EXPN_SIZE + 1] = {
     1.0f,
     0.906960607f,
     0.822577536f,

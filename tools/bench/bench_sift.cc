@@ -128,10 +128,7 @@ int Main(int argc, char** argv) {
       o.compute = {d.backend, std::to_string(d.index)};
       std::unique_ptr<FeatureExtractor> gpu;
       try {
-        gpu = registry.Create<FeatureExtractor, SiftExtractionOptions>(
-            o.compute, "SIFT", o, [](const SiftExtractionOptions& c) {
-              return CreateVlfeatSiftExtractor(c);
-            });
+        gpu = FeatureExtractor::Create(o, registry);
       } catch (const std::exception& e) {
         fmt::print("  {} {}: {}\n", BackendName(d.backend), d.name, e.what());
         continue;

@@ -242,8 +242,9 @@ size_t EstimateSiftBytes(int width, int height,
   const double detect_h = std::round(height * scale);
   const double octave = std::pow(2.0, -options.first_octave);
   double space_w = detect_w * octave, space_h = detect_h * octave;
-  if (options.tile_size > 0 && options.first_octave >= -1 &&
-      options.first_octave <= 0) {
+  // Tiled (feature/sift_plan.h): one tile's scale space at a time.
+  if (SiftUsesTiles(static_cast<int>(detect_w), static_cast<int>(detect_h),
+                    options)) {
     const double one_tile = options.tile_size + 2 * SiftTileMargin(options);
     space_w = std::min(space_w, one_tile);
     space_h = std::min(space_h, one_tile);
@@ -283,13 +284,12 @@ std::unique_ptr<FeatureExtractor> CreateVlfeatSiftExtractor(
 }
 
 std::unique_ptr<FeatureExtractor> FeatureExtractor::Create(
-    const SiftExtractionOptions& options) {
+    const SiftExtractionOptions& options, const ComputeRegistry& registry) {
   options.Check();
-  return ComputeRegistry::Default()
-      .Create<FeatureExtractor, SiftExtractionOptions>(
-          options.compute, "SIFT", options, [](const SiftExtractionOptions& o) {
-            return std::make_unique<VlfeatSiftExtractor>(o);
-          });
+  return registry.Create<FeatureExtractor, SiftExtractionOptions>(
+      options.compute, "SIFT", options, [](const SiftExtractionOptions& o) {
+        return std::make_unique<VlfeatSiftExtractor>(o);
+      });
 }
 
 ComputeBackend FeatureExtractor::Extract(

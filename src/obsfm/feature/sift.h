@@ -44,12 +44,13 @@ class FeatureExtractor {
  public:
   virtual ~FeatureExtractor() = default;
 
-  // The extractor of options.compute through ComputeRegistry::Default():
-  // `auto` takes a GPU backend that implements SIFT, else the CPU (VLFeat);
-  // an explicit backend that cannot serve throws std::runtime_error saying
-  // why.
+  // The extractor of options.compute through `registry` (the program's
+  // own by default): `auto` takes a GPU backend that implements SIFT, else
+  // the CPU (VLFeat); an explicit backend that cannot serve throws
+  // std::runtime_error saying why.
   static std::unique_ptr<FeatureExtractor> Create(
-      const SiftExtractionOptions& options);
+      const SiftExtractionOptions& options,
+      const ComputeRegistry& registry = ComputeRegistry::Default());
 
   virtual ComputeBackend backend() const = 0;
 

@@ -157,6 +157,10 @@ SiftDescriptorBytes QuantizeVlfeatDescriptor(const float* vlfeat,
   std::copy(vlfeat, vlfeat + OBSFM_SIFT_DESCRIPTOR_SIZE, d);
   uint words[OBSFM_SIFT_DESCRIPTOR_WORDS];
   obsfm_sift_quantize(d, root_sift, words);
+  return UnpackSiftDescriptor(words);
+}
+
+SiftDescriptorBytes UnpackSiftDescriptor(const uint32_t* words) {
   SiftDescriptorBytes bytes;
   for (int k = 0; k < OBSFM_SIFT_DESCRIPTOR_SIZE; ++k) {
     bytes[k] = static_cast<uint8_t>(words[k / 4] >> (8 * (k % 4)));

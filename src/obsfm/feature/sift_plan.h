@@ -97,4 +97,8 @@ class SiftFeatureCollector {
 SiftDescriptorBytes QuantizeVlfeatDescriptor(const float* vlfeat,
                                              bool root_sift);
 
+// The bytes of a descriptor packed as the quantiser packs them (32 words,
+// byte k in bits 8 (k % 4) of word k / 4).
+SiftDescriptorBytes UnpackSiftDescriptor(const uint32_t* words);
+
 }  // namespace obsfm
