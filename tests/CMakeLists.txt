@@ -16,3 +16,10 @@ obsfm_add_test(tests run_e2e_test SRCS run_e2e_test.cc DEPS obsfm_priors obsfm_i
 target_compile_definitions(tests_run_e2e_test PRIVATE
   OBSFM_BINARY="$<TARGET_FILE:obsfm>")
 add_dependencies(tests_run_e2e_test obsfm)
+
+obsfm_add_test(tests distorted_lens_e2e_test SRCS distorted_lens_e2e_test.cc
+  DEPS obsfm_io obsfm_util nlohmann_json::nlohmann_json)
+target_compile_definitions(tests_distorted_lens_e2e_test PRIVATE
+  OBSFM_BINARY="$<TARGET_FILE:obsfm>"
+  OBSFM_RENDER_BLOCK="$<TARGET_FILE:obsfm_render_block>")
+add_dependencies(tests_distorted_lens_e2e_test obsfm obsfm_render_block)

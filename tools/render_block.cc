@@ -23,6 +23,26 @@ int main(int argc, char** argv) {
   app.add_option("--forward-overlap", o.forward_overlap)->capture_default_str();
   app.add_option("--side-overlap", o.side_overlap)->capture_default_str();
   app.add_option("--oblique-angle", o.oblique_angle_deg)->capture_default_str();
+  app.add_flag("--nadir-only", o.nadir_only,
+               "one nadir camera instead of the five-camera rig");
+  app.add_option("--nadir-focal-mm", o.nadir_focal_mm)->capture_default_str();
+  app.add_option("--sensor-width-mm", o.sensor_width_mm)->capture_default_str();
+  app.add_option("--k1", o.nadir_k1, "nadir lens distortion")
+      ->capture_default_str();
+  app.add_option("--k2", o.nadir_k2)->capture_default_str();
+  app.add_option("--k3", o.nadir_k3)->capture_default_str();
+  app.add_option("--attitude-wobble", o.attitude_wobble_deg,
+                 "true attitude noise sigma, degrees")
+      ->capture_default_str();
+  app.add_option("--position-jitter", o.position_jitter_m,
+                 "true position noise sigma, metres (irregular flight)")
+      ->capture_default_str();
+  app.add_option("--rig-focal-error", o.rig_focal_error,
+                 "the rig file's focal lengths off by this share")
+      ->capture_default_str();
+  app.add_flag("--rig-distortion", o.rig_distortion,
+               "the rig file carries the true distortion (factory "
+               "calibration)");
   app.add_option("--noise", o.noise_sigma, "sensor noise, grey levels")
       ->capture_default_str();
   app.add_option("--lighting-jitter", o.lighting_jitter)->capture_default_str();

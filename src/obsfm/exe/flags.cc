@@ -73,6 +73,46 @@ void MakeOutputFolder(const std::string& out) {
   if (ec) throw InputError(out, 0, "cannot create folder: " + ec.message());
 }
 
+void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m) {
+  cmd->add_flag("--refine-principal-point", m.ba.refine_principal_point,
+                "self-calibration also refines cx, cy");
+  cmd->add_flag("!--no-refine-focal", m.ba.refine_focal,
+                "keep the focal lengths of the priors");
+  cmd->add_flag("!--no-refine-distortion", m.ba.refine_radial,
+                "keep k1, k2 of the priors");
+  cmd->add_flag("--refine-tangential", m.ba.refine_tangential,
+                "self-calibration also refines p1, p2");
+  cmd->add_option("--focal-prior-sigma", m.ba.focal_prior_sigma,
+                  "standard deviation of a known focal length (rig file, "
+                  "EXIF) as a share of it (0 = no prior)")
+      ->capture_default_str()
+      ->check(CheckedBy(&BundleAdjustmentOptions::focal_prior_sigma));
+  cmd->add_option("--distortion-prior-sigma", m.ba.distortion_prior_sigma_px,
+                  "standard deviation of a rig file's distortion curve, "
+                  "pixels (0 = no prior)")
+      ->capture_default_str()
+      ->check(CheckedBy(&BundleAdjustmentOptions::distortion_prior_sigma_px));
+  cmd->add_option("--max-focal-change", m.calibration.max_focal_change,
+                  "a refined focal length further than this share from its "
+                  "prior is held there, unless the data require it "
+                  "(reported either way)")
+      ->capture_default_str()
+      ->check(CheckedBy(&SelfCalibrationOptions::max_focal_change));
+  cmd->add_option("--calibration-min-images", m.calibration.min_images,
+                  "refine a camera's intrinsics only once this many of its "
+                  "images are oriented")
+      ->capture_default_str()
+      ->check(CheckedBy(&SelfCalibrationOptions::min_images));
+  cmd->add_option("--calibration-min-observations",
+                  m.calibration.min_observations,
+                  "... and this many observations in them")
+      ->capture_default_str()
+      ->check(CheckedBy(&SelfCalibrationOptions::min_observations));
+  cmd->add_flag("!--keep-two-view-tracks", m.ignore_two_view_tracks,
+                "also triangulate tracks of two images after the initial "
+                "pair (COLMAP ignores them)");
+}
+
 void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig) {
   cmd->add_option("--truth", truth,
                   "true poses (POS format, e.g. a rendered block's "

@@ -71,14 +71,7 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
                   "points below this triangulation angle are filtered, degrees")
       ->capture_default_str()
       ->check(CheckedBy(&IncrementalMapperOptions::filter_min_tri_angle_deg));
-  cmd->add_flag("--refine-principal-point", m.ba.refine_principal_point,
-                "self-calibration also refines cx, cy");
-  cmd->add_flag("!--no-refine-focal", m.ba.refine_focal,
-                "keep the focal lengths of the priors");
-  cmd->add_flag("!--no-refine-distortion", m.ba.refine_radial,
-                "keep k1, k2 of the priors");
-  cmd->add_flag("--refine-tangential", m.ba.refine_tangential,
-                "self-calibration also refines p1, p2");
+  AddSelfCalibrationFlags(cmd, m);
   cmd->add_flag(
       "--single-model",
       [options](int64_t) { options->mapper.multiple_models = false; },

@@ -186,6 +186,25 @@ int64_t Database::WriteCamera(const DbCamera& camera) {
   return sqlite3_last_insert_rowid(db_);
 }
 
+void Database::UpdateCamera(const DbCamera& camera) {
+  Statement s(
+      db_,
+      Prepare("UPDATE cameras SET model = ?, width = ?, height = ?, "
+              "params = ?, prior_focal_length = ? WHERE camera_id = ?;"),
+      path_);
+  s.Bind(1, static_cast<int64_t>(camera.model));
+  s.Bind(2, static_cast<int64_t>(camera.width));
+  s.Bind(3, static_cast<int64_t>(camera.height));
+  s.BindBlob(4, camera.params.data(), sizeof(double) * camera.params.size());
+  s.Bind(5, static_cast<int64_t>(camera.prior_focal_length ? 1 : 0));
+  s.Bind(6, camera.camera_id);
+  s.Step();
+  if (sqlite3_changes(db_) != 1) {
+    throw std::runtime_error(
+        fmt::format("{}: no camera {} to update", path_, camera.camera_id));
+  }
+}
+
 std::vector<DbCamera> Database::ReadCameras() const {
   Statement s(db_,
               Prepare("SELECT camera_id, model, width, height, params, "

@@ -58,6 +58,9 @@ class Database {
   static std::pair<int64_t, int64_t> ImagePair(uint64_t pair_id);
 
   int64_t WriteCamera(const DbCamera& camera);  // returns the new id
+  // Rewrites the camera with camera.camera_id (COLMAP's UpdateCamera);
+  // throws when there is none.
+  void UpdateCamera(const DbCamera& camera);
   std::vector<DbCamera> ReadCameras() const;
 
   int64_t WriteImage(const DbImage& image);  // returns the new id

@@ -119,6 +119,24 @@ TEST_F(DatabaseTest, RoundTripsEveryTable) {
   EXPECT_EQ(db.NumRows("images"), 2u);
 }
 
+TEST_F(DatabaseTest, UpdatesACameraInPlace) {
+  Database db = Database::Open(path_);
+  DbCamera camera;
+  camera.width = 1200;
+  camera.height = 900;
+  camera.params = {935, 935, 600, 450, 0.178, -0.475, 0, 0, 0.402, 0, 0, 0};
+  camera.camera_id = db.WriteCamera(camera);
+  camera.params[0] = camera.params[1] = 1122;
+  camera.prior_focal_length = true;
+  db.UpdateCamera(camera);
+  const auto cameras = db.ReadCameras();
+  ASSERT_EQ(cameras.size(), 1u);
+  EXPECT_EQ(cameras[0].params, camera.params);
+  EXPECT_TRUE(cameras[0].prior_focal_length);
+  camera.camera_id = 7;
+  EXPECT_THROW(db.UpdateCamera(camera), std::runtime_error);
+}
+
 TEST_F(DatabaseTest, DeletesPairsNotKept) {
   Database db = Database::Open(path_);
   DbCamera camera;

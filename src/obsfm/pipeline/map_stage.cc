@@ -170,6 +170,30 @@ std::vector<GroundControlPoint> LoadGroundControl(
   return gcps;
 }
 
+// The final intrinsics of each camera beside its prior, and what
+// self-calibration did with it.
+std::vector<CameraReport> CameraReportsOf(const Reconstruction& rec,
+                                          const MapSummary& summary) {
+  std::vector<CameraReport> reports;
+  for (const auto& [id, camera] : rec.cameras) {
+    CameraReport r;
+    r.camera_id = id;
+    r.prior = camera.prior;
+    r.final = camera.intrinsics;
+    r.focal_known = camera.focal_known;
+    auto it = summary.mapper.calibration.cameras.find(id);
+    if (it != summary.mapper.calibration.cameras.end()) {
+      r.status = CalibrationStatusName(it->second.status);
+      r.reason = it->second.reason;
+    } else {
+      r.status =
+          CalibrationStatusName(CameraCalibrationState::Status::kNotRefined);
+    }
+    reports.push_back(r);
+  }
+  return reports;
+}
+
 }  // namespace
 
 void MapStageOptions::Check() const {
@@ -312,7 +336,9 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
       config.variable_images.insert(id);
     }
     config.refine_intrinsics = true;
-    summary.gnss_ba = BundleAdjust(ba, config, &models[0]);
+    summary.gnss_ba = BundleAdjustWithSelfCalibration(
+        options.mapper.calibration, ba, config, &models[0],
+        &summary.mapper.calibration);
     models[0].FilterPoints(options.mapper.filter_max_error_px,
                            options.mapper.filter_min_tri_angle_deg);
     spdlog::info("map: GNSS BA {}", summary.gnss_ba.BriefReport());
@@ -322,14 +348,15 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   if (summary.has_gcps && !models.empty()) {
     GroundControlOptions gcp_options = options.ground_control;
     gcp_options.ba = options.mapper.ba;
+    gcp_options.calibration = options.mapper.calibration;
     gcp_options.ba.num_threads = options.num_threads;
     // With GNSS in the same ENU frame the priors stay in the adjustment.
     const bool same_frame =
         summary.georeferenced && input.enu_origin_lat_lon.has_value();
     gcp_options.ba.use_position_priors = same_frame;
     use_rig(&gcp_options.ba);
-    summary.ground_control =
-        AdjustWithGroundControl(gcp_options, same_frame, gcps, &models[0]);
+    summary.ground_control = AdjustWithGroundControl(
+        gcp_options, same_frame, gcps, &models[0], &summary.mapper.calibration);
     for (const std::string& w : summary.ground_control.warnings) {
       summary.warnings.push_back(w);
     }
@@ -340,6 +367,11 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
     }
   }
   stage("ground_control", t4b);
+
+  for (const std::string& event : summary.mapper.calibration.events) {
+    summary.warnings.push_back("self-calibration: " + event);
+  }
+  if (!models.empty()) summary.cameras = CameraReportsOf(models[0], summary);
 
   // 5. Colours; 6. export.
   Timer t5;
@@ -408,6 +440,27 @@ std::string MapSummaryToJson(const MapSummary& s) {
                       {"reprojection_rmse_px", m.reprojection_rmse_px}});
   }
   j["models"] = models;
+  nlohmann::ordered_json cameras = nlohmann::ordered_json::array();
+  for (const CameraReport& c : s.cameras) {
+    nlohmann::ordered_json camera = {
+        {"camera_id", c.camera_id},
+        {"self_calibration", c.status},
+        {"focal_px", c.final.focal_px},
+        {"prior_focal_px", c.focal_known
+                               ? nlohmann::ordered_json(c.prior.focal_px)
+                               : nlohmann::ordered_json()},
+        {"focal_change",
+         c.focal_known && c.prior.focal_px > 0
+             ? nlohmann::ordered_json(c.final.focal_px / c.prior.focal_px - 1)
+             : nlohmann::ordered_json()},
+        {"principal_point_px", {c.final.cx, c.final.cy}},
+        {"radial", {c.final.k1, c.final.k2, c.final.k3}},
+        {"prior_radial", {c.prior.k1, c.prior.k2, c.prior.k3}},
+        {"tangential", {c.final.p1, c.final.p2}}};
+    if (!c.reason.empty()) camera["reason"] = c.reason;
+    cameras.push_back(camera);
+  }
+  j["cameras"] = cameras;
   j["unregistered"] = s.unregistered;
   j["georeferenced"] = s.georeferenced;
   if (s.georeference.images_with_priors > 0) {

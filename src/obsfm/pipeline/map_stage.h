@@ -40,6 +40,15 @@ struct ModelStats {
   double mean_track_length = 0, reprojection_rmse_px = 0;
 };
 
+// A camera of the largest model: its prior, its final intrinsics and what
+// self-calibration did (CalibrationStatusName, and why when held).
+struct CameraReport {
+  int64_t camera_id = -1;
+  CameraIntrinsics prior, final;
+  bool focal_known = false;
+  std::string status, reason;
+};
+
 struct MapSummary {
   size_t images_total = 0;
   size_t pairs_selected = 0;  // pairs with matches in the database
@@ -48,6 +57,7 @@ struct MapSummary {
   std::vector<ModelStats> models;  // largest first; [0] is `sparse/`
   std::map<std::string, std::string> unregistered;  // name: why
   MapperSummary mapper;
+  std::vector<CameraReport> cameras;
   bool georeferenced = false;
   GeoreferenceResult georeference;
   BundleAdjustmentSummary gnss_ba;

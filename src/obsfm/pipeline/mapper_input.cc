@@ -11,8 +11,9 @@ MapperInput LoadMapperInput(const Database& db,
     SfmCamera camera;
     camera.camera_id = c.camera_id;
     camera.intrinsics = IntrinsicsOf(c);
+    camera.prior = camera.intrinsics;
     camera.focal_known = c.prior_focal_length;
-    camera.prior_focal_px = camera.intrinsics.focal_px;
+    camera.distortion_known = camera.intrinsics.HasDistortion();
     input.scene.cameras[c.camera_id] = camera;
   }
   std::map<int64_t, size_t> num_features;

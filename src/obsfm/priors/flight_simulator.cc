@@ -62,7 +62,7 @@ void FlightPlanOptions::Check() const {
     throw std::invalid_argument("strips and exposures_per_strip must be >= 1");
   }
   if (sigma_xy < 0 || sigma_z < 0 || sigma_attitude_deg < 0 ||
-      attitude_wobble_deg < 0) {
+      attitude_wobble_deg < 0 || !(position_jitter_m >= 0)) {
     throw std::invalid_argument("noise sigmas must be >= 0");
   }
 }
@@ -113,8 +113,12 @@ SimulatedFlight SimulateFlight(const FlightPlanOptions& options) {
       const int step = reverse ? options.exposures_per_strip - 1 - e : e;
       const Eigen::Vector2d xy = start + right * (s * flight.side_spacing) +
                                  along * (step * flight.forward_spacing);
-      const Eigen::Vector3d position(
+      Eigen::Vector3d position(
           xy.x(), xy.y(), options.ground_elevation + options.flight_height);
+      if (options.position_jitter_m > 0) {
+        position += options.position_jitter_m *
+                    Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+      }
       const Eigen::Vector3d attitude =
           Eigen::Vector3d(heading, 0.0, 0.0) +
           options.attitude_wobble_deg *

@@ -27,6 +27,9 @@ struct FlightPlanOptions {
   // True platform attitude: heading of the strip plus N(0, wobble) on yaw,
   // pitch and roll, degrees.
   double attitude_wobble_deg = 0.0;
+  // True positions off the plan by N(0, jitter) on each axis, metres (an
+  // irregular flight; drawn only when > 0).
+  double position_jitter_m = 0.0;
   // Measurement noise of the written POS file.
   double sigma_xy = 0.0;            // GNSS horizontal, metres
   double sigma_z = 0.0;             // GNSS vertical, metres

@@ -33,6 +33,21 @@ std::string BriefReport(
                     j["gnss"].value("inliers", 0),
                     j["gnss"].value("similarity_rmse_m", 0.0));
   }
+  for (const auto& camera :
+       j.value("cameras", nlohmann::ordered_json::array())) {
+    std::string prior;
+    if (camera.contains("prior_focal_px") &&
+        !camera["prior_focal_px"].is_null()) {
+      prior = fmt::format(" (prior {:.1f} px, {:+.1f} %)",
+                          camera["prior_focal_px"].get<double>(),
+                          100 * camera["focal_change"].get<double>());
+    }
+    r +=
+        fmt::format("camera {}: focal {:.1f} px{}, k1 {:.4f}, {}\n",
+                    camera.value("camera_id", 0), camera.value("focal_px", 0.0),
+                    prior, camera["radial"][0].get<double>(),
+                    camera.value("self_calibration", std::string("?")));
+  }
   if (j.contains("gcp")) {
     const auto& c = j["gcp"]["control_rmse_m"];
     const auto& k = j["gcp"]["check_rmse_m"];

@@ -42,8 +42,13 @@ struct Sim3d {
 struct SfmCamera {
   int64_t camera_id = -1;
   CameraIntrinsics intrinsics;
-  bool focal_known = false;   // the prior came from a rig file or EXIF
-  double prior_focal_px = 0;  // the focal length of the prior
+  // What the rig file or EXIF said: where self-calibration starts and what
+  // its priors pull to. focal_known: the focal length came from them;
+  // distortion_known: they gave the lens distortion (a rig file's
+  // calibration; EXIF gives none).
+  CameraIntrinsics prior;
+  bool focal_known = false;
+  bool distortion_known = false;
 };
 
 struct SfmImage {

@@ -4,7 +4,9 @@
 #include <ceres/rotation.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <map>
 #include <stdexcept>
 #include <unordered_set>
@@ -173,6 +175,39 @@ struct FocalPriorCost {
   double prior, sigma;
 };
 
+// The radial distortion against the prior's, as the change of the radial
+// displacement (pixels at the prior's focal length, in sigmas) at four
+// radii out to the image corner: a prior on the curve, not on k1 k2 k3,
+// which trade off against each other.
+struct DistortionPriorCost {
+  static constexpr int kRadii = 4;
+  DistortionPriorCost(const CameraIntrinsics& prior, double sigma_px)
+      : prior(prior.Params()), scale(prior.focal_px / sigma_px) {
+    const double corner =
+        std::hypot(std::max(prior.cx, prior.width - prior.cx),
+                   std::max(prior.cy, prior.height - prior.cy));
+    for (int i = 0; i < kRadii; ++i) {
+      radius[i] = corner / prior.focal_px * (i + 1) / kRadii;
+    }
+  }
+  template <typename T>
+  static T Radial(const T* params, double r) {
+    const T r2 = T(r * r);
+    return T(r) * r2 * (params[kK1] + r2 * (params[kK2] + r2 * params[kK3]));
+  }
+  template <typename T>
+  bool operator()(const T* camera, T* residual) const {
+    for (int i = 0; i < kRadii; ++i) {
+      residual[i] = T(scale) * (Radial(camera, radius[i]) -
+                                Radial(prior.data(), radius[i]));
+    }
+    return true;
+  }
+  std::array<double, kNumCameraParams> prior;
+  double scale;
+  double radius[kRadii];
+};
+
 struct PoseBlock {
   std::array<double, 4> rotation;  // w, x, y, z
   std::array<double, 3> translation;
@@ -267,6 +302,11 @@ class BundleAdjuster {
     return {&r->second, &c->second};
   }
 
+  bool RefinesCamera(int64_t camera_id) const {
+    return config_.refine_intrinsics &&
+           !config_.constant_cameras.count(camera_id);
+  }
+
   // One reprojection residual, with the cost whose blocks vary here.
   void AddObservation(int64_t image_id, const Eigen::Vector2d& observed,
                       double* point) {
@@ -288,7 +328,8 @@ class BundleAdjuster {
     }
     const bool constant_pose = !config_.variable_images.count(image_id) ||
                                config_.constant_images.count(image_id);
-    if (!config_.refine_intrinsics && constant_pose) {
+    const bool constant_camera = !RefinesCamera(image.camera_id);
+    if (constant_camera && constant_pose) {
       problem_.AddResidualBlock(
           new ceres::AutoDiffCostFunction<FixedPoseReprojectionCost, 2, 3>(
               new FixedPoseReprojectionCost(observed, cam->second,
@@ -297,7 +338,7 @@ class BundleAdjuster {
       return;
     }
     PoseBlock& pose = PoseOf(image_id);
-    if (!config_.refine_intrinsics) {
+    if (constant_camera) {
       problem_.AddResidualBlock(
           new ceres::AutoDiffCostFunction<FixedCameraReprojectionCost, 2, 4, 3,
                                           3>(
@@ -445,29 +486,54 @@ class BundleAdjuster {
     return fixed;
   }
 
-  // Cameras: constant, or refined in part with a soft focal prior.
+  // Cameras: constant, or refined in part with soft priors on the focal
+  // length and the distortion curve.
   void ParameterizeCameras() {
-    const std::vector<int> fixed = FixedIntrinsics();
+    const std::vector<int> fixed_by_options = FixedIntrinsics();
     for (auto& [camera_id, params] : cameras_) {
       if (!problem_.HasParameterBlock(params.data())) continue;  // held fixed
-      const SfmCamera& camera = rec_->cameras.at(camera_id);
-      if (config_.refine_intrinsics && options_.refine_focal &&
-          options_.focal_prior_sigma > 0 && camera.focal_known &&
-          camera.prior_focal_px > 0) {
-        problem_.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<FocalPriorCost, 1,
-                                            kNumCameraParams>(
-                new FocalPriorCost(camera.prior_focal_px,
-                                   options_.focal_prior_sigma)),
-            nullptr, params.data());
+      std::vector<int> fixed = fixed_by_options;
+      if (config_.focal_held_cameras.count(camera_id) &&
+          std::find(fixed.begin(), fixed.end(), kFocal) == fixed.end()) {
+        fixed.push_back(kFocal);
       }
       if (!config_.refine_intrinsics ||
+          config_.constant_cameras.count(camera_id) ||
           fixed.size() == static_cast<size_t>(kNumCameraParams)) {
         problem_.SetParameterBlockConstant(params.data());
-      } else if (!fixed.empty()) {
+        continue;
+      }
+      AddIntrinsicsPriors(rec_->cameras.at(camera_id), fixed, params.data());
+      if (!fixed.empty()) {
         problem_.SetManifold(
             params.data(), new ceres::SubsetManifold(kNumCameraParams, fixed));
       }
+    }
+  }
+
+  void AddIntrinsicsPriors(const SfmCamera& camera,
+                           const std::vector<int>& fixed, double* params) {
+    auto refined = [&](int k) {
+      return std::find(fixed.begin(), fixed.end(), k) == fixed.end();
+    };
+    if (refined(kFocal) && options_.focal_prior_sigma > 0 &&
+        camera.focal_known && camera.prior.focal_px > 0) {
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<FocalPriorCost, 1, kNumCameraParams>(
+              new FocalPriorCost(camera.prior.focal_px,
+                                 options_.focal_prior_sigma)),
+          nullptr, params);
+    }
+    if ((refined(kK1) || refined(kK2) || refined(kK3)) &&
+        options_.distortion_prior_sigma_px > 0 && camera.distortion_known &&
+        camera.prior.focal_px > 0) {
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<DistortionPriorCost,
+                                          DistortionPriorCost::kRadii,
+                                          kNumCameraParams>(
+              new DistortionPriorCost(camera.prior,
+                                      options_.distortion_prior_sigma_px)),
+          nullptr, params);
     }
   }
 
@@ -557,6 +623,10 @@ class BundleAdjuster {
 void BundleAdjustmentOptions::Check() const {
   if (!(loss_scale_px > 0) || !(prior_loss_scale > 0)) {
     throw std::invalid_argument("loss scales must be > 0");
+  }
+  if (!(focal_prior_sigma >= 0) || !(distortion_prior_sigma_px >= 0)) {
+    throw std::invalid_argument(
+        "focal_prior_sigma and distortion_prior_sigma_px must be >= 0");
   }
   if (max_num_iterations < 1)
     throw std::invalid_argument("max_num_iterations must be >= 1");

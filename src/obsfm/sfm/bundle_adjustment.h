@@ -25,6 +25,11 @@ struct BundleAdjustmentOptions {
   // the Brighton images COLMAP's focal moves 25 % off); obliques and relief
   // still override it.
   double focal_prior_sigma = 0.05;
+  // A known distortion (a rig file's calibration) is a soft constraint too:
+  // the radial displacement's change at four radii out to the image corner,
+  // with this standard deviation in pixels (0: none). Distortion and focal
+  // length trade off along a valley a weak block cannot see across.
+  double distortion_prior_sigma_px = 1.0;
   // Camera centres pulled to their GNSS priors (sigma from the POS file);
   // the model must be in the priors' frame (see georeference.h).
   bool use_position_priors = false;
@@ -63,6 +68,10 @@ struct BundleAdjustmentConfig {
   std::set<int64_t> variable_images;
   std::set<int64_t> constant_images;  // fixed even when listed as variable
   bool refine_intrinsics = false;
+  // With refine_intrinsics: cameras held entirely, and cameras whose focal
+  // length alone is held (see self_calibration.h).
+  std::set<int64_t> constant_cameras;
+  std::set<int64_t> focal_held_cameras;
   // Without position priors the gauge (7 DoF) is fixed by holding this
   // image's pose and the largest translation component of the second.
   int64_t gauge_image1 = -1, gauge_image2 = -1;

@@ -35,7 +35,8 @@ void GroundControlOptions::Check() const {
 
 GroundControlReport AdjustWithGroundControl(
     const GroundControlOptions& options, bool model_in_gcp_frame,
-    const std::vector<GroundControlPoint>& gcps, Reconstruction* rec) {
+    const std::vector<GroundControlPoint>& gcps, Reconstruction* rec,
+    SelfCalibrationState* calibration) {
   options.Check();
   GroundControlReport report;
   // Control points the images can place.
@@ -83,7 +84,10 @@ GroundControlReport AdjustWithGroundControl(
     }
     config.refine_intrinsics = true;
     config.control_points = &blocks;
-    report.ba = BundleAdjust(options.ba, config, rec);
+    SelfCalibrationState fresh;
+    report.ba = BundleAdjustWithSelfCalibration(
+        options.calibration, options.ba, config, rec,
+        calibration ? calibration : &fresh);
     report.adjusted = true;
   }
   // Residuals from the refined cameras.

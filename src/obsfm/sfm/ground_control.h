@@ -7,6 +7,7 @@
 
 #include "obsfm/scene/reconstruction.h"
 #include "obsfm/sfm/bundle_adjustment.h"
+#include "obsfm/sfm/self_calibration.h"
 
 namespace obsfm {
 
@@ -24,6 +25,7 @@ struct GroundControlOptions {
   double sigma_xy_m = 0.02;
   double sigma_z_m = 0.03;
   BundleAdjustmentOptions ba;
+  SelfCalibrationOptions calibration;
 
   void Check() const;  // throws std::invalid_argument
 };
@@ -58,8 +60,10 @@ std::optional<Eigen::Vector3d> TriangulateGcp(const Reconstruction& rec,
 // constraints (GNSS priors too when `use_position_priors`). Afterwards every
 // point is triangulated again from the refined cameras and compared with its
 // survey: RMSE in X/Y/Z for control and check points (the paper's Table 5).
+// Self-calibration goes on from `calibration` (the mapper's; null: afresh).
 GroundControlReport AdjustWithGroundControl(
     const GroundControlOptions& options, bool model_in_gcp_frame,
-    const std::vector<GroundControlPoint>& gcps, Reconstruction* rec);
+    const std::vector<GroundControlPoint>& gcps, Reconstruction* rec,
+    SelfCalibrationState* calibration = nullptr);
 
 }  // namespace obsfm

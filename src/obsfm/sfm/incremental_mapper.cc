@@ -36,6 +36,7 @@ void IncrementalMapperOptions::Check() const {
   }
   triangulation.Check();
   ba.Check();
+  calibration.Check();
 }
 
 namespace {
@@ -394,6 +395,7 @@ class Mapper {
   // elements of a track with one when they reproject within the error.
   size_t TriangulateOrExtend(Reconstruction* rec, int32_t t) {
     const auto& track = input_.tracks.tracks[t];
+    if (options_.ignore_two_view_tracks && track.size() < 3) return 0;
     std::vector<TrackElement> free;
     for (const TrackElement& e : track) {
       const SfmImage& image = rec->images.at(e.image_id);
@@ -512,7 +514,8 @@ class Mapper {
       config.refine_intrinsics = refine_intrinsics;
       BundleAdjustmentOptions ba = options_.ba;
       ba.max_num_iterations = options_.global_ba_max_iterations;
-      const BundleAdjustmentSummary s = BundleAdjust(ba, config, rec);
+      const BundleAdjustmentSummary s = BundleAdjustWithSelfCalibration(
+          options_.calibration, ba, config, rec, &summary_->calibration);
       ++summary_->global_ba_runs;
       const size_t before = rec->NumObservations();
       const size_t removed = rec->FilterPoints(

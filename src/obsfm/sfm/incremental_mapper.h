@@ -7,6 +7,7 @@
 
 #include "obsfm/scene/reconstruction.h"
 #include "obsfm/sfm/bundle_adjustment.h"
+#include "obsfm/sfm/self_calibration.h"
 #include "obsfm/sfm/tracks.h"
 #include "obsfm/sfm/triangulation.h"
 #include "obsfm/util/progress.h"
@@ -26,6 +27,11 @@ struct IncrementalMapperOptions {
   double abs_pose_min_inlier_ratio = 0.25;
   // Triangulation and filtering.
   TriangulationOptions triangulation;  // 4 px, 1.5 deg
+  // COLMAP's default: after the initial pair, tracks of two images get no
+  // point. Such a point can never help register a third image and has no
+  // redundancy to expose a wrong match; it only makes every adjustment
+  // bigger.
+  bool ignore_two_view_tracks = true;
   double filter_max_error_px = 4.0;
   double filter_min_tri_angle_deg = 1.5;
   // Local BA after every N registrations over the new image and its most
@@ -36,13 +42,16 @@ struct IncrementalMapperOptions {
   int global_ba_max_iterations = 50;
   // Global BA (intrinsics refined) whenever the model has grown by this
   // factor since the last one, and at the end.
-  double global_ba_growth = 1.1;
+  double global_ba_growth = 1.25;
   int global_ba_max_refinements = 3;
   // A model with fewer images is dropped; when the block splits, further
   // models start from the images left (several components).
   int min_model_size = 3;
   bool multiple_models = true;
   BundleAdjustmentOptions ba;
+  // Which cameras the global adjustments refine, and the checks that keep
+  // their intrinsics physical.
+  SelfCalibrationOptions calibration;
   // (images registered in all models so far, images in the input).
   ProgressCallback progress;
 
@@ -62,6 +71,9 @@ struct MapperSummary {
   std::map<std::string, std::string> unregistered;
   std::vector<std::string> log;  // one line per stage event
   size_t local_ba_runs = 0, global_ba_runs = 0;
+  // Self-calibration per camera (held, refined against the prior, ...);
+  // the final adjustments after mapping go on from it.
+  SelfCalibrationState calibration;
   // Where the time went (seconds).
   double init_s = 0, registration_s = 0, triangulation_s = 0, local_ba_s = 0,
          global_ba_s = 0;

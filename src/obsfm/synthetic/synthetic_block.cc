@@ -22,7 +22,7 @@ namespace {
 
 RigCamera MakeCamera(const SyntheticBlockOptions& o, const std::string& id,
                      double focal_mm, double pitch, double roll, double k1,
-                     double k2) {
+                     double k2, double k3 = 0.0) {
   RigCamera c;
   c.id = id;
   c.intrinsics.width = o.image_width;
@@ -32,6 +32,7 @@ RigCamera MakeCamera(const SyntheticBlockOptions& o, const std::string& id,
   c.intrinsics.cy = o.image_height / 2.0;
   c.intrinsics.k1 = k1;
   c.intrinsics.k2 = k2;
+  c.intrinsics.k3 = k3;
   c.mount.pitch = pitch;
   c.mount.roll = roll;
   c.image_pattern = "*_" + id + ".jpg";
@@ -67,6 +68,12 @@ void SyntheticBlockOptions::Check() const {
   if (gcp_count < 0 || gcp_control < 0 || !(gcp_pixel_sigma >= 0)) {
     throw std::invalid_argument("GCP counts and sigma must be >= 0");
   }
+  if (!(position_jitter_m >= 0) || !(attitude_wobble_deg >= 0) ||
+      !(rig_focal_error > -0.9 && rig_focal_error < 10)) {
+    throw std::invalid_argument(
+        "position_jitter_m and attitude_wobble_deg must be >= 0, "
+        "rig_focal_error in (-0.9, 10)");
+  }
   if (!(lighting_jitter >= 0) || !(noise_sigma >= 0)) {
     throw std::invalid_argument("lighting_jitter and noise_sigma must be >= 0");
   }
@@ -79,13 +86,19 @@ void SyntheticBlockOptions::Check() const {
 Rig SyntheticRig(const SyntheticBlockOptions& o) {
   Rig rig;
   const double a = o.oblique_angle_deg;
+  const RigCamera nadir = MakeCamera(o, "N", o.nadir_focal_mm, 0, 0, o.nadir_k1,
+                                     o.nadir_k2, o.nadir_k3);
+  rig.ground_elevation = o.ground_elevation_m;
+  if (o.nadir_only) {
+    rig.cameras = {nadir};
+    return rig;
+  }
   rig.cameras = {
-      MakeCamera(o, "N", o.nadir_focal_mm, 0, 0, o.nadir_k1, o.nadir_k2),
+      nadir,
       MakeCamera(o, "F", o.oblique_focal_mm, a, 0, o.oblique_k1, o.oblique_k2),
       MakeCamera(o, "B", o.oblique_focal_mm, -a, 0, o.oblique_k1, o.oblique_k2),
       MakeCamera(o, "L", o.oblique_focal_mm, 0, -a, o.oblique_k1, o.oblique_k2),
       MakeCamera(o, "R", o.oblique_focal_mm, 0, a, o.oblique_k1, o.oblique_k2)};
-  rig.ground_elevation = o.ground_elevation_m;
   return rig;
 }
 
@@ -130,6 +143,7 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
   plan.ground_elevation = options.ground_elevation_m;
   plan.origin_lat_lon = Eigen::Vector2d(options.origin_lat, options.origin_lon);
   plan.attitude_wobble_deg = options.attitude_wobble_deg;
+  plan.position_jitter_m = options.position_jitter_m;
   plan.sigma_xy = options.sigma_xy_m;
   plan.sigma_z = options.sigma_z_m;
   plan.sigma_attitude_deg = options.sigma_attitude_deg;
@@ -238,7 +252,7 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
   for (RigCamera& camera : nominal.cameras) {
     CameraIntrinsics& k = camera.intrinsics;
     k.focal_px *= 1.0 + options.rig_focal_error;
-    k.k1 = k.k2 = k.k3 = k.p1 = k.p2 = 0.0;
+    if (!options.rig_distortion) k.k1 = k.k2 = k.k3 = k.p1 = k.p2 = 0.0;
   }
   WriteRigFile(nominal, block.rig);
 

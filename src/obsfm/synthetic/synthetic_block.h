@@ -20,8 +20,10 @@ struct SyntheticBlockOptions {
   double sensor_width_mm = 23.4;  // Sony NEX-7 as in the paper's site 3
   double nadir_focal_mm = 16.0, oblique_focal_mm = 35.0;
   double oblique_angle_deg = 45.0;
+  // A single nadir camera instead of the five-camera rig.
+  bool nadir_only = false;
   // True lens distortion (the nadir's wide lens distorts more).
-  double nadir_k1 = -0.05, nadir_k2 = 0.02;
+  double nadir_k1 = -0.05, nadir_k2 = 0.02, nadir_k3 = 0.0;
   double oblique_k1 = -0.02, oblique_k2 = 0.0;
   double flight_height_m = 120.0;
   int strips = 3;
@@ -33,9 +35,13 @@ struct SyntheticBlockOptions {
   // Flight log noise (POS file) and true attitude wobble.
   double sigma_xy_m = 1.0, sigma_z_m = 1.5, sigma_attitude_deg = 0.5;
   double attitude_wobble_deg = 2.0;
+  double position_jitter_m = 0.0;  // irregular flight (see FlightPlanOptions)
   // The rig file the pipeline gets: focal lengths off by this factor and no
   // distortion (what a user knows before calibration).
   double rig_focal_error = 0.02;
+  // The rig file carries the true distortion (a factory calibration) instead
+  // of none.
+  bool rig_distortion = false;
   // Per image: exposure gain N(1, lighting_jitter), sensor noise (grey
   // levels).
   double lighting_jitter = 0.08;

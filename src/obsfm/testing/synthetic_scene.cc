@@ -70,8 +70,8 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
     prior.intrinsics = truth;
     prior.intrinsics.focal_px *= 1.0 + o.focal_prior_error;
     prior.intrinsics.k1 = prior.intrinsics.k2 = 0;
+    prior.prior = prior.intrinsics;
     prior.focal_known = true;
-    prior.prior_focal_px = prior.intrinsics.focal_px;
     scene.input.scene.cameras[id] = prior;
   }
 
