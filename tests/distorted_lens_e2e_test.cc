@@ -108,8 +108,8 @@ TEST_F(DistortedLensE2eTest, ARigFocalLength20PercentOffIsFlaggedNotFollowed) {
   EXPECT_EQ(camera["self_calibration"], "refined against the prior");
   bool flagged = false;
   for (const Json& w : s["warnings"]) {
-    flagged |= w.get<std::string>().find("the prior is wrong") !=
-               std::string::npos;
+    flagged |=
+        w.get<std::string>().find("the prior is wrong") != std::string::npos;
   }
   EXPECT_TRUE(flagged) << s["warnings"];
 }

@@ -71,10 +71,11 @@ std::string ImplausibleIntrinsics(const SfmCamera& camera,
   if (check_focal && camera.focal_known && camera.prior.focal_px > 0) {
     const double ratio = k.focal_px / camera.prior.focal_px;
     if (std::max(ratio, 1 / ratio) - 1 > max_focal_change) {
-      return fmt::format("focal {:.1f} px is {:+.1f} % from the prior {:.1f} "
-                         "px (bound {:.0f} %)",
-                         k.focal_px, 100 * (ratio - 1), camera.prior.focal_px,
-                         100 * max_focal_change);
+      return fmt::format(
+          "focal {:.1f} px is {:+.1f} % from the prior {:.1f} "
+          "px (bound {:.0f} %)",
+          k.focal_px, 100 * (ratio - 1), camera.prior.focal_px,
+          100 * max_focal_change);
     }
   }
   return "";
@@ -106,9 +107,9 @@ std::vector<int64_t> ChooseRefinedCameras(
   for (const auto& [id, camera] : rec.cameras) {
     const Status status = state->cameras[id].status;
     auto it = support.find(id);
-    const bool constrained =
-        it != support.end() && it->second.first >= calibration.min_images &&
-        it->second.second >= calibration.min_observations;
+    const bool constrained = it != support.end() &&
+                             it->second.first >= calibration.min_images &&
+                             it->second.second >= calibration.min_observations;
     if (status == Status::kHeld || !constrained) {
       config->constant_cameras.insert(id);
       continue;
@@ -126,9 +127,8 @@ struct Failure {
 };
 
 // Resets a failed camera to its prior and holds it (see the header).
-void Hold(const Failure& f, const Reconstruction& before,
-          Reconstruction* rec, SelfCalibrationState* state,
-          BundleAdjustmentConfig* config) {
+void Hold(const Failure& f, const Reconstruction& before, Reconstruction* rec,
+          SelfCalibrationState* state, BundleAdjustmentConfig* config) {
   SfmCamera& camera = rec->cameras.at(f.camera_id);
   CameraCalibrationState& s = state->cameras[f.camera_id];
   s.reason = f.why;
@@ -186,21 +186,23 @@ BundleAdjustmentSummary BundleAdjustWithSelfCalibration(
       std::all_of(failures.begin(), failures.end(),
                   [](const Failure& f) { return f.focal_only; });
   const bool data_disagree =
-      focal_only && held.final_rmse_px > first.final_rmse_px *
-                                             (1 + calibration.held_rmse_tolerance);
+      focal_only &&
+      held.final_rmse_px >
+          first.final_rmse_px * (1 + calibration.held_rmse_tolerance);
   for (const Failure& f : failures) {
     const std::string line =
         data_disagree
-            ? fmt::format("camera {}: {}, but holding the prior raises the "
-                          "RMSE from {:.3f} to {:.3f} px: the prior is "
-                          "wrong, the refined value is kept",
-                          f.camera_id, f.why, first.final_rmse_px,
-                          held.final_rmse_px)
-            : fmt::format("camera {}: {}; {} (RMSE {:.3f} px held, {:.3f} px "
-                          "refined)",
-                          f.camera_id, f.why,
-                          CalibrationStatusName(state->cameras[f.camera_id].status),
-                          held.final_rmse_px, first.final_rmse_px);
+            ? fmt::format(
+                  "camera {}: {}, but holding the prior raises the "
+                  "RMSE from {:.3f} to {:.3f} px: the prior is "
+                  "wrong, the refined value is kept",
+                  f.camera_id, f.why, first.final_rmse_px, held.final_rmse_px)
+            : fmt::format(
+                  "camera {}: {}; {} (RMSE {:.3f} px held, {:.3f} px "
+                  "refined)",
+                  f.camera_id, f.why,
+                  CalibrationStatusName(state->cameras[f.camera_id].status),
+                  held.final_rmse_px, first.final_rmse_px);
     spdlog::warn("self-calibration: {}", line);
     state->events.push_back(line);
   }

@@ -41,8 +41,8 @@ struct CameraCalibrationState {
   enum class Status {
     kNotRefined,  // constrained too weakly so far (or refinement is off)
     kRefined,
-    kHeld,         // reset to the prior and held (all intrinsics)
-    kFocalHeld,    // focal length held at the prior, distortion refined
+    kHeld,           // reset to the prior and held (all intrinsics)
+    kFocalHeld,      // focal length held at the prior, distortion refined
     kPriorRejected,  // the data moved the focal beyond the bound
   };
   Status status = Status::kNotRefined;
