@@ -153,6 +153,19 @@ TEST_F(RunE2eTest, RerunSkipsFinishedStagesAndFromRedoes) {
             std::string::npos)
       << from.out;
   EXPECT_EQ(Summary()["images_oriented"], 30);
+
+  // Other self-calibration settings redo the map stage, and so does going
+  // back to the defaults.
+  for (const std::string extra : {" --max-focal-change 0.2", ""}) {
+    const auto changed =
+        RunCommand(RunArgs(Block() / "images", Workspace()) + extra);
+    ASSERT_EQ(changed.code, 0) << changed.out;
+    EXPECT_NE(
+        changed.out.find("done before (skipped): pairs, extract, match\n"),
+        std::string::npos)
+        << extra << "\n"
+        << changed.out;
+  }
 }
 
 // Another --method redoes from pairs, keeps the features (extraction and

@@ -105,7 +105,7 @@ void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m) {
       ->check(CheckedBy(&SelfCalibrationOptions::min_images));
   cmd->add_option("--calibration-min-observations",
                   m.calibration.min_observations,
-                  "... and this many observations in them")
+                  "... and once they hold this many observations")
       ->capture_default_str()
       ->check(CheckedBy(&SelfCalibrationOptions::min_observations));
   cmd->add_flag("!--keep-two-view-tracks", m.ignore_two_view_tracks,

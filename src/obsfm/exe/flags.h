@@ -129,11 +129,11 @@ struct RunFlags {
 // Creates the output folder; refuses a path that is a file.
 void MakeOutputFolder(const std::string& out);
 
-// --truth, --truth-rig: ground truth of synthetic blocks (summary.json "gt").
 // Self-calibration of the mapper (map, run): what is refined, the priors
 // and the bounds that keep the intrinsics physical.
 void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m);
 
+// --truth, --truth-rig: ground truth of synthetic blocks (summary.json "gt").
 void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig);
 
 // --strips, --exposures, --width, --height, --seed: a rendered block (demo,

@@ -1,11 +1,18 @@
 #include "obsfm/geometry/camera_model.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
 
 namespace obsfm {
 
 bool CameraIntrinsics::HasDistortion() const {
   return k1 != 0.0 || k2 != 0.0 || k3 != 0.0 || p1 != 0.0 || p2 != 0.0;
+}
+
+double CameraIntrinsics::CornerRadius() const {
+  return std::hypot(std::max(cx, width - cx), std::max(cy, height - cy)) /
+         focal_px;
 }
 
 std::array<double, kNumCameraParams> CameraIntrinsics::Params() const {

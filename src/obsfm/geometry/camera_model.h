@@ -56,6 +56,11 @@ struct CameraIntrinsics {
   double p1 = 0.0, p2 = 0.0;
 
   bool HasDistortion() const;
+  // Distance from the principal point to the farthest image corner over the
+  // focal length: the radius out to which the radial distortion must hold
+  // (in distorted coordinates; the checks and priors on the distortion
+  // curve take it as the radius of the polynomial).
+  double CornerRadius() const;
   std::array<double, kNumCameraParams> Params() const;
   void SetParams(const double* params);
 

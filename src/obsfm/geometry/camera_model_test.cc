@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <opencv2/calib3d.hpp>
 
 namespace obsfm {
@@ -78,6 +79,21 @@ TEST(CameraIntrinsics, PinholeRays) {
   EXPECT_DOUBLE_EQ(ray.x(), 1.0);
   EXPECT_DOUBLE_EQ(ray.y(), -0.8);
   EXPECT_FALSE(cam.HasDistortion());
+}
+
+// Hand-computed: 1000 x 750 at f 800 centred reaches 625 px = 0.78125; with
+// cx 300 the farthest corner is (700, 375) away: 794.1 px = 0.99265.
+TEST(CameraIntrinsics, CornerRadiusIsTheFarthestCornerOverTheFocal) {
+  CameraIntrinsics k;
+  k.width = 1000;
+  k.height = 750;
+  k.focal_px = 800;
+  k.cx = 500;
+  k.cy = 375;
+  EXPECT_DOUBLE_EQ(k.CornerRadius(), 0.78125);
+  k.cx = 300;
+  EXPECT_NEAR(k.CornerRadius(), std::hypot(700.0, 375.0) / 800, 1e-15);
+  EXPECT_NEAR(k.CornerRadius(), 0.99265, 1e-5);
 }
 
 }  // namespace

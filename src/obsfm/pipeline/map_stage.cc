@@ -170,25 +170,14 @@ std::vector<GroundControlPoint> LoadGroundControl(
   return gcps;
 }
 
-// The final intrinsics of each camera beside its prior, and what
-// self-calibration did with it.
+// The cameras of a model with their self-calibration state.
 std::vector<CameraReport> CameraReportsOf(const Reconstruction& rec,
-                                          const MapSummary& summary) {
+                                          const SelfCalibrationState& state) {
   std::vector<CameraReport> reports;
   for (const auto& [id, camera] : rec.cameras) {
-    CameraReport r;
-    r.camera_id = id;
-    r.prior = camera.prior;
-    r.final = camera.intrinsics;
-    r.focal_known = camera.focal_known;
-    auto it = summary.mapper.calibration.cameras.find(id);
-    if (it != summary.mapper.calibration.cameras.end()) {
-      r.status = CalibrationStatusName(it->second.status);
-      r.reason = it->second.reason;
-    } else {
-      r.status =
-          CalibrationStatusName(CameraCalibrationState::Status::kNotRefined);
-    }
+    CameraReport r{camera, {}};
+    auto it = state.cameras.find(id);
+    if (it != state.cameras.end()) r.calibration = it->second;
     reports.push_back(r);
   }
   return reports;
@@ -371,7 +360,9 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   for (const std::string& event : summary.mapper.calibration.events) {
     summary.warnings.push_back("self-calibration: " + event);
   }
-  if (!models.empty()) summary.cameras = CameraReportsOf(models[0], summary);
+  if (!models.empty()) {
+    summary.cameras = CameraReportsOf(models[0], summary.mapper.calibration);
+  }
 
   // 5. Colours; 6. export.
   Timer t5;
@@ -441,24 +432,24 @@ std::string MapSummaryToJson(const MapSummary& s) {
   }
   j["models"] = models;
   nlohmann::ordered_json cameras = nlohmann::ordered_json::array();
-  for (const CameraReport& c : s.cameras) {
-    nlohmann::ordered_json camera = {
-        {"camera_id", c.camera_id},
-        {"self_calibration", c.status},
-        {"focal_px", c.final.focal_px},
-        {"prior_focal_px", c.focal_known
-                               ? nlohmann::ordered_json(c.prior.focal_px)
-                               : nlohmann::ordered_json()},
+  for (const auto& [camera, calibration] : s.cameras) {
+    const CameraIntrinsics &k = camera.intrinsics, &prior = camera.prior;
+    const bool known = camera.focal_known && prior.focal_px > 0;
+    nlohmann::ordered_json c = {
+        {"camera_id", camera.camera_id},
+        {"self_calibration", CalibrationStatusName(calibration.status)},
+        {"focal_px", k.focal_px},
+        {"prior_focal_px",
+         known ? nlohmann::ordered_json(prior.focal_px) : nullptr},
         {"focal_change",
-         c.focal_known && c.prior.focal_px > 0
-             ? nlohmann::ordered_json(c.final.focal_px / c.prior.focal_px - 1)
-             : nlohmann::ordered_json()},
-        {"principal_point_px", {c.final.cx, c.final.cy}},
-        {"radial", {c.final.k1, c.final.k2, c.final.k3}},
-        {"prior_radial", {c.prior.k1, c.prior.k2, c.prior.k3}},
-        {"tangential", {c.final.p1, c.final.p2}}};
-    if (!c.reason.empty()) camera["reason"] = c.reason;
-    cameras.push_back(camera);
+         known ? nlohmann::ordered_json(k.focal_px / prior.focal_px - 1)
+               : nullptr},
+        {"principal_point_px", {k.cx, k.cy}},
+        {"radial", {k.k1, k.k2, k.k3}},
+        {"prior_radial", {prior.k1, prior.k2, prior.k3}},
+        {"tangential", {k.p1, k.p2}}};
+    if (!calibration.reason.empty()) c["reason"] = calibration.reason;
+    cameras.push_back(c);
   }
   j["cameras"] = cameras;
   j["unregistered"] = s.unregistered;

@@ -40,13 +40,11 @@ struct ModelStats {
   double mean_track_length = 0, reprojection_rmse_px = 0;
 };
 
-// A camera of the largest model: its prior, its final intrinsics and what
-// self-calibration did (CalibrationStatusName, and why when held).
+// A camera of the largest model (final intrinsics beside its prior) and
+// what self-calibration did with it.
 struct CameraReport {
-  int64_t camera_id = -1;
-  CameraIntrinsics prior, final;
-  bool focal_known = false;
-  std::string status, reason;
+  SfmCamera camera;
+  CameraCalibrationState calibration;
 };
 
 struct MapSummary {

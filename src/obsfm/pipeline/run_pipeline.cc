@@ -177,9 +177,25 @@ std::vector<RunStage> PipelineRun::Stages() {
   };
 }
 
+// The mapper's self-calibration settings as one line: other settings redo
+// the map stage of a finished workspace.
+std::string SelfCalibrationSettings(const IncrementalMapperOptions& m) {
+  const BundleAdjustmentOptions& ba = m.ba;
+  const SelfCalibrationOptions& c = m.calibration;
+  return fmt::format(
+      "focal {} pp {} radial {} k3 {} tangential {} focal_sigma {} "
+      "distortion_sigma {} max_focal_change {} min_images {} "
+      "min_observations {} two_view {}",
+      ba.refine_focal, ba.refine_principal_point, ba.refine_radial,
+      ba.refine_k3, ba.refine_tangential, ba.focal_prior_sigma,
+      ba.distortion_prior_sigma_px, c.max_focal_change, c.min_images,
+      c.min_observations, !m.ignore_two_view_tracks);
+}
+
 // The inputs against the workspace's record: other images, POS or rig is
 // an error (unless everything from extract on is redone); another GCP or
-// truth file redoes from map, another pair method from pairs.
+// truth file or other self-calibration settings redo from map, another pair
+// method from pairs.
 Redo PipelineRun::CheckInputs(size_t num_stages) {
   Redo redo{num_stages, false};
   if (!o_.from.empty()) {
@@ -191,7 +207,9 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
       {"pos", FileFingerprint(o_.pos)},
       {"rig", FileFingerprint(o_.rig)}};
   const std::map<std::string, std::string> map_inputs = {
-      {"gcp", FileFingerprint(o_.gcp)}, {"truth", FileFingerprint(o_.truth)}};
+      {"gcp", FileFingerprint(o_.gcp)},
+      {"truth", FileFingerprint(o_.truth)},
+      {"self-calibration", SelfCalibrationSettings(o_.map.mapper)}};
   if (ws_.HasInputs()) {
     const std::vector<std::string> changed = ws_.ChangedInputs(inputs);
     if (!changed.empty() && redo.from > kExtract) {
@@ -204,7 +222,8 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
     }
     for (const std::string& key : ws_.ChangedInputs(map_inputs)) {
       if (redo.from > kMap) {
-        spdlog::warn("run: the {} file changed: redoing from map", key);
+        spdlog::warn("run: the {} {} changed: redoing from map", key,
+                     key == "self-calibration" ? "settings" : "file");
         redo.from = kMap;
       }
     }

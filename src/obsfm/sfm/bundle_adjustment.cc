@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cmath>
 #include <map>
 #include <stdexcept>
 #include <unordered_set>
@@ -183,11 +182,8 @@ struct DistortionPriorCost {
   static constexpr int kRadii = 4;
   DistortionPriorCost(const CameraIntrinsics& prior, double sigma_px)
       : prior(prior.Params()), scale(prior.focal_px / sigma_px) {
-    const double corner =
-        std::hypot(std::max(prior.cx, prior.width - prior.cx),
-                   std::max(prior.cy, prior.height - prior.cy));
     for (int i = 0; i < kRadii; ++i) {
-      radius[i] = corner / prior.focal_px * (i + 1) / kRadii;
+      radius[i] = prior.CornerRadius() * (i + 1) / kRadii;
     }
   }
   template <typename T>

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace obsfm {
 
@@ -38,9 +39,7 @@ const char* CalibrationStatusName(CameraCalibrationState::Status status) {
 }
 
 bool RadialDistortionIsMonotonic(const CameraIntrinsics& k) {
-  const double corner = std::hypot(std::max(k.cx, k.width - k.cx),
-                                   std::max(k.cy, k.height - k.cy)) /
-                        k.focal_px;
+  const double corner = k.CornerRadius();
   constexpr int kSteps = 64;
   for (int i = 1; i <= kSteps; ++i) {
     const double r2 = std::pow(corner * i / kSteps, 2);
@@ -52,9 +51,7 @@ bool RadialDistortionIsMonotonic(const CameraIntrinsics& k) {
   return true;
 }
 
-std::string ImplausibleIntrinsics(const SfmCamera& camera,
-                                  double max_focal_change, bool check_focal) {
-  const CameraIntrinsics& k = camera.intrinsics;
+std::string UnphysicalIntrinsics(const CameraIntrinsics& k) {
   if (!std::isfinite(k.focal_px) || k.focal_px <= 0) {
     return fmt::format("focal length {} px", k.focal_px);
   }
@@ -68,17 +65,25 @@ std::string ImplausibleIntrinsics(const SfmCamera& camera,
         "before its corner",
         k.k1, k.k2, k.k3);
   }
-  if (check_focal && camera.focal_known && camera.prior.focal_px > 0) {
-    const double ratio = k.focal_px / camera.prior.focal_px;
-    if (std::max(ratio, 1 / ratio) - 1 > max_focal_change) {
-      return fmt::format(
-          "focal {:.1f} px is {:+.1f} % from the prior {:.1f} "
-          "px (bound {:.0f} %)",
-          k.focal_px, 100 * (ratio - 1), camera.prior.focal_px,
-          100 * max_focal_change);
-    }
-  }
   return "";
+}
+
+std::string FocalOutOfBound(const SfmCamera& camera, double max_focal_change) {
+  if (!camera.focal_known || !(camera.prior.focal_px > 0)) return "";
+  const double ratio = camera.intrinsics.focal_px / camera.prior.focal_px;
+  if (std::max(ratio, 1 / ratio) - 1 <= max_focal_change) return "";
+  return fmt::format(
+      "focal {:.1f} px is {:+.1f} % from the prior {:.1f} px "
+      "(bound {:.0f} %)",
+      camera.intrinsics.focal_px, 100 * (ratio - 1), camera.prior.focal_px,
+      100 * max_focal_change);
+}
+
+std::string ImplausibleIntrinsics(const SfmCamera& camera,
+                                  double max_focal_change, bool check_focal) {
+  const std::string unphysical = UnphysicalIntrinsics(camera.intrinsics);
+  if (!unphysical.empty() || !check_focal) return unphysical;
+  return FocalOutOfBound(camera, max_focal_change);
 }
 
 namespace {
@@ -123,27 +128,94 @@ std::vector<int64_t> ChooseRefinedCameras(
 struct Failure {
   int64_t camera_id;
   std::string why;
-  bool focal_only;  // only the focal bound failed
+  bool focal_only;  // physical, only beyond the focal bound
 };
 
-// Resets a failed camera to its prior and holds it (see the header).
-void Hold(const Failure& f, const Reconstruction& before, Reconstruction* rec,
-          SelfCalibrationState* state, BundleAdjustmentConfig* config) {
-  SfmCamera& camera = rec->cameras.at(f.camera_id);
-  CameraCalibrationState& s = state->cameras[f.camera_id];
-  s.reason = f.why;
-  if (camera.distortion_known || !f.focal_only) {
-    // Without a known distortion the last checked intrinsics are held.
-    camera.intrinsics = camera.distortion_known
-                            ? camera.prior
-                            : before.cameras.at(f.camera_id).intrinsics;
-    s.status = Status::kHeld;
-    config->constant_cameras.insert(f.camera_id);
-  } else {
-    camera.intrinsics.focal_px = camera.prior.focal_px;
-    s.status = Status::kFocalHeld;
-    config->focal_held_cameras.insert(f.camera_id);
+// What an adjustment changes (poses, rigs, intrinsics, points, control
+// points), so that it can be undone without copying the reconstruction's
+// keypoints and tracks.
+class AdjustedState {
+ public:
+  AdjustedState(const Reconstruction& rec, const BundleAdjustmentConfig& config)
+      : cam_from_rig_(rec.cam_from_rig) {
+    for (const auto& [id, image] : rec.images) {
+      if (image.registered) poses_[id] = image.cam_from_world;
+    }
+    for (const auto& [id, camera] : rec.cameras) {
+      intrinsics_[id] = camera.intrinsics;
+    }
+    for (const auto& [id, point] : rec.points()) points_[id] = point.xyz;
+    if (config.control_points) {
+      for (const ControlPointBlock& c : *config.control_points) {
+        control_.push_back(c.xyz);
+      }
+    }
   }
+
+  void Restore(Reconstruction* rec,
+               const BundleAdjustmentConfig& config) const {
+    rec->cam_from_rig = cam_from_rig_;
+    for (const auto& [id, pose] : poses_) {
+      rec->images.at(id).cam_from_world = pose;
+    }
+    for (const auto& [id, k] : intrinsics_) rec->cameras.at(id).intrinsics = k;
+    for (const auto& [id, xyz] : points_) rec->mutable_point(id).xyz = xyz;
+    for (size_t i = 0; i < control_.size(); ++i) {
+      (*config.control_points)[i].xyz = control_[i];
+    }
+  }
+
+  const CameraIntrinsics& intrinsics(int64_t camera_id) const {
+    return intrinsics_.at(camera_id);
+  }
+
+ private:
+  std::map<int64_t, Rigid3d> cam_from_rig_, poses_;
+  std::map<int64_t, CameraIntrinsics> intrinsics_;
+  std::unordered_map<int64_t, Eigen::Vector3d> points_;
+  std::vector<Eigen::Vector3d> control_;
+};
+
+// The refined cameras that fail the checks (the focal bound only while the
+// prior is trusted).
+std::vector<Failure> FindFailures(const SelfCalibrationOptions& calibration,
+                                  const std::vector<int64_t>& refined,
+                                  const Reconstruction& rec,
+                                  SelfCalibrationState* state) {
+  std::vector<Failure> failures;
+  for (const int64_t id : refined) {
+    CameraCalibrationState& s = state->cameras[id];
+    const SfmCamera& camera = rec.cameras.at(id);
+    Failure f{id, UnphysicalIntrinsics(camera.intrinsics), false};
+    if (f.why.empty() && s.status != Status::kPriorRejected &&
+        s.status != Status::kFocalHeld) {
+      f.why = FocalOutOfBound(camera, calibration.max_focal_change);
+      f.focal_only = true;
+    }
+    if (!f.why.empty()) {
+      failures.push_back(f);
+    } else if (s.status == Status::kNotRefined) {
+      s.status = Status::kRefined;
+    }
+  }
+  return failures;
+}
+
+// Resets a failed camera to its prior and holds it (see the header); the
+// status it gets.
+Status Hold(const Failure& f, const AdjustedState& before, Reconstruction* rec,
+            BundleAdjustmentConfig* config) {
+  SfmCamera& camera = rec->cameras.at(f.camera_id);
+  if (f.focal_only && !camera.distortion_known) {
+    camera.intrinsics.focal_px = camera.prior.focal_px;
+    config->focal_held_cameras.insert(f.camera_id);
+    return Status::kFocalHeld;
+  }
+  // Without a known distortion the last checked intrinsics are held.
+  camera.intrinsics =
+      camera.distortion_known ? camera.prior : before.intrinsics(f.camera_id);
+  config->constant_cameras.insert(f.camera_id);
+  return Status::kHeld;
 }
 
 }  // namespace
@@ -157,62 +229,47 @@ BundleAdjustmentSummary BundleAdjustWithSelfCalibration(
   const std::vector<int64_t> refined =
       ChooseRefinedCameras(calibration, *rec, state, &config);
   if (refined.empty()) return BundleAdjust(options, config, rec);
-  const Reconstruction before = *rec;
+  const AdjustedState before(*rec, config);
   const BundleAdjustmentSummary first = BundleAdjust(options, config, rec);
-  std::vector<Failure> failures;
-  for (const int64_t id : refined) {
-    CameraCalibrationState& s = state->cameras[id];
-    const SfmCamera& camera = rec->cameras.at(id);
-    const bool check_focal =
-        s.status != Status::kPriorRejected && s.status != Status::kFocalHeld;
-    const std::string physical = ImplausibleIntrinsics(camera, 0, false);
-    const std::string focal = ImplausibleIntrinsics(
-        camera, calibration.max_focal_change, check_focal);
-    if (focal.empty()) {
-      if (s.status == Status::kNotRefined) s.status = Status::kRefined;
-      continue;
-    }
-    failures.push_back({id, focal, physical.empty()});
-  }
+  const std::vector<Failure> failures =
+      FindFailures(calibration, refined, *rec, state);
   if (failures.empty()) return first;
 
   // Redo from the state before, the failed cameras held.
-  Reconstruction refined_result = std::move(*rec);
-  *rec = before;
-  SelfCalibrationState refined_state = *state;
-  for (const Failure& f : failures) Hold(f, before, rec, state, &config);
+  const AdjustedState refined_result(*rec, config);
+  before.Restore(rec, config);
+  std::vector<Status> held_status;
+  for (const Failure& f : failures) {
+    held_status.push_back(Hold(f, before, rec, &config));
+  }
   const BundleAdjustmentSummary held = BundleAdjust(options, config, rec);
-  const bool focal_only =
-      std::all_of(failures.begin(), failures.end(),
-                  [](const Failure& f) { return f.focal_only; });
   const bool data_disagree =
-      focal_only &&
+      std::all_of(failures.begin(), failures.end(),
+                  [](const Failure& f) { return f.focal_only; }) &&
       held.final_rmse_px >
           first.final_rmse_px * (1 + calibration.held_rmse_tolerance);
-  for (const Failure& f : failures) {
+  for (size_t i = 0; i < failures.size(); ++i) {
+    const Failure& f = failures[i];
+    const Status status =
+        data_disagree ? Status::kPriorRejected : held_status[i];
+    state->cameras[f.camera_id] = {status, f.why};
     const std::string line =
         data_disagree
             ? fmt::format(
-                  "camera {}: {}, but holding the prior raises the "
-                  "RMSE from {:.3f} to {:.3f} px: the prior is "
-                  "wrong, the refined value is kept",
+                  "camera {}: {}, but holding the prior raises the RMSE from "
+                  "{:.3f} to {:.3f} px: the prior is wrong, the refined value "
+                  "is kept",
                   f.camera_id, f.why, first.final_rmse_px, held.final_rmse_px)
             : fmt::format(
                   "camera {}: {}; {} (RMSE {:.3f} px held, {:.3f} px "
                   "refined)",
-                  f.camera_id, f.why,
-                  CalibrationStatusName(state->cameras[f.camera_id].status),
+                  f.camera_id, f.why, CalibrationStatusName(status),
                   held.final_rmse_px, first.final_rmse_px);
     spdlog::warn("self-calibration: {}", line);
     state->events.push_back(line);
   }
   if (!data_disagree) return held;
-  *rec = std::move(refined_result);
-  for (const Failure& f : failures) {
-    refined_state.cameras[f.camera_id] = {Status::kPriorRejected, f.why};
-  }
-  refined_state.events = state->events;
-  *state = std::move(refined_state);
+  refined_result.Restore(rec, config);
   return first;
 }
 

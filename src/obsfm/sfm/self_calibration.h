@@ -56,8 +56,13 @@ struct SelfCalibrationState {
 
 const char* CalibrationStatusName(CameraCalibrationState::Status status);
 
-// Empty when the camera is physical, else why not (in words). The focal
-// bound is not tested when check_focal is false.
+// Empty when the intrinsics are physical (finite positive focal length,
+// principal point in the image, monotonic radial distortion), else why not.
+std::string UnphysicalIntrinsics(const CameraIntrinsics& intrinsics);
+// Empty when the focal length lies within max_focal_change of a known prior
+// (or none is known), else by how much it does not.
+std::string FocalOutOfBound(const SfmCamera& camera, double max_focal_change);
+// The first of the two that fails (the focal bound only when check_focal).
 std::string ImplausibleIntrinsics(const SfmCamera& camera,
                                   double max_focal_change, bool check_focal);
 
