@@ -10,7 +10,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "obsfm/io/database.h"
 #include "obsfm/util/text_file.h"
@@ -69,8 +71,8 @@ TEST_F(DistortedLensE2eTest, EveryImageOrientedAtTheTrueFocalLength) {
   EXPECT_EQ(s["images_oriented"], 40);
   EXPECT_LT(s["reprojection_rmse_px"].get<double>(), 0.5);
   EXPECT_LT(s["gt"]["position_rmse_m"].get<double>(), 2 * kGsd);
-  ASSERT_EQ(s["cameras"].size(), 1u);
-  const Json& camera = s["cameras"][0];
+  ASSERT_EQ(s["calibration"].size(), 1u);
+  const Json& camera = s["calibration"][0];
   EXPECT_NEAR(camera["focal_px"].get<double>(), kTrueFocal, 0.01 * kTrueFocal);
   EXPECT_EQ(camera["self_calibration"], "refined");
   // The rig file's distortion is where the curve stays.
@@ -102,7 +104,7 @@ TEST_F(DistortedLensE2eTest, ARigFocalLength20PercentOffIsFlaggedNotFollowed) {
   const Json s = SummaryOf(out);
   EXPECT_EQ(s["images_oriented"], 40);
   EXPECT_LT(s["gt"]["position_rmse_m"].get<double>(), 2 * kGsd);
-  const Json& camera = s["cameras"][0];
+  const Json& camera = s["calibration"][0];
   EXPECT_NEAR(camera["prior_focal_px"].get<double>(), 1.2 * kTrueFocal, 1.0);
   EXPECT_NEAR(camera["focal_px"].get<double>(), kTrueFocal, 0.01 * kTrueFocal);
   EXPECT_EQ(camera["self_calibration"], "refined against the prior");
@@ -112,6 +114,63 @@ TEST_F(DistortedLensE2eTest, ARigFocalLength20PercentOffIsFlaggedNotFollowed) {
         w.get<std::string>().find("the prior is wrong") != std::string::npos;
   }
   EXPECT_TRUE(flagged) << s["warnings"];
+}
+
+// The pairs of a COLMAP pair list, as database pair ids.
+std::set<uint64_t> PairIdsOf(const fs::path& list, const Database& db) {
+  std::map<std::string, int64_t> ids;
+  for (const DbImage& image : db.ReadImages()) ids[image.name] = image.image_id;
+  std::set<uint64_t> pairs;
+  for (const std::string& line : TextFile::Read(list.string()).lines) {
+    const size_t space = line.find(' ');
+    pairs.insert(Database::PairId(ids.at(line.substr(0, space)),
+                                  ids.at(line.substr(space + 1))));
+  }
+  return pairs;
+}
+
+TEST_F(DistortedLensE2eTest, TheRepairOrientsAtLeastAsManyImagesAsNoRepair) {
+  ASSERT_EQ(run_.code, 0) << run_.out;
+  const Json with = SummaryOf(Workspace());
+  const Json pairs_json = Json::parse(
+      ReadFileBytes((Workspace() / "pairs" / "pairs.json").string()));
+  const size_t selected = pairs_json["pairs"].get<size_t>();
+  const size_t repaired = with["pairs_repaired"].get<size_t>();
+  EXPECT_TRUE(with["repair"]["ran"].get<bool>());
+  EXPECT_EQ(pairs_json["pairs_repaired"].get<size_t>(), repaired);
+  EXPECT_EQ(pairs_json["pairs_matched"].get<size_t>(), selected + repaired);
+  EXPECT_EQ(TextFile::Read((Workspace() / "pairs" / "repaired.txt").string())
+                .lines.size(),
+            repaired);
+  EXPECT_EQ(with["repair"]["pairs"].size(), repaired);
+  // Within the budget of 2.5 pairs per image.
+  EXPECT_LE(selected + repaired, 100u);
+  EXPECT_EQ(with["pairs_selected"].get<size_t>(), selected);
+
+  // The same database without the repaired pairs, mapped with --no-repair.
+  const fs::path out = root_ / "no_repair";
+  fs::create_directories(out);
+  const fs::path db_path = out / "database.db";
+  fs::copy_file(Workspace() / "database.db", db_path);
+  {
+    Database db = Database::Open(db_path.string());
+    const std::set<uint64_t> keep =
+        PairIdsOf(Workspace() / "pairs" / "pairs.txt", db);
+    EXPECT_EQ(keep.size(), selected);
+    EXPECT_EQ(db.DeletePairsNotIn(keep), repaired);
+  }
+  const CommandResult map = RunCommand(fmt::format(
+      "{} -v 0 map --no-repair --images {} --pos {} --rig {} --database {} "
+      "--out {}",
+      kObsfm, (Block() / "images").string(), (Block() / "pos.csv").string(),
+      (Block() / "rig.json").string(), db_path.string(), out.string()));
+  ASSERT_EQ(map.code, 0) << map.out;
+  const Json without = SummaryOf(out);
+  EXPECT_EQ(without["pairs_repaired"], 0);
+  EXPECT_FALSE(without["repair"]["ran"].get<bool>());
+  EXPECT_EQ(without["pairs_selected"].get<size_t>(), selected);
+  EXPECT_GE(with["images_oriented"].get<size_t>(),
+            without["images_oriented"].get<size_t>());
 }
 
 }  // namespace

@@ -189,19 +189,29 @@ TEST_F(RunE2eTest, AnotherMethodKeepsFeaturesAndDropsUnselectedPairs) {
   for (const DbImage& image : db.ReadImages()) {
     EXPECT_TRUE(db.HasKeypoints(image.image_id)) << image.name;
   }
-  // Exactly the new selection's pairs are in the database.
-  std::ifstream list(ws / "pairs" / "pairs.txt");
-  std::set<uint64_t> selected;
-  for (std::string a, b; list >> a >> b;) {
-    selected.insert(
-        Database::PairId(db.ReadImage(a)->image_id, db.ReadImage(b)->image_id));
-  }
-  EXPECT_EQ(db.NumRows("two_view_geometries"), selected.size());
-  for (const VerifiedPair& pair : db.ReadVerifiedPairs()) {
-    EXPECT_TRUE(
-        selected.count(Database::PairId(pair.image_id1, pair.image_id2)));
-  }
+  // Exactly the new selection's pairs and those the repair added for its
+  // weak images (a spanning tree leaves many) are in the database.
+  auto read_list = [&](const fs::path& path) {
+    std::ifstream list(path);
+    std::set<uint64_t> pairs;
+    for (std::string a, b; list >> a >> b;) {
+      pairs.insert(Database::PairId(db.ReadImage(a)->image_id,
+                                    db.ReadImage(b)->image_id));
+    }
+    return pairs;
+  };
+  const std::set<uint64_t> selected = read_list(ws / "pairs" / "pairs.txt");
+  const std::set<uint64_t> repaired = read_list(ws / "pairs" / "repaired.txt");
   const Json s = Json::parse(ReadFileBytes((ws / "summary.json").string()));
+  EXPECT_EQ(s["pairs_repaired"].get<size_t>(), repaired.size());
+  EXPECT_GT(repaired.size(), 0u);
+  EXPECT_LE(selected.size() + repaired.size(), 75u);  // 2.5 per image
+  EXPECT_EQ(db.NumRows("two_view_geometries"),
+            selected.size() + repaired.size());
+  for (const VerifiedPair& pair : db.ReadVerifiedPairs()) {
+    const uint64_t id = Database::PairId(pair.image_id1, pair.image_id2);
+    EXPECT_TRUE(selected.count(id) != repaired.count(id));
+  }
   EXPECT_EQ(s["method"], "mst");
   // Extraction was skipped: which backend made the features is still known.
   EXPECT_EQ(s["features_backend"], Json({{"cpu", 30}}));

@@ -113,6 +113,21 @@ void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m) {
                 "pair (COLMAP ignores them)");
 }
 
+void AddRepairFlags(CLI::App* cmd, RepairOptions& r) {
+  cmd->add_flag("!--no-repair", r.enabled,
+                "no extra pairs matched for weakly registered images");
+  cmd->add_option("--repair-max-pairs-per-image", r.max_pairs_per_image,
+                  "the repair stops when all matched pairs reach this many "
+                  "per image")
+      ->capture_default_str()
+      ->check(CheckedBy(&RepairOptions::max_pairs_per_image));
+  cmd->add_option("--repair-min-multiview-features", r.min_multiview_features,
+                  "an image with fewer features in tracks of three or more "
+                  "images is weak")
+      ->capture_default_str()
+      ->check(CheckedBy(&RepairOptions::min_multiview_features));
+}
+
 void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig) {
   cmd->add_option("--truth", truth,
                   "true poses (POS format, e.g. a rendered block's "

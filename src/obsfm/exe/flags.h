@@ -133,6 +133,10 @@ void MakeOutputFolder(const std::string& out);
 // and the bounds that keep the intrinsics physical.
 void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m);
 
+// The repair of weakly connected images (map, run): --no-repair and its
+// thresholds.
+void AddRepairFlags(CLI::App* cmd, RepairOptions& r);
+
 // --truth, --truth-rig: ground truth of synthetic blocks (summary.json "gt").
 void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig);
 

@@ -72,6 +72,7 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
       ->capture_default_str()
       ->check(CheckedBy(&IncrementalMapperOptions::filter_min_tri_angle_deg));
   AddSelfCalibrationFlags(cmd, m);
+  AddRepairFlags(cmd, options->repair);
   cmd->add_flag(
       "--single-model",
       [options](int64_t) { options->mapper.multiple_models = false; },
@@ -102,7 +103,15 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
           if (!flags->pos.empty()) throw;
           spdlog::warn("map: no GNSS frame from the images ({})", e.what());
         }
-        if (priors) AddPriorsToMapInput(*priors, *options, &input);
+        if (priors) {
+          AddPriorsToMapInput(*priors, *options, &input);
+          // The Reduced-TCN of the default selection: the repair's
+          // candidates (every pair matched so far counts as selected).
+          if (options->repair.enabled) {
+            input.repair_candidates =
+                RepairCandidates(*priors, PairSelectionOptions{});
+          }
+        }
       }
       if (!truth->empty()) {
         input.truth =
@@ -120,6 +129,11 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
           "reprojection RMSE {:.3f} px\n",
           best.points, best.observations, best.mean_track_length,
           best.reprojection_rmse_px);
+      if (s.repair.ran) {
+        fmt::print("repair: {} weak images, {} pairs added, {} still weak\n",
+                   s.repair.weak_images.size(), s.repair.pairs_added,
+                   s.repair.still_weak);
+      }
       if (s.georeferenced) {
         fmt::print(
             "georeferenced to {} GNSS priors ({} inliers, RMSE {:.2f} m)\n",

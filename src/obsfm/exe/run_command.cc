@@ -38,6 +38,7 @@ void AddRunCommand(CLI::App& app, std::function<int()>& run) {
       ->check(CheckedBy(&RunOptions::max_images_without_priors));
   flags->Add(cmd, *o);
   AddSelfCalibrationFlags(cmd, o->map.mapper);
+  AddRepairFlags(cmd, o->map.repair);
   AddTruthFlags(cmd, o->truth, o->truth_rig);
   cmd->callback([&run, o, flags] {
     run = [o, flags]() {

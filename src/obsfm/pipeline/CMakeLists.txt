@@ -1,6 +1,6 @@
 obsfm_add_library(obsfm_pipeline
   SRCS priors_stage.cc pairs_stage.cc extract_stage.cc match_stage.cc map_stage.cc
-       mapper_input.cc workspace.cc stage_steps.cc
+       mapper_input.cc repair_stage.cc workspace.cc stage_steps.cc
        run_pipeline.cc eval_pipeline.cc
   DEPS obsfm_priors obsfm_pairs obsfm_graph obsfm_report obsfm_synthetic obsfm_feature obsfm_io obsfm_matching obsfm_sfm
        nlohmann_json::nlohmann_json)
@@ -12,4 +12,6 @@ obsfm_add_test(pipeline pairs_stage_test SRCS pairs_stage_test.cc
 obsfm_add_test(pipeline extract_stage_test SRCS extract_stage_test.cc
   DEPS obsfm_pipeline)
 obsfm_add_test(pipeline match_stage_test SRCS match_stage_test.cc
+  DEPS obsfm_pipeline)
+obsfm_add_test(pipeline repair_stage_test SRCS repair_stage_test.cc
   DEPS obsfm_pipeline)

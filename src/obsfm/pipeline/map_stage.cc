@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -73,16 +74,26 @@ void ExportInCrs(const Reconstruction& rec, const Eigen::Vector2d& origin,
   WriteFileAtomically((folder / "points.ply").string(), ply);
 }
 
-// Mean colour of each point's observations.
-void ColourPoints(const std::string& folder, Reconstruction* rec) {
+// Mean colour of each point's observations; the images that could not be
+// read are added to `unread` (their observations give no colour).
+void ColourPoints(const std::string& folder, Reconstruction* rec,
+                  std::set<std::string>* unread) {
   std::map<int64_t, Eigen::Vector3d> sum;
   std::map<int64_t, int> count;
   for (const int64_t id : rec->RegisteredImageIds()) {
     const SfmImage& image = rec->images.at(id);
+    const fs::path path = fs::path(folder) / image.name;
+    std::error_code ec;
+    // OpenCV logs its own warning for a missing file; ours is one line.
     const cv::Mat bgr =
-        cv::imread((fs::path(folder) / image.name).string(),
-                   cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
-    if (bgr.empty()) continue;
+        fs::is_regular_file(path, ec)
+            ? cv::imread(path.string(),
+                         cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION)
+            : cv::Mat();
+    if (bgr.empty()) {
+      unread->insert(image.name);
+      continue;
+    }
     const CameraIntrinsics& k = rec->cameras.at(image.camera_id).intrinsics;
     const double sx = double(bgr.cols) / k.width,
                  sy = double(bgr.rows) / k.height;
@@ -183,9 +194,108 @@ std::vector<CameraReport> CameraReportsOf(const Reconstruction& rec,
   return reports;
 }
 
+// Step 1 of MapDatabase: the mapper's input from the database, with GNSS
+// sigmas and exposures, and the ground control points.
+MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
+                       MapSummary* summary_out,
+                       std::vector<GroundControlPoint>* gcps) {
+  MapSummary& summary = *summary_out;
+  MapperInput mapper_input;
+  {
+    const Database db = Database::Open(input.database_path);
+    mapper_input = LoadMapperInput(
+        db, input.only_pairs.empty() ? nullptr : &input.only_pairs);
+    summary.pairs_selected = input.only_pairs.empty() ? db.NumRows("matches")
+                                                      : input.only_pairs.size();
+  }
+  summary.images_total = mapper_input.scene.images.size();
+  summary.enu_origin_lat_lon = input.enu_origin_lat_lon;
+  if (!input.gcp_path.empty()) {
+    std::map<std::string, int64_t> image_ids;
+    for (const auto& [id, image] : mapper_input.scene.images) {
+      image_ids[image.name] = id;
+    }
+    Eigen::Vector2d origin;
+    *gcps = LoadGroundControl(input, mapper_input, image_ids, &origin,
+                              &summary.gcp_crs);
+    summary.enu_origin_lat_lon = origin;
+    summary.has_gcps = true;
+  }
+  summary.pairs_verified = mapper_input.pairs.size();
+  summary.tracks = mapper_input.tracks.tracks.size();
+  for (auto& [id, image] : mapper_input.scene.images) {
+    auto exposure = input.exposures.find(image.name);
+    if (exposure != input.exposures.end()) image.exposure = exposure->second;
+    auto it = input.prior_sigmas.find(image.name);
+    image.prior_sigma =
+        it != input.prior_sigmas.end()
+            ? Eigen::Vector3d(it->second.first, it->second.first,
+                              it->second.second)
+            : Eigen::Vector3d(options.default_sigma_xy_m,
+                              options.default_sigma_xy_m,
+                              options.default_sigma_z_m);
+  }
+  return mapper_input;
+}
+
+// Steps 0-2 of MapDatabase: the repair before mapping, tracks and the
+// mapper, and when the mapper left images out of the largest model and the
+// repair finds verified pairs joining them to it, tracks and mapper again.
+template <typename Stage>
+std::vector<Reconstruction> RepairAndMap(
+    const MapInput& input, const MapStageOptions& options, const Stage& stage,
+    MapSummary* summary_out, std::vector<GroundControlPoint>* gcps) {
+  MapSummary& summary = *summary_out;
+  const bool repair_on = options.repair.enabled &&
+                         !input.repair_candidates.empty() &&
+                         input.only_pairs.empty();
+  RepairOptions repair = options.repair;
+  repair.matching.num_threads = options.num_threads;
+  Timer t0;
+  if (repair_on) {
+    summary.repair =
+        RepairWeakImages(input.database_path, input.repair_candidates,
+                         input.selected_pairs, repair);
+  }
+  stage("repair", t0);
+  for (int pass = 0;; ++pass) {
+    Timer t1;
+    MapperInput mapper_input = LoadTracks(input, options, &summary, gcps);
+    stage("tracks", t1);
+    Timer t2;
+    IncrementalMapperOptions mapper_options = options.mapper;
+    mapper_options.ba.num_threads = options.num_threads;
+    std::vector<Reconstruction> models =
+        RunIncrementalMapper(mapper_input, mapper_options, &summary.mapper);
+    summary.unregistered = summary.mapper.unregistered;
+    stage("mapper", t2);
+    std::set<std::string> oriented;
+    if (!models.empty()) {
+      for (const int64_t id : models[0].RegisteredImageIds()) {
+        oriented.insert(models[0].images.at(id).name);
+      }
+    }
+    if (!repair_on || pass > 0 || oriented.empty() ||
+        oriented.size() == summary.images_total) {
+      return models;
+    }
+    Timer tr;
+    const size_t verified =
+        RepairUnorientedImages(input.database_path, input.repair_candidates,
+                               oriented, repair, &summary.repair);
+    stage("repair", tr);
+    if (verified == 0) return models;
+    spdlog::info("map: {} pairs verified for images left out: mapping again",
+                 verified);
+    summary.repair.remapped = true;
+    summary.mapper = MapperSummary();
+  }
+}
+
 }  // namespace
 
 void MapStageOptions::Check() const {
+  repair.Check();
   mapper.Check();
   if (!(default_sigma_xy_m > 0) || !(default_sigma_z_m > 0)) {
     throw std::invalid_argument("default GNSS sigmas must be > 0");
@@ -224,64 +334,28 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   options.Check();
   MapSummary summary;
   Timer total;
+  // A step done twice (repair, tracks, mapper) adds to its time.
   auto stage = [&](const std::string& name, Timer& t) {
-    summary.timings_s.push_back({name, t.ElapsedSeconds()});
+    auto& timings = summary.timings_s;
+    auto it =
+        std::find_if(timings.begin(), timings.end(),
+                     [&](const auto& entry) { return entry.first == name; });
+    if (it == timings.end()) {
+      timings.push_back({name, t.ElapsedSeconds()});
+    } else {
+      it->second += t.ElapsedSeconds();
+    }
     spdlog::info("map: stage {} done in {:.2f} s", name, t.ElapsedSeconds());
   };
 
-  // 1. Tracks.
-  Timer t1;
   if (!fs::exists(input.database_path)) {
     throw InputError(input.database_path + ": database not found");
   }
-  MapperInput mapper_input;
-  {
-    const Database db = Database::Open(input.database_path);
-    mapper_input = LoadMapperInput(
-        db, input.only_pairs.empty() ? nullptr : &input.only_pairs);
-    summary.pairs_selected = input.only_pairs.empty() ? db.NumRows("matches")
-                                                      : input.only_pairs.size();
-  }
-  summary.images_total = mapper_input.scene.images.size();
-  summary.enu_origin_lat_lon = input.enu_origin_lat_lon;
+  // 0. Repair; 1. tracks; 2. mapping (again after a repair of images it
+  // left out).
   std::vector<GroundControlPoint> gcps;
-  if (!input.gcp_path.empty()) {
-    std::map<std::string, int64_t> image_ids;
-    for (const auto& [id, image] : mapper_input.scene.images) {
-      image_ids[image.name] = id;
-    }
-    Eigen::Vector2d origin;
-    gcps = LoadGroundControl(input, mapper_input, image_ids, &origin,
-                             &summary.gcp_crs);
-    summary.enu_origin_lat_lon = origin;
-    summary.has_gcps = true;
-  }
-  summary.pairs_verified = mapper_input.pairs.size();
-  summary.tracks = mapper_input.tracks.tracks.size();
-  for (auto& [id, image] : mapper_input.scene.images) {
-    auto exposure = input.exposures.find(image.name);
-    if (exposure != input.exposures.end()) image.exposure = exposure->second;
-    auto it = input.prior_sigmas.find(image.name);
-    image.prior_sigma =
-        it != input.prior_sigmas.end()
-            ? Eigen::Vector3d(it->second.first, it->second.first,
-                              it->second.second)
-            : Eigen::Vector3d(options.default_sigma_xy_m,
-                              options.default_sigma_xy_m,
-                              options.default_sigma_z_m);
-  }
-  stage("tracks", t1);
-
-  // 2. Incremental mapping.
-  Timer t2;
-  IncrementalMapperOptions mapper_options = options.mapper;
-  mapper_options.ba.num_threads = options.num_threads;
-  MapperSummary mapper_summary;
   std::vector<Reconstruction> models =
-      RunIncrementalMapper(mapper_input, mapper_options, &mapper_summary);
-  summary.unregistered = mapper_summary.unregistered;
-  summary.mapper = mapper_summary;
-  stage("mapper", t2);
+      RepairAndMap(input, options, stage, &summary, &gcps);
   if (models.empty()) {
     summary.warnings.push_back(
         "no model: too few verified matches to initialise");
@@ -367,7 +441,16 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   // 5. Colours; 6. export.
   Timer t5;
   if (!input.image_folder.empty()) {
-    for (Reconstruction& m : models) ColourPoints(input.image_folder, &m);
+    std::set<std::string> unread;
+    for (Reconstruction& m : models) {
+      ColourPoints(input.image_folder, &m, &unread);
+    }
+    if (!unread.empty()) {
+      summary.warnings.push_back(fmt::format(
+          "{} of the oriented images could not be read from {} (e.g. {}): "
+          "their points have no colour from them",
+          unread.size(), input.image_folder, *unread.begin()));
+    }
   }
   stage("colours", t5);
   Timer t6;
@@ -399,6 +482,46 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
                       MapSummaryToJson(summary));
   return summary;
 }
+
+namespace {
+
+nlohmann::ordered_json RepairToJson(const RepairSummary& r) {
+  nlohmann::ordered_json weak = nlohmann::ordered_json::array();
+  for (const WeakImage& w : r.weak_images) {
+    if (weak.size() >= 1000) break;
+    weak.push_back({{"image", w.name},
+                    {"verified_pairs", w.verified_pairs},
+                    {"failed_pairs", w.failed_pairs},
+                    {"multiview_features", w.multiview_features},
+                    {"reason", w.reason}});
+  }
+  nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
+  for (const RepairedPair& p : r.pairs) {
+    pairs.push_back(
+        {{"image1", p.name1},
+         {"image2", p.name2},
+         {"weight", p.weight},
+         {"for_image", p.image.empty() ? nlohmann::ordered_json(nullptr)
+                                       : nlohmann::ordered_json(p.image)},
+         {"verified", p.verified},
+         {"inliers", p.inliers}});
+  }
+  return {{"ran", r.ran},
+          {"pairs_before", r.pairs_before},
+          {"budget", r.budget},
+          {"candidates", r.candidates},
+          {"rounds", r.rounds},
+          {"weak_images", r.weak_images.size()},
+          {"still_weak", r.still_weak},
+          {"pairs_added", r.pairs_added},
+          {"unoriented", r.unoriented},
+          {"remapped", r.remapped},
+          {"time_s", r.time_s},
+          {"weak", weak},
+          {"pairs", pairs}};
+}
+
+}  // namespace
 
 std::string MapSummaryToJson(const MapSummary& s) {
   nlohmann::ordered_json j;
@@ -447,11 +570,16 @@ std::string MapSummaryToJson(const MapSummary& s) {
         {"principal_point_px", {k.cx, k.cy}},
         {"radial", {k.k1, k.k2, k.k3}},
         {"prior_radial", {prior.k1, prior.k2, prior.k3}},
-        {"tangential", {k.p1, k.p2}}};
+        {"tangential", {k.p1, k.p2}},
+        {"held",
+         calibration.status == CameraCalibrationState::Status::kHeld ||
+             calibration.status == CameraCalibrationState::Status::kFocalHeld}};
     if (!calibration.reason.empty()) c["reason"] = calibration.reason;
     cameras.push_back(c);
   }
-  j["cameras"] = cameras;
+  j["calibration"] = cameras;
+  j["pairs_repaired"] = s.repair.pairs.size();
+  j["repair"] = RepairToJson(s.repair);
   j["unregistered"] = s.unregistered;
   j["georeferenced"] = s.georeferenced;
   if (s.georeference.images_with_priors > 0) {

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "obsfm/pipeline/repair_stage.h"
 #include "obsfm/priors/image_priors.h"
 #include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/georeference.h"
@@ -16,6 +17,9 @@
 namespace obsfm {
 
 struct MapStageOptions {
+  // Step 0: more pairs for weakly connected images (with candidates in the
+  // input; `--no-repair`).
+  RepairOptions repair;
   IncrementalMapperOptions mapper;
   GeoreferenceOptions georeference;
   // After the similarity to the GNSS priors, a bundle adjustment with the
@@ -64,6 +68,7 @@ struct MapSummary {
   GroundControlReport ground_control;
   std::optional<Eigen::Vector2d> enu_origin_lat_lon;      // of the output frame
   std::vector<std::pair<std::string, double>> timings_s;  // stage: seconds
+  RepairSummary repair;
   std::vector<std::string> warnings;
   std::string backend = "cpu";  // of feature extraction and matching
   // Against the true poses, when given (synthetic data).
@@ -92,6 +97,10 @@ struct MapInput {
   std::set<std::string> dropped_images;
   // Map with these pairs of the database only (pair ids; empty: all).
   std::set<uint64_t> only_pairs;
+  // The repair's candidates (RepairCandidates; none: no repair) and the
+  // pair ids of the selection it adds to (empty: all matched pairs).
+  std::vector<RepairCandidate> repair_candidates;
+  std::set<uint64_t> selected_pairs;
 };
 
 // GNSS sigmas, exposures and the ENU origin of the priors, for MapDatabase.
@@ -102,11 +111,11 @@ void AddPriorsToMapInput(const PriorBlock& block,
 std::map<std::string, PoseSample> ReadTruthFile(const std::string& truth_path,
                                                 const std::string& rig_path);
 
-// Stage 5 in numbered, timed steps: (1) tracks from the database, (2)
-// incremental mapping with local and global BA, (3) similarity to the GNSS
-// priors, (4) BA with the priors, (4b) absolute BA with ground control
-// points and their residuals, (5) colours, (6) export (with GCPs also
-// georeferenced/cameras.csv and points.ply in the GCP file's CRS): sparse/
+// Stage 5 in numbered, timed steps: (0) repair (RepairWeakImages), (1) tracks
+// from the database, (2) incremental mapping with local and global BA, (3)
+// similarity to the GNSS priors, (4) BA with the priors, (4b) absolute BA with
+// ground control points and their residuals, (5) colours, (6) export (with GCPs
+// also georeferenced/cameras.csv and points.ply in the GCP file's CRS): sparse/
 // (COLMAP text model of the largest model; further models in sparse/N/),
 // sparse/points.ply and summary.json. Too few matches, a split block or
 // images without pairs are reported in the summary, not errors.

@@ -179,11 +179,16 @@ std::vector<std::pair<int64_t, int64_t>> ReadPairList(
 MatchSummary MatchPairs(const std::string& database_path,
                         const std::string& pairs_path,
                         const MatchStageOptions& options) {
+  Database db = Database::Open(database_path);
+  return MatchPairList(db, ReadPairList(pairs_path, db), options);
+}
+
+MatchSummary MatchPairList(
+    Database& db, const std::vector<std::pair<int64_t, int64_t>>& pairs,
+    const MatchStageOptions& options) {
   Timer timer;
   options.Check();
   const auto matcher = FeatureMatcher::Create(options.matching);
-  Database db = Database::Open(database_path);
-  const auto pairs = ReadPairList(pairs_path, db);
   MatchSummary summary;
   summary.backend = BackendName(matcher->backend());
   summary.pairs_total = pairs.size();

@@ -56,5 +56,9 @@ std::vector<std::pair<int64_t, int64_t>> ReadPairList(const std::string& path,
 MatchSummary MatchPairs(const std::string& database_path,
                         const std::string& pairs_path,
                         const MatchStageOptions& options);
+// The same for pairs of image ids (the repair's).
+MatchSummary MatchPairList(
+    Database& database, const std::vector<std::pair<int64_t, int64_t>>& pairs,
+    const MatchStageOptions& options);
 
 }  // namespace obsfm

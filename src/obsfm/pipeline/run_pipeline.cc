@@ -129,6 +129,7 @@ class PipelineRun {
   void RecordFeaturesBackend(const ExtractionSummary& e);
   double Match();
   double Map();
+  void WriteRepairedPairs(const RepairSummary& repair) const;
   double Report();
   void WriteRunTimings() const;
   void Note(const std::string& stage, const std::string& text) const {
@@ -192,6 +193,15 @@ std::string SelfCalibrationSettings(const IncrementalMapperOptions& m) {
       c.min_observations, !m.ignore_two_view_tracks);
 }
 
+// The repair's settings as one line (others redo the map stage).
+std::string RepairSettings(const RepairOptions& r) {
+  if (!r.enabled) return "off";
+  return fmt::format(
+      "min_pairs {} min_multiview {} failed {} per_image {} max {} rounds {}",
+      r.min_verified_pairs, r.min_multiview_features, r.weak_on_failed_pair,
+      r.pairs_per_weak_image, r.max_pairs_per_image, r.max_rounds);
+}
+
 // The inputs against the workspace's record: other images, POS or rig is
 // an error (unless everything from extract on is redone); another GCP or
 // truth file or other self-calibration settings redo from map, another pair
@@ -209,7 +219,8 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
   const std::map<std::string, std::string> map_inputs = {
       {"gcp", FileFingerprint(o_.gcp)},
       {"truth", FileFingerprint(o_.truth)},
-      {"self-calibration", SelfCalibrationSettings(o_.map.mapper)}};
+      {"self-calibration", SelfCalibrationSettings(o_.map.mapper)},
+      {"repair", RepairSettings(o_.map.repair)}};
   if (ws_.HasInputs()) {
     const std::vector<std::string> changed = ws_.ChangedInputs(inputs);
     if (!changed.empty() && redo.from > kExtract) {
@@ -452,8 +463,21 @@ double PipelineRun::Map() {
   input.image_folder = o_.images;
   input.out_folder = o_.out;
   input.gcp_path = o_.gcp;
+  MapStageOptions map = o_.map;
+  map.repair.matching = o_.matching;
   if (block_) {
     AddPriorsToMapInput(*block_, o_.map, &input);
+    // The selected pairs; the repair adds to them, and without it pairs an
+    // earlier repair added are not used.
+    const Database db = Database::Open(ws_.database().string());
+    for (const auto& [a, b] : ReadPairList(ws_.pairs_list().string(), db)) {
+      input.selected_pairs.insert(Database::PairId(a, b));
+    }
+    if (map.repair.enabled) {
+      input.repair_candidates = RepairCandidates(*block_, o_.pairs);
+    } else {
+      input.only_pairs = input.selected_pairs;
+    }
     for (const auto& [line, name] : block_->missing_images) {
       input.dropped_images.insert(name);
     }
@@ -466,15 +490,39 @@ double PipelineRun::Map() {
         ReadTruthFile(o_.truth, o_.truth_rig.empty() ? o_.rig : o_.truth_rig);
   }
   summary_.map =
-      MapStep(input, o_.map, o_.num_threads, display_, [](const MapSummary& m) {
+      MapStep(input, map, o_.num_threads, display_, [](const MapSummary& m) {
         const size_t oriented = m.models.empty() ? 0 : m.models[0].images;
-        return fmt::format("{} of {} oriented", oriented, m.images_total);
+        return fmt::format("{} of {} oriented{}", oriented, m.images_total,
+                           m.repair.ran ? fmt::format(", {} pairs repaired",
+                                                      m.repair.pairs.size())
+                                        : "");
       });
   summary_.map_ran = true;
+  if (block_) WriteRepairedPairs(summary_.map.repair);
   for (const std::string& w : summary_.map.warnings) {
     summary_.warnings.push_back(w);
   }
   return timer.ElapsedSeconds();
+}
+
+// pairs/repaired.txt (COLMAP pair list) and pairs.json `pairs_repaired`,
+// `pairs_matched`: the selection plus what the repair added.
+void PipelineRun::WriteRepairedPairs(const RepairSummary& repair) const {
+  std::string text;
+  for (const RepairedPair& p : repair.pairs) {
+    text += p.name1 + " " + p.name2 + "\n";
+  }
+  WriteFileAtomically((ws_.pairs_folder() / "repaired.txt").string(), text);
+  const std::string path = (ws_.pairs_folder() / "pairs.json").string();
+  Json j = Json::parse(ReadFileBytes(path));
+  j["pairs_repaired"] = repair.pairs.size();
+  j["pairs_matched"] = j.value("pairs", size_t{0}) + repair.pairs.size();
+  j["repair"] = {{"enabled", o_.map.repair.enabled},
+                 {"weak_images", repair.weak_images.size()},
+                 {"still_weak", repair.still_weak},
+                 {"max_pairs_per_image", o_.map.repair.max_pairs_per_image},
+                 {"list", "repaired.txt"}};
+  WriteFileAtomically(path, j.dump(2) + "\n");
 }
 
 // summary.json: the run's stage times (the map's own steps kept apart).
@@ -488,7 +536,8 @@ void PipelineRun::WriteRunTimings() const {
   }
   j["timings_s"] = timings;
   j["pairs_selected"] = summary_.pairs_selected;
-  j["method"] = summary_.method;
+  // A skipped pairs stage leaves the method to the workspace record.
+  j["method"] = summary_.method.empty() ? ws_.Input("method") : summary_.method;
   const std::string features_backend = ws_.Input("features_backend");
   if (!features_backend.empty()) {
     j["features_backend"] = Json::parse(features_backend);

@@ -27,6 +27,17 @@ std::string BriefReport(
   r += fmt::format(
       "pairs: {} selected ({}), {} verified\n", j.value("pairs_selected", 0),
       j.value("method", std::string("?")), j.value("pairs_verified", 0));
+  if (j.contains("repair") && j["repair"].value("ran", false)) {
+    const auto& repair = j["repair"];
+    size_t verified = 0;
+    for (const auto& p : repair["pairs"])
+      verified += p.value("verified", false);
+    r += fmt::format(
+        "repair: {} weak images, {} pairs repaired ({} verified), {} still "
+        "weak\n",
+        repair.value("weak_images", 0), j.value("pairs_repaired", 0), verified,
+        repair.value("still_weak", 0));
+  }
   if (j.contains("gnss")) {
     r +=
         fmt::format("georeferenced: {} GNSS priors, similarity RMSE {:.2f} m\n",
@@ -34,7 +45,7 @@ std::string BriefReport(
                     j["gnss"].value("similarity_rmse_m", 0.0));
   }
   for (const auto& camera :
-       j.value("cameras", nlohmann::ordered_json::array())) {
+       j.value("calibration", nlohmann::ordered_json::array())) {
     std::string prior;
     if (camera.contains("prior_focal_px") &&
         !camera["prior_focal_px"].is_null()) {

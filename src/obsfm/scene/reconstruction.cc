@@ -78,19 +78,20 @@ double Reconstruction::ReprojectionError(const Eigen::Vector3d& xyz,
   return (pixel - image.points2D.at(e.point2D_idx)).norm();
 }
 
-double Reconstruction::MaxTriangulationAngleDeg(const SfmPoint& point) const {
+bool Reconstruction::HasTriangulationAngle(const SfmPoint& point,
+                                           double min_angle_deg) const {
+  const double max_cos = std::cos(min_angle_deg * M_PI / 180.0);
   std::vector<Eigen::Vector3d> rays;
+  rays.reserve(point.track.size());
   for (const TrackElement& e : point.track) {
-    rays.push_back((point.xyz - images.at(e.image_id).Center()).normalized());
-  }
-  double best = 0;
-  for (size_t i = 0; i < rays.size(); ++i) {
-    for (size_t j = i + 1; j < rays.size(); ++j) {
-      best = std::max(best,
-                      std::acos(std::clamp(rays[i].dot(rays[j]), -1.0, 1.0)));
+    const Eigen::Vector3d ray =
+        (point.xyz - images.at(e.image_id).Center()).normalized();
+    for (const Eigen::Vector3d& other : rays) {
+      if (ray.dot(other) <= max_cos) return true;
     }
+    rays.push_back(ray);
   }
-  return best * 180.0 / M_PI;
+  return false;
 }
 
 double Reconstruction::UpdateErrors() {
@@ -135,7 +136,7 @@ size_t Reconstruction::FilterPoints(const std::vector<int64_t>& point_ids,
     }
     it = points_.find(id);
     if (it != points_.end() &&
-        MaxTriangulationAngleDeg(it->second) < min_angle_deg) {
+        !HasTriangulationAngle(it->second, min_angle_deg)) {
       removed += it->second.track.size();
       DeletePoint(id);
     }

@@ -110,8 +110,9 @@ class Reconstruction {
   // camera).
   double ReprojectionError(const Eigen::Vector3d& xyz,
                            const TrackElement& element) const;
-  // Largest angle between the rays of the track (degrees).
-  double MaxTriangulationAngleDeg(const SfmPoint& point) const;
+  // Whether two rays of the track meet at min_angle_deg or more (stops at
+  // the first such pair: long tracks have many).
+  bool HasTriangulationAngle(const SfmPoint& point, double min_angle_deg) const;
   // Recomputes every point's mean error; returns the RMSE over all
   // observations (pixels).
   double UpdateErrors();

@@ -50,6 +50,8 @@ class Mapper {
       if (!IsUsableTwoViewConfig(pair.config)) continue;
       paired_.insert(pair.image_id1);
       paired_.insert(pair.image_id2);
+      partners_[pair.image_id1].push_back({pair.image_id2, &pair, false});
+      partners_[pair.image_id2].push_back({pair.image_id1, &pair, true});
     }
   }
 
@@ -305,8 +307,9 @@ class Mapper {
     std::vector<cv::Point2d> normalised;
     std::vector<std::pair<uint32_t, int64_t>> features;  // feature, point
     const auto& tracks = input_.tracks.feature_track.at(image_id);
+    const std::vector<bool> supported = SupportedFeatures(*rec, image_id);
     for (uint32_t i = 0; i < tracks.size(); ++i) {
-      if (tracks[i] < 0 || track_point_[tracks[i]] < 0) continue;
+      if (!supported[i]) continue;
       const int64_t pid = track_point_[tracks[i]];
       const Eigen::Vector3d& x = rec->point(pid).xyz;
       const Eigen::Vector3d ray = camera.PixelToRay(image.points2D[i]);
@@ -379,6 +382,33 @@ class Mapper {
                  image.name, kept, features.size(), rec->NumRegistered());
     ReportProgress(*rec);
     return true;
+  }
+
+  // The features of an image whose track's point is observed by a feature
+  // of a registered image matched to it directly. Other features of the
+  // track are not evidence: a wrong match can join the tracks of two
+  // points, whose point is then the other one's (the observations of a
+  // registered image that did not reproject stay without a point).
+  std::vector<bool> SupportedFeatures(const Reconstruction& rec,
+                                      int64_t image_id) const {
+    const auto& tracks = input_.tracks.feature_track.at(image_id);
+    std::vector<bool> supported(tracks.size(), false);
+    auto it = partners_.find(image_id);
+    if (it == partners_.end()) return supported;
+    for (const Partner& partner : it->second) {
+      const SfmImage& other = rec.images.at(partner.image_id);
+      if (!other.registered) continue;
+      for (const FeatureMatch& m : partner.pair->inlier_matches) {
+        const uint32_t mine = partner.swapped ? m.idx2 : m.idx1;
+        const uint32_t theirs = partner.swapped ? m.idx1 : m.idx2;
+        const int64_t pid = other.point3D_ids[theirs];
+        if (pid >= 0 && tracks[mine] >= 0 &&
+            track_point_[tracks[mine]] == pid) {
+          supported[mine] = true;
+        }
+      }
+    }
+    return supported;
   }
 
   // New points from the tracks of this image's features.
@@ -495,6 +525,8 @@ class Mapper {
         if (pid >= 0) points.push_back(pid);
       }
     }
+    std::sort(points.begin(), points.end());
+    points.erase(std::unique(points.begin(), points.end()), points.end());
     rec->FilterPoints(points, options_.filter_max_error_px,
                       options_.filter_min_tri_angle_deg);
     SyncTrackPoints(*rec, points);
@@ -540,6 +572,14 @@ class Mapper {
   const IncrementalMapperOptions& options_;
   MapperSummary* summary_;
   std::set<int64_t> paired_;
+  // Per image: its verified pairs (the other image; swapped: this image is
+  // the pair's second).
+  struct Partner {
+    int64_t image_id;
+    const VerifiedPair* pair;
+    bool swapped;
+  };
+  std::map<int64_t, std::vector<Partner>> partners_;
   std::vector<int64_t> track_point_;
   std::map<int64_t, size_t> visible_;  // image: features with a point
   std::unordered_map<int64_t, int32_t> point_track_;  // point: its track
