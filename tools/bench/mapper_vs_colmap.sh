@@ -2,6 +2,7 @@
 # obsfm map against COLMAP 3.8's mapper on the same synthetic database with
 # ground truth: images oriented, pose errors after a similarity, time.
 #   tools/bench/mapper_vs_colmap.sh [WORKDIR] [obsfm_bench_mapper flags...]
+# OBSFM_BIN: the obsfm binary (default build/obsfm).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 work=${1:-/tmp/obsfm-mapper-bench}
@@ -10,7 +11,7 @@ rm -rf "$work" && mkdir -p "$work"
 build/tools/bench/obsfm_bench_mapper --out "$work" "$@"
 
 start=$(date +%s.%N)
-build/obsfm -v 0 map --database "$work/database.db" --images "$work" \
+"${OBSFM_BIN:-build/obsfm}" -v 0 map --database "$work/database.db" --images "$work" \
   --out "$work/obsfm" > "$work/obsfm.log" 2>&1
 obsfm_s=$(echo "$(date +%s.%N) - $start" | bc)
 

@@ -38,6 +38,11 @@ MapperInput LoadMapperInput(const Database& db,
     if (IsUsableTwoViewConfig(pair.config))
       input.pairs.push_back(std::move(pair));
   }
+  std::map<int64_t, const std::vector<Eigen::Vector2d>*> points2D;
+  for (const auto& [id, image] : input.scene.images) {
+    points2D[id] = &image.points2D;
+  }
+  MergeColocatedFeatures(points2D, &input.pairs);
   input.tracks = BuildTracks(num_features, input.pairs);
   return input;
 }

@@ -517,7 +517,8 @@ class Mapper {
     }
     BundleAdjustmentOptions ba = options_.ba;
     ba.max_num_iterations = options_.local_ba_max_iterations;
-    BundleAdjust(ba, config, rec);
+    const BundleAdjustmentSummary s = BundleAdjust(ba, config, rec);
+    spdlog::debug("map: local BA {}", s.BriefReport());
     ++summary_->local_ba_runs;
     std::vector<int64_t> points;
     for (const int64_t id : config.variable_images) {

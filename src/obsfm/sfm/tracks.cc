@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <iterator>
+#include <set>
 #include <unordered_map>
 
 #include "obsfm/util/union_find.h"
@@ -92,6 +93,38 @@ Tracks BuildTracks(const std::map<int64_t, size_t>& num_features,
     tracks.tracks.push_back(elements);
   }
   return tracks;
+}
+
+size_t MergeColocatedFeatures(
+    const std::map<int64_t, const std::vector<Eigen::Vector2d>*>& points2D,
+    std::vector<VerifiedPair>* pairs) {
+  // Per image, per feature: the first feature at its position.
+  std::map<int64_t, std::vector<uint32_t>> first;
+  for (const auto& [image_id, positions] : points2D) {
+    const std::vector<Eigen::Vector2d>& points = *positions;
+    std::map<std::pair<double, double>, uint32_t> at;
+    std::vector<uint32_t>& f = first[image_id];
+    f.resize(points.size());
+    for (uint32_t i = 0; i < points.size(); ++i) {
+      f[i] = at.try_emplace({points[i].x(), points[i].y()}, i).first->second;
+    }
+  }
+  size_t dropped = 0;
+  for (VerifiedPair& pair : *pairs) {
+    const auto f1 = first.find(pair.image_id1), f2 = first.find(pair.image_id2);
+    if (f1 == first.end() || f2 == first.end()) continue;
+    std::set<std::pair<uint32_t, uint32_t>> seen;
+    FeatureMatches kept;
+    kept.reserve(pair.inlier_matches.size());
+    for (const FeatureMatch& m : pair.inlier_matches) {
+      if (m.idx1 >= f1->second.size() || m.idx2 >= f2->second.size()) continue;
+      const FeatureMatch r{f1->second[m.idx1], f2->second[m.idx2]};
+      if (seen.insert({r.idx1, r.idx2}).second) kept.push_back(r);
+    }
+    dropped += pair.inlier_matches.size() - kept.size();
+    pair.inlier_matches = std::move(kept);
+  }
+  return dropped;
 }
 
 }  // namespace obsfm

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <map>
 #include <vector>
@@ -16,5 +17,16 @@ namespace obsfm {
 // id.
 Tracks BuildTracks(const std::map<int64_t, size_t>& num_features,
                    const std::vector<VerifiedPair>& pairs);
+
+// SIFT gives a keypoint one feature per dominant orientation (VLFeat and
+// COLMAP: about a fifth of the features), and each is matched on its own:
+// without this one 3D point becomes parallel tracks, triangulated twice
+// and counted twice in every adjustment. Features at the same position of
+// one image are one observation: each pair's inlier matches are remapped to
+// the first feature at each position and repeated matches dropped. Returns
+// how many matches were dropped.
+size_t MergeColocatedFeatures(
+    const std::map<int64_t, const std::vector<Eigen::Vector2d>*>& points2D,
+    std::vector<VerifiedPair>* pairs);
 
 }  // namespace obsfm

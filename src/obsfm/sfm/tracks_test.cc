@@ -46,5 +46,38 @@ TEST(Tracks, ChainsJoinAndConflictsAreDropped) {
   EXPECT_EQ(tracks.TrackOf(3, 0), -1);  // only in the watermark pair
 }
 
+// Features 0 and 1 of images 1 and 2 are one keypoint with two
+// orientations: matched orientation to orientation they make two parallel
+// tracks of one point; merged, image 3's match to either joins one track.
+TEST(Tracks, ColocatedFeaturesAreOneObservation) {
+  const std::vector<Eigen::Vector2d> p1 = {{10, 20}, {10, 20}, {50, 60}};
+  const std::vector<Eigen::Vector2d> p2 = {{11, 21}, {11, 21}, {51, 61}};
+  const std::vector<Eigen::Vector2d> p3 = {{12, 22}, {52, 62}};
+  std::vector<VerifiedPair> pairs = {
+      Pair(1, 2, {{0, 0}, {1, 1}, {2, 2}}),
+      Pair(2, 3, {{1, 0}, {2, 1}}),
+      Pair(1, 3, {{0, 0}}),
+  };
+  const std::map<int64_t, size_t> features = {{1, 3}, {2, 3}, {3, 2}};
+  // Unmerged: 1:1 - 2:1 - 3:0 and 1:0 - 2:0, whose join with 3:0 would put
+  // two features of image 1 in one track.
+  const Tracks parallel = BuildTracks(features, pairs);
+  EXPECT_NE(parallel.TrackOf(1, 0), parallel.TrackOf(1, 1));
+
+  const size_t dropped =
+      MergeColocatedFeatures({{1, &p1}, {2, &p2}, {3, &p3}}, &pairs);
+  EXPECT_EQ(dropped, 1u);  // 1:1 - 2:1 is 1:0 - 2:0 again
+  EXPECT_EQ(pairs[0].inlier_matches, (FeatureMatches{{0, 0}, {2, 2}}));
+  EXPECT_EQ(pairs[1].inlier_matches, (FeatureMatches{{0, 0}, {2, 1}}));
+  const Tracks tracks = BuildTracks(features, pairs);
+  EXPECT_EQ(tracks.refused_matches, 0u);
+  ASSERT_EQ(tracks.tracks.size(), 2u);
+  const int32_t t = tracks.TrackOf(1, 0);
+  EXPECT_EQ(tracks.tracks[t],
+            (std::vector<TrackElement>{{1, 0}, {2, 0}, {3, 0}}));
+  EXPECT_EQ(tracks.TrackOf(1, 1), -1);  // the second orientation: no track
+  EXPECT_EQ(tracks.TrackOf(2, 1), -1);
+}
+
 }  // namespace
 }  // namespace obsfm
