@@ -98,6 +98,12 @@ void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m) {
                   "(reported either way)")
       ->capture_default_str()
       ->check(CheckedBy(&SelfCalibrationOptions::max_focal_change));
+  cmd->add_option("--max-focal-change-rejected",
+                  m.calibration.max_focal_change_rejected,
+                  "... but never further than this share, whatever the data "
+                  "say")
+      ->capture_default_str()
+      ->check(CheckedBy(&SelfCalibrationOptions::max_focal_change_rejected));
   cmd->add_option("--calibration-min-images", m.calibration.min_images,
                   "refine a camera's intrinsics only once this many of its "
                   "images are oriented")

@@ -351,10 +351,16 @@ class BundleAdjuster {
   }
 
   void AddPointObservations() {
+    const int max_constant = config_.max_constant_observations_per_point;
     for (const int64_t pid : point_ids_) {
       SfmPoint& point = rec_->mutable_point(pid);
+      int constant = 0;
       for (const TrackElement& e : point.track) {
         const SfmImage& image = rec_->images.at(e.image_id);
+        if (max_constant > 0 && !config_.variable_images.count(e.image_id) &&
+            !InRig(image) && ++constant > max_constant) {
+          continue;
+        }
         initial2_ += std::pow(rec_->ReprojectionError(point.xyz, e), 2);
         AddObservation(e.image_id, image.points2D[e.point2D_idx],
                        point.xyz.data());

@@ -75,6 +75,11 @@ struct BundleAdjustmentConfig {
   // Without position priors the gauge (7 DoF) is fixed by holding this
   // image's pose and the largest translation component of the second.
   int64_t gauge_image1 = -1, gauge_image2 = -1;
+  // Per point at most this many observations from images whose pose is
+  // constant (0: all). A local adjustment's points can be seen by dozens of
+  // fixed images on long tracks; a dozen fix a point as well, at a fraction
+  // of the residuals (the global adjustments use them all).
+  int max_constant_observations_per_point = 0;
   // Absolute adjustment with control points (three or more fix the gauge).
   std::vector<ControlPointBlock>* control_points = nullptr;
 };

@@ -34,6 +34,9 @@ void IncrementalMapperOptions::Check() const {
         "local_ba_every >= 0, local_ba_num_images >= 1, min_model_size >= 2, "
         "global_ba_growth > 1 needed");
   }
+  if (local_ba_max_fixed_observations < 0) {
+    throw std::invalid_argument("local_ba_max_fixed_observations must be >= 0");
+  }
   triangulation.Check();
   ba.Check();
   calibration.Check();
@@ -149,14 +152,18 @@ class Mapper {
         candidates.begin(), candidates.end(), [](const auto* a, const auto* b) {
           return a->inlier_matches.size() > b->inlier_matches.size();
         });
-    double min_angle = options_.init_min_tri_angle_deg;
-    for (int level = 0; level < 3; ++level, min_angle /= 2) {
-      int tried = 0;
-      for (const auto* pair : candidates) {
-        if (tried++ >= options_.init_max_pairs_tried) break;
-        const uint64_t key = ImagePairId(pair->image_id1, pair->image_id2);
-        if (failed->count(key)) continue;
-        if (TryInitialPair(rec, *pair, min_angle)) return true;
+    // A sideways baseline first (see TryInitialPair), at each angle; then
+    // any.
+    for (const bool sideways : {true, false}) {
+      double min_angle = options_.init_min_tri_angle_deg;
+      for (int level = 0; level < 3; ++level, min_angle /= 2) {
+        int tried = 0;
+        for (const auto* pair : candidates) {
+          if (tried++ >= options_.init_max_pairs_tried) break;
+          const uint64_t key = ImagePairId(pair->image_id1, pair->image_id2);
+          if (failed->count(key)) continue;
+          if (TryInitialPair(rec, *pair, min_angle, sideways)) return true;
+        }
       }
     }
     for (const auto* pair : candidates) {
@@ -165,8 +172,13 @@ class Mapper {
     return false;
   }
 
+  // With `sideways`, the baseline must make 60 deg or more with both
+  // optical axes: a pair moving along its viewing direction (an oblique
+  // looking ahead along the strip) sees its points move radially, and such
+  // a start lets focal length and distortion trade against depth (the
+  // 500-image sparse block began with two backward obliques and drifted).
   bool TryInitialPair(Reconstruction* rec, const VerifiedPair& pair,
-                      double min_angle) {
+                      double min_angle, bool sideways) {
     const auto corr = PairCorrespondences(pair);
     if (corr.size() < static_cast<size_t>(options_.init_min_num_inliers))
       return false;
@@ -193,6 +205,15 @@ class Mapper {
     Eigen::Vector3d tv;
     cv::cv2eigen(R, r);
     cv::cv2eigen(t, tv);
+    if (sideways) {
+      // The baseline in camera 1 (centre 2 = -R^T t) and in camera 2 (t).
+      const Eigen::Vector3d b1 = -(r.transpose() * tv).normalized();
+      const double cos_max = std::cos(60.0 * M_PI / 180.0);
+      if (std::abs(b1.z()) > cos_max ||
+          std::abs(tv.normalized().z()) > cos_max) {
+        return false;
+      }
+    }
     image1.cam_from_world = Rigid3d();
     image2.cam_from_world = {Eigen::Quaterniond(r).normalized(), tv};
     image1.registered = image2.registered = true;
@@ -255,8 +276,20 @@ class Mapper {
     return ranked;
   }
 
+  // How many of an image's verified partners are registered.
+  size_t RegisteredPartners(const Reconstruction& rec, int64_t image_id) const {
+    auto it = partners_.find(image_id);
+    if (it == partners_.end()) return 0;
+    size_t n = 0;
+    for (const Partner& p : it->second)
+      n += rec.images.at(p.image_id).registered;
+    return n;
+  }
+
   void Grow(Reconstruction* rec, const std::set<int64_t>& available) {
-    std::map<int64_t, size_t> tried_at;  // visible count of the last failure
+    // At an image's last failure: its visible count and registered partners
+    // (a new partner brings correspondences the visible count may not show).
+    std::map<int64_t, std::pair<size_t, size_t>> tried_at;
     size_t since_local = 0;
     while (true) {
       bool registered_one = false;
@@ -267,13 +300,17 @@ class Mapper {
                           options_.abs_pose_min_num_inliers);
           continue;
         }
+        const size_t partners = RegisteredPartners(*rec, id);
         auto it = tried_at.find(id);
-        if (it != tried_at.end() && visible < it->second * 1.2) continue;
+        if (it != tried_at.end() && visible < it->second.first * 1.2 &&
+            partners <= it->second.second) {
+          continue;
+        }
         Timer step;
         const bool ok = RegisterImage(rec, id);
         summary_->registration_s += step.ElapsedSeconds();
         if (!ok) {
-          tried_at[id] = visible;
+          tried_at[id] = {visible, partners};
           continue;
         }
         registered_one = true;
@@ -515,6 +552,8 @@ class Mapper {
          ++i) {
       config.variable_images.insert(ranked[i].second);
     }
+    config.max_constant_observations_per_point =
+        options_.local_ba_max_fixed_observations;
     BundleAdjustmentOptions ba = options_.ba;
     ba.max_num_iterations = options_.local_ba_max_iterations;
     const BundleAdjustmentSummary s = BundleAdjust(ba, config, rec);

@@ -39,6 +39,9 @@ struct IncrementalMapperOptions {
   int local_ba_every = 1;
   int local_ba_num_images = 6;
   int local_ba_max_iterations = 25;  // COLMAP's
+  // Observations of a local BA's points from images outside it, at most
+  // per point (BundleAdjustmentConfig::max_constant_observations_per_point).
+  int local_ba_max_fixed_observations = 12;
   int global_ba_max_iterations = 50;
   // Global BA (intrinsics refined) whenever the model has grown by this
   // factor since the last one, and at the end.

@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <map>
+#include <set>
 
 #include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/georeference.h"
+#include "obsfm/sfm/tracks.h"
 #include "obsfm/testing/synthetic_scene.h"
 
 namespace obsfm {
@@ -164,6 +168,55 @@ TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
     EXPECT_LT(report.check_rmse_m[k], 0.10) << "axis " << k;
     EXPECT_LT(report.control_rmse_m[k], 0.10) << "axis " << k;
   }
+}
+
+// As sparse as MST-Expansion leaves a block: each image's two strongest
+// pairs only (165 images, 303 pairs), 10 % wrong matches. Every image is
+// oriented: a registration counts only correspondences backed by a direct
+// match (wrong matches join tracks), and an image that failed is tried
+// again once another of its partners is registered. (Before either, 156
+// and then 163 of 165 images were oriented.)
+TEST(IncrementalMapper, ASparsePairSetOrientsEveryImage) {
+  SyntheticSceneOptions options;
+  options.exposures_per_strip = 11;
+  SyntheticScene scene = MakeSyntheticScene(options);
+  std::map<int64_t, std::vector<std::pair<size_t, size_t>>> by_image;
+  for (size_t i = 0; i < scene.input.pairs.size(); ++i) {
+    const VerifiedPair& p = scene.input.pairs[i];
+    by_image[p.image_id1].push_back({p.inlier_matches.size(), i});
+    by_image[p.image_id2].push_back({p.inlier_matches.size(), i});
+  }
+  std::set<size_t> keep;
+  for (auto& [image, list] : by_image) {
+    std::sort(list.rbegin(), list.rend());
+    for (size_t j = 0; j < list.size() && j < 2; ++j)
+      keep.insert(list[j].second);
+  }
+  std::vector<VerifiedPair> sparse;
+  for (const size_t i : keep) sparse.push_back(scene.input.pairs[i]);
+  scene.input.pairs = sparse;
+  std::map<int64_t, size_t> num_features;
+  for (const auto& [id, image] : scene.input.scene.images) {
+    num_features[id] = image.points2D.size();
+  }
+  scene.input.tracks = BuildTracks(num_features, scene.input.pairs);
+  ASSERT_EQ(scene.input.scene.images.size(), 165u);
+  ASSERT_LT(scene.input.pairs.size(), 2 * 165u);
+
+  MapperSummary summary;
+  const std::vector<Reconstruction> models =
+      RunIncrementalMapper(scene.input, IncrementalMapperOptions{}, &summary);
+  ASSERT_EQ(models.size(), 1u);
+  EXPECT_EQ(models[0].NumRegistered(), 165u) << [&] {
+    std::string why;
+    for (const auto& [name, reason] : summary.unregistered) {
+      why += name + ": " + reason + "\n";
+    }
+    return why;
+  }();
+  const PoseErrors errors = ErrorsAgainstTruth(models[0], scene);
+  EXPECT_LT(errors.center_rmse_m, 0.26);
+  EXPECT_LT(errors.rotation_rmse_deg, 3 * 0.5 / 800 * 180 / M_PI);
 }
 
 TEST(IncrementalMapper, ImagesWithoutPairsAreReported) {

@@ -15,6 +15,10 @@ void SelfCalibrationOptions::Check() const {
     throw std::invalid_argument(
         "max_focal_change must be > 0 and held_rmse_tolerance >= 0");
   }
+  if (!(max_focal_change_rejected >= max_focal_change)) {
+    throw std::invalid_argument(
+        "max_focal_change_rejected must be >= max_focal_change");
+  }
   if (min_images < 1 || min_observations < 0) {
     throw std::invalid_argument(
         "self-calibration min_images must be >= 1, min_observations >= 0");
@@ -128,7 +132,8 @@ std::vector<int64_t> ChooseRefinedCameras(
 struct Failure {
   int64_t camera_id;
   std::string why;
-  bool focal_only;  // physical, only beyond the focal bound
+  bool focal_only;    // physical, only beyond the focal bound
+  bool hard = false;  // physical, beyond max_focal_change_rejected
 };
 
 // What an adjustment changes (poses, rigs, intrinsics, points, control
@@ -187,6 +192,11 @@ std::vector<Failure> FindFailures(const SelfCalibrationOptions& calibration,
     CameraCalibrationState& s = state->cameras[id];
     const SfmCamera& camera = rec.cameras.at(id);
     Failure f{id, UnphysicalIntrinsics(camera.intrinsics), false};
+    if (f.why.empty()) {
+      // Past the hard bound nothing the data say counts.
+      f.why = FocalOutOfBound(camera, calibration.max_focal_change_rejected);
+      f.hard = !f.why.empty();
+    }
     if (f.why.empty() && s.status != Status::kPriorRejected &&
         s.status != Status::kFocalHeld) {
       f.why = FocalOutOfBound(camera, calibration.max_focal_change);
@@ -206,7 +216,7 @@ std::vector<Failure> FindFailures(const SelfCalibrationOptions& calibration,
 Status Hold(const Failure& f, const AdjustedState& before, Reconstruction* rec,
             BundleAdjustmentConfig* config) {
   SfmCamera& camera = rec->cameras.at(f.camera_id);
-  if (f.focal_only && !camera.distortion_known) {
+  if ((f.focal_only || f.hard) && !camera.distortion_known) {
     camera.intrinsics.focal_px = camera.prior.focal_px;
     config->focal_held_cameras.insert(f.camera_id);
     return Status::kFocalHeld;

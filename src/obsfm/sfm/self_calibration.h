@@ -27,6 +27,11 @@ namespace obsfm {
 struct SelfCalibrationOptions {
   double max_focal_change = 0.1;  // relative to the prior
   double held_rmse_tolerance = 0.05;
+  // The data may move a focal length past max_focal_change when holding it
+  // costs more than held_rmse_tolerance of the RMSE (the prior is wrong),
+  // but never past this: beyond it the camera is held where it was (a block
+  // going wrong drags its intrinsics along, and the RMSE test passes then).
+  double max_focal_change_rejected = 0.3;
   // Refine a camera's intrinsics only with this many registered images and
   // observations.
   int min_images = 5;

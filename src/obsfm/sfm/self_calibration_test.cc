@@ -130,6 +130,33 @@ TEST(SelfCalibration, AWrongPriorDoesNotPullTheModelAway) {
   }
 }
 
+// Focal priors 1.5x the truth: the data would reject them, but the truth is
+// 33 % from the prior, past the 30 % that any data may move a focal length
+// (the runaway of a block going wrong passes the RMSE test too): held at
+// the prior. Allowed 50 %, the data win.
+TEST(SelfCalibration, NoDataMoveAFocalPastTheHardBound) {
+  TrueModel m = MakeTrueModel(0.5, false);
+  SelfCalibrationState state;
+  Adjust(SelfCalibrationOptions{}, &m, &state);
+  ASSERT_EQ(state.events.size(), m.rec.cameras.size());
+  for (const auto& [id, camera] : m.rec.cameras) {
+    EXPECT_DOUBLE_EQ(camera.intrinsics.focal_px, camera.prior.focal_px) << id;
+    EXPECT_EQ(state.cameras.at(id).status, Status::kFocalHeld) << id;
+  }
+  EXPECT_EQ(state.events[0].find("the prior is wrong"), std::string::npos)
+      << state.events[0];
+
+  TrueModel wide = MakeTrueModel(0.5, false);
+  SelfCalibrationOptions calibration;
+  calibration.max_focal_change_rejected = 0.5;
+  SelfCalibrationState wide_state;
+  Adjust(calibration, &wide, &wide_state);
+  for (const auto& [id, camera] : wide.rec.cameras) {
+    EXPECT_NEAR(camera.intrinsics.focal_px, 800, 0.005 * 800) << id;
+    EXPECT_EQ(wide_state.cameras.at(id).status, Status::kPriorRejected) << id;
+  }
+}
+
 // When holding costs nothing (tolerance unbounded) a focal length that
 // leaves its bound is held at its prior; without a known distortion the
 // distortion goes on being refined, with one the whole prior is held.
