@@ -10,42 +10,11 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
-#include <algorithm>
 #include <filesystem>
-#include <map>
-#include <set>
 
 #include "obsfm/io/database.h"
 #include "obsfm/sfm/colmap_model.h"
 #include "obsfm/testing/synthetic_scene.h"
-
-namespace {
-
-// Each image's k pairs with the most matches, the union over all images: a
-// sparse pair set about as dense as MST-Expansion's (k = 2: about 2.5 pairs
-// per image) instead of every overlapping pair. k = 0: all pairs.
-std::vector<obsfm::VerifiedPair> StrongestPairs(
-    const std::vector<obsfm::VerifiedPair>& pairs, int k) {
-  if (k <= 0) return pairs;
-  std::map<int64_t, std::vector<std::pair<size_t, size_t>>> by_image;
-  for (size_t i = 0; i < pairs.size(); ++i) {
-    const size_t n = pairs[i].inlier_matches.size();
-    by_image[pairs[i].image_id1].push_back({n, i});
-    by_image[pairs[i].image_id2].push_back({n, i});
-  }
-  std::set<size_t> keep;
-  for (auto& [image, list] : by_image) {
-    std::sort(list.rbegin(), list.rend());
-    for (size_t j = 0; j < list.size() && j < static_cast<size_t>(k); ++j) {
-      keep.insert(list[j].second);
-    }
-  }
-  std::vector<obsfm::VerifiedPair> kept;
-  for (const size_t i : keep) kept.push_back(pairs[i]);
-  return kept;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace obsfm;
@@ -63,15 +32,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--noise", options.pixel_noise, "pixel noise sigma")
       ->capture_default_str();
-  int pairs_per_image = 0;
-  app.add_option("--pairs-per-image", pairs_per_image,
+  app.add_option("--pairs-per-image", options.pairs_per_image,
                  "keep each image's K strongest pairs (0: every pair with 20 "
                  "shared points)")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
-    SyntheticScene scene = MakeSyntheticScene(options);
-    scene.input.pairs = StrongestPairs(scene.input.pairs, pairs_per_image);
+    const SyntheticScene scene = MakeSyntheticScene(options);
     std::filesystem::create_directories(out);
     // database.db with obsfm's FULL_OPENCV cameras; colmap.db the same with
     // COLMAP's default SIMPLE_RADIAL (f, cx, cy, k), as COLMAP's own

@@ -9,9 +9,14 @@
 # --no-repair, so that both see the same pairs.
 # OBSFM_BIN: the obsfm binary (default build/obsfm).
 set -euo pipefail
-cd "$(dirname "$0")/../.."
-database=$1 images=$2 work=$3
+if [ $# -lt 3 ] || [ ! -f "$1" ] || [ ! -d "$2" ]; then
+  echo "usage: $0 DATABASE IMAGES WORKDIR [obsfm map flags...]" >&2
+  echo "  (DATABASE an existing file, IMAGES an existing folder)" >&2
+  exit 2
+fi
+database=$(realpath "$1") images=$(realpath "$2") work=$(realpath -m "$3")
 shift 3
+cd "$(dirname "$0")/../.."
 rm -rf "$work" && mkdir -p "$work/colmap" "$work/obsfm"
 cp "$database" "$work/colmap.db"
 cp "$database" "$work/obsfm/database.db"

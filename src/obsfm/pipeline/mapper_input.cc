@@ -16,7 +16,6 @@ MapperInput LoadMapperInput(const Database& db,
     camera.distortion_known = camera.intrinsics.HasDistortion();
     input.scene.cameras[c.camera_id] = camera;
   }
-  std::map<int64_t, size_t> num_features;
   for (const DbImage& d : db.ReadImages()) {
     SfmImage image;
     image.image_id = d.image_id;
@@ -27,7 +26,6 @@ MapperInput LoadMapperInput(const Database& db,
     }
     image.point3D_ids.assign(image.points2D.size(), -1);
     if (d.prior_t.allFinite()) image.prior_center = d.prior_t;
-    num_features[d.image_id] = image.points2D.size();
     input.scene.images[d.image_id] = std::move(image);
   }
   for (VerifiedPair& pair : db.ReadVerifiedPairs()) {
@@ -42,8 +40,7 @@ MapperInput LoadMapperInput(const Database& db,
   for (const auto& [id, image] : input.scene.images) {
     points2D[id] = &image.points2D;
   }
-  MergeColocatedFeatures(points2D, &input.pairs);
-  input.tracks = BuildTracks(num_features, input.pairs);
+  input.tracks = BuildObservationTracks(points2D, &input.pairs);
   return input;
 }
 

@@ -20,15 +20,26 @@ struct ImageStrength {
   size_t verified_pairs = 0, failed_pairs = 0, multiview_features = 0;
 };
 
-std::map<int64_t, ImageStrength> StrengthOf(
-    const std::vector<DbImage>& images,
-    const std::vector<VerifiedPair>& pairs) {
-  std::map<int64_t, ImageStrength> strength;
-  std::map<int64_t, size_t> num_features;
+// Keypoint positions per image id (the tracks merge colocated features).
+using Positions = std::map<int64_t, std::vector<Eigen::Vector2d>>;
+
+Positions ReadPositions(const Database& db,
+                        const std::vector<DbImage>& images) {
+  Positions positions;
   for (const DbImage& image : images) {
-    strength[image.image_id];
-    num_features[image.image_id] = 0;
+    std::vector<Eigen::Vector2d>& p = positions[image.image_id];
+    for (const FeatureKeypoint& k : db.ReadKeypoints(image.image_id)) {
+      p.emplace_back(k.x, k.y);
+    }
   }
+  return positions;
+}
+
+std::map<int64_t, ImageStrength> StrengthOf(
+    const std::vector<DbImage>& images, const std::vector<VerifiedPair>& pairs,
+    const Positions& positions) {
+  std::map<int64_t, ImageStrength> strength;
+  for (const DbImage& image : images) strength[image.image_id];
   std::vector<VerifiedPair> usable;
   for (const VerifiedPair& p : pairs) {
     const bool ok = IsUsableTwoViewConfig(p.config);
@@ -36,16 +47,12 @@ std::map<int64_t, ImageStrength> StrengthOf(
       ImageStrength& s = strength[id];
       (ok ? s.verified_pairs : s.failed_pairs) += 1;
     }
-    if (!ok) continue;
-    usable.push_back(p);
-    for (const FeatureMatch& m : p.inlier_matches) {
-      size_t& n1 = num_features[p.image_id1];
-      size_t& n2 = num_features[p.image_id2];
-      n1 = std::max<size_t>(n1, m.idx1 + 1);
-      n2 = std::max<size_t>(n2, m.idx2 + 1);
-    }
+    if (ok) usable.push_back(p);
   }
-  const Tracks tracks = BuildTracks(num_features, usable);
+  // The mapper's tracks (pipeline/mapper_input.cc).
+  std::map<int64_t, const std::vector<Eigen::Vector2d>*> points2D;
+  for (const auto& [id, p] : positions) points2D[id] = &p;
+  const Tracks tracks = BuildObservationTracks(points2D, &usable);
   for (const auto& track : tracks.tracks) {
     if (track.size() < 3) continue;
     for (const TrackElement& e : track) {
@@ -57,8 +64,10 @@ std::map<int64_t, ImageStrength> StrengthOf(
 
 std::vector<WeakImage> WeakImagesOf(const std::vector<DbImage>& images,
                                     const std::vector<VerifiedPair>& pairs,
+                                    const Positions& positions,
                                     const RepairOptions& options) {
-  const std::map<int64_t, ImageStrength> strength = StrengthOf(images, pairs);
+  const std::map<int64_t, ImageStrength> strength =
+      StrengthOf(images, pairs, positions);
   std::vector<WeakImage> weak;
   for (const DbImage& image : images) {
     const ImageStrength& s = strength.at(image.image_id);
@@ -130,6 +139,7 @@ class Repairer {
            const RepairOptions& options)
       : db_(Database::Open(database_path)),
         images_(db_.ReadImages()),
+        positions_(ReadPositions(db_, images_)),
         options_(options) {
     for (const DbImage& image : images_) {
       ids_[image.name] = image.image_id;
@@ -153,7 +163,6 @@ class Repairer {
     return earlier;
   }
 
-  size_t NumImages() const { return images_.size(); }
   std::vector<std::string> ImageNames() const {
     std::vector<std::string> names;
     for (const DbImage& image : images_) names.push_back(image.name);
@@ -171,7 +180,7 @@ class Repairer {
     return n;
   }
   std::vector<WeakImage> Weak() const {
-    return WeakImagesOf(images_, pairs_, options_);
+    return WeakImagesOf(images_, pairs_, positions_, options_);
   }
 
   // Up to pairs_per_weak_image unmatched candidates of each weak image
@@ -225,6 +234,7 @@ class Repairer {
 
   Database db_;
   std::vector<DbImage> images_;
+  Positions positions_;
   RepairOptions options_;
   std::map<std::string, int64_t> ids_;
   std::map<int64_t, std::string> names_;
@@ -252,8 +262,9 @@ void RepairOptions::Check() const {
 
 std::vector<WeakImage> FindWeakImages(const Database& database,
                                       const RepairOptions& options) {
-  return WeakImagesOf(database.ReadImages(), database.ReadVerifiedPairs(),
-                      options);
+  const std::vector<DbImage> images = database.ReadImages();
+  return WeakImagesOf(images, database.ReadVerifiedPairs(),
+                      ReadPositions(database, images), options);
 }
 
 std::vector<RepairCandidate> RepairCandidates(
@@ -281,7 +292,6 @@ RepairSummary RepairWeakImages(const std::string& database_path,
   Repairer repairer(database_path, candidates, options);
   RepairSummary summary;
   summary.ran = true;
-  summary.images = repairer.NumImages();
   if (!selected.empty()) summary.pairs = repairer.Earlier(selected);
   summary.pairs_before = repairer.NumMatched();
   summary.candidates = repairer.UnmatchedCandidates();

@@ -61,7 +61,6 @@ struct RepairedPair {
 
 struct RepairSummary {
   bool ran = false;
-  size_t images = 0;
   size_t pairs_before = 0;  // matched pairs in the database before
   size_t budget = 0;        // pairs the repair could add
   size_t candidates = 0;    // Reduced-TCN pairs not matched before

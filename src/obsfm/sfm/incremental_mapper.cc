@@ -51,8 +51,6 @@ class Mapper {
       : input_(input), options_(options), summary_(summary) {
     for (const auto& pair : input.pairs) {
       if (!IsUsableTwoViewConfig(pair.config)) continue;
-      paired_.insert(pair.image_id1);
-      paired_.insert(pair.image_id2);
       partners_[pair.image_id1].push_back({pair.image_id2, &pair, false});
       partners_[pair.image_id2].push_back({pair.image_id1, &pair, true});
     }
@@ -99,7 +97,7 @@ class Mapper {
     for (const auto& [id, image] : input_.scene.images) {
       if (in_model.count(id)) continue;
       auto& why = summary_->unregistered[image.name];
-      if (!paired_.count(id)) {
+      if (!partners_.count(id)) {
         why = "no verified pair";
       } else if (why.empty()) {
         why = last_failure_.count(id) ? last_failure_[id]
@@ -611,7 +609,6 @@ class Mapper {
   const MapperInput& input_;
   const IncrementalMapperOptions& options_;
   MapperSummary* summary_;
-  std::set<int64_t> paired_;
   // Per image: its verified pairs (the other image; swapped: this image is
   // the pair's second).
   struct Partner {

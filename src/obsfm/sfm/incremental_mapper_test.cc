@@ -3,13 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <algorithm>
-#include <map>
-#include <set>
 
 #include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/georeference.h"
-#include "obsfm/sfm/tracks.h"
 #include "obsfm/testing/synthetic_scene.h"
 
 namespace obsfm {
@@ -179,27 +175,8 @@ TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
 TEST(IncrementalMapper, ASparsePairSetOrientsEveryImage) {
   SyntheticSceneOptions options;
   options.exposures_per_strip = 11;
-  SyntheticScene scene = MakeSyntheticScene(options);
-  std::map<int64_t, std::vector<std::pair<size_t, size_t>>> by_image;
-  for (size_t i = 0; i < scene.input.pairs.size(); ++i) {
-    const VerifiedPair& p = scene.input.pairs[i];
-    by_image[p.image_id1].push_back({p.inlier_matches.size(), i});
-    by_image[p.image_id2].push_back({p.inlier_matches.size(), i});
-  }
-  std::set<size_t> keep;
-  for (auto& [image, list] : by_image) {
-    std::sort(list.rbegin(), list.rend());
-    for (size_t j = 0; j < list.size() && j < 2; ++j)
-      keep.insert(list[j].second);
-  }
-  std::vector<VerifiedPair> sparse;
-  for (const size_t i : keep) sparse.push_back(scene.input.pairs[i]);
-  scene.input.pairs = sparse;
-  std::map<int64_t, size_t> num_features;
-  for (const auto& [id, image] : scene.input.scene.images) {
-    num_features[id] = image.points2D.size();
-  }
-  scene.input.tracks = BuildTracks(num_features, scene.input.pairs);
+  options.pairs_per_image = 2;
+  const SyntheticScene scene = MakeSyntheticScene(options);
   ASSERT_EQ(scene.input.scene.images.size(), 165u);
   ASSERT_LT(scene.input.pairs.size(), 2 * 165u);
 

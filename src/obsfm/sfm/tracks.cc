@@ -127,4 +127,15 @@ size_t MergeColocatedFeatures(
   return dropped;
 }
 
+Tracks BuildObservationTracks(
+    const std::map<int64_t, const std::vector<Eigen::Vector2d>*>& points2D,
+    std::vector<VerifiedPair>* pairs) {
+  MergeColocatedFeatures(points2D, pairs);
+  std::map<int64_t, size_t> num_features;
+  for (const auto& [image_id, points] : points2D) {
+    num_features[image_id] = points->size();
+  }
+  return BuildTracks(num_features, *pairs);
+}
+
 }  // namespace obsfm

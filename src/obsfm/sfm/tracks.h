@@ -29,4 +29,11 @@ size_t MergeColocatedFeatures(
     const std::map<int64_t, const std::vector<Eigen::Vector2d>*>& points2D,
     std::vector<VerifiedPair>* pairs);
 
+// The tracks of one block as the mapper sees them: colocated features
+// merged (which rewrites `pairs`), then BuildTracks over the usable pairs,
+// each image with as many features as it has positions in `points2D`.
+Tracks BuildObservationTracks(
+    const std::map<int64_t, const std::vector<Eigen::Vector2d>*>& points2D,
+    std::vector<VerifiedPair>* pairs);
+
 }  // namespace obsfm

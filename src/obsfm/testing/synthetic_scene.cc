@@ -1,8 +1,11 @@
 #include "obsfm/testing/synthetic_scene.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
+#include <set>
 #include <stdexcept>
 
 namespace obsfm {
@@ -17,11 +20,33 @@ Eigen::Matrix3d NadirWorldFromCam() {
   return r;
 }
 
+// SyntheticSceneOptions::pairs_per_image.
+std::vector<VerifiedPair> StrongestPairs(const std::vector<VerifiedPair>& pairs,
+                                         int k) {
+  if (k <= 0) return pairs;
+  std::map<int64_t, std::vector<std::pair<size_t, size_t>>> by_image;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const size_t n = pairs[i].inlier_matches.size();
+    by_image[pairs[i].image_id1].push_back({n, i});
+    by_image[pairs[i].image_id2].push_back({n, i});
+  }
+  std::set<size_t> keep;
+  for (auto& [image, list] : by_image) {
+    std::sort(list.rbegin(), list.rend());
+    for (size_t j = 0; j < list.size() && j < static_cast<size_t>(k); ++j) {
+      keep.insert(list[j].second);
+    }
+  }
+  std::vector<VerifiedPair> kept;
+  for (const size_t i : keep) kept.push_back(pairs[i]);
+  return kept;
+}
+
 }  // namespace
 
 void SyntheticSceneOptions::Check() const {
   if (strips < 1 || exposures_per_strip < 1 || width < 16 || height < 16 ||
-      num_points < 1 || min_shared_points < 0) {
+      num_points < 1 || min_shared_points < 0 || pairs_per_image < 0) {
     throw std::invalid_argument(
         "synthetic scene: strips, exposures, points >= 1, images >= 16 px");
   }
@@ -196,6 +221,7 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
       scene.input.pairs.push_back(std::move(pair));
     }
   }
+  scene.input.pairs = StrongestPairs(scene.input.pairs, o.pairs_per_image);
   scene.input.tracks = BuildTracks(num_features, scene.input.pairs);
   return scene;
 }

@@ -28,6 +28,10 @@ struct SyntheticSceneOptions {
   double outlier_ratio = 0.1;  // of every pair's matches
   double gnss_sigma_m = 2.0;   // prior centre noise (each axis)
   int min_shared_points = 20;  // pairs with fewer are left out
+  // Keep only each image's K pairs with the most matches, the union over
+  // all images: a sparse pair set about as dense as MST-Expansion's (K = 2:
+  // about 2 pairs per image). 0: every pair.
+  int pairs_per_image = 0;
   unsigned seed = 1;
 
   void Check() const;  // throws std::invalid_argument
