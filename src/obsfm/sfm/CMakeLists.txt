@@ -1,11 +1,14 @@
 obsfm_add_library(obsfm_sfm
-  SRCS tracks.cc triangulation.cc bundle_adjustment.cc self_calibration.cc
+  SRCS tracks.cc triangulation.cc reprojection_cost.cc bundle_adjustment.cc
+       self_calibration.cc
        incremental_mapper.cc georeference.cc
        colmap_model.cc ground_control.cc model_comparison.cc
   DEPS obsfm_scene obsfm_matching obsfm_geometry obsfm_util Ceres::ceres
        opencv_core opencv_calib3d)
 
 obsfm_add_test(sfm tracks_test SRCS tracks_test.cc DEPS obsfm_sfm)
+obsfm_add_test(sfm reprojection_cost_test SRCS reprojection_cost_test.cc
+  DEPS obsfm_sfm)
 obsfm_add_test(sfm incremental_mapper_test SRCS incremental_mapper_test.cc
   DEPS obsfm_testing)
 obsfm_add_test(sfm colmap_model_test SRCS colmap_model_test.cc DEPS obsfm_testing)

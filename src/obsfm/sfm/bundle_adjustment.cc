@@ -1,6 +1,7 @@
 #include "obsfm/sfm/bundle_adjustment.h"
 
 #include <ceres/ceres.h>
+#include <ceres/product_manifold.h>
 #include <ceres/rotation.h>
 #include <fmt/format.h>
 
@@ -10,94 +11,41 @@
 #include <stdexcept>
 #include <unordered_set>
 
+#include "obsfm/sfm/reprojection_cost.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
 
 namespace obsfm {
 namespace {
 
-// Pixel residual of one observation: camera[8], cam_from_world rotation
-// (w, x, y, z) and translation, point.
-struct ReprojectionCost {
-  explicit ReprojectionCost(const Eigen::Vector2d& observed)
-      : observed(observed) {}
-  template <typename T>
-  bool operator()(const T* camera, const T* rotation, const T* translation,
-                  const T* point, T* residual) const {
-    T x[3];
-    ceres::QuaternionRotatePoint(rotation, point, x);
-    x[0] += translation[0];
-    x[1] += translation[1];
-    x[2] += translation[2];
-    if (x[2] <= T(1e-12)) {
-      residual[0] = residual[1] = T(1e6);
-      return true;
-    }
-    T pixel[2];
-    ProjectWithParams(camera, x, pixel);
-    residual[0] = pixel[0] - T(observed.x());
-    residual[1] = pixel[1] - T(observed.y());
-    return true;
+// Pixel residual of one observation through a rig (the single-image
+// residuals are the analytic ones of reprojection_cost.h): camera[8],
+// cam_from_world pose[7] (quaternion w x y z, translation), point.
+template <typename T>
+void ReprojectionResidual(const T* camera, const T* pose, const T* point,
+                          const Eigen::Vector2d& observed, T* residual) {
+  T x[3];
+  ceres::UnitQuaternionRotatePoint(pose, point, x);
+  for (int k = 0; k < 3; ++k) x[k] += pose[4 + k];
+  if (x[2] <= T(1e-12)) {
+    residual[0] = residual[1] = T(1e6);
+    return;
   }
-  Eigen::Vector2d observed;
-};
+  T pixel[2];
+  ProjectWithParams(camera, x, pixel);
+  residual[0] = pixel[0] - T(observed.x());
+  residual[1] = pixel[1] - T(observed.y());
+}
 
-// ReprojectionCost with the intrinsics held as constants: the derivatives
-// then carry 10 instead of 18 parameters (local BA, fixed calibration).
-struct FixedCameraReprojectionCost {
-  FixedCameraReprojectionCost(
-      const Eigen::Vector2d& observed,
-      const std::array<double, kNumCameraParams>& camera)
-      : cost(observed), camera(camera) {}
-  template <typename T>
-  bool operator()(const T* rotation, const T* translation, const T* point,
-                  T* residual) const {
-    T params[kNumCameraParams];
-    for (int k = 0; k < kNumCameraParams; ++k) params[k] = T(camera[k]);
-    return cost(params, rotation, translation, point, residual);
-  }
-  ReprojectionCost cost;
-  std::array<double, kNumCameraParams> camera;
-};
-
-// With the pose held as well: only the point is optimised (3 parameters in
-// the derivatives); the observations of a local BA's points in the images
-// outside it.
-struct FixedPoseReprojectionCost {
-  FixedPoseReprojectionCost(const Eigen::Vector2d& observed,
-                            const std::array<double, kNumCameraParams>& camera,
-                            const Rigid3d& cam_from_world)
-      : cost(observed), camera(camera) {
-    rotation = {cam_from_world.rotation.w(), cam_from_world.rotation.x(),
-                cam_from_world.rotation.y(), cam_from_world.rotation.z()};
-    translation = {cam_from_world.translation.x(),
-                   cam_from_world.translation.y(),
-                   cam_from_world.translation.z()};
-  }
-  template <typename T>
-  bool operator()(const T* point, T* residual) const {
-    T params[kNumCameraParams], r[4], t[3];
-    for (int k = 0; k < kNumCameraParams; ++k) params[k] = T(camera[k]);
-    for (int k = 0; k < 4; ++k) r[k] = T(rotation[k]);
-    for (int k = 0; k < 3; ++k) t[k] = T(translation[k]);
-    return cost(params, r, t, point, residual);
-  }
-  ReprojectionCost cost;
-  std::array<double, kNumCameraParams> camera;
-  std::array<double, 4> rotation;
-  std::array<double, 3> translation;
-};
-
-// Camera centre -R^T t against its GNSS prior, in sigmas.
+// Camera centre -R^T t of a pose[7] against its GNSS prior, in sigmas.
 struct PositionPriorCost {
   PositionPriorCost(const Eigen::Vector3d& prior, const Eigen::Vector3d& sigma)
       : prior(prior), sigma(sigma) {}
   template <typename T>
-  bool operator()(const T* rotation, const T* translation, T* residual) const {
-    const T inverse[4] = {rotation[0], -rotation[1], -rotation[2],
-                          -rotation[3]};
+  bool operator()(const T* pose, T* residual) const {
+    const T inverse[4] = {pose[0], -pose[1], -pose[2], -pose[3]};
     T center[3];
-    ceres::QuaternionRotatePoint(inverse, translation, center);
+    ceres::UnitQuaternionRotatePoint(inverse, pose + 4, center);
     for (int k = 0; k < 3; ++k) {
       residual[k] = (-center[k] - T(prior[k])) / T(sigma[k]);
     }
@@ -106,30 +54,30 @@ struct PositionPriorCost {
   Eigen::Vector3d prior, sigma;
 };
 
-// cam_from_world = cam_from_rig * rig_from_world, on any scalar type.
+// cam_from_world = cam_from_rig * rig_from_world of poses[7], on any
+// scalar type.
 template <typename T>
-void ComposeRig(const T* rig_rotation, const T* rig_translation,
-                const T* cam_rotation, const T* cam_translation, T* rotation,
-                T* translation) {
-  ceres::QuaternionProduct(cam_rotation, rig_rotation, rotation);
-  ceres::QuaternionRotatePoint(cam_rotation, rig_translation, translation);
-  for (int k = 0; k < 3; ++k) translation[k] += cam_translation[k];
+void ComposeRig(const T* rig_from_world, const T* cam_from_rig,
+                T* cam_from_world) {
+  ceres::QuaternionProduct(cam_from_rig, rig_from_world, cam_from_world);
+  ceres::UnitQuaternionRotatePoint(cam_from_rig, rig_from_world + 4,
+                                   cam_from_world + 4);
+  for (int k = 0; k < 3; ++k) cam_from_world[4 + k] += cam_from_rig[4 + k];
 }
 
-// ReprojectionCost through a rig.
+// The reprojection residual through a rig.
 struct RigReprojectionCost {
   explicit RigReprojectionCost(const Eigen::Vector2d& observed)
-      : cost(observed) {}
+      : observed(observed) {}
   template <typename T>
-  bool operator()(const T* camera, const T* rig_rotation,
-                  const T* rig_translation, const T* cam_rotation,
-                  const T* cam_translation, const T* point, T* residual) const {
-    T rotation[4], translation[3];
-    ComposeRig(rig_rotation, rig_translation, cam_rotation, cam_translation,
-               rotation, translation);
-    return cost(camera, rotation, translation, point, residual);
+  bool operator()(const T* camera, const T* rig_from_world,
+                  const T* cam_from_rig, const T* point, T* residual) const {
+    T pose[kPoseParams];
+    ComposeRig(rig_from_world, cam_from_rig, pose);
+    ReprojectionResidual(camera, pose, point, observed, residual);
+    return true;
   }
-  ReprojectionCost cost;
+  Eigen::Vector2d observed;
 };
 
 // PositionPriorCost through a rig.
@@ -138,13 +86,11 @@ struct RigPositionPriorCost {
                        const Eigen::Vector3d& sigma)
       : cost(prior, sigma) {}
   template <typename T>
-  bool operator()(const T* rig_rotation, const T* rig_translation,
-                  const T* cam_rotation, const T* cam_translation,
+  bool operator()(const T* rig_from_world, const T* cam_from_rig,
                   T* residual) const {
-    T rotation[4], translation[3];
-    ComposeRig(rig_rotation, rig_translation, cam_rotation, cam_translation,
-               rotation, translation);
-    return cost(rotation, translation, residual);
+    T pose[kPoseParams];
+    ComposeRig(rig_from_world, cam_from_rig, pose);
+    return cost(pose, residual);
   }
   PositionPriorCost cost;
 };
@@ -204,21 +150,37 @@ struct DistortionPriorCost {
   double radius[kRadii];
 };
 
+// One parameter block a pose: the Schur eliminator then sees one camera
+// block per image (a quarter of the cells of separate rotation and
+// translation blocks) of one size, its specialised kernels.
 struct PoseBlock {
-  std::array<double, 4> rotation;  // w, x, y, z
-  std::array<double, 3> translation;
+  std::array<double, kPoseParams> params;  // quaternion w x y z, translation
 
+  double* data() { return params.data(); }
   static PoseBlock From(const Rigid3d& t) {
-    return {{t.rotation.w(), t.rotation.x(), t.rotation.y(), t.rotation.z()},
-            {t.translation.x(), t.translation.y(), t.translation.z()}};
+    const Eigen::Quaterniond q = t.rotation.normalized();
+    return {{q.w(), q.x(), q.y(), q.z(), t.translation.x(), t.translation.y(),
+             t.translation.z()}};
   }
   Rigid3d ToRigid() const {
-    return {
-        Eigen::Quaterniond(rotation[0], rotation[1], rotation[2], rotation[3])
-            .normalized(),
-        Eigen::Vector3d(translation[0], translation[1], translation[2])};
+    return {Eigen::Quaterniond(params[0], params[1], params[2], params[3])
+                .normalized(),
+            Eigen::Vector3d(params[4], params[5], params[6])};
   }
 };
+
+// Rotation on the unit sphere, translation free or (scale gauge) with one
+// component held.
+ceres::Manifold* PoseManifold(int held_translation = -1) {
+  if (held_translation < 0) {
+    return new ceres::ProductManifold<ceres::QuaternionManifold,
+                                      ceres::EuclideanManifold<3>>();
+  }
+  return new ceres::ProductManifold<ceres::QuaternionManifold,
+                                    ceres::SubsetManifold>(
+      ceres::QuaternionManifold(),
+      ceres::SubsetManifold(3, {held_translation}));
+}
 
 // One adjustment, in steps: the points of the variable images and their
 // observations, control points, then the parameterisation of poses (gauge,
@@ -315,11 +277,10 @@ class BundleAdjuster {
       auto [rig, cam_from_rig] = RigBlocksOf(image);
       problem_.AddResidualBlock(
           new ceres::AutoDiffCostFunction<RigReprojectionCost, 2,
-                                          kNumCameraParams, 4, 3, 4, 3, 3>(
+                                          kNumCameraParams, kPoseParams,
+                                          kPoseParams, 3>(
               new RigReprojectionCost(observed)),
-          loss_, cam->second.data(), rig->rotation.data(),
-          rig->translation.data(), cam_from_rig->rotation.data(),
-          cam_from_rig->translation.data(), point);
+          loss_, cam->second.data(), rig->data(), cam_from_rig->data(), point);
       return;
     }
     const bool constant_pose = !config_.variable_images.count(image_id) ||
@@ -327,27 +288,21 @@ class BundleAdjuster {
     const bool constant_camera = !RefinesCamera(image.camera_id);
     if (constant_camera && constant_pose) {
       problem_.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<FixedPoseReprojectionCost, 2, 3>(
-              new FixedPoseReprojectionCost(observed, cam->second,
-                                            image.cam_from_world)),
+          new FixedPoseReprojectionCost(
+              observed.x(), observed.y(), cam->second,
+              PoseBlock::From(image.cam_from_world).params),
           loss_, point);
       return;
     }
     PoseBlock& pose = PoseOf(image_id);
     if (constant_camera) {
-      problem_.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<FixedCameraReprojectionCost, 2, 4, 3,
-                                          3>(
-              new FixedCameraReprojectionCost(observed, cam->second)),
-          loss_, pose.rotation.data(), pose.translation.data(), point);
+      problem_.AddResidualBlock(new FixedCameraReprojectionCost(
+                                    observed.x(), observed.y(), cam->second),
+                                loss_, pose.data(), point);
       return;
     }
-    problem_.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<ReprojectionCost, 2, kNumCameraParams,
-                                        4, 3, 3>(
-            new ReprojectionCost(observed)),
-        loss_, cam->second.data(), pose.rotation.data(),
-        pose.translation.data(), point);
+    problem_.AddResidualBlock(new ReprojectionCost(observed.x(), observed.y()),
+                              loss_, cam->second.data(), pose.data(), point);
   }
 
   void AddPointObservations() {
@@ -364,6 +319,7 @@ class BundleAdjuster {
         initial2_ += std::pow(rec_->ReprojectionError(point.xyz, e), 2);
         AddObservation(e.image_id, image.points2D[e.point2D_idx],
                        point.xyz.data());
+        observations_.emplace_back(pid, e);
         ++summary_.residuals;
       }
     }
@@ -397,23 +353,20 @@ class BundleAdjuster {
   // Single-image poses: constant ones and the scale gauge.
   void ParameterizePoses() {
     for (auto& [image_id, pose] : poses_) {
-      problem_.SetManifold(pose.rotation.data(), new ceres::QuaternionManifold);
       if (FixedByGauge(image_id)) {
-        problem_.SetParameterBlockConstant(pose.rotation.data());
-        problem_.SetParameterBlockConstant(pose.translation.data());
+        problem_.SetParameterBlockConstant(pose.data());
         continue;
       }
+      int held = -1;
       if (!gauge_from_priors_ && image_id == config_.gauge_image2) {
         // Scale: the largest component of the translation stays.
-        int largest = 0;
+        held = 0;
         for (int k = 1; k < 3; ++k) {
-          if (std::abs(pose.translation[k]) >
-              std::abs(pose.translation[largest]))
-            largest = k;
+          if (std::abs(pose.params[4 + k]) > std::abs(pose.params[4 + held]))
+            held = k;
         }
-        problem_.SetManifold(pose.translation.data(),
-                             new ceres::SubsetManifold(3, {largest}));
       }
+      problem_.SetManifold(pose.data(), PoseManifold(held));
     }
   }
 
@@ -422,22 +375,18 @@ class BundleAdjuster {
     const int64_t reference_camera =
         rec_->cameras.empty() ? -1 : rec_->cameras.begin()->first;
     for (auto& [camera_id, block] : rig_cameras_) {
-      problem_.SetManifold(block.rotation.data(),
-                           new ceres::QuaternionManifold);
+      problem_.SetManifold(block.data(), PoseManifold());
       if (!options_.refine_cam_from_rig || camera_id == reference_camera) {
-        problem_.SetParameterBlockConstant(block.rotation.data());
-        problem_.SetParameterBlockConstant(block.translation.data());
+        problem_.SetParameterBlockConstant(block.data());
       }
     }
     for (const auto& [image_id, exposure] : rig_images_) {
       if (FixedByGauge(image_id)) fixed_exposures_.insert(exposure);
     }
     for (auto& [exposure, block] : rig_poses_) {
-      problem_.SetManifold(block.rotation.data(),
-                           new ceres::QuaternionManifold);
+      problem_.SetManifold(block.data(), PoseManifold());
       if (fixed_exposures_.count(exposure)) {
-        problem_.SetParameterBlockConstant(block.rotation.data());
-        problem_.SetParameterBlockConstant(block.translation.data());
+        problem_.SetParameterBlockConstant(block.data());
       }
     }
   }
@@ -449,10 +398,9 @@ class BundleAdjuster {
       const SfmImage& image = rec_->images.at(image_id);
       if (FixedByGauge(image_id) || !image.prior_center) continue;
       problem_.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<PositionPriorCost, 3, 4, 3>(
+          new ceres::AutoDiffCostFunction<PositionPriorCost, 3, kPoseParams>(
               new PositionPriorCost(*image.prior_center, image.prior_sigma)),
-          new ceres::HuberLoss(options_.prior_loss_scale), pose.rotation.data(),
-          pose.translation.data());
+          new ceres::HuberLoss(options_.prior_loss_scale), pose.data());
     }
     for (const auto& [image_id, exposure] : rig_images_) {
       const SfmImage& image = rec_->images.at(image_id);
@@ -460,10 +408,11 @@ class BundleAdjuster {
       PoseBlock& rig = rig_poses_.at(exposure);
       PoseBlock& cam = rig_cameras_.at(image.camera_id);
       problem_.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RigPositionPriorCost, 3, 4, 3, 4, 3>(
+          new ceres::AutoDiffCostFunction<RigPositionPriorCost, 3, kPoseParams,
+                                          kPoseParams>(
               new RigPositionPriorCost(*image.prior_center, image.prior_sigma)),
-          new ceres::HuberLoss(options_.prior_loss_scale), rig.rotation.data(),
-          rig.translation.data(), cam.rotation.data(), cam.translation.data());
+          new ceres::HuberLoss(options_.prior_loss_scale), rig.data(),
+          cam.data());
     }
   }
 
@@ -593,12 +542,10 @@ class BundleAdjuster {
     for (const auto& [camera_id, params] : cameras_) {
       rec_->cameras.at(camera_id).intrinsics.SetParams(params.data());
     }
+    // Over the observations adjusted, as the initial RMSE.
     double final2 = 0;
-    for (const int64_t pid : point_ids_) {
-      const SfmPoint& point = rec_->point(pid);
-      for (const TrackElement& e : point.track) {
-        final2 += std::pow(rec_->ReprojectionError(point.xyz, e), 2);
-      }
+    for (const auto& [pid, e] : observations_) {
+      final2 += std::pow(rec_->ReprojectionError(rec_->point(pid).xyz, e), 2);
     }
     summary_.final_rmse_px = std::sqrt(final2 / summary_.residuals);
   }
@@ -616,6 +563,7 @@ class BundleAdjuster {
   std::map<int64_t, int64_t> rig_images_;  // image id: exposure
   std::set<int64_t> fixed_exposures_;
   size_t control_ = 0;
+  std::vector<std::pair<int64_t, TrackElement>> observations_;
   double initial2_ = 0;
   bool gauge_from_priors_ = false;
 };
