@@ -23,3 +23,9 @@ target_compile_definitions(tests_distorted_lens_e2e_test PRIVATE
   OBSFM_BINARY="$<TARGET_FILE:obsfm>"
   OBSFM_RENDER_BLOCK="$<TARGET_FILE:obsfm_render_block>")
 add_dependencies(tests_distorted_lens_e2e_test obsfm obsfm_render_block)
+
+obsfm_add_test(tests bad_inputs_test SRCS bad_inputs_test.cc DEPS obsfm_io
+  obsfm_util exiv2lib opencv_core opencv_imgcodecs)
+target_compile_definitions(tests_bad_inputs_test PRIVATE
+  OBSFM_BINARY="$<TARGET_FILE:obsfm>")
+add_dependencies(tests_bad_inputs_test obsfm)

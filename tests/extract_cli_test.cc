@@ -32,6 +32,42 @@ class ExtractCliTest : public ::testing::Test {
            (dir_ / "images").string() + " --database " +
            (dir_ / "database.db").string() + " " + extra;
   }
+  // obsfm pairs (`method_flag`: "" or "--method M"), extract and match into
+  // dir_/database.db; false when a command fails.
+  bool PairsExtractMatch(const std::string& method_flag) const {
+    const std::string obsfm = std::string(OBSFM_BINARY) + " -v 0 ";
+    return std::system((obsfm + "pairs --images " + (dir_ / "images").string() +
+                        " " + method_flag + " --out " +
+                        (dir_ / "pairs").string() + " > /dev/null")
+                           .c_str()) == 0 &&
+           std::system((Extract() + " > /dev/null").c_str()) == 0 &&
+           std::system((obsfm + "match --database " +
+                        (dir_ / "database.db").string() + " --pairs " +
+                        (dir_ / "pairs" / "pairs.txt").string() +
+                        " > /dev/null")
+                           .c_str()) == 0;
+  }
+  // COLMAP's mapper on dir_/database.db into dir_/sparse, then its
+  // model_analyzer's report of sparse/0 ("" when a command fails).
+  std::string ColmapMapperReport() const {
+    const std::string colmap = "QT_QPA_PLATFORM=offscreen colmap ";
+    fs::create_directories(dir_ / "sparse");
+    const std::string report = (dir_ / "analyzer.txt").string();
+    if (std::system((colmap + "mapper --database_path " +
+                     (dir_ / "database.db").string() + " --image_path " +
+                     (dir_ / "images").string() + " --output_path " +
+                     (dir_ / "sparse").string() + " > /dev/null 2>&1")
+                        .c_str()) != 0 ||
+        std::system((colmap + "model_analyzer --path " +
+                     (dir_ / "sparse" / "0").string() + " > " + report +
+                     " 2>&1")
+                        .c_str()) != 0) {
+      return "";
+    }
+    std::ifstream in(report);
+    return std::string((std::istreambuf_iterator<char>(in)),
+                       std::istreambuf_iterator<char>());
+  }
   obsfm::ScopedTestDir dir_;
 };
 
@@ -83,6 +119,23 @@ TEST_F(ExtractCliTest, SurvivesKillNine) {
   EXPECT_EQ(db.NumRows("descriptors"), 18u);
 }
 
+// COLMAP's mapper on the sparse graph obsfm is made for (MST-Expansion
+// pairs) and the camera model obsfm writes when no distortion is known
+// (SIMPLE_RADIAL, as COLMAP's own extraction): every image in one model.
+TEST_F(ExtractCliTest, ColmapMapsMstExpansionPairsFromOurDatabase) {
+  if (std::system("command -v colmap > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "colmap is not installed (tools/setup.sh installs it)";
+  }
+  ASSERT_TRUE(PairsExtractMatch(""));  // MST-Expansion, the default
+  const auto cameras =
+      obsfm::Database::Open((dir_ / "database.db").string()).ReadCameras();
+  ASSERT_EQ(cameras.size(), 1u);
+  EXPECT_EQ(cameras[0].model, 2);  // SIMPLE_RADIAL
+  const std::string text = ColmapMapperReport();
+  EXPECT_FALSE(fs::exists(dir_ / "sparse" / "1"));  // one model
+  EXPECT_NE(text.find("Registered images: 18"), std::string::npos) << text;
+}
+
 // obsfm pairs + extract + match, then COLMAP's mapper and obsfm map on the
 // database.
 TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
@@ -90,36 +143,11 @@ TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
     GTEST_SKIP() << "colmap is not installed (tools/setup.sh installs it)";
   }
   const std::string obsfm = std::string(OBSFM_BINARY) + " -v 0 ";
-  ASSERT_EQ(
-      std::system((obsfm + "pairs --images " + (dir_ / "images").string() +
-                   " --method exhaustive --out " + (dir_ / "pairs").string() +
-                   " > /dev/null")
-                      .c_str()),
-      0);
-  ASSERT_EQ(std::system((Extract() + " > /dev/null").c_str()), 0);
+  ASSERT_TRUE(PairsExtractMatch("--method exhaustive"));
   const std::string db = (dir_ / "database.db").string();
-  ASSERT_EQ(
-      std::system((obsfm + "match --database " + db + " --pairs " +
-                   (dir_ / "pairs" / "pairs.txt").string() + " > /dev/null")
-                      .c_str()),
-      0);
   const std::string colmap = "QT_QPA_PLATFORM=offscreen colmap ";
-  fs::create_directories(dir_ / "sparse");
-  ASSERT_EQ(
-      std::system((colmap + "mapper --database_path " + db + " --image_path " +
-                   (dir_ / "images").string() + " --output_path " +
-                   (dir_ / "sparse").string() + " > /dev/null 2>&1")
-                      .c_str()),
-      0);
-  const std::string report = (dir_ / "analyzer.txt").string();
-  ASSERT_EQ(
-      std::system((colmap + "model_analyzer --path " +
-                   (dir_ / "sparse" / "0").string() + " > " + report + " 2>&1")
-                      .c_str()),
-      0);
-  std::ifstream in(report);
-  std::string text((std::istreambuf_iterator<char>(in)),
-                   std::istreambuf_iterator<char>());
+  const std::string text = ColmapMapperReport();
+  ASSERT_FALSE(text.empty());
   std::printf("%s", text.substr(text.find("Cameras")).c_str());
   EXPECT_NE(text.find("Registered images: 18"), std::string::npos) << text;
 

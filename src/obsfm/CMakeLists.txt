@@ -1,5 +1,6 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
+add_subdirectory(image)
 add_subdirectory(compute)
 add_subdirectory(scene)
 add_subdirectory(io)

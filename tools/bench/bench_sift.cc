@@ -17,6 +17,7 @@
 #include "host/gpu_sift/gpu_sift_extractor.h"
 #include "host/register_backends.h"
 #include "obsfm/feature/sift.h"
+#include "obsfm/util/error.h"
 #include "obsfm/util/timer.h"
 
 namespace obsfm {
@@ -70,9 +71,11 @@ int Main(int argc, char** argv) {
   app.add_option("image", path, "an image, resized to each size")->required();
   app.add_option("--sizes", sizes_flag, "WxH list");
   CLI11_PARSE(app, argc, argv);
-  const cv::Mat grey = ReadGreyImage(path);
-  if (grey.empty()) {
-    fmt::print(stderr, "error: {}: not a readable image\n", path);
+  cv::Mat grey;
+  try {
+    grey = ReadGreyImage(path);
+  } catch (const obsfm::InputError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
     return 2;
   }
   std::vector<cv::Size> sizes;

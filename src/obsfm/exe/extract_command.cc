@@ -28,6 +28,7 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
       ->required();
   compute->Add(cmd);
   AddFeatureFlags(cmd, options->sift);
+  AddColmapCameraModelFlag(cmd, options->colmap_camera_model);
   cmd->add_option("--sift-tile-size", options->sift.tile_size,
                   "octaves larger than this are processed in tiles of this "
                   "size (octave pixels; same features, bounded memory; 0 = "

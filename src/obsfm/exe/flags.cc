@@ -3,9 +3,12 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <filesystem>
 
+#include "obsfm/scene/colmap_camera.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 
 namespace fs = std::filesystem;
 
@@ -21,6 +24,27 @@ void AddThreadsFlag(CLI::App* cmd, int& threads) {
   cmd->add_option("--threads", threads, "worker threads (0 = all cores)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+}
+
+void AddColmapCameraModelFlag(CLI::App* cmd, std::string& model) {
+  cmd->add_option("--colmap-camera-model", model,
+                  "COLMAP camera model of the database: auto (the simplest "
+                  "that holds the intrinsics) or " +
+                      Join(ColmapModelNames(), ", "))
+      ->capture_default_str()
+      ->check(CheckedBy(&ExtractionOptions::colmap_camera_model));
+}
+
+void AddImageLimitFlag(CLI::App* cmd, ImageReadOptions& image) {
+  cmd->add_option_function<double>(
+         "--max-image-megapixels",
+         [&image](double megapixels) {
+           image.max_pixels = std::llround(megapixels * 1e6);
+         },
+         fmt::format("images declaring more pixels are refused from their "
+                     "header, never decoded (default {:g})",
+                     ImageReadOptions().max_pixels / 1e6))
+      ->check(CLI::Range(1e-3, 1e5));
 }
 
 void AddFeatureFlags(CLI::App* cmd, SiftExtractionOptions& sift) {
@@ -64,10 +88,35 @@ ComputeRequest ComputeFlags::RequestFor(const std::string& what) const {
   return {ComputeBackend::kCpu, ""};
 }
 
-void MakeOutputFolder(const std::string& out) {
+void MakeOutputFolder(const std::string& out, const std::string& allowed) {
   std::error_code ec;
   if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
     throw InputError(out, 0, "exists and is not a folder");
+  }
+  // Ours: an earlier output of pairs, map or run is there (rerunning
+  // replaces it). Anything else in a non-empty folder (a COLMAP sparse/, a
+  // pairs.txt of another tool) is not ours to replace.
+  static const char* kOurs[] = {"pairs.json", "summary.json", "obsfm_run.json"};
+  bool ours = false;
+  for (const char* name : kOurs)
+    ours = ours || fs::exists(fs::path(out) / name);
+  if (fs::is_directory(out, ec) && !ours) {
+    const fs::path keep =
+        allowed.empty() ? fs::path() : fs::weakly_canonical(allowed, ec);
+    for (const auto& entry : fs::directory_iterator(out, ec)) {
+      const std::string name = entry.path().filename().string();
+      const fs::path here = fs::weakly_canonical(entry.path(), ec);
+      if (!keep.empty() &&
+          (here == keep || name == keep.filename().string() + "-journal")) {
+        continue;
+      }
+      throw InputError(
+          out, 0,
+          fmt::format("exists and holds \"{}\" but no output of obsfm "
+                      "(pairs.json, summary.json): give a new or empty --out, "
+                      "nothing there is replaced",
+                      EchoText(name, 60)));
+    }
   }
   fs::create_directories(out, ec);
   if (ec) throw InputError(out, 0, "cannot create folder: " + ec.message());

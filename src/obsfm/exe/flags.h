@@ -59,12 +59,20 @@ struct ComputeFlags {
   ComputeRequest RequestFor(const std::string& what) const;
 };
 
+// --colmap-camera-model: the COLMAP model of the database's cameras.
+void AddColmapCameraModelFlag(CLI::App* cmd, std::string& model);
+
+// --max-image-megapixels: images declaring more pixels are refused from
+// their header (ImageReadOptions::max_pixels).
+void AddImageLimitFlag(CLI::App* cmd, ImageReadOptions& image);
+
 // --pos, --rig, --images, --ground-elevation, --max-range-factor,
-// --threads: the commands that read priors.
+// --max-image-megapixels, --threads: the commands that read priors.
 struct PriorFlags {
   std::string pos, rig, images;
   std::optional<double> ground_elevation;
   double max_range_factor = FootprintOptions().max_range_factor;
+  ImageReadOptions image;
   int threads = 0;
 
   void Add(CLI::App* cmd, bool images_required = false) {
@@ -83,6 +91,7 @@ struct PriorFlags {
                     "from the nadir point")
         ->capture_default_str()
         ->check(CheckedBy(&FootprintOptions::max_range_factor));
+    AddImageLimitFlag(cmd, image);
     AddThreadsFlag(cmd, threads);
   }
 
@@ -94,6 +103,7 @@ struct PriorFlags {
     input.options.ground_elevation = ground_elevation;
     input.options.footprint.max_range_factor = max_range_factor;
     input.options.num_threads = threads;
+    input.options.image = image;
     return input;
   }
 };
@@ -108,6 +118,8 @@ struct RunFlags {
     AddMethodFlag(cmd, method);
     compute.Add(cmd);
     AddFeatureFlags(cmd, o.extraction.sift);
+    AddImageLimitFlag(cmd, o.priors.options.image);
+    AddColmapCameraModelFlag(cmd, o.extraction.colmap_camera_model);
     AddThreadsFlag(cmd, o.num_threads);
     cmd->add_option("--progress", o.progress,
                     "-1: bars on a terminal, lines otherwise; 0: none; 1: bars")
@@ -126,8 +138,10 @@ struct RunFlags {
   }
 };
 
-// Creates the output folder; refuses a path that is a file.
-void MakeOutputFolder(const std::string& out);
+// Creates the output folder; refuses a path that is a file, and a non-empty
+// folder without an earlier obsfm output (pairs.json, summary.json,
+// obsfm_run.json) in it, save the file `allowed` (map's --database).
+void MakeOutputFolder(const std::string& out, const std::string& allowed = "");
 
 // Self-calibration of the mapper (map, run): what is refined, the priors
 // and the bounds that keep the intrinsics physical.

@@ -117,7 +117,7 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
         input.truth =
             ReadTruthFile(*truth, truth_rig->empty() ? flags->rig : *truth_rig);
       }
-      MakeOutputFolder(*out);
+      MakeOutputFolder(*out, input.database_path);
       options->num_threads = flags->threads;
       const MapSummary s = MapDatabase(input, *options);
       const ModelStats best = s.models.empty() ? ModelStats{} : s.models[0];

@@ -12,6 +12,41 @@
 #include "obsfm/exe/commands.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/logging.h"
+#include "obsfm/util/string_util.h"
+
+namespace {
+
+// One line whatever the message carries from an input: control characters
+// escaped (no terminal escape sequence gets through), cut at 1000
+// characters.
+void PrintError(const std::string& message) {
+  std::fprintf(stderr, "error: %s\n", obsfm::EchoText(message, 1000).c_str());
+}
+
+// "unknown command "frobnicate"; the commands: ..." when the first word is
+// none (CLI11 says only that a subcommand is required); empty otherwise.
+std::string UnknownCommand(CLI::App& app, int argc, char** argv) {
+  if (!app.get_subcommands().empty()) return "";
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "-v" || arg == "--verbosity") {
+      ++i;  // its value
+      continue;
+    }
+    if (arg.empty() || arg[0] == '-') continue;
+    std::string names;
+    for (const CLI::App* sub :
+         app.get_subcommands([](CLI::App*) { return true; })) {
+      if (sub->get_name() == arg) return "";
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    return "unknown command \"" + obsfm::EchoText(arg, 40) +
+           "\"; the commands: " + names;
+  }
+  return "";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace obsfm;
@@ -37,7 +72,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "error: %s (see --help)\n", e.what());
+    const std::string unknown = UnknownCommand(app, argc, argv);
+    std::fprintf(
+        stderr, "error: %s (see --help)\n",
+        unknown.empty() ? EchoText(e.what(), 300).c_str() : unknown.c_str());
     return 2;
   }
 
@@ -46,13 +84,13 @@ int main(int argc, char** argv) {
   try {
     return run ? run() : 0;
   } catch (const InputError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    PrintError(e.what());
     return 2;
   } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    PrintError(e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    PrintError(e.what());
     return 1;
   }
 }

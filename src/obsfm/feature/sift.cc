@@ -324,10 +324,9 @@ ComputeBackend FeatureExtractor::Extract(
   return backend;
 }
 
-cv::Mat ReadGreyImage(const std::string& path) {
-  const cv::Mat color =
-      cv::imread(path, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
-  if (color.empty()) return {};
+cv::Mat ReadGreyImage(const std::string& path,
+                      const ImageReadOptions& options) {
+  const cv::Mat color = ReadImageFile(path, cv::IMREAD_COLOR, options);
   // Rec. 709 luma, rounded, as FreeImage (and so COLMAP) converts.
   cv::Mat grey(color.size(), CV_8UC1);
   for (int y = 0; y < color.rows; ++y) {

@@ -6,6 +6,7 @@
 
 #include "obsfm/compute/backend.h"
 #include "obsfm/compute/registry.h"
+#include "obsfm/image/image_file.h"
 #include "obsfm/scene/features.h"
 
 namespace obsfm {
@@ -88,8 +89,10 @@ int SiftTileMargin(const SiftExtractionOptions& options);
 size_t EstimateSiftBytes(int width, int height,
                          const SiftExtractionOptions& options);
 
-// An image as 8-bit grey the way COLMAP reads it (Rec. 709 luma); empty when
-// the file is not a readable image.
-cv::Mat ReadGreyImage(const std::string& path);
+// An image as 8-bit grey the way COLMAP reads it (Rec. 709 luma). Throws
+// InputError naming the file when it is not a readable image (see
+// ReadImageFile: the pixel limit, truncation).
+cv::Mat ReadGreyImage(const std::string& path,
+                      const ImageReadOptions& options = {});
 
 }  // namespace obsfm

@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "obsfm/util/error.h"
+
 namespace obsfm {
 namespace {
 
@@ -119,9 +121,48 @@ Database Database::Open(const std::string& path) {
     throw std::runtime_error(path + ": cannot open database: " + message);
   }
   sqlite3_busy_timeout(database.db_, 60000);
+  // The first read of the file: a file that is not SQLite is bad input.
+  if (sqlite3_exec(database.db_, "PRAGMA schema_version;", nullptr, nullptr,
+                   nullptr) != SQLITE_OK) {
+    const int code = sqlite3_errcode(database.db_);
+    const std::string message = sqlite3_errmsg(database.db_);
+    if (code == SQLITE_NOTADB || code == SQLITE_CORRUPT) {
+      throw InputError(
+          path, 0,
+          "is not a database (COLMAP's is an SQLite file): " + message);
+    }
+    throw std::runtime_error(path + ": cannot read database: " + message);
+  }
   database.Execute("PRAGMA foreign_keys = ON;");
   database.Execute(kSchema);
+  // Beside COLMAP's tables (which COLMAP leaves alone): what obsfm's
+  // columns mean. A database without images is ours from here on.
+  database.Execute(
+      "CREATE TABLE IF NOT EXISTS obsfm_info (key TEXT PRIMARY KEY NOT NULL, "
+      "value TEXT NOT NULL);");
+  if (database.NumRows("images") == 0 &&
+      !database.ReadInfo(kPriorPositionsKey)) {
+    database.WriteInfo(kPriorPositionsKey, kPriorPositionsLocalEnu);
+  }
   return database;
+}
+
+std::optional<std::string> Database::ReadInfo(const std::string& key) const {
+  Statement s(db_, Prepare("SELECT value FROM obsfm_info WHERE key = ?;"),
+              path_);
+  s.Bind(1, key);
+  if (!s.Step()) return std::nullopt;
+  return s.Text(0);
+}
+
+void Database::WriteInfo(const std::string& key, const std::string& value) {
+  Statement s(db_,
+              Prepare("INSERT OR REPLACE INTO obsfm_info(key, value) VALUES "
+                      "(?, ?);"),
+              path_);
+  s.Bind(1, key);
+  s.Bind(2, value);
+  s.Step();
 }
 
 Database::Database(Database&& other) noexcept

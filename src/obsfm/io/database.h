@@ -37,14 +37,25 @@ struct DbImage {
   Eigen::Vector3d prior_t = Eigen::Vector3d::Constant(std::nan(""));
 };
 
+// What the images' prior_tx/ty/tz hold. obsfm writes camera centres in its
+// local ENU frame (metres) and says so under this key; COLMAP 3.8 writes
+// the EXIF GPS latitude, longitude (degrees) and altitude, and no rotation.
+inline constexpr const char* kPriorPositionsKey = "prior_positions";
+inline constexpr const char* kPriorPositionsLocalEnu = "local_enu_m";
+
 // The SQLite database of a workspace, with COLMAP 3.8's schema exactly, so
 // that `colmap mapper` and friends read what obsfm writes and vice versa.
 // Move-only; every call throws std::runtime_error naming the database on a
 // SQLite error.
 class Database {
  public:
-  // Opens (creating the file and the tables when missing).
+  // Opens (creating the file and the tables when missing). A database with
+  // no images is marked as obsfm's (kPriorPositionsKey).
   static Database Open(const std::string& path);
+
+  // obsfm's notes in its own table beside COLMAP's (nullopt: none).
+  std::optional<std::string> ReadInfo(const std::string& key) const;
+  void WriteInfo(const std::string& key, const std::string& value);
   Database(Database&& other) noexcept;
   Database& operator=(Database&& other) noexcept;
   Database(const Database&) = delete;

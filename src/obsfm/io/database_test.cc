@@ -198,12 +198,17 @@ TEST_F(DatabaseTest, SchemaIsColmaps) {
             0);
   const std::string dump = path_ + ".schema";
   const std::string ref_dump = reference + ".schema";
-  // The same tables as COLMAP's (compared with sqlite3 when present), and
-  // COLMAP opens and cleans ours.
+  // The same tables as COLMAP's (compared with sqlite3 when present) and
+  // obsfm's own beside them, and COLMAP opens and cleans ours.
   if (std::system("command -v sqlite3 > /dev/null 2>&1") == 0) {
-    std::system(
-        ("sqlite3 " + path_ + " .schema | sed 's/IF NOT EXISTS //' > " + dump)
-            .c_str());
+    EXPECT_EQ(std::system(("sqlite3 " + path_ +
+                           " .schema | grep -q 'CREATE TABLE obsfm_info'")
+                              .c_str()),
+              0);
+    std::system(("sqlite3 " + path_ +
+                 " .schema | grep -v obsfm_info | sed 's/IF NOT EXISTS //' > " +
+                 dump)
+                    .c_str());
     std::system(("sqlite3 " + reference + " .schema > " + ref_dump).c_str());
     EXPECT_EQ(
         std::system(

@@ -15,3 +15,7 @@ obsfm_add_test(pipeline match_stage_test SRCS match_stage_test.cc
   DEPS obsfm_pipeline)
 obsfm_add_test(pipeline repair_stage_test SRCS repair_stage_test.cc
   DEPS obsfm_pipeline)
+obsfm_add_test(pipeline mapper_input_test SRCS mapper_input_test.cc
+  DEPS obsfm_pipeline obsfm_testing)
+obsfm_add_test(pipeline workspace_test SRCS workspace_test.cc
+  DEPS obsfm_pipeline obsfm_testing)

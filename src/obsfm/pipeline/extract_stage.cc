@@ -12,6 +12,7 @@
 
 #include "obsfm/io/database.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
 #include "obsfm/util/work_queue.h"
@@ -28,14 +29,19 @@ struct ImageJob {
   std::optional<CameraPose> pose;
 };
 
-DbCamera ToDbCamera(const RigCamera& camera, bool known_focal) {
+// The camera row: the simplest COLMAP model that holds the intrinsics, or
+// the one asked for (which must hold them).
+DbCamera ToDbCamera(const RigCamera& camera, bool known_focal,
+                    const std::string& model_name) {
   const CameraIntrinsics& in = camera.intrinsics;
+  const CameraModelId model = model_name == "auto"
+                                  ? SimplestColmapModel(in)
+                                  : *ColmapModelFromName(model_name);
   DbCamera db;
-  db.model = static_cast<int>(CameraModelId::kFullOpenCv);
+  db.model = static_cast<int>(model);
   db.width = in.width;
   db.height = in.height;
-  db.params = {in.focal_px, in.focal_px, in.cx, in.cy, in.k1, in.k2,
-               in.p1,       in.p2,       in.k3, 0.0,   0.0,   0.0};
+  db.params = ColmapParams(model, in);
   db.prior_focal_length = known_focal;
   return db;
 }
@@ -70,6 +76,12 @@ int ThreadsWithinMemory(int threads, size_t bytes_per_image,
 void ExtractionOptions::Check() const {
   sift.Check();
   if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
+  if (colmap_camera_model != "auto" &&
+      !ColmapModelFromName(colmap_camera_model)) {
+    throw std::invalid_argument("colmap_camera_model must be auto or one of " +
+                                Join(ColmapModelNames(), ", ") + " (not \"" +
+                                EchoText(colmap_camera_model, 40) + "\")");
+  }
 }
 
 ExtractionSummary ExtractFeatures(const PriorsInput& input,
@@ -97,7 +109,8 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
     take_block(LoadPriors(input));
   } else {
     const ExifBlock exif =
-        ReadExifBlock(input.image_folder, {input.options.num_threads, false});
+        ReadExifBlock(input.image_folder,
+                      {input.options.num_threads, false, input.options.image});
     for (const auto& [path, why] : exif.unreadable) {
       summary.skipped.emplace_back(fs::path(path).filename().string(), why);
     }
@@ -120,15 +133,21 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   summary.priors = !jobs.empty() && jobs.front().pose.has_value();
   summary.images_total = jobs.size();
 
+  // Decided before the database is touched: a model that cannot hold a
+  // camera is refused with nothing written.
+  std::vector<DbCamera> camera_rows;
+  for (const RigCamera& camera : rig.cameras) {
+    camera_rows.push_back(
+        ToDbCamera(camera, focal_known, options.colmap_camera_model));
+  }
   Database db = Database::Open(database_path);
   std::vector<int64_t> image_ids(jobs.size());
   {
     DatabaseTransaction transaction(db);
     const std::vector<DbCamera> existing = db.ReadCameras();
     std::vector<int64_t> camera_ids;
-    for (const RigCamera& camera : rig.cameras) {
-      camera_ids.push_back(
-          FindOrWriteCamera(db, existing, ToDbCamera(camera, focal_known)));
+    for (const DbCamera& row : camera_rows) {
+      camera_ids.push_back(FindOrWriteCamera(db, existing, row));
     }
     for (size_t i = 0; i < jobs.size(); ++i) {
       if (const auto row = db.ReadImage(jobs[i].name)) {
@@ -190,12 +209,17 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   WorkQueue(threads).Run<Extracted>(
       todo.size(),
       [&](size_t k) {
-        const cv::Mat grey = ReadGreyImage(
-            (fs::path(input.image_folder) / jobs[todo[k]].name).string());
         Extracted e;
-        if (grey.empty()) {
-          e.skip = "not a readable image (cannot decode it)";
-        } else if (grey.cols < 16 || grey.rows < 16) {
+        cv::Mat grey;
+        try {
+          grey = ReadGreyImage(
+              (fs::path(input.image_folder) / jobs[todo[k]].name).string(),
+              input.options.image);
+        } catch (const InputError& error) {
+          e.skip = error.message();
+          return e;
+        }
+        if (grey.cols < 16 || grey.rows < 16) {
           e.skip = fmt::format("too small ({} x {} px)", grey.cols, grey.rows);
         } else {
           e.backend = extractor->Extract(grey, &e.keypoints, &e.descriptors);

@@ -17,6 +17,10 @@ struct ExtractionOptions {
   // Fewer images are extracted at once when their estimated SIFT memory
   // would pass this (0: half of the physical memory).
   size_t memory_budget_bytes = 0;
+  // The COLMAP camera model of the database's cameras: "auto" (the simplest
+  // that holds the intrinsics: SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV)
+  // or a name (ColmapModelNames), which must hold them.
+  std::string colmap_camera_model = "auto";
   ProgressCallback progress;  // (images done, images to do) of this run
 
   void Check() const;  // throws std::invalid_argument
@@ -42,8 +46,9 @@ struct ExtractionSummary {
   double time_s = 0;
 };
 
-// Stage 3: cameras (one row per rig camera, COLMAP FULL_OPENCV with the
-// rig's or EXIF's intrinsics), images (with the prior pose: cam_from_world
+// Stage 3: cameras (one row per rig camera, the COLMAP model of
+// ExtractionOptions::colmap_camera_model with the rig's or EXIF's
+// intrinsics), images (with the prior pose: cam_from_world
 // rotation and the ENU camera centre) and SIFT features into a COLMAP 3.8
 // database. Resumable: images that already have keypoints and descriptors
 // are skipped; each image's features are committed in one transaction, so

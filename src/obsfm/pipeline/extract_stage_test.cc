@@ -45,7 +45,10 @@ TEST_F(ExtractStageTest, ExifImagesIntoTheDatabaseAndResume) {
     const Database db = Database::Open(db_path);
     const auto cameras = db.ReadCameras();
     ASSERT_EQ(cameras.size(), 1u);
-    EXPECT_EQ(cameras[0].model, 6);  // FULL_OPENCV
+    // No distortion known: SIMPLE_RADIAL, the model COLMAP's own
+    // extraction makes (FULL_OPENCV made its mapper refine twelve
+    // parameters from nothing).
+    EXPECT_EQ(cameras[0].model, 2);
     EXPECT_EQ(cameras[0].width, 640);
     EXPECT_NEAR(cameras[0].params[0], 20.0 / 35.0 * 640.0, 1e-9);
     EXPECT_TRUE(cameras[0].prior_focal_length);
@@ -84,8 +87,8 @@ TEST_F(ExtractStageTest, CamerasAndPriorsFromRigAndPos) {
   const Database db = Database::Open(db_path);
   const auto cameras = db.ReadCameras();
   ASSERT_EQ(cameras.size(), 1u);
-  EXPECT_EQ(cameras[0].params, (std::vector<double>{380, 380, 321, 179, -0.01,
-                                                    0, 0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(cameras[0].model, 2);  // SIMPLE_RADIAL holds k1 alone
+  EXPECT_EQ(cameras[0].params, (std::vector<double>{380, 321, 179, -0.01}));
   const auto image = db.ReadImage("DJI_0019.JPG");
   ASSERT_TRUE(image);
   EXPECT_TRUE(image->prior_t.isApprox(Eigen::Vector3d(7, 7, 40)));

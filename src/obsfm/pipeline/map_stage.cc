@@ -10,11 +10,13 @@
 #include <stdexcept>
 
 #include "obsfm/geometry/geodetic.h"
+#include "obsfm/image/image_file.h"
 #include "obsfm/io/database.h"
 #include "obsfm/pipeline/mapper_input.h"
 #include "obsfm/priors/gcp_reader.h"
 #include "obsfm/sfm/colmap_model.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/timer.h"
 
@@ -82,15 +84,15 @@ void ColourPoints(const std::string& folder, Reconstruction* rec,
   std::map<int64_t, int> count;
   for (const int64_t id : rec->RegisteredImageIds()) {
     const SfmImage& image = rec->images.at(id);
+    if (!IsConfinedName(image.name)) {
+      unread->insert(image.name);  // never a path outside the folder
+      continue;
+    }
     const fs::path path = fs::path(folder) / image.name;
-    std::error_code ec;
-    // OpenCV logs its own warning for a missing file; ours is one line.
-    const cv::Mat bgr =
-        fs::is_regular_file(path, ec)
-            ? cv::imread(path.string(),
-                         cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION)
-            : cv::Mat();
-    if (bgr.empty()) {
+    cv::Mat bgr;
+    try {
+      bgr = ReadImageFile(path.string(), cv::IMREAD_COLOR);
+    } catch (const InputError&) {
       unread->insert(image.name);
       continue;
     }
@@ -122,7 +124,8 @@ void ColourPoints(const std::string& folder, Reconstruction* rec,
 // image names before anything is computed.
 std::vector<GroundControlPoint> LoadGroundControl(
     const MapInput& input, const MapperInput& scene,
-    const std::map<std::string, int64_t>& image_ids, Eigen::Vector2d* origin,
+    const std::map<std::string, int64_t>& image_ids,
+    const std::optional<Eigen::Vector2d>& known_origin, Eigen::Vector2d* origin,
     std::string* crs) {
   GcpFile file = ReadGcpFile(input.gcp_path);
   *crs = file.crs;
@@ -155,8 +158,8 @@ std::vector<GroundControlPoint> LoadGroundControl(
   for (const GcpObservation& o : file.observations) geo.push_back(o.geo);
   const std::vector<Eigen::Vector3d> wgs =
       CrsToWgs84(file.crs, geo, input.gcp_path + ":1");
-  if (input.enu_origin_lat_lon) {
-    *origin = *input.enu_origin_lat_lon;
+  if (known_origin) {
+    *origin = *known_origin;
   } else {
     Eigen::Vector2d mean = Eigen::Vector2d::Zero();
     for (const Eigen::Vector3d& w : wgs) mean += w.head<2>();
@@ -201,22 +204,27 @@ MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
                        std::vector<GroundControlPoint>* gcps) {
   MapSummary& summary = *summary_out;
   MapperInput mapper_input;
+  std::optional<Eigen::Vector2d> gps_origin;  // of COLMAP's GPS priors
   {
     const Database db = Database::Open(input.database_path);
     mapper_input = LoadMapperInput(
-        db, input.only_pairs.empty() ? nullptr : &input.only_pairs);
+        db, input.only_pairs.empty() ? nullptr : &input.only_pairs,
+        &gps_origin);
     summary.pairs_selected = input.only_pairs.empty() ? db.NumRows("matches")
                                                       : input.only_pairs.size();
   }
   summary.images_total = mapper_input.scene.images.size();
-  summary.enu_origin_lat_lon = input.enu_origin_lat_lon;
+  summary.enu_origin_lat_lon =
+      input.enu_origin_lat_lon ? input.enu_origin_lat_lon : gps_origin;
+  summary.colmap_gps_priors = gps_origin.has_value();
   if (!input.gcp_path.empty()) {
     std::map<std::string, int64_t> image_ids;
     for (const auto& [id, image] : mapper_input.scene.images) {
       image_ids[image.name] = id;
     }
     Eigen::Vector2d origin;
-    *gcps = LoadGroundControl(input, mapper_input, image_ids, &origin,
+    *gcps = LoadGroundControl(input, mapper_input, image_ids,
+                              summary.enu_origin_lat_lon, &origin,
                               &summary.gcp_crs);
     summary.enu_origin_lat_lon = origin;
     summary.has_gcps = true;
@@ -415,7 +423,8 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
     gcp_options.ba.num_threads = options.num_threads;
     // With GNSS in the same ENU frame the priors stay in the adjustment.
     const bool same_frame =
-        summary.georeferenced && input.enu_origin_lat_lon.has_value();
+        summary.georeferenced &&
+        (input.enu_origin_lat_lon.has_value() || summary.colmap_gps_priors);
     gcp_options.ba.use_position_priors = same_frame;
     use_rig(&gcp_options.ba);
     summary.ground_control = AdjustWithGroundControl(
@@ -610,6 +619,7 @@ std::string MapSummaryToJson(const MapSummary& s) {
                 {"adjusted", g.adjusted},
                 {"points", points}};
   }
+  if (s.colmap_gps_priors) j["prior_positions"] = "colmap_gps_converted";
   if (s.enu_origin_lat_lon) {
     j["enu_origin_lat_lon"] = {s.enu_origin_lat_lon->x(),
                                s.enu_origin_lat_lon->y()};

@@ -64,6 +64,8 @@ struct MapSummary {
   GeoreferenceResult georeference;
   BundleAdjustmentSummary gnss_ba;
   bool has_gcps = false;
+  // The database's prior positions were COLMAP's GPS degrees (converted).
+  bool colmap_gps_priors = false;
   std::string gcp_crs;  // the GCP file's coordinate system
   GroundControlReport ground_control;
   std::optional<Eigen::Vector2d> enu_origin_lat_lon;      // of the output frame

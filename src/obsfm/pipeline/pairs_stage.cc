@@ -9,6 +9,7 @@
 
 #include "obsfm/pipeline/priors_stage.h"
 #include "obsfm/report/pair_figures.h"
+#include "obsfm/util/error.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/timer.h"
 
@@ -46,6 +47,21 @@ std::vector<FootprintInput> FootprintInputs(const PriorBlock& block) {
     in.valid = image.footprint.valid;
   }
   return inputs;
+}
+
+// Priors that leave no pair are wrong (heights, attitude, ground
+// elevation), not a block to report as done.
+[[noreturn]] void ThrowNoPairs(const PriorBlock& block) {
+  size_t invalid = 0;
+  for (const ImagePrior& image : block.images) {
+    if (!image.footprint.valid) ++invalid;
+  }
+  throw InputError(fmt::format(
+      "the priors leave no overlapping pair among {} images ({} without a "
+      "ground footprint: a camera at or below the ground elevation, or "
+      "looking away from the ground); check the positions, attitude and "
+      "ground elevation (--ground-elevation, the rig's ground_elevation)",
+      block.images.size(), invalid));
 }
 
 }  // namespace
@@ -179,6 +195,7 @@ PairSelection SelectPairs(const PriorBlock& block,
       s.pairs = ExhaustivePairs(n);
       break;
   }
+  if (n >= 2 && s.pairs.empty()) ThrowNoPairs(block);
   s.time_total_s = total.ElapsedSeconds();
   return s;
 }

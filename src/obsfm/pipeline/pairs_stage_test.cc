@@ -11,6 +11,7 @@
 
 #include "obsfm/pipeline/priors_stage.h"
 #include "obsfm/priors/flight_simulator.h"
+#include "obsfm/util/error.h"
 #include "obsfm/util/text_file.h"
 
 namespace obsfm {
@@ -31,6 +32,27 @@ PriorBlock Preset(const std::string& name) {
   input.rig_path =
       std::string(OBSFM_SOURCE_DIR) + "/tools/data/" + name + "/rig.json";
   return LoadPriors(input);
+}
+
+// A ground elevation above every camera leaves no footprint and no pair:
+// an error that says why, not a block of zero pairs reported as done.
+TEST(SelectPairs, PriorsThatLeaveNoPairAreAnError) {
+  PriorsInput input;
+  input.pos_path = std::string(OBSFM_SOURCE_DIR) + "/tools/data/site1/pos.csv";
+  input.rig_path = std::string(OBSFM_SOURCE_DIR) + "/tools/data/site1/rig.json";
+  input.options.ground_elevation = 5000.0;
+  const PriorBlock block = LoadPriors(input);
+  try {
+    SelectPairs(block, {});
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(fmt::format(
+                  "no overlapping pair among {} images ({} without a ground "
+                  "footprint",
+                  block.images.size(), block.images.size())),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 class PaperPresets : public ::testing::TestWithParam<const char*> {};

@@ -39,7 +39,8 @@ PriorBlock LoadPriors(const PriorsInput& input) {
   if (input.pos_path.empty()) {
     // Images alone: everything from EXIF.
     const ExifBlock exif =
-        ReadExifBlock(input.image_folder, {input.options.num_threads});
+        ReadExifBlock(input.image_folder,
+                      {input.options.num_threads, true, input.options.image});
     return PriorsFromExif(exif, input);
   }
 
@@ -50,7 +51,8 @@ PriorBlock LoadPriors(const PriorsInput& input) {
   }
   // POS + cameras from EXIF: each record takes the camera of its image.
   const ExifBlock exif =
-      ReadExifBlock(input.image_folder, {input.options.num_threads, false});
+      ReadExifBlock(input.image_folder,
+                    {input.options.num_threads, false, input.options.image});
   std::unordered_map<std::string, std::string> camera_of;
   for (const PosRecord& r : exif.pos.records) camera_of[r.image] = r.camera;
   for (PosRecord& r : pos.records) {

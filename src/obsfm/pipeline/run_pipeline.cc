@@ -53,6 +53,22 @@ std::vector<std::string> ListFiles(const std::string& folder) {
   return names;
 }
 
+// The image folder's files by name, size and modification time: another
+// set of images, or one replaced, changes it (hashing every byte of a
+// block would cost a minute a rerun).
+std::string FolderFingerprint(const std::string& folder,
+                              const std::vector<std::string>& names) {
+  uint64_t h = Fnv1a64("");
+  for (const std::string& name : names) {
+    std::error_code ec;
+    const fs::path path = fs::path(folder) / name;
+    const auto size = fs::file_size(path, ec);
+    const auto time = fs::last_write_time(path, ec).time_since_epoch().count();
+    h = Fnv1a64(fmt::format("{}\n{}\n{}\n", name, size, time), h);
+  }
+  return fmt::format("{:016x}", h);
+}
+
 std::string FirstFew(const std::vector<std::string>& names, size_t count = 5) {
   std::string s;
   for (size_t i = 0; i < std::min(count, names.size()); ++i) {
@@ -141,6 +157,8 @@ class PipelineRun {
   ProgressDisplay display_;
   RunSummary summary_;
   std::vector<std::string> files_;  // in the image folder
+  // Inputs to record once a stage has run on them (CheckInputs).
+  std::map<std::string, std::string> pending_inputs_;
   PriorsInput priors_input_;
   std::optional<PriorBlock> block_;  // none without GNSS priors
   std::vector<std::string> image_names_;
@@ -215,6 +233,7 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
   }
   const std::map<std::string, std::string> inputs = {
       {"images", Absolute(o_.images)},
+      {"image_files", FolderFingerprint(o_.images, files_)},
       {"pos", FileFingerprint(o_.pos)},
       {"rig", FileFingerprint(o_.rig)}};
   const std::map<std::string, std::string> map_inputs = {
@@ -232,6 +251,12 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
                       "redo it with these",
                       Join(changed, ", "), ws_.Input("images")));
     }
+    // Other inputs invalidate everything made from them: the pairs too,
+    // even with --from extract.
+    if (!changed.empty() && redo.from > kPairs) {
+      spdlog::warn("run: {} changed: redoing from pairs", Join(changed, ", "));
+      redo = {kPairs, false};
+    }
     for (const std::string& key : ws_.ChangedInputs(map_inputs)) {
       if (redo.from > kMap) {
         spdlog::warn("run: the {} {} changed: redoing from map", key,
@@ -247,8 +272,11 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
       redo = {kPairs, /*keep_features=*/true};
     }
   }
-  ws_.SetInputs(inputs);
-  ws_.SetInputs(map_inputs);
+  // Recorded once the priors stage has read and checked them: a run that
+  // fails on a bad input leaves no record of it, and fixing the input and
+  // running again is not refused as "other inputs".
+  pending_inputs_ = inputs;
+  pending_inputs_.insert(map_inputs.begin(), map_inputs.end());
   return redo;
 }
 
@@ -283,6 +311,10 @@ RunSummary PipelineRun::Run() {
       continue;
     }
     const double seconds = stage.run();
+    if (!pending_inputs_.empty()) {
+      ws_.SetInputs(pending_inputs_);
+      pending_inputs_.clear();
+    }
     summary_.timings_s.push_back({stage.name, seconds});
     ws_.SetDone(stage.name, true, seconds);
   }
@@ -300,8 +332,9 @@ double PipelineRun::Priors() {
   priors_input_.options.num_threads = o_.num_threads;
   priors_input_.options.skip_missing_images = true;
   if (o_.pos.empty()) {
-    const ExifBlock exif =
-        ReadExifBlock(o_.images, {o_.num_threads, /*require_gps=*/false});
+    const ExifBlock exif = ReadExifBlock(
+        o_.images,
+        {o_.num_threads, /*require_gps=*/false, o_.priors.options.image});
     if (exif.has_gps) {
       block_ = PriorsFromExif(exif, priors_input_);
     } else {

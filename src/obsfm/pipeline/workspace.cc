@@ -1,16 +1,76 @@
 #include "obsfm/pipeline/workspace.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <sys/file.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <stdexcept>
 
 #include "obsfm/util/error.h"
+#include "obsfm/util/json_lines.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 
 namespace fs = std::filesystem;
 
 namespace obsfm {
+
+FileLock FileLock::Acquire(const fs::path& path, const std::string& what) {
+  FileLock lock;
+  lock.fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock.fd_ < 0) {
+    throw InputError(path.string(), 0,
+                     std::string("cannot open: ") + std::strerror(errno));
+  }
+  if (::flock(lock.fd_, LOCK_EX | LOCK_NB) != 0) {
+    char holder[32] = {0};
+    const ssize_t n = ::pread(lock.fd_, holder, sizeof(holder) - 1, 0);
+    const std::string pid =
+        n > 0 ? std::string(Trim(std::string(holder, n))) : std::string("?");
+    throw InputError(
+        what, 0,
+        fmt::format("is in use by another obsfm (process {}); wait for it to "
+                    "finish or give another --out",
+                    pid));
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(lock.fd_, 0) != 0 ||
+      ::pwrite(lock.fd_, pid.data(), pid.size(), 0) !=
+          static_cast<ssize_t>(pid.size())) {
+    spdlog::warn("{}: cannot write the process id", path.string());
+  }
+  return lock;
+}
+
+FileLock& FileLock::operator=(FileLock&& other) noexcept {
+  if (this != &other) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = other.fd_;
+    other.fd_ = -1;
+  }
+  return *this;
+}
+
+FileLock::~FileLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the lock
+}
+
+namespace {
+
+// Empty, or holding only the lock of a run that stopped before writing.
+bool EmptyButTheLock(const fs::path& folder) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    if (entry.path().filename() != Workspace::kLockName) return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 Workspace Workspace::Open(const fs::path& folder) {
   Workspace ws(folder);
@@ -18,20 +78,35 @@ Workspace Workspace::Open(const fs::path& folder) {
   if (fs::exists(folder, ec) && !fs::is_directory(folder, ec)) {
     throw InputError(folder.string(), 0, "exists and is not a folder");
   }
+  if (fs::is_directory(folder, ec) && !fs::exists(folder / kRecordName) &&
+      !EmptyButTheLock(folder)) {
+    throw InputError(folder.string(), 0,
+                     fmt::format("exists, is not empty and is not an obsfm "
+                                 "workspace (no {}); give a new or empty --out",
+                                 kRecordName));
+  }
+  fs::create_directories(folder, ec);
+  if (ec) {
+    throw InputError(folder.string(), 0,
+                     "cannot create folder: " + ec.message());
+  }
+  ws.lock_ = FileLock::Acquire(folder / kLockName, folder.string());
   if (fs::exists(folder / kRecordName)) {
     try {
-      ws.record_ =
-          nlohmann::ordered_json::parse(ReadFileBytes(ws.record_path()));
+      const std::string text = ReadFileBytes(ws.record_path());
+      CheckJsonLimits(text, ws.record_path());
+      ws.record_ = nlohmann::ordered_json::parse(text);
+      if (!ws.record_.is_object()) {
+        throw InputError(ws.record_path(), 0,
+                         "not a valid workspace record: not a JSON object");
+      }
+    } catch (const InputError&) {
+      throw;
     } catch (const std::exception& e) {
       throw InputError(
           ws.record_path(), 0,
           std::string("not a valid workspace record: ") + e.what());
     }
-  } else if (fs::exists(folder, ec) && !fs::is_empty(folder, ec)) {
-    throw InputError(folder.string(), 0,
-                     fmt::format("exists, is not empty and is not an obsfm "
-                                 "workspace (no {}); give a new or empty --out",
-                                 kRecordName));
   }
   return ws;
 }

@@ -7,6 +7,27 @@
 
 namespace obsfm {
 
+// An exclusive advisory lock (flock) on a file, held while the object
+// lives; move-only. The kernel drops it when the process dies (kill -9
+// included), so a stale lock file never blocks a later run.
+class FileLock {
+ public:
+  FileLock() = default;
+  // Locks `path` (created when missing) and writes this process's id into
+  // it; when another process holds it, an InputError naming `what` and the
+  // holder's process id.
+  static FileLock Acquire(const std::filesystem::path& path,
+                          const std::string& what);
+  FileLock(FileLock&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
+  FileLock& operator=(FileLock&& other) noexcept;
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+  ~FileLock();
+
+ private:
+  int fd_ = -1;
+};
+
 // An `obsfm run` workspace folder (see the interfaces spec) and its record,
 // obsfm_run.json: the inputs it was made from (paths, file fingerprints,
 // the pair method) and, per stage, whether it is done and how long it took.
@@ -16,9 +37,13 @@ class Workspace {
  public:
   static constexpr char kRecordName[] = "obsfm_run.json";
 
+  static constexpr char kLockName[] = ".obsfm_run.lock";
+
   // The workspace at `folder`: created when missing or empty; an existing
-  // one is loaded. A non-empty folder without a record, a path that is a
-  // file, or an unreadable record is an InputError.
+  // one is loaded; locked (kLockName) while the object lives, so a second
+  // run on it refuses, naming the process that holds it. A non-empty folder
+  // without a record, a path that is a file, an unreadable record, or a
+  // workspace in use is an InputError.
   static Workspace Open(const std::filesystem::path& folder);
 
   const std::filesystem::path& folder() const { return folder_; }
@@ -56,6 +81,7 @@ class Workspace {
 
   std::filesystem::path folder_;
   nlohmann::ordered_json record_ = nlohmann::ordered_json::object();
+  FileLock lock_;
 };
 
 }  // namespace obsfm

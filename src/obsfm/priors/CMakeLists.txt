@@ -1,7 +1,7 @@
 obsfm_add_library(obsfm_priors
   SRCS attitude.cc rig.cc pos_reader.cc exif_reader.cc camera_pose.cc
        footprint.cc image_priors.cc flight_simulator.cc gcp_reader.cc
-  DEPS obsfm_geometry obsfm_util nlohmann_json::nlohmann_json exiv2lib
+  DEPS obsfm_geometry obsfm_image obsfm_util nlohmann_json::nlohmann_json exiv2lib
        opencv_core opencv_imgcodecs PROJ::proj)
 
 foreach(test attitude_test rig_test pos_reader_test exif_reader_test

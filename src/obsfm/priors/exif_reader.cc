@@ -4,13 +4,14 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <map>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
+#include "obsfm/image/image_file.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
@@ -21,22 +22,9 @@ namespace obsfm {
 
 void ExifBlockOptions::Check() const {
   if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
+  image.Check();
 }
 namespace {
-
-void InitExiv2Once() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    Exiv2::XmpParser::initialize();
-    Exiv2::LogMsg::setLevel(Exiv2::LogMsg::mute);
-    try {
-      Exiv2::XmpProperties::registerNs("http://www.dji.com/drone-dji/1.0/",
-                                       "drone-dji");
-    } catch (const Exiv2::AnyError&) {
-      // Already registered.
-    }
-  });
-}
 
 std::optional<double> ExifNumber(const Exiv2::ExifData& exif, const char* key,
                                  long component = 0) {
@@ -85,22 +73,57 @@ std::optional<Eigen::Vector3d> XmpAngles(const Exiv2::XmpData& xmp,
   return Eigen::Vector3d(*yaw, *pitch, *roll);
 }
 
+// Out-of-range positions and angles are refused as the POS reader refuses
+// them: one latitude of 100.8 moved the block's local origin and left every
+// footprint invalid without a word.
+void CheckRanges(const ImageMetadata& m) {
+  const auto refuse = [&](const std::string& what, double value,
+                          const std::string& range) {
+    throw InputError(m.path, 0,
+                     fmt::format("{} {} is out of range {}", what,
+                                 ShortNumber(value), range));
+  };
+  if (m.latitude && std::abs(*m.latitude) > 90) {
+    refuse("EXIF GPS latitude", *m.latitude, "[-90, 90]");
+  }
+  if (m.longitude && std::abs(*m.longitude) > 180) {
+    refuse("EXIF GPS longitude", *m.longitude, "[-180, 180]");
+  }
+  // Dead Sea shore to the edge of the stratosphere.
+  for (const auto& [what, value] :
+       {std::pair{"EXIF GPS altitude", m.altitude},
+        std::pair{"XMP RelativeAltitude", m.relative_altitude},
+        std::pair{"XMP AbsoluteAltitude", m.absolute_altitude}}) {
+    if (value && (*value < -1000 || *value > 50000)) {
+      refuse(what, *value, "[-1000, 50000] m");
+    }
+  }
+  for (const auto& [what, angles] : {std::pair{"XMP gimbal", m.gimbal_ypr},
+                                     std::pair{"XMP flight", m.flight_ypr}}) {
+    if (!angles) continue;
+    static const char* kNames[3] = {"yaw", "pitch", "roll"};
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs((*angles)[k]) > 360) {
+        refuse(fmt::format("{} {}", what, kNames[k]), (*angles)[k],
+               "[-360, 360] deg");
+      }
+    }
+  }
+}
+
 }  // namespace
 
 ImageMetadata ReadImageMetadata(const std::string& path,
-                                const std::string& name) {
-  InitExiv2Once();
+                                const std::string& name,
+                                const ImageReadOptions& image_options) {
   ImageMetadata meta;
   meta.path = path;
   meta.name = name;
-
-  const cv::Mat pixels =
-      cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
-  if (pixels.empty()) {
-    throw InputError(path, 0, "not a readable image (cannot decode it)");
-  }
-  meta.width = pixels.cols;
-  meta.height = pixels.rows;
+  // The size from the header: decoding every image to learn it took
+  // minutes on a block and gigabytes on a decompression bomb.
+  const ImageFileInfo info = InspectImageFile(path, image_options);
+  meta.width = info.width;
+  meta.height = info.height;
 
   try {
     auto image = Exiv2::ImageFactory::open(path);
@@ -148,6 +171,7 @@ ImageMetadata ReadImageMetadata(const std::string& path,
   } catch (const Exiv2::AnyError& e) {
     throw InputError(path, 0, std::string("cannot read metadata: ") + e.what());
   }
+  CheckRanges(meta);
   return meta;
 }
 
@@ -191,8 +215,12 @@ ExifBlock ReadExifBlock(const std::string& folder,
   ParallelFor(names.size(), options.num_threads, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
       try {
-        read[i] =
-            ReadImageMetadata((fs::path(folder) / names[i]).string(), names[i]);
+        if (const std::string problem = PairListNameProblem(names[i]);
+            !problem.empty()) {
+          throw InputError(problem);
+        }
+        read[i] = ReadImageMetadata((fs::path(folder) / names[i]).string(),
+                                    names[i], options.image);
       } catch (const InputError& e) {
         errors[i] = e.message();
       }

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "obsfm/image/image_file.h"
 #include "obsfm/priors/pos_reader.h"
 #include "obsfm/priors/rig.h"
 
@@ -30,11 +31,13 @@ struct ImageMetadata {
   std::optional<double> absolute_altitude;
 };
 
-// Reads the metadata of one image (exiv2) and decodes it for its size
-// (OpenCV). Throws InputError naming the file when it is not a readable
+// Reads the metadata of one image (exiv2), its size from the header
+// (InspectImageFile: no pixel decoded, the pixel limit, a truncated file
+// refused). Throws InputError naming the file when it is not a readable
 // image.
 ImageMetadata ReadImageMetadata(const std::string& path,
-                                const std::string& name);
+                                const std::string& name,
+                                const ImageReadOptions& image_options = {});
 
 // Image files (jpg, jpeg, png, tif, tiff; any case) directly in a folder,
 // sorted by name. Throws InputError when the folder cannot be read.
@@ -59,7 +62,8 @@ struct ExifBlock {
 
 struct ExifBlockOptions {
   int num_threads = 0;
-  bool require_gps = true;  // an image without GPS is an error naming it
+  bool require_gps = true;   // an image without GPS is an error naming it
+  ImageReadOptions image{};  // the pixel limit
 
   void Check() const;  // throws std::invalid_argument
 };

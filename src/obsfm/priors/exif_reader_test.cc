@@ -2,12 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <fstream>
 
 #include "obsfm/priors/attitude.h"
 #include "obsfm/priors/image_priors.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/text_file.h"
 
 namespace obsfm {
 namespace {
@@ -139,6 +141,36 @@ TEST(ExifReader, BadFilesAreNamed) {
   std::filesystem::remove(dir / "good.jpg");
   EXPECT_THROW(ReadExifBlock(dir.string(), {1}), InputError);  // no images
   EXPECT_THROW(ListImageFiles((dir / "missing").string()), InputError);
+  std::filesystem::remove_all(dir);
+}
+
+// A latitude out of range or a file cut short skips that image with its
+// reason; the others are read.
+TEST(ExifReader, OutOfRangeGpsAndTruncatedFilesSkipTheImage) {
+  const auto dir = std::filesystem::temp_directory_path() / "obsfm_exif_range";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy(kImages + "/DJI_0018.JPG", dir / "a_good.jpg");
+  std::filesystem::copy(kImages + "/DJI_0018.JPG", dir / "b_lat.jpg");
+  {
+    auto image = Exiv2::ImageFactory::open((dir / "b_lat.jpg").string());
+    image->readMetadata();
+    image->exifData()["Exif.GPSInfo.GPSLatitude"] = "100/1 48/1 0/1";
+    image->writeMetadata();
+  }
+  const std::string bytes = ReadFileBytes(kImages + "/DJI_0018.JPG");
+  std::ofstream(dir / "c_cut.jpg", std::ios::binary)
+      << bytes.substr(0, bytes.size() * 2 / 3);
+  const ExifBlock block = ReadExifBlock(dir.string(), {1});
+  ASSERT_EQ(block.pos.records.size(), 1u);
+  EXPECT_EQ(block.pos.records[0].image, "a_good.jpg");
+  ASSERT_EQ(block.unreadable.size(), 2u);
+  EXPECT_EQ(block.unreadable[0].first, (dir / "b_lat.jpg").string());
+  EXPECT_EQ(block.unreadable[0].second,
+            "EXIF GPS latitude 100.8 is out of range [-90, 90]");
+  EXPECT_EQ(block.unreadable[1].first, (dir / "c_cut.jpg").string());
+  EXPECT_NE(block.unreadable[1].second.find("truncated"), std::string::npos)
+      << block.unreadable[1].second;
   std::filesystem::remove_all(dir);
 }
 

@@ -60,6 +60,7 @@ int AssignCamera(const PosRecord& record, const Rig& rig,
 
 void PriorOptions::Check() const {
   footprint.Check();
+  image.Check();
   if (!(assumed_flight_height > 0)) {
     throw std::invalid_argument("assumed_flight_height must be > 0");
   }

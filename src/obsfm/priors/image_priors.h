@@ -6,6 +6,7 @@
 
 #include "obsfm/geometry/geodetic.h"
 #include "obsfm/geometry/polygon.h"
+#include "obsfm/image/image_file.h"
 #include "obsfm/priors/camera_pose.h"
 #include "obsfm/priors/footprint.h"
 #include "obsfm/priors/pos_reader.h"
@@ -28,6 +29,8 @@ struct PriorOptions {
   // With an image folder: POS records whose image is not in it are dropped
   // with a warning naming the line (else they are an InputError).
   bool skip_missing_images = false;
+  // How the images are read (the pixel limit), here and by `extract`.
+  ImageReadOptions image{};
 
   void Check() const;  // throws std::invalid_argument
 };

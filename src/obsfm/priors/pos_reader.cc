@@ -198,6 +198,11 @@ class PosParser {
     r.line = line;
     r.image = (*fields)[column_.at("image")];
     if (r.image.empty()) throw InputError(path_, line, "empty image name");
+    if (const std::string problem = PairListNameProblem(r.image);
+        !problem.empty()) {
+      throw InputError(path_, line,
+                       fmt::format("\"{}\": {}", EchoText(r.image), problem));
+    }
     if (geodetic_) {
       const double lat = Number(*fields, "lat", line);
       const double lon = Number(*fields, "lon", line);
@@ -219,6 +224,14 @@ class PosParser {
     r.attitude = attitude_;
     for (int k = 0; k < 3 && attitude_ != AttitudeKind::kNone; ++k) {
       r.angles[k] = Number(*fields, angle_columns_[k], line);
+      // One turn either way: a yaw of 1e308 is no angle (its sine is
+      // noise) and made NaN centres downstream.
+      if (std::abs(r.angles[k]) > 360) {
+        throw InputError(
+            path_, line,
+            fmt::format("{} {} is out of range [-360, 360] deg",
+                        angle_columns_[k], ShortNumber(r.angles[k])));
+      }
     }
     if (attitude_ == AttitudeKind::kPlatformYpr && std::abs(r.angles[1]) > 90) {
       throw InputError(

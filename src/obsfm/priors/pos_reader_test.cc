@@ -41,7 +41,7 @@ TEST(PosReader, GeodeticWithPlatformAttitudeAnyOrderAnyCase) {
       "a.jpg, 114.357, 30.528, 205.5, 90.0, 1.5, -2.0, N, 1.5, 3\n"
       "\n"
       "# a comment between rows\n"
-      "\"b, c.jpg\", 114.358, 30.529, 206, 270, 0, 0, F, , \n");
+      "\"b,c.jpg\", 114.358, 30.529, 206, 270, 0, 0, F, , \n");
   EXPECT_TRUE(pos.geodetic);
   ASSERT_EQ(pos.records.size(), 2u);
   const PosRecord& a = pos.records[0];
@@ -56,7 +56,7 @@ TEST(PosReader, GeodeticWithPlatformAttitudeAnyOrderAnyCase) {
   EXPECT_DOUBLE_EQ(*a.sigma_xy, 1.5);
   EXPECT_DOUBLE_EQ(*a.sigma_z, 3.0);
   const PosRecord& b = pos.records[1];
-  EXPECT_EQ(b.image, "b, c.jpg");
+  EXPECT_EQ(b.image, "b,c.jpg");  // a quoted comma
   EXPECT_EQ(b.line, 6);
   EXPECT_FALSE(b.sigma_xy);
   EXPECT_FALSE(b.sigma_z);
@@ -111,6 +111,10 @@ TEST(PosReader, BadInputNamesFileAndLine) {
   ExpectPosError("# only a comment\n\nimage,lat,lon\n", 3,
                  "position column \"alt\" is missing");
   ExpectPosError("name,x,y,z\n", 1, "missing required column \"image\"");
+  ExpectPosError("image,x,y,z\n\"a b.jpg\",1,2,3\n", 2,
+                 "\"a b.jpg\": the image name has a space");
+  ExpectPosError("image,x,y,z,yaw,pitch,roll\na.jpg,1,2,3,1e308,0,0\n", 2,
+                 "yaw 1e+308 is out of range [-360, 360] deg");
   ExpectPosError("image,x,y\n", 1, "position column \"z\" is missing");
   ExpectPosError("image,lat,lon,alt,x,y,z\n", 1, "not both");
   ExpectPosError("image,x,y,z,yaw,pitch\n", 1, "attitude column \"roll\"");

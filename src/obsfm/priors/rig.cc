@@ -32,6 +32,7 @@ class RigParser {
       : text_(text), path_(path) {}
 
   Rig Parse() {
+    CheckJsonLimits(text_, path_);
     json root;
     try {
       root = json::parse(text_);
@@ -43,6 +44,13 @@ class RigParser {
           path_, line,
           "invalid JSON: " +
               (pos != std::string::npos ? what.substr(pos) : what));
+    } catch (const json::exception& e) {
+      // Parsed but not representable (a number such as 1e400): the library's
+      // message without its "[json.exception...]" prefix.
+      std::string what = e.what();
+      const size_t end = what.find("] ");
+      if (end != std::string::npos) what = what.substr(end + 2);
+      throw InputError(path_, 0, "invalid JSON: " + what);
     }
     lines_ = JsonPointerLines(text_);
     if (!root.is_object()) Fail("", "the rig file must hold a JSON object");

@@ -15,10 +15,12 @@ CameraIntrinsics IntrinsicsFromColmap(int model, const std::vector<double>& p,
     switch (m) {
       case CameraModelId::kSimplePinhole:
       case CameraModelId::kSimpleRadial:
+      case CameraModelId::kRadial:
         in.focal_px = p.at(0);
         in.cx = p.at(1);
         in.cy = p.at(2);
-        if (m == CameraModelId::kSimpleRadial) in.k1 = p.at(3);
+        if (m != CameraModelId::kSimplePinhole) in.k1 = p.at(3);
+        if (m == CameraModelId::kRadial) in.k2 = p.at(4);
         break;
       case CameraModelId::kPinhole:
       case CameraModelId::kOpenCv:
@@ -44,6 +46,81 @@ CameraIntrinsics IntrinsicsFromColmap(int model, const std::vector<double>& p,
                              std::to_string(p.size()) + ")");
   }
   return in;
+}
+
+namespace {
+
+const std::pair<CameraModelId, const char*> kModelNames[] = {
+    {CameraModelId::kSimplePinhole, "SIMPLE_PINHOLE"},
+    {CameraModelId::kPinhole, "PINHOLE"},
+    {CameraModelId::kSimpleRadial, "SIMPLE_RADIAL"},
+    {CameraModelId::kRadial, "RADIAL"},
+    {CameraModelId::kOpenCv, "OPENCV"},
+    {CameraModelId::kFullOpenCv, "FULL_OPENCV"}};
+
+}  // namespace
+
+CameraModelId SimplestColmapModel(const CameraIntrinsics& in) {
+  if (in.k3 != 0) return CameraModelId::kFullOpenCv;
+  if (in.p1 != 0 || in.p2 != 0) return CameraModelId::kOpenCv;
+  if (in.k2 != 0) return CameraModelId::kRadial;
+  return CameraModelId::kSimpleRadial;
+}
+
+std::vector<double> ColmapParams(CameraModelId model,
+                                 const CameraIntrinsics& in) {
+  const auto refuse = [&](const char* term) {
+    throw std::invalid_argument(std::string("the COLMAP camera model ") +
+                                ColmapModelName(model) + " cannot hold " +
+                                term + " (use a larger model or auto)");
+  };
+  const bool pinhole = model == CameraModelId::kSimplePinhole ||
+                       model == CameraModelId::kPinhole;
+  if (pinhole && in.k1 != 0) refuse("k1");
+  if ((pinhole || model == CameraModelId::kSimpleRadial) && in.k2 != 0) {
+    refuse("k2");
+  }
+  if (model != CameraModelId::kOpenCv && model != CameraModelId::kFullOpenCv &&
+      (in.p1 != 0 || in.p2 != 0)) {
+    refuse("tangential distortion p1, p2");
+  }
+  if (model != CameraModelId::kFullOpenCv && in.k3 != 0) refuse("k3");
+  const double f = in.focal_px;
+  switch (model) {
+    case CameraModelId::kSimplePinhole:
+      return {f, in.cx, in.cy};
+    case CameraModelId::kPinhole:
+      return {f, f, in.cx, in.cy};
+    case CameraModelId::kSimpleRadial:
+      return {f, in.cx, in.cy, in.k1};
+    case CameraModelId::kRadial:
+      return {f, in.cx, in.cy, in.k1, in.k2};
+    case CameraModelId::kOpenCv:
+      return {f, f, in.cx, in.cy, in.k1, in.k2, in.p1, in.p2};
+    case CameraModelId::kFullOpenCv:
+      return {f, f, in.cx, in.cy, in.k1, in.k2, in.p1, in.p2, in.k3, 0, 0, 0};
+  }
+  throw std::invalid_argument("unknown COLMAP camera model");
+}
+
+const char* ColmapModelName(CameraModelId model) {
+  for (const auto& [id, name] : kModelNames) {
+    if (id == model) return name;
+  }
+  return "?";
+}
+
+std::optional<CameraModelId> ColmapModelFromName(const std::string& name) {
+  for (const auto& [id, text] : kModelNames) {
+    if (name == text) return id;
+  }
+  return std::nullopt;
+}
+
+std::vector<std::string> ColmapModelNames() {
+  std::vector<std::string> names;
+  for (const auto& [id, name] : kModelNames) names.push_back(name);
+  return names;
 }
 
 }  // namespace obsfm

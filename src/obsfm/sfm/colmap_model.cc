@@ -1,6 +1,7 @@
 #include "obsfm/sfm/colmap_model.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <filesystem>
 #include <limits>
@@ -22,10 +23,10 @@ void WriteColmapTextModel(const Reconstruction& rec,
   cameras += fmt::format("# Number of cameras: {}\n", rec.cameras.size());
   for (const auto& [id, c] : rec.cameras) {
     const CameraIntrinsics& k = c.intrinsics;
+    const CameraModelId model = SimplestColmapModel(k);
     cameras +=
-        fmt::format("{} FULL_OPENCV {} {} {} {} {} {} {} {} {} {} {} 0 0 0\n",
-                    id, k.width, k.height, k.focal_px, k.focal_px, k.cx, k.cy,
-                    k.k1, k.k2, k.p1, k.p2, k.k3);
+        fmt::format("{} {} {} {} {}\n", id, ColmapModelName(model), k.width,
+                    k.height, fmt::join(ColmapParams(model, k), " "));
   }
   const std::vector<int64_t> registered = rec.RegisteredImageIds();
   size_t observations = 0;
@@ -109,13 +110,11 @@ void WriteColmapBinaryModel(const Reconstruction& rec,
   for (const auto& [id, c] : rec.cameras) {
     const CameraIntrinsics& k = c.intrinsics;
     Put<uint32_t>(&cameras, static_cast<uint32_t>(id));
-    Put<int32_t>(&cameras, static_cast<int32_t>(CameraModelId::kFullOpenCv));
+    const CameraModelId model = SimplestColmapModel(k);
+    Put<int32_t>(&cameras, static_cast<int32_t>(model));
     Put<uint64_t>(&cameras, k.width);
     Put<uint64_t>(&cameras, k.height);
-    for (const double v : {k.focal_px, k.focal_px, k.cx, k.cy, k.k1, k.k2, k.p1,
-                           k.p2, k.k3, 0.0, 0.0, 0.0}) {
-      Put<double>(&cameras, v);
-    }
+    for (const double v : ColmapParams(model, k)) Put<double>(&cameras, v);
   }
   const std::vector<int64_t> registered = rec.RegisteredImageIds();
   std::string images;
@@ -181,11 +180,9 @@ double Number(const std::string& file, int line, const std::string& text) {
 Reconstruction ReadColmapTextModel(const std::string& folder) {
   const std::filesystem::path dir(folder);
   Reconstruction rec;
-  static const std::map<std::string, int> kModels = {{"SIMPLE_PINHOLE", 0},
-                                                     {"PINHOLE", 1},
-                                                     {"SIMPLE_RADIAL", 2},
-                                                     {"OPENCV", 4},
-                                                     {"FULL_OPENCV", 6}};
+  static const std::map<std::string, int> kModels = {
+      {"SIMPLE_PINHOLE", 0}, {"PINHOLE", 1}, {"SIMPLE_RADIAL", 2},
+      {"RADIAL", 3},         {"OPENCV", 4},  {"FULL_OPENCV", 6}};
   {
     const std::string path = (dir / "cameras.txt").string();
     const TextFile file = TextFile::Read(path);

@@ -6,8 +6,9 @@
 
 namespace obsfm {
 
-// COLMAP's text model in `folder`: cameras.txt (FULL_OPENCV: fx = fy =
-// focal, cx, cy, k1, k2, p1, p2, k3, k4 = k5 = k6 = 0), images.txt
+// COLMAP's text model in `folder`: cameras.txt (the simplest model that
+// holds each camera exactly, SimplestColmapModel: SIMPLE_RADIAL, RADIAL,
+// OPENCV or FULL_OPENCV, fx = fy), images.txt
 // (registered images: cam_from_world quaternion w x y z, translation, camera,
 // name; then every 2D point with its 3D point id or -1) and points3D.txt.
 // Files are written atomically.
@@ -21,7 +22,8 @@ void WriteColmapBinaryModel(const Reconstruction& reconstruction,
                             const std::string& folder);
 
 // Reads a text model written by obsfm or COLMAP (models FULL_OPENCV, OPENCV,
-// PINHOLE, SIMPLE_RADIAL, SIMPLE_PINHOLE); errors name the file and line.
+// RADIAL, SIMPLE_RADIAL, PINHOLE, SIMPLE_PINHOLE); errors name the file and
+// line.
 Reconstruction ReadColmapTextModel(const std::string& folder);
 
 // The points as a binary little-endian PLY (float x y z, uchar r g b).

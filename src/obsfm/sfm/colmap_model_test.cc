@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "obsfm/scene/colmap_camera.h"
 #include "obsfm/testing/test_dir.h"
 #include "obsfm/util/error.h"
 
@@ -73,13 +74,48 @@ TEST(ColmapModel, TextModelRoundTrips) {
   EXPECT_EQ(b.images.at(2).point3D_ids[2], b.points().begin()->first);
 }
 
+// The simplest COLMAP model that holds a camera, its parameters in COLMAP's
+// order, and back.
+TEST(ColmapCamera, SimplestModelHoldsTheIntrinsicsExactly) {
+  CameraIntrinsics in;
+  in.width = 1200;
+  in.height = 900;
+  in.focal_px = 935;
+  in.cx = 600;
+  in.cy = 450;
+  EXPECT_EQ(SimplestColmapModel(in), CameraModelId::kSimpleRadial);
+  EXPECT_EQ(ColmapParams(CameraModelId::kSimpleRadial, in),
+            (std::vector<double>{935, 600, 450, 0}));
+  in.k1 = 0.178;
+  in.k2 = -0.475;
+  EXPECT_EQ(SimplestColmapModel(in), CameraModelId::kRadial);
+  EXPECT_EQ(ColmapParams(CameraModelId::kRadial, in),
+            (std::vector<double>{935, 600, 450, 0.178, -0.475}));
+  EXPECT_THROW(ColmapParams(CameraModelId::kSimpleRadial, in),
+               std::invalid_argument);
+  in.p1 = 1e-4;
+  EXPECT_EQ(SimplestColmapModel(in), CameraModelId::kOpenCv);
+  in.k3 = 0.402;
+  EXPECT_EQ(SimplestColmapModel(in), CameraModelId::kFullOpenCv);
+  EXPECT_THROW(ColmapParams(CameraModelId::kOpenCv, in), std::invalid_argument);
+  for (const CameraModelId m :
+       {CameraModelId::kFullOpenCv, SimplestColmapModel(in)}) {
+    const CameraIntrinsics back = IntrinsicsFromColmap(
+        static_cast<int>(m), ColmapParams(m, in), in.width, in.height);
+    EXPECT_EQ(back.Params(), in.Params());
+  }
+  EXPECT_EQ(ColmapModelFromName("RADIAL"), CameraModelId::kRadial);
+  EXPECT_FALSE(ColmapModelFromName("radial"));
+}
+
 // COLMAP 3.8's binary layout, sizes counted by hand; `colmap
 // model_analyzer` reads these files in tests/extract_cli_test.
 TEST(ColmapModel, BinaryModelHasColmapsLayout) {
   ScopedTestDir dir;
   WriteColmapBinaryModel(SmallModel(), dir.path().string());
-  // count, then id u32, model i32, width u64, height u64, 12 doubles.
-  EXPECT_EQ(std::filesystem::file_size(dir / "cameras.bin"), 8u + 120u);
+  // count, then id u32, model i32, width u64, height u64, and OPENCV's 8
+  // doubles (the simplest model with p2).
+  EXPECT_EQ(std::filesystem::file_size(dir / "cameras.bin"), 8u + 24u + 64u);
   // count, then per image id u32, 7 doubles, camera u32, "img N.jpg\0",
   // count u64, 3 x (x, y doubles, point id u64).
   EXPECT_EQ(std::filesystem::file_size(dir / "images.bin"),

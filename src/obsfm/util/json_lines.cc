@@ -1,7 +1,11 @@
 #include "obsfm/util/json_lines.h"
 
+#include <fmt/format.h>
+
 #include <cctype>
 #include <vector>
+
+#include "obsfm/util/error.h"
 
 namespace obsfm {
 namespace {
@@ -14,6 +18,40 @@ struct Frame {
 };
 
 }  // namespace
+
+void CheckJsonLimits(const std::string& text, const std::string& path,
+                     int max_depth, size_t max_bytes) {
+  if (text.size() > max_bytes) {
+    throw InputError(
+        path, 0,
+        fmt::format("is {:.1f} MB, more than the {:.0f} MB a "
+                    "JSON input may have",
+                    text.size() / 1048576.0, max_bytes / 1048576.0));
+  }
+  int depth = 0, line = 1;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    if (in_string) {
+      if (c == '\\') {
+        ++i;
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_depth) {
+        throw InputError(
+            path, line,
+            fmt::format("JSON nested deeper than {} levels", max_depth));
+      }
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
 
 std::map<std::string, int> JsonPointerLines(const std::string& text) {
   std::map<std::string, int> lines;

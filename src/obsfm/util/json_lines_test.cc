@@ -2,8 +2,32 @@
 
 #include <gtest/gtest.h>
 
+#include "obsfm/util/error.h"
+
 namespace obsfm {
 namespace {
+
+TEST(CheckJsonLimits, RefusesDeepNestingAtItsLineAndHugeTexts) {
+  // 100 000 levels in 200 KB: refused before any parser sees it.
+  const std::string deep = "{\"a\":\n" + std::string(100000, '[');
+  try {
+    CheckJsonLimits(deep, "rig.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "rig.json");
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.message(), "JSON nested deeper than 64 levels");
+  }
+  // Brackets inside strings, escaped quotes included, do not count.
+  const std::string quoted =
+      "{\"s\": \"" + std::string(200, '[') + "\\\"" + "\", \"t\": [[1]]}";
+  EXPECT_NO_THROW(CheckJsonLimits(quoted, "x.json"));
+  EXPECT_NO_THROW(
+      CheckJsonLimits(std::string(64, '[') + std::string(64, ']'), "x.json"));
+  EXPECT_THROW(CheckJsonLimits(std::string(65, '['), "x.json"), InputError);
+  EXPECT_THROW(CheckJsonLimits(std::string(100, ' '), "x.json", 64, 99),
+               InputError);
+}
 
 TEST(JsonPointerLines, FindsValueLines) {
   const std::string text = R"({

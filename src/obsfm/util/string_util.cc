@@ -1,5 +1,6 @@
 #include "obsfm/util/string_util.h"
 
+#include <fmt/format.h>
 #include <fnmatch.h>
 
 #include <cctype>
@@ -99,6 +100,63 @@ std::string Join(const std::vector<std::string>& parts,
     out += parts[i];
   }
   return out;
+}
+
+std::string ShortNumber(double value) { return fmt::format("{:.6g}", value); }
+
+std::string EchoText(std::string_view text, size_t max_chars) {
+  std::string out;
+  const size_t shown = std::min(text.size(), max_chars);
+  for (size_t i = 0; i < shown; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c < 0x20 || c == 0x7F) {
+      out += fmt::format("\\x{:02x}", c);
+    } else {
+      out.push_back(static_cast<char>(c));
+    }
+  }
+  if (shown < text.size()) {
+    out += fmt::format("... ({} characters)", text.size());
+  }
+  return out;
+}
+
+bool IsConfinedName(std::string_view name) {
+  if (name.empty() || name.front() == '/') return false;
+  for (const char c : name) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7F) return false;
+  }
+  size_t start = 0;
+  while (start <= name.size()) {
+    const size_t end = std::min(name.find('/', start), name.size());
+    if (name.substr(start, end - start) == "..") return false;
+    start = end + 1;
+  }
+  return true;
+}
+
+std::string PairListNameProblem(std::string_view name) {
+  if (name.empty()) return "an empty image name";
+  if (name.front() == '#') {
+    return "the image name starts with '#', which pair lists read as a "
+           "comment; rename the image";
+  }
+  for (const char c : name) {
+    if (c == ' ' || c == '\t') {
+      return "the image name has a space, which pair lists (COLMAP's format: "
+             "two names a line) cannot hold; rename the image";
+    }
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7F) {
+      return "the image name has a control character; rename the image";
+    }
+  }
+  return "";
 }
 
 }  // namespace obsfm

@@ -15,6 +15,26 @@ std::string ToLower(std::string_view s);
 // fields, trailing garbage, NaN or infinity.
 std::optional<double> ParseFiniteDouble(std::string_view s);
 
+// A number as a message shows it: at most 6 significant digits ("1e+308",
+// not 309 digits).
+std::string ShortNumber(double value);
+
+// Text from an input as a message echoes it: control characters escaped
+// (\n, \x1b: nothing reaches the terminal raw) and cut after `max_chars`
+// with the length said ("abc... (200000000 characters)").
+std::string EchoText(std::string_view text, size_t max_chars = 80);
+
+// Whether an image name from an input (a database, a POS file) may be
+// joined to the image folder: relative, no ".." component, no control
+// character. A crafted database naming "../../etc/passwd" must not make a
+// command read outside the folder.
+bool IsConfinedName(std::string_view name);
+
+// Why an image name cannot go into a pair list ("a.jpg b.jpg" a line, as
+// COLMAP reads them; "#" starts a comment): whitespace, a leading '#' or a
+// control character; empty when it can.
+std::string PairListNameProblem(std::string_view name);
+
 // 64-bit FNV-1a of bytes, continuing from `h` (chains several strings):
 // file fingerprints and cache keys, not for security.
 uint64_t Fnv1a64(std::string_view bytes, uint64_t h = 14695981039346656037ull);

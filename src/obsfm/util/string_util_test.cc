@@ -5,6 +5,23 @@
 namespace obsfm {
 namespace {
 
+TEST(StringUtil, ConfinedNamesStayInTheFolder) {
+  for (const char* ok : {"a.jpg", "sub/a.jpg", "..a.jpg", "a..jpg", "x/..y"}) {
+    EXPECT_TRUE(IsConfinedName(ok)) << ok;
+  }
+  for (const char* bad : {"", "/etc/passwd", "../a.jpg", "../../etc/passwd",
+                          "a/../../b", "a/..", "..", "a\nb", "a\x1b[31m"}) {
+    EXPECT_FALSE(IsConfinedName(bad)) << bad;
+  }
+}
+
+TEST(StringUtil, EchoTextEscapesAndCuts) {
+  EXPECT_EQ(EchoText("a\nb\x1b[0m\tc"), "a\\nb\\x1b[0m\\tc");
+  EXPECT_EQ(EchoText(std::string(100, 'x'), 5), "xxxxx... (100 characters)");
+  EXPECT_EQ(ShortNumber(1e308), "1e+308");
+  EXPECT_EQ(ShortNumber(100.8), "100.8");
+}
+
 TEST(StringUtil, ParseFiniteDoubleAcceptsNumbers) {
   EXPECT_DOUBLE_EQ(*ParseFiniteDouble("1.5"), 1.5);
   EXPECT_DOUBLE_EQ(*ParseFiniteDouble(" -2e3 "), -2000.0);

@@ -1,0 +1,400 @@
+// Bad and hostile inputs against every subcommand, one table row each: the
+// files, the command, the exit code and message expected, and that nothing
+// was written where the command refused and no input file was changed.
+#include <gtest/gtest.h>
+
+#include <exiv2/exiv2.hpp>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
+
+#include "obsfm/io/database.h"
+#include "obsfm/testing/test_dir.h"
+#include "obsfm/util/string_util.h"
+#include "obsfm/util/text_file.h"
+#include "test_command.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kImages =
+    std::string(OBSFM_TEST_DATA_DIR) + "/brighton_beach/images";
+
+// Inputs that work, for the rows that spoil one thing.
+const char* kRig = R"({"cameras": [{"id": "N", "width": 600, "height": 400,
+  "focal_px": 500}], "ground_elevation": 0})";
+const char* kPos = "image,x,y,z\na,0,0,100\nb,40,0,100\nc,0,40,100\n";
+const std::string kPairs =
+    "pairs --pos {d}/p.csv --rig {d}/r.json --out {d}/out";
+
+std::string Jpeg(int width, int height) {
+  cv::Mat image(height, width, CV_8UC3, cv::Scalar(90, 120, 150));
+  std::vector<uchar> bytes;
+  cv::imencode(".jpg", image, bytes);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+std::string Original(const std::string& name) {
+  return obsfm::ReadFileBytes(kImages + "/" + name);
+}
+
+// A Brighton image whose JPEG header declares 30000 x 30000 pixels.
+std::string Bomb() {
+  std::string jpeg = Original("DJI_0018.JPG");
+  const size_t sof = jpeg.find("\xFF\xC0");
+  for (size_t k : {sof + 5, sof + 7}) {
+    jpeg[k] = '\x75';
+    jpeg[k + 1] = '\x30';
+  }
+  return jpeg;
+}
+
+// Three good images with GPS beside `extra`.
+std::vector<std::pair<std::string, std::string>> Folder(
+    const std::string& extra_name, const std::string& extra) {
+  std::vector<std::pair<std::string, std::string>> files = {
+      {"img/DJI_0018.JPG", Original("DJI_0018.JPG")},
+      {"img/DJI_0019.JPG", Original("DJI_0019.JPG")},
+      {"img/DJI_0020.JPG", Original("DJI_0020.JPG")}};
+  if (!extra_name.empty()) files.push_back({"img/" + extra_name, extra});
+  return files;
+}
+
+struct Row {
+  std::string name;
+  std::vector<std::pair<std::string, std::string>> files;  // path: bytes
+  std::string args;     // {d}: the row's folder
+  int code;             // expected exit code
+  std::string message;  // expected in the output
+  std::string absent;   // must not exist afterwards (relative), or ""
+  std::function<void(const fs::path&)> prepare = nullptr;  // more setup
+};
+
+std::vector<Row> PosRows() {
+  const std::string rig = kRig;
+  auto pos = [&](const std::string& name, const std::string& text,
+                 const std::string& message) {
+    return Row{name, {{"p.csv", text}, {"r.json", rig}}, kPairs, 2, message,
+               "out"};
+  };
+  return {
+      pos("pos short row", "image,x,y,z\na,0,0\n",
+          "p.csv:2: expected 4 columns"),
+      pos("pos long row", "image,x,y,z\na,0,0,100,5\n",
+          "p.csv:2: expected 4 columns"),
+      pos("pos text number", "image,x,y,z\na,0,zero,100\n",
+          "p.csv:2: column \"y\""),
+      pos("pos nan", "image,x,y,z\na,0,nan,100\n", "p.csv:2: column \"y\""),
+      pos("pos inf", "image,x,y,z\na,0,inf,100\n", "p.csv:2: column \"y\""),
+      pos("pos 1e400", "image,x,y,z\na,0,1e400,100\n", "p.csv:2: column \"y\""),
+      pos("pos latitude", "image,lat,lon,alt\na,95,0,100\n",
+          "p.csv:2: latitude 95 is out of range"),
+      pos("pos longitude", "image,lat,lon,alt\na,45,200,100\n",
+          "p.csv:2: longitude 200 is out of range"),
+      pos("pos duplicate image", "image,x,y,z\na,0,0,100\na,1,1,100\n",
+          "p.csv:3: duplicate image"),
+      pos("pos unknown camera", "image,x,y,z,camera\na,0,0,100,Q\n",
+          "p.csv:2: unknown rig camera"),
+      pos("pos empty", "", "p.csv"),
+      pos("pos header only", "image,x,y,z\n", "p.csv"),
+      pos("pos no image column", "name,x,y,z\na,0,0,100\n", "p.csv:1:"),
+      pos("pos yaw 1e308", "image,x,y,z,yaw,pitch,roll\na,0,0,100,1e308,0,0\n",
+          "p.csv:2: yaw 1e+308 is out of range [-360, 360] deg"),
+      pos("pos pitch 100", "image,x,y,z,yaw,pitch,roll\na,0,0,100,0,100,0\n",
+          "p.csv:2: pitch 100 is out of range [-90, 90]"),
+      pos("pos unterminated quote", "image,x,y,z\n\"a,0,0,100\n", "p.csv:2:"),
+      pos("pos binary", std::string("\x00\x01\xff\xfe\x89PNG", 8), "p.csv"),
+      pos("pos negative sigma", "image,x,y,z,sigma_xy\na,0,0,100,-1\n",
+          "p.csv:2:"),
+      pos("pos 1 MB field",
+          "image,x,y,z\n" + std::string(1 << 20, 'a') + ",0,0\n",
+          "p.csv:2: expected 4 columns"),
+      pos("pos name with a space", "image,x,y,z\nmy photo.jpg,0,0,100\n",
+          "p.csv:2: \"my photo.jpg\": the image name has a space"),
+      Row{"ground above every camera",
+          {{"p.csv", kPos}, {"r.json", rig}},
+          kPairs + " --ground-elevation 5000",
+          2,
+          "no overlapping pair among 3 images (3 without a ground footprint",
+          "out"},
+  };
+}
+
+std::vector<Row> RigRows() {
+  auto rig = [](const std::string& name, const std::string& text,
+                const std::string& message) {
+    return Row{name, {{"p.csv", kPos}, {"r.json", text}}, kPairs, 2, message,
+               "out"};
+  };
+  const std::string camera = R"("id": "N", "width": 600, "height": 400)";
+  return {
+      rig("rig invalid JSON", "{\n\"cameras\": [\n}", "r.json:3: invalid JSON"),
+      rig("rig not an object", "[1, 2]", "must hold a JSON object"),
+      rig("rig no cameras", "{}", "\"cameras\" must be a non-empty array"),
+      rig("rig empty cameras", "{\"cameras\": []}",
+          "\"cameras\" must be a non-empty array"),
+      rig("rig negative focal",
+          "{\"cameras\": [{" + camera + ", \"focal_px\": -5}]}", "r.json:1:"),
+      rig("rig focal 1e400",
+          "{\"cameras\": [{" + camera + ", \"focal_px\": 1e400}]}",
+          "invalid JSON: number overflow"),
+      rig("rig width 0",
+          R"({"cameras": [{"id": "N", "width": 0, "height": 400, "focal_px": 5}]})",
+          "r.json:1:"),
+      rig("rig nested 100k levels",
+          "{\"cameras\":\n" + std::string(100000, '[') +
+              std::string(100000, ']') + "}",
+          "r.json:2: JSON nested deeper than 64 levels"),
+      rig("rig duplicate camera",
+          "{\"cameras\": [{" + camera + ", \"focal_px\": 500}, {" + camera +
+              ", \"focal_px\": 500}]}",
+          "duplicate camera id"),
+      rig("rig mount as text",
+          "{\"cameras\": [{" + camera +
+              ", \"focal_px\": 500, \"mount\": {\"pitch\": \"down\"}}]}",
+          "r.json:1:"),
+      Row{"rig missing", {{"p.csv", kPos}}, kPairs, 2, "r.json", "out"},
+      Row{"rig is a folder",
+          {{"p.csv", kPos}, {"r.json/x", ""}},
+          kPairs,
+          2,
+          "r.json",
+          "out"},
+  };
+}
+
+std::vector<Row> ImageRows() {
+  const std::string pairs = "pairs --images {d}/img --out {d}/out";
+  const std::string extract = "extract --images {d}/img --database {d}/db.db";
+  return {
+      Row{"no images",
+          {{"img/notes.txt", "x"}},
+          pairs,
+          2,
+          "holds no images",
+          "out"},
+      Row{"no readable images",
+          {{"img/a.jpg", "not a JPEG"}, {"img/b.png", ""}},
+          pairs,
+          2,
+          "holds no readable images",
+          "out"},
+      Row{"pairs: decompression bomb skipped", Folder("bomb.jpg", Bomb()),
+          pairs, 0, "bomb.jpg: declares 30000 x 30000 pixels", ""},
+      Row{"pairs: truncated JPEG skipped",
+          Folder("cut.jpg", Original("DJI_0021.JPG").substr(0, 30000)), pairs,
+          0, "cut.jpg: truncated", ""},
+      Row{"pairs: empty JPEG skipped", Folder("empty.jpg", ""), pairs, 0,
+          "empty.jpg: is empty, not an image", ""},
+      Row{"pairs: text as JPEG skipped", Folder("text.jpg", "hello\n"), pairs,
+          0, "text.jpg: not a readable image", ""},
+      Row{"pairs: GPS latitude 100.8 skipped", Folder("", ""), pairs, 0,
+          "DJI_0020.JPG: EXIF GPS latitude 100.8 is out of range [-90, 90]", "",
+          [](const fs::path& d) {
+            auto image = Exiv2::ImageFactory::open(
+                (d / "img" / "DJI_0020.JPG").string());
+            image->readMetadata();
+            image->exifData()["Exif.GPSInfo.GPSLatitude"] = "100/1 48/1 0/1";
+            image->writeMetadata();
+          }},
+      Row{"pairs: name with a space skipped",
+          Folder("my photo.jpg", Original("DJI_0021.JPG")), pairs, 0,
+          "my photo.jpg: the image name has a space", ""},
+      Row{"pairs: name starting with # skipped",
+          Folder("#1.jpg", Original("DJI_0021.JPG")), pairs, 0,
+          "#1.jpg: the image name starts with '#'", ""},
+      Row{"pairs: limit", Folder("", ""), pairs + " --max-image-megapixels 0.1",
+          2, "holds no readable images", "out"},
+      Row{"extract: bomb and cut skipped",
+          {{"img/ok.jpg", Original("DJI_0018.JPG")},
+           {"img/bomb.jpg", Bomb()},
+           {"img/cut.jpg", Original("DJI_0019.JPG").substr(0, 20000)}},
+          extract + " --max-image-size 320",
+          0,
+          "bomb.jpg: declares 30000 x 30000",
+          ""},
+      Row{"extract: images missing", {}, extract, 2, "img", "db.db"},
+  };
+}
+
+std::vector<Row> CliRows() {
+  const std::vector<std::pair<std::string, std::string>> good = {
+      {"p.csv", kPos}, {"r.json", kRig}};
+  return {
+      Row{"unknown command",
+          {},
+          "frobnicate",
+          2,
+          "unknown command \"frobnicate\"; the commands: pairs",
+          ""},
+      Row{"no command", {}, "", 2, "A subcommand is required", ""},
+      Row{"unknown flag", good, kPairs + " --bogus", 2, "--bogus", "out"},
+      Row{"negative threads", good, kPairs + " --threads -1", 2, "--threads",
+          "out"},
+      Row{"zero megapixels", good, kPairs + " --max-image-megapixels 0", 2,
+          "--max-image-megapixels", "out"},
+      Row{"unknown method", good, kPairs + " --method bogus", 2, "bogus",
+          "out"},
+      Row{"missing --out", good, "pairs --pos {d}/p.csv --rig {d}/r.json", 2,
+          "--out", ""},
+      Row{"verbosity 5", {}, "-v 5 devices", 2, "-v", ""},
+      Row{"negative range factor", good, kPairs + " --max-range-factor -1", 2,
+          "--max-range-factor", "out"},
+      Row{"ground elevation nan", good, kPairs + " --ground-elevation nan", 2,
+          "ground_elevation must be finite", "out"},
+  };
+}
+
+std::vector<Row> OutputRows() {
+  std::vector<std::pair<std::string, std::string>> good = {{"p.csv", kPos},
+                                                           {"r.json", kRig}};
+  auto with = [&](std::pair<std::string, std::string> extra) {
+    auto files = good;
+    files.push_back(std::move(extra));
+    return files;
+  };
+  return {
+      Row{"pairs --out is a file", with({"out", "x"}), kPairs, 2,
+          "exists and is not a folder", ""},
+      Row{"pairs --out holds another tool's pairs.txt",
+          with({"out/pairs.txt", "a b\n"}), kPairs, 2,
+          "holds \"pairs.txt\" but no output of obsfm", "out/pairs.json"},
+      Row{"map --out holds a COLMAP model",
+          with({"out/sparse/0/cameras.txt", "# COLMAP\n"}),
+          "map --database {d}/db.db --images {d} --out {d}/out", 2,
+          "holds \"sparse\" but no output of obsfm", "out/summary.json",
+          [](const fs::path& d) {
+            obsfm::Database::Open((d / "db.db").string());
+          }},
+      Row{"run --out holds other files", with({"out/notes.txt", "mine"}),
+          "run --images {d} --out {d}/out", 2, "is not an obsfm workspace",
+          "out/obsfm_run.json"},
+      Row{"run: a bad POS leaves no record to block the retry",
+          {{"p.csv", "image,x,y,z\nDJI_0018.JPG,0,0\n"},
+           {"r.json", kRig},
+           {"img/DJI_0018.JPG", Original("DJI_0018.JPG")}},
+          "run --images {d}/img --pos {d}/p.csv --rig {d}/r.json --out "
+          "{d}/out",
+          2,
+          "p.csv:2: expected 4 columns",
+          "out/obsfm_run.json"},
+      Row{"run workspace record corrupt",
+          with({"out/obsfm_run.json", "{\"inputs\": "}),
+          "run --images {d} --out {d}/out", 2, "not a valid workspace record",
+          "out/database.db"},
+      Row{"run workspace record nested",
+          with({"out/obsfm_run.json", "{\"a\":" + std::string(50000, '[')}),
+          "run --images {d} --out {d}/out", 2, "JSON nested deeper than 64",
+          "out/database.db"},
+  };
+}
+
+std::vector<Row> DatabaseRows() {
+  return {
+      Row{"map: database not SQLite",
+          {{"db.db", "not a database\n"}},
+          "map --database {d}/db.db --images {d} --out {d}/out",
+          2,
+          "db.db",
+          "out/summary.json"},
+      Row{"match: database not SQLite",
+          {{"db.db", std::string(4096, 'x')}, {"pl.txt", "a b\n"}},
+          "match --database {d}/db.db --pairs {d}/pl.txt",
+          2,
+          "db.db",
+          ""},
+      Row{"match: unknown image in pair list",
+          {{"pl.txt", "a.jpg b.jpg\n"}},
+          "match --database {d}/db.db --pairs {d}/pl.txt",
+          2,
+          "pl.txt:1: image \"a.jpg\" is not in the database",
+          "",
+          [](const fs::path& d) {
+            obsfm::Database::Open((d / "db.db").string());
+          }},
+      Row{"match: one name on a line",
+          {{"pl.txt", "a.jpg\n"}},
+          "match --database {d}/db.db --pairs {d}/pl.txt",
+          2,
+          "pl.txt:1:",
+          "",
+          [](const fs::path& d) {
+            obsfm::Database::Open((d / "db.db").string());
+          }},
+  };
+}
+
+std::vector<Row> AllRows() {
+  std::vector<Row> rows;
+  for (auto part : {PosRows(), RigRows(), ImageRows(), CliRows(), OutputRows(),
+                    DatabaseRows()}) {
+    for (Row& row : part) rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+std::string Expand(std::string args, const std::string& dir) {
+  for (size_t at; (at = args.find("{d}")) != std::string::npos;) {
+    args.replace(at, 3, dir);
+  }
+  return args;
+}
+
+std::map<std::string, uint64_t> Fingerprints(
+    const fs::path& dir, const std::vector<std::string>& paths) {
+  std::map<std::string, uint64_t> out;
+  for (const std::string& p : paths) {
+    if (fs::is_regular_file(dir / p)) {
+      out[p] = obsfm::Fnv1a64(obsfm::ReadFileBytes((dir / p).string()));
+    }
+  }
+  return out;
+}
+
+TEST(BadInputs, EveryRowIsAnsweredAndNothingIsDamaged) {
+  obsfm::ScopedTestDir dir;
+  const std::vector<Row> rows = AllRows();
+  EXPECT_GE(rows.size(), 60u);
+  int index = 0;
+  for (const Row& row : rows) {
+    const fs::path d = dir.path() / ("row" + std::to_string(index++));
+    fs::create_directories(d);
+    std::vector<std::string> inputs;
+    for (const auto& [path, bytes] : row.files) {
+      fs::create_directories((d / path).parent_path());
+      std::ofstream(d / path, std::ios::binary) << bytes;
+      inputs.push_back(path);
+    }
+    if (row.prepare) row.prepare(d);
+    const auto before = Fingerprints(d, inputs);
+    const obsfm::CommandResult r = obsfm::RunCommand(
+        std::string(OBSFM_BINARY) + " -v 1 " + Expand(row.args, d.string()));
+    EXPECT_EQ(r.code, row.code) << row.name << "\n" << r.out;
+    EXPECT_NE(r.out.find(row.message), std::string::npos)
+        << row.name << ": expected \"" << row.message << "\" in\n"
+        << obsfm::EchoText(r.out, 2000);
+    if (row.code != 0) {
+      // The error is the last line, the only one, and short whatever the
+      // input held (warnings may come before it).
+      const size_t last = r.out.rfind('\n', r.out.size() - 2);
+      const std::string error =
+          r.out.substr(last == std::string::npos ? 0 : last + 1);
+      EXPECT_EQ(error.rfind("error: ", 0), 0u) << row.name << "\n" << r.out;
+      EXPECT_NE(error.find(row.message), std::string::npos) << row.name;
+      EXPECT_LT(error.size(), 600u) << row.name;
+      EXPECT_EQ(r.out.find("error: "), r.out.size() - error.size())
+          << row.name << ": more than one error\n"
+          << r.out;
+    }
+    if (!row.absent.empty()) {
+      EXPECT_FALSE(fs::exists(d / row.absent)) << row.name;
+    }
+    EXPECT_EQ(Fingerprints(d, inputs), before) << row.name << ": input changed";
+  }
+}
+
+}  // namespace
