@@ -115,6 +115,14 @@ std::vector<Row> PosRows() {
           "p.csv:2: expected 4 columns"),
       pos("pos name with a space", "image,x,y,z\nmy photo.jpg,0,0,100\n",
           "p.csv:2: \"my photo.jpg\": the image name has a space"),
+      pos(
+          "pos 100 000 unknown columns: one warning",
+          [] {
+            std::string header = "image,x,y,z";
+            for (int i = 0; i < 100000; ++i) header += ",c" + std::to_string(i);
+            return header + "\na,0,0\n";
+          }(),
+          "p.csv:2: expected 100004 columns"),
       Row{"ground above every camera",
           {{"p.csv", kPos}, {"r.json", rig}},
           kPairs + " --ground-elevation 5000",
@@ -207,6 +215,20 @@ std::vector<Row> ImageRows() {
       Row{"pairs: name starting with # skipped",
           Folder("#1.jpg", Original("DJI_0021.JPG")), pairs, 0,
           "#1.jpg: the image name starts with '#'", ""},
+      Row{"pairs: a folder of links to the images",
+          {},
+          "pairs --images {d}/links/ --out {d}/out",
+          0,
+          "selected (mst-expansion): 2 pairs",
+          "",
+          [](const fs::path& d) {
+            fs::create_directories(d / "links");
+            for (const char* name :
+                 {"DJI_0018.JPG", "DJI_0019.JPG", "DJI_0020.JPG"}) {
+              fs::create_symlink(fs::absolute(kImages) / name,
+                                 d / "links" / name);
+            }
+          }},
       Row{"pairs: limit", Folder("", ""), pairs + " --max-image-megapixels 0.1",
           2, "holds no readable images", "out"},
       Row{"extract: bomb and cut skipped",
@@ -386,6 +408,8 @@ TEST(BadInputs, EveryRowIsAnsweredAndNothingIsDamaged) {
       EXPECT_EQ(error.rfind("error: ", 0), 0u) << row.name << "\n" << r.out;
       EXPECT_NE(error.find(row.message), std::string::npos) << row.name;
       EXPECT_LT(error.size(), 600u) << row.name;
+      // Repeated warnings come as one (a header of 100 000 unknown columns).
+      EXPECT_LE(std::count(r.out.begin(), r.out.end(), '\n'), 10) << row.name;
       EXPECT_EQ(r.out.find("error: "), r.out.size() - error.size())
           << row.name << ": more than one error\n"
           << r.out;

@@ -2,12 +2,15 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <exiv2/exiv2.hpp>
+#include <fstream>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 
 namespace obsfm {
@@ -152,6 +155,21 @@ void InitExiv2Once() {
       // Already registered.
     }
   });
+}
+
+std::string ImageFileFingerprint(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw InputError(path, 0, "cannot open it");
+  const std::streamoff size = in.tellg();
+  constexpr std::streamoff kHead = 256 << 10, kTail = 64 << 10;
+  std::string head(static_cast<size_t>(std::min(size, kHead)), '\0');
+  in.seekg(0);
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  std::string tail(static_cast<size_t>(std::min(size, kTail)), '\0');
+  in.seekg(size - static_cast<std::streamoff>(tail.size()));
+  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  if (!in) throw InputError(path, 0, "cannot read it");
+  return fmt::format("{}:{:016x}", size, Fnv1a64(tail, Fnv1a64(head)));
 }
 
 ImageFileInfo InspectImageFile(const std::string& path,

@@ -39,6 +39,11 @@ ImageFileInfo InspectImageFile(const std::string& path,
 cv::Mat ReadImageFile(const std::string& path, int imread_flags,
                       const ImageReadOptions& options = {});
 
+// What tells one image file from another under the same name, cheaply:
+// its size and a hash of its first 256 KB (the EXIF with time and GPS) and
+// last 64 KB. Throws InputError naming the file when it cannot be read.
+std::string ImageFileFingerprint(const std::string& path);
+
 // Exiv2's XMP parser set up once for threads, its log muted (warnings about
 // makers' notes name no file), DJI's namespace registered.
 void InitExiv2Once();

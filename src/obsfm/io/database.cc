@@ -140,6 +140,9 @@ Database Database::Open(const std::string& path) {
   database.Execute(
       "CREATE TABLE IF NOT EXISTS obsfm_info (key TEXT PRIMARY KEY NOT NULL, "
       "value TEXT NOT NULL);");
+  database.Execute(
+      "CREATE TABLE IF NOT EXISTS obsfm_image_files (name TEXT PRIMARY KEY "
+      "NOT NULL, fingerprint TEXT NOT NULL);");
   if (database.NumRows("images") == 0 &&
       !database.ReadInfo(kPriorPositionsKey)) {
     database.WriteInfo(kPriorPositionsKey, kPriorPositionsLocalEnu);
@@ -147,22 +150,51 @@ Database Database::Open(const std::string& path) {
   return database;
 }
 
-std::optional<std::string> Database::ReadInfo(const std::string& key) const {
-  Statement s(db_, Prepare("SELECT value FROM obsfm_info WHERE key = ?;"),
+// obsfm's two key-value tables: obsfm_info (key, value) and
+// obsfm_image_files (name, fingerprint).
+std::optional<std::string> Database::ReadValue(const KeyValueTable& t,
+                                               const std::string& key) const {
+  Statement s(db_,
+              Prepare(fmt::format("SELECT {} FROM {} WHERE {} = ?;", t.value,
+                                  t.name, t.key)),
               path_);
   s.Bind(1, key);
   if (!s.Step()) return std::nullopt;
   return s.Text(0);
 }
 
-void Database::WriteInfo(const std::string& key, const std::string& value) {
+void Database::WriteValue(const KeyValueTable& t, const std::string& key,
+                          const std::string& value) {
   Statement s(db_,
-              Prepare("INSERT OR REPLACE INTO obsfm_info(key, value) VALUES "
-                      "(?, ?);"),
+              Prepare(fmt::format("INSERT OR REPLACE INTO {}({}, {}) VALUES "
+                                  "(?, ?);",
+                                  t.name, t.key, t.value)),
               path_);
   s.Bind(1, key);
   s.Bind(2, value);
   s.Step();
+}
+
+const Database::KeyValueTable Database::kInfoTable = {"obsfm_info", "key",
+                                                      "value"};
+const Database::KeyValueTable Database::kImageFilesTable = {
+    "obsfm_image_files", "name", "fingerprint"};
+
+std::optional<std::string> Database::ReadInfo(const std::string& key) const {
+  return ReadValue(kInfoTable, key);
+}
+
+void Database::WriteInfo(const std::string& key, const std::string& value) {
+  WriteValue(kInfoTable, key, value);
+}
+
+std::string Database::ReadImageFingerprint(const std::string& name) const {
+  return ReadValue(kImageFilesTable, name).value_or("");
+}
+
+void Database::WriteImageFingerprint(const std::string& name,
+                                     const std::string& fingerprint) {
+  WriteValue(kImageFilesTable, name, fingerprint);
 }
 
 Database::Database(Database&& other) noexcept

@@ -56,6 +56,13 @@ class Database {
   // obsfm's notes in its own table beside COLMAP's (nullopt: none).
   std::optional<std::string> ReadInfo(const std::string& key) const;
   void WriteInfo(const std::string& key, const std::string& value);
+
+  // The fingerprint of the file an image's features were extracted from
+  // (ImageFileFingerprint), so that another file under the same name is
+  // told apart; "" when none is recorded (a COLMAP or older database).
+  std::string ReadImageFingerprint(const std::string& name) const;
+  void WriteImageFingerprint(const std::string& name,
+                             const std::string& fingerprint);
   Database(Database&& other) noexcept;
   Database& operator=(Database&& other) noexcept;
   Database(const Database&) = delete;
@@ -119,6 +126,17 @@ class Database {
   void Rollback();
 
  private:
+  struct KeyValueTable {
+    const char* name;
+    const char* key;
+    const char* value;
+  };
+  static const KeyValueTable kInfoTable, kImageFilesTable;
+  std::optional<std::string> ReadValue(const KeyValueTable& table,
+                                       const std::string& key) const;
+  void WriteValue(const KeyValueTable& table, const std::string& key,
+                  const std::string& value);
+
   Database() = default;
   void Execute(const std::string& sql) const;
   sqlite3_stmt* Prepare(const std::string& sql) const;

@@ -206,7 +206,7 @@ TEST_F(DatabaseTest, SchemaIsColmaps) {
                               .c_str()),
               0);
     std::system(("sqlite3 " + path_ +
-                 " .schema | grep -v obsfm_info | sed 's/IF NOT EXISTS //' > " +
+                 " .schema | grep -v obsfm_ | sed 's/IF NOT EXISTS //' > " +
                  dump)
                     .c_str());
     std::system(("sqlite3 " + reference + " .schema > " + ref_dump).c_str());

@@ -46,6 +46,33 @@ DbCamera ToDbCamera(const RigCamera& camera, bool known_focal,
   return db;
 }
 
+// A database of another flight with the same file names held its features
+// for these images: refused before anything is written (which files a
+// feature set came from is recorded when it is extracted).
+void RefuseOtherFilesUnderOurNames(const Database& db,
+                                   const std::string& database_path,
+                                   const std::string& folder,
+                                   const std::vector<ImageJob>& jobs) {
+  std::vector<std::string> other;
+  for (const ImageJob& job : jobs) {
+    const auto row = db.ReadImage(job.name);
+    if (!row || !db.HasKeypoints(row->image_id)) continue;
+    const std::string recorded = db.ReadImageFingerprint(job.name);
+    if (!recorded.empty() &&
+        recorded !=
+            ImageFileFingerprint((fs::path(folder) / job.name).string())) {
+      other.push_back(job.name);
+    }
+  }
+  if (other.empty()) return;
+  other.resize(std::min<size_t>(other.size(), 3));
+  throw InputError(
+      database_path, 0,
+      fmt::format("holds the features of other files under these names ({}{}; "
+                  "another flight's database?): give a new --database",
+                  Join(other, ", "), other.size() < 3 ? "" : ", ..."));
+}
+
 // The id of an equal camera row, or a new one.
 int64_t FindOrWriteCamera(Database& db, const std::vector<DbCamera>& existing,
                           const DbCamera& camera) {
@@ -141,6 +168,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
         ToDbCamera(camera, focal_known, options.colmap_camera_model));
   }
   Database db = Database::Open(database_path);
+  RefuseOtherFilesUnderOurNames(db, database_path, input.image_folder, jobs);
   std::vector<int64_t> image_ids(jobs.size());
   {
     DatabaseTransaction transaction(db);
@@ -200,7 +228,8 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
         threads, wanted, bytes_per_image >> 20, budget >> 20);
   }
   struct Extracted {
-    std::string skip;  // why the image is skipped, or empty
+    std::string skip;         // why the image is skipped, or empty
+    std::string fingerprint;  // of the file (ImageFileFingerprint)
     ComputeBackend backend = ComputeBackend::kCpu;  // that produced them
     FeatureKeypoints keypoints;
     FeatureDescriptors descriptors{0, 128};
@@ -212,9 +241,10 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
         Extracted e;
         cv::Mat grey;
         try {
-          grey = ReadGreyImage(
-              (fs::path(input.image_folder) / jobs[todo[k]].name).string(),
-              input.options.image);
+          const std::string path =
+              (fs::path(input.image_folder) / jobs[todo[k]].name).string();
+          grey = ReadGreyImage(path, input.options.image);
+          e.fingerprint = ImageFileFingerprint(path);
         } catch (const InputError& error) {
           e.skip = error.message();
           return e;
@@ -238,6 +268,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
           DatabaseTransaction transaction(db);
           db.WriteKeypoints(image_ids[todo[k]], e.keypoints);
           db.WriteDescriptors(image_ids[todo[k]], e.descriptors);
+          db.WriteImageFingerprint(job.name, e.fingerprint);
           transaction.Commit();
           summary.features += e.keypoints.size();
           ++summary.images_extracted;

@@ -10,6 +10,7 @@
 
 #include "obsfm/io/database.h"
 #include "obsfm/testing/test_dir.h"
+#include "obsfm/util/error.h"
 
 namespace fs = std::filesystem;
 
@@ -29,6 +30,32 @@ class ExtractStageTest : public ::testing::Test {
   }
   ScopedTestDir dir_;
 };
+
+// Another flight's images under the same names: the database's features
+// are not theirs. Refused, naming the images, with the database unchanged.
+TEST_F(ExtractStageTest, OtherFilesUnderTheSameNamesAreRefused) {
+  PriorsInput input;
+  input.image_folder = (dir_ / "images").string();
+  const std::string db_path = (dir_ / "database.db").string();
+  ExtractionOptions options;
+  options.sift.max_image_size = 320;
+  ASSERT_EQ(ExtractFeatures(input, db_path, options).images_extracted, 3u);
+  // The same files again: nothing to do.
+  EXPECT_EQ(ExtractFeatures(input, db_path, options).images_already_done, 3u);
+  fs::copy(kImages + "/DJI_0021.JPG", dir_ / "images" / "DJI_0019.JPG",
+           fs::copy_options::overwrite_existing);
+  try {
+    ExtractFeatures(input, db_path, options);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), db_path);
+    EXPECT_NE(e.message().find("holds the features of other files under "
+                               "these names (DJI_0019.JPG;"),
+              std::string::npos)
+        << e.message();
+  }
+  EXPECT_EQ(Database::Open(db_path).NumRows("keypoints"), 3u);
+}
 
 TEST_F(ExtractStageTest, ExifImagesIntoTheDatabaseAndResume) {
   PriorsInput input;

@@ -120,6 +120,32 @@ void ColourPoints(const std::string& folder, Reconstruction* rec,
   }
 }
 
+// A GCP position that no CRS conversion can make (latitude and longitude
+// swapped give NaN or |latitude| > 90) or far from the images' GNSS frame
+// (another CRS than the file says: residuals of thousands of kilometres).
+void CheckGcpPosition(const std::string& path, const GcpObservation& o,
+                      const Eigen::Vector3d& wgs, const std::string& crs,
+                      const LocalEnuFrame& frame, bool gnss_frame) {
+  const auto fail = [&](const std::string& what) {
+    throw InputError(path, o.line,
+                     fmt::format("{} {} {} in {} {}", ShortNumber(o.geo.x()),
+                                 ShortNumber(o.geo.y()), ShortNumber(o.geo.z()),
+                                 EchoText(crs, 60), what));
+  };
+  if (!wgs.allFinite() || std::abs(wgs.x()) > 90 || std::abs(wgs.y()) > 180) {
+    fail("is no position on the Earth (x and y swapped?)");
+  }
+  constexpr double kMaxDistanceKm = 50;
+  const double km =
+      frame.ToEnu(wgs.x(), wgs.y(), wgs.z()).head<2>().norm() / 1e3;
+  if (gnss_frame && km > kMaxDistanceKm) {
+    fail(
+        fmt::format("lies {:.0f} km from the images' GNSS positions (more "
+                    "than {:.0f} km: another CRS, or x and y swapped?)",
+                    km, kMaxDistanceKm));
+  }
+}
+
 // The GCP file in the model's ENU frame, checked against the database's
 // image names before anything is computed.
 std::vector<GroundControlPoint> LoadGroundControl(
@@ -167,9 +193,18 @@ std::vector<GroundControlPoint> LoadGroundControl(
   }
   const LocalEnuFrame frame(origin->x(), origin->y(), 0.0);
   std::map<std::string, size_t> index;
+  std::map<std::pair<std::string, std::string>, int> seen;  // gcp, image
   std::vector<GroundControlPoint> gcps;
   for (size_t i = 0; i < file.observations.size(); ++i) {
     const GcpObservation& o = file.observations[i];
+    CheckGcpPosition(input.gcp_path, o, wgs[i], file.crs, frame,
+                     known_origin.has_value());
+    if (auto [at, fresh] = seen.try_emplace({o.gcp, o.image}, o.line); !fresh) {
+      spdlog::warn("{}:{}: '{}' in '{}' again (first on line {}); ignored",
+                   input.gcp_path, o.line, EchoText(o.gcp, 40),
+                   EchoText(o.image, 60), at->second);
+      continue;
+    }
     auto [it, inserted] = index.try_emplace(o.gcp, gcps.size());
     if (inserted) {
       GroundControlPoint g;

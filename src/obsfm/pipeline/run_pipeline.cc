@@ -46,7 +46,9 @@ std::vector<std::string> ListFiles(const std::string& folder) {
   for (auto it = fs::recursive_directory_iterator(folder, ec);
        !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
     if (it->is_regular_file()) {
-      names.push_back(fs::relative(it->path(), folder).string());
+      // Lexically: fs::relative resolves symbolic links, and a folder of
+      // links to the chosen images listed their targets' paths.
+      names.push_back(it->path().lexically_relative(folder).string());
     }
   }
   std::sort(names.begin(), names.end());

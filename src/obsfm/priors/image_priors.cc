@@ -11,6 +11,7 @@
 
 #include "obsfm/priors/attitude.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
 
 namespace obsfm {
@@ -37,7 +38,7 @@ int AssignCamera(const PosRecord& record, const Rig& rig,
       throw InputError(
           source, record.line,
           fmt::format("unknown rig camera \"{}\" (the rig has: {})",
-                      record.camera, CameraIds(rig)));
+                      EchoText(record.camera, 40), CameraIds(rig)));
     }
     return index;
   }
@@ -145,8 +146,10 @@ PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
     for (const auto& entry :
          std::filesystem::recursive_directory_iterator(image_folder, ec)) {
       if (entry.is_regular_file()) {
-        on_disk.insert(
-            std::filesystem::relative(entry.path(), image_folder).string());
+        // Lexically, not fs::relative: that resolves symbolic links, and a
+        // folder of links to the chosen images (the usual way to pick a
+        // subset) listed none of their names.
+        on_disk.insert(entry.path().lexically_relative(image_folder).string());
       }
     }
   }

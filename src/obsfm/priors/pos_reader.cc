@@ -69,7 +69,7 @@ class PosParser {
         throw InputError(
             path_, record.line,
             fmt::format("duplicate image \"{}\" (first on line {})",
-                        record.image, it->second));
+                        EchoText(record.image), it->second));
       }
     }
     if (pos.records.empty()) {
@@ -84,6 +84,7 @@ class PosParser {
     header_line_ = line;
     const auto fields = SplitCsvLine(text);
     if (!fields) throw InputError(path_, line, "unterminated quote in header");
+    std::vector<std::string> unknown;
     for (size_t c = 0; c < fields->size(); ++c) {
       const std::string name = ToLower((*fields)[c]);
       if (name.empty()) {
@@ -91,14 +92,24 @@ class PosParser {
                          fmt::format("header column {} has no name", c + 1));
       }
       if (!column_.emplace(name, static_cast<int>(c)).second) {
-        throw InputError(path_, line,
-                         fmt::format("duplicate column \"{}\"", name));
+        throw InputError(
+            path_, line,
+            fmt::format("duplicate column \"{}\"", EchoText(name, 40)));
       }
       bool known = false;
       for (const char* k : kKnownColumns) known |= (name == k);
-      if (!known) {
-        spdlog::warn("{}:{}: unknown column \"{}\" ignored", path_, line, name);
-      }
+      if (!known) unknown.push_back("\"" + EchoText(name, 40) + "\"");
+    }
+    // One warning however many: a header of a million columns gave a
+    // million lines.
+    if (!unknown.empty()) {
+      const size_t shown = std::min<size_t>(unknown.size(), 5);
+      spdlog::warn("{}:{}: {} unknown column{} ignored: {}{}", path_, line,
+                   unknown.size(), unknown.size() == 1 ? "" : "s",
+                   Join(std::vector<std::string>(unknown.begin(),
+                                                 unknown.begin() + shown),
+                        ", "),
+                   unknown.size() > shown ? ", ..." : "");
     }
     num_columns_ = fields->size();
     if (!Has("image")) {
@@ -167,7 +178,7 @@ class PosParser {
       throw InputError(
           path_, line,
           fmt::format("column \"{}\": \"{}\" is not a finite number", name,
-                      text));
+                      EchoText(text, 40)));
     }
     return *value;
   }
