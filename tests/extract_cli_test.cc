@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <thread>
 
 #include "obsfm/geometry/geodetic.h"
@@ -256,6 +257,26 @@ TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
                          "640x360 image DJI_0018.JPG"),
             std::string::npos)
       << outside;
+  // Longitude and latitude swapped: no position on the Earth.
+  const std::string swapped =
+      map_with_gcps("WGS84\n46.84 -91.99 200 10 10 DJI_0018.JPG g1\n", &rc);
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(swapped.find("bad_gcp.txt:2: 46.84 -91.99 200 in WGS84 is no "
+                         "position on the Earth"),
+            std::string::npos)
+      << swapped;
+  // A degree of longitude east of the block (another CRS than the header
+  // says): 76 km at 46.84 deg, give or take the block's own offset.
+  const std::string far =
+      map_with_gcps("WGS84\n-90.99 46.84 200 10 10 DJI_0018.JPG g1\n", &rc);
+  EXPECT_EQ(rc, 2);
+  std::smatch km;
+  ASSERT_TRUE(std::regex_search(
+      far, km,
+      std::regex("bad_gcp.txt:2: -90.99 46.84 200 in WGS84 lies ([0-9]+) km "
+                 "from the images' GNSS positions")))
+      << far;
+  EXPECT_NEAR(std::stoi(km[1]), 76, 3);
 }
 
 }  // namespace
