@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "obsfm/pipeline/workspace.h"
 #include "obsfm/scene/colmap_camera.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
@@ -88,28 +89,39 @@ ComputeRequest ComputeFlags::RequestFor(const std::string& what) const {
   return {ComputeBackend::kCpu, ""};
 }
 
+namespace {
+
+// Ours: an earlier output of pairs, map or run is in `folder` (rerunning
+// replaces it). Else the first entry that is not `allowed` (map's database,
+// or its journal): a COLMAP sparse/ or another tool's pairs.txt is not ours
+// to replace. "" when there is none.
+std::string ForeignEntry(const fs::path& folder, const std::string& allowed) {
+  for (const char* ours :
+       {"pairs.json", "summary.json", Workspace::kRecordName}) {
+    if (fs::exists(folder / ours)) return "";
+  }
+  std::error_code ec;
+  const fs::path keep =
+      allowed.empty() ? fs::path() : fs::weakly_canonical(allowed, ec);
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    const fs::path here = fs::weakly_canonical(entry.path(), ec);
+    if (keep.empty() ||
+        (here != keep && here.string() != keep.string() + "-journal")) {
+      return entry.path().filename().string();
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
 void MakeOutputFolder(const std::string& out, const std::string& allowed) {
   std::error_code ec;
   if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
     throw InputError(out, 0, "exists and is not a folder");
   }
-  // Ours: an earlier output of pairs, map or run is there (rerunning
-  // replaces it). Anything else in a non-empty folder (a COLMAP sparse/, a
-  // pairs.txt of another tool) is not ours to replace.
-  static const char* kOurs[] = {"pairs.json", "summary.json", "obsfm_run.json"};
-  bool ours = false;
-  for (const char* name : kOurs)
-    ours = ours || fs::exists(fs::path(out) / name);
-  if (fs::is_directory(out, ec) && !ours) {
-    const fs::path keep =
-        allowed.empty() ? fs::path() : fs::weakly_canonical(allowed, ec);
-    for (const auto& entry : fs::directory_iterator(out, ec)) {
-      const std::string name = entry.path().filename().string();
-      const fs::path here = fs::weakly_canonical(entry.path(), ec);
-      if (!keep.empty() &&
-          (here == keep || name == keep.filename().string() + "-journal")) {
-        continue;
-      }
+  if (fs::is_directory(out, ec)) {
+    if (const std::string name = ForeignEntry(out, allowed); !name.empty()) {
       throw InputError(
           out, 0,
           fmt::format("exists and holds \"{}\" but no output of obsfm "

@@ -39,22 +39,6 @@ std::string Absolute(const std::string& path) {
   return ec ? fs::absolute(path).string() : p.string();
 }
 
-// Files under a folder, relative names, sorted.
-std::vector<std::string> ListFiles(const std::string& folder) {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (auto it = fs::recursive_directory_iterator(folder, ec);
-       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    if (it->is_regular_file()) {
-      // Lexically: fs::relative resolves symbolic links, and a folder of
-      // links to the chosen images listed their targets' paths.
-      names.push_back(it->path().lexically_relative(folder).string());
-    }
-  }
-  std::sort(names.begin(), names.end());
-  return names;
-}
-
 // The image folder's files by name, size and modification time: another
 // set of images, or one replaced, changes it (hashing every byte of a
 // block would cost a minute a rerun).
@@ -288,7 +272,7 @@ RunSummary PipelineRun::Run() {
   if (!fs::is_directory(o_.images, ec)) {
     throw InputError(o_.images, 0, "is not a readable folder");
   }
-  files_ = ListFiles(o_.images);
+  files_ = ListFilesUnder(o_.images);
   if (files_.empty()) {
     throw InputError(o_.images, 0, "the image folder is empty");
   }

@@ -70,6 +70,31 @@ bool EmptyButTheLock(const fs::path& folder) {
   return true;
 }
 
+// The record as this class writes it: an object whose "inputs" hold
+// strings and whose "stages" hold objects; anything else would surface as
+// a JSON library exception at the first lookup.
+void CheckRecordShape(const nlohmann::ordered_json& record,
+                      const std::string& path) {
+  const auto fail = [&](const std::string& what) {
+    throw InputError(path, 0, "not a valid workspace record: " + what);
+  };
+  if (!record.is_object()) fail("not a JSON object");
+  if (const auto it = record.find("inputs"); it != record.end()) {
+    if (!it->is_object()) fail("\"inputs\" is not an object");
+    for (const auto& [key, value] : it->items()) {
+      if (!value.is_string())
+        fail("input \"" + EchoText(key, 40) + "\" is not text");
+    }
+  }
+  if (const auto it = record.find("stages"); it != record.end()) {
+    if (!it->is_object()) fail("\"stages\" is not an object");
+    for (const auto& [key, value] : it->items()) {
+      if (!value.is_object())
+        fail("stage \"" + EchoText(key, 40) + "\" is not an object");
+    }
+  }
+}
+
 }  // namespace
 
 Workspace Workspace::Open(const fs::path& folder) {
@@ -96,10 +121,7 @@ Workspace Workspace::Open(const fs::path& folder) {
       const std::string text = ReadFileBytes(ws.record_path());
       CheckJsonLimits(text, ws.record_path());
       ws.record_ = nlohmann::ordered_json::parse(text);
-      if (!ws.record_.is_object()) {
-        throw InputError(ws.record_path(), 0,
-                         "not a valid workspace record: not a JSON object");
-      }
+      CheckRecordShape(ws.record_, ws.record_path());
     } catch (const InputError&) {
       throw;
     } catch (const std::exception& e) {

@@ -58,6 +58,8 @@ TEST(Workspace, BadRecordsAreNamedErrors) {
   for (const auto& [text, expected] :
        std::vector<std::pair<std::string, std::string>>{
            {"[1, 2]", "not a JSON object"},
+           {"{\"inputs\": {\"images\": 5}}", "input \"images\" is not text"},
+           {"{\"stages\": []}", "\"stages\" is not an object"},
            {"{\"inputs\": ", "not a valid workspace record"},
            {"{\"a\":\n" + std::string(1000, '['),
             "obsfm_run.json:2: JSON nested deeper than 64 levels"}}) {

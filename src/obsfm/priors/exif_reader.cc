@@ -8,7 +8,6 @@
 #include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <map>
-#include <mutex>
 #include <stdexcept>
 
 #include "obsfm/image/image_file.h"

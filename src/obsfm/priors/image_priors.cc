@@ -12,6 +12,7 @@
 #include "obsfm/priors/attitude.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
+#include "obsfm/util/text_file.h"
 #include "obsfm/util/threading.h"
 
 namespace obsfm {
@@ -143,14 +144,8 @@ PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
     if (!std::filesystem::is_directory(image_folder, ec)) {
       throw InputError(image_folder, 0, "is not a readable folder");
     }
-    for (const auto& entry :
-         std::filesystem::recursive_directory_iterator(image_folder, ec)) {
-      if (entry.is_regular_file()) {
-        // Lexically, not fs::relative: that resolves symbolic links, and a
-        // folder of links to the chosen images (the usual way to pick a
-        // subset) listed none of their names.
-        on_disk.insert(entry.path().lexically_relative(image_folder).string());
-      }
+    for (std::string& name : ListFilesUnder(image_folder)) {
+      on_disk.insert(std::move(name));
     }
   }
   PosData pos;  // the records whose image is there

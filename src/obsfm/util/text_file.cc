@@ -1,5 +1,6 @@
 #include "obsfm/util/text_file.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -34,6 +35,20 @@ TextFile TextFile::Read(const std::string& path) {
   file.path = path;
   file.lines = SplitLines(content);
   return file;
+}
+
+std::vector<std::string> ListFilesUnder(const std::string& folder) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (auto it = std::filesystem::recursive_directory_iterator(folder, ec);
+       !ec && it != std::filesystem::recursive_directory_iterator();
+       it.increment(ec)) {
+    if (it->is_regular_file()) {
+      names.push_back(it->path().lexically_relative(folder).string());
+    }
+  }
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& content) {

@@ -18,6 +18,12 @@ struct TextFile {
 // A whole file as bytes; throws InputError naming the path.
 std::string ReadFileBytes(const std::string& path);
 
+// The files under a folder, recursively (symbolic links to files count as
+// files), as sorted names relative to it. Lexically relative: fs::relative
+// resolves symbolic links, and a folder of links to the chosen images (the
+// usual way to pick a subset) listed none of their names.
+std::vector<std::string> ListFilesUnder(const std::string& folder);
+
 // Writes a file atomically: to PATH.tmp, then renamed over PATH, so that a
 // crash never leaves a half-written output. Throws std::runtime_error.
 void WriteFileAtomically(const std::string& path, const std::string& content);
