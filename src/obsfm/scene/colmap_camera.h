@@ -30,7 +30,8 @@ CameraIntrinsics IntrinsicsFromColmap(int model,
 // least: SIMPLE_RADIAL (no k2, k3, p1, p2), RADIAL (no k3, p1, p2), OPENCV
 // (no k3), else FULL_OPENCV. COLMAP refines every parameter of the model it
 // is given: FULL_OPENCV cameras without a known distortion made its mapper
-// re-initialise 85 times on a 40-image block; SIMPLE_RADIAL oriented 32.
+// re-initialise 85 times on a 40-image block; SIMPLE_RADIAL oriented 32
+// (issue 15's report).
 CameraModelId SimplestColmapModel(const CameraIntrinsics& in);
 
 // The parameters of `in` in `model`'s order. Throws std::invalid_argument
