@@ -205,7 +205,9 @@ class BundleAdjuster {
     AddControlPoints();
     summary_.points = point_ids_.size();
     summary_.images = poses_.size() + rig_images_.size();
-    summary_.initial_rmse_px = std::sqrt(initial2_ / summary_.residuals);
+    if (config_.compute_rmse) {
+      summary_.initial_rmse_px = std::sqrt(initial2_ / summary_.residuals);
+    }
     // Three control points or the GNSS priors fix the gauge.
     gauge_from_priors_ = options_.use_position_priors || control_ >= 3;
     ParameterizePoses();
@@ -305,13 +307,41 @@ class BundleAdjuster {
                               loss_, cam->second.data(), pose.data(), point);
   }
 
+  bool HoldsPose(const SfmImage& image) const {
+    return !InRig(image) && (!config_.variable_images.count(image.image_id) ||
+                             config_.constant_images.count(image.image_id));
+  }
+
+  // Held by hold_points_min_constant_observations (see the config).
+  bool HoldsPoint(const SfmPoint& point) const {
+    const int min_constant = config_.hold_points_min_constant_observations;
+    if (min_constant <= 0) return false;
+    int variable = 0, constant = 0;
+    bool focus = false;
+    for (const TrackElement& e : point.track) {
+      const SfmImage& image = rec_->images.at(e.image_id);
+      if (e.image_id == config_.focus_image) focus = true;
+      if (HoldsPose(image) && !RefinesCamera(image.camera_id)) {
+        ++constant;
+      } else {
+        ++variable;
+      }
+    }
+    if (constant < min_constant) return false;
+    return variable <= 1 || (config_.focus_image >= 0 && !focus);
+  }
+
   void AddPointObservations() {
     const int max_constant = config_.max_constant_observations_per_point;
     for (const int64_t pid : point_ids_) {
       SfmPoint& point = rec_->mutable_point(pid);
+      const bool held = HoldsPoint(point);
       int constant = 0;
       for (const TrackElement& e : point.track) {
         const SfmImage& image = rec_->images.at(e.image_id);
+        if (held && HoldsPose(image) && !RefinesCamera(image.camera_id)) {
+          continue;
+        }
         if (max_constant > 0 && !config_.variable_images.count(e.image_id) &&
             !InRig(image) && ++constant > max_constant) {
           continue;
@@ -322,6 +352,12 @@ class BundleAdjuster {
         observations_.emplace_back(pid, e);
         ++summary_.residuals;
       }
+      if (held) held_points_.push_back(point.xyz.data());
+    }
+    for (double* xyz : held_points_) {
+      // (A point seen only from held images has no residual here.)
+      if (problem_.HasParameterBlock(xyz))
+        problem_.SetParameterBlockConstant(xyz);
     }
   }
 
@@ -488,6 +524,31 @@ class BundleAdjuster {
     }
   }
 
+  // Points first (eliminated), then the rest: given, Ceres need not find
+  // an independent set in the problem's graph (a tenth of a local BA).
+  std::shared_ptr<ceres::ParameterBlockOrdering> SchurOrdering() {
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (const int64_t pid : point_ids_) {
+      double* xyz = rec_->mutable_point(pid).xyz.data();
+      if (problem_.HasParameterBlock(xyz)) ordering->AddElementToGroup(xyz, 0);
+    }
+    if (config_.control_points) {
+      for (ControlPointBlock& cp : *config_.control_points) {
+        if (problem_.HasParameterBlock(cp.xyz.data()))
+          ordering->AddElementToGroup(cp.xyz.data(), 0);
+      }
+    }
+    auto add_rest = [&](double* block) {
+      if (problem_.HasParameterBlock(block))
+        ordering->AddElementToGroup(block, 1);
+    };
+    for (auto& [id, pose] : poses_) add_rest(pose.data());
+    for (auto& [id, pose] : rig_poses_) add_rest(pose.data());
+    for (auto& [id, pose] : rig_cameras_) add_rest(pose.data());
+    for (auto& [id, params] : cameras_) add_rest(params.data());
+    return ordering;
+  }
+
   void Solve() {
     ceres::Solver::Options solver;
     const size_t n = summary_.images;
@@ -499,6 +560,7 @@ class BundleAdjuster {
       solver.linear_solver_type = ceres::ITERATIVE_SCHUR;
       solver.preconditioner_type = ceres::SCHUR_JACOBI;
     }
+    solver.linear_solver_ordering = SchurOrdering();
     solver.max_num_iterations = options_.max_num_iterations;
     // Ceres's threads cost more in locking than they give on small problems
     // (measured: a 90-image block maps in 22.6 s on one thread, 29.7 s on
@@ -543,6 +605,7 @@ class BundleAdjuster {
       rec_->cameras.at(camera_id).intrinsics.SetParams(params.data());
     }
     // Over the observations adjusted, as the initial RMSE.
+    if (!config_.compute_rmse) return;
     double final2 = 0;
     for (const auto& [pid, e] : observations_) {
       final2 += std::pow(rec_->ReprojectionError(rec_->point(pid).xyz, e), 2);
@@ -557,6 +620,7 @@ class BundleAdjuster {
   ceres::LossFunction* loss_ = nullptr;  // owned by problem_
   BundleAdjustmentSummary summary_;
   std::unordered_set<int64_t> point_ids_;
+  std::vector<double*> held_points_;
   std::map<int64_t, PoseBlock> poses_;
   std::map<int64_t, std::array<double, kNumCameraParams>> cameras_;
   std::map<int64_t, PoseBlock> rig_poses_, rig_cameras_;

@@ -44,8 +44,11 @@ struct BundleAdjustmentOptions {
   // One more thread for every this many residuals, up to num_threads.
   int min_residuals_per_thread = 100000;
   // Linear solver: DENSE_SCHUR up to this many images, SPARSE_SCHUR up to
-  // the next, ITERATIVE_SCHUR (Schur-Jacobi preconditioner) above.
-  int max_images_dense = 50;
+  // the next, ITERATIVE_SCHUR (Schur-Jacobi preconditioner) above. Dense
+  // pays up to a few hundred images of an oblique block, whose reduced
+  // camera matrix is nearly full (measured on 165 images: a tenth less
+  // linear solver time than sparse).
+  int max_images_dense = 200;
   int max_images_sparse = 1000;
 
   void Check() const;  // throws std::invalid_argument
@@ -80,6 +83,19 @@ struct BundleAdjustmentConfig {
   // fixed images on long tracks; a dozen fix a point as well, at a fraction
   // of the residuals (the global adjustments use them all).
   int max_constant_observations_per_point = 0;
+  // Points held too (0: none): those with at least this many observations
+  // from constant images that are seen by at most one variable image, or
+  // (with a focus image) not by the focus image. Rays from that many fixed
+  // images fix such a point far better than the images adjusted here, which
+  // it still constrains, at one residual an image instead of a dozen. A
+  // local adjustment around a new image (the focus) then refines that
+  // image's points and the poses around it; the neighbours' other points
+  // move in the global adjustments, which refine every point.
+  int hold_points_min_constant_observations = 0;
+  int64_t focus_image = -1;
+  // The summary's RMSEs cost two projections of every observation (a
+  // twentieth of a local adjustment): off, they read 0.
+  bool compute_rmse = true;
   // Absolute adjustment with control points (three or more fix the gauge).
   std::vector<ControlPointBlock>* control_points = nullptr;
 };

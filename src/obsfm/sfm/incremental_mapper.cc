@@ -34,8 +34,12 @@ void IncrementalMapperOptions::Check() const {
         "local_ba_every >= 0, local_ba_num_images >= 1, min_model_size >= 2, "
         "global_ba_growth > 1 needed");
   }
-  if (local_ba_max_fixed_observations < 0) {
-    throw std::invalid_argument("local_ba_max_fixed_observations must be >= 0");
+  if (local_ba_max_fixed_observations < 0 ||
+      local_ba_hold_points_min_fixed < 0) {
+    throw std::invalid_argument(
+        "local_ba_max_fixed_observations and local_ba_hold_points_min_fixed "
+        "must "
+        "be >= 0");
   }
   triangulation.Check();
   ba.Check();
@@ -552,6 +556,10 @@ class Mapper {
     }
     config.max_constant_observations_per_point =
         options_.local_ba_max_fixed_observations;
+    config.hold_points_min_constant_observations =
+        options_.local_ba_hold_points_min_fixed;
+    config.focus_image = image_id;
+    config.compute_rmse = spdlog::should_log(spdlog::level::debug);
     BundleAdjustmentOptions ba = options_.ba;
     ba.max_num_iterations = options_.local_ba_max_iterations;
     const BundleAdjustmentSummary s = BundleAdjust(ba, config, rec);

@@ -42,6 +42,12 @@ struct IncrementalMapperOptions {
   // Observations of a local BA's points from images outside it, at most
   // per point (BundleAdjustmentConfig::max_constant_observations_per_point).
   int local_ba_max_fixed_observations = 12;
+  // A local BA's points not seen by the new image and fixed by this many
+  // images outside it are held (BundleAdjustmentConfig::
+  // hold_points_min_constant_observations; 0: all refined, as COLMAP).
+  // Measured on a 165-image oblique block: 40 % fewer residuals and local
+  // BA time, the same final poses.
+  int local_ba_hold_points_min_fixed = 3;
   int global_ba_max_iterations = 50;
   // Global BA (intrinsics refined) whenever the model has grown by this
   // factor since the last one, and at the end.

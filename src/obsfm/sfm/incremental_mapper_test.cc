@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <map>
 
 #include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/georeference.h"
@@ -42,6 +44,83 @@ PoseErrors ErrorsAgainstTruth(const Reconstruction& rec,
   return e;
 }
 
+// A local adjustment around one image whose pose was knocked off (0.2 deg,
+// 0.5 m), as the mapper runs it: the image and its six most connected
+// neighbours, points fixed by three or more other images held unless the
+// knocked image sees them. The held points must not move, the others must,
+// the image must come back to where the full adjustment had it, and the
+// problem must be smaller than with every point refined.
+void CheckLocalAdjustmentHoldsFixedPoints(const Reconstruction& mapped) {
+  const int64_t focus = mapped.RegisteredImageIds()[40];
+  std::map<int64_t, size_t> shared;
+  for (const int64_t pid : mapped.images.at(focus).point3D_ids) {
+    if (pid < 0) continue;
+    for (const TrackElement& e : mapped.point(pid).track)
+      if (e.image_id != focus) ++shared[e.image_id];
+  }
+  std::vector<std::pair<size_t, int64_t>> ranked;
+  for (const auto& [id, n] : shared) ranked.push_back({n, id});
+  std::sort(ranked.rbegin(), ranked.rend());
+  BundleAdjustmentConfig config;
+  config.variable_images.insert(focus);
+  for (size_t i = 0; i < 6; ++i)
+    config.variable_images.insert(ranked[i].second);
+  config.focus_image = focus;
+  BundleAdjustmentOptions options;
+  options.max_num_iterations = 25;
+
+  auto knocked = [&] {
+    Reconstruction rec = mapped;
+    Rigid3d& pose = rec.images.at(focus).cam_from_world;
+    pose.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(
+                        0.2 * M_PI / 180, Eigen::Vector3d::UnitX())) *
+                    pose.rotation;
+    pose.translation += Eigen::Vector3d(0.5, 0, 0);
+    return rec;
+  };
+  Reconstruction all = knocked();
+  const BundleAdjustmentSummary all_summary =
+      BundleAdjust(options, config, &all);
+  config.hold_points_min_constant_observations = 3;
+  Reconstruction held = knocked();
+  const BundleAdjustmentSummary held_summary =
+      BundleAdjust(options, config, &held);
+  std::printf("local BA, all points: %s\nlocal BA, points held: %s\n",
+              all_summary.BriefReport().c_str(),
+              held_summary.BriefReport().c_str());
+  EXPECT_LT(held_summary.residuals, 0.8 * all_summary.residuals);
+
+  size_t held_points = 0, moved_points = 0;
+  for (const auto& [pid, point] : held.points()) {
+    const SfmPoint& before = mapped.point(pid);
+    int constant = 0, variable = 0;
+    bool seen_by_focus = false;
+    for (const TrackElement& e : before.track) {
+      seen_by_focus |= e.image_id == focus;
+      config.variable_images.count(e.image_id) ? ++variable : ++constant;
+    }
+    if (variable == 0) continue;
+    if (constant >= 3 && (!seen_by_focus || variable <= 1)) {
+      ++held_points;
+      EXPECT_EQ(point.xyz, before.xyz) << "point " << pid;
+    } else if (point.xyz != before.xyz) {
+      ++moved_points;
+    }
+  }
+  EXPECT_GT(held_points, 100u);
+  EXPECT_GT(moved_points, 100u);
+  for (const Reconstruction* rec : {&all, &held}) {
+    const Rigid3d& pose = rec->images.at(focus).cam_from_world;
+    const Rigid3d& reference = mapped.images.at(focus).cam_from_world;
+    EXPECT_LT(pose.rotation.angularDistance(reference.rotation) * 180 / M_PI,
+              0.01);
+    EXPECT_LT(
+        (rec->images.at(focus).Center() - mapped.images.at(focus).Center())
+            .norm(),
+        0.05);
+  }
+}
+
 // The synthetic check: a five-camera oblique block, sigma 0.5 px,
 // 10 % wrong matches in every pair, focal priors 2 % off, no distortion prior.
 TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
@@ -72,6 +151,7 @@ TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
   std::printf("reprojection RMSE %.3f px\n", rmse);
   EXPECT_GT(rmse, 0.5);
   EXPECT_LT(rmse, 0.85);
+  CheckLocalAdjustmentHoldsFixedPoints(rec);
   // Self-calibration: focal within 0.5 %, k1 within 0.01.
   for (const auto& [id, camera] : rec.cameras) {
     const CameraIntrinsics& truth = scene.true_cameras.at(id);

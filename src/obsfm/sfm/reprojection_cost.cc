@@ -38,22 +38,17 @@ struct QuaternionRotation {
   }
 };
 
-}  // namespace
-
-void EvaluateReprojection(const double* camera, const double* pose,
-                          const double* point, const double* observed,
-                          double* residual, double* d_camera, double* d_pose,
-                          double* d_point) {
-  const QuaternionRotation rotation{pose[0], {pose[1], pose[2], pose[3]}};
-  const Eigen::Vector3d X(point[0], point[1], point[2]);
-  const Eigen::Vector3d x =
-      rotation.Apply(X) + Eigen::Vector3d(pose[4], pose[5], pose[6]);
+// The pixel of camera-frame point x against the observation; for each
+// non-null pointer the derivatives by the intrinsics (2 x kNumCameraParams)
+// and by x (2 x 3), row-major. False (and a large residual, zero
+// derivatives) at or behind the camera.
+bool ProjectCameraPoint(const double* camera, const Eigen::Vector3d& x,
+                        const double* observed, double* residual,
+                        double* d_camera, RowMajor2x3* d_x) {
   if (x.z() <= 1e-12) {
     residual[0] = residual[1] = 1e6;
     if (d_camera) Eigen::Map<Eigen::Matrix<double, 2, 8>>(d_camera).setZero();
-    if (d_pose) Eigen::Map<Eigen::Matrix<double, 2, 7>>(d_pose).setZero();
-    if (d_point) Eigen::Map<Eigen::Matrix<double, 2, 3>>(d_point).setZero();
-    return;
+    return false;
   }
   const double a = x.x() / x.z(), b = x.y() / x.z();
   const double f = camera[kFocal], k1 = camera[kK1], k2 = camera[kK2],
@@ -77,8 +72,8 @@ void EvaluateReprojection(const double* camera, const double* pose,
     J.col(kP1) << f * 2 * a * b, f * (r2 + 2 * b * b);
     J.col(kP2) << f * (r2 + 2 * a * a), f * 2 * a * b;
   }
-  if (!d_pose && !d_point) return;
-  // d pixel / d camera-frame point: distortion, then the perspective division.
+  if (!d_x) return true;
+  // Distortion, then the perspective division.
   const double d_radial = k1 + r2 * (2 * k2 + 3 * k3 * r2);
   const double cross = 2 * a * b * d_radial + 2 * p1 * a + 2 * p2 * b;
   Eigen::Matrix2d distortion;
@@ -86,7 +81,28 @@ void EvaluateReprojection(const double* camera, const double* pose,
       cross, radial + 2 * b * b * d_radial + 6 * p1 * b + 2 * p2 * a;
   RowMajor2x3 division;
   division << 1, 0, -a, 0, 1, -b;
-  const RowMajor2x3 d_x = (f / x.z()) * distortion * division;
+  *d_x = (f / x.z()) * distortion * division;
+  return true;
+}
+
+}  // namespace
+
+void EvaluateReprojection(const double* camera, const double* pose,
+                          const double* point, const double* observed,
+                          double* residual, double* d_camera, double* d_pose,
+                          double* d_point) {
+  const QuaternionRotation rotation{pose[0], {pose[1], pose[2], pose[3]}};
+  const Eigen::Vector3d X(point[0], point[1], point[2]);
+  const Eigen::Vector3d x =
+      rotation.Apply(X) + Eigen::Vector3d(pose[4], pose[5], pose[6]);
+  RowMajor2x3 d_x;
+  const bool wants_x = d_pose || d_point;
+  if (!ProjectCameraPoint(camera, x, observed, residual, d_camera,
+                          wants_x ? &d_x : nullptr)) {
+    if (d_pose) Eigen::Map<Eigen::Matrix<double, 2, 7>>(d_pose).setZero();
+    if (d_point) Eigen::Map<Eigen::Matrix<double, 2, 3>>(d_point).setZero();
+    return;
+  }
   if (d_pose) {
     Eigen::Map<Eigen::Matrix<double, 2, kPoseParams, Eigen::RowMajor>> J(
         d_pose);
@@ -118,12 +134,35 @@ bool FixedCameraReprojectionCost::Evaluate(double const* const* parameters,
   return true;
 }
 
+FixedPoseReprojectionCost::FixedPoseReprojectionCost(
+    double x, double y, const std::array<double, kNumCameraParams>& camera,
+    const std::array<double, kPoseParams>& pose)
+    : observed_{x, y}, camera_(camera) {
+  Eigen::Map<Eigen::Matrix3d>(rotation_.data()) =
+      Eigen::Quaterniond(pose[0], pose[1], pose[2], pose[3])
+          .normalized()
+          .toRotationMatrix();
+  translation_ = {pose[4], pose[5], pose[6]};
+}
+
 bool FixedPoseReprojectionCost::Evaluate(double const* const* parameters,
                                          double* residuals,
                                          double** jacobians) const {
-  EvaluateReprojection(camera_.data(), pose_.data(), parameters[0],
-                       observed_.data(), residuals, nullptr, nullptr,
-                       jacobians ? jacobians[0] : nullptr);
+  const Eigen::Map<const Eigen::Matrix3d> R(rotation_.data());
+  const Eigen::Vector3d x =
+      R * Eigen::Map<const Eigen::Vector3d>(parameters[0]) +
+      Eigen::Map<const Eigen::Vector3d>(translation_.data());
+  double* d_point = jacobians ? jacobians[0] : nullptr;
+  RowMajor2x3 d_x;
+  if (!ProjectCameraPoint(camera_.data(), x, observed_.data(), residuals,
+                          nullptr, d_point ? &d_x : nullptr)) {
+    if (d_point) Eigen::Map<RowMajor2x3>(d_point).setZero();
+    return true;
+  }
+  if (d_point) {
+    Eigen::Map<RowMajor2x3> J(d_point);
+    J = d_x * R;
+  }
   return true;
 }
 

@@ -59,15 +59,18 @@ class FixedPoseReprojectionCost final : public ceres::SizedCostFunction<2, 3> {
  public:
   FixedPoseReprojectionCost(double x, double y,
                             const std::array<double, kNumCameraParams>& cam,
-                            const std::array<double, kPoseParams>& pose)
-      : observed_{x, y}, camera_(cam), pose_(pose) {}
+                            const std::array<double, kPoseParams>& pose);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
  private:
   std::array<double, 2> observed_;
   std::array<double, kNumCameraParams> camera_;
-  std::array<double, kPoseParams> pose_;
+  // The held pose as a matrix: nine of ten of a local adjustment's
+  // residuals are these, and the quaternion's rotation each time cost more
+  // than the projection.
+  std::array<double, 9> rotation_;  // column-major
+  std::array<double, 3> translation_;
 };
 
 }  // namespace obsfm
