@@ -26,6 +26,9 @@ function(obsfm_add_test module name)
   # dependency): CTest then reports the program as skipped, not passed.
   set_tests_properties(${module}/${name} PROPERTIES TIMEOUT 600
                        SKIP_RETURN_CODE 77)
+  if(NOT module STREQUAL "tests" AND NOT module STREQUAL "host")
+    set_property(GLOBAL APPEND PROPERTY OBSFM_UNIT_TESTS ${target})
+  endif()
 endfunction()
 
 # gaussian_blur -> GaussianBlur (names of embedded symbols).

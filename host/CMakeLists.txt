@@ -46,3 +46,4 @@ obsfm_add_test(host image_ops_test SRCS image_ops_test.cc DEPS obsfm_host
   opencv_imgcodecs opencv_imgproc)
 obsfm_add_test(host gpu_sift_test SRCS gpu_sift_test.cc DEPS obsfm_host
   obsfm_matching opencv_imgcodecs opencv_imgproc)
+set_tests_properties(host/gpu_sift_test PROPERTIES COST 120)

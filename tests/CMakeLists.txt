@@ -29,3 +29,34 @@ obsfm_add_test(tests bad_inputs_test SRCS bad_inputs_test.cc DEPS obsfm_io
 target_compile_definitions(tests_bad_inputs_test PRIVATE
   OBSFM_BINARY="$<TARGET_FILE:obsfm>")
 add_dependencies(tests_bad_inputs_test obsfm)
+
+# The sanitized build's checks (tests/checks): each module's unit tests
+# under ASan/UBSan, each fuzz target 60 s. Skipped without build-check/
+# (OBSFM_CHECKS=1 tools/setup.sh makes it), failed then under
+# OBSFM_FAIL_ON_SKIP=1. COST: CTest starts the longest first (`-j2`).
+foreach(module util geometry image compute io feature matching priors pairs
+               graph sfm synthetic pipeline)
+  add_test(NAME checks/sanitized_${module}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/checks/sanitized_unit_tests.sh
+                   ${module})
+  set_tests_properties(checks/sanitized_${module} PROPERTIES TIMEOUT 1200
+                       SKIP_RETURN_CODE 77 COST 30)
+endforeach()
+set_tests_properties(checks/sanitized_sfm PROPERTIES COST 400)
+foreach(target IN LISTS OBSFM_FUZZ_TARGETS)
+  add_test(NAME checks/fuzz_${target}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/checks/fuzz.sh ${target} 60)
+  set_tests_properties(checks/fuzz_${target} PROPERTIES TIMEOUT 300
+                       SKIP_RETURN_CODE 77 COST 60)
+endforeach()
+
+obsfm_add_test(tests run_kill_test SRCS run_kill_test.cc DEPS obsfm_util
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(tests_run_kill_test PRIVATE
+  OBSFM_BINARY="$<TARGET_FILE:obsfm>")
+add_dependencies(tests_run_kill_test obsfm)
+
+set_tests_properties(tests/run_e2e_test PROPERTIES COST 500)
+set_tests_properties(tests/distorted_lens_e2e_test PROPERTIES COST 150)
+set_tests_properties(tests/extract_cli_test PROPERTIES COST 80)
+set_tests_properties(tests/run_kill_test PROPERTIES COST 50)

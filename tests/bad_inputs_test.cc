@@ -28,6 +28,8 @@ const std::string kImages =
 const char* kRig = R"({"cameras": [{"id": "N", "width": 600, "height": 400,
   "focal_px": 500}], "ground_elevation": 0})";
 const char* kPos = "image,x,y,z\na,0,0,100\nb,40,0,100\nc,0,40,100\n";
+const char* kPosJpg =
+    "image,x,y,z\na.jpg,0,0,100\nb.jpg,40,0,100\nc.jpg,0,40,100\n";
 const std::string kPairs =
     "pairs --pos {d}/p.csv --rig {d}/r.json --out {d}/out";
 
@@ -240,6 +242,27 @@ std::vector<Row> ImageRows() {
           "bomb.jpg: declares 30000 x 30000",
           ""},
       Row{"extract: images missing", {}, extract, 2, "img", "db.db"},
+      Row{"extract: rig size not the images'",
+          {{"p.csv", kPosJpg},
+           {"r.json", kRig},
+           {"img/a.jpg", Jpeg(300, 200)},
+           {"img/b.jpg", Jpeg(300, 200)},
+           {"img/c.jpg", Jpeg(300, 200)}},
+          extract + " --pos {d}/p.csv --rig {d}/r.json",
+          2,
+          "r.json: camera \"N\" is 600 x 400 px, but its image a.jpg is 300 x "
+          "200 px",
+          "db.db"},
+      Row{"extract: one image of another size skipped",
+          {{"p.csv", kPosJpg},
+           {"r.json", kRig},
+           {"img/a.jpg", Jpeg(600, 400)},
+           {"img/b.jpg", Jpeg(600, 400)},
+           {"img/c.jpg", Jpeg(300, 200)}},
+          extract + " --pos {d}/p.csv --rig {d}/r.json",
+          0,
+          "c.jpg: 300 x 200 px, not the 600 x 400 px of camera \"N\"; skipped",
+          ""},
   };
 }
 

@@ -280,3 +280,43 @@ TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
 }
 
 }  // namespace
+
+namespace {
+
+// `obsfm extract` into a database COLMAP's own extraction made: the images
+// keep COLMAP's camera and features, no camera row is added, and the
+// summary says the prior poses were not written (the report had "priors
+// written" and an unused camera).
+TEST_F(ExtractCliTest, IntoAColmapDatabaseAddsNoCameraAndWritesNoPriors) {
+  if (std::system("command -v colmap > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "colmap is not installed (tools/setup.sh installs it)";
+  }
+  ASSERT_EQ(std::system(("QT_QPA_PLATFORM=offscreen colmap feature_extractor "
+                         "--database_path " +
+                         (dir_ / "database.db").string() + " --image_path " +
+                         (dir_ / "images").string() +
+                         " --ImageReader.single_camera 1 "
+                         "--SiftExtraction.use_gpu 0 "
+                         "--SiftExtraction.max_num_features 500 > /dev/null "
+                         "2>&1")
+                            .c_str()),
+            0);
+  const size_t cameras =
+      obsfm::Database::Open((dir_ / "database.db").string()).NumRows("cameras");
+  ASSERT_EQ(cameras, 1u);
+  const std::string log = (dir_ / "extract.txt").string();
+  ASSERT_EQ(std::system((Extract() + " > " + log + " 2>&1").c_str()), 0);
+  std::ifstream in(log);
+  const std::string out((std::istreambuf_iterator<char>(in)),
+                        std::istreambuf_iterator<char>());
+  EXPECT_NE(out.find("18 already done"), std::string::npos) << out;
+  EXPECT_NE(out.find("priors not written (the images were in the database "
+                     "already)"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(
+      obsfm::Database::Open((dir_ / "database.db").string()).NumRows("cameras"),
+      cameras);
+}
+
+}  // namespace

@@ -3,6 +3,9 @@
 # builds obsfm in build/ (Release). Run as root on a fresh machine, or with sudo.
 #   tools/setup.sh              install + build
 #   OBSFM_SKIP_APT=1 tools/setup.sh   build only
+#   OBSFM_CHECKS=1 tools/setup.sh     also the sanitized check build in
+#     build-check/ (Clang, ASan + UBSan, libFuzzer targets) that the
+#     checks/ tests run; CI sets it
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -15,7 +18,7 @@ PACKAGES=(
   libnanoflann-dev libboost-dev libboost-graph-dev
   libsqlite3-dev sqlite3 libproj-dev proj-bin libgeographiclib-dev
   libexiv2-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libvlfeat-dev
+  libgtest-dev libgmock-dev libvlfeat-dev clang libclang-rt-14-dev
   colmap chromium
 )
 
@@ -37,3 +40,11 @@ fi
 BUILD_TYPE=${OBSFM_BUILD_TYPE:-Release}
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE" ${OBSFM_CMAKE_ARGS:-}
 cmake --build build -j"$(nproc)"
+
+if [[ "${OBSFM_CHECKS:-0}" == 1 ]]; then
+  # The GPU backends stay out: their drivers are not ours to sanitize.
+  CC=clang CXX=clang++ cmake -S . -B build-check -G Ninja \
+    -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -gline-tables-only" \
+    -DOBSFM_SANITIZE=ON -DOBSFM_FUZZ=ON -DOBSFM_VULKAN=OFF -DOBSFM_OPENCL=OFF
+  cmake --build build-check -j"$(nproc)" --target obsfm_checks
+fi

@@ -57,7 +57,12 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
           "features: {} ({:.0f} per image), backend {}, priors {}\n",
           s.features,
           s.images_extracted ? double(s.features) / s.images_extracted : 0.0,
-          s.backend, s.priors ? "written" : "none");
+          s.backend,
+          s.priors_written
+              ? fmt::format("written for {} images", s.priors_written)
+          : s.priors ? std::string("not written (the images were in the "
+                                   "database already)")
+                     : std::string("none"));
       std::string by_backend;
       for (const auto& [backend, images] : s.images_by_backend) {
         by_backend += fmt::format("{}{} {}", by_backend.empty() ? "" : ", ",

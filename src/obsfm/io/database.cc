@@ -143,6 +143,9 @@ Database Database::Open(const std::string& path) {
   database.Execute(
       "CREATE TABLE IF NOT EXISTS obsfm_image_files (name TEXT PRIMARY KEY "
       "NOT NULL, fingerprint TEXT NOT NULL);");
+  database.Execute(
+      "CREATE TABLE IF NOT EXISTS obsfm_image_backends (name TEXT PRIMARY "
+      "KEY NOT NULL, backend TEXT NOT NULL);");
   if (database.NumRows("images") == 0 &&
       !database.ReadInfo(kPriorPositionsKey)) {
     database.WriteInfo(kPriorPositionsKey, kPriorPositionsLocalEnu);
@@ -150,8 +153,8 @@ Database Database::Open(const std::string& path) {
   return database;
 }
 
-// obsfm's two key-value tables: obsfm_info (key, value) and
-// obsfm_image_files (name, fingerprint).
+// obsfm's key-value tables: obsfm_info (key, value), obsfm_image_files
+// (name, fingerprint) and obsfm_image_backends (name, backend).
 std::optional<std::string> Database::ReadValue(const KeyValueTable& t,
                                                const std::string& key) const {
   Statement s(db_,
@@ -179,6 +182,8 @@ const Database::KeyValueTable Database::kInfoTable = {"obsfm_info", "key",
                                                       "value"};
 const Database::KeyValueTable Database::kImageFilesTable = {
     "obsfm_image_files", "name", "fingerprint"};
+const Database::KeyValueTable Database::kImageBackendsTable = {
+    "obsfm_image_backends", "name", "backend"};
 
 std::optional<std::string> Database::ReadInfo(const std::string& key) const {
   return ReadValue(kInfoTable, key);
@@ -195,6 +200,22 @@ std::string Database::ReadImageFingerprint(const std::string& name) const {
 void Database::WriteImageFingerprint(const std::string& name,
                                      const std::string& fingerprint) {
   WriteValue(kImageFilesTable, name, fingerprint);
+}
+
+std::map<std::string, std::string> Database::ReadImageBackends() const {
+  const KeyValueTable& t = kImageBackendsTable;
+  Statement s(
+      db_,
+      Prepare(fmt::format("SELECT {}, {} FROM {};", t.key, t.value, t.name)),
+      path_);
+  std::map<std::string, std::string> backends;
+  while (s.Step()) backends[s.Text(0)] = s.Text(1);
+  return backends;
+}
+
+void Database::WriteImageBackend(const std::string& name,
+                                 const std::string& backend) {
+  WriteValue(kImageBackendsTable, name, backend);
 }
 
 Database::Database(Database&& other) noexcept

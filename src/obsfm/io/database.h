@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -63,6 +64,11 @@ class Database {
   std::string ReadImageFingerprint(const std::string& name) const;
   void WriteImageFingerprint(const std::string& name,
                              const std::string& fingerprint);
+  // What produced each image's features ("cpu", "vulkan", "opencl"; "cpu
+  // fallback" when a GPU backend left the image to the CPU path), written
+  // with them: a resumed run reports the whole block's, by image name.
+  std::map<std::string, std::string> ReadImageBackends() const;
+  void WriteImageBackend(const std::string& name, const std::string& backend);
   Database(Database&& other) noexcept;
   Database& operator=(Database&& other) noexcept;
   Database(const Database&) = delete;
@@ -131,7 +137,7 @@ class Database {
     const char* key;
     const char* value;
   };
-  static const KeyValueTable kInfoTable, kImageFilesTable;
+  static const KeyValueTable kInfoTable, kImageFilesTable, kImageBackendsTable;
   std::optional<std::string> ReadValue(const KeyValueTable& table,
                                        const std::string& key) const;
   void WriteValue(const KeyValueTable& table, const std::string& key,

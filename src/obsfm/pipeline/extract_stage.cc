@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <mutex>
 
+#include "obsfm/image/image_file.h"
 #include "obsfm/io/database.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
@@ -93,6 +94,52 @@ size_t PhysicalMemoryBytes() {
 
 }  // namespace
 
+// A rig camera's size must be its images': with another, every focal
+// length, footprint and distortion is wrong and nothing orients (the
+// reporter's 0 of 5). The first readable image of each camera is checked
+// from its header before anything is written; later images that disagree
+// are skipped one by one (SizeProblem).
+void CheckRigSizes(const Rig& rig, const std::vector<ImageJob>& jobs,
+                   const PriorsInput& input) {
+  std::vector<bool> checked(rig.cameras.size(), false);
+  for (const ImageJob& job : jobs) {
+    if (checked[job.camera]) continue;
+    ImageFileInfo info;
+    try {
+      info =
+          InspectImageFile((fs::path(input.image_folder) / job.name).string(),
+                           input.options.image);
+    } catch (const InputError&) {
+      continue;  // skipped with its own warning; the next image tells
+    }
+    checked[job.camera] = true;
+    const RigCamera& camera = rig.cameras[job.camera];
+    const CameraIntrinsics& k = camera.intrinsics;
+    if (info.width == k.width && info.height == k.height) continue;
+    throw InputError(
+        input.rig_path.empty() ? input.image_folder : input.rig_path, 0,
+        fmt::format("camera \"{}\" is {} x {} px, but its image {} is {} x {} "
+                    "px: give the rig file the images' size (and intrinsics "
+                    "in their pixels)",
+                    EchoText(camera.id, 40), k.width, k.height,
+                    EchoText(job.name, 80), info.width, info.height));
+  }
+}
+
+// Why one image cannot use its camera ("" when it can).
+std::string SizeProblem(const cv::Mat& grey, const RigCamera& camera) {
+  if (grey.cols < 16 || grey.rows < 16) {
+    return fmt::format("too small ({} x {} px)", grey.cols, grey.rows);
+  }
+  const CameraIntrinsics& k = camera.intrinsics;
+  if (grey.cols != k.width || grey.rows != k.height) {
+    return fmt::format("{} x {} px, not the {} x {} px of camera \"{}\"",
+                       grey.cols, grey.rows, k.width, k.height,
+                       EchoText(camera.id, 40));
+  }
+  return "";
+}
+
 int ThreadsWithinMemory(int threads, size_t bytes_per_image,
                         size_t budget_bytes) {
   if (bytes_per_image == 0) return std::max(1, threads);
@@ -167,16 +214,24 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
     camera_rows.push_back(
         ToDbCamera(camera, focal_known, options.colmap_camera_model));
   }
+  CheckRigSizes(rig, jobs, input);
   Database db = Database::Open(database_path);
   RefuseOtherFilesUnderOurNames(db, database_path, input.image_folder, jobs);
   std::vector<int64_t> image_ids(jobs.size());
   {
     DatabaseTransaction transaction(db);
     const std::vector<DbCamera> existing = db.ReadCameras();
-    std::vector<int64_t> camera_ids;
-    for (const DbCamera& row : camera_rows) {
-      camera_ids.push_back(FindOrWriteCamera(db, existing, row));
-    }
+    // A camera row only for images written now: images already in the
+    // database (one COLMAP made, a resumed run) keep theirs, and a camera
+    // no image uses is not added.
+    std::vector<int64_t> camera_ids(camera_rows.size(), -1);
+    auto camera_id = [&](int camera) {
+      if (camera_ids[camera] < 0) {
+        camera_ids[camera] =
+            FindOrWriteCamera(db, existing, camera_rows[camera]);
+      }
+      return camera_ids[camera];
+    };
     for (size_t i = 0; i < jobs.size(); ++i) {
       if (const auto row = db.ReadImage(jobs[i].name)) {
         image_ids[i] = row->image_id;
@@ -184,11 +239,12 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
       }
       DbImage image;
       image.name = jobs[i].name;
-      image.camera_id = camera_ids[jobs[i].camera];
+      image.camera_id = camera_id(jobs[i].camera);
       if (jobs[i].pose) {
         const Eigen::Quaterniond q(jobs[i].pose->cam_from_world);
         image.prior_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
         image.prior_t = jobs[i].pose->center;
+        ++summary.priors_written;
       }
       image_ids[i] = db.WriteImage(image);
     }
@@ -249,9 +305,8 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
           e.skip = error.message();
           return e;
         }
-        if (grey.cols < 16 || grey.rows < 16) {
-          e.skip = fmt::format("too small ({} x {} px)", grey.cols, grey.rows);
-        } else {
+        e.skip = SizeProblem(grey, rig.cameras[jobs[todo[k]].camera]);
+        if (e.skip.empty()) {
           e.backend = extractor->Extract(grey, &e.keypoints, &e.descriptors);
         }
         return e;
@@ -269,16 +324,17 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
           db.WriteKeypoints(image_ids[todo[k]], e.keypoints);
           db.WriteDescriptors(image_ids[todo[k]], e.descriptors);
           db.WriteImageFingerprint(job.name, e.fingerprint);
+          // A GPU backend that left this image to the CPU path (auto's
+          // split by size reports kCpu itself: not a fallback).
+          const bool fallback = extractor->backend() != ComputeBackend::kCpu &&
+                                e.backend == ComputeBackend::kCpu;
+          db.WriteImageBackend(
+              job.name, fallback ? "cpu fallback" : BackendName(e.backend));
           transaction.Commit();
           summary.features += e.keypoints.size();
           ++summary.images_extracted;
           ++summary.images_by_backend[BackendName(e.backend)];
-          // A GPU backend that left this image to the CPU path (auto's
-          // split by size reports kCpu itself: not a fallback).
-          if (extractor->backend() != ComputeBackend::kCpu &&
-              e.backend == ComputeBackend::kCpu) {
-            summary.cpu_fallback.push_back(job.name);
-          }
+          if (fallback) summary.cpu_fallback.push_back(job.name);
           spdlog::info("extract: [{}/{}] {}: {} features", done, todo.size(),
                        job.name, e.keypoints.size());
         }

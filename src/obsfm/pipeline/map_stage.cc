@@ -235,6 +235,7 @@ std::vector<CameraReport> CameraReportsOf(const Reconstruction& rec,
 // Step 1 of MapDatabase: the mapper's input from the database, with GNSS
 // sigmas and exposures, and the ground control points.
 MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
+                       const std::set<uint64_t>& only_pairs,
                        MapSummary* summary_out,
                        std::vector<GroundControlPoint>* gcps) {
   MapSummary& summary = *summary_out;
@@ -243,10 +244,11 @@ MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
   {
     const Database db = Database::Open(input.database_path);
     mapper_input = LoadMapperInput(
-        db, input.only_pairs.empty() ? nullptr : &input.only_pairs,
-        &gps_origin);
-    summary.pairs_selected = input.only_pairs.empty() ? db.NumRows("matches")
-                                                      : input.only_pairs.size();
+        db, only_pairs.empty() ? nullptr : &only_pairs, &gps_origin);
+    summary.pairs_selected = !input.selected_pairs.empty()
+                                 ? input.selected_pairs.size()
+                             : only_pairs.empty() ? db.NumRows("matches")
+                                                  : only_pairs.size();
   }
   summary.images_total = mapper_input.scene.images.size();
   summary.enu_origin_lat_lon =
@@ -303,7 +305,12 @@ std::vector<Reconstruction> RepairAndMap(
   stage("repair", t0);
   for (int pass = 0;; ++pass) {
     Timer t1;
-    MapperInput mapper_input = LoadTracks(input, options, &summary, gcps);
+    // The repair's pairs with the selection's (none else: a rerun maps
+    // what the first run did), or what the input names.
+    const std::set<uint64_t>& only_pairs =
+        repair_on ? summary.repair.pair_ids : input.only_pairs;
+    MapperInput mapper_input =
+        LoadTracks(input, options, only_pairs, &summary, gcps);
     stage("tracks", t1);
     Timer t2;
     IncrementalMapperOptions mapper_options = options.mapper;
@@ -552,6 +559,7 @@ nlohmann::ordered_json RepairToJson(const RepairSummary& r) {
   }
   return {{"ran", r.ran},
           {"pairs_before", r.pairs_before},
+          {"pairs_reused", r.pairs_reused},
           {"budget", r.budget},
           {"candidates", r.candidates},
           {"rounds", r.rounds},

@@ -57,6 +57,7 @@ MapperInput LoadMapperInput(const Database& db,
     camera.prior = camera.intrinsics;
     camera.focal_known = c.prior_focal_length;
     camera.distortion_known = camera.intrinsics.HasDistortion();
+    camera.colmap_model = c.model;
     input.scene.cameras[c.camera_id] = camera;
   }
   for (const DbImage& d : ReadPriorPositions(db, gps_origin)) {

@@ -134,33 +134,26 @@ CandidateIndex IndexCandidates(const std::vector<RepairCandidate>& candidates,
 // rounds of candidate pairs for weak images, matched and recorded.
 class Repairer {
  public:
+  // `use`: the pairs the repair starts from (empty: every pair in the
+  // database); the database's other pairs are only a cache of matching.
   Repairer(const std::string& database_path,
            const std::vector<RepairCandidate>& candidates,
-           const RepairOptions& options)
+           const std::set<uint64_t>& use, const RepairOptions& options)
       : db_(Database::Open(database_path)),
         images_(db_.ReadImages()),
         positions_(ReadPositions(db_, images_)),
-        options_(options) {
+        options_(options),
+        restricted_(!use.empty()) {
     for (const DbImage& image : images_) {
       ids_[image.name] = image.image_id;
       names_[image.image_id] = image.name;
     }
     index_ = IndexCandidates(candidates, ids_);
-    pairs_ = db_.ReadVerifiedPairs();
-    for (const VerifiedPair& p : pairs_) {
-      matched_.insert(Database::PairId(p.image_id1, p.image_id2));
+    for (const VerifiedPair& p : db_.ReadVerifiedPairs()) {
+      const uint64_t id = Database::PairId(p.image_id1, p.image_id2);
+      if (!restricted_ || use.count(id)) matched_.insert(id);
     }
-  }
-
-  // Pairs outside `selected` (matched by an earlier repair).
-  std::vector<RepairedPair> Earlier(const std::set<uint64_t>& selected) const {
-    std::vector<RepairedPair> earlier;
-    for (const VerifiedPair& p : pairs_) {
-      if (!selected.count(Database::PairId(p.image_id1, p.image_id2))) {
-        earlier.push_back(Describe(p.image_id1, p.image_id2, ""));
-      }
-    }
-    return earlier;
+    ReadPairs();
   }
 
   std::vector<std::string> ImageNames() const {
@@ -188,7 +181,7 @@ class Repairer {
   // `partner_ok`, matched; appended to `added`.
   void Round(const std::vector<WeakImage>& weak,
              const std::function<bool(const std::string&)>& partner_ok,
-             std::vector<RepairedPair>* added) {
+             RepairSummary* summary) {
     const size_t budget = Budget();
     std::vector<std::pair<int64_t, int64_t>> chosen;
     std::vector<std::string> chosen_for;
@@ -202,7 +195,9 @@ class Repairer {
           break;
         }
         if (partner_ok && !partner_ok(names_.at(other))) continue;
-        if (!matched_.insert(Database::PairId(id, other)).second) continue;
+        const uint64_t pair_id = Database::PairId(id, other);
+        if (!matched_.insert(pair_id).second) continue;
+        if (restricted_) summary->pair_ids.insert(pair_id);
         chosen.push_back({std::min(id, other), std::max(id, other)});
         chosen_for.push_back(w.name);
         ++taken;
@@ -211,15 +206,27 @@ class Repairer {
     if (chosen.empty()) return;
     spdlog::info("repair: {} weak images, {} pairs", weak.size(),
                  chosen.size());
-    MatchPairList(db_, chosen, options_.matching);
+    for (const auto& [a, b] : chosen) {
+      summary->pairs_reused += db_.HasTwoViewGeometry(a, b);
+    }
+    MatchPairList(db_, chosen, options_.matching);  // skips those
     for (size_t k = 0; k < chosen.size(); ++k) {
-      added->push_back(
+      summary->pairs.push_back(
           Describe(chosen[k].first, chosen[k].second, chosen_for[k]));
     }
-    pairs_ = db_.ReadVerifiedPairs();
+    ReadPairs();
   }
 
  private:
+  void ReadPairs() {
+    pairs_.clear();
+    for (VerifiedPair& p : db_.ReadVerifiedPairs()) {
+      if (matched_.count(Database::PairId(p.image_id1, p.image_id2))) {
+        pairs_.push_back(std::move(p));
+      }
+    }
+  }
+
   RepairedPair Describe(int64_t id1, int64_t id2,
                         const std::string& image) const {
     const TwoViewGeometry g = db_.ReadTwoViewGeometry(id1, id2);
@@ -241,6 +248,7 @@ class Repairer {
   CandidateIndex index_;
   std::vector<VerifiedPair> pairs_;
   std::set<uint64_t> matched_;  // and chosen
+  bool restricted_;             // to `use` and what the rounds chose
 };
 
 }  // namespace
@@ -289,10 +297,10 @@ RepairSummary RepairWeakImages(const std::string& database_path,
                                const RepairOptions& options) {
   options.Check();
   Timer timer;
-  Repairer repairer(database_path, candidates, options);
+  Repairer repairer(database_path, candidates, selected, options);
   RepairSummary summary;
   summary.ran = true;
-  if (!selected.empty()) summary.pairs = repairer.Earlier(selected);
+  summary.pair_ids = selected;
   summary.pairs_before = repairer.NumMatched();
   summary.candidates = repairer.UnmatchedCandidates();
   summary.budget = repairer.Budget();
@@ -300,7 +308,7 @@ RepairSummary RepairWeakImages(const std::string& database_path,
   summary.weak_images = weak;
   for (int round = 0; round < options.max_rounds && !weak.empty(); ++round) {
     const size_t before = summary.pairs.size();
-    repairer.Round(weak, nullptr, &summary.pairs);
+    repairer.Round(weak, nullptr, &summary);
     if (summary.pairs.size() == before) break;
     summary.pairs_added += summary.pairs.size() - before;
     ++summary.rounds;
@@ -318,7 +326,7 @@ size_t RepairUnorientedImages(const std::string& database_path,
                               RepairSummary* summary) {
   options.Check();
   Timer timer;
-  Repairer repairer(database_path, candidates, options);
+  Repairer repairer(database_path, candidates, summary->pair_ids, options);
   std::vector<WeakImage> unoriented;
   for (const std::string& name : repairer.ImageNames()) {
     if (!oriented.count(name)) {
@@ -329,7 +337,7 @@ size_t RepairUnorientedImages(const std::string& database_path,
   repairer.Round(
       unoriented,
       [&](const std::string& partner) { return oriented.count(partner) > 0; },
-      &summary->pairs);
+      summary);
   size_t verified = 0;
   for (size_t k = before; k < summary->pairs.size(); ++k) {
     verified += summary->pairs[k].verified;

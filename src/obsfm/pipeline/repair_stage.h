@@ -67,9 +67,15 @@ struct RepairSummary {
   int rounds = 0;
   std::vector<WeakImage> weak_images;  // as first found
   size_t still_weak = 0;               // after the last round
-  // Pairs outside the selection: of earlier runs first, then this run's.
+  // The pairs the repair chose, in order. It decides from the selection's
+  // pairs alone, so a rerun (after a kill, or with --from) chooses the same;
+  // those an earlier run matched are read back, not matched again.
   std::vector<RepairedPair> pairs;
-  size_t pairs_added = 0;  // in this run
+  size_t pairs_added = 0;
+  size_t pairs_reused = 0;  // of them, found matched in the database
+  // With a selection: its pair ids and the repair's, what the mapper uses
+  // (other pairs in the database are not); empty: every pair.
+  std::set<uint64_t> pair_ids;
   // After mapping: images left out of the largest model that the repair
   // matched more pairs for, and whether the block was mapped again.
   size_t unoriented = 0;
@@ -88,9 +94,10 @@ std::vector<RepairCandidate> RepairCandidates(
     const PriorBlock& block, const PairSelectionOptions& options);
 
 // Matches candidates for the weak images into the database (resumable as
-// the match stage). `selected`: the pair ids of the pair selection (other
-// matched pairs are reported as repaired by an earlier run); empty: every
-// pair in the database counts as selected.
+// the match stage). `selected`: the pair ids of the pair selection, which
+// the repair starts from (other matched pairs in the database only save
+// matching them again); empty: every pair in the database counts as
+// selected.
 RepairSummary RepairWeakImages(const std::string& database_path,
                                const std::vector<RepairCandidate>& candidates,
                                const std::set<uint64_t>& selected,

@@ -160,19 +160,29 @@ TEST_F(RepairStageTest, TheEndsOfAChainAreWeakAndGetTheirStrongestCandidate) {
   EXPECT_EQ(s.still_weak, 0u);
   EXPECT_EQ(Database::Open(db_path_).NumRows("two_view_geometries"), 7u);
 
-  // Again with the chain as the selection: the two pairs are reported as
-  // repaired earlier, and nothing is added.
+  // Again with the chain as the selection (a rerun of `run`): the repair
+  // decides from the chain alone, so it finds the same weak images and
+  // chooses the same two pairs, read back from the database, not matched
+  // again; the mapper gets the chain and those two.
   std::set<uint64_t> chain;
   for (int i = 0; i + 1 < kImages; ++i) chain.insert(PairId(i, i + 1));
   const RepairSummary again =
       RepairWeakImages(db_path_, candidates_, chain, Options());
-  EXPECT_EQ(again.pairs_added, 0u);
-  EXPECT_TRUE(again.weak_images.empty());
-  ASSERT_EQ(again.pairs.size(), 2u);
+  EXPECT_EQ(again.weak_images.size(), s.weak_images.size());
+  EXPECT_EQ(again.pairs_added, 2u);
+  EXPECT_EQ(again.pairs_reused, 2u);
+  std::set<std::pair<std::string, std::string>> again_added;
   for (const RepairedPair& p : again.pairs) {
-    EXPECT_EQ(p.image, "");
+    again_added.insert({p.name1, p.name2});
+    EXPECT_NE(p.image, "");
     EXPECT_TRUE(p.verified);
   }
+  EXPECT_EQ(again_added, added);
+  std::set<uint64_t> used = chain;
+  used.insert(PairId(0, 2));
+  used.insert(PairId(3, 5));
+  EXPECT_EQ(again.pair_ids, used);
+  EXPECT_EQ(Database::Open(db_path_).NumRows("two_view_geometries"), 7u);
 }
 
 TEST_F(RepairStageTest, TheBudgetGoesToTheWeakestImageFirst) {

@@ -128,7 +128,6 @@ class PipelineRun {
   double Priors();
   double Pairs();
   double Extract();
-  void RecordFeaturesBackend(const ExtractionSummary& e);
   double Match();
   double Map();
   void WriteRepairedPairs(const RepairSummary& repair) const;
@@ -446,23 +445,7 @@ double PipelineRun::Extract() {
     summary_.warnings.push_back(
         fmt::format("{}/{}: {}; skipped", o_.images, name, why));
   }
-  RecordFeaturesBackend(summary_.extraction);
   return summary_.extraction.time_s;
-}
-
-// Which backend produced how many images' features (summary.json
-// `features_backend`), kept in the workspace record so that a resumed run
-// adds to it and a run that skips extraction still reports it.
-void PipelineRun::RecordFeaturesBackend(const ExtractionSummary& e) {
-  Json counts = Json::object();
-  const std::string stored = ws_.Input("features_backend");
-  if (e.images_already_done > 0 && !stored.empty()) {
-    counts = Json::parse(stored);
-  }
-  for (const auto& [backend, images] : e.images_by_backend) {
-    counts[backend] = counts.value(backend, size_t{0}) + images;
-  }
-  ws_.SetInput("features_backend", counts.dump());
 }
 
 // 4. Matching and geometric verification.
@@ -558,13 +541,23 @@ void PipelineRun::WriteRunTimings() const {
   j["pairs_selected"] = summary_.pairs_selected;
   // A skipped pairs stage leaves the method to the workspace record.
   j["method"] = summary_.method.empty() ? ws_.Input("method") : summary_.method;
-  const std::string features_backend = ws_.Input("features_backend");
-  if (!features_backend.empty()) {
-    j["features_backend"] = Json::parse(features_backend);
+  // Images by the backend of their features, and those a GPU backend left
+  // to the CPU path, over the whole block: the database records each
+  // image's, so a resumed run reports what an uninterrupted one does.
+  Json by_backend = Json::object(), fallback = Json::array();
+  const std::map<std::string, std::string> backends =
+      fs::exists(ws_.database())
+          ? Database::Open(ws_.database().string()).ReadImageBackends()
+          : std::map<std::string, std::string>();
+  for (const auto& [name, backend] : backends) {
+    const bool cpu_fallback = backend == "cpu fallback";
+    const std::string key = cpu_fallback ? "cpu" : backend;
+    by_backend[key] = by_backend.value(key, 0) + 1;
+    if (cpu_fallback) fallback.push_back(name);
   }
-  if (summary_.extraction.images_extracted > 0) {
-    // Images a GPU backend left to the CPU path in this run.
-    j["features_cpu_fallback"] = summary_.extraction.cpu_fallback;
+  if (!by_backend.empty()) {
+    j["features_backend"] = by_backend;
+    j["features_cpu_fallback"] = fallback;
   }
   j["backend"] = summary_.matching.backend.empty()
                      ? j.value("backend", std::string("cpu"))

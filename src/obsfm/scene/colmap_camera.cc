@@ -67,6 +67,20 @@ CameraModelId SimplestColmapModel(const CameraIntrinsics& in) {
   return CameraModelId::kSimpleRadial;
 }
 
+CameraModelId ExportColmapModel(const CameraIntrinsics& in, int preferred) {
+  for (const std::string& name : ColmapModelNames()) {
+    const CameraModelId model = *ColmapModelFromName(name);
+    if (static_cast<int>(model) != preferred) continue;
+    try {
+      ColmapParams(model, in);
+      return model;
+    } catch (const std::invalid_argument&) {
+      break;  // cannot hold the refined camera
+    }
+  }
+  return SimplestColmapModel(in);
+}
+
 std::vector<double> ColmapParams(CameraModelId model,
                                  const CameraIntrinsics& in) {
   const auto refuse = [&](const char* term) {

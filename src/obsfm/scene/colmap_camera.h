@@ -34,6 +34,11 @@ CameraIntrinsics IntrinsicsFromColmap(int model,
 // (issue 15's report).
 CameraModelId SimplestColmapModel(const CameraIntrinsics& in);
 
+// The model an exported camera gets: `preferred` (a CameraModelId, say its
+// database row's: the one `--colmap-camera-model` chose, or COLMAP's) when
+// it holds `in` exactly, else SimplestColmapModel.
+CameraModelId ExportColmapModel(const CameraIntrinsics& in, int preferred);
+
 // The parameters of `in` in `model`'s order. Throws std::invalid_argument
 // when the model cannot hold them (a distortion term it has no parameter
 // for, a pinhole model with any distortion).

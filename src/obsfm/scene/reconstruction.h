@@ -49,6 +49,9 @@ struct SfmCamera {
   CameraIntrinsics prior;
   bool focal_known = false;
   bool distortion_known = false;
+  // The COLMAP model of its database row (CameraModelId; -1: none), which
+  // the exported model keeps when it holds the refined camera.
+  int colmap_model = -1;
 };
 
 struct SfmImage {

@@ -23,7 +23,7 @@ void WriteColmapTextModel(const Reconstruction& rec,
   cameras += fmt::format("# Number of cameras: {}\n", rec.cameras.size());
   for (const auto& [id, c] : rec.cameras) {
     const CameraIntrinsics& k = c.intrinsics;
-    const CameraModelId model = SimplestColmapModel(k);
+    const CameraModelId model = ExportColmapModel(k, c.colmap_model);
     cameras +=
         fmt::format("{} {} {} {} {}\n", id, ColmapModelName(model), k.width,
                     k.height, fmt::join(ColmapParams(model, k), " "));
@@ -110,7 +110,7 @@ void WriteColmapBinaryModel(const Reconstruction& rec,
   for (const auto& [id, c] : rec.cameras) {
     const CameraIntrinsics& k = c.intrinsics;
     Put<uint32_t>(&cameras, static_cast<uint32_t>(id));
-    const CameraModelId model = SimplestColmapModel(k);
+    const CameraModelId model = ExportColmapModel(k, c.colmap_model);
     Put<int32_t>(&cameras, static_cast<int32_t>(model));
     Put<uint64_t>(&cameras, k.width);
     Put<uint64_t>(&cameras, k.height);

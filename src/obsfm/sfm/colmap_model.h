@@ -6,9 +6,9 @@
 
 namespace obsfm {
 
-// COLMAP's text model in `folder`: cameras.txt (the simplest model that
-// holds each camera exactly, SimplestColmapModel: SIMPLE_RADIAL, RADIAL,
-// OPENCV or FULL_OPENCV, fx = fy), images.txt
+// COLMAP's text model in `folder`: cameras.txt (the camera's database
+// model when it holds the camera exactly, else the simplest that does:
+// ExportColmapModel; fx = fy), images.txt
 // (registered images: cam_from_world quaternion w x y z, translation, camera,
 // name; then every 2D point with its 3D point id or -1) and points3D.txt.
 // Files are written atomically.

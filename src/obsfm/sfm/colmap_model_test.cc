@@ -106,6 +106,18 @@ TEST(ColmapCamera, SimplestModelHoldsTheIntrinsicsExactly) {
   }
   EXPECT_EQ(ColmapModelFromName("RADIAL"), CameraModelId::kRadial);
   EXPECT_FALSE(ColmapModelFromName("radial"));
+
+  // The export keeps a database model that holds the refined camera (one
+  // `--colmap-camera-model` chose), and falls back when it cannot.
+  CameraIntrinsics radial = in;
+  radial.p1 = radial.p2 = radial.k3 = 0;
+  const int full = static_cast<int>(CameraModelId::kFullOpenCv);
+  const int simple = static_cast<int>(CameraModelId::kSimpleRadial);
+  EXPECT_EQ(ExportColmapModel(radial, full), CameraModelId::kFullOpenCv);
+  EXPECT_EQ(ExportColmapModel(radial, simple), CameraModelId::kRadial);
+  EXPECT_EQ(ExportColmapModel(radial, -1), CameraModelId::kRadial);
+  radial.k2 = 0;
+  EXPECT_EQ(ExportColmapModel(radial, simple), CameraModelId::kSimpleRadial);
 }
 
 // COLMAP 3.8's binary layout, sizes counted by hand; `colmap

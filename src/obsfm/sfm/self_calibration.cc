@@ -74,8 +74,10 @@ std::string UnphysicalIntrinsics(const CameraIntrinsics& k) {
 
 std::string FocalOutOfBound(const SfmCamera& camera, double max_focal_change) {
   if (!camera.focal_known || !(camera.prior.focal_px > 0)) return "";
+  // The share from the prior, as the message prints it (max(r, 1/r) - 1
+  // held a focal 33 % below its prior "past a 50 % bound").
   const double ratio = camera.intrinsics.focal_px / camera.prior.focal_px;
-  if (std::max(ratio, 1 / ratio) - 1 <= max_focal_change) return "";
+  if (std::abs(ratio - 1) <= max_focal_change) return "";
   return fmt::format(
       "focal {:.1f} px is {:+.1f} % from the prior {:.1f} px "
       "(bound {:.0f} %)",

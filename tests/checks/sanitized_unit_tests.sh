@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# One module's unit tests (all modules' without MODULE) built with
+# AddressSanitizer (leaks included) and UndefinedBehaviorSanitizer (every
+# finding fatal): build-check/, made by `OBSFM_CHECKS=1 tools/setup.sh`.
+#   tests/checks/sanitized_unit_tests.sh [MODULE] The end-to-end tests and the GPU backends
+# (whose drivers are not ours to sanitize) are left to the main build.
+set -euo pipefail
+source "$(dirname "$0")/common.sh"
+skip_without_check_build
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}
+# The 165-image mapping takes minutes under the sanitizers; the 90-image
+# block of the same test program runs the same code.
+export GTEST_FILTER=${GTEST_FILTER:--IncrementalMapper.ASparsePairSetOrientsEveryImage}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+if [[ $# -gt 0 ]]; then
+  ctest --test-dir "$CHECK_BUILD" --output-on-failure --no-tests=error -R "^$1/"
+else
+  ctest --test-dir "$CHECK_BUILD" --output-on-failure -E '^(tests|host|checks)/'
+fi

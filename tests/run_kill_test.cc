@@ -1,0 +1,187 @@
+// `obsfm run` killed with SIGKILL at a random moment of each of its stages
+// in turn (priors, pairs, extract, match, map, report), each rerun going on
+// from what the killed one left: the last rerun's summary must be the one of
+// a run never interrupted. The moments are drawn from a seed printed with
+// the result (OBSFM_KILL_SEED repeats one).
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <thread>
+
+#include "obsfm/util/text_file.h"
+#include "test_command.h"
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+namespace obsfm {
+namespace {
+
+const std::string kObsfm = OBSFM_BINARY;
+const std::vector<std::string> kStages = {"priors", "pairs", "extract",
+                                          "match",  "map",   "report"};
+
+class RunKillTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ =
+        fs::temp_directory_path() / fmt::format("obsfm_run_kill_{}", getpid());
+    fs::remove_all(root_);
+    // A small rendered block (the demo's inputs; its own run is not used).
+    const CommandResult demo =
+        RunCommand(kObsfm +
+                   " -v 0 demo --strips 2 --exposures 2 --width 480 "
+                   "--height 360 --progress 0 --out " +
+                   root_.string());
+    ASSERT_EQ(demo.code, 0) << demo.out;
+  }
+  void TearDown() override { fs::remove_all(root_); }
+
+  std::string RunCommandLine(const fs::path& out) const {
+    const fs::path b = root_ / "block";
+    return fmt::format(
+        "{} -v 0 run --progress 0 --threads 1 --images {} --pos {} --rig {} "
+        "--gcp {} --truth {} --truth-rig {} --out {}",
+        kObsfm, (b / "images").string(), (b / "pos.csv").string(),
+        (b / "rig.json").string(), (b / "gcp_list.txt").string(),
+        (b / "truth.csv").string(), (b / "truth_rig.json").string(),
+        out.string());
+  }
+
+  // The stages the workspace record marks done (none while it is absent or
+  // being replaced).
+  static std::set<std::string> DoneStages(const fs::path& workspace) {
+    std::set<std::string> done;
+    try {
+      const Json record =
+          Json::parse(ReadFileBytes((workspace / "obsfm_run.json").string()));
+      for (const auto& [name, stage] : record.at("stages").items()) {
+        if (stage.value("done", false)) done.insert(name);
+      }
+    } catch (const std::exception&) {
+    }
+    return done;
+  }
+
+  fs::path root_;
+};
+
+// The summary without what differs from run to run: times, and how many
+// of the repair's pairs a killed run had matched already.
+Json Comparable(Json summary) {
+  for (const char* key : {"timings_s", "map_timings_s", "mapper"}) {
+    summary.erase(key);
+  }
+  if (summary.contains("repair")) {
+    summary["repair"].erase("pairs_reused");
+    summary["repair"].erase("time_s");
+  }
+  return summary;
+}
+
+// Where two summaries differ ("" when they agree): every key and value the
+// same, real numbers to 1e-9 relative (a mapping's last digits depend on
+// the order Ceres meets the blocks in, which follows their addresses).
+std::string Difference(const Json& a, const Json& b, const std::string& at) {
+  if (a.is_number_float() || b.is_number_float()) {
+    if (!a.is_number() || !b.is_number()) return at + ": not both numbers";
+    const double x = a.get<double>(), y = b.get<double>();
+    const double scale = std::max({1.0, std::abs(x), std::abs(y)});
+    return std::abs(x - y) <= 1e-9 * scale
+               ? ""
+               : fmt::format("{}: {} against {}", at, x, y);
+  }
+  if (a.type() != b.type() || a.size() != b.size()) {
+    return at + ": " + a.dump().substr(0, 200) + " against " +
+           b.dump().substr(0, 200);
+  }
+  if (a.is_object()) {
+    for (const auto& [key, value] : a.items()) {
+      if (!b.contains(key)) return at + "/" + key + ": only in one";
+      const std::string d = Difference(value, b[key], at + "/" + key);
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  if (a.is_array()) {
+    for (size_t i = 0; i < a.size(); ++i) {
+      const std::string d = Difference(a[i], b[i], fmt::format("{}/{}", at, i));
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  return a == b ? "" : at + ": " + a.dump() + " against " + b.dump();
+}
+
+TEST_F(RunKillTest, KilledInEveryStageTheRerunsEndAsAnUninterruptedRun) {
+  const fs::path reference = root_ / "reference";
+  const CommandResult whole = RunCommand(RunCommandLine(reference));
+  ASSERT_EQ(whole.code, 0) << whole.out;
+  const Json expected =
+      Json::parse(ReadFileBytes((reference / "summary.json").string()));
+  const Json& stage_seconds = expected.at("timings_s");
+
+  const char* seed_text = std::getenv("OBSFM_KILL_SEED");
+  const unsigned seed =
+      seed_text ? std::stoul(seed_text) : std::random_device{}();
+  std::mt19937 rng(seed);
+  std::printf("OBSFM_KILL_SEED=%u\n", seed);
+
+  const fs::path workspace = root_ / "killed";
+  for (size_t k = 0; k < kStages.size(); ++k) {
+    const std::string& stage = kStages[k];
+    if (DoneStages(workspace).count(stage)) {
+      std::printf("stage %s: done by an earlier run before its kill\n",
+                  stage.c_str());
+      continue;
+    }
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const std::string command =
+          "exec " + RunCommandLine(workspace) + " > /dev/null 2>&1";
+      execl("/bin/sh", "sh", "-c", command.c_str(), nullptr);
+      _exit(127);
+    }
+    // Until the stage before is done (this rerun skips it), then a moment
+    // drawn within the stage's reference time.
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::minutes(5);
+    while (k > 0 && !DoneStages(workspace).count(kStages[k - 1]) &&
+           std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    const double seconds = stage_seconds.value(stage, 0.0);
+    const int delay_ms = std::uniform_int_distribution<int>(
+        0, std::max(1, static_cast<int>(seconds * 900)))(rng);
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    const bool killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+    std::printf("stage %s (%.2f s in the reference): killed %d ms in%s\n",
+                stage.c_str(), seconds, delay_ms,
+                killed ? "" : " (it had already ended)");
+  }
+  const CommandResult last = RunCommand(RunCommandLine(workspace));
+  ASSERT_EQ(last.code, 0) << last.out;
+  const Json got =
+      Json::parse(ReadFileBytes((workspace / "summary.json").string()));
+  EXPECT_EQ(Difference(Comparable(got), Comparable(expected), ""), "")
+      << "OBSFM_KILL_SEED=" << seed;
+  EXPECT_EQ(got["images_oriented"], expected["images_oriented"]);
+  EXPECT_GT(got["images_oriented"].get<int>(), 0);
+}
+
+}  // namespace
+}  // namespace obsfm
