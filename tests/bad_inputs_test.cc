@@ -253,6 +253,17 @@ std::vector<Row> ImageRows() {
           "r.json: camera \"N\" is 600 x 400 px, but its image a.jpg is 300 x "
           "200 px",
           "db.db"},
+      Row{"pairs: rig size not the images', before any pair",
+          {{"p.csv", kPosJpg},
+           {"r.json", kRig},
+           {"img/a.jpg", Jpeg(300, 200)},
+           {"img/b.jpg", Jpeg(300, 200)},
+           {"img/c.jpg", Jpeg(300, 200)}},
+          "pairs --pos {d}/p.csv --rig {d}/r.json --images {d}/img --out "
+          "{d}/out",
+          2,
+          "r.json: camera \"N\" is 600 x 400 px, but its image a.jpg",
+          "out"},
       Row{"extract: one image of another size skipped",
           {{"p.csv", kPosJpg},
            {"r.json", kRig},

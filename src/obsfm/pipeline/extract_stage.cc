@@ -92,40 +92,6 @@ size_t PhysicalMemoryBytes() {
                                : size_t{8} << 30;
 }
 
-}  // namespace
-
-// A rig camera's size must be its images': with another, every focal
-// length, footprint and distortion is wrong and nothing orients (the
-// reporter's 0 of 5). The first readable image of each camera is checked
-// from its header before anything is written; later images that disagree
-// are skipped one by one (SizeProblem).
-void CheckRigSizes(const Rig& rig, const std::vector<ImageJob>& jobs,
-                   const PriorsInput& input) {
-  std::vector<bool> checked(rig.cameras.size(), false);
-  for (const ImageJob& job : jobs) {
-    if (checked[job.camera]) continue;
-    ImageFileInfo info;
-    try {
-      info =
-          InspectImageFile((fs::path(input.image_folder) / job.name).string(),
-                           input.options.image);
-    } catch (const InputError&) {
-      continue;  // skipped with its own warning; the next image tells
-    }
-    checked[job.camera] = true;
-    const RigCamera& camera = rig.cameras[job.camera];
-    const CameraIntrinsics& k = camera.intrinsics;
-    if (info.width == k.width && info.height == k.height) continue;
-    throw InputError(
-        input.rig_path.empty() ? input.image_folder : input.rig_path, 0,
-        fmt::format("camera \"{}\" is {} x {} px, but its image {} is {} x {} "
-                    "px: give the rig file the images' size (and intrinsics "
-                    "in their pixels)",
-                    EchoText(camera.id, 40), k.width, k.height,
-                    EchoText(job.name, 80), info.width, info.height));
-  }
-}
-
 // Why one image cannot use its camera ("" when it can).
 std::string SizeProblem(const cv::Mat& grey, const RigCamera& camera) {
   if (grey.cols < 16 || grey.rows < 16) {
@@ -139,6 +105,8 @@ std::string SizeProblem(const cv::Mat& grey, const RigCamera& camera) {
   }
   return "";
 }
+
+}  // namespace
 
 int ThreadsWithinMemory(int threads, size_t bytes_per_image,
                         size_t budget_bytes) {
@@ -198,10 +166,13 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
       spdlog::warn("{}: not every image has GPS: no prior poses",
                    input.image_folder);
       rig = input.rig_path.empty() ? exif.rig : ReadRigFile(input.rig_path);
+      std::vector<std::pair<std::string, int>> cameras;
       for (const PosRecord& r : exif.pos.records) {
         const int camera = rig.FindCamera(r.camera);
         jobs.push_back({r.image, camera >= 0 ? camera : 0, std::nullopt});
+        cameras.emplace_back(r.image, jobs.back().camera);
       }
+      if (!input.rig_path.empty()) CheckRigImageSizes(rig, cameras, input);
     }
   }
   summary.priors = !jobs.empty() && jobs.front().pose.has_value();
@@ -214,7 +185,6 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
     camera_rows.push_back(
         ToDbCamera(camera, focal_known, options.colmap_camera_model));
   }
-  CheckRigSizes(rig, jobs, input);
   Database db = Database::Open(database_path);
   RefuseOtherFilesUnderOurNames(db, database_path, input.image_folder, jobs);
   std::vector<int64_t> image_ids(jobs.size());

@@ -194,15 +194,20 @@ std::vector<GroundControlPoint> LoadGroundControl(
   const LocalEnuFrame frame(origin->x(), origin->y(), 0.0);
   std::map<std::string, size_t> index;
   std::map<std::pair<std::string, std::string>, int> seen;  // gcp, image
+  size_t repeats = 0;
+  std::string first_repeat;
   std::vector<GroundControlPoint> gcps;
   for (size_t i = 0; i < file.observations.size(); ++i) {
     const GcpObservation& o = file.observations[i];
     CheckGcpPosition(input.gcp_path, o, wgs[i], file.crs, frame,
                      known_origin.has_value());
     if (auto [at, fresh] = seen.try_emplace({o.gcp, o.image}, o.line); !fresh) {
-      spdlog::warn("{}:{}: '{}' in '{}' again (first on line {}); ignored",
-                   input.gcp_path, o.line, EchoText(o.gcp, 40),
-                   EchoText(o.image, 60), at->second);
+      // One warning for all repeats, the first named.
+      if (repeats++ == 0) {
+        first_repeat = fmt::format(
+            "{}:{}: '{}' in '{}' again (first on line {})", input.gcp_path,
+            o.line, EchoText(o.gcp, 40), EchoText(o.image, 60), at->second);
+      }
       continue;
     }
     auto [it, inserted] = index.try_emplace(o.gcp, gcps.size());
@@ -215,6 +220,10 @@ std::vector<GroundControlPoint> LoadGroundControl(
       gcps.push_back(std::move(g));
     }
     gcps[it->second].observations.push_back({image_ids.at(o.image), o.pixel});
+  }
+  if (repeats > 0) {
+    spdlog::warn("{}; {} repeated observation{} ignored", first_repeat, repeats,
+                 repeats == 1 ? "" : "s");
   }
   return gcps;
 }

@@ -3,11 +3,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <iterator>
 #include <unordered_map>
 
+#include "obsfm/image/image_file.h"
 #include "obsfm/priors/exif_reader.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
 
 namespace obsfm {
@@ -25,13 +28,57 @@ void PriorsInput::Check() const {
   }
 }
 
+void CheckRigImageSizes(const Rig& rig,
+                        const std::vector<std::pair<std::string, int>>& images,
+                        const PriorsInput& input) {
+  std::vector<bool> checked(rig.cameras.size(), false);
+  for (const auto& [name, index] : images) {
+    if (checked[index]) continue;
+    ImageFileInfo info;
+    try {
+      info = InspectImageFile(
+          (std::filesystem::path(input.image_folder) / name).string(),
+          input.options.image);
+    } catch (const InputError&) {
+      continue;  // skipped with its own warning; the next image tells
+    }
+    checked[index] = true;
+    const RigCamera& camera = rig.cameras[index];
+    const CameraIntrinsics& k = camera.intrinsics;
+    if (info.width == k.width && info.height == k.height) continue;
+    throw InputError(
+        input.rig_path, 0,
+        fmt::format("camera \"{}\" is {} x {} px, but its image {} is {} x {} "
+                    "px: give the rig file the images' size (and intrinsics "
+                    "in their pixels)",
+                    EchoText(camera.id, 40), k.width, k.height,
+                    EchoText(name, 80), info.width, info.height));
+  }
+}
+
+namespace {
+
+// A block built from a rig file over an image folder, its sizes checked.
+PriorBlock CheckedBlock(PriorBlock block, const PriorsInput& input) {
+  if (input.rig_path.empty() || input.image_folder.empty()) return block;
+  std::vector<std::pair<std::string, int>> images;
+  for (const ImagePrior& image : block.images) {
+    images.emplace_back(image.name, image.camera);
+  }
+  CheckRigImageSizes(block.rig, images, input);
+  return block;
+}
+
+}  // namespace
+
 PriorBlock PriorsFromExif(const ExifBlock& exif, const PriorsInput& input) {
   Rig rig = exif.rig;
   const std::optional<double> ground = rig.ground_elevation;
   rig.ground_elevation.reset();
   if (!input.rig_path.empty()) rig = ReadRigFile(input.rig_path);
-  return BuildPriorBlock(exif.pos, rig, input.options, input.image_folder,
-                         ground);
+  return CheckedBlock(
+      BuildPriorBlock(exif.pos, rig, input.options, input.image_folder, ground),
+      input);
 }
 
 PriorBlock LoadPriors(const PriorsInput& input) {
@@ -47,7 +94,8 @@ PriorBlock LoadPriors(const PriorsInput& input) {
   PosData pos = ReadPosFile(input.pos_path);
   if (!input.rig_path.empty()) {
     const Rig rig = ReadRigFile(input.rig_path);
-    return BuildPriorBlock(pos, rig, input.options, input.image_folder);
+    return CheckedBlock(
+        BuildPriorBlock(pos, rig, input.options, input.image_folder), input);
   }
   // POS + cameras from EXIF: each record takes the camera of its image.
   const ExifBlock exif =

@@ -31,6 +31,16 @@ PriorBlock LoadPriors(const PriorsInput& input);
 // the rig file of `input`, when given, replaces the EXIF cameras.
 PriorBlock PriorsFromExif(const ExifBlock& exif, const PriorsInput& input);
 
+// A rig file's camera size must be its images' (as stored): with another,
+// every focal length, footprint and distortion is wrong and nothing orients.
+// The first readable image of each camera (name, rig camera index) is
+// checked from its header; a mismatch is an InputError naming the rig file,
+// the camera and the image. Later images that disagree are the extract
+// stage's to skip one by one.
+void CheckRigImageSizes(const Rig& rig,
+                        const std::vector<std::pair<std::string, int>>& images,
+                        const PriorsInput& input);
+
 // One line per image: name, camera, exposure, centre, viewing direction,
 // footprint centre, area, flags, and the polygon as WKT.
 std::string FootprintsToCsv(const PriorBlock& block);

@@ -93,8 +93,8 @@ struct BundleAdjustmentConfig {
   // move in the global adjustments, which refine every point.
   int hold_points_min_constant_observations = 0;
   int64_t focus_image = -1;
-  // The summary's RMSEs cost two projections of every observation (a
-  // twentieth of a local adjustment): off, they read 0.
+  // The summary's RMSEs cost two projections of every observation (3 % of
+  // the 165-image block's mapping profile): off, they read 0.
   bool compute_rmse = true;
   // Absolute adjustment with control points (three or more fix the gauge).
   std::vector<ControlPointBlock>* control_points = nullptr;

@@ -66,9 +66,9 @@ class FixedPoseReprojectionCost final : public ceres::SizedCostFunction<2, 3> {
  private:
   std::array<double, 2> observed_;
   std::array<double, kNumCameraParams> camera_;
-  // The held pose as a matrix: nine of ten of a local adjustment's
-  // residuals are these, and the quaternion's rotation each time cost more
-  // than the projection.
+  // The held pose as a matrix, converted once: the quaternion's rotation
+  // need not be redone at every evaluation (Ceres's per-residual overhead
+  // dominates here; no gain of its own was measurable).
   std::array<double, 9> rotation_;  // column-major
   std::array<double, 3> translation_;
 };
