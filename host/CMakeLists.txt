@@ -3,8 +3,9 @@
 # host/register_backends.h; shaders/ and kernels/ embedded at build time.
 set(generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(sources register_backends.cc gpu_sift/kernel_device.cc
-    gpu_sift/gpu_sift_extractor.cc gpu_sift/kernel_image_ops.cc)
-set(libraries obsfm_feature obsfm_compute obsfm_util spdlog::spdlog)
+    gpu_sift/gpu_sift_extractor.cc gpu_sift/kernel_image_ops.cc
+    gpu_match/gpu_feature_matcher.cc)
+set(libraries obsfm_matching obsfm_feature obsfm_compute obsfm_util spdlog::spdlog)
 set(sift_kernels sift_ingest sift_crop sift_blur sift_dog sift_extrema
     sift_refine sift_gradient sift_orientation sift_descriptor sift_finish
     sift_downsample
@@ -14,10 +15,13 @@ if(OBSFM_VULKAN)
   obsfm_embed_shader_kernels(sift_spv_headers OUT_DIR ${generated}
     INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
     SHADER ${PROJECT_SOURCE_DIR}/shaders/sift.comp KERNELS ${sift_kernels})
+  obsfm_embed_shader_kernels(match_spv_headers OUT_DIR ${generated}
+    INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
+    SHADER ${PROJECT_SOURCE_DIR}/shaders/match.comp KERNELS match_scan)
   list(APPEND sources vulkan/vulkan_error.cc vulkan/instance.cc vulkan/device.cc
        vulkan/buffer.cc vulkan/compute_pipeline.cc vulkan/command_buffer.cc
        vulkan/vulkan_kernel_device.cc vulkan/vulkan_loader.cc
-       ${sift_spv_headers})
+       ${sift_spv_headers} ${match_spv_headers})
   # The loader is opened at run time (vulkan_loader.h): headers only here.
   list(APPEND libraries Vulkan::Headers ${CMAKE_DL_LIBS})
   list(APPEND definitions OBSFM_HAVE_VULKAN)
@@ -25,7 +29,8 @@ endif()
 if(OBSFM_OPENCL)
   obsfm_embed_kernels(cl_headers OUT_DIR ${generated}
     INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
-    KERNELS ${PROJECT_SOURCE_DIR}/kernels/sift.cl)
+    KERNELS ${PROJECT_SOURCE_DIR}/kernels/sift.cl
+            ${PROJECT_SOURCE_DIR}/kernels/match.cl)
   list(APPEND sources opencl/opencl_devices.cc opencl/opencl_loader.cc
        opencl/program_cache.cc opencl/opencl_kernel_device.cc ${cl_headers})
   # The ICD loader is opened at run time (opencl_loader.cc): headers only.
@@ -47,3 +52,6 @@ obsfm_add_test(host image_ops_test SRCS image_ops_test.cc DEPS obsfm_host
 obsfm_add_test(host gpu_sift_test SRCS gpu_sift_test.cc DEPS obsfm_host
   obsfm_matching opencv_imgcodecs opencv_imgproc)
 set_tests_properties(host/gpu_sift_test PROPERTIES COST 120)
+obsfm_add_test(host gpu_match_test SRCS gpu_match_test.cc DEPS obsfm_host
+  obsfm_matching obsfm_testing)
+set_tests_properties(host/gpu_match_test PROPERTIES COST 160)

@@ -15,6 +15,7 @@
 #include "host/gpu_sift/gpu_sift_extractor.h"
 #include "host/gpu_sift/kernel_device.h"
 #include "host/register_backends.h"
+#include "host/testing/lost_device.h"
 #include "obsfm/feature/sift.h"
 #include "obsfm/feature/sift_plan.h"
 #include "obsfm/matching/matcher.h"
@@ -365,29 +366,10 @@ TEST(GpuSift, VulkanAndOpenClAgreeOnTheSameDeviceClass) {
   EXPECT_EQ(a.identical_bytes, a.bytes);
 }
 
-// A device that fails every dispatch, as a lost device would.
-class LostDevice : public gpu::KernelDevice {
- public:
-  ComputeBackend backend() const override { return ComputeBackend::kVulkan; }
-  std::string name() const override { return "lost device"; }
-  uint64_t max_buffer_bytes() const override { return 1ull << 30; }
-  BufferId Create(size_t) override { return next_++; }
-  void Release(BufferId) override {}
-  void DiscardPending() override {}
-  void Write(BufferId, const void*, size_t) override {}
-  void Read(BufferId, void*, size_t) override {
-    throw std::runtime_error("vkQueueSubmit: VK_ERROR_DEVICE_LOST");
-  }
-  void Run(gpu::Kernel, std::initializer_list<BufferId>, const void*, size_t,
-           size_t) override {}
-
- private:
-  BufferId next_ = 0;
-};
-
+// A device that fails every submission, as a lost device would.
 TEST(GpuSift, AFailingDeviceGivesTheCpuFeaturesForThatImage) {
   const auto gpu =
-      gpu::CreateGpuSiftExtractor(std::make_unique<LostDevice>(), {});
+      gpu::CreateGpuSiftExtractor(std::make_unique<gpu::LostDevice>(), {});
   const cv::Mat grey =
       Brighton("DJI_0018.JPG")(cv::Rect(0, 0, 320, 240)).clone();
   Features f;
@@ -401,8 +383,9 @@ TEST(GpuSift, AFailingDeviceGivesTheCpuFeaturesForThatImage) {
 TEST(GpuSift, UnsupportedOptionsAreRefused) {
   SiftExtractionOptions o;
   o.first_octave = 1;
-  EXPECT_THROW(gpu::CreateGpuSiftExtractor(std::make_unique<LostDevice>(), o),
-               std::invalid_argument);
+  EXPECT_THROW(
+      gpu::CreateGpuSiftExtractor(std::make_unique<gpu::LostDevice>(), o),
+      std::invalid_argument);
 }
 
 TEST(GpuSift, AutoTakesAGpuOnlyWhenThereIsOne) {

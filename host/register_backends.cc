@@ -2,10 +2,12 @@
 
 #include <stdexcept>
 
+#include "host/gpu_match/gpu_feature_matcher.h"
 #include "host/gpu_sift/gpu_sift_extractor.h"
 #include "host/gpu_sift/kernel_image_ops.h"
 #include "obsfm/compute/image_ops.h"
 #include "obsfm/feature/sift.h"
+#include "obsfm/matching/matcher.h"
 
 #ifdef OBSFM_HAVE_VULKAN
 #include "host/vulkan/device.h"
@@ -55,6 +57,12 @@ void RegisterVulkan(ComputeRegistry& registry) {
         return gpu::CreateGpuSiftExtractor(vulkan::CreateKernelDevice(d.index),
                                            options);
       });
+  registry.AddFactory<FeatureMatcher, MatchingOptions>(
+      ComputeBackend::kVulkan, "matching",
+      [](const ComputeDevice& d, const MatchingOptions& options) {
+        return gpu::CreateGpuFeatureMatcher(vulkan::CreateKernelDevice(d.index),
+                                            options);
+      });
 }
 #endif
 
@@ -89,6 +97,12 @@ void RegisterOpenCl(ComputeRegistry& registry) {
       [](const ComputeDevice& d, const SiftExtractionOptions& options) {
         return gpu::CreateGpuSiftExtractor(opencl::CreateKernelDevice(d.index),
                                            options);
+      });
+  registry.AddFactory<FeatureMatcher, MatchingOptions>(
+      ComputeBackend::kOpenCl, "matching",
+      [](const ComputeDevice& d, const MatchingOptions& options) {
+        return gpu::CreateGpuFeatureMatcher(opencl::CreateKernelDevice(d.index),
+                                            options);
       });
   // Without a GPU, auto still takes PoCL (an OpenCL CPU device) for large
   // images, where it beats the native code (README, tools/bench).

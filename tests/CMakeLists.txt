@@ -56,7 +56,9 @@ target_compile_definitions(tests_run_kill_test PRIVATE
   OBSFM_BINARY="$<TARGET_FILE:obsfm>")
 add_dependencies(tests_run_kill_test obsfm)
 
-set_tests_properties(tests/run_e2e_test PROPERTIES COST 500)
+# Matching on lavapipe (about 100 s of the GPU backends' runs) takes it
+# past the default 600 s on a busy 2-core machine.
+set_tests_properties(tests/run_e2e_test PROPERTIES COST 600 TIMEOUT 1200)
 set_tests_properties(tests/distorted_lens_e2e_test PROPERTIES COST 150)
-set_tests_properties(tests/extract_cli_test PROPERTIES COST 80)
+set_tests_properties(tests/extract_cli_test PROPERTIES COST 150)
 set_tests_properties(tests/run_kill_test PROPERTIES COST 50)

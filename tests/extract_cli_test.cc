@@ -17,6 +17,7 @@
 #include "obsfm/io/database.h"
 #include "obsfm/sfm/colmap_model.h"
 #include "obsfm/testing/test_dir.h"
+#include "test_command.h"
 
 namespace fs = std::filesystem;
 
@@ -118,6 +119,56 @@ TEST_F(ExtractCliTest, SurvivesKillNine) {
       obsfm::Database::Open((dir_ / "database.db").string());
   EXPECT_EQ(db.NumRows("keypoints"), 18u);
   EXPECT_EQ(db.NumRows("descriptors"), 18u);
+}
+
+// `obsfm match --backend vulkan|opencl` (lavapipe and PoCL here, a GPU
+// where there is one) on the CPU's features: the raw matches and verified
+// geometries of every pair are the CPU's. Lavapipe takes the first 12
+// pairs only (it runs the kernel about 10x slower than PoCL).
+TEST_F(ExtractCliTest, MatchOnEachBackendWritesTheCpusMatches) {
+  ASSERT_TRUE(PairsExtractMatch(""));
+  const std::string cpu_db = (dir_ / "database.db").string();
+  const auto reference = obsfm::Database::Open(cpu_db);
+  const fs::path all_pairs = dir_ / "pairs" / "pairs.txt";
+  const fs::path first_pairs = dir_ / "first_pairs.txt";
+  {
+    std::ifstream in(all_pairs);
+    std::ofstream out(first_pairs);
+    std::string line;
+    for (int k = 0; k < 12 && std::getline(in, line); ++k) out << line << "\n";
+  }
+  for (const std::string backend : {"vulkan", "opencl"}) {
+    const std::string db = (dir_ / (backend + ".db")).string();
+    fs::copy_file(cpu_db, db);
+    obsfm::Database::Open(db).DeleteAllMatches();
+    const bool software_vulkan =
+        backend == "vulkan" &&
+        obsfm::RunCommand(std::string(OBSFM_BINARY) + " devices")
+                .out.find("llvmpipe") != std::string::npos;
+    const fs::path pairs = software_vulkan ? first_pairs : all_pairs;
+    const obsfm::CommandResult r = obsfm::RunCommand(
+        std::string(OBSFM_BINARY) + " match --database " + db + " --pairs " +
+        pairs.string() + " --backend " + backend);
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("backend " + backend), std::string::npos) << r.out;
+    const auto gpu = obsfm::Database::Open(db);
+    const auto gpu_verified = gpu.ReadVerifiedPairs();
+    size_t compared = 0;
+    for (const auto& a : reference.ReadVerifiedPairs()) {
+      if (!gpu.HasTwoViewGeometry(a.image_id1, a.image_id2)) continue;
+      ++compared;
+      EXPECT_EQ(gpu.ReadMatches(a.image_id1, a.image_id2),
+                reference.ReadMatches(a.image_id1, a.image_id2))
+          << backend << " pair " << a.image_id1 << "-" << a.image_id2;
+      const auto b = gpu.ReadTwoViewGeometry(a.image_id1, a.image_id2);
+      EXPECT_EQ(b.config, a.config) << backend;
+      EXPECT_EQ(b.inlier_matches, a.inlier_matches) << backend;
+    }
+    // Every pair the backend verified is one the CPU verified, and the
+    // other way round for the pairs it matched.
+    EXPECT_EQ(compared, gpu_verified.size()) << backend;
+    EXPECT_GT(compared, software_vulkan ? 5u : 20u) << backend;
+  }
 }
 
 // COLMAP's mapper on the sparse graph obsfm is made for (MST-Expansion

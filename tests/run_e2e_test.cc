@@ -113,9 +113,10 @@ TEST_F(RunE2eTest, DemoOrientsEveryImageAccurately) {
       std::regex_match(pairs.lines[0], std::regex(R"(s\S+\.jpg s\S+\.jpg)")));
 }
 
-// The GPU SIFT backends (lavapipe and PoCL on CPU-only machines) orient the
-// block as the CPU path does: the same images, the reprojection RMSE within
-// 5 %, every image's features from the backend asked for.
+// The GPU backends (lavapipe and PoCL on CPU-only machines: SIFT and
+// matching) orient the block as the CPU path does: the same pairs
+// verified, the same images, the reprojection RMSE within 5 %, every
+// image's features from the backend asked for, matching on it too.
 TEST_F(RunE2eTest, GpuBackendsOrientTheBlockAsTheCpuPathDoes) {
   ASSERT_EQ(demo_.code, 0) << demo_.out;
   const Json cpu = Summary();
@@ -125,6 +126,8 @@ TEST_F(RunE2eTest, GpuBackendsOrientTheBlockAsTheCpuPathDoes) {
         RunCommand(RunArgs(Block() / "images", out) + " --backend " + backend);
     ASSERT_EQ(r.code, 0) << r.out;
     const Json s = Json::parse(ReadFileBytes((out / "summary.json").string()));
+    EXPECT_EQ(s["backend"], backend);
+    EXPECT_EQ(s["pairs_verified"], cpu["pairs_verified"]) << backend;
     EXPECT_EQ(s["images_oriented"], cpu["images_oriented"]) << backend;
     const double rmse = s["reprojection_rmse_px"].get<double>();
     const double cpu_rmse = cpu["reprojection_rmse_px"].get<double>();

@@ -40,3 +40,9 @@ target_link_libraries(obsfm_bench_sift PRIVATE obsfm_host obsfm_feature obsfm_ut
                       opencv_features2d opencv_imgproc CLI11::CLI11)
 set_target_properties(obsfm_bench_sift PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
+
+add_executable(obsfm_bench_matching bench/bench_matching.cc)
+target_link_libraries(obsfm_bench_matching PRIVATE obsfm_host obsfm_matching
+                      obsfm_testing opencv_features2d opencv_imgproc CLI11::CLI11)
+set_target_properties(obsfm_bench_matching PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/tools/bench)

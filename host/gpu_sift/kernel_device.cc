@@ -11,7 +11,7 @@ const char* KernelName(Kernel kernel) {
       "sift_ingest",     "sift_crop",     "sift_blur",       "sift_dog",
       "sift_extrema",    "sift_refine",   "sift_gradient",   "sift_orientation",
       "sift_descriptor", "sift_finish",   "sift_downsample", "compact_count",
-      "compact_scan",    "compact_write", "sift_probe"};
+      "compact_scan",    "compact_write", "sift_probe",      "match_scan"};
   return kNames[static_cast<int>(kernel)];
 }
 

@@ -11,7 +11,8 @@
 
 namespace obsfm::gpu {
 
-// The kernels of shaders/include/sift_kernels.h and compact_kernels.h.
+// The kernels of shaders/include/sift_kernels.h, compact_kernels.h and
+// match_kernels.h.
 enum class Kernel {
   kSiftIngest,
   kSiftCrop,
@@ -28,15 +29,16 @@ enum class Kernel {
   kCompactScan,
   kCompactWrite,
   kSiftProbe,
+  kMatchScan,
 };
-inline constexpr int kNumKernels = 15;
+inline constexpr int kNumKernels = 16;
 const char* KernelName(Kernel kernel);  // "sift_blur", as in the sources
 
-// What the GPU SIFT needs of a device: buffers, and 1D dispatches of the
-// kernels in submission order (each sees the writes of those before it).
+// What the GPU SIFT and matcher need of a device: buffers, and 1D dispatches of
+// the kernels in submission order (each sees the writes of those before it).
 // Vulkan and OpenCL implement it (host/vulkan, host/opencl), so one
-// GpuSiftExtractor drives both. Errors throw std::runtime_error naming the
-// kernel or call and the driver's code.
+// GpuSiftExtractor and one GPU matcher drive both. Errors throw
+// std::runtime_error naming the kernel or call and the driver's code.
 class KernelDevice {
  public:
   using BufferId = int;
@@ -44,6 +46,8 @@ class KernelDevice {
 
   virtual ComputeBackend backend() const = 0;
   virtual std::string name() const = 0;
+  // A CPU device (lavapipe, PoCL): few cores, so fewer, larger groups.
+  virtual bool is_cpu() const { return false; }
   // Largest buffer the kernels may bind (lavapipe: 128 MiB).
   virtual uint64_t max_buffer_bytes() const = 0;
 

@@ -9,6 +9,7 @@
 
 #include "host/opencl/opencl_devices.h"
 #include "host/opencl/program_cache.h"
+#include "match_cl.h"
 #include "obsfm_kernel.h"  // OBSFM_GROUP_SIZE
 #include "sift_cl.h"
 
@@ -41,24 +42,25 @@ class OpenClKernelDevice : public gpu::KernelDevice {
     } catch (const cl::Error& e) {
       throw ClFailure("device setup", e);
     }
-    cl::Program program;
-    try {
-      program = cache_->Get(kSiftCl, BuildOptions());
-    } catch (const std::exception& e) {
-      throw std::runtime_error(std::string("kernels/sift.cl: ") + e.what());
-    }
+    const cl::Program sift = BuildProgram("kernels/sift.cl", kSiftCl);
+    const cl::Program match = BuildProgram("kernels/match.cl", kMatchCl);
     try {
       for (int k = 0; k < gpu::kNumKernels; ++k) {
-        kernels_.emplace_back(program, gpu::KernelName(static_cast<Kernel>(k)));
+        const auto kernel = static_cast<Kernel>(k);
+        kernels_.emplace_back(kernel >= Kernel::kMatchScan ? match : sift,
+                              gpu::KernelName(kernel));
       }
     } catch (const cl::Error& e) {
-      throw ClFailure("kernels/sift.cl kernels", e);
+      throw ClFailure("kernels", e);
     }
   }
 
   ComputeBackend backend() const override { return ComputeBackend::kOpenCl; }
   std::string name() const override {
     return info_.name + " (OpenCL, " + info_.platform + ")";
+  }
+  bool is_cpu() const override {
+    return (info_.type & CL_DEVICE_TYPE_CPU) != 0;
   }
   uint64_t max_buffer_bytes() const override { return max_alloc_; }
 
@@ -133,6 +135,14 @@ class OpenClKernelDevice : public gpu::KernelDevice {
   }
 
  private:
+  cl::Program BuildProgram(const std::string& file, const char* source) {
+    try {
+      return cache_->Get(source, BuildOptions());
+    } catch (const std::exception& e) {
+      throw std::runtime_error(file + ": " + e.what());
+    }
+  }
+
   // Correctly rounded division and sqrt where the device offers them (as
   // the CPU path and VLFeat compute).
   std::string BuildOptions() const {

@@ -14,6 +14,7 @@
 #include "host/vulkan/device.h"
 #include "host/vulkan/instance.h"
 #include "host/vulkan/vulkan_error.h"
+#include "match_scan_spv.h"
 #include "sift_blur_spv.h"
 #include "sift_crop_spv.h"
 #include "sift_descriptor_spv.h"
@@ -49,7 +50,8 @@ const Module kModules[gpu::kNumKernels] = {
     M(kSiftDogSpv, 2),      M(kSiftExtremaSpv, 2),     M(kSiftRefineSpv, 4),
     M(kSiftGradientSpv, 2), M(kSiftOrientationSpv, 6), M(kSiftDescriptorSpv, 7),
     M(kSiftFinishSpv, 2),   M(kSiftDownsampleSpv, 2),  M(kCompactCountSpv, 2),
-    M(kCompactScanSpv, 2),  M(kCompactWriteSpv, 3),    M(kSiftProbeSpv, 3)};
+    M(kCompactScanSpv, 2),  M(kCompactWriteSpv, 3),    M(kSiftProbeSpv, 3),
+    M(kMatchScanSpv, 4)};
 
 // Descriptor sets a pipeline may use between two submissions.
 constexpr uint32_t kSetsPerSubmission = 1024;
@@ -75,9 +77,11 @@ class VulkanKernelDevice : public gpu::KernelDevice {
                                                      m.buffers, 128, {},
                                                      kSetsPerSubmission));
       } catch (const std::exception& e) {
-        throw std::runtime_error(std::string("shaders/sift.comp (") +
-                                 gpu::KernelName(static_cast<Kernel>(k)) +
-                                 "): " + e.what());
+        throw std::runtime_error(
+            std::string("shaders/") +
+            (k >= static_cast<int>(Kernel::kMatchScan) ? "match" : "sift") +
+            ".comp (" + gpu::KernelName(static_cast<Kernel>(k)) +
+            "): " + e.what());
       }
     }
     commands_.emplace(CommandBuffer::Create(*device_, kSetsPerSubmission));
@@ -87,6 +91,7 @@ class VulkanKernelDevice : public gpu::KernelDevice {
   std::string name() const override {
     return device_->info().name + " (Vulkan)";
   }
+  bool is_cpu() const override { return device_->is_cpu(); }
   uint64_t max_buffer_bytes() const override {
     return device_->info().max_storage_buffer_range;
   }

@@ -8,7 +8,8 @@
 // - float locals declared OBSFM_PRECISE: no fused multiply-add, so every
 //   backend rounds as the C++ and VLFeat code do;
 // - arrays passed to functions as `OBSFM_INOUT float name[N]`;
-// - functions declared OBSFM_FN.
+// - functions declared OBSFM_FN;
+// - four-word vectors (kernels only) as OBSFM_UINT4, components .x .y .z .w.
 #ifndef OBSFM_DIALECT_H_
 #define OBSFM_DIALECT_H_
 
@@ -32,6 +33,8 @@
 #define OBSFM_FABS(x) abs(x)
 #define OBSFM_FLOOR(x) floor(x)
 #define OBSFM_SQRT(x) sqrt(x)
+#define OBSFM_UINT4 uvec4
+#define OBSFM_UINT4_ZERO uvec4(0u)
 #elif defined(OBSFM_OPENCL)
 #pragma OPENCL FP_CONTRACT OFF
 #define OBSFM_FN static inline
@@ -45,6 +48,8 @@
 #define OBSFM_FABS(x) fabs(x)
 #define OBSFM_FLOOR(x) floor(x)
 #define OBSFM_SQRT(x) sqrt(x)
+#define OBSFM_UINT4 uint4
+#define OBSFM_UINT4_ZERO ((uint4)(0u))
 #else
 #include <cmath>
 #include <cstdint>

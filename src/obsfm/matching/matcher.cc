@@ -3,65 +3,25 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/flann.hpp>
 #include <stdexcept>
 #include <vector>
 
+#include "match_numerics.h"
+#include "obsfm/matching/two_nearest.h"
+
 namespace obsfm {
 namespace {
-
-struct Best {
-  float first = -1, second = -1;
-  int index = -1;
-  void Add(float d, int j) {
-    if (d > first) {
-      second = first;
-      first = d;
-      index = j;
-    } else if (d > second) {
-      second = d;
-    }
-  }
-};
-
-// The best neighbour's index, or -1 when it fails the distance or the ratio
-// test (on angular distances, as COLMAP).
-int Accept(const MatchingOptions& options, const Best& b,
-           Eigen::Index candidates) {
-  constexpr float kUnit = 512.0f * 512.0f;
-  if (b.index < 0) return -1;
-  const double dist1 = std::acos(std::clamp(b.first / kUnit, -1.0f, 1.0f));
-  const double dist2 = std::acos(std::clamp(b.second / kUnit, -1.0f, 1.0f));
-  if (dist1 > options.max_distance) return -1;
-  if (candidates > 1 && dist1 >= options.max_ratio * dist2) return -1;
-  return b.index;
-}
-
-// Forward and backward bests to matches (cross check as COLMAP).
-FeatureMatches MatchesFromBests(const MatchingOptions& options,
-                                const std::vector<Best>& rows,
-                                const std::vector<Best>& cols) {
-  FeatureMatches matches;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const int j = Accept(options, rows[i], cols.size());
-    if (j < 0) continue;
-    if (options.cross_check &&
-        Accept(options, cols[j], rows.size()) != static_cast<int>(i)) {
-      continue;
-    }
-    matches.push_back({static_cast<uint32_t>(i), static_cast<uint32_t>(j)});
-  }
-  return matches;
-}
 
 // Approximate nearest neighbours of each row of `queries` among `data`
 // (FLANN randomised kd-trees, COLMAP 3.8's CPU matcher: 4 trees, 128
 // leaves checked), with exact dot products for the two candidates.
-std::vector<Best> FlannBests(const FeatureDescriptors& queries,
-                             const FeatureDescriptors& data,
-                             const MatchingOptions& options) {
-  std::vector<Best> bests(queries.rows());
+std::vector<TwoNearest> FlannBests(const FeatureDescriptors& queries,
+                                   const FeatureDescriptors& data,
+                                   const MatchingOptions& options) {
+  std::vector<TwoNearest> bests(queries.rows());
   cv::Mat q, d;
   cv::eigen2cv(Eigen::MatrixXf(queries.cast<float>()), q);
   cv::eigen2cv(Eigen::MatrixXf(data.cast<float>()), d);
@@ -83,6 +43,42 @@ std::vector<Best> FlannBests(const FeatureDescriptors& queries,
   return bests;
 }
 
+// The epipolar band of a guide as every backend evaluates it (float,
+// match_numerics.h): the lines of the first image's points, then a test of
+// each candidate.
+class BandMask {
+ public:
+  explicit BandMask(const EpipolarGuide& guide) : guide_(guide) {
+    for (int k = 0; k < 9; ++k)
+      e_[k] = static_cast<float>(guide.E(k / 3, k % 3));
+    const float d = static_cast<float>(guide.max_distance);
+    max_distance_sq_ = d * d;
+  }
+  // Sets the dot products of rows start.. off the band to -1.
+  void Mask(Eigen::Index start, Eigen::MatrixXf* dots) const {
+    for (Eigen::Index r = 0; r < dots->rows(); ++r) {
+      const Eigen::Vector2f x = guide_.points1.at(start + r).cast<float>();
+      float line[3];
+      for (int k = 0; k < 3; ++k) {
+        line[k] = obsfm_epipolar_line(e_[3 * k], e_[3 * k + 1], e_[3 * k + 2],
+                                      x.x(), x.y());
+      }
+      for (Eigen::Index j = 0; j < dots->cols(); ++j) {
+        const Eigen::Vector2f y = guide_.points2.at(j).cast<float>();
+        if (obsfm_outside_band(line[0], line[1], line[2], y.x(), y.y(),
+                               max_distance_sq_)) {
+          (*dots)(r, j) = -1;
+        }
+      }
+    }
+  }
+
+ private:
+  const EpipolarGuide& guide_;
+  float e_[9];
+  float max_distance_sq_;
+};
+
 // On the CPU: brute force, one float matrix product for all dot products
 // (descriptors are unit vectors scaled to 512), then COLMAP's rule: the best
 // neighbour within max_distance whose angular distance is below max_ratio
@@ -100,13 +96,14 @@ class BruteForceMatcher : public FeatureMatcher {
     // Large sets without a guide: approximate neighbours.
     if (!guide && options_.flann_min_features > 0 &&
         std::min(d1.rows(), d2.rows()) >= options_.flann_min_features) {
-      return MatchesFromBests(options_, FlannBests(d1, d2, options_),
-                              FlannBests(d2, d1, options_));
+      return MatchesFromNeighbours(options_, FlannBests(d1, d2, options_),
+                                   FlannBests(d2, d1, options_));
     }
     const Eigen::MatrixXf b = d2.cast<float>();
     // Best and second-best dot product per row (forward) and per column
     // (backward), over blocks of rows so the dot matrix stays small.
-    std::vector<Best> rows(d1.rows()), cols(d2.rows());
+    std::vector<TwoNearest> rows(d1.rows()), cols(d2.rows());
+    const auto band = guide ? std::make_unique<BandMask>(*guide) : nullptr;
     // About 1 MB of dot products a block: cache-sized (a 1024-row block of
     // 16k columns, 64 MB, ran 2x slower per product than 8 MB blocks).
     const Eigen::Index kBlock =
@@ -115,7 +112,7 @@ class BruteForceMatcher : public FeatureMatcher {
       const Eigen::Index count = std::min(kBlock, d1.rows() - start);
       Eigen::MatrixXf dots =
           d1.middleRows(start, count).cast<float>() * b.transpose();
-      if (guide) MaskOutsideBand(*guide, start, &dots);
+      if (band) band->Mask(start, &dots);
       for (Eigen::Index j = 0; j < dots.cols(); ++j) {
         for (Eigen::Index r = 0; r < count; ++r) {
           const float d = dots(r, j);
@@ -125,27 +122,7 @@ class BruteForceMatcher : public FeatureMatcher {
         }
       }
     }
-    return MatchesFromBests(options_, rows, cols);
-  }
-
- private:
-  // Sets the dot products of candidates off the epipolar band to -1.
-  static void MaskOutsideBand(const EpipolarGuide& guide, Eigen::Index start,
-                              Eigen::MatrixXf* dots) {
-    for (Eigen::Index r = 0; r < dots->rows(); ++r) {
-      const Eigen::Vector2d& x = guide.points1.at(start + r);
-      Eigen::Vector3d line = guide.E * Eigen::Vector3d(x.x(), x.y(), 1.0);
-      const double norm = line.head<2>().norm();
-      if (norm <= 0) continue;
-      line /= norm;
-      for (Eigen::Index j = 0; j < dots->cols(); ++j) {
-        const Eigen::Vector2d& y = guide.points2[j];
-        if (std::abs(line.x() * y.x() + line.y() * y.y() + line.z()) >
-            guide.max_distance) {
-          (*dots)(r, j) = -1;
-        }
-      }
-    }
+    return MatchesFromNeighbours(options_, rows, cols);
   }
 };
 
@@ -157,10 +134,23 @@ void MatchingOptions::Check() const {
   }
   if (!(max_distance > 0))
     throw std::invalid_argument("max_distance must be > 0");
+  if (max_num_matches < 1) {
+    throw std::invalid_argument("max_num_matches must be >= 1");
+  }
   if (flann_min_features < 0 || flann_trees < 1 || flann_checks < 1) {
     throw std::invalid_argument(
         "flann_min_features must be >= 0, flann_trees and flann_checks >= 1");
   }
+}
+
+std::vector<FeatureMatches> FeatureMatcher::MatchBatch(
+    const std::vector<Task>& tasks) const {
+  std::vector<FeatureMatches> out;
+  out.reserve(tasks.size());
+  for (const Task& t : tasks) {
+    out.push_back(Match(*t.descriptors1, *t.descriptors2, t.guide));
+  }
+  return out;
 }
 
 std::unique_ptr<FeatureMatcher> FeatureMatcher::Create(

@@ -16,6 +16,9 @@ struct MatchingOptions {
   double max_ratio = 0.8;     // Lowe's ratio on angular descriptor distance
   double max_distance = 0.7;  // radians between unit descriptors
   bool cross_check = true;
+  // The most matches a pair keeps, the first in row order (COLMAP 3.8's
+  // max_num_matches). Every descriptor takes part: nothing is truncated.
+  int max_num_matches = 32768;
   // CPU: when both images have at least this many features (and no guide),
   // approximate neighbours from FLANN kd-trees instead of brute force
   // (0: always brute force). Measured on one core (tools/bench): brute force
@@ -32,6 +35,8 @@ struct MatchingOptions {
 // candidates. A candidate (i, j) is considered only when point j lies within
 // max_distance of the epipolar line E x_i of point i; points are undistorted
 // normalised coordinates, so max_distance is about an angle in radians.
+// Every backend evaluates the band in float with the same operations
+// (shaders/include/match_numerics.h), so they mask the same candidates.
 struct EpipolarGuide {
   Eigen::Matrix3d E = Eigen::Matrix3d::Zero();  // cam2_from_cam1 essential
   std::vector<Eigen::Vector2d> points1, points2;
@@ -51,6 +56,24 @@ class FeatureMatcher {
   virtual FeatureMatches Match(const FeatureDescriptors& descriptors1,
                                const FeatureDescriptors& descriptors2,
                                const EpipolarGuide* guide = nullptr) const = 0;
+
+  // One pair of a batch; the caller owns what it points to. Keys name the
+  // images (>= 0) so that a GPU backend keeps their descriptors on the
+  // device from one batch to the next: a key must always come with the
+  // same descriptors (-1: not kept).
+  struct Task {
+    int64_t key1 = -1, key2 = -1;
+    const FeatureDescriptors* descriptors1 = nullptr;
+    const FeatureDescriptors* descriptors2 = nullptr;
+    const EpipolarGuide* guide = nullptr;
+  };
+  // Matches of each task, as Match gives them; a GPU backend runs the
+  // whole batch in one submission. Safe to call from several threads.
+  virtual std::vector<FeatureMatches> MatchBatch(
+      const std::vector<Task>& tasks) const;
+  // Pairs a MatchBatch call should carry (1: the CPU, which the caller
+  // runs pair by pair on its threads).
+  virtual int batch_size() const { return 1; }
 
  protected:
   explicit FeatureMatcher(const MatchingOptions& options) : options_(options) {}

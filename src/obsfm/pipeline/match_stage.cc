@@ -126,6 +126,52 @@ struct PairResult {
   TwoViewGeometry geometry;
 };
 
+struct Matched {
+  PairResult result;
+  bool guided = false;
+  // The pair's share of its batch's matching, plus its verification.
+  double seconds = 0;
+};
+
+// Matching of a batch of pairs (one MatchBatch call), then verification of
+// each on this thread.
+std::vector<Matched> MatchBatch(
+    const FeatureMatcher& matcher, FeatureCache& cache,
+    const MatchStageOptions& options,
+    const std::vector<std::pair<int64_t, int64_t>>& pairs) {
+  std::vector<std::shared_ptr<const ImageFeatures>> features;
+  std::vector<std::optional<EpipolarGuide>> guides(pairs.size());
+  std::vector<FeatureMatcher::Task> tasks;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const auto f1 = cache.Get(pairs[i].first);
+    const auto f2 = cache.Get(pairs[i].second);
+    if (options.guided_by_priors) {
+      guides[i] = PriorGuide(*f1, *f2, options.guided_max_angle_deg);
+    }
+    tasks.push_back({pairs[i].first, pairs[i].second, &f1->descriptors,
+                     &f2->descriptors, guides[i] ? &*guides[i] : nullptr});
+    features.push_back(f1);
+    features.push_back(f2);
+  }
+  Timer match_timer;
+  std::vector<FeatureMatches> matches = matcher.MatchBatch(tasks);
+  const double match_share = match_timer.ElapsedSeconds() / pairs.size();
+  std::vector<Matched> out;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const ImageFeatures& f1 = *features[2 * i];
+    const ImageFeatures& f2 = *features[2 * i + 1];
+    Timer verify_timer;
+    Matched m{{pairs[i].first, pairs[i].second, std::move(matches[i]), {}},
+              guides[i].has_value()};
+    m.result.geometry = EstimateTwoViewGeometry(
+        f1.camera, f1.calibrated, f1.keypoints, f2.camera, f2.calibrated,
+        f2.keypoints, m.result.matches, options.verification);
+    m.seconds = match_share + verify_timer.ElapsedSeconds();
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
 }  // namespace
 
 void MatchStageOptions::Check() const {
@@ -206,11 +252,15 @@ MatchSummary MatchPairList(
                  summary.pairs_already_done, pairs.size());
   }
 
+  // A GPU matcher takes batches of pairs (one submission each); each
+  // worker verifies its batch on the CPU while another's is on the device.
+  const size_t batch = std::max(1, matcher->batch_size());
+  const size_t batches = (todo.size() + batch - 1) / batch;
   const int threads = std::min<int>(ResolveNumThreads(options.num_threads),
-                                    std::max<size_t>(1, todo.size()));
+                                    std::max<size_t>(1, batches));
   WorkQueue queue(threads);
   // The cache reads the database under the queue's commit lock.
-  FeatureCache cache(db, queue.commit_mutex(), 8 + 4 * threads);
+  FeatureCache cache(db, queue.commit_mutex(), 8 + 4 * threads + 2 * batch);
   std::vector<PairResult> pending;
   auto flush = [&] {  // under the commit lock
     if (pending.empty()) return;
@@ -222,57 +272,36 @@ MatchSummary MatchPairList(
     transaction.Commit();
     pending.clear();
   };
-  struct Matched {
-    PairResult result;
-    bool guided = false;
-    double seconds = 0;
-  };
   size_t done = 0;
+  auto commit = [&](Matched& m) {  // under the commit lock
+    PairResult& r = m.result;
+    summary.pair_seconds[Database::PairId(r.id1, r.id2)] = m.seconds;
+    summary.matches += r.matches.size();
+    summary.inliers += r.geometry.inlier_matches.size();
+    summary.pairs_verified += IsUsableTwoViewConfig(r.geometry.config);
+    summary.pairs_guided += m.guided;
+    ++summary.pairs_matched;
+    spdlog::debug("match: pair {}-{}: {} matches, {} inliers, config {}", r.id1,
+                  r.id2, r.matches.size(), r.geometry.inlier_matches.size(),
+                  TwoViewConfigName(r.geometry.config));
+    pending.push_back(std::move(r));
+    if (pending.size() >= static_cast<size_t>(options.batch_size)) flush();
+    if (++done % 50 == 0 || done == todo.size()) {
+      spdlog::info("match: [{}/{}] pairs", done, todo.size());
+    }
+    if (options.progress) options.progress(done, todo.size());
+  };
   try {
-    queue.Run<Matched>(
-        todo.size(),
+    queue.Run<std::vector<Matched>>(
+        batches,
         [&](size_t k) {
-          const auto [id1, id2] = todo[k];
-          const auto f1 = cache.Get(id1);
-          const auto f2 = cache.Get(id2);
-          std::optional<EpipolarGuide> guide;
-          if (options.guided_by_priors) {
-            guide = PriorGuide(*f1, *f2, options.guided_max_angle_deg);
-          }
-          Timer pair_timer;
-          Matched m{{id1,
-                     id2,
-                     matcher->Match(f1->descriptors, f2->descriptors,
-                                    guide ? &*guide : nullptr),
-                     {}},
-                    guide.has_value()};
-          m.result.geometry =
-              EstimateTwoViewGeometry(f1->camera, f1->calibrated, f1->keypoints,
-                                      f2->camera, f2->calibrated, f2->keypoints,
-                                      m.result.matches, options.verification);
-          m.seconds = pair_timer.ElapsedSeconds();
-          return m;
+          const size_t begin = k * batch;
+          const size_t end = std::min(todo.size(), begin + batch);
+          return MatchBatch(*matcher, cache, options,
+                            {todo.begin() + begin, todo.begin() + end});
         },
-        [&](size_t, Matched& m) {
-          PairResult& r = m.result;
-          summary.pair_seconds[Database::PairId(r.id1, r.id2)] = m.seconds;
-          summary.matches += r.matches.size();
-          summary.inliers += r.geometry.inlier_matches.size();
-          summary.pairs_verified += IsUsableTwoViewConfig(r.geometry.config);
-          summary.pairs_guided += m.guided;
-          ++summary.pairs_matched;
-          spdlog::debug("match: pair {}-{}: {} matches, {} inliers, config {}",
-                        r.id1, r.id2, r.matches.size(),
-                        r.geometry.inlier_matches.size(),
-                        TwoViewConfigName(r.geometry.config));
-          pending.push_back(std::move(r));
-          if (pending.size() >= static_cast<size_t>(options.batch_size)) {
-            flush();
-          }
-          if (++done % 50 == 0 || done == todo.size()) {
-            spdlog::info("match: [{}/{}] pairs", done, todo.size());
-          }
-          if (options.progress) options.progress(done, todo.size());
+        [&](size_t, std::vector<Matched>& results) {
+          for (Matched& m : results) commit(m);
         });
   } catch (...) {
     std::lock_guard<std::mutex> lock(queue.commit_mutex());

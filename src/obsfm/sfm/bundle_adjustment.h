@@ -47,9 +47,11 @@ struct BundleAdjustmentOptions {
   // the next, ITERATIVE_SCHUR (Schur-Jacobi preconditioner) above. Dense
   // pays up to a few hundred images of an oblique block, whose reduced
   // camera matrix is nearly full (measured on 165 images: a tenth less
-  // linear solver time than sparse).
+  // linear solver time than sparse). Sparse up to 5000 (COLMAP: 1000):
+  // on a 2000-image block the iterative solver's conjugate gradients took
+  // the whole profile (README, mapper benchmarks).
   int max_images_dense = 200;
-  int max_images_sparse = 1000;
+  int max_images_sparse = 5000;
 
   void Check() const;  // throws std::invalid_argument
 };

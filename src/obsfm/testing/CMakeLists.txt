@@ -1,6 +1,6 @@
 # Code only tests and benchmarks use; the obsfm program never links it.
 obsfm_add_library(obsfm_testing
-  SRCS synthetic_scene.cc polygon_reference.cc
+  SRCS synthetic_scene.cc polygon_reference.cc synthetic_descriptors.cc
   DEPS obsfm_sfm obsfm_geometry Boost::headers GTest::gtest)
 
 # The main of every test program: skips read as skipped (exit 77).

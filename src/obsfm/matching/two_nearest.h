@@ -1,0 +1,41 @@
+#pragma once
+
+#include <vector>
+
+#include "obsfm/matching/matcher.h"
+
+namespace obsfm {
+
+// The two largest dot products of one descriptor against a set, and the
+// index of the largest: what every matcher backend computes before the
+// same COLMAP rule (MatchesFromNeighbours). Dot products of uint8 RootSIFT
+// descriptors are integers below 2^23, exact in float.
+struct TwoNearest {
+  float first = -1, second = -1;  // -1: no candidate
+  int index = -1;                 // of `first`; the lowest one on ties
+
+  // A candidate in increasing index order.
+  void Add(float dot, int j) {
+    if (dot > first) {
+      second = first;
+      first = dot;
+      index = j;
+    } else if (dot > second) {
+      second = dot;
+    }
+  }
+  // The union of two candidate sets, in any order (the GPU's partials):
+  // the same result as Add over all of them in index order.
+  void Merge(const TwoNearest& other);
+};
+
+// COLMAP 3.8's rule on the bests of every row (descriptors 1 against 2)
+// and every column (2 against 1): the best neighbour within max_distance
+// (radians, acos(dot / 512^2)) whose distance is below max_ratio times the
+// second best's, kept when the reverse best agrees (cross_check); at most
+// max_num_matches, the first in row order.
+FeatureMatches MatchesFromNeighbours(const MatchingOptions& options,
+                                     const std::vector<TwoNearest>& rows,
+                                     const std::vector<TwoNearest>& cols);
+
+}  // namespace obsfm
