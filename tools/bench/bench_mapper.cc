@@ -90,7 +90,12 @@ int main(int argc, char** argv) {
 
     Reconstruction truth;
     for (const auto& [id, k] : scene.true_cameras) {
-      truth.cameras[id] = {id, k, true, k.focal_px};
+      SfmCamera camera;
+      camera.camera_id = id;
+      camera.intrinsics = k;
+      camera.prior = k;
+      camera.focal_known = true;
+      truth.cameras[id] = camera;
     }
     for (const auto& [id, pose] : scene.true_cam_from_world) {
       SfmImage image = scene.input.scene.images.at(id);
