@@ -11,16 +11,11 @@
 
 #include "host/gpu_match/gpu_feature_matcher.h"
 #include "host/register_backends.h"
+#include "host/testing/first_device.h"
 #include "host/testing/lost_device.h"
 #include "obsfm/feature/sift.h"
 #include "obsfm/matching/matcher.h"
 #include "obsfm/testing/synthetic_descriptors.h"
-#ifdef OBSFM_HAVE_OPENCL
-#include "host/opencl/opencl_kernel_device.h"
-#endif
-#ifdef OBSFM_HAVE_VULKAN
-#include "host/vulkan/vulkan_kernel_device.h"
-#endif
 
 namespace obsfm {
 namespace {
@@ -32,22 +27,6 @@ MatchingOptions CpuBruteForce() {
   o.compute = {ComputeBackend::kCpu, ""};
   o.flann_min_features = 0;
   return o;
-}
-
-std::unique_ptr<gpu::KernelDevice> DeviceOf(ComputeBackend backend) {
-  const auto devices = Registry().Inventory().DevicesOf(backend);
-  if (devices.empty()) return nullptr;
-#ifdef OBSFM_HAVE_VULKAN
-  if (backend == ComputeBackend::kVulkan) {
-    return vulkan::CreateKernelDevice(devices.front().index);
-  }
-#endif
-#ifdef OBSFM_HAVE_OPENCL
-  if (backend == ComputeBackend::kOpenCl) {
-    return opencl::CreateKernelDevice(devices.front().index);
-  }
-#endif
-  return nullptr;
 }
 
 class GpuMatchTest : public testing::TestWithParam<ComputeBackend> {
@@ -62,7 +41,7 @@ class GpuMatchTest : public testing::TestWithParam<ComputeBackend> {
     return !devices.empty() && !devices.front().gpu;
   }
   std::unique_ptr<FeatureMatcher> Gpu(MatchingOptions options = {}) {
-    auto device = DeviceOf(GetParam());
+    auto device = gpu::FirstKernelDevice(Registry(), GetParam());
     EXPECT_TRUE(device) << "no " << BackendName(GetParam()) << " device";
     if (!device) return nullptr;
     return gpu::CreateGpuFeatureMatcher(std::move(device), options);

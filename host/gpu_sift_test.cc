@@ -15,18 +15,13 @@
 #include "host/gpu_sift/gpu_sift_extractor.h"
 #include "host/gpu_sift/kernel_device.h"
 #include "host/register_backends.h"
+#include "host/testing/first_device.h"
 #include "host/testing/lost_device.h"
 #include "obsfm/feature/sift.h"
 #include "obsfm/feature/sift_plan.h"
 #include "obsfm/matching/matcher.h"
 #include "sift_numerics.h"
 #include "sift_params.h"
-#ifdef OBSFM_HAVE_OPENCL
-#include "host/opencl/opencl_kernel_device.h"
-#endif
-#ifdef OBSFM_HAVE_VULKAN
-#include "host/vulkan/vulkan_kernel_device.h"
-#endif
 
 extern "C" {
 #include <vl/sift.h>
@@ -119,19 +114,7 @@ class GpuSiftTest : public testing::TestWithParam<ComputeBackend> {
   }
 
   std::unique_ptr<gpu::KernelDevice> Device() {
-    const auto devices = Registry().Inventory().DevicesOf(GetParam());
-    if (devices.empty()) return nullptr;
-#ifdef OBSFM_HAVE_VULKAN
-    if (GetParam() == ComputeBackend::kVulkan) {
-      return vulkan::CreateKernelDevice(devices.front().index);
-    }
-#endif
-#ifdef OBSFM_HAVE_OPENCL
-    if (GetParam() == ComputeBackend::kOpenCl) {
-      return opencl::CreateKernelDevice(devices.front().index);
-    }
-#endif
-    return nullptr;
+    return gpu::FirstKernelDevice(Registry(), GetParam());
   }
 };
 

@@ -291,12 +291,11 @@ void GpuFeatureMatcher::Dispatch(const Direction& d, const EpipolarGuide* guide,
   p.query_points = d.query_points;
   p.data_points = d.data_points;
   if (guide) {
+    const EpipolarGuide::FloatBand band = guide->AsFloat();
     float* e[9] = {&p.e0, &p.e1, &p.e2, &p.e3, &p.e4,
                    &p.e5, &p.e6, &p.e7, &p.e8};
-    for (int k = 0; k < 9; ++k)
-      *e[k] = static_cast<float>(guide->E(k / 3, k % 3));
-    const float m = static_cast<float>(guide->max_distance);
-    p.max_distance_sq = m * m;
+    for (int k = 0; k < 9; ++k) *e[k] = band.e[k];
+    p.max_distance_sq = band.max_distance_sq;
   }
   const size_t groups = static_cast<size_t>(d.query_tiles) * d.chunks;
   device_->Run(Kernel::kMatchScan, {d.queries, d.data, points, partials}, &p,

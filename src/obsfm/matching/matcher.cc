@@ -48,25 +48,21 @@ std::vector<TwoNearest> FlannBests(const FeatureDescriptors& queries,
 // each candidate.
 class BandMask {
  public:
-  explicit BandMask(const EpipolarGuide& guide) : guide_(guide) {
-    for (int k = 0; k < 9; ++k)
-      e_[k] = static_cast<float>(guide.E(k / 3, k % 3));
-    const float d = static_cast<float>(guide.max_distance);
-    max_distance_sq_ = d * d;
-  }
+  explicit BandMask(const EpipolarGuide& guide)
+      : guide_(guide), band_(guide.AsFloat()) {}
   // Sets the dot products of rows start.. off the band to -1.
   void Mask(Eigen::Index start, Eigen::MatrixXf* dots) const {
     for (Eigen::Index r = 0; r < dots->rows(); ++r) {
       const Eigen::Vector2f x = guide_.points1.at(start + r).cast<float>();
       float line[3];
       for (int k = 0; k < 3; ++k) {
-        line[k] = obsfm_epipolar_line(e_[3 * k], e_[3 * k + 1], e_[3 * k + 2],
-                                      x.x(), x.y());
+        line[k] = obsfm_epipolar_line(band_.e[3 * k], band_.e[3 * k + 1],
+                                      band_.e[3 * k + 2], x.x(), x.y());
       }
       for (Eigen::Index j = 0; j < dots->cols(); ++j) {
         const Eigen::Vector2f y = guide_.points2.at(j).cast<float>();
         if (obsfm_outside_band(line[0], line[1], line[2], y.x(), y.y(),
-                               max_distance_sq_)) {
+                               band_.max_distance_sq)) {
           (*dots)(r, j) = -1;
         }
       }
@@ -75,8 +71,7 @@ class BandMask {
 
  private:
   const EpipolarGuide& guide_;
-  float e_[9];
-  float max_distance_sq_;
+  const EpipolarGuide::FloatBand band_;
 };
 
 // On the CPU: brute force, one float matrix product for all dot products

@@ -41,6 +41,20 @@ struct EpipolarGuide {
   Eigen::Matrix3d E = Eigen::Matrix3d::Zero();  // cam2_from_cam1 essential
   std::vector<Eigen::Vector2d> points1, points2;
   double max_distance = 0.05;
+
+  // E (row-major) and max_distance squared as every backend's band test
+  // takes them (match_numerics.h).
+  struct FloatBand {
+    float e[9];
+    float max_distance_sq;
+  };
+  FloatBand AsFloat() const {
+    FloatBand band;
+    for (int k = 0; k < 9; ++k) band.e[k] = static_cast<float>(E(k / 3, k % 3));
+    const float d = static_cast<float>(max_distance);
+    band.max_distance_sq = d * d;
+    return band;
+  }
 };
 
 class FeatureMatcher {
