@@ -32,6 +32,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--noise", options.pixel_noise, "pixel noise sigma")
       ->capture_default_str();
+  app.add_option("--k1", options.k1, "true radial distortion")
+      ->capture_default_str();
+  app.add_option("--k2", options.k2)->capture_default_str();
+  app.add_option("--focal-prior-error", options.focal_prior_error,
+                 "share by which the prior focal length is off")
+      ->capture_default_str();
   app.add_option("--pairs-per-image", options.pairs_per_image,
                  "keep each image's K strongest pairs (0: every pair with 20 "
                  "shared points)")

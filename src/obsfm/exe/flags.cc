@@ -175,6 +175,13 @@ void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m) {
                   "... and once they hold this many observations")
       ->capture_default_str()
       ->check(CheckedBy(&SelfCalibrationOptions::min_observations));
+  cmd->add_option(
+         "--calibration-min-view-spread",
+         m.calibration.min_focal_view_spread_deg,
+         "... and its focal length once the model's optical axes spread "
+         "this many degrees (translations alone cannot observe it)")
+      ->capture_default_str()
+      ->check(CheckedBy(&SelfCalibrationOptions::min_focal_view_spread_deg));
   cmd->add_flag("!--keep-two-view-tracks", m.ignore_two_view_tracks,
                 "also triangulate tracks of two images after the initial "
                 "pair (COLMAP ignores them)");

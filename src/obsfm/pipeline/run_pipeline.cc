@@ -189,12 +189,12 @@ std::string SelfCalibrationSettings(const IncrementalMapperOptions& m) {
   return fmt::format(
       "focal {} pp {} radial {} k3 {} tangential {} focal_sigma {} "
       "distortion_sigma {} max_focal_change {} max_focal_change_rejected {} "
-      "min_images {} min_observations {} two_view {}",
+      "min_images {} min_observations {} min_view_spread {} two_view {}",
       ba.refine_focal, ba.refine_principal_point, ba.refine_radial,
       ba.refine_k3, ba.refine_tangential, ba.focal_prior_sigma,
       ba.distortion_prior_sigma_px, c.max_focal_change,
       c.max_focal_change_rejected, c.min_images, c.min_observations,
-      !m.ignore_two_view_tracks);
+      c.min_focal_view_spread_deg, !m.ignore_two_view_tracks);
 }
 
 // The repair's settings as one line (others redo the map stage).

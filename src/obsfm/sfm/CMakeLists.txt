@@ -1,6 +1,6 @@
 obsfm_add_library(obsfm_sfm
   SRCS tracks.cc triangulation.cc reprojection_cost.cc bundle_adjustment.cc
-       self_calibration.cc
+       self_calibration.cc relative_pose.cc
        incremental_mapper.cc georeference.cc
        colmap_model.cc ground_control.cc model_comparison.cc
   DEPS obsfm_scene obsfm_matching obsfm_geometry obsfm_util Ceres::ceres
@@ -14,3 +14,5 @@ obsfm_add_test(sfm incremental_mapper_test SRCS incremental_mapper_test.cc
 obsfm_add_test(sfm colmap_model_test SRCS colmap_model_test.cc DEPS obsfm_testing)
 obsfm_add_test(sfm self_calibration_test SRCS self_calibration_test.cc
   DEPS obsfm_testing)
+obsfm_add_test(sfm relative_pose_test SRCS relative_pose_test.cc
+  DEPS obsfm_sfm)

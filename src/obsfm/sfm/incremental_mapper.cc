@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <set>
@@ -12,6 +13,7 @@
 #include <unordered_map>
 
 #include "obsfm/matching/two_view.h"
+#include "obsfm/sfm/relative_pose.h"
 #include "obsfm/util/timer.h"
 
 namespace obsfm {
@@ -179,11 +181,89 @@ class Mapper {
   // looking ahead along the strip) sees its points move radially, and such
   // a start lets focal length and distortion trade against depth (the
   // 500-image sparse block began with two backward obliques and drifted).
-  bool TryInitialPair(Reconstruction* rec, const VerifiedPair& pair,
-                      double min_angle, bool sideways) {
+  static bool IsSideways(const Rigid3d& cam2_from_cam1) {
+    // The baseline in camera 1 (centre 2 = -R^T t) and in camera 2 (t).
+    const Eigen::Vector3d t = cam2_from_cam1.translation.normalized();
+    const Eigen::Vector3d b1 = -(cam2_from_cam1.rotation.conjugate() * t);
+    const double cos_max = std::cos(60.0 * M_PI / 180.0);
+    return std::abs(b1.z()) <= cos_max && std::abs(t.z()) <= cos_max;
+  }
+
+  // A two-view model of the pair from one relative pose: its points (by
+  // track) and their median triangulation angle.
+  struct TwoViewModel {
+    std::vector<std::pair<int32_t, TriangulatedTrack>> points;
+    double median_angle_deg = 0;
+  };
+
+  TwoViewModel TriangulatePair(
+      const Reconstruction& rec, const VerifiedPair& pair,
+      const std::vector<std::pair<TrackElement, TrackElement>>& corr) const {
+    const SfmImage& image1 = rec.images.at(pair.image_id1);
+    const SfmImage& image2 = rec.images.at(pair.image_id2);
+    TwoViewModel model;
+    std::vector<double> angles;
+    for (const auto& [a, b] : corr) {
+      const auto x = TriangulateTrack(rec, {a, b}, options_.triangulation);
+      if (!x || x->inliers.size() < 2) continue;
+      const Eigen::Vector3d ray1 = x->xyz - image1.Center();
+      const Eigen::Vector3d ray2 = x->xyz - image2.Center();
+      angles.push_back(
+          std::acos(
+              std::clamp(ray1.normalized().dot(ray2.normalized()), -1.0, 1.0)) *
+          180.0 / M_PI);
+      model.points.push_back(
+          {input_.tracks.TrackOf(pair.image_id1, a.point2D_idx), *x});
+    }
+    if (!angles.empty()) {
+      std::nth_element(angles.begin(), angles.begin() + angles.size() / 2,
+                       angles.end());
+      model.median_angle_deg = angles[angles.size() / 2];
+    }
+    return model;
+  }
+
+  // The reprojection RMSE of a two-view model after its bundle adjustment,
+  // and the second image's adjusted pose; the reconstruction is left as it
+  // was.
+  std::pair<double, Rigid3d> AdjustedTwoViewRmse(Reconstruction* rec,
+                                                 const VerifiedPair& pair,
+                                                 const TwoViewModel& model) {
+    std::vector<int64_t> ids;
+    for (const auto& [track, x] : model.points) {
+      ids.push_back(rec->AddPoint(x.xyz, x.inliers));
+    }
+    BundleAdjustmentConfig config;
+    config.variable_images = {pair.image_id1, pair.image_id2};
+    config.gauge_image1 = pair.image_id1;
+    config.gauge_image2 = pair.image_id2;
+    BundleAdjustmentOptions ba = options_.ba;
+    ba.max_num_iterations = kInitMaxIterations;
+    SfmImage& image2 = rec->images.at(pair.image_id2);
+    const Rigid3d start = image2.cam_from_world;
+    const double rmse = BundleAdjust(ba, config, rec).final_rmse_px;
+    const Rigid3d adjusted = image2.cam_from_world;
+    image2.cam_from_world = start;
+    for (const int64_t id : ids) rec->DeletePoint(id);
+    return {rmse, adjusted};
+  }
+
+  // The pair's relative pose: of the hypotheses, the one whose two-view
+  // bundle adjustment fits best (poses and points left as they were).
+  static constexpr size_t kInitSamplePoints = 600;
+  static constexpr int kInitMaxIterations = 50;
+  struct InitialPairFit {
+    bool ok = false;
+    Rigid3d cam2_from_cam1;
+    double rmse_px = 0, median_angle_deg = 0;
+    int hypotheses = 0;  // adjusted
+  };
+
+  InitialPairFit FitInitialPair(Reconstruction* rec, const VerifiedPair& pair) {
+    InitialPairFit fit;
     const auto corr = PairCorrespondences(pair);
     if (corr.size() < static_cast<size_t>(options_.init_min_num_inliers))
-      return false;
+      return fit;
     SfmImage& image1 = rec->images.at(pair.image_id1);
     SfmImage& image2 = rec->images.at(pair.image_id2);
     const CameraIntrinsics& c1 = rec->cameras.at(image1.camera_id).intrinsics;
@@ -196,65 +276,78 @@ class Mapper {
       n2.emplace_back(r2.x(), r2.y());
     }
     const double f = 0.5 * (c1.focal_px + c2.focal_px);
-    std::vector<uchar> mask;
-    const cv::Mat E = cv::findEssentialMat(
-        n1, n2, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC, 0.999,
-        options_.triangulation.max_error_px / f, mask);
-    if (E.empty() || E.rows != 3) return false;
-    cv::Mat R, t;
-    cv::recoverPose(E, n1, n2, cv::Mat::eye(3, 3, CV_64F), R, t, mask);
-    Eigen::Matrix3d r;
-    Eigen::Vector3d tv;
-    cv::cv2eigen(R, r);
-    cv::cv2eigen(t, tv);
-    if (sideways) {
-      // The baseline in camera 1 (centre 2 = -R^T t) and in camera 2 (t).
-      const Eigen::Vector3d b1 = -(r.transpose() * tv).normalized();
-      const double cos_max = std::cos(60.0 * M_PI / 180.0);
-      if (std::abs(b1.z()) > cos_max ||
-          std::abs(tv.normalized().z()) > cos_max) {
-        return false;
-      }
-    }
+    const std::vector<Rigid3d> hypotheses =
+        RelativePoseHypotheses(n1, n2, options_.triangulation.max_error_px / f);
     image1.cam_from_world = Rigid3d();
-    image2.cam_from_world = {Eigen::Quaterniond(r).normalized(), tv};
     image1.registered = image2.registered = true;
-    // Triangulate, measure angles.
-    std::vector<double> angles;
-    std::vector<std::pair<int32_t, TriangulatedTrack>> points;
-    for (size_t i = 0; i < corr.size(); ++i) {
-      if (!mask[i]) continue;
-      const auto x = TriangulateTrack(*rec, {corr[i].first, corr[i].second},
-                                      options_.triangulation);
-      if (!x || x->inliers.size() < 2) continue;
-      const Eigen::Vector3d ray1 = x->xyz - image1.Center();
-      const Eigen::Vector3d ray2 = x->xyz - image2.Center();
-      angles.push_back(
-          std::acos(
-              std::clamp(ray1.normalized().dot(ray2.normalized()), -1.0, 1.0)) *
-          180.0 / M_PI);
-      points.push_back(
-          {input_.tracks.TrackOf(pair.image_id1, corr[i].first.point2D_idx),
-           *x});
+    // Hypotheses compared on a sample of the correspondences (a few hundred
+    // points tell the basins apart: 0.36 against 0.62 px), each that
+    // triangulates a quarter of them at least (a pose with the points
+    // behind a camera keeps few, and those fit well). Not by the count
+    // beyond that: the true pose of a short baseline loses more points to
+    // the minimum triangulation angle than a wrong twin does.
+    std::vector<std::pair<TrackElement, TrackElement>> sample;
+    const size_t stride = std::max<size_t>(1, corr.size() / kInitSamplePoints);
+    for (size_t i = 0; i < corr.size(); i += stride) sample.push_back(corr[i]);
+    struct Candidate {
+      double rmse_px;
+      Rigid3d pose;
+    };
+    std::vector<Candidate> candidates;
+    for (const Rigid3d& cam2_from_cam1 : hypotheses) {
+      image2.cam_from_world = cam2_from_cam1;
+      const TwoViewModel model = TriangulatePair(*rec, pair, sample);
+      if (model.points.size() < sample.size() / 4) continue;
+      const auto [rmse, pose] = AdjustedTwoViewRmse(rec, pair, model);
+      candidates.push_back({rmse, pose});
     }
-    double median = 0;
-    if (!angles.empty()) {
-      std::nth_element(angles.begin(), angles.begin() + angles.size() / 2,
-                       angles.end());
-      median = angles[angles.size() / 2];
+    fit.rmse_px = std::numeric_limits<double>::infinity();
+    for (const Candidate& c : candidates) {
+      if (c.rmse_px >= fit.rmse_px) continue;
+      fit.rmse_px = c.rmse_px;
+      fit.cam2_from_cam1 = c.pose;
     }
-    if (points.size() < static_cast<size_t>(options_.init_min_num_inliers) ||
-        median < min_angle) {
-      image1.registered = image2.registered = false;
+    fit.hypotheses = static_cast<int>(candidates.size());
+    if (!candidates.empty()) {
+      image2.cam_from_world = fit.cam2_from_cam1;
+      const TwoViewModel model = TriangulatePair(*rec, pair, corr);
+      fit.median_angle_deg = model.median_angle_deg;
+      fit.ok = model.points.size() >=
+               static_cast<size_t>(options_.init_min_num_inliers);
+    }
+    image1.registered = image2.registered = false;
+    return fit;
+  }
+
+  bool TryInitialPair(Reconstruction* rec, const VerifiedPair& pair,
+                      double min_angle, bool sideways) {
+    const uint64_t key = ImagePairId(pair.image_id1, pair.image_id2);
+    auto it = initial_fits_.find(key);
+    if (it == initial_fits_.end()) {
+      it = initial_fits_.emplace(key, FitInitialPair(rec, pair)).first;
+    }
+    const InitialPairFit& fit = it->second;
+    if (!fit.ok || fit.median_angle_deg < min_angle ||
+        (sideways && !IsSideways(fit.cam2_from_cam1))) {
       return false;
     }
-    for (const auto& [track, x] : points) {
+    SfmImage& image1 = rec->images.at(pair.image_id1);
+    SfmImage& image2 = rec->images.at(pair.image_id2);
+    image1.cam_from_world = Rigid3d();
+    image2.cam_from_world = fit.cam2_from_cam1;
+    image1.registered = image2.registered = true;
+    const auto corr = PairCorrespondences(pair);
+    const TwoViewModel model = TriangulatePair(*rec, pair, corr);
+    for (const auto& [track, x] : model.points) {
       SetTrackPoint(track, rec->AddPoint(x.xyz, x.inliers));
     }
     gauge1_ = pair.image_id1;
     gauge2_ = pair.image_id2;
-    Log(fmt::format("initial pair {} - {}: {} points, median angle {:.1f} deg",
-                    image1.name, image2.name, points.size(), median));
+    Log(
+        fmt::format("initial pair {} - {}: {} points, median angle {:.1f} deg "
+                    "(the best fit of {} relative poses, {:.3f} px)",
+                    image1.name, image2.name, model.points.size(),
+                    model.median_angle_deg, fit.hypotheses, fit.rmse_px));
     GlobalBundleAdjust(rec, /*refine_intrinsics=*/false);
     last_global_size_ = 2;
     ReportProgress(*rec);
@@ -608,6 +701,14 @@ class Mapper {
           "map: global BA {}; {} observations filtered, {} points "
           "retriangulated",
           s.BriefReport(), removed, created);
+      for (const auto& [id, camera] : rec->cameras) {
+        const CameraIntrinsics& k = camera.intrinsics;
+        spdlog::debug(
+            "map: camera {}: f {:.1f} c ({:.1f}, {:.1f}) k {:.4f} "
+            "{:.4f} {:.4f} ({})",
+            id, k.focal_px, k.cx, k.cy, k.k1, k.k2, k.k3,
+            CalibrationStatusName(summary_->calibration.cameras[id].status));
+      }
       const double change =
           before ? static_cast<double>(removed + created) / before : 0.0;
       if (change < 0.001) break;
@@ -629,6 +730,7 @@ class Mapper {
   std::map<int64_t, size_t> visible_;  // image: features with a point
   std::unordered_map<int64_t, int32_t> point_track_;  // point: its track
   std::map<int64_t, std::string> last_failure_;
+  std::map<uint64_t, InitialPairFit> initial_fits_;  // by image pair
   int64_t gauge1_ = -1, gauge2_ = -1;
   size_t last_global_size_ = 2;
   size_t registered_before_ = 0;  // images in the models finished so far

@@ -19,9 +19,11 @@ void SelfCalibrationOptions::Check() const {
     throw std::invalid_argument(
         "max_focal_change_rejected must be >= max_focal_change");
   }
-  if (min_images < 1 || min_observations < 0) {
+  if (min_images < 1 || min_observations < 0 ||
+      !(min_focal_view_spread_deg >= 0)) {
     throw std::invalid_argument(
-        "self-calibration min_images must be >= 1, min_observations >= 0");
+        "self-calibration min_images must be >= 1, min_observations >= 0, "
+        "min_focal_view_spread_deg >= 0");
   }
 }
 
@@ -109,11 +111,37 @@ std::map<int64_t, std::pair<int, int>> CameraSupport(
   return support;
 }
 
-// Which cameras this adjustment refines (the rest go to constant_cameras).
+// The largest angle between the optical axis of a registered image and
+// their mean direction, degrees.
+double ViewSpreadDeg(const Reconstruction& rec) {
+  std::vector<Eigen::Vector3d> axes;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& [id, image] : rec.images) {
+    if (!image.registered) continue;
+    axes.push_back(image.cam_from_world.rotation.conjugate() *
+                   Eigen::Vector3d::UnitZ());
+    mean += axes.back();
+  }
+  if (axes.empty()) return 0;
+  if (!(mean.norm() > 1e-9)) return 180;
+  mean.normalize();
+  double min_cos = 1;
+  for (const Eigen::Vector3d& a : axes)
+    min_cos = std::min(min_cos, a.dot(mean));
+  return std::acos(std::clamp(min_cos, -1.0, 1.0)) * 180 / M_PI;
+}
+
+// Which cameras this adjustment refines (the rest go to constant_cameras;
+// those whose focal length the images cannot observe yet to
+// focal_held_cameras).
 std::vector<int64_t> ChooseRefinedCameras(
-    const SelfCalibrationOptions& calibration, const Reconstruction& rec,
-    SelfCalibrationState* state, BundleAdjustmentConfig* config) {
+    const SelfCalibrationOptions& calibration, bool scale_from_priors,
+    const Reconstruction& rec, SelfCalibrationState* state,
+    BundleAdjustmentConfig* config) {
   const auto support = CameraSupport(rec);
+  const bool focal_observed =
+      scale_from_priors ||
+      ViewSpreadDeg(rec) >= calibration.min_focal_view_spread_deg;
   std::vector<int64_t> refined;
   for (const auto& [id, camera] : rec.cameras) {
     const Status status = state->cameras[id].status;
@@ -125,7 +153,9 @@ std::vector<int64_t> ChooseRefinedCameras(
       config->constant_cameras.insert(id);
       continue;
     }
-    if (status == Status::kFocalHeld) config->focal_held_cameras.insert(id);
+    if (status == Status::kFocalHeld || !focal_observed) {
+      config->focal_held_cameras.insert(id);
+    }
     refined.push_back(id);
   }
   return refined;
@@ -238,8 +268,8 @@ BundleAdjustmentSummary BundleAdjustWithSelfCalibration(
     Reconstruction* rec, SelfCalibrationState* state) {
   calibration.Check();
   if (!config.refine_intrinsics) return BundleAdjust(options, config, rec);
-  const std::vector<int64_t> refined =
-      ChooseRefinedCameras(calibration, *rec, state, &config);
+  const std::vector<int64_t> refined = ChooseRefinedCameras(
+      calibration, options.use_position_priors, *rec, state, &config);
   if (refined.empty()) return BundleAdjust(options, config, rec);
   const AdjustedState before(*rec, config);
   const BundleAdjustmentSummary first = BundleAdjust(options, config, rec);

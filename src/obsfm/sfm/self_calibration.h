@@ -13,7 +13,9 @@ namespace obsfm {
 // Self-calibration that stays physical. A bundle adjustment that refines
 // intrinsics refines only the cameras the block constrains (enough
 // registered images and observations, as COLMAP waits before refining
-// extra parameters); afterwards each refined camera is checked:
+// extra parameters; the focal length only from views in more than one
+// direction, see min_focal_view_spread_deg); afterwards each refined
+// camera is checked:
 //  - the radial distortion must stay monotonic from the principal point to
 //    the image corner (a lens cannot fold the image back on itself) and the
 //    principal point inside the image;
@@ -36,6 +38,15 @@ struct SelfCalibrationOptions {
   // observations.
   int min_images = 5;
   int min_observations = 500;
+  // ... and its focal length only once the optical axes of the model's
+  // registered images spread this far (the largest angle from their mean
+  // direction), unless position priors fix the scale. Views that differ by
+  // translations and turns about a common axis leave the focal length
+  // unobservable (a critical motion: the model stretched along the axis
+  // fits as well), so a model grown along one strip of one oblique camera
+  // would let it absorb whatever the distortion model misses (+48 % on the
+  // 2000-image synthetic block); its distortion is refined meanwhile.
+  double min_focal_view_spread_deg = 5.0;
 
   void Check() const;  // throws std::invalid_argument
 };

@@ -76,12 +76,17 @@ struct TrueModel {
   BundleAdjustmentConfig config;
 };
 
-TrueModel MakeTrueModel(double prior_error, bool distortion_known) {
+SyntheticSceneOptions TwoStripOptions() {
   SyntheticSceneOptions o;
   o.strips = 2;
   o.exposures_per_strip = 4;
   o.num_points = 2000;
   o.outlier_ratio = 0;
+  return o;
+}
+
+TrueModel MakeTrueModel(double prior_error, bool distortion_known,
+                        const SyntheticSceneOptions& o = TwoStripOptions()) {
   TrueModel m{MakeSyntheticScene(o), {}, {}};
   m.rec = m.scene.input.scene;
   for (auto& [id, camera] : m.rec.cameras) {
@@ -207,6 +212,34 @@ TEST(SelfCalibration, RefinesOnlyConstrainedCamerasWithinTheBound) {
   for (const auto& [id, camera] : m.rec.cameras) {
     EXPECT_EQ(state.cameras.at(id).status, Status::kRefined);
     EXPECT_NEAR(camera.intrinsics.focal_px, 800, 0.005 * 800) << id;
+  }
+}
+
+// One strip of nadir images: translations only, every optical axis the
+// same, where the focal length cannot be observed. It stays at its prior
+// (5 % off) while the distortion is refined; without the view-spread rule
+// the adjustment moves it (here only a little: the poses start true, and
+// the focal prior holds an unobservable focal length near itself).
+TEST(SelfCalibration, NoFocalRefinedFromViewsAlongOneAxis) {
+  SyntheticSceneOptions o = TwoStripOptions();
+  o.strips = 1;
+  o.exposures_per_strip = 8;
+  o.oblique_rig = false;
+  SelfCalibrationOptions calibration;
+  calibration.min_observations = 0;
+  for (const double spread : {5.0, 0.0}) {
+    calibration.min_focal_view_spread_deg = spread;
+    TrueModel m = MakeTrueModel(0.05, false, o);
+    for (auto& [id, camera] : m.rec.cameras) camera.intrinsics = camera.prior;
+    SelfCalibrationState state;
+    Adjust(calibration, &m, &state);
+    const SfmCamera& camera = m.rec.cameras.at(1);
+    EXPECT_NE(camera.intrinsics.k1, 0) << spread;
+    if (spread > 0) {
+      EXPECT_EQ(camera.intrinsics.focal_px, camera.prior.focal_px);
+    } else {
+      EXPECT_NE(camera.intrinsics.focal_px, camera.prior.focal_px);
+    }
   }
 }
 
