@@ -206,12 +206,8 @@ class Mapper {
     for (const auto& [a, b] : corr) {
       const auto x = TriangulateTrack(rec, {a, b}, options_.triangulation);
       if (!x || x->inliers.size() < 2) continue;
-      const Eigen::Vector3d ray1 = x->xyz - image1.Center();
-      const Eigen::Vector3d ray2 = x->xyz - image2.Center();
       angles.push_back(
-          std::acos(
-              std::clamp(ray1.normalized().dot(ray2.normalized()), -1.0, 1.0)) *
-          180.0 / M_PI);
+          TriangulationAngleDeg(x->xyz, image1.Center(), image2.Center()));
       model.points.push_back(
           {input_.tracks.TrackOf(pair.image_id1, a.point2D_idx), *x});
     }
@@ -677,6 +673,23 @@ class Mapper {
     summary_->global_ba_s += timer.ElapsedSeconds();
   }
 
+  // Each camera's intrinsics and calibration status (debug level).
+  void LogCameras(const Reconstruction& rec) const {
+    if (!spdlog::should_log(spdlog::level::debug)) return;
+    for (const auto& [id, camera] : rec.cameras) {
+      const CameraIntrinsics& k = camera.intrinsics;
+      auto it = summary_->calibration.cameras.find(id);
+      spdlog::debug(
+          "map: camera {}: f {:.1f} c ({:.1f}, {:.1f}) k {:.4f} {:.4f} {:.4f} "
+          "({})",
+          id, k.focal_px, k.cx, k.cy, k.k1, k.k2, k.k3,
+          CalibrationStatusName(
+              it == summary_->calibration.cameras.end()
+                  ? CameraCalibrationState::Status::kNotRefined
+                  : it->second.status));
+    }
+  }
+
   void GlobalBundleAdjustImpl(Reconstruction* rec, bool refine_intrinsics) {
     for (int round = 0; round < options_.global_ba_max_refinements; ++round) {
       BundleAdjustmentConfig config = BaseConfig();
@@ -701,14 +714,7 @@ class Mapper {
           "map: global BA {}; {} observations filtered, {} points "
           "retriangulated",
           s.BriefReport(), removed, created);
-      for (const auto& [id, camera] : rec->cameras) {
-        const CameraIntrinsics& k = camera.intrinsics;
-        spdlog::debug(
-            "map: camera {}: f {:.1f} c ({:.1f}, {:.1f}) k {:.4f} "
-            "{:.4f} {:.4f} ({})",
-            id, k.focal_px, k.cx, k.cy, k.k1, k.k2, k.k3,
-            CalibrationStatusName(summary_->calibration.cameras[id].status));
-      }
+      LogCameras(*rec);
       const double change =
           before ? static_cast<double>(removed + created) / before : 0.0;
       if (change < 0.001) break;

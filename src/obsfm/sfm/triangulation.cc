@@ -35,15 +35,12 @@ std::optional<Eigen::Vector3d> TriangulateDlt(
   return Eigen::Vector3d(x.head<3>() / x[3]);
 }
 
-namespace {
-
-double AngleDeg(const Eigen::Vector3d& x, const Eigen::Vector3d& c1,
-                const Eigen::Vector3d& c2) {
+double TriangulationAngleDeg(const Eigen::Vector3d& x,
+                             const Eigen::Vector3d& c1,
+                             const Eigen::Vector3d& c2) {
   const double cosine = (x - c1).normalized().dot((x - c2).normalized());
   return std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / M_PI;
 }
-
-}  // namespace
 
 std::optional<TriangulatedTrack> TriangulateTrack(
     const Reconstruction& rec, const std::vector<TrackElement>& elements,
@@ -76,7 +73,8 @@ std::optional<TriangulatedTrack> TriangulateTrack(
     double best = 0;
     for (size_t a = 0; a < kept.size(); ++a) {
       for (size_t b = a + 1; b < kept.size(); ++b) {
-        best = std::max(best, AngleDeg(x, centers[kept[a]], centers[kept[b]]));
+        best = std::max(
+            best, TriangulationAngleDeg(x, centers[kept[a]], centers[kept[b]]));
       }
     }
     return best;
@@ -97,7 +95,7 @@ std::optional<TriangulatedTrack> TriangulateTrack(
     const auto x = TriangulateDlt({poses[ab.first], poses[ab.second]},
                                   {rays[ab.first], rays[ab.second]});
     if (!x) continue;
-    if (AngleDeg(*x, centers[ab.first], centers[ab.second]) <
+    if (TriangulationAngleDeg(*x, centers[ab.first], centers[ab.second]) <
         options.min_angle_deg) {
       continue;
     }

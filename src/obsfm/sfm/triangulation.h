@@ -14,6 +14,11 @@ std::optional<Eigen::Vector3d> TriangulateDlt(
     const std::vector<Rigid3d>& cam_from_world,
     const std::vector<Eigen::Vector2d>& normalised);
 
+// The angle at x between the rays from two camera centres, degrees.
+double TriangulationAngleDeg(const Eigen::Vector3d& x,
+                             const Eigen::Vector3d& c1,
+                             const Eigen::Vector3d& c2);
+
 struct TriangulationOptions {
   double max_error_px = 4.0;   // reprojection error of every kept ray
   double min_angle_deg = 1.5;  // largest angle between kept rays
