@@ -46,3 +46,8 @@ target_link_libraries(obsfm_bench_matching PRIVATE obsfm_host obsfm_matching
                       obsfm_testing opencv_features2d opencv_imgproc CLI11::CLI11)
 set_target_properties(obsfm_bench_matching PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
+
+add_executable(obsfm_bench_bundle_adjustment bench/bench_bundle_adjustment.cc)
+target_link_libraries(obsfm_bench_bundle_adjustment PRIVATE obsfm_sfm CLI11::CLI11)
+set_target_properties(obsfm_bench_bundle_adjustment PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/tools/bench)

@@ -582,6 +582,14 @@ nlohmann::ordered_json RepairToJson(const RepairSummary& r) {
           {"pairs", pairs}};
 }
 
+// Inside Ceres, summed over the mapper's adjustments of one kind.
+nlohmann::ordered_json TimesJson(const BundleAdjustmentTimes& t) {
+  return {{"setup_s", t.setup_s},
+          {"evaluation_s", t.evaluation_s},
+          {"linear_solver_s", t.linear_solver_s},
+          {"linear_solver_iterations", t.linear_solver_iterations}};
+}
+
 }  // namespace
 
 std::string MapSummaryToJson(const MapSummary& s) {
@@ -606,7 +614,9 @@ std::string MapSummaryToJson(const MapSummary& s) {
                  {"registration_s", s.mapper.registration_s},
                  {"triangulation_s", s.mapper.triangulation_s},
                  {"local_ba_s", s.mapper.local_ba_s},
-                 {"global_ba_s", s.mapper.global_ba_s}};
+                 {"global_ba_s", s.mapper.global_ba_s},
+                 {"local_ba", TimesJson(s.mapper.local_ba_times)},
+                 {"global_ba", TimesJson(s.mapper.global_ba_times)}};
   nlohmann::ordered_json models = nlohmann::ordered_json::array();
   for (const ModelStats& m : s.models) {
     models.push_back({{"images", m.images},

@@ -217,6 +217,9 @@ class BundleAdjuster {
     Solve();
     WriteBack();
     summary_.time_s = timer.ElapsedSeconds();
+    BundleAdjustmentTimes& times = summary_.times;
+    times.setup_s = std::max(
+        0.0, summary_.time_s - times.evaluation_s - times.linear_solver_s);
     return summary_;
   }
 
@@ -556,13 +559,17 @@ class BundleAdjuster {
 
   void Solve() {
     ceres::Solver::Options solver;
-    const size_t n = summary_.images;
+    const size_t n = VariablePoseBlocks();
     if (n <= static_cast<size_t>(options_.max_images_dense)) {
       solver.linear_solver_type = ceres::DENSE_SCHUR;
     } else if (n <= static_cast<size_t>(options_.max_images_sparse)) {
       solver.linear_solver_type = ceres::SPARSE_SCHUR;
     } else {
+      // Implicit: conjugate gradients on the reduced camera system without
+      // forming it, whose explicit form costs a point's track length
+      // squared in block products.
       solver.linear_solver_type = ceres::ITERATIVE_SCHUR;
+      solver.use_explicit_schur_complement = false;
       solver.preconditioner_type = ceres::SCHUR_JACOBI;
     }
     solver.linear_solver_ordering = SchurOrdering();
@@ -584,7 +591,31 @@ class BundleAdjuster {
     ceres::Solver::Summary result;
     ceres::Solve(solver, &problem_, &result);
     summary_.iterations = static_cast<int>(result.iterations.size());
+    BundleAdjustmentTimes& times = summary_.times;
+    times.evaluation_s = result.residual_evaluation_time_in_seconds +
+                         result.jacobian_evaluation_time_in_seconds;
+    times.linear_solver_s = result.linear_solver_time_in_seconds;
+    for (const ceres::IterationSummary& step : result.iterations) {
+      times.linear_solver_iterations += step.linear_solver_iterations;
+    }
     summary_.converged = result.termination_type == ceres::CONVERGENCE;
+  }
+
+  // The size of the reduced camera system, in poses: constant ones (a local
+  // adjustment's fixed neighbours) drop out of it.
+  size_t VariablePoseBlocks() const {
+    size_t n = 0;
+    auto count = [&](const std::map<int64_t, PoseBlock>& blocks) {
+      for (const auto& [id, pose] : blocks) {
+        const double* data = pose.params.data();
+        if (problem_.HasParameterBlock(data) &&
+            !problem_.IsParameterBlockConstant(data))
+          ++n;
+      }
+    };
+    count(poses_);
+    count(rig_poses_);
+    return n;
   }
 
   void WriteBack() {
@@ -657,6 +688,22 @@ std::string BundleAdjustmentSummary::BriefReport() const {
       "iterations, {:.2f} s{}",
       images, points, residuals, initial_rmse_px, final_rmse_px, iterations,
       time_s, converged ? "" : " (not converged)");
+}
+
+BundleAdjustmentTimes& BundleAdjustmentTimes::operator+=(
+    const BundleAdjustmentTimes& other) {
+  setup_s += other.setup_s;
+  evaluation_s += other.evaluation_s;
+  linear_solver_s += other.linear_solver_s;
+  linear_solver_iterations += other.linear_solver_iterations;
+  return *this;
+}
+
+std::string BundleAdjustmentTimes::Report() const {
+  return fmt::format(
+      "setup {:.2f} s, evaluation {:.2f} s, linear solver {:.2f} s ({} "
+      "iterations)",
+      setup_s, evaluation_s, linear_solver_s, linear_solver_iterations);
 }
 
 BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,

@@ -43,15 +43,17 @@ struct BundleAdjustmentOptions {
   int num_threads = 0;  // 0: all cores
   // One more thread for every this many residuals, up to num_threads.
   int min_residuals_per_thread = 100000;
-  // Linear solver: DENSE_SCHUR up to this many images, SPARSE_SCHUR up to
-  // the next, ITERATIVE_SCHUR (Schur-Jacobi preconditioner) above. Dense
-  // pays up to a few hundred images of an oblique block, whose reduced
-  // camera matrix is nearly full (measured on 165 images: a tenth less
-  // linear solver time than sparse). Sparse up to 5000 (COLMAP: 1000):
-  // on a 2000-image block the iterative solver's conjugate gradients took
-  // the whole profile (README, mapper benchmarks).
+  // Linear solver by the variable poses: DENSE_SCHUR up to this many,
+  // SPARSE_SCHUR up to the next, ITERATIVE_SCHUR above (implicit Schur
+  // complement, Schur-Jacobi preconditioner). The explicit reduced camera
+  // system costs every point its track length squared in block products
+  // (tracks of 21 images on a 1000-image oblique block): one global
+  // adjustment of that block took 99 s sparse, 25 s iterative, to the same
+  // RMSE in as many iterations; 18 s against 7 s at 500 images
+  // (tools/bench/bench_bundle_adjustment.cc, README). Dense stays up to a
+  // few hundred images, where the direct solve is as fast and exact.
   int max_images_dense = 200;
-  int max_images_sparse = 5000;
+  int max_images_sparse = 200;
 
   void Check() const;  // throws std::invalid_argument
 };
@@ -102,11 +104,24 @@ struct BundleAdjustmentConfig {
   std::vector<ControlPointBlock>* control_points = nullptr;
 };
 
+// Where an adjustment's time went: building the problem (ours and Ceres'
+// preprocessor), residuals and Jacobians, and the linear solver (Schur
+// elimination and factorization or conjugate gradients); summed over runs
+// for the mapper's profile.
+struct BundleAdjustmentTimes {
+  double setup_s = 0, evaluation_s = 0, linear_solver_s = 0;
+  // Conjugate gradient steps (a direct solver counts 1 a solve).
+  size_t linear_solver_iterations = 0;
+  BundleAdjustmentTimes& operator+=(const BundleAdjustmentTimes& other);
+  std::string Report() const;
+};
+
 struct BundleAdjustmentSummary {
   size_t images = 0, points = 0, residuals = 0;
   double initial_rmse_px = 0, final_rmse_px = 0;
   int iterations = 0;
   double time_s = 0;
+  BundleAdjustmentTimes times;
   bool converged = false;
   std::string BriefReport() const;
 };

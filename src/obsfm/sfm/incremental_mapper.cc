@@ -653,6 +653,7 @@ class Mapper {
     ba.max_num_iterations = options_.local_ba_max_iterations;
     const BundleAdjustmentSummary s = BundleAdjust(ba, config, rec);
     spdlog::debug("map: local BA {}", s.BriefReport());
+    summary_->local_ba_times += s.times;
     ++summary_->local_ba_runs;
     std::vector<int64_t> points;
     for (const int64_t id : config.variable_images) {
@@ -714,6 +715,8 @@ class Mapper {
           "map: global BA {}; {} observations filtered, {} points "
           "retriangulated",
           s.BriefReport(), removed, created);
+      spdlog::debug("map: global BA time: {}", s.times.Report());
+      summary_->global_ba_times += s.times;
       LogCameras(*rec);
       const double change =
           before ? static_cast<double>(removed + created) / before : 0.0;

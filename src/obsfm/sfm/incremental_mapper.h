@@ -86,6 +86,7 @@ struct MapperSummary {
   // Where the time went (seconds).
   double init_s = 0, registration_s = 0, triangulation_s = 0, local_ba_s = 0,
          global_ba_s = 0;
+  BundleAdjustmentTimes local_ba_times, global_ba_times;  // inside Ceres
   double time_s = 0;
 };
 

@@ -121,6 +121,68 @@ void CheckLocalAdjustmentHoldsFixedPoints(const Reconstruction& mapped) {
   }
 }
 
+// The iterative solver (implicit Schur complement, used above a few hundred
+// images) against the dense direct one on the same global adjustment: poses
+// knocked off (0.05 deg, 0.2 m, a pixel or two) and points displaced (5 cm),
+// both must bring the model back to the truth as closely.
+void CheckIterativeSolverMatchesDense(const Reconstruction& mapped,
+                                      const SyntheticScene& scene) {
+  auto knocked = [&] {
+    Reconstruction rec = mapped;
+    int i = 0;
+    for (const int64_t id : rec.RegisteredImageIds()) {
+      Rigid3d& pose = rec.images.at(id).cam_from_world;
+      const double sign = (i++ % 2) ? 1 : -1;
+      pose.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(
+                          sign * 0.05 * M_PI / 180, Eigen::Vector3d::UnitY())) *
+                      pose.rotation;
+      pose.translation += Eigen::Vector3d(0, sign * 0.2, 0);
+    }
+    std::vector<int64_t> points;
+    for (const auto& [pid, point] : rec.points()) points.push_back(pid);
+    for (const int64_t pid : points) {
+      rec.mutable_point(pid).xyz += Eigen::Vector3d(0.05, -0.05, 0.05);
+    }
+    return rec;
+  };
+  BundleAdjustmentConfig config;
+  const std::vector<int64_t> ids = mapped.RegisteredImageIds();
+  config.variable_images.insert(ids.begin(), ids.end());
+  config.gauge_image1 = ids[0];
+  config.gauge_image2 = ids[1];
+  config.refine_intrinsics = true;
+  BundleAdjustmentOptions dense_options;
+  dense_options.max_num_iterations = 50;
+  BundleAdjustmentOptions iterative_options = dense_options;
+  iterative_options.max_images_dense = iterative_options.max_images_sparse = 0;
+  Reconstruction dense = knocked(), iterative = knocked();
+  const BundleAdjustmentSummary d = BundleAdjust(dense_options, config, &dense);
+  const BundleAdjustmentSummary it =
+      BundleAdjust(iterative_options, config, &iterative);
+  std::printf("dense: %s (%s)\niterative: %s (%s)\n", d.BriefReport().c_str(),
+              d.times.Report().c_str(), it.BriefReport().c_str(),
+              it.times.Report().c_str());
+  EXPECT_GT(d.initial_rmse_px, 2 * d.final_rmse_px);  // there was work
+  EXPECT_NEAR(it.final_rmse_px, d.final_rmse_px, 0.005);
+  EXPECT_GT(it.times.linear_solver_s, 0);
+  // Both stop at the cost's relative tolerance in a valley a centimetre or
+  // so wide: each must be as close to the truth as the other.
+  const PoseErrors de = ErrorsAgainstTruth(dense, scene);
+  const PoseErrors ie = ErrorsAgainstTruth(iterative, scene);
+  std::printf(
+      "against the truth: dense %.4f m %.4f deg, iterative %.4f m "
+      "%.4f deg\n",
+      de.center_rmse_m, de.rotation_rmse_deg, ie.center_rmse_m,
+      ie.rotation_rmse_deg);
+  EXPECT_LT(ie.center_rmse_m, 1.1 * de.center_rmse_m + 0.005);
+  EXPECT_LT(ie.rotation_rmse_deg, 1.1 * de.rotation_rmse_deg + 0.001);
+  for (const auto& [id, camera] : dense.cameras) {
+    EXPECT_NEAR(iterative.cameras.at(id).intrinsics.focal_px,
+                camera.intrinsics.focal_px, 0.1)
+        << "camera " << id;
+  }
+}
+
 // The synthetic check: a five-camera oblique block, sigma 0.5 px,
 // 10 % wrong matches in every pair, focal priors 2 % off, no distortion prior.
 TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
@@ -175,6 +237,7 @@ TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
   }
   // The fit averages 90 priors: about 2 m / sqrt(90) x a few.
   EXPECT_LT(std::sqrt(error2 / n), 1.0);
+  CheckIterativeSolverMatchesDense(rec, scene);  // in metres now
 
   // Rig constraints: one pose per exposure (five images), cam_from_rig
   // estimated then refined, GNSS priors. The rig must match the true mounts
