@@ -58,11 +58,13 @@ int main(int argc, char** argv) {
   app.add_option("--solver", solver, "auto, dense, sparse or iterative")
       ->capture_default_str();
   app.add_option("--threads", options.num_threads, "0: all cores")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--iterations", options.max_num_iterations)
       ->capture_default_str();
   app.add_option("--point-noise", point_noise, "model units")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--intrinsics", intrinsics, "refine focal length and k1 k2");
   CLI11_PARSE(app, argc, argv);
   try {

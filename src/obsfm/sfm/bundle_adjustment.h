@@ -44,10 +44,10 @@ struct BundleAdjustmentOptions {
   // One more thread for every this many residuals, up to num_threads.
   int min_residuals_per_thread = 100000;
   // Linear solver by the variable poses: DENSE_SCHUR up to this many,
-  // SPARSE_SCHUR up to the next, ITERATIVE_SCHUR above (implicit Schur
-  // complement, Schur-Jacobi preconditioner). The explicit reduced camera
-  // system costs every point its track length squared in block products
-  // (tracks of 21 images on a 1000-image oblique block): one global
+  // SPARSE_SCHUR up to the next (by default none), ITERATIVE_SCHUR above
+  // (implicit Schur complement, Schur-Jacobi preconditioner). The explicit
+  // reduced camera system costs every point its track length squared in block
+  // products (tracks of 21 images on a 1000-image oblique block): one global
   // adjustment of that block took 99 s sparse, 25 s iterative, to the same
   // RMSE in as many iterations; 18 s against 7 s at 500 images
   // (tools/bench/bench_bundle_adjustment.cc, README). Dense stays up to a

@@ -285,26 +285,18 @@ class Mapper {
     std::vector<std::pair<TrackElement, TrackElement>> sample;
     const size_t stride = std::max<size_t>(1, corr.size() / kInitSamplePoints);
     for (size_t i = 0; i < corr.size(); i += stride) sample.push_back(corr[i]);
-    struct Candidate {
-      double rmse_px;
-      Rigid3d pose;
-    };
-    std::vector<Candidate> candidates;
+    fit.rmse_px = std::numeric_limits<double>::infinity();
     for (const Rigid3d& cam2_from_cam1 : hypotheses) {
       image2.cam_from_world = cam2_from_cam1;
       const TwoViewModel model = TriangulatePair(*rec, pair, sample);
       if (model.points.size() < sample.size() / 4) continue;
+      ++fit.hypotheses;
       const auto [rmse, pose] = AdjustedTwoViewRmse(rec, pair, model);
-      candidates.push_back({rmse, pose});
+      if (rmse >= fit.rmse_px) continue;
+      fit.rmse_px = rmse;
+      fit.cam2_from_cam1 = pose;
     }
-    fit.rmse_px = std::numeric_limits<double>::infinity();
-    for (const Candidate& c : candidates) {
-      if (c.rmse_px >= fit.rmse_px) continue;
-      fit.rmse_px = c.rmse_px;
-      fit.cam2_from_cam1 = c.pose;
-    }
-    fit.hypotheses = static_cast<int>(candidates.size());
-    if (!candidates.empty()) {
+    if (fit.hypotheses > 0) {
       image2.cam_from_world = fit.cam2_from_cam1;
       const TwoViewModel model = TriangulatePair(*rec, pair, corr);
       fit.median_angle_deg = model.median_angle_deg;

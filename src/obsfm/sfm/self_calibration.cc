@@ -310,9 +310,13 @@ BundleAdjustmentSummary BundleAdjustWithSelfCalibration(
     spdlog::warn("self-calibration: {}", line);
     state->events.push_back(line);
   }
-  if (!data_disagree) return held;
-  refined_result.Restore(rec, config);
-  return first;
+  // The kept adjustment's result; time spent on both (the mapper's profile).
+  BundleAdjustmentSummary result = data_disagree ? first : held;
+  result.time_s = first.time_s + held.time_s;
+  result.times = first.times;
+  result.times += held.times;
+  if (data_disagree) refined_result.Restore(rec, config);
+  return result;
 }
 
 }  // namespace obsfm
