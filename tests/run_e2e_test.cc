@@ -113,6 +113,48 @@ TEST_F(RunE2eTest, DemoOrientsEveryImageAccurately) {
       std::regex_match(pairs.lines[0], std::regex(R"(s\S+\.jpg s\S+\.jpg)")));
 }
 
+// The global mapper on a copy of the demo's database (the same verified
+// pairs; --no-repair: the run's repair pairs are in it): every image
+// oriented, in the GNSS frame without a similarity, camera centres and
+// rotations at least as close to the truth as the incremental run's (10 %
+// and a centimetre / a hundredth of a degree for ties).
+TEST_F(RunE2eTest, GlobalMapperOrientsTheBlockAsWellAsIncremental) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  const Json incremental = Summary();
+  const fs::path out = root_ / "global";
+  fs::create_directories(out);
+  fs::copy_file(Workspace() / "database.db", out / "database.db",
+                fs::copy_options::overwrite_existing);
+  const fs::path b = Block();
+  const auto mapped = RunCommand(fmt::format(
+      "{} -v 0 map --mapper global --no-repair --database {} --images {} "
+      "--pos {} --rig {} --gcp {} --truth {} --truth-rig {} --out {}",
+      kObsfm, (out / "database.db").string(), (b / "images").string(),
+      (b / "pos.csv").string(), (b / "rig.json").string(),
+      (b / "gcp_list.txt").string(), (b / "truth.csv").string(),
+      (b / "truth_rig.json").string(), out.string()));
+  ASSERT_EQ(mapped.code, 0) << mapped.out;
+  const Json global =
+      Json::parse(ReadFileBytes((out / "summary.json").string()));
+  EXPECT_EQ(incremental["mapper_kind"], "incremental");
+  EXPECT_EQ(global["mapper_kind"], "global");
+  EXPECT_TRUE(global["global_mapper"]["rotations_from_priors"].get<bool>());
+  EXPECT_EQ(global["images_oriented"], 30) << global["unregistered"].dump();
+  EXPECT_LT(global["reprojection_rmse_px"].get<double>(), 1.0);
+  const double position = global["gt"]["position_rmse_m"];
+  const double rotation = global["gt"]["rotation_rmse_deg"];
+  std::printf("global %.4f m %.4f deg, incremental %.4f m %.4f deg\n", position,
+              rotation, incremental["gt"]["position_rmse_m"].get<double>(),
+              incremental["gt"]["rotation_rmse_deg"].get<double>());
+  EXPECT_LE(position,
+            1.1 * incremental["gt"]["position_rmse_m"].get<double>() + 0.01);
+  EXPECT_LE(rotation,
+            1.1 * incremental["gt"]["rotation_rmse_deg"].get<double>() + 0.01);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(global["gcp"]["check_rmse_m"][k].get<double>(), 1.0);
+  }
+}
+
 // The GPU backends (lavapipe and PoCL on CPU-only machines: SIFT and
 // matching) orient the block as the CPU path does: the same pairs
 // verified, the same images, the reprojection RMSE within 5 %, every

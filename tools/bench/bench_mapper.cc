@@ -38,6 +38,12 @@ int main(int argc, char** argv) {
   app.add_option("--focal-prior-error", options.focal_prior_error,
                  "share by which the prior focal length is off")
       ->capture_default_str();
+  app.add_option("--attitude-sigma", options.attitude_sigma_deg,
+                 "attitude prior noise, degrees each axis (IMU and mount)")
+      ->capture_default_str();
+  app.add_option("--gnss-sigma", options.gnss_sigma_m,
+                 "GNSS prior noise, metres each axis")
+      ->capture_default_str();
   app.add_option("--pairs-per-image", options.pairs_per_image,
                  "keep each image's K strongest pairs (0: every pair with 20 "
                  "shared points)")
@@ -73,6 +79,10 @@ int main(int argc, char** argv) {
         d.name = image.name;
         d.camera_id = image.camera_id;
         if (image.prior_center) d.prior_t = *image.prior_center;
+        if (image.prior_rotation) {
+          const Eigen::Quaterniond& q = *image.prior_rotation;
+          d.prior_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
+        }
         if (db.WriteImage(d) != id) throw std::runtime_error("image ids");
         FeatureKeypoints keypoints;
         for (const Eigen::Vector2d& p : image.points2D) {

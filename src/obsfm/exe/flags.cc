@@ -187,6 +187,21 @@ void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m) {
                 "pair (COLMAP ignores them)");
 }
 
+void AddMapperKindFlag(CLI::App* cmd, MapStageOptions& map) {
+  cmd->add_option_function<std::string>(
+         "--mapper",
+         [&map](const std::string& kind) {
+           map.mapper_kind = kind == "global"
+                                 ? MapStageOptions::MapperKind::kGlobal
+                                 : MapStageOptions::MapperKind::kIncremental;
+         },
+         "incremental, or global: rotation averaging from the attitude "
+         "priors and positioning from the GNSS priors, then bundle adjustment "
+         "(needs GNSS priors)")
+      ->check(CLI::IsMember({"incremental", "global"}))
+      ->default_str("incremental");
+}
+
 void AddRepairFlags(CLI::App* cmd, RepairOptions& r) {
   cmd->add_flag("!--no-repair", r.enabled,
                 "no extra pairs matched for weakly registered images");

@@ -143,6 +143,9 @@ struct RunFlags {
 // obsfm_run.json) in it, save the file `allowed` (map's --database).
 void MakeOutputFolder(const std::string& out, const std::string& allowed = "");
 
+// --mapper incremental|global (map, run).
+void AddMapperKindFlag(CLI::App* cmd, MapStageOptions& map);
+
 // Self-calibration of the mapper (map, run): what is refined, the priors
 // and the bounds that keep the intrinsics physical.
 void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m);

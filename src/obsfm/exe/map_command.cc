@@ -18,7 +18,8 @@ namespace obsfm::cli {
 
 void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   auto* cmd = app.add_subcommand(
-      "map", "incremental SfM + bundle adjustment + georeferencing");
+      "map",
+      "SfM (incremental or global) + bundle adjustment + georeferencing");
   auto flags = std::make_shared<PriorFlags>();
   auto database = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
@@ -71,6 +72,7 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
                   "points below this triangulation angle are filtered, degrees")
       ->capture_default_str()
       ->check(CheckedBy(&IncrementalMapperOptions::filter_min_tri_angle_deg));
+  AddMapperKindFlag(cmd, *options);
   AddSelfCalibrationFlags(cmd, m);
   AddRepairFlags(cmd, options->repair);
   cmd->add_flag(

@@ -37,6 +37,7 @@ void AddRunCommand(CLI::App& app, std::function<int()>& run) {
       ->capture_default_str()
       ->check(CheckedBy(&RunOptions::max_images_without_priors));
   flags->Add(cmd, *o);
+  AddMapperKindFlag(cmd, o->map);
   AddSelfCalibrationFlags(cmd, o->map.mapper);
   AddRepairFlags(cmd, o->map.repair);
   AddTruthFlags(cmd, o->truth, o->truth_rig);

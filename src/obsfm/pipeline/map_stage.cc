@@ -292,6 +292,82 @@ MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
   return mapper_input;
 }
 
+// The global mapper's options from the map stage's: triangulation,
+// filtering, adjustment and self-calibration as the incremental mapper's.
+GlobalMapperOptions GlobalOptionsOf(const MapStageOptions& options) {
+  GlobalMapperOptions g = options.global;
+  const IncrementalMapperOptions& m = options.mapper;
+  g.triangulation = m.triangulation;
+  g.ignore_two_view_tracks = m.ignore_two_view_tracks;
+  g.filter_max_error_px = m.filter_max_error_px;
+  g.filter_min_tri_angle_deg = m.filter_min_tri_angle_deg;
+  g.ba = m.ba;
+  g.calibration = m.calibration;
+  g.min_model_size = m.min_model_size;
+  g.multiple_models = m.multiple_models;
+  g.abs_pose_max_error_px = m.abs_pose_max_error_px;
+  g.abs_pose_min_num_inliers = m.abs_pose_min_num_inliers;
+  g.progress = m.progress;
+  g.num_threads = options.num_threads;
+  return g;
+}
+
+// Step 2: the mapper the options name; the global one only for a block
+// with GNSS priors (else incremental, with a warning).
+std::vector<Reconstruction> RunMapper(const MapperInput& input,
+                                      const MapStageOptions& options,
+                                      MapSummary* summary) {
+  bool global = options.mapper_kind == MapStageOptions::MapperKind::kGlobal;
+  if (global) {
+    const size_t with_gnss =
+        std::count_if(input.scene.images.begin(), input.scene.images.end(),
+                      [](const auto& entry) {
+                        return entry.second.prior_center.has_value();
+                      });
+    if (with_gnss < 3) {
+      const std::string warning = fmt::format(
+          "global mapper: {} of {} images have a GNSS prior (it positions by "
+          "them): mapped incrementally",
+          with_gnss, input.scene.images.size());
+      spdlog::warn("map: {}", warning);
+      summary->warnings.push_back(warning);
+      global = false;
+    }
+  }
+  if (global) {
+    summary->mapper_kind = "global";
+    summary->global = GlobalMapperReport();
+    return RunGlobalMapper(input, GlobalOptionsOf(options), &summary->mapper,
+                           &summary->global);
+  }
+  summary->mapper_kind = "incremental";
+  IncrementalMapperOptions mapper_options = options.mapper;
+  mapper_options.ba.num_threads = options.num_threads;
+  return RunIncrementalMapper(input, mapper_options, &summary->mapper);
+}
+
+// The fit of a model in the GNSS frame (the global mapper's) to its priors,
+// as GeoreferenceToPriors reports it, without moving it.
+GeoreferenceResult FitToPriors(const GeoreferenceOptions& options,
+                               const Reconstruction& rec) {
+  GeoreferenceResult r;
+  double s2 = 0;
+  for (const int64_t id : rec.RegisteredImageIds()) {
+    const SfmImage& image = rec.images.at(id);
+    if (!image.prior_center) continue;
+    ++r.images_with_priors;
+    const double bound = options.max_error_m > 0 ? options.max_error_m
+                                                 : 3 * image.prior_sigma.norm();
+    const double error = (image.Center() - *image.prior_center).norm();
+    if (error > bound) continue;
+    ++r.inliers;
+    s2 += error * error;
+  }
+  r.ok = r.inliers >= static_cast<size_t>(options.min_inliers);
+  r.rmse_m = r.inliers ? std::sqrt(s2 / r.inliers) : 0;
+  return r;
+}
+
 // Steps 0-2 of MapDatabase: the repair before mapping, tracks and the
 // mapper, and when the mapper left images out of the largest model and the
 // repair finds verified pairs joining them to it, tracks and mapper again.
@@ -322,10 +398,8 @@ std::vector<Reconstruction> RepairAndMap(
         LoadTracks(input, options, only_pairs, &summary, gcps);
     stage("tracks", t1);
     Timer t2;
-    IncrementalMapperOptions mapper_options = options.mapper;
-    mapper_options.ba.num_threads = options.num_threads;
     std::vector<Reconstruction> models =
-        RunIncrementalMapper(mapper_input, mapper_options, &summary.mapper);
+        RunMapper(mapper_input, options, &summary);
     summary.unregistered = summary.mapper.unregistered;
     stage("mapper", t2);
     std::set<std::string> oriented;
@@ -431,7 +505,11 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
 
   // 3. Similarity to the GNSS priors; 4. BA with the priors.
   Timer t3;
-  if (!models.empty()) {
+  const bool in_gnss_frame = summary.mapper_kind == "global";
+  if (!models.empty() && in_gnss_frame) {
+    summary.georeference = FitToPriors(options.georeference, models[0]);
+    summary.georeferenced = true;
+  } else if (!models.empty()) {
     summary.georeference =
         GeoreferenceToPriors(options.georeference, &models[0]);
     summary.georeferenced = summary.georeference.ok;
@@ -448,7 +526,10 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
     ba->rig_constraints = true;
     ba->refine_cam_from_rig = options.refine_cam_from_rig;
   };
-  if (summary.georeferenced && options.gnss_bundle_adjustment) {
+  // The global mapper adjusted with the priors all along; with rig
+  // constraints it needs this adjustment still.
+  if (summary.georeferenced && options.gnss_bundle_adjustment &&
+      (!in_gnss_frame || options.rig_constraints)) {
     BundleAdjustmentOptions ba = options.mapper.ba;
     use_rig(&ba);
     ba.use_position_priors = true;
@@ -590,6 +671,45 @@ nlohmann::ordered_json TimesJson(const BundleAdjustmentTimes& t) {
           {"linear_solver_iterations", t.linear_solver_iterations}};
 }
 
+nlohmann::ordered_json GlobalToJson(const GlobalMapperReport& g) {
+  nlohmann::ordered_json dropped = nlohmann::ordered_json::array();
+  for (const GlobalMapperReport::DroppedPair& d : g.dropped_pairs) {
+    if (dropped.size() >= 1000) break;
+    dropped.push_back({{"image1", d.image1},
+                       {"image2", d.image2},
+                       {"residual_deg", d.residual_deg}});
+  }
+  const GlobalPositioningSummary& p = g.positioning;
+  return {{"pairs", g.pairs},
+          {"relative_poses", g.relative_poses},
+          {"relative_poses_from_prior", g.relative_poses_from_prior},
+          {"rotations_from_priors", g.rotations_from_priors},
+          {"frame_pairs", g.frame_pairs},
+          {"frame_rms_deg", g.frame_rms_deg},
+          {"rotation_averaging_rounds", g.rotation_averaging_rounds},
+          {"rotation_rms_residual_deg", g.rotation_rms_residual_deg},
+          {"pairs_readmitted", g.pairs_readmitted},
+          {"pairs_dropped", g.dropped_pairs.size()},
+          {"dropped", dropped},
+          {"components", g.components},
+          {"images_from_prior", g.images_from_prior},
+          {"positioning",
+           {{"images", p.images},
+            {"images_with_prior", p.images_with_prior},
+            {"tracks", p.tracks},
+            {"rays", p.observations},
+            {"initial_rms_deg", p.initial_rms_deg},
+            {"final_rms_deg", p.final_rms_deg},
+            {"iterations", p.iterations}}},
+          {"ba_rounds", g.ba_rounds},
+          {"images_reregistered", g.images_reregistered},
+          {"relative_pose_s", g.relative_pose_s},
+          {"rotation_averaging_s", g.rotation_averaging_s},
+          {"positioning_s", g.positioning_s},
+          {"triangulation_s", g.triangulation_s},
+          {"ba_s", g.ba_s}};
+}
+
 }  // namespace
 
 std::string MapSummaryToJson(const MapSummary& s) {
@@ -608,6 +728,8 @@ std::string MapSummaryToJson(const MapSummary& s) {
   for (const auto& [name, seconds] : s.timings_s) timings[name] = seconds;
   j["timings_s"] = timings;
   j["tracks"] = s.tracks;
+  j["mapper_kind"] = s.mapper_kind;
+  if (s.mapper_kind == "global") j["global_mapper"] = GlobalToJson(s.global);
   j["mapper"] = {{"local_ba_runs", s.mapper.local_ba_runs},
                  {"global_ba_runs", s.mapper.global_ba_runs},
                  {"init_s", s.mapper.init_s},

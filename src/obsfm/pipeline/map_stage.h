@@ -10,6 +10,7 @@
 #include "obsfm/priors/image_priors.h"
 #include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/georeference.h"
+#include "obsfm/sfm/global_mapper.h"
 #include "obsfm/sfm/ground_control.h"
 #include "obsfm/sfm/incremental_mapper.h"
 #include "obsfm/sfm/model_comparison.h"
@@ -20,7 +21,14 @@ struct MapStageOptions {
   // Step 0: more pairs for weakly connected images (with candidates in the
   // input; `--no-repair`).
   RepairOptions repair;
+  // Step 2: incremental (the default) or global (needs GNSS priors; a block
+  // without falls back to incremental with a warning). The global mapper
+  // takes its triangulation, filtering, BA and self-calibration settings
+  // from `mapper`.
+  enum class MapperKind { kIncremental, kGlobal };
+  MapperKind mapper_kind = MapperKind::kIncremental;
   IncrementalMapperOptions mapper;
+  GlobalMapperOptions global;
   GeoreferenceOptions georeference;
   // After the similarity to the GNSS priors, a bundle adjustment with the
   // priors as weighted residuals (beyond the paper).
@@ -59,6 +67,8 @@ struct MapSummary {
   std::vector<ModelStats> models;  // largest first; [0] is `sparse/`
   std::map<std::string, std::string> unregistered;  // name: why
   MapperSummary mapper;
+  std::string mapper_kind = "incremental";  // the one that ran
+  GlobalMapperReport global;                // when global
   std::vector<CameraReport> cameras;
   bool georeferenced = false;
   GeoreferenceResult georeference;
@@ -114,8 +124,10 @@ std::map<std::string, PoseSample> ReadTruthFile(const std::string& truth_path,
                                                 const std::string& rig_path);
 
 // Stage 5 in numbered, timed steps: (0) repair (RepairWeakImages), (1) tracks
-// from the database, (2) incremental mapping with local and global BA, (3)
-// similarity to the GNSS priors, (4) BA with the priors, (4b) absolute BA with
+// from the database, (2) incremental mapping with local and global BA (or
+// the global mapper, whose models are in the GNSS frame already: no 3 and
+// 4 unless rig constraints ask for 4), (3) similarity to the GNSS priors,
+// (4) BA with the priors, (4b) absolute BA with
 // ground control points and their residuals, (5) colours, (6) export (with GCPs
 // also georeferenced/cameras.csv and points.ply in the GCP file's CRS): sparse/
 // (COLMAP text model of the largest model; further models in sparse/N/),

@@ -70,6 +70,11 @@ MapperInput LoadMapperInput(const Database& db,
     }
     image.point3D_ids.assign(image.points2D.size(), -1);
     if (d.prior_t.allFinite()) image.prior_center = d.prior_t;
+    if (d.prior_q.allFinite() && d.prior_q.norm() > 0.5) {
+      image.prior_rotation = Eigen::Quaterniond(d.prior_q[0], d.prior_q[1],
+                                                d.prior_q[2], d.prior_q[3])
+                                 .normalized();
+    }
     input.scene.images[d.image_id] = std::move(image);
   }
   for (VerifiedPair& pair : db.ReadVerifiedPairs()) {

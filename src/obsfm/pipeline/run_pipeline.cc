@@ -208,7 +208,8 @@ std::string RepairSettings(const RepairOptions& r) {
 
 // The inputs against the workspace's record: other images, POS or rig is
 // an error (unless everything from extract on is redone); another GCP or
-// truth file or other self-calibration settings redo from map, another pair
+// truth file, other self-calibration or repair settings or another mapper
+// redo from map, another pair
 // method from pairs.
 Redo PipelineRun::CheckInputs(size_t num_stages) {
   Redo redo{num_stages, false};
@@ -225,7 +226,12 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
       {"gcp", FileFingerprint(o_.gcp)},
       {"truth", FileFingerprint(o_.truth)},
       {"self-calibration", SelfCalibrationSettings(o_.map.mapper)},
-      {"repair", RepairSettings(o_.map.repair)}};
+      {"repair", RepairSettings(o_.map.repair)},
+      // Empty for the incremental mapper: workspaces from before the
+      // global one read as incremental.
+      {"mapper", o_.map.mapper_kind == MapStageOptions::MapperKind::kGlobal
+                     ? "global"
+                     : ""}};
   if (ws_.HasInputs()) {
     const std::vector<std::string> changed = ws_.ChangedInputs(inputs);
     if (!changed.empty() && redo.from > kExtract) {
@@ -244,8 +250,9 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
     }
     for (const std::string& key : ws_.ChangedInputs(map_inputs)) {
       if (redo.from > kMap) {
+        const bool file = key == "gcp" || key == "truth";
         spdlog::warn("run: the {} {} changed: redoing from map", key,
-                     key == "self-calibration" ? "settings" : "file");
+                     file ? "file" : "settings");
         redo.from = kMap;
       }
     }

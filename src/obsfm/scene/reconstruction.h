@@ -68,6 +68,9 @@ struct SfmImage {
   // standard deviations (metres), when known.
   std::optional<Eigen::Vector3d> prior_center;
   Eigen::Vector3d prior_sigma = Eigen::Vector3d::Constant(5.0);
+  // Attitude prior (IMU and rig mount: cam_from_world rotation), when known;
+  // the global mapper starts rotation averaging from it.
+  std::optional<Eigen::Quaterniond> prior_rotation;
 
   Eigen::Vector3d Center() const {
     return -(cam_from_world.rotation.conjugate() * cam_from_world.translation);

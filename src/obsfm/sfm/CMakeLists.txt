@@ -2,6 +2,8 @@ obsfm_add_library(obsfm_sfm
   SRCS tracks.cc triangulation.cc reprojection_cost.cc bundle_adjustment.cc
        self_calibration.cc relative_pose.cc
        incremental_mapper.cc georeference.cc
+       rotation_averaging.cc global_positioning.cc global_mapper.cc
+       absolute_pose.cc
        colmap_model.cc ground_control.cc model_comparison.cc
   DEPS obsfm_scene obsfm_matching obsfm_geometry obsfm_util Ceres::ceres
        opencv_core opencv_calib3d)
@@ -16,3 +18,7 @@ obsfm_add_test(sfm self_calibration_test SRCS self_calibration_test.cc
   DEPS obsfm_testing)
 obsfm_add_test(sfm relative_pose_test SRCS relative_pose_test.cc
   DEPS obsfm_sfm)
+obsfm_add_test(sfm rotation_averaging_test SRCS rotation_averaging_test.cc
+  DEPS obsfm_sfm)
+obsfm_add_test(sfm global_mapper_test SRCS global_mapper_test.cc
+  DEPS obsfm_testing)

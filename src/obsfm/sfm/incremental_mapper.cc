@@ -13,6 +13,7 @@
 #include <unordered_map>
 
 #include "obsfm/matching/two_view.h"
+#include "obsfm/sfm/absolute_pose.h"
 #include "obsfm/sfm/relative_pose.h"
 #include "obsfm/util/timer.h"
 
@@ -423,55 +424,31 @@ class Mapper {
     SfmImage& image = rec->images.at(image_id);
     const CameraIntrinsics& camera =
         rec->cameras.at(image.camera_id).intrinsics;
-    std::vector<cv::Point3d> object;
-    std::vector<cv::Point2d> normalised;
+    std::vector<Eigen::Vector2d> pixels;
+    std::vector<Eigen::Vector3d> points;
     std::vector<std::pair<uint32_t, int64_t>> features;  // feature, point
     const auto& tracks = input_.tracks.feature_track.at(image_id);
     const std::vector<bool> supported = SupportedFeatures(*rec, image_id);
     for (uint32_t i = 0; i < tracks.size(); ++i) {
       if (!supported[i]) continue;
       const int64_t pid = track_point_[tracks[i]];
-      const Eigen::Vector3d& x = rec->point(pid).xyz;
-      const Eigen::Vector3d ray = camera.PixelToRay(image.points2D[i]);
-      object.emplace_back(x.x(), x.y(), x.z());
-      normalised.emplace_back(ray.x(), ray.y());
+      pixels.push_back(image.points2D[i]);
+      points.push_back(rec->point(pid).xyz);
       features.push_back({i, pid});
-    }
-    const double threshold = options_.abs_pose_max_error_px / camera.focal_px;
-    cv::Mat rvec, tvec;
-    std::vector<int> inliers;
-    bool ok = false;
-    try {
-      ok = cv::solvePnPRansac(object, normalised, cv::Mat::eye(3, 3, CV_64F),
-                              cv::noArray(), rvec, tvec, false, 2000, threshold,
-                              0.9999, inliers, cv::SOLVEPNP_AP3P);
-    } catch (const cv::Exception&) {
-      ok = false;
     }
     auto fail = [&](const std::string& why) {
       last_failure_[image_id] = why;
       return false;
     };
-    if (!ok || inliers.size() <
-                   static_cast<size_t>(options_.abs_pose_min_num_inliers)) {
+    size_t inliers = 0;
+    const std::optional<Rigid3d> pose = EstimateAbsolutePose(
+        camera, pixels, points, options_.abs_pose_max_error_px,
+        static_cast<size_t>(options_.abs_pose_min_num_inliers), &inliers);
+    if (!pose) {
       return fail(fmt::format("pose estimation failed ({} inliers of {})",
-                              inliers.size(), object.size()));
+                              inliers, points.size()));
     }
-    std::vector<cv::Point3d> in_object;
-    std::vector<cv::Point2d> in_normalised;
-    for (const int i : inliers) {
-      in_object.push_back(object[i]);
-      in_normalised.push_back(normalised[i]);
-    }
-    cv::solvePnPRefineLM(in_object, in_normalised, cv::Mat::eye(3, 3, CV_64F),
-                         cv::noArray(), rvec, tvec);
-    cv::Mat rm;
-    cv::Rodrigues(rvec, rm);
-    Eigen::Matrix3d r;
-    Eigen::Vector3d t;
-    cv::cv2eigen(rm, r);
-    cv::cv2eigen(tvec, t);
-    image.cam_from_world = {Eigen::Quaterniond(r).normalized(), t};
+    image.cam_from_world = *pose;
     image.registered = true;
     // Observations of the refined pose within the RANSAC error.
     size_t kept = 0;
@@ -544,30 +521,12 @@ class Mapper {
   // Triangulates a track without a point; adds the unassigned registered
   // elements of a track with one when they reproject within the error.
   size_t TriangulateOrExtend(Reconstruction* rec, int32_t t) {
-    const auto& track = input_.tracks.tracks[t];
-    if (options_.ignore_two_view_tracks && track.size() < 3) return 0;
-    std::vector<TrackElement> free;
-    for (const TrackElement& e : track) {
-      const SfmImage& image = rec->images.at(e.image_id);
-      if (image.registered && image.point3D_ids[e.point2D_idx] < 0) {
-        free.push_back(e);
-      }
-    }
-    if (free.empty()) return 0;
-    const int64_t pid = track_point_[t];
-    if (pid >= 0) {
-      for (const TrackElement& e : free) {
-        if (rec->ReprojectionError(rec->point(pid).xyz, e) <=
-            options_.filter_max_error_px) {
-          rec->AddObservation(pid, e);
-        }
-      }
-      return 0;
-    }
-    if (free.size() < 2) return 0;
-    const auto x = TriangulateTrack(*rec, free, options_.triangulation);
-    if (!x) return 0;
-    SetTrackPoint(t, rec->AddPoint(x->xyz, x->inliers));
+    const int64_t pid = TriangulateOrExtendTrack(
+        rec, input_.tracks.tracks[t], track_point_[t],
+        options_.filter_max_error_px, options_.ignore_two_view_tracks ? 3 : 2,
+        options_.triangulation);
+    if (pid < 0) return 0;
+    SetTrackPoint(t, pid);
     return 1;
   }
 

@@ -13,37 +13,6 @@
 namespace obsfm {
 namespace {
 
-struct PoseErrors {
-  double center_rmse_m = 0, rotation_rmse_deg = 0;
-};
-
-// Errors after the similarity that best aligns the centres to the truth.
-PoseErrors ErrorsAgainstTruth(const Reconstruction& rec,
-                              const SyntheticScene& scene) {
-  std::vector<Eigen::Vector3d> est, truth;
-  for (const int64_t id : rec.RegisteredImageIds()) {
-    est.push_back(rec.images.at(id).Center());
-    truth.push_back(scene.true_cam_from_world.at(id).Inverse().translation);
-  }
-  const Sim3d sim = EstimateSim3(est, truth);
-  PoseErrors e;
-  size_t i = 0;
-  for (const int64_t id : rec.RegisteredImageIds()) {
-    e.center_rmse_m += (sim * est[i] - truth[i]).squaredNorm();
-    ++i;
-    const Eigen::Quaterniond r =
-        rec.images.at(id).cam_from_world.rotation * sim.rotation.conjugate();
-    const double angle =
-        Eigen::AngleAxisd(
-            (scene.true_cam_from_world.at(id).rotation * r.conjugate()))
-            .angle();
-    e.rotation_rmse_deg += std::pow(angle * 180 / M_PI, 2);
-  }
-  e.center_rmse_m = std::sqrt(e.center_rmse_m / est.size());
-  e.rotation_rmse_deg = std::sqrt(e.rotation_rmse_deg / est.size());
-  return e;
-}
-
 // A local adjustment around one image whose pose was knocked off (0.2 deg,
 // 0.5 m), as the mapper runs it: the image and its six most connected
 // neighbours, points fixed by three or more other images held unless the
@@ -345,13 +314,7 @@ TEST(IncrementalMapper, ImagesWithoutPairsAreReported) {
   options.exposures_per_strip = 4;
   options.oblique_rig = false;
   SyntheticScene scene = MakeSyntheticScene(options);
-  // An image with no verified pair.
-  SfmImage lonely;
-  lonely.image_id = 999;
-  lonely.name = "lonely.jpg";
-  lonely.camera_id = 1;
-  scene.input.scene.images[999] = lonely;
-  scene.input.tracks.feature_track[999] = {};
+  AddImageWithoutPairs(&scene, 999, "lonely.jpg");
   MapperSummary summary;
   const auto models =
       RunIncrementalMapper(scene.input, IncrementalMapperOptions{}, &summary);

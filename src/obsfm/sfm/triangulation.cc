@@ -123,4 +123,32 @@ std::optional<TriangulatedTrack> TriangulateTrack(
   return out;
 }
 
+int64_t TriangulateOrExtendTrack(Reconstruction* rec,
+                                 const std::vector<TrackElement>& track,
+                                 int64_t point_id, double max_error_px,
+                                 size_t min_track_length,
+                                 const TriangulationOptions& options) {
+  if (track.size() < min_track_length) return -1;
+  std::vector<TrackElement> free;
+  for (const TrackElement& e : track) {
+    const SfmImage& image = rec->images.at(e.image_id);
+    if (image.registered && image.point3D_ids[e.point2D_idx] < 0) {
+      free.push_back(e);
+    }
+  }
+  if (free.empty()) return -1;
+  if (point_id >= 0) {
+    for (const TrackElement& e : free) {
+      if (rec->ReprojectionError(rec->point(point_id).xyz, e) <= max_error_px) {
+        rec->AddObservation(point_id, e);
+      }
+    }
+    return -1;
+  }
+  if (free.size() < 2) return -1;
+  const auto x = TriangulateTrack(*rec, free, options);
+  if (!x) return -1;
+  return rec->AddPoint(x->xyz, x->inliers);
+}
+
 }  // namespace obsfm

@@ -40,4 +40,16 @@ std::optional<TriangulatedTrack> TriangulateTrack(
     const std::vector<TrackElement>& elements,
     const TriangulationOptions& options);
 
+// One step of the mappers' track bookkeeping: a track's registered
+// elements not yet observing a point join the track's point `point_id`
+// (>= 0) where they reproject within max_error_px; a track without one
+// (point_id < 0) gets a point triangulated from them (at least two). A
+// track of fewer than min_track_length elements is left alone. Returns the
+// id of the point created, or -1 when none was.
+int64_t TriangulateOrExtendTrack(Reconstruction* reconstruction,
+                                 const std::vector<TrackElement>& track,
+                                 int64_t point_id, double max_error_px,
+                                 size_t min_track_length,
+                                 const TriangulationOptions& options);
+
 }  // namespace obsfm

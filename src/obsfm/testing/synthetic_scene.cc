@@ -8,6 +8,8 @@
 #include <set>
 #include <stdexcept>
 
+#include "obsfm/sfm/georeference.h"
+
 namespace obsfm {
 namespace {
 
@@ -51,7 +53,8 @@ void SyntheticSceneOptions::Check() const {
         "synthetic scene: strips, exposures, points >= 1, images >= 16 px");
   }
   if (!(flying_height_m > 0) || !(focal_px > 0) || !(pixel_noise >= 0) ||
-      !(outlier_ratio >= 0 && outlier_ratio < 1) || !(gnss_sigma_m >= 0)) {
+      !(outlier_ratio >= 0 && outlier_ratio < 1) || !(gnss_sigma_m >= 0) ||
+      !(attitude_sigma_deg >= 0)) {
     throw std::invalid_argument(
         "synthetic scene: height and focal > 0, noise >= 0, outlier_ratio in "
         "[0, 1)");
@@ -63,6 +66,8 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
   SyntheticScene scene;
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> gauss(0, 1);
+  std::mt19937 attitude_rng(o.seed * 7919u + 13u);
+  std::normal_distribution<double> attitude_gauss(0, 1);
   std::uniform_real_distribution<double> unit(0, 1);
 
   // Rig: nadir, forward, backward, left, right (tilted 45 deg about the
@@ -177,6 +182,20 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
             center + o.gnss_sigma_m *
                          Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
         image.prior_sigma = Eigen::Vector3d::Constant(o.gnss_sigma_m);
+        {
+          // A generator of its own: the scenes of the other streams stay
+          // as they were before attitude priors.
+          const Eigen::Vector3d v =
+              o.attitude_sigma_deg * M_PI / 180 *
+              Eigen::Vector3d(attitude_gauss(attitude_rng),
+                              attitude_gauss(attitude_rng),
+                              attitude_gauss(attitude_rng));
+          const Eigen::Quaterniond noise =
+              v.norm() > 0 ? Eigen::Quaterniond(
+                                 Eigen::AngleAxisd(v.norm(), v.normalized()))
+                           : Eigen::Quaterniond::Identity();
+          image.prior_rotation = noise * cam_from_world.rotation;
+        }
         const CameraIntrinsics& camera = scene.true_cameras[image.camera_id];
         for (size_t p = 0; p < points.size(); ++p) {
           const Eigen::Vector3d xc = cam_from_world * points[p];
@@ -263,6 +282,42 @@ std::vector<GroundControlPoint> MakeSyntheticGcps(const SyntheticScene& scene,
     gcps.push_back(std::move(g));
   }
   return gcps;
+}
+
+void AddImageWithoutPairs(SyntheticScene* scene, int64_t image_id,
+                          const std::string& name) {
+  SfmImage image;
+  image.image_id = image_id;
+  image.name = name;
+  image.camera_id = 1;
+  scene->input.scene.images[image_id] = image;
+  scene->input.tracks.feature_track[image_id] = {};
+}
+
+PoseErrors ErrorsAgainstTruth(const Reconstruction& rec,
+                              const SyntheticScene& scene, bool align) {
+  std::vector<Eigen::Vector3d> est, truth;
+  for (const int64_t id : rec.RegisteredImageIds()) {
+    est.push_back(rec.images.at(id).Center());
+    truth.push_back(scene.true_cam_from_world.at(id).Inverse().translation);
+  }
+  const Sim3d sim = align ? EstimateSim3(est, truth) : Sim3d();
+  PoseErrors e;
+  size_t i = 0;
+  for (const int64_t id : rec.RegisteredImageIds()) {
+    e.center_rmse_m += (sim * est[i] - truth[i]).squaredNorm();
+    ++i;
+    const Eigen::Quaterniond r =
+        rec.images.at(id).cam_from_world.rotation * sim.rotation.conjugate();
+    const double angle =
+        Eigen::AngleAxisd(
+            (scene.true_cam_from_world.at(id).rotation * r.conjugate()))
+            .angle();
+    e.rotation_rmse_deg += std::pow(angle * 180 / M_PI, 2);
+  }
+  e.center_rmse_m = std::sqrt(e.center_rmse_m / est.size());
+  e.rotation_rmse_deg = std::sqrt(e.rotation_rmse_deg / est.size());
+  return e;
 }
 
 }  // namespace obsfm

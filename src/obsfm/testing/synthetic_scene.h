@@ -1,6 +1,7 @@
 #pragma once
 
 #include <map>
+#include <string>
 
 #include "obsfm/sfm/ground_control.h"
 #include "obsfm/sfm/incremental_mapper.h"
@@ -27,6 +28,9 @@ struct SyntheticSceneOptions {
   double pixel_noise = 0.5;    // sigma, pixels
   double outlier_ratio = 0.1;  // of every pair's matches
   double gnss_sigma_m = 2.0;   // prior centre noise (each axis)
+  // Attitude prior noise (IMU and mount), degrees each axis: the priors
+  // the global mapper starts from.
+  double attitude_sigma_deg = 2.0;
   int min_shared_points = 20;  // pairs with fewer are left out
   // Keep only each image's K pairs with the most matches, the union over
   // all images: a sparse pair set about as dense as MST-Expansion's (K = 2:
@@ -55,5 +59,19 @@ std::vector<GroundControlPoint> MakeSyntheticGcps(const SyntheticScene& scene,
                                                   int num_check,
                                                   double pixel_noise,
                                                   unsigned seed);
+
+// Adds an image of camera 1 with no features and no verified pair.
+void AddImageWithoutPairs(SyntheticScene* scene, int64_t image_id,
+                          const std::string& name);
+
+struct PoseErrors {
+  double center_rmse_m = 0, rotation_rmse_deg = 0;
+};
+
+// Errors of the registered images against the truth, after the similarity
+// that best aligns the centres to it (align), or as they are (a model in the
+// truth's frame already).
+PoseErrors ErrorsAgainstTruth(const Reconstruction& reconstruction,
+                              const SyntheticScene& scene, bool align = true);
 
 }  // namespace obsfm

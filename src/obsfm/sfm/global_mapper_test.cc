@@ -1,0 +1,201 @@
+#include "obsfm/sfm/global_mapper.h"
+
+#include <gtest/gtest.h>
+
+#include "obsfm/sfm/georeference.h"
+#include "obsfm/sfm/self_calibration.h"
+#include "obsfm/testing/synthetic_scene.h"
+
+namespace obsfm {
+namespace {
+
+struct Mapped {
+  std::vector<Reconstruction> models;
+  MapperSummary summary;
+  GlobalMapperReport report;
+};
+
+Mapped MapGlobally(const MapperInput& input,
+                   const GlobalMapperOptions& options = {}) {
+  Mapped m;
+  m.models = RunGlobalMapper(input, options, &m.summary, &m.report);
+  for (const std::string& line : m.summary.log) {
+    std::printf("  %s\n", line.c_str());
+  }
+  return m;
+}
+
+std::string Unregistered(const MapperSummary& summary) {
+  std::string why;
+  for (const auto& [name, reason] : summary.unregistered) {
+    why += name + ": " + reason + "\n";
+  }
+  return why;
+}
+
+// Both mappers on one block, each model as the map stage finishes it
+// (the incremental one fitted to the GNSS and adjusted with the priors):
+// every image oriented by the global mapper, its poses at least as close
+// to the truth as the incremental mapper's (`slack`, and a millimetre / a
+// thousandth of a degree for ties), its model already in the GNSS frame
+// (no similarity: centres within a metre of the truth from 2 m priors),
+// reprojection RMSE at the noise.
+void CheckAgainstIncremental(const SyntheticScene& scene, bool focal_observable,
+                             double slack) {
+  const size_t n = scene.input.scene.images.size();
+  const Mapped global = MapGlobally(scene.input);
+  ASSERT_EQ(global.models.size(), 1u) << Unregistered(global.summary);
+  Reconstruction rec = global.models[0];
+  EXPECT_EQ(rec.NumRegistered(), n) << Unregistered(global.summary);
+  EXPECT_TRUE(global.report.rotations_from_priors);
+
+  MapperSummary incremental_summary;
+  std::vector<Reconstruction> incremental = RunIncrementalMapper(
+      scene.input, IncrementalMapperOptions{}, &incremental_summary);
+  ASSERT_FALSE(incremental.empty());
+  // As the map stage finishes an incremental model: the similarity to the
+  // GNSS, then an adjustment with the priors (the global mapper's are in
+  // all of its adjustments).
+  ASSERT_TRUE(GeoreferenceToPriors({}, &incremental[0]).ok);
+  BundleAdjustmentOptions gnss_ba;
+  gnss_ba.use_position_priors = true;
+  BundleAdjustmentConfig config;
+  for (const int64_t id : incremental[0].RegisteredImageIds()) {
+    config.variable_images.insert(id);
+  }
+  config.refine_intrinsics = true;
+  BundleAdjustWithSelfCalibration({}, gnss_ba, config, &incremental[0],
+                                  &incremental_summary.calibration);
+  const PoseErrors g = ErrorsAgainstTruth(rec, scene);
+  const PoseErrors i = ErrorsAgainstTruth(incremental[0], scene);
+  const PoseErrors absolute = ErrorsAgainstTruth(rec, scene, false);
+  std::printf(
+      "global: %zu images, %.4f m %.4f deg (in the GNSS frame %.3f m), "
+      "%.1f s\nincremental: %zu images, %.4f m %.4f deg, %.1f s\n",
+      rec.NumRegistered(), g.center_rmse_m, g.rotation_rmse_deg,
+      absolute.center_rmse_m, global.summary.time_s,
+      incremental[0].NumRegistered(), i.center_rmse_m, i.rotation_rmse_deg,
+      incremental_summary.time_s);
+  EXPECT_LE(g.center_rmse_m, slack * i.center_rmse_m + 0.001);
+  EXPECT_LE(g.rotation_rmse_deg, slack * i.rotation_rmse_deg + 0.001);
+  EXPECT_LT(absolute.center_rmse_m, 1.0);
+  const double rmse = rec.UpdateErrors();
+  EXPECT_LT(rmse, 0.85);  // 0.707 px for sigma 0.5
+  // A flat nadir block with GNSS of 2 m leaves focal length and height
+  // trading off (both mappers stay near the prior, 2 % off).
+  if (!focal_observable) return;
+  for (const auto& [id, camera] : rec.cameras) {
+    const CameraIntrinsics& truth = scene.true_cameras.at(id);
+    EXPECT_NEAR(camera.intrinsics.focal_px, truth.focal_px,
+                0.005 * truth.focal_px)
+        << "camera " << id;
+  }
+}
+
+// The block: five-camera oblique rig, 10 % wrong matches in every
+// pair, 2 m GNSS noise, 2 deg attitude noise.
+// Each image's three strongest pairs (about MST-Expansion's density; every
+// pair would make the sanitized build's run of this test minutes long).
+TEST(GlobalMapper, ObliqueBlockAsAccurateAsIncremental) {
+  SyntheticSceneOptions options;
+  options.pairs_per_image = 3;
+  CheckAgainstIncremental(MakeSyntheticScene(options), true, 1.1);
+}
+
+// Nadir only and sparse: each image's three strongest pairs (two leave
+// the strips apart). The flat nadir block leaves tilt, focal length and
+// height trading off: both mappers' rotation errors scatter by a quarter
+// between builds (GCC 0.166 / 0.180 deg global / incremental, Clang with
+// sanitizers 0.134 / 0.108), hence 30 % slack here.
+TEST(GlobalMapper, SparseNadirBlockAsAccurateAsIncremental) {
+  SyntheticSceneOptions options;
+  options.oblique_rig = false;
+  options.strips = 4;
+  options.exposures_per_strip = 12;
+  options.along_spacing_m = 15;
+  options.across_spacing_m = 25;
+  options.pairs_per_image = 3;
+  CheckAgainstIncremental(MakeSyntheticScene(options), false, 1.3);
+}
+
+// Without attitude priors the spanning tree starts the rotations and the
+// relative translations turn them into the GNSS frame, where the GNSS
+// centres seed the positions as before.
+TEST(GlobalMapper, WithoutAttitudePriors) {
+  SyntheticSceneOptions options;
+  options.pairs_per_image = 3;
+  SyntheticScene scene = MakeSyntheticScene(options);
+  for (auto& [id, image] : scene.input.scene.images) {
+    image.prior_rotation.reset();
+  }
+  const Mapped global = MapGlobally(scene.input);
+  ASSERT_EQ(global.models.size(), 1u);
+  EXPECT_FALSE(global.report.rotations_from_priors);
+  EXPECT_GT(global.report.frame_pairs, 50u);
+  EXPECT_EQ(global.models[0].NumRegistered(), 90u)
+      << Unregistered(global.summary);
+  const PoseErrors e = ErrorsAgainstTruth(global.models[0], scene);
+  const PoseErrors absolute =
+      ErrorsAgainstTruth(global.models[0], scene, false);
+  std::printf(
+      "without attitude priors: %.4f m %.4f deg, %.3f m in the GNSS "
+      "frame\n",
+      e.center_rmse_m, e.rotation_rmse_deg, absolute.center_rmse_m);
+  EXPECT_LT(e.center_rmse_m, 0.26);
+  EXPECT_LT(e.rotation_rmse_deg, 3 * 0.5 / 800 * 180 / M_PI);
+  EXPECT_LT(absolute.center_rmse_m, 1.0);
+}
+
+// Without GNSS the global mapper cannot position: every image is reported
+// with the reason (the map stage maps such a block incrementally).
+TEST(GlobalMapper, WithoutGnssEveryImageIsReported) {
+  SyntheticSceneOptions options;
+  options.strips = 2;
+  options.exposures_per_strip = 3;
+  SyntheticScene scene = MakeSyntheticScene(options);
+  for (auto& [id, image] : scene.input.scene.images) image.prior_center.reset();
+  const Mapped global = MapGlobally(scene.input);
+  EXPECT_TRUE(global.models.empty());
+  ASSERT_EQ(global.summary.unregistered.size(), 30u);
+  EXPECT_NE(global.summary.unregistered.begin()->second.find("GNSS priors"),
+            std::string::npos)
+      << global.summary.unregistered.begin()->second;
+}
+
+// A pair whose matches are shifted by one (every one wrong, still
+// "verified") gives no relative pose or one the averaging drops; an image
+// without pairs is reported.
+TEST(GlobalMapper, WrongPairsAndLonelyImagesAreReported) {
+  SyntheticSceneOptions options;
+  options.strips = 2;
+  options.exposures_per_strip = 5;
+  SyntheticScene scene = MakeSyntheticScene(options);
+  FeatureMatches& wrong = scene.input.pairs[3].inlier_matches;
+  ASSERT_GT(wrong.size(), 40u);
+  const uint32_t first = wrong[0].idx2;
+  for (size_t k = 0; k + 1 < wrong.size(); ++k)
+    wrong[k].idx2 = wrong[k + 1].idx2;
+  wrong.back().idx2 = first;
+  AddImageWithoutPairs(&scene, 999, "lonely.jpg");
+  const Mapped global = MapGlobally(scene.input);
+  ASSERT_EQ(global.models.size(), 1u);
+  EXPECT_EQ(global.models[0].NumRegistered(), 50u)
+      << Unregistered(global.summary);
+  ASSERT_TRUE(global.summary.unregistered.count("lonely.jpg"));
+  EXPECT_EQ(global.summary.unregistered.at("lonely.jpg"), "no verified pair");
+  // The shifted pair: no pose, or one dropped.
+  EXPECT_TRUE(global.report.relative_poses < global.report.pairs ||
+              !global.report.dropped_pairs.empty());
+}
+
+TEST(GlobalMapper, OptionsAreChecked) {
+  GlobalMapperOptions o;
+  o.ba_rounds = 0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = {};
+  o.positioning.max_tracks_per_image = 0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace obsfm

@@ -1,0 +1,341 @@
+#include "obsfm/sfm/rotation_averaging.h"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <deque>
+#include <numeric>
+#include <set>
+#include <stdexcept>
+
+#include "obsfm/util/threading.h"
+#include "obsfm/util/timer.h"
+#include "obsfm/util/union_find.h"
+
+namespace obsfm {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+// Angle-axis of cam2_from_cam1^-1 * q2 * q1^-1 over sigma: zero when the
+// absolute rotations (Ceres order w, x, y, z) reproduce the relative one.
+struct RelativeRotationCost {
+  RelativeRotationCost(const Eigen::Quaterniond& cam2_from_cam1, double scale)
+      : inverse{cam2_from_cam1.w(), -cam2_from_cam1.x(), -cam2_from_cam1.y(),
+                -cam2_from_cam1.z()},
+        scale(scale) {}
+
+  template <typename T>
+  bool operator()(const T* q1, const T* q2, T* residual) const {
+    const T q1_inverse[4] = {q1[0], -q1[1], -q1[2], -q1[3]};
+    T q21[4], error[4];
+    ceres::QuaternionProduct(q2, q1_inverse, q21);
+    const T rel[4] = {T(inverse[0]), T(inverse[1]), T(inverse[2]),
+                      T(inverse[3])};
+    ceres::QuaternionProduct(rel, q21, error);
+    ceres::QuaternionToAngleAxis(error, residual);
+    for (int k = 0; k < 3; ++k) residual[k] *= T(scale);
+    return true;
+  }
+
+  double inverse[4];
+  double scale;
+};
+
+// Angle-axis of prior^-1 * q over sigma.
+struct RotationPriorCost {
+  RotationPriorCost(const Eigen::Quaterniond& prior, double scale)
+      : inverse{prior.w(), -prior.x(), -prior.y(), -prior.z()}, scale(scale) {}
+
+  template <typename T>
+  bool operator()(const T* q, T* residual) const {
+    const T p[4] = {T(inverse[0]), T(inverse[1]), T(inverse[2]), T(inverse[3])};
+    T error[4];
+    ceres::QuaternionProduct(p, q, error);
+    ceres::QuaternionToAngleAxis(error, residual);
+    for (int k = 0; k < 3; ++k) residual[k] *= T(scale);
+    return true;
+  }
+
+  double inverse[4];
+  double scale;
+};
+
+// Dense indices of the images in the relative rotations.
+struct ViewGraph {
+  std::vector<int64_t> ids;
+  std::map<int64_t, size_t> index;
+
+  explicit ViewGraph(const std::vector<RelativeRotation>& relative) {
+    for (const RelativeRotation& r : relative) {
+      for (const int64_t id : {r.image_id1, r.image_id2}) {
+        if (index.emplace(id, ids.size()).second) ids.push_back(id);
+      }
+    }
+  }
+};
+
+// Per relative rotation: 0 when a triangle of kept edges through it closes
+// within cycle_max_deg, 1 when it is in no triangle, 2 when every triangle
+// through it fails to close.
+std::vector<int> TriangleSupport(const ViewGraph& graph,
+                                 const std::vector<RelativeRotation>& relative,
+                                 const std::vector<bool>& kept,
+                                 double cycle_max_deg) {
+  const size_t n = graph.ids.size();
+  // Per image: neighbour -> edge.
+  std::vector<std::map<size_t, size_t>> adjacent(n);
+  for (size_t e = 0; e < relative.size(); ++e) {
+    if (!kept[e]) continue;
+    const size_t a = graph.index.at(relative[e].image_id1),
+                 b = graph.index.at(relative[e].image_id2);
+    adjacent[a].emplace(b, e);
+    adjacent[b].emplace(a, e);
+  }
+  // to_from_from of an edge, either way round.
+  auto rotation = [&](size_t e, size_t from) {
+    const RelativeRotation& r = relative[e];
+    return graph.index.at(r.image_id1) == from ? r.cam2_from_cam1
+                                               : r.cam2_from_cam1.conjugate();
+  };
+  std::vector<int> support(relative.size(), 1);
+  for (size_t e = 0; e < relative.size(); ++e) {
+    if (!kept[e]) continue;
+    size_t a = graph.index.at(relative[e].image_id1),
+           b = graph.index.at(relative[e].image_id2);
+    if (adjacent[a].size() > adjacent[b].size()) std::swap(a, b);
+    bool confirmed = false, refuted = false;
+    for (const auto& [k, ak] : adjacent[a]) {
+      auto kb = adjacent[b].find(k);
+      if (k == b || kb == adjacent[b].end()) continue;
+      const Eigen::Quaterniond via_k =
+          rotation(kb->second, k) * rotation(ak, a);
+      const double deg = RotationAngleDeg(rotation(e, a).conjugate() * via_k);
+      (deg <= cycle_max_deg ? confirmed : refuted) = true;
+      if (confirmed) break;
+    }
+    support[e] = confirmed ? 0 : refuted ? 2 : 1;
+  }
+  return support;
+}
+
+// Initial rotations: priors where given, the rest along a maximum spanning
+// tree of the kept relative rotations, grown from the images with a prior
+// (or per component from its image of largest total weight).
+std::vector<Eigen::Quaterniond> InitialRotations(
+    const ViewGraph& graph, const std::vector<RelativeRotation>& relative,
+    const std::vector<bool>& kept,
+    const std::map<int64_t, Eigen::Quaterniond>& priors, double cycle_max_deg) {
+  const size_t n = graph.ids.size();
+  std::vector<size_t> order(relative.size());
+  std::iota(order.begin(), order.end(), 0);
+  // Edges a consistent triangle confirms first, then those in no triangle,
+  // those every triangle refutes last: one wrong edge in the tree turns
+  // the whole subtree beyond it, and the averaging may not turn it back.
+  const std::vector<int> support =
+      TriangleSupport(graph, relative, kept, cycle_max_deg);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (support[a] != support[b]) return support[a] < support[b];
+    return relative[a].weight > relative[b].weight;
+  });
+  UnionFind sets(n);
+  std::vector<std::vector<size_t>> tree(n);  // edge indices
+  std::vector<double> strength(n, 0);
+  for (const size_t e : order) {
+    if (!kept[e]) continue;
+    const size_t a = graph.index.at(relative[e].image_id1),
+                 b = graph.index.at(relative[e].image_id2);
+    strength[a] += relative[e].weight;
+    strength[b] += relative[e].weight;
+    if (!sets.Union(a, b)) continue;
+    tree[a].push_back(e);
+    tree[b].push_back(e);
+  }
+  std::vector<Eigen::Quaterniond> rotations(n, Eigen::Quaterniond::Identity());
+  std::vector<bool> done(n, false);
+  std::deque<size_t> queue;
+  for (size_t i = 0; i < n; ++i) {
+    auto it = priors.find(graph.ids[i]);
+    if (it == priors.end()) continue;
+    rotations[i] = it->second;
+    done[i] = true;
+    queue.push_back(i);
+  }
+  // Components without any prior start from their strongest image.
+  std::map<uint32_t, size_t> root_of_component;
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t c = sets.Find(static_cast<uint32_t>(i));
+    auto [it, fresh] = root_of_component.try_emplace(c, i);
+    if (!fresh && strength[i] > strength[it->second]) it->second = i;
+  }
+  std::set<uint32_t> with_prior;
+  for (const size_t i : queue) with_prior.insert(sets.Find(i));
+  for (const auto& [component, root] : root_of_component) {
+    if (with_prior.count(component)) continue;
+    done[root] = true;
+    queue.push_back(root);
+  }
+  while (!queue.empty()) {
+    const size_t i = queue.front();
+    queue.pop_front();
+    for (const size_t e : tree[i]) {
+      const RelativeRotation& r = relative[e];
+      const bool forward = graph.index.at(r.image_id1) == i;
+      const size_t j = graph.index.at(forward ? r.image_id2 : r.image_id1);
+      if (done[j]) continue;
+      rotations[j] = forward ? r.cam2_from_cam1 * rotations[i]
+                             : r.cam2_from_cam1.conjugate() * rotations[i];
+      done[j] = true;
+      queue.push_back(j);
+    }
+  }
+  return rotations;
+}
+
+double ResidualDeg(const RelativeRotation& r, const Eigen::Quaterniond& q1,
+                   const Eigen::Quaterniond& q2) {
+  return RotationAngleDeg(r.cam2_from_cam1.conjugate() * q2 * q1.conjugate());
+}
+
+}  // namespace
+
+void RotationAveragingOptions::Check() const {
+  if (!(relative_sigma_deg > 0) || !(reference_weight > 0) ||
+      !(loss_scale > 0) || !(prior_sigma_deg > 0) || !(prior_loss_scale > 0)) {
+    throw std::invalid_argument(
+        "rotation averaging: sigmas, weights and loss scales must be > 0");
+  }
+  if (!(max_relative_error_deg > 0) || max_rounds < 1 ||
+      max_num_iterations < 1) {
+    throw std::invalid_argument(
+        "rotation averaging: max_relative_error_deg > 0, max_rounds >= 1 and "
+        "max_num_iterations >= 1 needed");
+  }
+}
+
+double RotationAngleDeg(const Eigen::Quaterniond& q) {
+  const double w = std::min(1.0, std::abs(q.normalized().w()));
+  return 2 * std::acos(w) / kDeg;
+}
+
+RotationAveragingResult AverageRotations(
+    const std::vector<RelativeRotation>& relative,
+    const std::map<int64_t, Eigen::Quaterniond>& priors,
+    const RotationAveragingOptions& options) {
+  options.Check();
+  Timer timer;
+  RotationAveragingResult result;
+  const ViewGraph graph(relative);
+  const size_t n = graph.ids.size();
+  std::vector<bool> kept(relative.size(), true);
+  for (size_t e = 0; e < relative.size(); ++e) {
+    if (!(relative[e].weight > 0) ||
+        relative[e].image_id1 == relative[e].image_id2)
+      kept[e] = false;
+  }
+  std::vector<Eigen::Quaterniond> rotations;
+  for (result.rounds = 1;; ++result.rounds) {
+    // Each round starts afresh from the priors and the tree: a wrong edge
+    // of the last round's tree must not bias the next start.
+    rotations = InitialRotations(graph, relative, kept, priors,
+                                 options.max_relative_error_deg);
+    std::vector<std::array<double, 4>> q(n);
+    for (size_t i = 0; i < n; ++i) {
+      q[i] = {rotations[i].w(), rotations[i].x(), rotations[i].y(),
+              rotations[i].z()};
+    }
+    ceres::Problem problem;
+    UnionFind sets(n);
+    std::vector<bool> has_prior(n, false), used(n, false);
+    for (size_t e = 0; e < relative.size(); ++e) {
+      if (!kept[e]) continue;
+      const RelativeRotation& r = relative[e];
+      const size_t a = graph.index.at(r.image_id1),
+                   b = graph.index.at(r.image_id2);
+      const double scale = std::sqrt(r.weight / options.reference_weight) /
+                           (options.relative_sigma_deg * kDeg);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RelativeRotationCost, 3, 4, 4>(
+              new RelativeRotationCost(r.cam2_from_cam1, scale)),
+          new ceres::CauchyLoss(options.loss_scale), q[a].data(), q[b].data());
+      sets.Union(a, b);
+      used[a] = used[b] = true;
+    }
+    for (size_t i = 0; i < n; ++i) {
+      auto it = priors.find(graph.ids[i]);
+      if (!used[i] || it == priors.end()) continue;
+      has_prior[i] = true;
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
+              new RotationPriorCost(it->second,
+                                    1 / (options.prior_sigma_deg * kDeg))),
+          new ceres::HuberLoss(options.prior_loss_scale), q[i].data());
+    }
+    // The gauge of each component without a prior: one image held.
+    std::set<uint32_t> anchored;
+    for (size_t i = 0; i < n; ++i) {
+      if (has_prior[i]) anchored.insert(sets.Find(i));
+    }
+    for (size_t i = 0; i < n; ++i) {
+      if (!used[i]) continue;
+      problem.SetManifold(q[i].data(), new ceres::QuaternionManifold());
+      if (anchored.insert(sets.Find(i)).second) {
+        problem.SetParameterBlockConstant(q[i].data());
+      }
+    }
+    ceres::Solver::Options solver;
+    solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    solver.max_num_iterations = options.max_num_iterations;
+    solver.num_threads = ResolveNumThreads(options.num_threads);
+    solver.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    if (problem.NumResidualBlocks() > 0) {
+      ceres::Solve(solver, &problem, &summary);
+    }
+    for (size_t i = 0; i < n; ++i) {
+      rotations[i] =
+          Eigen::Quaterniond(q[i][0], q[i][1], q[i][2], q[i][3]).normalized();
+    }
+    size_t dropped = 0;
+    for (size_t e = 0; e < relative.size(); ++e) {
+      if (!kept[e]) continue;
+      const double residual = ResidualDeg(
+          relative[e], rotations[graph.index.at(relative[e].image_id1)],
+          rotations[graph.index.at(relative[e].image_id2)]);
+      if (residual > options.max_relative_error_deg) {
+        kept[e] = false;
+        result.dropped.push_back({e, residual});
+        ++dropped;
+      }
+    }
+    result.used_priors =
+        !priors.empty() && std::any_of(has_prior.begin(), has_prior.end(),
+                                       [](bool b) { return b; });
+    if (dropped == 0 || result.rounds >= options.max_rounds) break;
+  }
+  std::vector<bool> placed(n, false);
+  for (size_t e = 0; e < relative.size(); ++e) {
+    if (!kept[e]) continue;
+    placed[graph.index.at(relative[e].image_id1)] = true;
+    placed[graph.index.at(relative[e].image_id2)] = true;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (placed[i]) result.rotations[graph.ids[i]] = rotations[i];
+  }
+  result.residual_deg.assign(relative.size(), std::nan(""));
+  for (size_t e = 0; e < relative.size(); ++e) {
+    const size_t a = graph.index.at(relative[e].image_id1),
+                 b = graph.index.at(relative[e].image_id2);
+    if (placed[a] && placed[b]) {
+      result.residual_deg[e] =
+          ResidualDeg(relative[e], rotations[a], rotations[b]);
+    }
+  }
+  result.time_s = timer.ElapsedSeconds();
+  return result;
+}
+
+}  // namespace obsfm

@@ -1,0 +1,74 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <vector>
+
+namespace obsfm {
+
+// One relative rotation of the view graph: cam2_from_cam1 of images
+// (id1, id2), with a weight (its inlier count).
+struct RelativeRotation {
+  int64_t image_id1 = -1, image_id2 = -1;
+  Eigen::Quaterniond cam2_from_cam1 = Eigen::Quaterniond::Identity();
+  double weight = 1;
+};
+
+// Robust rotation averaging (beyond the paper; GLOMAP's first step), seeded
+// by the images' attitude priors (IMU and rig mounts) where they have them.
+struct RotationAveragingOptions {
+  // Angular standard deviation of a relative rotation of `reference_weight`
+  // inliers; one of w inliers has sigma * sqrt(reference_weight / w).
+  double relative_sigma_deg = 0.1;
+  double reference_weight = 100;
+  // Cauchy loss on the relative residuals, in sigmas: a wrong relative
+  // rotation (a twin of the essential matrix, a repeated facade) weighs
+  // like a few sigmas, not like its square.
+  double loss_scale = 3.0;
+  // Attitude priors (cam_from_world), when given: this standard deviation
+  // each axis (consumer IMUs with gimbal or mount: a few degrees), Huber
+  // loss at prior_loss_scale sigmas. With priors the rotations are in the
+  // priors' frame; without, one image is held at its initial value.
+  double prior_sigma_deg = 3.0;
+  double prior_loss_scale = 3.0;
+  // Relative rotations further than this from the averaged ones are
+  // dropped and the averaging repeated, at most max_rounds times.
+  double max_relative_error_deg = 5.0;
+  int max_rounds = 4;
+  int max_num_iterations = 100;
+  int num_threads = 0;  // 0: all cores
+
+  void Check() const;  // throws std::invalid_argument
+};
+
+struct RotationAveragingResult {
+  // cam_from_world of every image reached by a kept relative rotation (and
+  // of images with a prior but no kept edge: none; they are not placed).
+  std::map<int64_t, Eigen::Quaterniond> rotations;
+  // Indices into the input of the relative rotations dropped as outliers,
+  // with their residual angle (degrees) at the time.
+  std::vector<std::pair<size_t, double>> dropped;
+  // Residual angle of every input relative rotation in the final solution
+  // (degrees; NaN for one whose images were not placed).
+  std::vector<double> residual_deg;
+  int rounds = 0;
+  double time_s = 0;
+  bool used_priors = false;
+};
+
+// The angle of a rotation, degrees.
+double RotationAngleDeg(const Eigen::Quaterniond& q);
+
+// Averages the relative rotations of one connected view graph. Images
+// without a prior start from a maximum spanning tree of the relative
+// rotations (strongest first) grown from those with one (or from the image
+// with the largest weight when none has one). Priors not given for every
+// image are used where given.
+RotationAveragingResult AverageRotations(
+    const std::vector<RelativeRotation>& relative,
+    const std::map<int64_t, Eigen::Quaterniond>& priors,
+    const RotationAveragingOptions& options);
+
+}  // namespace obsfm

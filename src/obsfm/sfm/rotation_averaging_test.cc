@@ -1,0 +1,165 @@
+#include "obsfm/sfm/rotation_averaging.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <set>
+
+namespace obsfm {
+namespace {
+
+Eigen::Quaterniond RandomRotation(std::mt19937& rng) {
+  std::normal_distribution<double> g(0, 1);
+  return Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
+}
+
+Eigen::Quaterniond SmallRotation(std::mt19937& rng, double sigma_deg) {
+  std::normal_distribution<double> g(0, sigma_deg * M_PI / 180);
+  const Eigen::Vector3d v(g(rng), g(rng), g(rng));
+  if (v.norm() == 0) return Eigen::Quaterniond::Identity();
+  return Eigen::Quaterniond(Eigen::AngleAxisd(v.norm(), v.normalized()));
+}
+
+struct RandomGraph {
+  std::map<int64_t, Eigen::Quaterniond> truth, priors;
+  std::vector<RelativeRotation> relative;
+  std::set<size_t> outliers;  // indices into relative
+};
+
+// 80 images with random rotations at random places in a unit square, each
+// joined to its 6 nearest (a view graph's local structure) and one random
+// other; 0.05 deg noise on the relative rotations, 12 % of them replaced by
+// random rotations; attitude priors with 3 deg noise.
+RandomGraph MakeGraph(unsigned seed) {
+  std::mt19937 rng(seed);
+  RandomGraph g;
+  const int n = 80;
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Eigen::Vector2d> place(n + 1);
+  for (int i = 1; i <= n; ++i) {
+    g.truth[i] = RandomRotation(rng);
+    g.priors[i] = SmallRotation(rng, 3.0) * g.truth[i];
+    place[i] = Eigen::Vector2d(u(rng), u(rng));
+  }
+  std::uniform_int_distribution<int> pick(1, n);
+  std::set<std::pair<int, int>> seen;
+  for (int i = 1; i <= n; ++i) {
+    std::vector<std::pair<double, int>> by_distance;
+    for (int j = 1; j <= n; ++j) {
+      if (j != i) by_distance.push_back({(place[j] - place[i]).norm(), j});
+    }
+    std::sort(by_distance.begin(), by_distance.end());
+    std::vector<int> partners = {pick(rng)};
+    for (int k = 0; k < 6; ++k) partners.push_back(by_distance[k].second);
+    for (int j : partners) {
+      const int a = std::min(i, j), b = std::max(i, j);
+      if (a == b || !seen.insert({a, b}).second) continue;
+      RelativeRotation r;
+      r.image_id1 = a;
+      r.image_id2 = b;
+      r.weight = 50 + 400 * u(rng);
+      r.cam2_from_cam1 =
+          SmallRotation(rng, 0.05) * g.truth[b] * g.truth[a].conjugate();
+      if (u(rng) < 0.12) {
+        r.cam2_from_cam1 = RandomRotation(rng);
+        g.outliers.insert(g.relative.size());
+      }
+      g.relative.push_back(r);
+    }
+  }
+  return g;
+}
+
+// The rotation taking the estimate's frame to the truth's (the mean of
+// truth^-1 * estimate) and the RMS angle left after it.
+double AlignedRmsDeg(const std::map<int64_t, Eigen::Quaterniond>& estimate,
+                     const std::map<int64_t, Eigen::Quaterniond>& truth,
+                     double* frame_offset_deg) {
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  const Eigen::Quaterniond first =
+      truth.at(estimate.begin()->first).conjugate() * estimate.begin()->second;
+  for (const auto& [id, q] : estimate) {
+    Eigen::Quaterniond d = truth.at(id).conjugate() * q;
+    if (d.coeffs().dot(first.coeffs()) < 0) d.coeffs() *= -1;
+    sum += d.coeffs();
+  }
+  const Eigen::Quaterniond offset = Eigen::Quaterniond(sum).normalized();
+  *frame_offset_deg = RotationAngleDeg(offset);
+  double s2 = 0;
+  for (const auto& [id, q] : estimate) {
+    s2 +=
+        std::pow(RotationAngleDeg((truth.at(id) * offset).conjugate() * q), 2);
+  }
+  return std::sqrt(s2 / estimate.size());
+}
+
+void CheckOutliersDropped(const RandomGraph& g,
+                          const RotationAveragingResult& result) {
+  std::set<size_t> dropped;
+  for (const auto& [e, residual] : result.dropped) dropped.insert(e);
+  EXPECT_EQ(dropped, g.outliers);
+  EXPECT_EQ(result.rotations.size(), g.truth.size());
+}
+
+TEST(RotationAveraging, PriorSeededRandomGraphWithOutliers) {
+  const RandomGraph g = MakeGraph(3);
+  ASSERT_GT(g.outliers.size(), 10u);
+  const RotationAveragingResult result =
+      AverageRotations(g.relative, g.priors, RotationAveragingOptions{});
+  EXPECT_TRUE(result.used_priors);
+  CheckOutliersDropped(g, result);
+  double offset = 0;
+  const double rms = AlignedRmsDeg(result.rotations, g.truth, &offset);
+  std::printf("with priors: %.4f deg RMS, frame %.3f deg off, %d rounds\n", rms,
+              offset, result.rounds);
+  // Edge noise 0.05 deg, each image in about 10 edges.
+  EXPECT_LT(rms, 0.05);
+  // The frame is the priors' mean: 3 deg / sqrt(80) an axis, 3 x bound.
+  EXPECT_LT(offset, 3 * 3.0 * std::sqrt(3.0 / 80));
+}
+
+TEST(RotationAveraging, WithoutPriorsTheSpanningTreeStartsIt) {
+  const RandomGraph g = MakeGraph(5);
+  const RotationAveragingResult result =
+      AverageRotations(g.relative, {}, RotationAveragingOptions{});
+  EXPECT_FALSE(result.used_priors);
+  CheckOutliersDropped(g, result);
+  double offset = 0;
+  const double rms = AlignedRmsDeg(result.rotations, g.truth, &offset);
+  std::printf("without priors: %.4f deg RMS, %d rounds\n", rms, result.rounds);
+  EXPECT_LT(rms, 0.05);
+  for (size_t e = 0; e < g.relative.size(); ++e) {
+    if (!g.outliers.count(e)) {
+      EXPECT_LT(result.residual_deg[e], 0.5) << e;
+    }
+  }
+}
+
+TEST(RotationAveraging, AnImageWhoseEdgesAreAllWrongIsNotPlaced) {
+  RandomGraph g = MakeGraph(7);
+  std::mt19937 rng(11);
+  for (size_t e = 0; e < g.relative.size(); ++e) {
+    RelativeRotation& r = g.relative[e];
+    if (r.image_id1 == 40 || r.image_id2 == 40) {
+      r.cam2_from_cam1 = RandomRotation(rng);
+      g.outliers.insert(e);
+    }
+  }
+  const RotationAveragingResult result =
+      AverageRotations(g.relative, g.priors, RotationAveragingOptions{});
+  EXPECT_FALSE(result.rotations.count(40));
+  EXPECT_EQ(result.rotations.size(), g.truth.size() - 1);
+}
+
+TEST(RotationAveraging, OptionsAreChecked) {
+  RotationAveragingOptions o;
+  o.relative_sigma_deg = 0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = {};
+  o.max_rounds = 0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace obsfm
