@@ -3,7 +3,7 @@ obsfm_add_library(obsfm_sfm
        self_calibration.cc relative_pose.cc
        incremental_mapper.cc georeference.cc
        rotation_averaging.cc global_positioning.cc global_mapper.cc
-       absolute_pose.cc
+       absolute_pose.cc pair_poses.cc
        colmap_model.cc ground_control.cc model_comparison.cc
   DEPS obsfm_scene obsfm_matching obsfm_geometry obsfm_util Ceres::ceres
        opencv_core opencv_calib3d)

@@ -10,188 +10,13 @@
 #include <stdexcept>
 
 #include "obsfm/sfm/absolute_pose.h"
-#include "obsfm/sfm/relative_pose.h"
+#include "obsfm/sfm/pair_poses.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
 #include "obsfm/util/union_find.h"
 
 namespace obsfm {
 namespace {
-
-struct PairPose {
-  size_t pair = 0;  // index into MapperInput::pairs
-  Rigid3d cam2_from_cam1;
-  size_t inliers = 0;
-  bool from_prior = false;  // a twin chosen by the attitude priors
-};
-
-// The relative pose of one verified pair from its inlier matches: the
-// essential matrix's, or where both images have an attitude prior the
-// twin closest to the prior relative rotation (a plane-dominated pair
-// leaves the essential matrix nearly ambiguous). With a `target` (the
-// averaged rotations' cam2_from_cam1, for a pair the averaging dropped):
-// the twin closest to it, none unless the refined pose lies within
-// `target_max_deg` of it.
-std::optional<PairPose> EstimatePairPose(
-    const Reconstruction& scene, const VerifiedPair& pair,
-    const GlobalMapperOptions& options, bool use_priors,
-    const Eigen::Quaterniond* target = nullptr, double target_max_deg = 0) {
-  const SfmImage& image1 = scene.images.at(pair.image_id1);
-  const SfmImage& image2 = scene.images.at(pair.image_id2);
-  const CameraIntrinsics& k1 = scene.cameras.at(image1.camera_id).intrinsics;
-  const CameraIntrinsics& k2 = scene.cameras.at(image2.camera_id).intrinsics;
-  std::vector<cv::Point2d> n1, n2;
-  std::vector<Eigen::Vector2d> e1, e2;
-  for (const FeatureMatch& m : pair.inlier_matches) {
-    const Eigen::Vector3d r1 = k1.PixelToRay(image1.points2D.at(m.idx1));
-    const Eigen::Vector3d r2 = k2.PixelToRay(image2.points2D.at(m.idx2));
-    e1.push_back(r1.head<2>());
-    e2.push_back(r2.head<2>());
-    n1.emplace_back(r1.x(), r1.y());
-    n2.emplace_back(r2.x(), r2.y());
-  }
-  const double threshold =
-      options.relative_pose_max_error_px / (0.5 * (k1.focal_px + k2.focal_px));
-  // OpenCV's RANSAC draws from its thread's generator: seeded by the pair,
-  // the poses do not depend on which thread took it.
-  cv::theRNG().state =
-      0x9e3779b97f4a7c15ULL ^ ImagePairId(pair.image_id1, pair.image_id2);
-  // USAC's locally optimised RANSAC: 25 % faster than plain RANSAC on the
-  // 90-image synthetic block, the same poses after the refinement.
-  const int method = cv::USAC_DEFAULT;
-  // RANSAC scores every hypothesis on every correspondence: a spread
-  // subset of them finds the pose as well (the refinement sees all).
-  constexpr size_t kMaxRansac = 400;
-  if (n1.size() > kMaxRansac) {
-    std::vector<cv::Point2d> s1, s2;
-    for (size_t k = 0; k < kMaxRansac; ++k) {
-      s1.push_back(n1[k * n1.size() / kMaxRansac]);
-      s2.push_back(n2[k * n2.size() / kMaxRansac]);
-    }
-    n1 = std::move(s1);
-    n2 = std::move(s2);
-  }
-  std::vector<Rigid3d> hypotheses = RelativePoseHypotheses(
-      n1, n2, threshold, /*with_homography=*/target != nullptr, method);
-  if (hypotheses.empty()) return std::nullopt;
-
-  PairPose pose;
-  pose.cam2_from_cam1 = hypotheses[0];
-  if (target) {
-    double best_deg = 1e9;
-    for (const Rigid3d& h : hypotheses) {
-      const double deg = RotationAngleDeg(target->conjugate() * h.rotation);
-      if (deg < best_deg) best_deg = deg, pose.cam2_from_cam1 = h;
-    }
-    pose.inliers = RefineRelativePose(e1, e2, threshold, &pose.cam2_from_cam1);
-    const double deg =
-        RotationAngleDeg(target->conjugate() * pose.cam2_from_cam1.rotation);
-    if (deg > target_max_deg ||
-        pose.inliers < static_cast<size_t>(options.relative_pose_min_inliers)) {
-      return std::nullopt;
-    }
-    return pose;
-  }
-  pose.inliers = RefineRelativePose(e1, e2, threshold, &pose.cam2_from_cam1);
-  if (use_priors && image1.prior_rotation && image2.prior_rotation) {
-    // Over nearly planar ground the essential matrix's pose and a twin fit
-    // the matches about as well (the homography's decompositions find
-    // it): then the one closer to the priors' relative rotation.
-    const Eigen::Quaterniond prior =
-        *image2.prior_rotation * image1.prior_rotation->conjugate();
-    auto prior_deg = [&](const Rigid3d& h) {
-      return RotationAngleDeg(prior.conjugate() * h.rotation);
-    };
-    const Rigid3d essential = pose.cam2_from_cam1;
-    const size_t essential_inliers = pose.inliers;
-    double best_deg = prior_deg(essential);
-    if (best_deg > options.relative_pose_twin_check_deg) {
-      hypotheses = RelativePoseHypotheses(n1, n2, threshold, true, method);
-    }
-    for (size_t h = 1; h < hypotheses.size(); ++h) {
-      if (RotationAngleDeg(essential.rotation.conjugate() *
-                           hypotheses[h].rotation) <
-              options.relative_pose_twin_min_deg ||
-          prior_deg(hypotheses[h]) >= best_deg) {
-        continue;
-      }
-      Rigid3d twin = hypotheses[h];
-      const size_t twin_inliers = RefineRelativePose(e1, e2, threshold, &twin);
-      if (RotationAngleDeg(essential.rotation.conjugate() * twin.rotation) <
-              options.relative_pose_twin_min_deg ||
-          twin_inliers < 0.95 * essential_inliers ||
-          prior_deg(twin) >= best_deg) {
-        continue;
-      }
-      best_deg = prior_deg(twin);
-      pose.cam2_from_cam1 = twin;
-      pose.inliers = twin_inliers;
-      pose.from_prior = true;
-    }
-  }
-  if (pose.inliers < static_cast<size_t>(options.relative_pose_min_inliers)) {
-    return std::nullopt;
-  }
-  return pose;
-}
-
-// Without attitude priors the averaged rotations are in a frame of their
-// own; with GNSS centres the relative translation directions turn them into
-// the GNSS frame: for a pair, c2 - c1 points along -R2^T t21 in the
-// rotations' frame and along the GNSS baseline in the world. The rotation
-// between the two sets of directions (Kabsch, baselines of at least
-// min_baseline_m, refitted without those more than 20 degrees off) is
-// applied to the rotations. False when fewer than 10 pairs allow it.
-bool AlignRotationsToGnss(const Reconstruction& scene,
-                          const std::vector<const PairPose*>& pairs,
-                          const std::vector<VerifiedPair>& verified,
-                          std::map<int64_t, Eigen::Quaterniond>* rotations,
-                          size_t* used, double* rms_deg) {
-  std::vector<Eigen::Vector3d> frame, world;
-  for (const PairPose* p : pairs) {
-    const VerifiedPair& pair = verified[p->pair];
-    const auto& c1 = scene.images.at(pair.image_id1).prior_center;
-    const auto& c2 = scene.images.at(pair.image_id2).prior_center;
-    if (!c1 || !c2 || !rotations->count(pair.image_id2)) continue;
-    const Eigen::Vector3d baseline = *c2 - *c1;
-    const Eigen::Vector3d sigma = scene.images.at(pair.image_id1).prior_sigma;
-    if (baseline.norm() < 5 * sigma.norm()) continue;
-    world.push_back(baseline.normalized());
-    frame.push_back(-(rotations->at(pair.image_id2).conjugate() *
-                      p->cam2_from_cam1.translation)
-                         .normalized());
-  }
-  if (world.size() < 10) return false;
-  std::vector<bool> in(world.size(), true);
-  Eigen::Matrix3d world_from_frame = Eigen::Matrix3d::Identity();
-  for (int round = 0; round < 3; ++round) {
-    Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
-    for (size_t i = 0; i < world.size(); ++i) {
-      if (in[i]) m += world[i] * frame[i].transpose();
-    }
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(
-        m, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-    d(2, 2) =
-        (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
-    world_from_frame = svd.matrixU() * d * svd.matrixV().transpose();
-    double s2 = 0;
-    *used = 0;
-    for (size_t i = 0; i < world.size(); ++i) {
-      const double deg =
-          std::acos(std::clamp(world[i].dot(world_from_frame * frame[i]), -1.0,
-                               1.0)) *
-          180 / M_PI;
-      in[i] = deg <= 20;
-      if (in[i]) s2 += deg * deg, ++*used;
-    }
-    *rms_deg = *used ? std::sqrt(s2 / *used) : 0;
-  }
-  if (*used < 10) return false;
-  const Eigen::Quaterniond frame_from_world(world_from_frame.transpose());
-  for (auto& [id, q] : *rotations) q = (q * frame_from_world).normalized();
-  return true;
-}
 
 class GlobalMapper {
  public:
@@ -266,7 +91,7 @@ class GlobalMapper {
                 [&](size_t begin, size_t end) {
                   for (size_t i = begin; i < end; ++i) {
                     found[i] = EstimatePairPose(input_.scene, input_.pairs[i],
-                                                options_,
+                                                options_.relative_pose,
                                                 options_.use_attitude_priors);
                     if (found[i]) found[i]->pair = i;
                   }
@@ -313,8 +138,9 @@ class GlobalMapper {
                     }
                     const Eigen::Quaterniond target =
                         q2->second * q1->second.conjugate();
-                    again[i] = EstimatePairPose(input_.scene, pair, options_,
-                                                false, &target, bound / 2);
+                    again[i] = EstimatePairPose(input_.scene, pair,
+                                                options_.relative_pose, false,
+                                                &target, bound / 2);
                     if (again[i]) again[i]->pair = old.pair;
                   }
                 });
@@ -810,14 +636,7 @@ void GlobalMapperOptions::Check() const {
   triangulation.Check();
   ba.Check();
   calibration.Check();
-  if (!(relative_pose_max_error_px > 0) || relative_pose_min_inliers < 5 ||
-      !(relative_pose_twin_min_deg > 0) ||
-      !(relative_pose_twin_check_deg >= 0)) {
-    throw std::invalid_argument(
-        "global mapper: relative_pose_max_error_px > 0, "
-        "relative_pose_min_inliers >= 5, relative_pose_twin_min_deg > 0 and "
-        "relative_pose_twin_check_deg >= 0 needed");
-  }
+  relative_pose.Check();
   if (!(first_triangulation_max_error_px > 0) || !(filter_max_error_px > 0) ||
       !(filter_min_tri_angle_deg >= 0 && filter_min_tri_angle_deg < 90)) {
     throw std::invalid_argument(

@@ -7,6 +7,7 @@
 #include "obsfm/sfm/bundle_adjustment.h"
 #include "obsfm/sfm/global_positioning.h"
 #include "obsfm/sfm/incremental_mapper.h"
+#include "obsfm/sfm/pair_poses.h"
 #include "obsfm/sfm/rotation_averaging.h"
 #include "obsfm/sfm/self_calibration.h"
 #include "obsfm/sfm/triangulation.h"
@@ -23,24 +24,7 @@ namespace obsfm {
 // filtering and retriangulation, self-calibrated with the incremental
 // mapper's safeguards.
 struct GlobalMapperOptions {
-  // Relative poses: RANSAC inlier distance (pixels, over the focal length
-  // for the normalised one) and the inliers a pose needs.
-  double relative_pose_max_error_px = 4.0;
-  int relative_pose_min_inliers = 30;
-  // Twins: a homography decomposition that, refined, differs from the
-  // essential matrix's refined pose by this many degrees or more, explains
-  // 95 % of its inliers and lies closer to the attitude priors' relative
-  // rotation replaces it (over nearly planar ground the two fit about as
-  // well; on the 2000-image synthetic block RANSAC took the twin 12 deg
-  // off for obliques along a strip, and chains of such pairs turned whole
-  // runs of images).
-  double relative_pose_twin_min_deg = 2.0;
-  // ... looked for only when the essential matrix's pose lies this far
-  // from the priors' relative rotation (a homography RANSAC and the
-  // refinements on every pair made the relative poses 16.5 of the 90-image
-  // dense block's 19.2 s; with the check 9.3 s, the same poses after the
-  // averaging).
-  double relative_pose_twin_check_deg = 6.0;
+  PairPoseOptions relative_pose;  // sfm/pair_poses.h
   RotationAveragingOptions rotation_averaging;
   GlobalPositioningOptions positioning;
   // Attitude priors (SfmImage::prior_rotation) start the rotation
