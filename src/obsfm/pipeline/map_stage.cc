@@ -346,28 +346,6 @@ std::vector<Reconstruction> RunMapper(const MapperInput& input,
   return RunIncrementalMapper(input, mapper_options, &summary->mapper);
 }
 
-// The fit of a model in the GNSS frame (the global mapper's) to its priors,
-// as GeoreferenceToPriors reports it, without moving it.
-GeoreferenceResult FitToPriors(const GeoreferenceOptions& options,
-                               const Reconstruction& rec) {
-  GeoreferenceResult r;
-  double s2 = 0;
-  for (const int64_t id : rec.RegisteredImageIds()) {
-    const SfmImage& image = rec.images.at(id);
-    if (!image.prior_center) continue;
-    ++r.images_with_priors;
-    const double bound = options.max_error_m > 0 ? options.max_error_m
-                                                 : 3 * image.prior_sigma.norm();
-    const double error = (image.Center() - *image.prior_center).norm();
-    if (error > bound) continue;
-    ++r.inliers;
-    s2 += error * error;
-  }
-  r.ok = r.inliers >= static_cast<size_t>(options.min_inliers);
-  r.rmse_m = r.inliers ? std::sqrt(s2 / r.inliers) : 0;
-  return r;
-}
-
 // Steps 0-2 of MapDatabase: the repair before mapping, tracks and the
 // mapper, and when the mapper left images out of the largest model and the
 // repair finds verified pairs joining them to it, tracks and mapper again.

@@ -33,6 +33,35 @@ void GeoreferenceOptions::Check() const {
   }
 }
 
+namespace {
+
+// A centre further than this from its prior is an outlier of the fit.
+double MaxPriorError(const GeoreferenceOptions& options,
+                     const SfmImage& image) {
+  return options.max_error_m > 0 ? options.max_error_m
+                                 : 3.0 * image.prior_sigma.norm();
+}
+
+}  // namespace
+
+GeoreferenceResult FitToPriors(const GeoreferenceOptions& options,
+                               const Reconstruction& rec) {
+  GeoreferenceResult r;
+  double s2 = 0;
+  for (const int64_t id : rec.RegisteredImageIds()) {
+    const SfmImage& image = rec.images.at(id);
+    if (!image.prior_center) continue;
+    ++r.images_with_priors;
+    const double error = (image.Center() - *image.prior_center).norm();
+    if (error > MaxPriorError(options, image)) continue;
+    ++r.inliers;
+    s2 += error * error;
+  }
+  r.ok = r.inliers >= static_cast<size_t>(std::max(3, options.min_inliers));
+  r.rmse_m = r.inliers ? std::sqrt(s2 / r.inliers) : 0;
+  return r;
+}
+
 GeoreferenceResult GeoreferenceToPriors(const GeoreferenceOptions& options,
                                         Reconstruction* rec) {
   options.Check();
@@ -44,9 +73,7 @@ GeoreferenceResult GeoreferenceToPriors(const GeoreferenceOptions& options,
     if (!image.prior_center) continue;
     centers.push_back(image.Center());
     priors.push_back(*image.prior_center);
-    max_error.push_back(options.max_error_m > 0
-                            ? options.max_error_m
-                            : 3.0 * image.prior_sigma.norm());
+    max_error.push_back(MaxPriorError(options, image));
   }
   result.images_with_priors = centers.size();
   const size_t n = centers.size();

@@ -30,6 +30,12 @@ struct GeoreferenceResult {
   double rmse_m = 0;  // of the inliers' centres to their priors
 };
 
+// The fit of a model already in the priors' frame (the global mapper's) to
+// its GNSS priors, reported as GeoreferenceToPriors reports it (identity
+// similarity, the same inlier bound), without moving it.
+GeoreferenceResult FitToPriors(const GeoreferenceOptions& options,
+                               const Reconstruction& reconstruction);
+
 // Robust similarity (Umeyama inside RANSAC on 3-centre samples) from the
 // registered camera centres to their GNSS priors, refitted on the inliers and
 // applied to the model when it succeeds.

@@ -20,10 +20,12 @@ void PairPoseOptions::Check() const {
   }
 }
 
-std::optional<PairPose> EstimatePairPose(
-    const Reconstruction& scene, const VerifiedPair& pair,
-    const PairPoseOptions& options, bool use_priors,
-    const Eigen::Quaterniond* target, double target_max_deg) {
+std::optional<PairPose> EstimatePairPose(const Reconstruction& scene,
+                                         const VerifiedPair& pair,
+                                         const PairPoseOptions& options,
+                                         bool use_priors,
+                                         const Eigen::Quaterniond* target,
+                                         double target_max_deg) {
   const SfmImage& image1 = scene.images.at(pair.image_id1);
   const SfmImage& image2 = scene.images.at(pair.image_id2);
   const CameraIntrinsics& k1 = scene.cameras.at(image1.camera_id).intrinsics;
@@ -98,8 +100,7 @@ std::optional<PairPose> EstimatePairPose(
     }
     for (size_t h = 1; h < hypotheses.size(); ++h) {
       if (RotationAngleDeg(essential.rotation.conjugate() *
-                           hypotheses[h].rotation) <
-              options.twin_min_deg ||
+                           hypotheses[h].rotation) < options.twin_min_deg ||
           prior_deg(hypotheses[h]) >= best_deg) {
         continue;
       }
