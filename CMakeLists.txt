@@ -11,6 +11,9 @@ endif()
 
 option(OBSFM_VULKAN "Build the Vulkan compute backend" ON)
 option(OBSFM_OPENCL "Build the OpenCL compute backend" ON)
+find_package(MPI COMPONENTS C QUIET)
+option(OBSFM_MPI "Build the MPI cluster runtime (mpirun -np N obsfm run)"
+       ${MPI_C_FOUND})
 option(OBSFM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(OBSFM_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(OBSFM_FUZZ "Build the libFuzzer targets of fuzz/ (Clang)" OFF)

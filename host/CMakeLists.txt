@@ -38,6 +38,21 @@ if(OBSFM_OPENCL)
   set(opencl_includes ${OpenCL_INCLUDE_DIRS})
   list(APPEND definitions OBSFM_HAVE_OPENCL)
 endif()
+# The cluster runtime: MPI when built (OBSFM_MPI), else a launch of several
+# ranks is refused.
+list(APPEND sources mpi/launcher.cc)
+list(APPEND libraries obsfm_cluster)
+if(OBSFM_MPI)
+  find_package(MPI COMPONENTS C REQUIRED)
+  list(APPEND sources mpi/mpi_session.cc)
+  # The C API only (Open MPI's and MPICH's headers pull C++ bindings in).
+  set_source_files_properties(mpi/mpi_session.cc PROPERTIES
+    COMPILE_DEFINITIONS "OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
+  list(APPEND libraries MPI::MPI_C)
+  list(APPEND definitions OBSFM_HAVE_MPI)
+else()
+  list(APPEND sources mpi/no_mpi_session.cc)
+endif()
 add_library(obsfm_host STATIC ${sources})
 target_include_directories(obsfm_host PUBLIC ${PROJECT_SOURCE_DIR}
                            PRIVATE ${generated} ${opencl_includes})

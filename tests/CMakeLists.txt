@@ -34,7 +34,7 @@ add_dependencies(tests_bad_inputs_test obsfm)
 # under ASan/UBSan, each fuzz target 60 s. Skipped without build-check/
 # (OBSFM_CHECKS=1 tools/setup.sh makes it), failed then under
 # OBSFM_FAIL_ON_SKIP=1. COST: CTest starts the longest first (`-j2`).
-foreach(module util geometry image compute io feature matching priors pairs
+foreach(module util geometry image compute cluster io feature matching priors pairs
                graph sfm synthetic pipeline)
   add_test(NAME checks/sanitized_${module}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/checks/sanitized_unit_tests.sh
@@ -62,3 +62,13 @@ set_tests_properties(tests/run_e2e_test PROPERTIES COST 600 TIMEOUT 1200)
 set_tests_properties(tests/distorted_lens_e2e_test PROPERTIES COST 150)
 set_tests_properties(tests/extract_cli_test PROPERTIES COST 150)
 set_tests_properties(tests/run_kill_test PROPERTIES COST 50)
+
+# mpirun with 1, 2 and 3 ranks (skipped, and failed under OBSFM_FAIL_ON_SKIP,
+# without MPI).
+obsfm_add_test(tests cluster_mpi_test SRCS cluster_mpi_test.cc DEPS
+  obsfm_testing obsfm_util nlohmann_json::nlohmann_json)
+target_compile_definitions(tests_cluster_mpi_test PRIVATE
+  OBSFM_BINARY="$<TARGET_FILE:obsfm>"
+  $<$<BOOL:${OBSFM_MPI}>:OBSFM_HAVE_MPI>)
+add_dependencies(tests_cluster_mpi_test obsfm)
+set_tests_properties(tests/cluster_mpi_test PROPERTIES COST 60)

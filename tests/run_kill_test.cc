@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "obsfm/util/text_file.h"
+#include "summary_compare.h"
 #include "test_command.h"
 
 namespace fs = std::filesystem;
@@ -75,53 +76,6 @@ class RunKillTest : public ::testing::Test {
 
   fs::path root_;
 };
-
-// The summary without what differs from run to run: times, and how many
-// of the repair's pairs a killed run had matched already.
-Json Comparable(Json summary) {
-  for (const char* key : {"timings_s", "map_timings_s", "mapper"}) {
-    summary.erase(key);
-  }
-  if (summary.contains("repair")) {
-    summary["repair"].erase("pairs_reused");
-    summary["repair"].erase("time_s");
-  }
-  return summary;
-}
-
-// Where two summaries differ ("" when they agree): every key and value the
-// same, real numbers to 1e-9 relative (a mapping's last digits depend on
-// the order Ceres meets the blocks in, which follows their addresses).
-std::string Difference(const Json& a, const Json& b, const std::string& at) {
-  if (a.is_number_float() || b.is_number_float()) {
-    if (!a.is_number() || !b.is_number()) return at + ": not both numbers";
-    const double x = a.get<double>(), y = b.get<double>();
-    const double scale = std::max({1.0, std::abs(x), std::abs(y)});
-    return std::abs(x - y) <= 1e-9 * scale
-               ? ""
-               : fmt::format("{}: {} against {}", at, x, y);
-  }
-  if (a.type() != b.type() || a.size() != b.size()) {
-    return at + ": " + a.dump().substr(0, 200) + " against " +
-           b.dump().substr(0, 200);
-  }
-  if (a.is_object()) {
-    for (const auto& [key, value] : a.items()) {
-      if (!b.contains(key)) return at + "/" + key + ": only in one";
-      const std::string d = Difference(value, b[key], at + "/" + key);
-      if (!d.empty()) return d;
-    }
-    return "";
-  }
-  if (a.is_array()) {
-    for (size_t i = 0; i < a.size(); ++i) {
-      const std::string d = Difference(a[i], b[i], fmt::format("{}/{}", at, i));
-      if (!d.empty()) return d;
-    }
-    return "";
-  }
-  return a == b ? "" : at + ": " + a.dump() + " against " + b.dump();
-}
 
 TEST_F(RunKillTest, KilledInEveryStageTheRerunsEndAsAnUninterruptedRun) {
   const fs::path reference = root_ / "reference";

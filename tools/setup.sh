@@ -19,6 +19,7 @@ PACKAGES=(
   libsqlite3-dev sqlite3 libproj-dev proj-bin libgeographiclib-dev
   libexiv2-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libvlfeat-dev clang libclang-rt-14-dev
+  openmpi-bin libopenmpi-dev
   colmap chromium
 )
 

@@ -1,5 +1,6 @@
 #include "obsfm/compute/backend.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "obsfm/util/string_util.h"
@@ -40,6 +41,19 @@ std::string BackendName(ComputeBackend backend) {
       return "cpu";
   }
   return "?";
+}
+
+std::string DeviceOfLocalRank(const std::string& devices, int local_rank) {
+  if (devices.find(',') == std::string::npos) return devices;
+  std::vector<std::string> list;
+  for (size_t begin = 0;;) {
+    const size_t comma = devices.find(',', begin);
+    list.emplace_back(
+        Trim(std::string_view(devices).substr(begin, comma - begin)));
+    if (comma == std::string::npos) break;
+    begin = comma + 1;
+  }
+  return list[static_cast<size_t>(std::max(0, local_rank)) % list.size()];
 }
 
 }  // namespace obsfm

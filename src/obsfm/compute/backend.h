@@ -23,4 +23,9 @@ struct ComputeRequest {
   std::string device;  // "": the best device of the backend
 };
 
+// The `--device` of one rank of an MPI run: a comma list gives the rank
+// that is k-th on its node the k-th entry (modulo the list's length: one
+// GPU per rank); a single device (or none) is every rank's.
+std::string DeviceOfLocalRank(const std::string& devices, int local_rank);
+
 }  // namespace obsfm

@@ -62,6 +62,15 @@ void AddGpuMachine(ComputeRegistry& r) {
   });
 }
 
+TEST(DeviceOfLocalRank, EachRankOfANodeTakesItsEntryOfTheList) {
+  EXPECT_EQ(DeviceOfLocalRank("", 3), "");
+  EXPECT_EQ(DeviceOfLocalRank("1", 3), "1");  // one device: every rank's
+  EXPECT_EQ(DeviceOfLocalRank("0,1", 0), "0");
+  EXPECT_EQ(DeviceOfLocalRank("0, 1", 1), "1");
+  EXPECT_EQ(DeviceOfLocalRank("0,1", 2), "0");  // more ranks than GPUs
+  EXPECT_EQ(DeviceOfLocalRank("A100,H100,", 2), "");
+}
+
 TEST(ComputeRegistry, AutoTakesAVulkanGpuThenAnOpenClGpuThenTheCpu) {
   ComputeRegistry r;
   AddGpuMachine(r);

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "obsfm/exe/cluster_role.h"
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
 #include "obsfm/pipeline/extract_stage.h"
@@ -13,7 +14,8 @@ namespace fs = std::filesystem;
 
 namespace obsfm::cli {
 
-void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
+void AddExtractCommand(CLI::App& app, std::function<int()>& run,
+                       ClusterSession* cluster) {
   auto* cmd = app.add_subcommand(
       "extract",
       "SIFT features into the database; cameras and prior positions from the "
@@ -40,12 +42,21 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
                   "fewer images at once when their SIFT memory would pass this "
                   "(0 = half the physical memory)")
       ->capture_default_str();
-  cmd->callback([&run, flags, database, compute, options, memory_mb] {
-    run = [flags, database, compute, options, memory_mb]() {
+  cmd->callback([&run, flags, database, compute, options, memory_mb, cluster] {
+    run = [flags, database, compute, options, memory_mb, cluster]() {
       options->memory_budget_bytes = *memory_mb << 20;
+      compute->local_rank = LocalRank(cluster);
       options->sift.compute = compute->Request();
       options->num_threads = flags->threads;
       PriorsInput input = flags->ToInput();
+      WorkerSetup setup;
+      setup.image = input.options.image;
+      setup.sift = options->sift;
+      setup.num_threads = options->num_threads;
+      setup.memory_budget_bytes = options->memory_budget_bytes;
+      const ClusterRole role = TakeClusterRole(cluster, setup);
+      if (role.served) return 0;
+      options->workers = role.workers;
       const ExtractionSummary s = ExtractFeatures(input, *database, *options);
       fmt::print("images: {} ({} extracted now, {} already done, {} skipped)\n",
                  s.images_total, s.images_extracted, s.images_already_done,
@@ -73,6 +84,10 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run) {
       for (const std::string& name : s.cpu_fallback) {
         fmt::print("  {}: the {} backend failed, features from the cpu path\n",
                    name, s.backend);
+      }
+      if (s.cluster.workers > 0) {
+        fmt::print("cluster: {}\n",
+                   DescribeTraffic(s.cluster, s.images_extracted, "image"));
       }
       fmt::print("time: {:.2f} s\n", s.time_s);
       return 0;

@@ -66,11 +66,12 @@ void ComputeFlags::Add(CLI::App* cmd) {
       ->check(CLI::IsMember(BackendNames()))
       ->capture_default_str();
   cmd->add_option("--device", device,
-                  "device index or name substring (obsfm devices)");
+                  "device index or name substring (obsfm devices); under "
+                  "mpirun a comma list, one per rank of a node");
 }
 
 ComputeRequest ComputeFlags::Request() const {
-  return {ParseBackend(backend), device};
+  return {ParseBackend(backend), DeviceOfLocalRank(device, local_rank)};
 }
 
 ComputeRequest ComputeFlags::RequestFor(const std::string& what) const {

@@ -49,7 +49,10 @@ void AddFeatureFlags(CLI::App* cmd, SiftExtractionOptions& sift);
 // --backend and --device: where SIFT and matching run (ComputeRegistry).
 struct ComputeFlags {
   std::string backend = "auto";
+  // One device, or a comma list: local rank k of an MPI run takes the k-th
+  // (modulo its length), one GPU per rank.
   std::string device;
+  int local_rank = 0;  // this process's on its node (cluster_role.h)
 
   void Add(CLI::App* cmd);
   ComputeRequest Request() const;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "obsfm/exe/cluster_role.h"
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
 #include "obsfm/pipeline/match_stage.h"
@@ -13,7 +14,8 @@ namespace fs = std::filesystem;
 
 namespace obsfm::cli {
 
-void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
+void AddMatchCommand(CLI::App& app, std::function<int()>& run,
+                     ClusterSession* cluster) {
   auto* cmd = app.add_subcommand(
       "match",
       "descriptor matching + geometric verification of the listed pairs");
@@ -60,9 +62,16 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
       ->capture_default_str()
       ->check(CheckedBy(&MatchStageOptions::guided_max_angle_deg));
   AddThreadsFlag(cmd, options->num_threads);
-  cmd->callback([&run, database, pairs, compute, options] {
-    run = [database, pairs, compute, options]() {
+  cmd->callback([&run, database, pairs, compute, options, cluster] {
+    run = [database, pairs, compute, options, cluster]() {
+      compute->local_rank = LocalRank(cluster);
       options->matching.compute = compute->Request();
+      WorkerSetup setup;
+      setup.matching = *options;
+      setup.num_threads = options->num_threads;
+      const ClusterRole role = TakeClusterRole(cluster, setup);
+      if (role.served) return 0;
+      options->workers = role.workers;
       const MatchSummary s = MatchPairs(*database, *pairs, *options);
       fmt::print("pairs: {} ({} matched now, {} already done), {} verified{}\n",
                  s.pairs_total, s.pairs_matched, s.pairs_already_done,
@@ -76,6 +85,10 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run) {
           s.matches, s.inliers,
           s.pairs_verified ? double(s.inliers) / s.pairs_verified : 0.0,
           s.backend);
+      if (s.cluster.workers > 0) {
+        fmt::print("cluster: {}\n",
+                   DescribeTraffic(s.cluster, s.pairs_matched, "pair"));
+      }
       fmt::print("time: {:.2f} s\n", s.time_s);
       return 0;
     };

@@ -6,8 +6,10 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <memory>
 
-#include "host/register_backends.h"  // the one include of host/ in src/
+#include "host/mpi/mpi_session.h"    // the entry point's includes of host/:
+#include "host/register_backends.h"  // the library never includes host/
 #include "obsfm/compute/registry.h"
 #include "obsfm/exe/commands.h"
 #include "obsfm/util/error.h"
@@ -60,8 +62,17 @@ int main(int argc, char** argv) {
                  "0 = warnings only, 1 = progress (default), 2 = debug")
       ->check(CLI::Range(0, 2));
 
+  // Under mpirun (or srun), this process's rank: MPI starts before the
+  // command line is parsed (MPI_Init may take its own arguments).
+  std::unique_ptr<ClusterSession> cluster;
+  try {
+    cluster = host::StartMpiSession(&argc, &argv);
+  } catch (const std::exception& e) {
+    PrintError(e.what());
+    return 1;
+  }
   std::function<int()> run;
-  RegisterCommands(app, run);
+  RegisterCommands(app, run, cluster.get());
 
   try {
     app.parse(argc, argv);
@@ -79,6 +90,11 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // A command that does not spread over the ranks runs on rank 0 alone.
+  if (cluster && cluster->rank() > 0 &&
+      !IsDistributedCommand(app.get_subcommands().front()->get_name())) {
+    return 0;
+  }
   InitLogging(verbosity);
   host::RegisterComputeBackends(ComputeRegistry::Default());
   try {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "obsfm/exe/cluster_role.h"
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
 #include "obsfm/pipeline/run_pipeline.h"
@@ -13,7 +14,8 @@ namespace fs = std::filesystem;
 
 namespace obsfm::cli {
 
-void AddRunCommand(CLI::App& app, std::function<int()>& run) {
+void AddRunCommand(CLI::App& app, std::function<int()>& run,
+                   ClusterSession* cluster) {
   auto* cmd = app.add_subcommand("run", "the whole pipeline, resumable");
   auto o = std::make_shared<RunOptions>();
   auto flags = std::make_shared<RunFlags>();
@@ -41,9 +43,19 @@ void AddRunCommand(CLI::App& app, std::function<int()>& run) {
   AddSelfCalibrationFlags(cmd, o->map.mapper);
   AddRepairFlags(cmd, o->map.repair);
   AddTruthFlags(cmd, o->truth, o->truth_rig);
-  cmd->callback([&run, o, flags] {
-    run = [o, flags]() {
+  cmd->callback([&run, o, flags, cluster] {
+    run = [o, flags, cluster]() {
+      flags->compute.local_rank = LocalRank(cluster);
       flags->Apply(*o);
+      WorkerSetup setup;
+      setup.image = o->priors.options.image;
+      setup.sift = o->extraction.sift;
+      setup.matching = o->matching;
+      setup.num_threads = o->num_threads;
+      setup.memory_budget_bytes = o->extraction.memory_budget_bytes;
+      const ClusterRole role = TakeClusterRole(cluster, setup);
+      if (role.served) return 0;
+      o->extraction.workers = o->matching.workers = role.workers;
       PrintRunSummary(RunPipeline(*o));
       return 0;
     };

@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -12,6 +11,7 @@
 
 #include "obsfm/image/image_file.h"
 #include "obsfm/io/database.h"
+#include "obsfm/pipeline/cluster_coordinator.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
@@ -86,27 +86,45 @@ int64_t FindOrWriteCamera(Database& db, const std::vector<DbCamera>& existing,
   return db.WriteCamera(camera);
 }
 
-size_t PhysicalMemoryBytes() {
-  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && page > 0 ? static_cast<size_t>(pages) * page
-                               : size_t{8} << 30;
-}
-
 // Why one image cannot use its camera ("" when it can).
-std::string SizeProblem(const cv::Mat& grey, const RigCamera& camera) {
+std::string SizeProblem(const cv::Mat& grey, const ExpectedCamera& camera) {
   if (grey.cols < 16 || grey.rows < 16) {
     return fmt::format("too small ({} x {} px)", grey.cols, grey.rows);
   }
-  const CameraIntrinsics& k = camera.intrinsics;
-  if (grey.cols != k.width || grey.rows != k.height) {
+  if (grey.cols != camera.width || grey.rows != camera.height) {
     return fmt::format("{} x {} px, not the {} x {} px of camera \"{}\"",
-                       grey.cols, grey.rows, k.width, k.height,
+                       grey.cols, grey.rows, camera.width, camera.height,
                        EchoText(camera.id, 40));
   }
   return "";
 }
 
 }  // namespace
+
+ExtractedImage ExtractImage(const FeatureExtractor& extractor,
+                            const std::string& path,
+                            const ImageReadOptions& read,
+                            const ExpectedCamera& camera) {
+  ExtractedImage e;
+  cv::Mat grey;
+  try {
+    grey = ReadGreyImage(path, read);
+    e.fingerprint = ImageFileFingerprint(path);
+  } catch (const InputError& error) {
+    e.skip = error.message();
+    return e;
+  }
+  e.skip = SizeProblem(grey, camera);
+  e.extractor_backend = BackendName(extractor.backend());
+  if (e.skip.empty()) {
+    e.backend = extractor.Extract(grey, &e.keypoints, &e.descriptors);
+    // A GPU backend that left this image to the CPU path (auto's split by
+    // size reports kCpu itself: not a fallback).
+    e.cpu_fallback = extractor.backend() != ComputeBackend::kCpu &&
+                     e.backend == ComputeBackend::kCpu;
+  }
+  return e;
+}
 
 int ThreadsWithinMemory(int threads, size_t bytes_per_image,
                         size_t budget_bytes) {
@@ -132,9 +150,11 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   Timer timer;
   options.Check();
   if (input.image_folder.empty()) throw InputError("extract needs --images");
-  const auto extractor = FeatureExtractor::Create(options.sift);
+  // A distributed run's extractors are the workers'.
+  const auto extractor =
+      options.workers ? nullptr : FeatureExtractor::Create(options.sift);
   ExtractionSummary summary;
-  summary.backend = BackendName(extractor->backend());
+  if (extractor) summary.backend = BackendName(extractor->backend());
 
   // Priors and cameras, all read and checked before the database is touched.
   Rig rig;
@@ -253,63 +273,62 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
         "extract: {} images at once, not {}: about {} MB each within {} MB",
         threads, wanted, bytes_per_image >> 20, budget >> 20);
   }
-  struct Extracted {
-    std::string skip;         // why the image is skipped, or empty
-    std::string fingerprint;  // of the file (ImageFileFingerprint)
-    ComputeBackend backend = ComputeBackend::kCpu;  // that produced them
-    FeatureKeypoints keypoints;
-    FeatureDescriptors descriptors{0, 128};
+  auto expected = [&](const ImageJob& job) {
+    const RigCamera& camera = rig.cameras[job.camera];
+    return ExpectedCamera{camera.id, camera.intrinsics.width,
+                          camera.intrinsics.height};
+  };
+  auto path_of = [&](const ImageJob& job) {
+    return (fs::path(input.image_folder) / job.name).string();
   };
   size_t done = 0;
-  WorkQueue(threads).Run<Extracted>(
-      todo.size(),
-      [&](size_t k) {
-        Extracted e;
-        cv::Mat grey;
-        try {
-          const std::string path =
-              (fs::path(input.image_folder) / jobs[todo[k]].name).string();
-          grey = ReadGreyImage(path, input.options.image);
-          e.fingerprint = ImageFileFingerprint(path);
-        } catch (const InputError& error) {
-          e.skip = error.message();
-          return e;
-        }
-        e.skip = SizeProblem(grey, rig.cameras[jobs[todo[k]].camera]);
-        if (e.skip.empty()) {
-          e.backend = extractor->Extract(grey, &e.keypoints, &e.descriptors);
-        }
-        return e;
-      },
-      [&](size_t k, Extracted& e) {
-        const ImageJob& job = jobs[todo[k]];
-        ++done;
-        if (!e.skip.empty()) {
-          spdlog::warn("{}: {}; skipped",
-                       (fs::path(input.image_folder) / job.name).string(),
-                       e.skip);
-          summary.skipped.emplace_back(job.name, e.skip);
-        } else {
-          DatabaseTransaction transaction(db);
-          db.WriteKeypoints(image_ids[todo[k]], e.keypoints);
-          db.WriteDescriptors(image_ids[todo[k]], e.descriptors);
-          db.WriteImageFingerprint(job.name, e.fingerprint);
-          // A GPU backend that left this image to the CPU path (auto's
-          // split by size reports kCpu itself: not a fallback).
-          const bool fallback = extractor->backend() != ComputeBackend::kCpu &&
-                                e.backend == ComputeBackend::kCpu;
-          db.WriteImageBackend(
-              job.name, fallback ? "cpu fallback" : BackendName(e.backend));
-          transaction.Commit();
-          summary.features += e.keypoints.size();
-          ++summary.images_extracted;
-          ++summary.images_by_backend[BackendName(e.backend)];
-          if (fallback) summary.cpu_fallback.push_back(job.name);
-          spdlog::info("extract: [{}/{}] {}: {} features", done, todo.size(),
-                       job.name, e.keypoints.size());
-        }
-        if (options.progress) options.progress(done, todo.size());
-      });
+  auto commit = [&](size_t k, ExtractedImage& e) {
+    const ImageJob& job = jobs[todo[k]];
+    ++done;
+    if (!e.skip.empty()) {
+      spdlog::warn("{}: {}; skipped", path_of(job), e.skip);
+      summary.skipped.emplace_back(job.name, e.skip);
+    } else {
+      DatabaseTransaction transaction(db);
+      db.WriteKeypoints(image_ids[todo[k]], e.keypoints);
+      db.WriteDescriptors(image_ids[todo[k]], e.descriptors);
+      db.WriteImageFingerprint(job.name, e.fingerprint);
+      const bool fallback = e.cpu_fallback;
+      db.WriteImageBackend(job.name,
+                           fallback ? "cpu fallback" : BackendName(e.backend));
+      if (summary.backend.empty()) summary.backend = e.extractor_backend;
+      transaction.Commit();
+      summary.features += e.keypoints.size();
+      ++summary.images_extracted;
+      ++summary.images_by_backend[BackendName(e.backend)];
+      if (fallback) summary.cpu_fallback.push_back(job.name);
+      spdlog::info("extract: [{}/{}] {}: {} features", done, todo.size(),
+                   job.name, e.keypoints.size());
+    }
+    if (options.progress) options.progress(done, todo.size());
+  };
+  if (options.workers) {
+    std::vector<ExtractTask> tasks;
+    for (const size_t i : todo) {
+      // Absolute: a worker on another node may start elsewhere.
+      tasks.push_back(
+          {fs::absolute(path_of(jobs[i])).string(), expected(jobs[i])});
+    }
+    summary.cluster =
+        ExtractOnWorkers(*options.workers, tasks, bytes_per_image, commit);
+    spdlog::info(
+        "extract: {}",
+        DescribeTraffic(summary.cluster, summary.images_extracted, "image"));
+  } else {
+    WorkQueue(threads).Run<ExtractedImage>(
+        todo.size(),
+        [&](size_t k) {
+          const ImageJob& job = jobs[todo[k]];
+          return ExtractImage(*extractor, path_of(job), input.options.image,
+                              expected(job));
+        },
+        commit);
+  }
   summary.time_s = timer.ElapsedSeconds();
   return summary;
 }

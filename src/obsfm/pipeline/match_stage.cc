@@ -12,6 +12,8 @@
 #include <optional>
 #include <set>
 
+#include "obsfm/pipeline/cluster_coordinator.h"
+#include "obsfm/pipeline/pair_matching.h"
 #include "obsfm/priors/camera_pose.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
@@ -23,15 +25,6 @@
 namespace obsfm {
 namespace {
 
-struct ImageFeatures {
-  FeatureKeypoints keypoints;
-  FeatureDescriptors descriptors;
-  CameraIntrinsics camera;
-  bool calibrated = false;
-  std::vector<Eigen::Vector2d> normalized;  // undistorted, for guidance
-  std::optional<CameraPose> prior;
-};
-
 // Features of recently used images: pair lists sorted by their first image
 // reuse it many times in a row.
 class FeatureCache {
@@ -41,15 +34,7 @@ class FeatureCache {
     for (const DbCamera& c : db.ReadCameras()) cameras_[c.camera_id] = c;
     for (const DbImage& i : db.ReadImages()) {
       camera_of_[i.image_id] = i.camera_id;
-      if (!i.prior_q.hasNaN() && !i.prior_t.hasNaN()) {
-        CameraPose pose;
-        pose.cam_from_world = Eigen::Quaterniond(i.prior_q[0], i.prior_q[1],
-                                                 i.prior_q[2], i.prior_q[3])
-                                  .normalized()
-                                  .toRotationMatrix();
-        pose.center = i.prior_t;
-        priors_[i.image_id] = pose;
-      }
+      if (const auto prior = PriorPoseOf(i)) priors_[i.image_id] = *prior;
     }
   }
 
@@ -59,23 +44,20 @@ class FeatureCache {
       if (auto it = entries_.find(image_id); it != entries_.end())
         return it->second;
     }
-    auto features = std::make_shared<ImageFeatures>();
+    FeatureKeypoints keypoints;
+    FeatureDescriptors descriptors;
     {
       std::lock_guard<std::mutex> lock(db_mutex_);
-      features->keypoints = db_.ReadKeypoints(image_id);
-      features->descriptors = db_.ReadDescriptors(image_id);
+      keypoints = db_.ReadKeypoints(image_id);
+      descriptors = db_.ReadDescriptors(image_id);
     }
     const DbCamera& camera = cameras_.at(camera_of_.at(image_id));
-    features->camera = IntrinsicsOf(camera);
-    features->calibrated = camera.prior_focal_length;
-    if (auto it = priors_.find(image_id); it != priors_.end()) {
-      features->prior = it->second;
-      features->normalized.reserve(features->keypoints.size());
-      for (const FeatureKeypoint& k : features->keypoints) {
-        features->normalized.push_back(
-            features->camera.PixelToRay({k.x, k.y}).head<2>());
-      }
-    }
+    const auto prior = priors_.find(image_id);
+    auto features = MakeImageFeatures(
+        std::move(keypoints), std::move(descriptors), IntrinsicsOf(camera),
+        camera.prior_focal_length,
+        prior != priors_.end() ? std::optional<CameraPose>(prior->second)
+                               : std::nullopt);
     std::lock_guard<std::mutex> lock(mutex_);
     entries_[image_id] = features;
     order_.push_back(image_id);
@@ -98,86 +80,14 @@ class FeatureCache {
   std::deque<int64_t> order_;
 };
 
-// The prior epipolar geometry of a pair, when both have prior poses that
-// are not at one place.
-std::optional<EpipolarGuide> PriorGuide(const ImageFeatures& a,
-                                        const ImageFeatures& b,
-                                        double max_angle_deg) {
-  if (!a.prior || !b.prior) return std::nullopt;
-  const Eigen::Matrix3d r =
-      b.prior->cam_from_world * a.prior->cam_from_world.transpose();
-  const Eigen::Vector3d t =
-      b.prior->cam_from_world * (a.prior->center - b.prior->center);
-  if (t.norm() < 0.01) return std::nullopt;
-  const Eigen::Vector3d u = t.normalized();
-  Eigen::Matrix3d tx;
-  tx << 0, -u.z(), u.y(), u.z(), 0, -u.x(), -u.y(), u.x(), 0;
-  EpipolarGuide guide;
-  guide.E = tx * r;
-  guide.points1 = a.normalized;
-  guide.points2 = b.normalized;
-  guide.max_distance = std::tan(max_angle_deg * M_PI / 180.0);
-  return guide;
-}
-
-struct PairResult {
-  int64_t id1, id2;
-  FeatureMatches matches;
-  TwoViewGeometry geometry;
-};
-
-struct Matched {
-  PairResult result;
-  bool guided = false;
-  // The pair's share of its batch's matching, plus its verification.
-  double seconds = 0;
-};
-
-// Matching of a batch of pairs (one MatchBatch call), then verification of
-// each on this thread.
-std::vector<Matched> MatchBatch(
-    const FeatureMatcher& matcher, FeatureCache& cache,
-    const MatchStageOptions& options,
-    const std::vector<std::pair<int64_t, int64_t>>& pairs) {
-  std::vector<std::shared_ptr<const ImageFeatures>> features;
-  std::vector<std::optional<EpipolarGuide>> guides(pairs.size());
-  std::vector<FeatureMatcher::Task> tasks;
-  for (size_t i = 0; i < pairs.size(); ++i) {
-    const auto f1 = cache.Get(pairs[i].first);
-    const auto f2 = cache.Get(pairs[i].second);
-    if (options.guided_by_priors) {
-      guides[i] = PriorGuide(*f1, *f2, options.guided_max_angle_deg);
-    }
-    tasks.push_back({pairs[i].first, pairs[i].second, &f1->descriptors,
-                     &f2->descriptors, guides[i] ? &*guides[i] : nullptr});
-    features.push_back(f1);
-    features.push_back(f2);
-  }
-  Timer match_timer;
-  std::vector<FeatureMatches> matches = matcher.MatchBatch(tasks);
-  const double match_share = match_timer.ElapsedSeconds() / pairs.size();
-  std::vector<Matched> out;
-  for (size_t i = 0; i < pairs.size(); ++i) {
-    const ImageFeatures& f1 = *features[2 * i];
-    const ImageFeatures& f2 = *features[2 * i + 1];
-    Timer verify_timer;
-    Matched m{{pairs[i].first, pairs[i].second, std::move(matches[i]), {}},
-              guides[i].has_value()};
-    m.result.geometry = EstimateTwoViewGeometry(
-        f1.camera, f1.calibrated, f1.keypoints, f2.camera, f2.calibrated,
-        f2.keypoints, m.result.matches, options.verification);
-    m.seconds = match_share + verify_timer.ElapsedSeconds();
-    out.push_back(std::move(m));
-  }
-  return out;
-}
-
 }  // namespace
 
 void MatchStageOptions::Check() const {
   matching.Check();
   verification.Check();
-  if (batch_size < 1) throw std::invalid_argument("batch_size must be >= 1");
+  if (batch_size < 1 || cluster_batch_pairs < 1) {
+    throw std::invalid_argument("batch_size and cluster_batch_pairs >= 1");
+  }
   if (!(guided_max_angle_deg > 0 && guided_max_angle_deg < 90)) {
     throw std::invalid_argument("guided_max_angle_deg must lie in (0, 90)");
   }
@@ -234,9 +144,11 @@ MatchSummary MatchPairList(
     const MatchStageOptions& options) {
   Timer timer;
   options.Check();
-  const auto matcher = FeatureMatcher::Create(options.matching);
+  // A distributed run's matchers are the workers'.
+  const auto matcher =
+      options.workers ? nullptr : FeatureMatcher::Create(options.matching);
   MatchSummary summary;
-  summary.backend = BackendName(matcher->backend());
+  if (matcher) summary.backend = BackendName(matcher->backend());
   summary.pairs_total = pairs.size();
 
   std::vector<std::pair<int64_t, int64_t>> todo;
@@ -254,7 +166,7 @@ MatchSummary MatchPairList(
 
   // A GPU matcher takes batches of pairs (one submission each); each
   // worker verifies its batch on the CPU while another's is on the device.
-  const size_t batch = std::max(1, matcher->batch_size());
+  const size_t batch = matcher ? std::max(1, matcher->batch_size()) : 1;
   const size_t batches = (todo.size() + batch - 1) / batch;
   const int threads = std::min<int>(ResolveNumThreads(options.num_threads),
                                     std::max<size_t>(1, batches));
@@ -273,7 +185,7 @@ MatchSummary MatchPairList(
     pending.clear();
   };
   size_t done = 0;
-  auto commit = [&](Matched& m) {  // under the commit lock
+  auto commit = [&](MatchedPair& m) {  // under the commit lock
     PairResult& r = m.result;
     summary.pair_seconds[Database::PairId(r.id1, r.id2)] = m.seconds;
     summary.matches += r.matches.size();
@@ -291,18 +203,31 @@ MatchSummary MatchPairList(
     }
     if (options.progress) options.progress(done, todo.size());
   };
+  const FeatureSource features = [&](int64_t id) { return cache.Get(id); };
   try {
-    queue.Run<std::vector<Matched>>(
-        batches,
-        [&](size_t k) {
-          const size_t begin = k * batch;
-          const size_t end = std::min(todo.size(), begin + batch);
-          return MatchBatch(*matcher, cache, options,
-                            {todo.begin() + begin, todo.begin() + end});
-        },
-        [&](size_t, std::vector<Matched>& results) {
-          for (Matched& m : results) commit(m);
-        });
+    if (options.workers) {
+      // The features are read here (one thread: no lock taken).
+      summary.cluster = MatchOnWorkers(*options.workers, todo, features,
+                                       options.cluster_batch_pairs, commit);
+      spdlog::info("match: {}", DescribeTraffic(summary.cluster,
+                                                summary.pairs_matched, "pair"));
+      if (!options.workers->hello.empty()) {
+        summary.backend =
+            DecodeHello(options.workers->hello[0]).matcher_backend;
+      }
+    } else {
+      queue.Run<std::vector<MatchedPair>>(
+          batches,
+          [&](size_t k) {
+            const size_t begin = k * batch;
+            const size_t end = std::min(todo.size(), begin + batch);
+            return MatchAndVerify(*matcher, features, options,
+                                  {todo.begin() + begin, todo.begin() + end});
+          },
+          [&](size_t, std::vector<MatchedPair>& results) {
+            for (MatchedPair& m : results) commit(m);
+          });
+    }
   } catch (...) {
     std::lock_guard<std::mutex> lock(queue.commit_mutex());
     flush();  // what was verified stays, also when a worker failed

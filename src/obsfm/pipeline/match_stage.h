@@ -5,12 +5,15 @@
 #include <utility>
 #include <vector>
 
+#include "obsfm/cluster/traffic.h"
 #include "obsfm/io/database.h"
 #include "obsfm/matching/matcher.h"
 #include "obsfm/matching/two_view.h"
 #include "obsfm/util/progress.h"
 
 namespace obsfm {
+
+class WorkerLinks;
 
 struct MatchStageOptions {
   MatchingOptions matching;
@@ -24,6 +27,12 @@ struct MatchStageOptions {
   bool guided_by_priors = false;
   double guided_max_angle_deg = 3.0;  // half-width of the band
   ProgressCallback progress;          // (pairs done, pairs to do) of this run
+  // A distributed run's workers (cluster/links.h), which then match and
+  // verify every pair (this process writes the database); none: here.
+  WorkerLinks* workers = nullptr;
+  // Pairs a worker gets in one message (at least its matcher's batch):
+  // small enough to spread, large enough for full GPU matcher calls.
+  int cluster_batch_pairs = 8;
 
   void Check() const;  // throws std::invalid_argument
 };
@@ -41,6 +50,7 @@ struct MatchSummary {
   // Seconds of matching plus verification of each pair of this run, by
   // Database::PairId (one thread each; for comparisons of pair sets).
   std::map<uint64_t, double> pair_seconds;
+  ClusterTraffic cluster;  // of a distributed run
 };
 
 // Reads a COLMAP pair list ("name1 name2" a line; '#' comments). Unknown

@@ -566,6 +566,22 @@ void PipelineRun::WriteRunTimings() const {
     j["features_backend"] = by_backend;
     j["features_cpu_fallback"] = fallback;
   }
+  // A distributed run's traffic, by the stages that ran on workers now.
+  Json cluster = Json::object();
+  auto traffic = [](const ClusterTraffic& t) {
+    return Json{{"workers", t.workers},
+                {"bytes_sent", t.bytes_sent},
+                {"bytes_received", t.bytes_received},
+                {"images_sent", t.images_sent},
+                {"images_shared", t.images_shared}};
+  };
+  if (summary_.extraction.cluster.workers > 0) {
+    cluster["extract"] = traffic(summary_.extraction.cluster);
+  }
+  if (summary_.matching.cluster.workers > 0) {
+    cluster["match"] = traffic(summary_.matching.cluster);
+  }
+  if (!cluster.empty()) j["cluster"] = cluster;
   j["backend"] = summary_.matching.backend.empty()
                      ? j.value("backend", std::string("cpu"))
                      : summary_.matching.backend;

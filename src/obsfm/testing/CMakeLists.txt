@@ -1,7 +1,8 @@
 # Code only tests and benchmarks use; the obsfm program never links it.
 obsfm_add_library(obsfm_testing
   SRCS synthetic_scene.cc polygon_reference.cc synthetic_descriptors.cc
-  DEPS obsfm_sfm obsfm_geometry Boost::headers GTest::gtest)
+       database_contents.cc
+  DEPS obsfm_sfm obsfm_geometry Boost::headers GTest::gtest SQLite::SQLite3)
 
 # The main of every test program: skips read as skipped (exit 77).
 add_library(obsfm_gtest_main STATIC gtest_main.cc)

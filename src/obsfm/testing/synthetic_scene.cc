@@ -220,20 +220,32 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
   for (const auto& [id, image] : scene.input.scene.images) {
     num_features[id] = image.points2D.size();
   }
-  for (auto a = seen.begin(); a != seen.end(); ++a) {
-    for (auto b = std::next(a); b != seen.end(); ++b) {
-      VerifiedPair pair;
-      pair.image_id1 = a->first;
-      pair.image_id2 = b->first;
-      pair.config = TwoViewConfig::kCalibrated;
-      for (const auto& [p, feature1] : a->second) {
-        auto it = b->second.find(p);
-        if (it != b->second.end())
-          pair.inlier_matches.push_back({feature1, it->second});
+  // Who sees each point, so that only pairs sharing points are visited
+  // (all image pairs took most of an hour at 5000 images). Pairs come out
+  // ordered by (image_id1, image_id2), matches by point, as the draws of
+  // the wrong matches need.
+  std::vector<std::vector<std::pair<int64_t, uint32_t>>> observers(
+      points.size());
+  for (const auto& [id, features] : seen) {
+    for (const auto& [p, feature] : features) {
+      observers[p].push_back({id, feature});
+    }
+  }
+  for (const auto& [id1, features1] : seen) {
+    std::map<int64_t, std::vector<FeatureMatch>> shared;
+    for (const auto& [p, feature1] : features1) {
+      for (const auto& [id2, feature2] : observers[p]) {
+        if (id2 > id1) shared[id2].push_back({feature1, feature2});
       }
-      if (pair.inlier_matches.size() < static_cast<size_t>(o.min_shared_points))
-        continue;
-      const uint32_t n2 = static_cast<uint32_t>(num_features[b->first]);
+    }
+    for (auto& [id2, matches] : shared) {
+      if (matches.size() < static_cast<size_t>(o.min_shared_points)) continue;
+      VerifiedPair pair;
+      pair.image_id1 = id1;
+      pair.image_id2 = id2;
+      pair.config = TwoViewConfig::kCalibrated;
+      pair.inlier_matches = std::move(matches);
+      const uint32_t n2 = static_cast<uint32_t>(num_features[id2]);
       for (FeatureMatch& m : pair.inlier_matches) {
         if (unit(rng) < o.outlier_ratio) m.idx2 = rng() % n2;
       }

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <string>
@@ -8,13 +9,14 @@
 namespace obsfm {
 
 // A fresh folder for the running test, removed when it goes out of scope:
-// $TMPDIR/obsfm_<suite>_<test>.
+// $TMPDIR/obsfm_<suite>_<test>_<pid> (the pid: the sanitized build runs the
+// same tests beside the main one's).
 class ScopedTestDir {
  public:
   ScopedTestDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name =
-        std::string("obsfm_") + info->test_suite_name() + "_" + info->name();
+    std::string name = std::string("obsfm_") + info->test_suite_name() + "_" +
+                       info->name() + "_" + std::to_string(getpid());
     for (char& c : name) {
       if (c == '/') c = '_';
     }

@@ -1,5 +1,8 @@
 #include "obsfm/util/threading.h"
 
+#include <sched.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <exception>
 #include <mutex>
@@ -10,7 +13,23 @@ namespace obsfm {
 
 int ResolveNumThreads(int requested) {
   if (requested > 0) return requested;
+  return AllowedCores();
+}
+
+int AllowedCores() {
+  // The cores this process may run on: taskset, a cgroup's cpuset, an MPI
+  // launcher's binding or Slurm's allocation may give fewer than the node.
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof(set), &set) == 0 && CPU_COUNT(&set) > 0) {
+    return CPU_COUNT(&set);
+  }
   return std::max(1u, std::thread::hardware_concurrency());
+}
+
+size_t PhysicalMemoryBytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? static_cast<size_t>(pages) * page
+                               : size_t{8} << 30;
 }
 
 void ParallelFor(size_t count, int num_threads,

@@ -5,8 +5,15 @@
 
 namespace obsfm {
 
-// Number of worker threads to use for a requested count (0 = all cores).
+// Number of worker threads to use for a requested count (0 = all cores
+// this process may run on).
 int ResolveNumThreads(int requested);
+
+// The cores this process may run on (its CPU affinity).
+int AllowedCores();
+
+// This machine's physical memory (8 GiB when the system does not say).
+size_t PhysicalMemoryBytes();
 
 // Calls body(begin, end) on contiguous chunks of [0, count) from num_threads
 // threads and waits for all. The first exception thrown is rethrown.
