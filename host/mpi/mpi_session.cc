@@ -205,9 +205,20 @@ class MpiSession : public ClusterSession {
       if (links_) links_->StopLocal();
       PendingSends stops;
       for (int r = 1; r < size_; ++r) stops.Start(r, kStopWorkerKind, "");
+      // What workers still send (results of a failed run's work in
+      // flight) is received and dropped until each has said it stopped: a
+      // large send is never left waiting for a receive that will not come.
+      int stopped = 0;
       Backoff backoff;
-      while (!stops.Progress() || (links_ && !links_->sends().Progress())) {
-        backoff.Wait();
+      ClusterMessage m;
+      while (stopped < size_ - 1 || !stops.Progress() ||
+             (links_ && !links_->sends().Progress())) {
+        if (TryReceive(MPI_ANY_SOURCE, &m)) {
+          stopped += m.kind == kWorkerStoppedKind;
+          backoff.Reset();
+        } else {
+          backoff.Wait();
+        }
       }
     }
     MPI_Finalize();

@@ -13,6 +13,9 @@ namespace obsfm {
 // The kind of the message that stops a worker (the session sends it when
 // it ends; the other kinds are the protocol's, pipeline/cluster_protocol.h).
 inline constexpr uint8_t kStopWorkerKind = 7;
+// A worker's last message, once its threads have finished: the coordinator
+// receives (and drops) what they still sent until every worker has said it.
+inline constexpr uint8_t kWorkerStoppedKind = 8;
 
 // One message between the coordinator (the rank that owns the workspace
 // database) and a worker: a kind (cluster/protocol.h) and a body of bytes.

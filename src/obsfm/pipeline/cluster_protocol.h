@@ -19,13 +19,14 @@
 namespace obsfm {
 
 enum class ClusterKind : uint8_t {
-  kHello = 1,               // worker: WorkerHello
-  kExtract = 2,             // coordinator: ExtractTask
-  kExtracted = 3,           // worker: ExtractedImage
-  kMatch = 4,               // coordinator: MatchBatch
-  kMatched = 5,             // worker: MatchedBatch
-  kError = 6,               // worker: what failed (text); the run fails
-  kStop = kStopWorkerKind,  // coordinator: no more work
+  kHello = 1,                     // worker: WorkerHello
+  kExtract = 2,                   // coordinator: ExtractTask
+  kExtracted = 3,                 // worker: ExtractedImage
+  kMatch = 4,                     // coordinator: MatchBatch
+  kMatched = 5,                   // worker: MatchedBatch
+  kError = 6,                     // worker: what failed (text); the run fails
+  kStop = kStopWorkerKind,        // coordinator: no more work
+  kStopped = kWorkerStoppedKind,  // worker: its last message
 };
 
 struct WorkerHello {

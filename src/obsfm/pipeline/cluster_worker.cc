@@ -171,6 +171,7 @@ void ServeCoordinator(CoordinatorLink& link, const WorkerSetup& setup) {
   }
   for (size_t t = 0; t < pool.size(); ++t) work.Push({});
   for (std::thread& t : pool) t.join();
+  link.Send(static_cast<uint8_t>(ClusterKind::kStopped), "");
   if (!error.empty()) throw std::runtime_error(error);
 }
 
