@@ -129,16 +129,6 @@ pid_t RankPid(const fs::path& workspace, int rank) {
   return 0;
 }
 
-bool StageDone(const fs::path& workspace, const std::string& stage) {
-  try {
-    const Json record =
-        Json::parse(ReadFileBytes((workspace / "obsfm_run.json").string()));
-    return record.at("stages").at(stage).value("done", false);
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
 TEST_F(ClusterMpiTest, ARankKilledInMatchingFailsTheRunAndARerunFinishesIt) {
   const fs::path block = Block(3, 3);
   const fs::path plain = root_ / "plain";
@@ -154,7 +144,7 @@ TEST_F(ClusterMpiTest, ARankKilledInMatchingFailsTheRunAndARerunFinishesIt) {
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::minutes(3);
   while (!sent && std::chrono::steady_clock::now() < deadline) {
-    if (StageDone(killed, "extract")) {
+    if (DoneStages(killed).count("extract")) {
       if (const pid_t pid = RankPid(killed, 1)) {
         sent = kill(pid, SIGKILL) == 0;
       }
@@ -169,7 +159,7 @@ TEST_F(ClusterMpiTest, ARankKilledInMatchingFailsTheRunAndARerunFinishesIt) {
   // Rank 0, stopped by mpirun, says what is kept.
   EXPECT_NE(run.out.find("rerun the same command"), std::string::npos)
       << run.out;
-  EXPECT_FALSE(StageDone(killed, "match")) << "killed after matching";
+  EXPECT_FALSE(DoneStages(killed).count("match")) << "killed after matching";
   EXPECT_NE(DatabaseDifference(Db(plain), Db(killed)), "");
 
   const CommandResult rerun = RunCommand(RunLine(block, killed, 3));

@@ -59,21 +59,6 @@ class RunKillTest : public ::testing::Test {
         out.string());
   }
 
-  // The stages the workspace record marks done (none while it is absent or
-  // being replaced).
-  static std::set<std::string> DoneStages(const fs::path& workspace) {
-    std::set<std::string> done;
-    try {
-      const Json record =
-          Json::parse(ReadFileBytes((workspace / "obsfm_run.json").string()));
-      for (const auto& [name, stage] : record.at("stages").items()) {
-        if (stage.value("done", false)) done.insert(name);
-      }
-    } catch (const std::exception&) {
-    }
-    return done;
-  }
-
   fs::path root_;
 };
 

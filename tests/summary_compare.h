@@ -1,12 +1,17 @@
 #pragma once
 
-// Two runs' summary.json compared, what differs from run to run aside.
+// Two runs' summary.json compared, what differs from run to run aside,
+// and the stages a workspace records done.
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
+
+#include "obsfm/util/text_file.h"
 
 namespace obsfm {
 
@@ -57,6 +62,22 @@ inline std::string Difference(const nlohmann::json& a, const nlohmann::json& b,
     return "";
   }
   return a == b ? "" : at + ": " + a.dump() + " against " + b.dump();
+}
+
+// The stages a workspace's record marks done (none while it is absent or
+// being replaced).
+inline std::set<std::string> DoneStages(
+    const std::filesystem::path& workspace) {
+  std::set<std::string> done;
+  try {
+    const nlohmann::json record = nlohmann::json::parse(
+        ReadFileBytes((workspace / "obsfm_run.json").string()));
+    for (const auto& [name, stage] : record.at("stages").items()) {
+      if (stage.value("done", false)) done.insert(name);
+    }
+  } catch (const std::exception&) {
+  }
+  return done;
 }
 
 }  // namespace obsfm

@@ -14,6 +14,7 @@
 #include "obsfm/pipeline/extract_stage.h"
 #include "obsfm/pipeline/match_stage.h"
 #include "obsfm/testing/database_contents.h"
+#include "obsfm/testing/synthetic_descriptors.h"
 #include "obsfm/testing/test_dir.h"
 
 namespace fs = std::filesystem;
@@ -169,7 +170,7 @@ std::shared_ptr<const ImageFeatures> RandomFeatures(int n, unsigned seed) {
   FeatureDescriptors descriptors(n, 128);
   for (int i = 0; i < n; ++i) {
     keypoints.push_back({float(rng() % 640), float(rng() % 480)});
-    for (int j = 0; j < 128; ++j) descriptors(i, j) = rng() % 256;
+    QuantiseDescriptor(RandomRootSift(rng), i, &descriptors);
   }
   CameraIntrinsics camera;
   camera.width = 640;

@@ -3,7 +3,6 @@
 #include <functional>
 #include <map>
 #include <mutex>
-#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -51,11 +50,10 @@ class WorkerState {
   void Finished(const MatchBatch& batch, uint64_t arrival) {
     std::lock_guard<std::mutex> lock(mutex_);
     releases_[arrival] = batch.release;
-    finished_.insert(arrival);
-    while (finished_.count(next_unfinished_)) {
-      for (const int64_t id : releases_[next_unfinished_]) resident_.erase(id);
-      releases_.erase(next_unfinished_);
-      finished_.erase(next_unfinished_++);
+    for (auto it = releases_.find(next_unfinished_); it != releases_.end();
+         it = releases_.find(++next_unfinished_)) {
+      for (const int64_t id : it->second) resident_.erase(id);
+      releases_.erase(it);
     }
   }
 
@@ -92,9 +90,8 @@ class WorkerState {
   std::unique_ptr<FeatureExtractor> extractor_;
   std::mutex mutex_;
   std::map<int64_t, std::shared_ptr<const ImageFeatures>> resident_;
-  // Batches by arrival: those finished, their releases, the first not.
+  // Batches by arrival: the releases of those finished, the first not.
   uint64_t arrived_ = 0;
-  std::set<uint64_t> finished_;
   std::map<uint64_t, std::vector<int64_t>> releases_;
   uint64_t next_unfinished_ = 0;
 };
