@@ -116,6 +116,32 @@ TEST_F(DistortedLensE2eTest, ARigFocalLength20PercentOffIsFlaggedNotFollowed) {
   EXPECT_TRUE(flagged) << s["warnings"];
 }
 
+// The global mapper (issue 17) on the same database: as the incremental
+// mapper, every image at the true focal length and within 2 GSD.
+TEST_F(DistortedLensE2eTest, TheGlobalMapperOrientsItAtTheTrueFocalLength) {
+  ASSERT_EQ(run_.code, 0) << run_.out;
+  const fs::path out = root_ / "global";
+  fs::create_directories(out);
+  fs::copy_file(Workspace() / "database.db", out / "database.db");
+  const CommandResult map = RunCommand(fmt::format(
+      "{} -v 0 map --images {} --pos {} --rig {} --truth {} --truth-rig {} "
+      "--database {} --out {} --mapper global",
+      kObsfm, (Block() / "images").string(), (Block() / "pos.csv").string(),
+      (Block() / "rig.json").string(), (Block() / "truth.csv").string(),
+      (Block() / "truth_rig.json").string(), (out / "database.db").string(),
+      out.string()));
+  ASSERT_EQ(map.code, 0) << map.out;
+  const Json s = SummaryOf(out);
+  EXPECT_EQ(s["mapper_kind"], "global");
+  EXPECT_EQ(s["images_oriented"], 40);
+  EXPECT_LT(s["reprojection_rmse_px"].get<double>(), 0.5);
+  EXPECT_LT(s["gt"]["position_rmse_m"].get<double>(), 2 * kGsd);
+  const Json& camera = s["calibration"][0];
+  EXPECT_NEAR(camera["focal_px"].get<double>(), kTrueFocal, 0.01 * kTrueFocal);
+  EXPECT_EQ(camera["self_calibration"], "refined");
+  EXPECT_TRUE(s["warnings"].empty()) << s["warnings"];
+}
+
 // The pairs of a COLMAP pair list, as database pair ids.
 std::set<uint64_t> PairIdsOf(const fs::path& list, const Database& db) {
   std::map<std::string, int64_t> ids;

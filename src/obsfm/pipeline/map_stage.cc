@@ -337,8 +337,16 @@ std::vector<Reconstruction> RunMapper(const MapperInput& input,
   if (global) {
     summary->mapper_kind = "global";
     summary->global = GlobalMapperReport();
-    return RunGlobalMapper(input, GlobalOptionsOf(options), &summary->mapper,
-                           &summary->global);
+    std::vector<Reconstruction> models = RunGlobalMapper(
+        input, GlobalOptionsOf(options), &summary->mapper, &summary->global);
+    if (const size_t n = summary->global.rejected_attitude_priors.size()) {
+      summary->warnings.push_back(fmt::format(
+          "global mapper: the attitude priors of {} images disagree with the "
+          "relative rotations and were not used (see "
+          "global_mapper.attitude_priors_rejected)",
+          n));
+    }
+    return models;
   }
   summary->mapper_kind = "incremental";
   IncrementalMapperOptions mapper_options = options.mapper;
@@ -657,6 +665,10 @@ nlohmann::ordered_json GlobalToJson(const GlobalMapperReport& g) {
                        {"image2", d.image2},
                        {"residual_deg", d.residual_deg}});
   }
+  nlohmann::ordered_json rejected = nlohmann::ordered_json::array();
+  for (const auto& [image, deg] : g.rejected_attitude_priors) {
+    rejected.push_back({{"image", image}, {"angle_deg", deg}});
+  }
   const GlobalPositioningSummary& p = g.positioning;
   return {{"pairs", g.pairs},
           {"relative_poses", g.relative_poses},
@@ -671,6 +683,7 @@ nlohmann::ordered_json GlobalToJson(const GlobalMapperReport& g) {
           {"dropped", dropped},
           {"components", g.components},
           {"images_from_prior", g.images_from_prior},
+          {"attitude_priors_rejected", rejected},
           {"positioning",
            {{"images", p.images},
             {"images_with_prior", p.images_with_prior},

@@ -31,7 +31,7 @@ class GlobalMapper {
       rotations = AverageRotations(poses);
     }
     std::vector<std::vector<int64_t>> components = Components(rotations);
-    if (rotations.used_priors) components = {OneFrame(&rotations)};
+    if (rotations.used_priors) components = {OneFrame(components, &rotations)};
     std::vector<Reconstruction> models;
     for (const std::vector<int64_t>& component : components) {
       if (!models.empty() && !options_.multiple_models) {
@@ -182,6 +182,7 @@ class GlobalMapper {
     RotationAveragingResult result =
         obsfm::AverageRotations(relative, priors, ra);
     report_->rotations_from_priors = result.used_priors;
+    ReportRejectedPriors(result);
     report_->rotation_averaging_rounds = result.rounds;
     report_->rotation_averaging_s = result.time_s;
     for (const auto& [e, residual] : result.dropped) {
@@ -214,6 +215,33 @@ class GlobalMapper {
       }
     }
     return result;
+  }
+
+  // Attitude priors the averaging did not use, logged and warned about
+  // once (the averaging may run twice).
+  void ReportRejectedPriors(const RotationAveragingResult& result) {
+    report_->rejected_attitude_priors.clear();
+    rejected_priors_.clear();
+    std::string names;
+    for (const auto& [id, deg] : result.rejected_priors) {
+      const std::string& name = input_.scene.images.at(id).name;
+      report_->rejected_attitude_priors.push_back({name, deg});
+      rejected_priors_.insert(id);
+      if (report_->rejected_attitude_priors.size() <= 5) {
+        names += fmt::format("{}{} ({:.1f} deg)", names.empty() ? "" : ", ",
+                             name, deg);
+      }
+    }
+    if (result.rejected_priors.empty() || warned_priors_) return;
+    warned_priors_ = true;
+    const size_t n = result.rejected_priors.size();
+    const std::string line = fmt::format(
+        "the attitude priors of {} image{} disagree with the relative "
+        "rotations by more than {:.0f} deg, not used: {}{}",
+        n, n == 1 ? "" : "s", options_.rotation_averaging.max_prior_error_deg,
+        names, n > 5 ? ", ..." : "");
+    spdlog::warn("map: {}", line);
+    summary_->log.push_back(line);
   }
 
   // The connected components of the kept relative rotations, largest first.
@@ -249,7 +277,10 @@ class GlobalMapper {
   // join). An image whose relative rotations were all dropped starts from
   // its attitude prior (its 2D-3D correspondences pose it later when its
   // rays fit nothing). Returns the images of the model.
-  std::vector<int64_t> OneFrame(RotationAveragingResult* rotations) {
+  std::vector<int64_t> OneFrame(
+      const std::vector<std::vector<int64_t>>& components,
+      RotationAveragingResult* rotations) {
+    LogSmallComponents(components);
     std::set<int64_t> with_pair;
     for (const VerifiedPair& p : input_.pairs) {
       with_pair.insert({p.image_id1, p.image_id2});
@@ -257,7 +288,10 @@ class GlobalMapper {
     size_t from_prior = 0;
     for (const int64_t id : with_pair) {
       const SfmImage& image = input_.scene.images.at(id);
-      if (rotations->rotations.count(id) || !image.prior_rotation) continue;
+      if (rotations->rotations.count(id) || !image.prior_rotation ||
+          rejected_priors_.count(id)) {
+        continue;
+      }
       rotations->rotations[id] = *image.prior_rotation;
       ++from_prior;
     }
@@ -271,6 +305,20 @@ class GlobalMapper {
     }
     report_->images_from_prior = from_prior;
     return ids;
+  }
+
+  // The components beside the largest, each with its first images.
+  void LogSmallComponents(const std::vector<std::vector<int64_t>>& components) {
+    for (size_t c = 1; c < components.size() && c <= 10; ++c) {
+      std::string names;
+      for (size_t k = 0; k < components[c].size() && k < 6; ++k) {
+        names +=
+            (k ? ", " : "") + input_.scene.images.at(components[c][k]).name;
+      }
+      Log(fmt::format("view-graph component {} of {} images: {}{}", c + 1,
+                      components[c].size(), names,
+                      components[c].size() > 6 ? ", ..." : ""));
+    }
   }
 
   // Steps 3-5 for one component; none when the component cannot be put in
@@ -622,9 +670,11 @@ class GlobalMapper {
   const GlobalMapperOptions& options_;
   MapperSummary* summary_;
   GlobalMapperReport* report_;
-  std::vector<size_t> kept_edges_;    // pair indices
-  std::set<size_t> kept_pairs_;       // the same as a set
-  std::vector<int64_t> track_point_;  // per track its point, or -1
+  std::vector<size_t> kept_edges_;     // pair indices
+  std::set<size_t> kept_pairs_;        // the same as a set
+  std::vector<int64_t> track_point_;   // per track its point, or -1
+  std::set<int64_t> rejected_priors_;  // attitude priors not used
+  bool warned_priors_ = false;
   bool first_model_ = true;
 };
 

@@ -92,6 +92,9 @@ struct GlobalMapperReport {
   // kept relative rotation start from their prior.
   size_t images_from_prior = 0;
   bool rotations_from_priors = false;
+  // Attitude priors at odds with the relative rotations, not used (image
+  // name, angle to the rotation the relative rotations give, degrees).
+  std::vector<std::pair<std::string, double>> rejected_attitude_priors;
   // Without attitude priors, the averaged rotations turned into the GNSS
   // frame by the relative translation directions (pairs used, their RMS
   // angle to the GNSS baselines, degrees).

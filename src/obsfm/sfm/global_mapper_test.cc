@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "obsfm/sfm/georeference.h"
 #include "obsfm/sfm/self_calibration.h"
 #include "obsfm/testing/synthetic_scene.h"
@@ -144,6 +146,50 @@ TEST(GlobalMapper, WithoutAttitudePriors) {
   EXPECT_LT(e.center_rmse_m, 0.26);
   EXPECT_LT(e.rotation_rmse_deg, 3 * 0.5 / 800 * 180 / M_PI);
   EXPECT_LT(absolute.center_rmse_m, 1.0);
+}
+
+// The Brighton block's flight: one strip's attitude priors turned 180 deg
+// about the (nadir) optical axis, as its gimbal yaw was. Without the check
+// their relative rotations to the other strips were all dropped and the
+// strip re-posed by P3P (Brighton: 1.13 px); with it those priors are
+// listed and unused, and the block comes out as with good priors.
+TEST(GlobalMapper, AStripsAttitudePriorsHalfwayRoundAreNotUsed) {
+  SyntheticSceneOptions options;
+  options.oblique_rig = false;
+  options.strips = 3;
+  options.exposures_per_strip = 10;
+  options.along_spacing_m = 15;
+  options.across_spacing_m = 25;
+  options.pairs_per_image = 3;
+  SyntheticScene scene = MakeSyntheticScene(options);
+  const Mapped good = MapGlobally(scene.input);
+  const Eigen::Quaterniond flip(
+      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()));
+  std::set<std::string> flipped;
+  for (auto& [id, image] : scene.input.scene.images) {
+    if (image.name.rfind("s1_", 0) != 0) continue;
+    image.prior_rotation = flip * *image.prior_rotation;
+    flipped.insert(image.name);
+  }
+  ASSERT_EQ(flipped.size(), 10u);
+  const Mapped bad = MapGlobally(scene.input);
+  std::set<std::string> rejected;
+  for (const auto& [name, deg] : bad.report.rejected_attitude_priors) {
+    rejected.insert(name);
+    EXPECT_NEAR(deg, 180, 10) << name;
+  }
+  EXPECT_EQ(rejected, flipped);
+  EXPECT_TRUE(good.report.rejected_attitude_priors.empty());
+  ASSERT_EQ(bad.models.size(), 1u) << Unregistered(bad.summary);
+  EXPECT_EQ(bad.models[0].NumRegistered(), 30u) << Unregistered(bad.summary);
+  EXPECT_EQ(bad.report.dropped_pairs.size(), good.report.dropped_pairs.size());
+  const PoseErrors g = ErrorsAgainstTruth(good.models[0], scene);
+  const PoseErrors b = ErrorsAgainstTruth(bad.models[0], scene);
+  std::printf("good priors %.4f m %.4f deg, a strip's turned %.4f m %.4f deg\n",
+              g.center_rmse_m, g.rotation_rmse_deg, b.center_rmse_m,
+              b.rotation_rmse_deg);
+  EXPECT_LE(b.center_rmse_m, 1.2 * g.center_rmse_m + 0.002);
+  EXPECT_LE(b.rotation_rmse_deg, 1.2 * g.rotation_rmse_deg + 0.002);
 }
 
 // Without GNSS the global mapper cannot position: every image is reported

@@ -200,33 +200,12 @@ double ResidualDeg(const RelativeRotation& r, const Eigen::Quaterniond& q1,
   return RotationAngleDeg(r.cam2_from_cam1.conjugate() * q2 * q1.conjugate());
 }
 
-}  // namespace
-
-void RotationAveragingOptions::Check() const {
-  if (!(relative_sigma_deg > 0) || !(reference_weight > 0) ||
-      !(loss_scale > 0) || !(prior_sigma_deg > 0) || !(prior_loss_scale > 0)) {
-    throw std::invalid_argument(
-        "rotation averaging: sigmas, weights and loss scales must be > 0");
-  }
-  if (!(max_relative_error_deg > 0) || max_rounds < 1 ||
-      max_num_iterations < 1) {
-    throw std::invalid_argument(
-        "rotation averaging: max_relative_error_deg > 0, max_rounds >= 1 and "
-        "max_num_iterations >= 1 needed");
-  }
-}
-
-double RotationAngleDeg(const Eigen::Quaterniond& q) {
-  const double w = std::min(1.0, std::abs(q.normalized().w()));
-  return 2 * std::acos(w) / kDeg;
-}
-
-RotationAveragingResult AverageRotations(
+// Rounds of robust averaging from the priors (all of them), dropping the
+// relative rotations beyond max_relative_error_deg.
+RotationAveragingResult Average(
     const std::vector<RelativeRotation>& relative,
     const std::map<int64_t, Eigen::Quaterniond>& priors,
     const RotationAveragingOptions& options) {
-  options.Check();
-  Timer timer;
   RotationAveragingResult result;
   const ViewGraph graph(relative);
   const size_t n = graph.ids.size();
@@ -334,6 +313,182 @@ RotationAveragingResult AverageRotations(
           ResidualDeg(relative[e], rotations[a], rotations[b]);
     }
   }
+  return result;
+}
+
+// The set of `turns` of largest total weight (each 1 when `weights` is
+// empty) within max_deg of one of them (each a candidate): their indices,
+// total weight and sign-aligned mean.
+std::vector<size_t> Consensus(const std::vector<Eigen::Quaterniond>& turns,
+                              const std::vector<size_t>& weights,
+                              double max_deg, size_t* total,
+                              Eigen::Quaterniond* mean) {
+  auto weight = [&](size_t i) { return weights.empty() ? 1 : weights[i]; };
+  std::vector<size_t> best;
+  *total = 0;
+  for (const Eigen::Quaterniond& candidate : turns) {
+    std::vector<size_t> in;
+    size_t sum = 0;
+    for (size_t i = 0; i < turns.size(); ++i) {
+      if (RotationAngleDeg(candidate.conjugate() * turns[i]) <= max_deg) {
+        in.push_back(i);
+        sum += weight(i);
+      }
+    }
+    if (sum > *total) best = std::move(in), *total = sum;
+  }
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  for (const size_t i : best) {
+    const Eigen::Vector4d c =
+        turns[i].coeffs() * static_cast<double>(weight(i));
+    sum += c.dot(turns[best[0]].coeffs()) < 0 ? -c : c;
+  }
+  if (!best.empty()) *mean = Eigen::Quaterniond(sum).normalized();
+  return best;
+}
+
+// Priors at odds with the relative rotations, not noisy but wrong. A
+// prior cam_from_world P_i = R_i W that a world-frame turn W spoils (a
+// gimbal yaw, a mount) makes each relative rotation Q_ij = R_j R_i^-1
+// give P_j^-1 Q_ij P_i = W_j^-1 W_i: the identity within the prior noise
+// where both priors are right. Images joined by relative rotations that
+// fit their priors within max_deg are a cluster of one W. From the
+// largest, clusters are joined one at a time where two or more of their
+// relative rotations to those joined agree on the cluster's W (one could
+// be a wrong relative rotation). Of the clusters so joined, the W most
+// images share is the frame; clusters further than max_deg from it have
+// their priors wrong when most images share it (else none is judged).
+// Local on purpose: averaged without priors first, a 106-image chain of
+// one side camera drifted 20 deg on the 5000-image block.
+std::vector<std::pair<int64_t, double>> PriorsAtOdds(
+    const std::vector<RelativeRotation>& relative,
+    const std::map<int64_t, Eigen::Quaterniond>& priors, double max_deg) {
+  std::map<int64_t, uint32_t> index;
+  std::vector<int64_t> ids;
+  for (const auto& [id, p] : priors) {
+    index[id] = static_cast<uint32_t>(ids.size());
+    ids.push_back(id);
+  }
+  struct Odd {
+    uint32_t a, b;
+    Eigen::Quaterniond turn;  // W_b^-1 W_a
+  };
+  std::vector<Odd> odd;
+  UnionFind sets(ids.size());
+  for (const RelativeRotation& r : relative) {
+    auto a = index.find(r.image_id1), b = index.find(r.image_id2);
+    if (a == index.end() || b == index.end() || a->second == b->second) {
+      continue;
+    }
+    const Eigen::Quaterniond turn = priors.at(r.image_id2).conjugate() *
+                                    r.cam2_from_cam1 * priors.at(r.image_id1);
+    if (RotationAngleDeg(turn) <= max_deg) {
+      sets.Union(a->second, b->second);
+    } else {
+      odd.push_back({a->second, b->second, turn});
+    }
+  }
+  std::map<uint32_t, std::vector<int64_t>> members;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    members[sets.Find(static_cast<uint32_t>(i))].push_back(ids[i]);
+  }
+  std::vector<std::pair<int64_t, double>> at_odds;
+  if (members.size() < 2) return at_odds;
+  std::map<uint32_t, Eigen::Quaterniond> frame;  // W of each joined cluster
+  while (frame.size() < members.size()) {
+    // A new group from the largest cluster not joined yet.
+    uint32_t root = 0;
+    size_t largest = 0;
+    for (const auto& [c, m] : members) {
+      if (!frame.count(c) && m.size() > largest) root = c, largest = m.size();
+    }
+    std::vector<uint32_t> group = {root};
+    frame[root] = Eigen::Quaterniond::Identity();
+    for (;;) {
+      std::map<uint32_t, std::vector<Eigen::Quaterniond>> candidates;
+      for (const Odd& o : odd) {
+        const uint32_t ca = sets.Find(o.a), cb = sets.Find(o.b);
+        const bool in_a = frame.count(ca) > 0, in_b = frame.count(cb) > 0;
+        if (in_a && !in_b)
+          candidates[cb].push_back(frame[ca] * o.turn.conjugate());
+        if (in_b && !in_a) candidates[ca].push_back(frame[cb] * o.turn);
+      }
+      uint32_t next = 0;
+      size_t support = 0;
+      Eigen::Quaterniond w;
+      for (const auto& [c, turns] : candidates) {
+        Eigen::Quaterniond mean;
+        size_t n = 0;
+        Consensus(turns, {}, max_deg, &n, &mean);
+        if (n >= 2 && 2 * n > turns.size() && n > support) {
+          next = c, support = n, w = mean;
+        }
+      }
+      if (support == 0) break;
+      frame[next] = w;
+      group.push_back(next);
+    }
+    // The frame most of the group's images share.
+    std::vector<Eigen::Quaterniond> frames;
+    std::vector<size_t> sizes;
+    size_t images = 0, sharing = 0;
+    for (const uint32_t c : group) {
+      frames.push_back(frame[c]);
+      sizes.push_back(members[c].size());
+      images += members[c].size();
+    }
+    Eigen::Quaterniond z;
+    Consensus(frames, sizes, max_deg, &sharing, &z);
+    if (2 * sharing <= images) continue;
+    for (const uint32_t c : group) {
+      const double deg = RotationAngleDeg(z.conjugate() * frame[c]);
+      if (deg <= max_deg) continue;
+      for (const int64_t id : members[c]) at_odds.push_back({id, deg});
+    }
+  }
+  std::sort(at_odds.begin(), at_odds.end());
+  return at_odds;
+}
+
+}  // namespace
+
+void RotationAveragingOptions::Check() const {
+  if (!(relative_sigma_deg > 0) || !(reference_weight > 0) ||
+      !(loss_scale > 0) || !(prior_sigma_deg > 0) || !(prior_loss_scale > 0)) {
+    throw std::invalid_argument(
+        "rotation averaging: sigmas, weights and loss scales must be > 0");
+  }
+  if (!(max_prior_error_deg >= 0)) {
+    throw std::invalid_argument(
+        "rotation averaging: max_prior_error_deg must be >= 0");
+  }
+  if (!(max_relative_error_deg > 0) || max_rounds < 1 ||
+      max_num_iterations < 1) {
+    throw std::invalid_argument(
+        "rotation averaging: max_relative_error_deg > 0, max_rounds >= 1 and "
+        "max_num_iterations >= 1 needed");
+  }
+}
+
+double RotationAngleDeg(const Eigen::Quaterniond& q) {
+  const double w = std::min(1.0, std::abs(q.normalized().w()));
+  return 2 * std::acos(w) / kDeg;
+}
+
+RotationAveragingResult AverageRotations(
+    const std::vector<RelativeRotation>& relative,
+    const std::map<int64_t, Eigen::Quaterniond>& priors,
+    const RotationAveragingOptions& options) {
+  options.Check();
+  Timer timer;
+  std::vector<std::pair<int64_t, double>> rejected;
+  if (options.max_prior_error_deg > 0) {
+    rejected = PriorsAtOdds(relative, priors, options.max_prior_error_deg);
+  }
+  std::map<int64_t, Eigen::Quaterniond> trusted = priors;
+  for (const auto& [id, deg] : rejected) trusted.erase(id);
+  RotationAveragingResult result = Average(relative, trusted, options);
+  result.rejected_priors = std::move(rejected);
   result.time_s = timer.ElapsedSeconds();
   return result;
 }

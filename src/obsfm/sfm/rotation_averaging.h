@@ -33,6 +33,13 @@ struct RotationAveragingOptions {
   // priors' frame; without, one image is held at its initial value.
   double prior_sigma_deg = 3.0;
   double prior_loss_scale = 3.0;
+  // A prior further than this from the rotations the relative rotations
+  // alone give (averaged first without priors, then turned onto the
+  // priors by the consensus of each component) is wrong, not noisy: not
+  // used (and listed). On the Brighton block the gimbal yaw of one strip
+  // is 180 deg off the images'; as priors they made every relative
+  // rotation between the strips an outlier. 0: every prior used.
+  double max_prior_error_deg = 20.0;
   // Relative rotations further than this from the averaged ones are
   // dropped and the averaging repeated, at most max_rounds times.
   double max_relative_error_deg = 5.0;
@@ -53,6 +60,9 @@ struct RotationAveragingResult {
   // Residual angle of every input relative rotation in the final solution
   // (degrees; NaN for one whose images were not placed).
   std::vector<double> residual_deg;
+  // Images whose prior was not used (max_prior_error_deg), with its angle
+  // to the rotation the relative rotations give (degrees).
+  std::vector<std::pair<int64_t, double>> rejected_priors;
   int rounds = 0;
   double time_s = 0;
   bool used_priors = false;
@@ -65,7 +75,8 @@ double RotationAngleDeg(const Eigen::Quaterniond& q);
 // without a prior start from a maximum spanning tree of the relative
 // rotations (strongest first) grown from those with one (or from the image
 // with the largest weight when none has one). Priors not given for every
-// image are used where given.
+// image are used where given; those at odds with the relative rotations
+// are not (max_prior_error_deg).
 RotationAveragingResult AverageRotations(
     const std::vector<RelativeRotation>& relative,
     const std::map<int64_t, Eigen::Quaterniond>& priors,

@@ -108,6 +108,7 @@ TEST(RotationAveraging, PriorSeededRandomGraphWithOutliers) {
   const RotationAveragingResult result =
       AverageRotations(g.relative, g.priors, RotationAveragingOptions{});
   EXPECT_TRUE(result.used_priors);
+  EXPECT_TRUE(result.rejected_priors.empty());  // 3 deg noise is not wrong
   CheckOutliersDropped(g, result);
   double offset = 0;
   const double rms = AlignedRmsDeg(result.rotations, g.truth, &offset);
@@ -117,6 +118,48 @@ TEST(RotationAveraging, PriorSeededRandomGraphWithOutliers) {
   EXPECT_LT(rms, 0.05);
   // The frame is the priors' mean: 3 deg / sqrt(80) an axis, 3 x bound.
   EXPECT_LT(offset, 3 * 3.0 * std::sqrt(3.0 / 80));
+}
+
+// The Brighton block's failure: a strip's gimbal yaw 180 deg off the
+// images' (a turn about the optical axis of a nadir camera), and one image
+// 40 deg off. Those priors are not used, and the rotations come out as
+// accurate as with good priors.
+TEST(RotationAveraging, PriorsAtOddsWithTheRelativeRotationsAreNotUsed) {
+  RandomGraph g = MakeGraph(3);
+  const Eigen::Quaterniond flip(
+      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()));
+  std::set<int64_t> wrong;
+  for (int64_t id = 1; id <= 16; ++id) {
+    g.priors[id] = flip * g.priors[id];
+    wrong.insert(id);
+  }
+  g.priors[50] = Eigen::Quaterniond(Eigen::AngleAxisd(
+                     40 * M_PI / 180, Eigen::Vector3d(1, 2, 0).normalized())) *
+                 g.priors[50];
+  wrong.insert(50);
+  const RotationAveragingResult result =
+      AverageRotations(g.relative, g.priors, RotationAveragingOptions{});
+  std::set<int64_t> rejected;
+  for (const auto& [id, deg] : result.rejected_priors) {
+    rejected.insert(id);
+    EXPECT_GT(deg, 30) << id;
+  }
+  EXPECT_EQ(rejected, wrong);
+  CheckOutliersDropped(g, result);
+  double offset = 0;
+  const double rms = AlignedRmsDeg(result.rotations, g.truth, &offset);
+  std::printf("17 wrong priors: %.4f deg RMS, frame %.3f deg off\n", rms,
+              offset);
+  EXPECT_LT(rms, 0.05);
+  EXPECT_LT(offset, 3 * 3.0 * std::sqrt(3.0 / 63));
+
+  // Used anyway (the check off), they turn their images away.
+  RotationAveragingOptions unchecked;
+  unchecked.max_prior_error_deg = 0;
+  const RotationAveragingResult blind =
+      AverageRotations(g.relative, g.priors, unchecked);
+  EXPECT_TRUE(blind.rejected_priors.empty());
+  EXPECT_GT(blind.dropped.size(), g.outliers.size());
 }
 
 TEST(RotationAveraging, WithoutPriorsTheSpanningTreeStartsIt) {
