@@ -10,6 +10,7 @@
 #include "obsfm/pipeline/pairs_stage.h"
 #include "obsfm/pipeline/priors_stage.h"
 #include "obsfm/report/pair_figures.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 
 namespace fs = std::filesystem;
@@ -108,12 +109,11 @@ void PrintPairSummary(const PriorBlock& block, const PairSelection& s) {
   if (components == 1) {
     fmt::print("components: 1 (every image connected)\n");
   } else {
-    std::string sizes;
-    for (size_t c = 0; c < std::min<size_t>(components, 10); ++c) {
-      sizes += (c ? ", " : "") + std::to_string(s.components.sizes[c]);
+    std::vector<std::string> sizes;
+    for (const size_t size : s.components.sizes) {
+      sizes.push_back(std::to_string(size));
     }
-    fmt::print("components: {} (sizes {}{})\n", components, sizes,
-               components > 10 ? ", ..." : "");
+    fmt::print("components: {} (sizes {})\n", components, JoinFirst(sizes, 10));
   }
 }
 

@@ -66,12 +66,11 @@ void RefuseOtherFilesUnderOurNames(const Database& db,
     }
   }
   if (other.empty()) return;
-  other.resize(std::min<size_t>(other.size(), 3));
   throw InputError(
       database_path, 0,
-      fmt::format("holds the features of other files under these names ({}{}; "
+      fmt::format("holds the features of other files under these names ({}; "
                   "another flight's database?): give a new --database",
-                  Join(other, ", "), other.size() < 3 ? "" : ", ..."));
+                  JoinFirst(other, 3)));
 }
 
 // The id of an equal camera row, or a new one.

@@ -56,11 +56,8 @@ std::string FolderFingerprint(const std::string& folder,
 }
 
 std::string FirstFew(const std::vector<std::string>& names, size_t count = 5) {
-  std::string s;
-  for (size_t i = 0; i < std::min(count, names.size()); ++i) {
-    s += (i ? ", " : "") + names[i];
-  }
-  if (names.size() > count) s += fmt::format(", ... ({} in all)", names.size());
+  std::string s = JoinFirst(names, count);
+  if (names.size() > count) s += fmt::format(" ({} in all)", names.size());
   return s;
 }
 

@@ -103,13 +103,9 @@ class PosParser {
     // One warning however many: a header of a million columns gave a
     // million lines.
     if (!unknown.empty()) {
-      const size_t shown = std::min<size_t>(unknown.size(), 5);
-      spdlog::warn("{}:{}: {} unknown column{} ignored: {}{}", path_, line,
+      spdlog::warn("{}:{}: {} unknown column{} ignored: {}", path_, line,
                    unknown.size(), unknown.size() == 1 ? "" : "s",
-                   Join(std::vector<std::string>(unknown.begin(),
-                                                 unknown.begin() + shown),
-                        ", "),
-                   unknown.size() > shown ? ", ..." : "");
+                   JoinFirst(unknown, 5));
     }
     num_columns_ = fields->size();
     if (!Has("image")) {

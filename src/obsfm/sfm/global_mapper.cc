@@ -11,6 +11,7 @@
 
 #include "obsfm/sfm/absolute_pose.h"
 #include "obsfm/sfm/pair_poses.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
 #include "obsfm/util/union_find.h"
@@ -222,24 +223,21 @@ class GlobalMapper {
   void ReportRejectedPriors(const RotationAveragingResult& result) {
     report_->rejected_attitude_priors.clear();
     rejected_priors_.clear();
-    std::string names;
+    std::vector<std::string> names;
     for (const auto& [id, deg] : result.rejected_priors) {
       const std::string& name = input_.scene.images.at(id).name;
       report_->rejected_attitude_priors.push_back({name, deg});
       rejected_priors_.insert(id);
-      if (report_->rejected_attitude_priors.size() <= 5) {
-        names += fmt::format("{}{} ({:.1f} deg)", names.empty() ? "" : ", ",
-                             name, deg);
-      }
+      names.push_back(fmt::format("{} ({:.1f} deg)", name, deg));
     }
     if (result.rejected_priors.empty() || warned_priors_) return;
     warned_priors_ = true;
     const size_t n = result.rejected_priors.size();
     const std::string line = fmt::format(
         "the attitude priors of {} image{} disagree with the relative "
-        "rotations by more than {:.0f} deg, not used: {}{}",
+        "rotations by more than {:.0f} deg, not used: {}",
         n, n == 1 ? "" : "s", options_.rotation_averaging.max_prior_error_deg,
-        names, n > 5 ? ", ..." : "");
+        JoinFirst(names, 5));
     spdlog::warn("map: {}", line);
     summary_->log.push_back(line);
   }
@@ -310,14 +308,12 @@ class GlobalMapper {
   // The components beside the largest, each with its first images.
   void LogSmallComponents(const std::vector<std::vector<int64_t>>& components) {
     for (size_t c = 1; c < components.size() && c <= 10; ++c) {
-      std::string names;
-      for (size_t k = 0; k < components[c].size() && k < 6; ++k) {
-        names +=
-            (k ? ", " : "") + input_.scene.images.at(components[c][k]).name;
+      std::vector<std::string> names;
+      for (const int64_t id : components[c]) {
+        names.push_back(input_.scene.images.at(id).name);
       }
-      Log(fmt::format("view-graph component {} of {} images: {}{}", c + 1,
-                      components[c].size(), names,
-                      components[c].size() > 6 ? ", ..." : ""));
+      Log(fmt::format("view-graph component {} of {} images: {}", c + 1,
+                      components[c].size(), JoinFirst(names, 6)));
     }
   }
 

@@ -102,6 +102,13 @@ std::string Join(const std::vector<std::string>& parts,
   return out;
 }
 
+std::string JoinFirst(const std::vector<std::string>& parts, size_t count) {
+  if (parts.size() <= count) return Join(parts, ", ");
+  return Join(std::vector<std::string>(parts.begin(), parts.begin() + count),
+              ", ") +
+         ", ...";
+}
+
 std::string ShortNumber(double value) { return fmt::format("{:.6g}", value); }
 
 std::string EchoText(std::string_view text, size_t max_chars) {

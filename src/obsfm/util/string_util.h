@@ -46,6 +46,10 @@ bool GlobMatch(const std::string& pattern, const std::string& name);
 std::string Join(const std::vector<std::string>& parts,
                  std::string_view separator);
 
+// The first `count` parts joined by ", ", then ", ..." when there are
+// more: names in a message that must stay one line.
+std::string JoinFirst(const std::vector<std::string>& parts, size_t count);
+
 // Splits text into lines at '\n' (a trailing '\r' removed from each).
 std::vector<std::string> SplitLines(std::string_view text);
 

@@ -80,6 +80,13 @@ TEST(StringUtil, SplitLines) {
   EXPECT_TRUE(SplitLines("").empty());
 }
 
+TEST(StringUtil, JoinFirstShortensLongLists) {
+  EXPECT_EQ(JoinFirst({}, 2), "");
+  EXPECT_EQ(JoinFirst({"a", "b"}, 2), "a, b");
+  EXPECT_EQ(JoinFirst({"a", "b", "c"}, 2), "a, b, ...");
+  EXPECT_EQ(JoinFirst({"a"}, 0), ", ...");
+}
+
 TEST(StringUtil, JoinPutsTheSeparatorBetweenParts) {
   EXPECT_EQ(Join({}, ", "), "");
   EXPECT_EQ(Join({"a"}, ", "), "a");
