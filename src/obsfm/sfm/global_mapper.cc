@@ -31,6 +31,7 @@ class GlobalMapper {
     if (ReadmitDroppedPairs(rotations, &poses) > 0) {
       rotations = AverageRotations(poses);
     }
+    ReportRejectedPriors(rotations);
     std::vector<std::vector<int64_t>> components = Components(rotations);
     if (rotations.used_priors) components = {OneFrame(components, &rotations)};
     std::vector<Reconstruction> models;
@@ -183,7 +184,6 @@ class GlobalMapper {
     RotationAveragingResult result =
         obsfm::AverageRotations(relative, priors, ra);
     report_->rotations_from_priors = result.used_priors;
-    ReportRejectedPriors(result);
     report_->rotation_averaging_rounds = result.rounds;
     report_->rotation_averaging_s = result.time_s;
     for (const auto& [e, residual] : result.dropped) {
@@ -218,11 +218,9 @@ class GlobalMapper {
     return result;
   }
 
-  // Attitude priors the averaging did not use, logged and warned about
-  // once (the averaging may run twice).
+  // Attitude priors the final averaging did not use, listed and warned
+  // about.
   void ReportRejectedPriors(const RotationAveragingResult& result) {
-    report_->rejected_attitude_priors.clear();
-    rejected_priors_.clear();
     std::vector<std::string> names;
     for (const auto& [id, deg] : result.rejected_priors) {
       const std::string& name = input_.scene.images.at(id).name;
@@ -230,8 +228,7 @@ class GlobalMapper {
       rejected_priors_.insert(id);
       names.push_back(fmt::format("{} ({:.1f} deg)", name, deg));
     }
-    if (result.rejected_priors.empty() || warned_priors_) return;
-    warned_priors_ = true;
+    if (result.rejected_priors.empty()) return;
     const size_t n = result.rejected_priors.size();
     const std::string line = fmt::format(
         "the attitude priors of {} image{} disagree with the relative "
@@ -670,7 +667,6 @@ class GlobalMapper {
   std::set<size_t> kept_pairs_;        // the same as a set
   std::vector<int64_t> track_point_;   // per track its point, or -1
   std::set<int64_t> rejected_priors_;  // attitude priors not used
-  bool warned_priors_ = false;
   bool first_model_ = true;
 };
 

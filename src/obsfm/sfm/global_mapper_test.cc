@@ -104,20 +104,27 @@ TEST(GlobalMapper, ObliqueBlockAsAccurateAsIncremental) {
   CheckAgainstIncremental(MakeSyntheticScene(options), true, 1.1);
 }
 
+// A nadir-only block of strips x exposures, each image's three strongest
+// pairs.
+SyntheticSceneOptions SparseNadirBlock(int strips, int exposures) {
+  SyntheticSceneOptions options;
+  options.oblique_rig = false;
+  options.strips = strips;
+  options.exposures_per_strip = exposures;
+  options.along_spacing_m = 15;
+  options.across_spacing_m = 25;
+  options.pairs_per_image = 3;
+  return options;
+}
+
 // Nadir only and sparse: each image's three strongest pairs (two leave
 // the strips apart). The flat nadir block leaves tilt, focal length and
 // height trading off: both mappers' rotation errors scatter by a quarter
 // between builds (GCC 0.166 / 0.180 deg global / incremental, Clang with
 // sanitizers 0.134 / 0.108), hence 30 % slack here.
 TEST(GlobalMapper, SparseNadirBlockAsAccurateAsIncremental) {
-  SyntheticSceneOptions options;
-  options.oblique_rig = false;
-  options.strips = 4;
-  options.exposures_per_strip = 12;
-  options.along_spacing_m = 15;
-  options.across_spacing_m = 25;
-  options.pairs_per_image = 3;
-  CheckAgainstIncremental(MakeSyntheticScene(options), false, 1.3);
+  CheckAgainstIncremental(MakeSyntheticScene(SparseNadirBlock(4, 12)), false,
+                          1.3);
 }
 
 // Without attitude priors the spanning tree starts the rotations and the
@@ -154,14 +161,7 @@ TEST(GlobalMapper, WithoutAttitudePriors) {
 // strip re-posed by P3P (Brighton: 1.13 px); with it those priors are
 // listed and unused, and the block comes out as with good priors.
 TEST(GlobalMapper, AStripsAttitudePriorsHalfwayRoundAreNotUsed) {
-  SyntheticSceneOptions options;
-  options.oblique_rig = false;
-  options.strips = 3;
-  options.exposures_per_strip = 10;
-  options.along_spacing_m = 15;
-  options.across_spacing_m = 25;
-  options.pairs_per_image = 3;
-  SyntheticScene scene = MakeSyntheticScene(options);
+  SyntheticScene scene = MakeSyntheticScene(SparseNadirBlock(3, 10));
   const Mapped good = MapGlobally(scene.input);
   const Eigen::Quaterniond flip(
       Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()));

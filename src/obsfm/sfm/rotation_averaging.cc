@@ -347,6 +347,48 @@ std::vector<size_t> Consensus(const std::vector<Eigen::Quaterniond>& turns,
   return best;
 }
 
+// A relative rotation that does not fit its images' priors: it joins no
+// cluster, and says how its two clusters' world-frame turns differ.
+struct OddEdge {
+  uint32_t a, b;            // image indices
+  Eigen::Quaterniond turn;  // W_b^-1 W_a
+};
+
+// The clusters joined to `root` one at a time, each where two or more odd
+// relative rotations to those joined (and most of them) agree on its turn
+// W (`frame`, the root's the identity). Returns the group, root first.
+std::vector<uint32_t> GrowGroup(uint32_t root, const std::vector<OddEdge>& odd,
+                                UnionFind* sets, double max_deg,
+                                std::map<uint32_t, Eigen::Quaterniond>* frame) {
+  std::vector<uint32_t> group = {root};
+  (*frame)[root] = Eigen::Quaterniond::Identity();
+  for (;;) {
+    std::map<uint32_t, std::vector<Eigen::Quaterniond>> candidates;
+    for (const OddEdge& o : odd) {
+      const uint32_t ca = sets->Find(o.a), cb = sets->Find(o.b);
+      const bool in_a = frame->count(ca) > 0, in_b = frame->count(cb) > 0;
+      if (in_a && !in_b) {
+        candidates[cb].push_back(frame->at(ca) * o.turn.conjugate());
+      }
+      if (in_b && !in_a) candidates[ca].push_back(frame->at(cb) * o.turn);
+    }
+    uint32_t next = 0;
+    size_t support = 0;
+    Eigen::Quaterniond w;
+    for (const auto& [c, turns] : candidates) {
+      Eigen::Quaterniond mean;
+      size_t n = 0;
+      Consensus(turns, {}, max_deg, &n, &mean);
+      if (n >= 2 && 2 * n > turns.size() && n > support) {
+        next = c, support = n, w = mean;
+      }
+    }
+    if (support == 0) return group;
+    (*frame)[next] = w;
+    group.push_back(next);
+  }
+}
+
 // Priors at odds with the relative rotations, not noisy but wrong. A
 // prior cam_from_world P_i = R_i W that a world-frame turn W spoils (a
 // gimbal yaw, a mount) makes each relative rotation Q_ij = R_j R_i^-1
@@ -369,11 +411,7 @@ std::vector<std::pair<int64_t, double>> PriorsAtOdds(
     index[id] = static_cast<uint32_t>(ids.size());
     ids.push_back(id);
   }
-  struct Odd {
-    uint32_t a, b;
-    Eigen::Quaterniond turn;  // W_b^-1 W_a
-  };
-  std::vector<Odd> odd;
+  std::vector<OddEdge> odd;
   UnionFind sets(ids.size());
   for (const RelativeRotation& r : relative) {
     auto a = index.find(r.image_id1), b = index.find(r.image_id2);
@@ -402,32 +440,8 @@ std::vector<std::pair<int64_t, double>> PriorsAtOdds(
     for (const auto& [c, m] : members) {
       if (!frame.count(c) && m.size() > largest) root = c, largest = m.size();
     }
-    std::vector<uint32_t> group = {root};
-    frame[root] = Eigen::Quaterniond::Identity();
-    for (;;) {
-      std::map<uint32_t, std::vector<Eigen::Quaterniond>> candidates;
-      for (const Odd& o : odd) {
-        const uint32_t ca = sets.Find(o.a), cb = sets.Find(o.b);
-        const bool in_a = frame.count(ca) > 0, in_b = frame.count(cb) > 0;
-        if (in_a && !in_b)
-          candidates[cb].push_back(frame[ca] * o.turn.conjugate());
-        if (in_b && !in_a) candidates[ca].push_back(frame[cb] * o.turn);
-      }
-      uint32_t next = 0;
-      size_t support = 0;
-      Eigen::Quaterniond w;
-      for (const auto& [c, turns] : candidates) {
-        Eigen::Quaterniond mean;
-        size_t n = 0;
-        Consensus(turns, {}, max_deg, &n, &mean);
-        if (n >= 2 && 2 * n > turns.size() && n > support) {
-          next = c, support = n, w = mean;
-        }
-      }
-      if (support == 0) break;
-      frame[next] = w;
-      group.push_back(next);
-    }
+    const std::vector<uint32_t> group =
+        GrowGroup(root, odd, &sets, max_deg, &frame);
     // The frame most of the group's images share.
     std::vector<Eigen::Quaterniond> frames;
     std::vector<size_t> sizes;
