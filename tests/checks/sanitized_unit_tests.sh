@@ -8,9 +8,11 @@ set -euo pipefail
 source "$(dirname "$0")/common.sh"
 skip_without_check_build
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}
-# The 165-image mapping takes minutes under the sanitizers; the 90-image
-# block of the same test program runs the same code.
-export GTEST_FILTER=${GTEST_FILTER:--IncrementalMapper.ASparsePairSetOrientsEveryImage}
+# The 165-image incremental mapping and the 90-image block mapped by both
+# mappers take minutes under the sanitizers (the sfm module's checks came
+# to 1170 of their 1200 s on a busy machine); the smaller blocks of the
+# same test programs run the same code.
+export GTEST_FILTER=${GTEST_FILTER:--IncrementalMapper.ASparsePairSetOrientsEveryImage:GlobalMapper.ObliqueBlockAsAccurateAsIncremental}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 if [[ $# -gt 0 ]]; then
   ctest --test-dir "$CHECK_BUILD" --output-on-failure --no-tests=error -R "^$1/"

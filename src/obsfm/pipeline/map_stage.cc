@@ -312,6 +312,21 @@ GlobalMapperOptions GlobalOptionsOf(const MapStageOptions& options) {
   return g;
 }
 
+// Images that end beyond the fit's inlier bound from their GNSS prior, in
+// a warning (summary.json gnss.outliers lists them all).
+void WarnFarFromPriors(const GeoreferenceResult& fit, MapSummary* summary) {
+  if (fit.outliers.empty()) return;
+  std::vector<std::string> names;
+  for (const auto& [image, metres] : fit.outliers) {
+    names.push_back(fmt::format("{} {:.1f} m", image, metres));
+  }
+  summary->warnings.push_back(fmt::format(
+      "{} images end beyond the inlier bound from their GNSS prior (a wrong "
+      "GNSS position, or a part of the block placed wrongly): {}; see "
+      "gnss.outliers",
+      fit.outliers.size(), JoinFirst(names, 5)));
+}
+
 // Step 2: the mapper the options name; the global one only for a block
 // with GNSS priors (else incremental, with a warning).
 std::vector<Reconstruction> RunMapper(const MapperInput& input,
@@ -504,6 +519,7 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
           "GNSS priors could not be fitted: the model stays in its own frame");
     }
   }
+  WarnFarFromPriors(summary.georeference, &summary);
   stage("georeference", t3);
   Timer t4;
   auto use_rig = [&](BundleAdjustmentOptions* ba) {
@@ -663,7 +679,8 @@ nlohmann::ordered_json GlobalToJson(const GlobalMapperReport& g) {
     if (dropped.size() >= 1000) break;
     dropped.push_back({{"image1", d.image1},
                        {"image2", d.image2},
-                       {"residual_deg", d.residual_deg}});
+                       {"residual_deg", d.residual_deg},
+                       {"bridge", d.bridge}});
   }
   nlohmann::ordered_json rejected = nlohmann::ordered_json::array();
   for (const auto& [image, deg] : g.rejected_attitude_priors) {
@@ -767,10 +784,16 @@ std::string MapSummaryToJson(const MapSummary& s) {
   j["unregistered"] = s.unregistered;
   j["georeferenced"] = s.georeferenced;
   if (s.georeference.images_with_priors > 0) {
+    nlohmann::ordered_json outliers = nlohmann::ordered_json::array();
+    for (const auto& [image, metres] : s.georeference.outliers) {
+      if (outliers.size() >= 1000) break;
+      outliers.push_back({{"image", image}, {"distance_m", metres}});
+    }
     j["gnss"] = {{"images_with_priors", s.georeference.images_with_priors},
                  {"inliers", s.georeference.inliers},
                  {"similarity_rmse_m", s.georeference.rmse_m},
-                 {"scale", s.georeference.world_from_model.scale}};
+                 {"scale", s.georeference.world_from_model.scale},
+                 {"outliers", outliers}};
   }
   if (s.has_gcps) {
     const GroundControlReport& g = s.ground_control;

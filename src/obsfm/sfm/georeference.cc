@@ -1,6 +1,8 @@
 #include "obsfm/sfm/georeference.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <stdexcept>
 
@@ -42,6 +44,11 @@ double MaxPriorError(const GeoreferenceOptions& options,
                                  : 3.0 * image.prior_sigma.norm();
 }
 
+void SortFurthestFirst(std::vector<std::pair<std::string, double>>* outliers) {
+  std::sort(outliers->begin(), outliers->end(),
+            [](const auto& a, const auto& b) { return a.second > b.second; });
+}
+
 }  // namespace
 
 GeoreferenceResult FitToPriors(const GeoreferenceOptions& options,
@@ -53,12 +60,16 @@ GeoreferenceResult FitToPriors(const GeoreferenceOptions& options,
     if (!image.prior_center) continue;
     ++r.images_with_priors;
     const double error = (image.Center() - *image.prior_center).norm();
-    if (error > MaxPriorError(options, image)) continue;
+    if (error > MaxPriorError(options, image)) {
+      r.outliers.push_back({image.name, error});
+      continue;
+    }
     ++r.inliers;
     s2 += error * error;
   }
   r.ok = r.inliers >= static_cast<size_t>(std::max(3, options.min_inliers));
   r.rmse_m = r.inliers ? std::sqrt(s2 / r.inliers) : 0;
+  SortFurthestFirst(&r.outliers);
   return r;
 }
 
@@ -68,9 +79,11 @@ GeoreferenceResult GeoreferenceToPriors(const GeoreferenceOptions& options,
   GeoreferenceResult result;
   std::vector<Eigen::Vector3d> centers, priors;
   std::vector<double> max_error;
+  std::vector<std::string> names;
   for (const int64_t id : rec->RegisteredImageIds()) {
     const SfmImage& image = rec->images.at(id);
     if (!image.prior_center) continue;
+    names.push_back(image.name);
     centers.push_back(image.Center());
     priors.push_back(*image.prior_center);
     max_error.push_back(MaxPriorError(options, image));
@@ -125,6 +138,15 @@ GeoreferenceResult GeoreferenceToPriors(const GeoreferenceOptions& options,
   result.world_from_model = sim;
   result.inliers = best.size();
   result.rmse_m = std::sqrt(sum2 / best.size());
+  std::vector<bool> inlier(n, false);
+  for (const size_t i : best) inlier[i] = true;
+  for (size_t i = 0; i < n; ++i) {
+    if (!inlier[i]) {
+      result.outliers.push_back(
+          {names[i], (sim * centers[i] - priors[i]).norm()});
+    }
+  }
+  SortFurthestFirst(&result.outliers);
   rec->Transform(sim);
   return result;
 }

@@ -1,6 +1,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "obsfm/scene/reconstruction.h"
@@ -28,6 +30,10 @@ struct GeoreferenceResult {
   Sim3d world_from_model;
   size_t images_with_priors = 0, inliers = 0;
   double rmse_m = 0;  // of the inliers' centres to their priors
+  // The registered images whose centre ends beyond the inlier bound from
+  // its prior (name, metres), furthest first: a wrong GNSS position, or a
+  // part of the block the mapper placed wrongly (a weakly tied chain).
+  std::vector<std::pair<std::string, double>> outliers;
 };
 
 // The fit of a model already in the priors' frame (the global mapper's) to

@@ -190,7 +190,8 @@ class GlobalMapper {
       const VerifiedPair& pair = input_.pairs[poses[e].pair];
       report_->dropped_pairs.push_back(
           {input_.scene.images.at(pair.image_id1).name,
-           input_.scene.images.at(pair.image_id2).name, residual});
+           input_.scene.images.at(pair.image_id2).name, residual,
+           result.dropped_bridges.count(e) > 0});
     }
     double s2 = 0;
     size_t kept = 0;
@@ -204,10 +205,13 @@ class GlobalMapper {
     report_->rotation_rms_residual_deg = kept ? std::sqrt(s2 / kept) : 0;
     Log(fmt::format(
         "rotation averaging{}: {} images, {} relative rotations kept "
-        "({:.3f} deg RMS), {} dropped, {} rounds, {:.2f} s",
+        "({:.3f} deg RMS), {} dropped ({} bridges at odds with the priors "
+        "beyond them), {} rounds, {:.2f} s",
         result.used_priors ? " from the attitude priors" : "",
         result.rotations.size(), kept, report_->rotation_rms_residual_deg,
-        result.dropped.size(), result.rounds, result.time_s));
+        result.dropped.size(), result.dropped_bridges.size(), result.rounds,
+        result.time_s));
+    LogDroppedBridges();
     kept_edges_.clear();
     for (size_t e = 0; e < relative.size(); ++e) {
       if (!dropped.count(e) && !std::isnan(result.residual_deg[e])) {
@@ -216,6 +220,18 @@ class GlobalMapper {
       }
     }
     return result;
+  }
+
+  // The bridges dropped, named.
+  void LogDroppedBridges() {
+    std::vector<std::string> names;
+    for (const GlobalMapperReport::DroppedPair& d : report_->dropped_pairs) {
+      if (!d.bridge) continue;
+      names.push_back(fmt::format("{} - {} ({:.1f} deg)", d.image1, d.image2,
+                                  d.residual_deg));
+    }
+    if (names.empty()) return;
+    Log(fmt::format("bridges dropped: {}", JoinFirst(names, 5)));
   }
 
   // Attitude priors the final averaging did not use, listed and warned

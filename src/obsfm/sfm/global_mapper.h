@@ -78,10 +78,12 @@ struct GlobalMapperReport {
   size_t pairs = 0, relative_poses = 0;  // pairs in, poses estimated
   size_t relative_poses_from_prior = 0;  // a homography twin by the prior
   // Pairs whose relative rotation disagreed with the averaged rotations
-  // (image names, residual degrees).
+  // (image names, residual degrees), or, a bridge, with the attitude
+  // priors beyond it (the angle between its sides' turns).
   struct DroppedPair {
     std::string image1, image2;
     double residual_deg = 0;
+    bool bridge = false;
   };
   std::vector<DroppedPair> dropped_pairs;
   // Dropped pairs whose pose, estimated again towards the averaged

@@ -11,6 +11,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "obsfm/util/graph_bridges.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
 #include "obsfm/util/union_find.h"
@@ -200,6 +201,123 @@ double ResidualDeg(const RelativeRotation& r, const Eigen::Quaterniond& q1,
   return RotationAngleDeg(r.cam2_from_cam1.conjugate() * q2 * q1.conjugate());
 }
 
+// Per image, in the bridges' preorder, the world-frame turn R^-1 P from
+// its averaged rotation R (cam_from_world) to its prior P (sign towards
+// the identity; none without a prior), summed from the start: a part of
+// the block turned as a whole shares it, and the mean turn of a side
+// comes from two sums.
+struct TurnSums {
+  std::vector<Eigen::Vector4d> sum;  // coefficients x, y, z, w
+  std::vector<size_t> count;
+
+  TurnSums(const GraphBridges& g, const std::vector<Eigen::Quaterniond>& turn,
+           const std::vector<bool>& has)
+      : sum(g.preorder.size() + 1, Eigen::Vector4d::Zero()),
+        count(g.preorder.size() + 1, 0) {
+    for (size_t k = 0; k < g.preorder.size(); ++k) {
+      const uint32_t v = g.preorder[k];
+      sum[k + 1] = sum[k];
+      count[k + 1] = count[k];
+      if (!has[v]) continue;
+      const Eigen::Vector4d c = turn[v].coeffs();
+      sum[k + 1] += c.w() < 0 ? -c : c;
+      ++count[k + 1];
+    }
+  }
+  Eigen::Vector4d Sum(const GraphBridges::Range& r) const {
+    return sum[r.end] - sum[r.begin];
+  }
+  size_t Count(const GraphBridges::Range& r) const {
+    return count[r.end] - count[r.begin];
+  }
+};
+
+// A bridge whose sides' priors turn them differently.
+struct OddBridge {
+  size_t edge;  // index into the relative rotations
+  GraphBridges::Range side;
+  double deg, significance;  // the angle between the turns, over its bound
+};
+
+// The most significant of each nest of sides (one wrong relative rotation
+// in a chain makes every bridge of the chain look odd), with their angle.
+std::vector<std::pair<size_t, double>> MostSignificantUnnested(
+    std::vector<OddBridge> odd) {
+  std::sort(odd.begin(), odd.end(), [](const OddBridge& a, const OddBridge& b) {
+    return a.significance > b.significance;
+  });
+  std::vector<std::pair<size_t, double>> chosen;
+  std::vector<GraphBridges::Range> taken;
+  for (const OddBridge& o : odd) {
+    const bool nested = std::any_of(
+        taken.begin(), taken.end(), [&](const GraphBridges::Range& r) {
+          return r.Contains(o.side) || o.side.Contains(r);
+        });
+    if (nested) continue;
+    taken.push_back(o.side);
+    chosen.push_back({o.edge, o.deg});
+  }
+  return chosen;
+}
+
+// The priors' noise each axis from the angles of their residuals: the
+// median angle of a 3D normal error is 1.538 sigma.
+double PriorNoiseDeg(std::vector<double> angles) {
+  std::nth_element(angles.begin(), angles.begin() + angles.size() / 2,
+                   angles.end());
+  return angles[angles.size() / 2] / 1.538;
+}
+
+// The bridges of the kept relative rotations whose two sides' priors turn
+// them differently (max_bridge_sigmas, min_bridge_deg), with that angle.
+std::vector<std::pair<size_t, double>> BridgesAtOdds(
+    const ViewGraph& graph, const std::vector<RelativeRotation>& relative,
+    const std::vector<bool>& kept,
+    const std::vector<Eigen::Quaterniond>& rotations,
+    const std::map<int64_t, Eigen::Quaterniond>& priors,
+    const RotationAveragingOptions& options) {
+  const size_t n = graph.ids.size();
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  std::vector<size_t> edge_of;
+  std::vector<bool> has(n, false);  // a kept edge and a prior
+  for (size_t e = 0; e < relative.size(); ++e) {
+    if (!kept[e]) continue;
+    const size_t a = graph.index.at(relative[e].image_id1),
+                 b = graph.index.at(relative[e].image_id2);
+    edges.push_back({static_cast<uint32_t>(a), static_cast<uint32_t>(b)});
+    edge_of.push_back(e);
+    has[a] = has[b] = true;
+  }
+  std::vector<Eigen::Quaterniond> turn(n, Eigen::Quaterniond::Identity());
+  std::vector<double> angles;
+  for (size_t i = 0; i < n; ++i) {
+    auto it = priors.find(graph.ids[i]);
+    has[i] = has[i] && it != priors.end();
+    if (!has[i]) continue;
+    turn[i] = rotations[i].conjugate() * it->second;  // in the world frame
+    angles.push_back(RotationAngleDeg(turn[i]));
+  }
+  const GraphBridges g = FindBridges(n, edges);
+  if (g.bridges.empty() || angles.empty()) return {};
+  const double sigma_deg = PriorNoiseDeg(std::move(angles));
+  const TurnSums sums(g, turn, has);
+  std::vector<OddBridge> odd;
+  for (const GraphBridges::Bridge& b : g.bridges) {
+    const double ns = sums.Count(b.side),
+                 nb = sums.Count(b.component) - sums.Count(b.side);
+    if (ns < 2 || nb < 2) continue;
+    const Eigen::Quaterniond ts(sums.Sum(b.side)),
+        tb(sums.Sum(b.component) - sums.Sum(b.side));
+    const double deg =
+        RotationAngleDeg(ts.normalized().conjugate() * tb.normalized());
+    const double bound =
+        std::max(options.min_bridge_deg, options.max_bridge_sigmas * sigma_deg *
+                                             std::sqrt(1 / ns + 1 / nb));
+    if (deg > bound) odd.push_back({edge_of[b.edge], b.side, deg, deg / bound});
+  }
+  return MostSignificantUnnested(std::move(odd));
+}
+
 // Rounds of robust averaging from the priors (all of them), dropping the
 // relative rotations beyond max_relative_error_deg.
 RotationAveragingResult Average(
@@ -293,6 +411,18 @@ RotationAveragingResult Average(
     result.used_priors =
         !priors.empty() && std::any_of(has_prior.begin(), has_prior.end(),
                                        [](bool b) { return b; });
+    // Bridges once no cycle's outlier is left (and a round remains to
+    // average without them).
+    if (dropped == 0 && result.used_priors && options.max_bridge_sigmas > 0 &&
+        result.rounds < options.max_rounds) {
+      for (const auto& [e, deg] :
+           BridgesAtOdds(graph, relative, kept, rotations, priors, options)) {
+        kept[e] = false;
+        result.dropped.push_back({e, deg});
+        result.dropped_bridges.insert(e);
+        ++dropped;
+      }
+    }
     if (dropped == 0 || result.rounds >= options.max_rounds) break;
   }
   std::vector<bool> placed(n, false);
@@ -475,6 +605,11 @@ void RotationAveragingOptions::Check() const {
   if (!(max_prior_error_deg >= 0)) {
     throw std::invalid_argument(
         "rotation averaging: max_prior_error_deg must be >= 0");
+  }
+  if (!(max_bridge_sigmas >= 0) || !(min_bridge_deg >= 0)) {
+    throw std::invalid_argument(
+        "rotation averaging: max_bridge_sigmas and min_bridge_deg must be "
+        ">= 0");
   }
   if (!(max_relative_error_deg > 0) || max_rounds < 1 ||
       max_num_iterations < 1) {

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <vector>
 
 namespace obsfm {
@@ -43,7 +44,20 @@ struct RotationAveragingOptions {
   // Relative rotations further than this from the averaged ones are
   // dropped and the averaging repeated, at most max_rounds times.
   double max_relative_error_deg = 5.0;
-  int max_rounds = 4;
+  // A relative rotation that alone joins two parts of the view graph (a
+  // bridge) no cycle confirms; only the priors can. With priors it is
+  // dropped (and the averaging repeated) when the mean turn from the
+  // priors to the averaged rotations differs between its two sides by
+  // more than max_bridge_sigmas standard errors (the prior noise, as the
+  // block's priors show it, over the root of each side's images; sides of
+  // two images or more) and min_bridge_deg: a side is then placed by its
+  // own priors, its tracks join it in the adjustments. On the 5000-image
+  // synthetic block two such relative rotations, about 4 deg off over
+  // nearly planar ground, turned the chains of backward obliques beyond
+  // them: 8 images ended 5 to 30 m from the truth. 0: no bridge dropped.
+  double max_bridge_sigmas = 3.0;
+  double min_bridge_deg = 1.0;
+  int max_rounds = 6;
   int max_num_iterations = 100;
   int num_threads = 0;  // 0: all cores
 
@@ -55,8 +69,10 @@ struct RotationAveragingResult {
   // of images with a prior but no kept edge: none; they are not placed).
   std::map<int64_t, Eigen::Quaterniond> rotations;
   // Indices into the input of the relative rotations dropped as outliers,
-  // with their residual angle (degrees) at the time.
+  // with their residual angle (degrees) at the time (a bridge's: the angle
+  // between its sides' turns).
   std::vector<std::pair<size_t, double>> dropped;
+  std::set<size_t> dropped_bridges;  // of those, bridges (max_bridge_sigmas)
   // Residual angle of every input relative rotation in the final solution
   // (degrees; NaN for one whose images were not placed).
   std::vector<double> residual_deg;

@@ -162,6 +162,77 @@ TEST(RotationAveraging, PriorsAtOddsWithTheRelativeRotationsAreNotUsed) {
   EXPECT_GT(blind.dropped.size(), g.outliers.size());
 }
 
+// The 5000-image block's failure: a chain of six images (a triangle, then
+// a path) joined to the rest by one relative rotation `bridge_error_deg`
+// off. Returns the index of that relative rotation.
+size_t AddChainOnABridge(RandomGraph* g, double bridge_error_deg,
+                         unsigned seed) {
+  std::mt19937 rng(seed);
+  const std::vector<std::pair<int64_t, int64_t>> chain = {
+      {101, 102}, {101, 103}, {102, 103}, {103, 104}, {104, 105}, {105, 106}};
+  for (int64_t id = 101; id <= 106; ++id) {
+    g->truth[id] = RandomRotation(rng);
+    g->priors[id] = SmallRotation(rng, 3.0) * g->truth[id];
+  }
+  auto add = [&](int64_t a, int64_t b, const Eigen::Quaterniond& error) {
+    RelativeRotation r;
+    r.image_id1 = a;
+    r.image_id2 = b;
+    r.weight = 300;
+    r.cam2_from_cam1 = error * g->truth[b] * g->truth[a].conjugate();
+    g->relative.push_back(r);
+  };
+  for (const auto& [a, b] : chain) add(a, b, SmallRotation(rng, 0.05));
+  add(106, 1,
+      Eigen::Quaterniond(
+          Eigen::AngleAxisd(bridge_error_deg * M_PI / 180,
+                            Eigen::Vector3d(1, -2, 1).normalized())));
+  return g->relative.size() - 1;
+}
+
+// The chain's worst rotation relative to image 1's (the frame is the
+// priors' mean, itself off the truth's).
+double WorstChainErrorDeg(const RotationAveragingResult& result,
+                          const RandomGraph& g) {
+  const Eigen::Quaterniond q1 = result.rotations.at(1), t1 = g.truth.at(1);
+  double worst = 0;
+  for (int64_t id = 101; id <= 106; ++id) {
+    const Eigen::Quaterniond estimate =
+        result.rotations.at(id) * q1.conjugate();
+    const Eigen::Quaterniond truth = g.truth.at(id) * t1.conjugate();
+    worst = std::max(worst, RotationAngleDeg(estimate * truth.conjugate()));
+  }
+  return worst;
+}
+
+// Its priors (3 deg noise each, six of them) show the bridge's 6 deg: it is
+// dropped, and the chain placed by its priors; a right bridge is kept.
+TEST(RotationAveraging, ABridgeAtOddsWithThePriorsBeyondItIsDropped) {
+  RandomGraph g = MakeGraph(3);
+  const size_t bridge = AddChainOnABridge(&g, 6.0, 21);
+  const RotationAveragingResult result =
+      AverageRotations(g.relative, g.priors, RotationAveragingOptions{});
+  EXPECT_EQ(result.dropped_bridges, std::set<size_t>{bridge});
+  const double worst = WorstChainErrorDeg(result, g);
+  std::printf("chain on a 6 deg bridge: worst %.2f deg\n", worst);
+  // The mean of six priors: 3 deg / sqrt(6) an axis.
+  EXPECT_LT(worst, 3.0);
+
+  RotationAveragingOptions unchecked;
+  unchecked.max_bridge_sigmas = 0;
+  const RotationAveragingResult blind =
+      AverageRotations(g.relative, g.priors, unchecked);
+  EXPECT_TRUE(blind.dropped_bridges.empty());
+  EXPECT_GT(WorstChainErrorDeg(blind, g), 5.0);
+
+  RandomGraph right = MakeGraph(3);
+  AddChainOnABridge(&right, 0.05, 21);
+  const RotationAveragingResult kept = AverageRotations(
+      right.relative, right.priors, RotationAveragingOptions{});
+  EXPECT_TRUE(kept.dropped_bridges.empty());
+  EXPECT_LT(WorstChainErrorDeg(kept, right), 0.2);
+}
+
 TEST(RotationAveraging, WithoutPriorsTheSpanningTreeStartsIt) {
   const RandomGraph g = MakeGraph(5);
   const RotationAveragingResult result =
@@ -202,6 +273,12 @@ TEST(RotationAveraging, OptionsAreChecked) {
   o = {};
   o.max_rounds = 0;
   EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = {};
+  o.max_bridge_sigmas = -1;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = {};
+  o.max_bridge_sigmas = 0;  // the check off
+  EXPECT_NO_THROW(o.Check());
 }
 
 }  // namespace
