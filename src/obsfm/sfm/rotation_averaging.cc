@@ -318,6 +318,77 @@ std::vector<std::pair<size_t, double>> BridgesAtOdds(
   return MostSignificantUnnested(std::move(odd));
 }
 
+// One robust averaging of the kept relative rotations and the priors
+// from `rotations`, which it replaces; true when a prior was used.
+bool SolveRound(const ViewGraph& graph,
+                const std::vector<RelativeRotation>& relative,
+                const std::vector<bool>& kept,
+                const std::map<int64_t, Eigen::Quaterniond>& priors,
+                const RotationAveragingOptions& options,
+                std::vector<Eigen::Quaterniond>* rotations_out) {
+  std::vector<Eigen::Quaterniond>& rotations = *rotations_out;
+  const size_t n = graph.ids.size();
+  std::vector<std::array<double, 4>> q(n);
+  for (size_t i = 0; i < n; ++i) {
+    q[i] = {rotations[i].w(), rotations[i].x(), rotations[i].y(),
+            rotations[i].z()};
+  }
+  ceres::Problem problem;
+  UnionFind sets(n);
+  std::vector<bool> has_prior(n, false), used(n, false);
+  for (size_t e = 0; e < relative.size(); ++e) {
+    if (!kept[e]) continue;
+    const RelativeRotation& r = relative[e];
+    const size_t a = graph.index.at(r.image_id1),
+                 b = graph.index.at(r.image_id2);
+    const double scale = std::sqrt(r.weight / options.reference_weight) /
+                         (options.relative_sigma_deg * kDeg);
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<RelativeRotationCost, 3, 4, 4>(
+            new RelativeRotationCost(r.cam2_from_cam1, scale)),
+        new ceres::CauchyLoss(options.loss_scale), q[a].data(), q[b].data());
+    sets.Union(a, b);
+    used[a] = used[b] = true;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    auto it = priors.find(graph.ids[i]);
+    if (!used[i] || it == priors.end()) continue;
+    has_prior[i] = true;
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
+            new RotationPriorCost(it->second,
+                                  1 / (options.prior_sigma_deg * kDeg))),
+        new ceres::HuberLoss(options.prior_loss_scale), q[i].data());
+  }
+  // The gauge of each component without a prior: one image held.
+  std::set<uint32_t> anchored;
+  for (size_t i = 0; i < n; ++i) {
+    if (has_prior[i]) anchored.insert(sets.Find(i));
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (!used[i]) continue;
+    problem.SetManifold(q[i].data(), new ceres::QuaternionManifold());
+    if (anchored.insert(sets.Find(i)).second) {
+      problem.SetParameterBlockConstant(q[i].data());
+    }
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  solver.max_num_iterations = options.max_num_iterations;
+  solver.num_threads = ResolveNumThreads(options.num_threads);
+  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  if (problem.NumResidualBlocks() > 0) {
+    ceres::Solve(solver, &problem, &summary);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    rotations[i] =
+        Eigen::Quaterniond(q[i][0], q[i][1], q[i][2], q[i][3]).normalized();
+  }
+  return std::any_of(has_prior.begin(), has_prior.end(),
+                     [](bool b) { return b; });
+}
+
 // Rounds of robust averaging from the priors (all of them), dropping the
 // relative rotations beyond max_relative_error_deg.
 RotationAveragingResult Average(
@@ -339,63 +410,8 @@ RotationAveragingResult Average(
     // of the last round's tree must not bias the next start.
     rotations = InitialRotations(graph, relative, kept, priors,
                                  options.max_relative_error_deg);
-    std::vector<std::array<double, 4>> q(n);
-    for (size_t i = 0; i < n; ++i) {
-      q[i] = {rotations[i].w(), rotations[i].x(), rotations[i].y(),
-              rotations[i].z()};
-    }
-    ceres::Problem problem;
-    UnionFind sets(n);
-    std::vector<bool> has_prior(n, false), used(n, false);
-    for (size_t e = 0; e < relative.size(); ++e) {
-      if (!kept[e]) continue;
-      const RelativeRotation& r = relative[e];
-      const size_t a = graph.index.at(r.image_id1),
-                   b = graph.index.at(r.image_id2);
-      const double scale = std::sqrt(r.weight / options.reference_weight) /
-                           (options.relative_sigma_deg * kDeg);
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RelativeRotationCost, 3, 4, 4>(
-              new RelativeRotationCost(r.cam2_from_cam1, scale)),
-          new ceres::CauchyLoss(options.loss_scale), q[a].data(), q[b].data());
-      sets.Union(a, b);
-      used[a] = used[b] = true;
-    }
-    for (size_t i = 0; i < n; ++i) {
-      auto it = priors.find(graph.ids[i]);
-      if (!used[i] || it == priors.end()) continue;
-      has_prior[i] = true;
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
-              new RotationPriorCost(it->second,
-                                    1 / (options.prior_sigma_deg * kDeg))),
-          new ceres::HuberLoss(options.prior_loss_scale), q[i].data());
-    }
-    // The gauge of each component without a prior: one image held.
-    std::set<uint32_t> anchored;
-    for (size_t i = 0; i < n; ++i) {
-      if (has_prior[i]) anchored.insert(sets.Find(i));
-    }
-    for (size_t i = 0; i < n; ++i) {
-      if (!used[i]) continue;
-      problem.SetManifold(q[i].data(), new ceres::QuaternionManifold());
-      if (anchored.insert(sets.Find(i)).second) {
-        problem.SetParameterBlockConstant(q[i].data());
-      }
-    }
-    ceres::Solver::Options solver;
-    solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    solver.max_num_iterations = options.max_num_iterations;
-    solver.num_threads = ResolveNumThreads(options.num_threads);
-    solver.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    if (problem.NumResidualBlocks() > 0) {
-      ceres::Solve(solver, &problem, &summary);
-    }
-    for (size_t i = 0; i < n; ++i) {
-      rotations[i] =
-          Eigen::Quaterniond(q[i][0], q[i][1], q[i][2], q[i][3]).normalized();
-    }
+    const bool any_prior =
+        SolveRound(graph, relative, kept, priors, options, &rotations);
     size_t dropped = 0;
     for (size_t e = 0; e < relative.size(); ++e) {
       if (!kept[e]) continue;
@@ -408,9 +424,7 @@ RotationAveragingResult Average(
         ++dropped;
       }
     }
-    result.used_priors =
-        !priors.empty() && std::any_of(has_prior.begin(), has_prior.end(),
-                                       [](bool b) { return b; });
+    result.used_priors = any_prior;
     // Bridges once no cycle's outlier is left (and a round remains to
     // average without them).
     if (dropped == 0 && result.used_priors && options.max_bridge_sigmas > 0 &&
