@@ -32,6 +32,7 @@ class GlobalMapper {
       rotations = AverageRotations(poses);
     }
     ReportRejectedPriors(rotations);
+    LogDroppedBridges();
     std::vector<std::vector<int64_t>> components = Components(rotations);
     if (rotations.used_priors) components = {OneFrame(components, &rotations)};
     std::vector<Reconstruction> models;
@@ -211,7 +212,6 @@ class GlobalMapper {
         result.rotations.size(), kept, report_->rotation_rms_residual_deg,
         result.dropped.size(), result.dropped_bridges.size(), result.rounds,
         result.time_s));
-    LogDroppedBridges();
     kept_edges_.clear();
     for (size_t e = 0; e < relative.size(); ++e) {
       if (!dropped.count(e) && !std::isnan(result.residual_deg[e])) {
@@ -222,7 +222,8 @@ class GlobalMapper {
     return result;
   }
 
-  // The bridges dropped, named.
+  // The bridges the final averaging dropped, named once (the averaging
+  // may run twice).
   void LogDroppedBridges() {
     std::vector<std::string> names;
     for (const GlobalMapperReport::DroppedPair& d : report_->dropped_pairs) {
