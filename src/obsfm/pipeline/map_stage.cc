@@ -695,6 +695,7 @@ nlohmann::ordered_json GlobalToJson(const GlobalMapperReport& g) {
           {"frame_rms_deg", g.frame_rms_deg},
           {"rotation_averaging_rounds", g.rotation_averaging_rounds},
           {"rotation_rms_residual_deg", g.rotation_rms_residual_deg},
+          {"relative_rotation_sigma_deg", g.relative_rotation_sigma_deg},
           {"pairs_readmitted", g.pairs_readmitted},
           {"pairs_dropped", g.dropped_pairs.size()},
           {"dropped", dropped},

@@ -186,6 +186,7 @@ class GlobalMapper {
         obsfm::AverageRotations(relative, priors, ra);
     report_->rotations_from_priors = result.used_priors;
     report_->rotation_averaging_rounds = result.rounds;
+    report_->relative_rotation_sigma_deg = result.relative_sigma_deg;
     report_->rotation_averaging_s = result.time_s;
     for (const auto& [e, residual] : result.dropped) {
       const VerifiedPair& pair = input_.pairs[poses[e].pair];
@@ -206,12 +207,12 @@ class GlobalMapper {
     report_->rotation_rms_residual_deg = kept ? std::sqrt(s2 / kept) : 0;
     Log(fmt::format(
         "rotation averaging{}: {} images, {} relative rotations kept "
-        "({:.3f} deg RMS), {} dropped ({} bridges at odds with the priors "
-        "beyond them), {} rounds, {:.2f} s",
+        "({:.3f} deg RMS; sigma {:.3f} deg at {:.0f} inliers), {} dropped ({} "
+        "bridges at odds with the priors beyond them), {} rounds, {:.2f} s",
         result.used_priors ? " from the attitude priors" : "",
         result.rotations.size(), kept, report_->rotation_rms_residual_deg,
-        result.dropped.size(), result.dropped_bridges.size(), result.rounds,
-        result.time_s));
+        result.relative_sigma_deg, ra.reference_weight, result.dropped.size(),
+        result.dropped_bridges.size(), result.rounds, result.time_s));
     kept_edges_.clear();
     for (size_t e = 0; e < relative.size(); ++e) {
       if (!dropped.count(e) && !std::isnan(result.residual_deg[e])) {

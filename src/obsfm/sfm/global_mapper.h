@@ -104,6 +104,9 @@ struct GlobalMapperReport {
   double frame_rms_deg = 0;
   int rotation_averaging_rounds = 0;
   double rotation_rms_residual_deg = 0;  // of the kept relative rotations
+  // Their sigma at the reference weight the averaging used (the option's
+  // floor or the block's own estimate; RotationAveragingResult).
+  double relative_rotation_sigma_deg = 0;
   GlobalPositioningSummary positioning;  // of the largest model
   size_t ba_rounds = 0;
   size_t images_reregistered = 0;  // by their 2D-3D correspondences

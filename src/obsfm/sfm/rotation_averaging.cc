@@ -318,13 +318,46 @@ std::vector<std::pair<size_t, double>> BridgesAtOdds(
   return MostSignificantUnnested(std::move(odd));
 }
 
-// One robust averaging of the kept relative rotations and the priors
-// from `rotations`, which it replaces; true when a prior was used.
+// The relative rotations' noise each axis at reference_weight from the
+// residuals of the kept ones; 0 when the view graph has too few cycles.
+// Only the cycles' share of the noise shows in the residuals: E - N + C
+// of the E edges' degrees of freedom (the priors, weak beside relative
+// rotations so weighted, take little of it).
+double RelativeNoiseDeg(const ViewGraph& graph,
+                        const std::vector<RelativeRotation>& relative,
+                        const std::vector<bool>& kept,
+                        const std::vector<Eigen::Quaterniond>& rotations,
+                        const RotationAveragingOptions& options) {
+  const size_t n = graph.ids.size();
+  UnionFind sets(n);
+  std::vector<double> scaled;
+  size_t unions = 0;
+  for (size_t e = 0; e < relative.size(); ++e) {
+    if (!kept[e]) continue;
+    const RelativeRotation& r = relative[e];
+    const size_t a = graph.index.at(r.image_id1),
+                 b = graph.index.at(r.image_id2);
+    if (sets.Union(a, b)) ++unions;  // N - C in the end
+    scaled.push_back(ResidualDeg(r, rotations[a], rotations[b]) *
+                     std::sqrt(r.weight / options.reference_weight));
+  }
+  const size_t edges = scaled.size(), cycles = edges - unions;
+  // Fewer than 10 independent cycles, or under a tenth of the edges: the
+  // spread would be mostly chance.
+  if (cycles < 10 || 10 * cycles < edges) return 0;
+  std::nth_element(scaled.begin(), scaled.begin() + edges / 2, scaled.end());
+  return scaled[edges / 2] / 1.538 *
+         std::sqrt(static_cast<double>(edges) / cycles);
+}
+
+// One averaging of the kept relative rotations and the priors from
+// `rotations`, which it replaces; true when a prior was used. Robust (the
+// Cauchy loss) unless `least_squares`.
 bool SolveRound(const ViewGraph& graph,
                 const std::vector<RelativeRotation>& relative,
                 const std::vector<bool>& kept,
                 const std::map<int64_t, Eigen::Quaterniond>& priors,
-                const RotationAveragingOptions& options,
+                const RotationAveragingOptions& options, bool least_squares,
                 std::vector<Eigen::Quaterniond>* rotations_out) {
   std::vector<Eigen::Quaterniond>& rotations = *rotations_out;
   const size_t n = graph.ids.size();
@@ -346,7 +379,8 @@ bool SolveRound(const ViewGraph& graph,
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<RelativeRotationCost, 3, 4, 4>(
             new RelativeRotationCost(r.cam2_from_cam1, scale)),
-        new ceres::CauchyLoss(options.loss_scale), q[a].data(), q[b].data());
+        least_squares ? nullptr : new ceres::CauchyLoss(options.loss_scale),
+        q[a].data(), q[b].data());
     sets.Union(a, b);
     used[a] = used[b] = true;
   }
@@ -389,6 +423,71 @@ bool SolveRound(const ViewGraph& graph,
                      [](bool b) { return b; });
 }
 
+// The relative rotations' noise (RelativeNoiseDeg) from a least-squares
+// averaging of the kept ones from `rotations`: robust, the residuals of
+// an assumed noise far too small would be sparse, most of them near zero
+// (the strip of the test: 0.16 deg estimated for 3.5).
+double EstimateRelativeNoiseDeg(
+    const ViewGraph& graph, const std::vector<RelativeRotation>& relative,
+    const std::vector<bool>& kept,
+    const std::map<int64_t, Eigen::Quaterniond>& priors,
+    const RotationAveragingOptions& options,
+    std::vector<Eigen::Quaterniond> rotations) {
+  SolveRound(graph, relative, kept, priors, options, /*least_squares=*/true,
+             &rotations);
+  return RelativeNoiseDeg(graph, relative, kept, rotations, options);
+}
+
+// Drops (from `kept`, into result->dropped) the relative rotations
+// further than max_relative_error_deg from `rotations`; how many.
+size_t DropFarRelatives(const ViewGraph& graph,
+                        const std::vector<RelativeRotation>& relative,
+                        const std::vector<Eigen::Quaterniond>& rotations,
+                        const RotationAveragingOptions& options,
+                        std::vector<bool>* kept,
+                        RotationAveragingResult* result) {
+  size_t dropped = 0;
+  for (size_t e = 0; e < relative.size(); ++e) {
+    if (!(*kept)[e]) continue;
+    const double residual = ResidualDeg(
+        relative[e], rotations[graph.index.at(relative[e].image_id1)],
+        rotations[graph.index.at(relative[e].image_id2)]);
+    if (residual > options.max_relative_error_deg) {
+      (*kept)[e] = false;
+      result->dropped.push_back({e, residual});
+      ++dropped;
+    }
+  }
+  return dropped;
+}
+
+// The rotations of the images a kept relative rotation reaches into
+// result->rotations, and every relative rotation's residual between them.
+void KeepPlaced(const ViewGraph& graph,
+                const std::vector<RelativeRotation>& relative,
+                const std::vector<bool>& kept,
+                const std::vector<Eigen::Quaterniond>& rotations,
+                RotationAveragingResult* result) {
+  std::vector<bool> placed(graph.ids.size(), false);
+  for (size_t e = 0; e < relative.size(); ++e) {
+    if (!kept[e]) continue;
+    placed[graph.index.at(relative[e].image_id1)] = true;
+    placed[graph.index.at(relative[e].image_id2)] = true;
+  }
+  for (size_t i = 0; i < graph.ids.size(); ++i) {
+    if (placed[i]) result->rotations[graph.ids[i]] = rotations[i];
+  }
+  result->residual_deg.assign(relative.size(), std::nan(""));
+  for (size_t e = 0; e < relative.size(); ++e) {
+    const size_t a = graph.index.at(relative[e].image_id1),
+                 b = graph.index.at(relative[e].image_id2);
+    if (placed[a] && placed[b]) {
+      result->residual_deg[e] =
+          ResidualDeg(relative[e], rotations[a], rotations[b]);
+    }
+  }
+}
+
 // Rounds of robust averaging from the priors (all of them), dropping the
 // relative rotations beyond max_relative_error_deg.
 RotationAveragingResult Average(
@@ -397,7 +496,6 @@ RotationAveragingResult Average(
     const RotationAveragingOptions& options) {
   RotationAveragingResult result;
   const ViewGraph graph(relative);
-  const size_t n = graph.ids.size();
   std::vector<bool> kept(relative.size(), true);
   for (size_t e = 0; e < relative.size(); ++e) {
     if (!(relative[e].weight > 0) ||
@@ -405,30 +503,34 @@ RotationAveragingResult Average(
       kept[e] = false;
   }
   std::vector<Eigen::Quaterniond> rotations;
+  RotationAveragingOptions active = options;  // the relative sigma may grow
   for (result.rounds = 1;; ++result.rounds) {
     // Each round starts afresh from the priors and the tree: a wrong edge
     // of the last round's tree must not bias the next start.
     rotations = InitialRotations(graph, relative, kept, priors,
                                  options.max_relative_error_deg);
-    const bool any_prior =
-        SolveRound(graph, relative, kept, priors, options, &rotations);
-    size_t dropped = 0;
-    for (size_t e = 0; e < relative.size(); ++e) {
-      if (!kept[e]) continue;
-      const double residual = ResidualDeg(
-          relative[e], rotations[graph.index.at(relative[e].image_id1)],
-          rotations[graph.index.at(relative[e].image_id2)]);
-      if (residual > options.max_relative_error_deg) {
-        kept[e] = false;
-        result.dropped.push_back({e, residual});
-        ++dropped;
+    const bool any_prior = SolveRound(graph, relative, kept, priors, active,
+                                      /*least_squares=*/false, &rotations);
+    size_t dropped =
+        DropFarRelatives(graph, relative, rotations, options, &kept, &result);
+    result.used_priors = any_prior;
+    // Once, from the first round's inliers: without priors the noise only
+    // scales the cost, and changes nothing.
+    bool noise_grew = false;
+    if (result.rounds == 1 && any_prior && options.estimate_relative_sigma) {
+      result.estimated_relative_sigma_deg = EstimateRelativeNoiseDeg(
+          graph, relative, kept, priors, options, rotations);
+      // Within a quarter of the assumed noise a new round gains little.
+      if (result.estimated_relative_sigma_deg >
+          1.25 * active.relative_sigma_deg) {
+        active.relative_sigma_deg = result.estimated_relative_sigma_deg;
+        noise_grew = true;
       }
     }
-    result.used_priors = any_prior;
     // Bridges once no cycle's outlier is left (and a round remains to
     // average without them).
-    if (dropped == 0 && result.used_priors && options.max_bridge_sigmas > 0 &&
-        result.rounds < options.max_rounds) {
+    if (dropped == 0 && !noise_grew && result.used_priors &&
+        options.max_bridge_sigmas > 0 && result.rounds < options.max_rounds) {
       for (const auto& [e, deg] :
            BridgesAtOdds(graph, relative, kept, rotations, priors, options)) {
         kept[e] = false;
@@ -437,26 +539,11 @@ RotationAveragingResult Average(
         ++dropped;
       }
     }
-    if (dropped == 0 || result.rounds >= options.max_rounds) break;
+    if ((dropped == 0 && !noise_grew) || result.rounds >= options.max_rounds)
+      break;
   }
-  std::vector<bool> placed(n, false);
-  for (size_t e = 0; e < relative.size(); ++e) {
-    if (!kept[e]) continue;
-    placed[graph.index.at(relative[e].image_id1)] = true;
-    placed[graph.index.at(relative[e].image_id2)] = true;
-  }
-  for (size_t i = 0; i < n; ++i) {
-    if (placed[i]) result.rotations[graph.ids[i]] = rotations[i];
-  }
-  result.residual_deg.assign(relative.size(), std::nan(""));
-  for (size_t e = 0; e < relative.size(); ++e) {
-    const size_t a = graph.index.at(relative[e].image_id1),
-                 b = graph.index.at(relative[e].image_id2);
-    if (placed[a] && placed[b]) {
-      result.residual_deg[e] =
-          ResidualDeg(relative[e], rotations[a], rotations[b]);
-    }
-  }
+  result.relative_sigma_deg = active.relative_sigma_deg;
+  KeepPlaced(graph, relative, kept, rotations, &result);
   return result;
 }
 

@@ -24,6 +24,18 @@ struct RotationAveragingOptions {
   // inliers; one of w inliers has sigma * sqrt(reference_weight / w).
   double relative_sigma_deg = 0.1;
   double reference_weight = 100;
+  // When the block's own relative rotations say they are noisier than
+  // relative_sigma_deg (a floor), that noise is used: estimated after the
+  // first round from their residuals scaled to reference_weight (median
+  // angle, 1.538 sigma, over the root of the share of the residual the
+  // view graph's cycles leave) and the averaging redone. Inlier counts
+  // overstate the accuracy of a relative rotation from a narrow field of
+  // view over nearly planar ground: on the 5000-image synthetic oblique
+  // block (median 2380 inliers, 0.02 deg assumed) the estimate is 0.47
+  // deg at 100 and the averaged rotations went from 2.09 to 1.56 deg
+  // (median) from the truth. A bias every pair shares (a strip bent by
+  // uncalibrated intrinsics) closes every cycle and is not seen.
+  bool estimate_relative_sigma = true;
   // Cauchy loss on the relative residuals, in sigmas: a wrong relative
   // rotation (a twin of the essential matrix, a repeated facade) weighs
   // like a few sigmas, not like its square.
@@ -57,7 +69,7 @@ struct RotationAveragingOptions {
   // them: 8 images ended 5 to 30 m from the truth. 0: no bridge dropped.
   double max_bridge_sigmas = 3.0;
   double min_bridge_deg = 1.0;
-  int max_rounds = 6;
+  int max_rounds = 7;
   int max_num_iterations = 100;
   int num_threads = 0;  // 0: all cores
 
@@ -80,6 +92,11 @@ struct RotationAveragingResult {
   // to the rotation the relative rotations give (degrees).
   std::vector<std::pair<int64_t, double>> rejected_priors;
   int rounds = 0;
+  // The relative rotations' sigma at reference_weight the final round used
+  // (relative_sigma_deg or the block's estimate), and that estimate (0:
+  // too few cycles to tell, or not estimated).
+  double relative_sigma_deg = 0;
+  double estimated_relative_sigma_deg = 0;
   double time_s = 0;
   bool used_priors = false;
 };

@@ -233,6 +233,67 @@ TEST(RotationAveraging, ABridgeAtOddsWithThePriorsBeyondItIsDropped) {
   EXPECT_LT(WorstChainErrorDeg(kept, right), 0.2);
 }
 
+// A strip of 200 images, each joined to the next two (a sparse view graph
+// like a UAV strip's), whose relative rotations are 0.5 deg noisy each
+// axis though 5000 inliers each say 0.014 deg; 3 deg attitude priors.
+RandomGraph MakeNoisyStrip(unsigned seed) {
+  std::mt19937 rng(seed);
+  RandomGraph g;
+  const int n = 200;
+  for (int i = 1; i <= n; ++i) {
+    g.truth[i] = RandomRotation(rng);
+    g.priors[i] = SmallRotation(rng, 3.0) * g.truth[i];
+  }
+  for (int i = 1; i <= n; ++i) {
+    for (int j = i + 1; j <= std::min(n, i + 2); ++j) {
+      RelativeRotation r;
+      r.image_id1 = i;
+      r.image_id2 = j;
+      r.weight = 5000;
+      r.cam2_from_cam1 =
+          SmallRotation(rng, 0.5) * g.truth[j] * g.truth[i].conjugate();
+      g.relative.push_back(r);
+    }
+  }
+  return g;
+}
+
+// The noise the strip's own residuals show is used: the priors then hold
+// the drift of the chain, which relative rotations weighted by their
+// inlier counts alone let run.
+TEST(RotationAveraging, TheBlocksOwnRelativeNoiseWeighsThePriors) {
+  const RandomGraph g = MakeNoisyStrip(13);
+  const RotationAveragingResult result =
+      AverageRotations(g.relative, g.priors, RotationAveragingOptions{});
+  RotationAveragingOptions assumed;
+  assumed.estimate_relative_sigma = false;
+  const RotationAveragingResult fixed =
+      AverageRotations(g.relative, g.priors, assumed);
+  // 0.5 deg at 5000 inliers is 0.5 sqrt(50) = 3.54 deg at 100.
+  const double truth_sigma = 0.5 * std::sqrt(5000 / 100.0);
+  EXPECT_NEAR(result.estimated_relative_sigma_deg, truth_sigma,
+              0.2 * truth_sigma);
+  EXPECT_EQ(result.relative_sigma_deg, result.estimated_relative_sigma_deg);
+  EXPECT_EQ(fixed.relative_sigma_deg, assumed.relative_sigma_deg);
+  EXPECT_TRUE(result.dropped.empty());
+  double offset = 0;
+  const double rms = AlignedRmsDeg(result.rotations, g.truth, &offset),
+               fixed_rms = AlignedRmsDeg(fixed.rotations, g.truth, &offset);
+  std::printf(
+      "noisy strip: sigma %.2f deg at 100 inliers; %.3f deg RMS, "
+      "%.3f with the inlier-count sigma\n",
+      result.estimated_relative_sigma_deg, rms, fixed_rms);
+  EXPECT_LT(rms, 0.7 * fixed_rms);
+
+  // Relative rotations as accurate as their weights say: the floor holds.
+  const RandomGraph dense = MakeGraph(3);
+  const RotationAveragingResult floor = AverageRotations(
+      dense.relative, dense.priors, RotationAveragingOptions{});
+  EXPECT_GT(floor.estimated_relative_sigma_deg, 0);
+  EXPECT_LT(floor.estimated_relative_sigma_deg, assumed.relative_sigma_deg);
+  EXPECT_EQ(floor.relative_sigma_deg, assumed.relative_sigma_deg);
+}
+
 TEST(RotationAveraging, WithoutPriorsTheSpanningTreeStartsIt) {
   const RandomGraph g = MakeGraph(5);
   const RotationAveragingResult result =
