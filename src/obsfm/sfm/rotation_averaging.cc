@@ -260,9 +260,9 @@ std::vector<std::pair<size_t, double>> MostSignificantUnnested(
   return chosen;
 }
 
-// The priors' noise each axis from the angles of their residuals: the
-// median angle of a 3D normal error is 1.538 sigma.
-double PriorNoiseDeg(std::vector<double> angles) {
+// The standard deviation each axis of 3D normal rotation errors from
+// their angles (degrees): the median angle is 1.538 sigma.
+double SigmaFromMedianAngle(std::vector<double> angles) {
   std::nth_element(angles.begin(), angles.begin() + angles.size() / 2,
                    angles.end());
   return angles[angles.size() / 2] / 1.538;
@@ -299,7 +299,7 @@ std::vector<std::pair<size_t, double>> BridgesAtOdds(
   }
   const GraphBridges g = FindBridges(n, edges);
   if (g.bridges.empty() || angles.empty()) return {};
-  const double sigma_deg = PriorNoiseDeg(std::move(angles));
+  const double sigma_deg = SigmaFromMedianAngle(std::move(angles));  // priors'
   const TurnSums sums(g, turn, has);
   std::vector<OddBridge> odd;
   for (const GraphBridges::Bridge& b : g.bridges) {
@@ -345,8 +345,7 @@ double RelativeNoiseDeg(const ViewGraph& graph,
   // Fewer than 10 independent cycles, or under a tenth of the edges: the
   // spread would be mostly chance.
   if (cycles < 10 || 10 * cycles < edges) return 0;
-  std::nth_element(scaled.begin(), scaled.begin() + edges / 2, scaled.end());
-  return scaled[edges / 2] / 1.538 *
+  return SigmaFromMedianAngle(std::move(scaled)) *
          std::sqrt(static_cast<double>(edges) / cycles);
 }
 
