@@ -9,6 +9,7 @@ obsfm_add_library(obsfm_sfm
        opencv_core opencv_calib3d)
 
 obsfm_add_test(sfm tracks_test SRCS tracks_test.cc DEPS obsfm_sfm)
+obsfm_add_test(sfm triangulation_test SRCS triangulation_test.cc DEPS obsfm_sfm)
 obsfm_add_test(sfm reprojection_cost_test SRCS reprojection_cost_test.cc
   DEPS obsfm_sfm)
 obsfm_add_test(sfm incremental_mapper_test SRCS incremental_mapper_test.cc

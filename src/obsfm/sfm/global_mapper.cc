@@ -399,6 +399,11 @@ class GlobalMapper {
       first = options_.triangulation;  // the cameras are adjusted now
     }
     Triangulate(&rec, first, first.max_error_px, nullptr, "all");
+    // The coarse tracks are too few to show every wrong pose; all of them
+    // do. Posed again now, those images join the full rounds instead of
+    // costing one more (2000-image block: 30 images here, none after the
+    // rounds; 447 s instead of 549 s, the same accuracy).
+    ReregisterWeakImages(&rec, nullptr);
     // Two rounds at least: on the 2000-image block the first full round
     // stopped at the cost's tolerance with the poses still moving (0.045
     // m, 0.022 deg against the truth; two rounds and one after the images

@@ -3,6 +3,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace obsfm {
@@ -42,60 +43,120 @@ double TriangulationAngleDeg(const Eigen::Vector3d& x,
   return std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / M_PI;
 }
 
+namespace {
+
+// One element of a track with what triangulating it needs, looked up once:
+// the reconstruction's maps cost more than the arithmetic.
+struct View {
+  Eigen::Matrix<double, 3, 4> projection;  // cam_from_world
+  Eigen::Vector3d center;
+  Eigen::Vector2d ray;  // undistorted, normalised
+  Eigen::Vector2d pixel;
+  const Rigid3d* cam_from_world;
+  const CameraIntrinsics* intrinsics;
+};
+
+std::vector<View> ViewsOf(const Reconstruction& rec,
+                          const std::vector<TrackElement>& elements) {
+  std::vector<View> views(elements.size());
+  for (size_t i = 0; i < elements.size(); ++i) {
+    const SfmImage& image = rec.images.at(elements[i].image_id);
+    View& v = views[i];
+    v.cam_from_world = &image.cam_from_world;
+    v.projection.leftCols<3>() =
+        image.cam_from_world.rotation.toRotationMatrix();
+    v.projection.col(3) = image.cam_from_world.translation;
+    v.center = image.Center();
+    v.intrinsics = &rec.cameras.at(image.camera_id).intrinsics;
+    v.pixel = image.points2D.at(elements[i].point2D_idx);
+    v.ray = v.intrinsics->PixelToRay(v.pixel).head<2>();
+  }
+  return views;
+}
+
+// As Reconstruction::ReprojectionError, on a looked-up view.
+double ReprojectionError(const View& v, const Eigen::Vector3d& xyz) {
+  const Eigen::Vector3d x = *v.cam_from_world * xyz;
+  if (x.z() <= 1e-12) return std::numeric_limits<double>::infinity();
+  return (v.intrinsics->ProjectToPixel(x) - v.pixel).norm();
+}
+
+// The two-view DLT without heap allocation (the hypotheses of a track).
+std::optional<Eigen::Vector3d> TriangulateTwoViews(const View& a,
+                                                   const View& b) {
+  Eigen::Matrix4d m;
+  m.row(0) = a.ray.x() * a.projection.row(2) - a.projection.row(0);
+  m.row(1) = a.ray.y() * a.projection.row(2) - a.projection.row(1);
+  m.row(2) = b.ray.x() * b.projection.row(2) - b.projection.row(0);
+  m.row(3) = b.ray.y() * b.projection.row(2) - b.projection.row(1);
+  const Eigen::JacobiSVD<Eigen::Matrix4d> svd(m, Eigen::ComputeFullV);
+  const Eigen::Vector4d x = svd.matrixV().col(3);
+  if (std::abs(x[3]) < 1e-14) return std::nullopt;
+  return Eigen::Vector3d(x.head<3>() / x[3]);
+}
+
+// Whether two of the kept views see x at min_angle_deg or more apart; stops
+// at the first such pair.
+bool HasAngle(const std::vector<View>& views, const std::vector<size_t>& kept,
+              const Eigen::Vector3d& x, double min_angle_deg) {
+  const double max_cos = std::cos(min_angle_deg * M_PI / 180.0);
+  std::vector<Eigen::Vector3d> rays;
+  rays.reserve(kept.size());
+  for (const size_t i : kept) {
+    const Eigen::Vector3d ray = (x - views[i].center).normalized();
+    for (const Eigen::Vector3d& other : rays) {
+      if (ray.dot(other) <= max_cos) return true;
+    }
+    rays.push_back(ray);
+  }
+  return false;
+}
+
+// The view pairs tried as hypotheses: the max_pairs widest baselines,
+// widest first. A partial sort: a track of 100 views has 4950 pairs, and
+// sorting them all was a tenth of the global mapper's time.
+std::vector<std::pair<size_t, size_t>> WidestPairs(
+    const std::vector<View>& views, size_t max_pairs) {
+  std::vector<std::pair<double, std::pair<size_t, size_t>>> candidates;
+  const size_t n = views.size();
+  candidates.reserve(n * (n - 1) / 2);
+  for (size_t a = 0; a < n; ++a) {
+    for (size_t b = a + 1; b < n; ++b) {
+      candidates.push_back(
+          {-(views[a].center - views[b].center).squaredNorm(), {a, b}});
+    }
+  }
+  const size_t k = std::min(max_pairs, candidates.size());
+  std::partial_sort(candidates.begin(), candidates.begin() + k,
+                    candidates.end());
+  std::vector<std::pair<size_t, size_t>> pairs(k);
+  for (size_t i = 0; i < k; ++i) pairs[i] = candidates[i].second;
+  return pairs;
+}
+
+}  // namespace
+
 std::optional<TriangulatedTrack> TriangulateTrack(
     const Reconstruction& rec, const std::vector<TrackElement>& elements,
     const TriangulationOptions& options) {
   const size_t n = elements.size();
   if (n < 2) return std::nullopt;
-  std::vector<Rigid3d> poses(n);
-  std::vector<Eigen::Vector2d> rays(n);
-  std::vector<Eigen::Vector3d> centers(n);
-  for (size_t i = 0; i < n; ++i) {
-    const SfmImage& image = rec.images.at(elements[i].image_id);
-    poses[i] = image.cam_from_world;
-    centers[i] = image.Center();
-    rays[i] =
-        rec.cameras.at(image.camera_id)
-            .intrinsics.PixelToRay(image.points2D[elements[i].point2D_idx])
-            .head<2>();
-  }
+  const std::vector<View> views = ViewsOf(rec, elements);
   auto inliers_of = [&](const Eigen::Vector3d& x) {
     std::vector<size_t> kept;
     for (size_t i = 0; i < n; ++i) {
-      if (rec.ReprojectionError(x, elements[i]) <= options.max_error_px) {
+      if (ReprojectionError(views[i], x) <= options.max_error_px) {
         kept.push_back(i);
       }
     }
     return kept;
   };
-  auto max_angle = [&](const Eigen::Vector3d& x,
-                       const std::vector<size_t>& kept) {
-    double best = 0;
-    for (size_t a = 0; a < kept.size(); ++a) {
-      for (size_t b = a + 1; b < kept.size(); ++b) {
-        best = std::max(
-            best, TriangulationAngleDeg(x, centers[kept[a]], centers[kept[b]]));
-      }
-    }
-    return best;
-  };
-  // Hypotheses from view pairs, widest baselines first.
-  std::vector<std::pair<double, std::pair<size_t, size_t>>> candidates;
-  for (size_t a = 0; a < n; ++a) {
-    for (size_t b = a + 1; b < n; ++b) {
-      candidates.push_back({-(centers[a] - centers[b]).norm(), {a, b}});
-    }
-  }
-  std::sort(candidates.begin(), candidates.end());
-  if (candidates.size() > static_cast<size_t>(options.max_pair_samples)) {
-    candidates.resize(options.max_pair_samples);
-  }
   std::vector<size_t> best;
-  for (const auto& [key, ab] : candidates) {
-    const auto x = TriangulateDlt({poses[ab.first], poses[ab.second]},
-                                  {rays[ab.first], rays[ab.second]});
+  for (const auto& [a, b] :
+       WidestPairs(views, static_cast<size_t>(options.max_pair_samples))) {
+    const auto x = TriangulateTwoViews(views[a], views[b]);
     if (!x) continue;
-    if (TriangulationAngleDeg(*x, centers[ab.first], centers[ab.second]) <
+    if (TriangulationAngleDeg(*x, views[a].center, views[b].center) <
         options.min_angle_deg) {
       continue;
     }
@@ -108,13 +169,13 @@ std::optional<TriangulatedTrack> TriangulateTrack(
   std::vector<Rigid3d> p;
   std::vector<Eigen::Vector2d> r;
   for (const size_t i : best) {
-    p.push_back(poses[i]);
-    r.push_back(rays[i]);
+    p.push_back(*views[i].cam_from_world);
+    r.push_back(views[i].ray);
   }
   const auto x = TriangulateDlt(p, r);
   if (!x) return std::nullopt;
   const std::vector<size_t> kept = inliers_of(*x);
-  if (kept.size() < 2 || max_angle(*x, kept) < options.min_angle_deg) {
+  if (kept.size() < 2 || !HasAngle(views, kept, *x, options.min_angle_deg)) {
     return std::nullopt;
   }
   TriangulatedTrack out;
