@@ -2,6 +2,7 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -18,22 +19,46 @@ void TriangulationOptions::Check() const {
   }
 }
 
+namespace {
+
+using Matrix34d = Eigen::Matrix<double, 3, 4>;
+
+Matrix34d ProjectionOf(const Rigid3d& cam_from_world) {
+  Matrix34d p;
+  p.leftCols<3>() = cam_from_world.rotation.toRotationMatrix();
+  p.col(3) = cam_from_world.translation;
+  return p;
+}
+
+// The two rows one view adds to the DLT system A X = 0, from `row` on.
+template <typename Matrix>
+void SetDltRows(const Matrix34d& p, const Eigen::Vector2d& ray,
+                Eigen::Index row, Matrix* a) {
+  a->row(row) = ray.x() * p.row(2) - p.row(0);
+  a->row(row + 1) = ray.y() * p.row(2) - p.row(1);
+}
+
+// The point of A's smallest singular vector; none at infinity. Fixed-size
+// for two views: no heap allocation per hypothesis.
+template <typename Matrix>
+std::optional<Eigen::Vector3d> DltPoint(const Matrix& a) {
+  const Eigen::JacobiSVD<Matrix> svd(a, Eigen::ComputeFullV);
+  const Eigen::Vector4d x = svd.matrixV().col(3);
+  if (std::abs(x[3]) < 1e-14) return std::nullopt;
+  return Eigen::Vector3d(x.head<3>() / x[3]);
+}
+
+}  // namespace
+
 std::optional<Eigen::Vector3d> TriangulateDlt(
     const std::vector<Rigid3d>& poses,
     const std::vector<Eigen::Vector2d>& points) {
   if (poses.size() < 2 || poses.size() != points.size()) return std::nullopt;
-  Eigen::MatrixXd a(2 * poses.size(), 4);
+  Eigen::Matrix<double, Eigen::Dynamic, 4> a(2 * poses.size(), 4);
   for (size_t i = 0; i < poses.size(); ++i) {
-    Eigen::Matrix<double, 3, 4> p;
-    p.leftCols<3>() = poses[i].rotation.toRotationMatrix();
-    p.col(3) = poses[i].translation;
-    a.row(2 * i) = points[i].x() * p.row(2) - p.row(0);
-    a.row(2 * i + 1) = points[i].y() * p.row(2) - p.row(1);
+    SetDltRows(ProjectionOf(poses[i]), points[i], 2 * i, &a);
   }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
-  const Eigen::Vector4d x = svd.matrixV().col(3);
-  if (std::abs(x[3]) < 1e-14) return std::nullopt;
-  return Eigen::Vector3d(x.head<3>() / x[3]);
+  return DltPoint(a);
 }
 
 double TriangulationAngleDeg(const Eigen::Vector3d& x,
@@ -48,11 +73,10 @@ namespace {
 // One element of a track with what triangulating it needs, looked up once:
 // the reconstruction's maps cost more than the arithmetic.
 struct View {
-  Eigen::Matrix<double, 3, 4> projection;  // cam_from_world
+  Matrix34d projection;  // cam_from_world
   Eigen::Vector3d center;
   Eigen::Vector2d ray;  // undistorted, normalised
   Eigen::Vector2d pixel;
-  const Rigid3d* cam_from_world;
   const CameraIntrinsics* intrinsics;
 };
 
@@ -62,10 +86,7 @@ std::vector<View> ViewsOf(const Reconstruction& rec,
   for (size_t i = 0; i < elements.size(); ++i) {
     const SfmImage& image = rec.images.at(elements[i].image_id);
     View& v = views[i];
-    v.cam_from_world = &image.cam_from_world;
-    v.projection.leftCols<3>() =
-        image.cam_from_world.rotation.toRotationMatrix();
-    v.projection.col(3) = image.cam_from_world.translation;
+    v.projection = ProjectionOf(image.cam_from_world);
     v.center = image.Center();
     v.intrinsics = &rec.cameras.at(image.camera_id).intrinsics;
     v.pixel = image.points2D.at(elements[i].point2D_idx);
@@ -76,40 +97,20 @@ std::vector<View> ViewsOf(const Reconstruction& rec,
 
 // As Reconstruction::ReprojectionError, on a looked-up view.
 double ReprojectionError(const View& v, const Eigen::Vector3d& xyz) {
-  const Eigen::Vector3d x = *v.cam_from_world * xyz;
+  const Eigen::Vector3d x = v.projection * xyz.homogeneous();
   if (x.z() <= 1e-12) return std::numeric_limits<double>::infinity();
   return (v.intrinsics->ProjectToPixel(x) - v.pixel).norm();
 }
 
-// The two-view DLT without heap allocation (the hypotheses of a track).
-std::optional<Eigen::Vector3d> TriangulateTwoViews(const View& a,
-                                                   const View& b) {
-  Eigen::Matrix4d m;
-  m.row(0) = a.ray.x() * a.projection.row(2) - a.projection.row(0);
-  m.row(1) = a.ray.y() * a.projection.row(2) - a.projection.row(1);
-  m.row(2) = b.ray.x() * b.projection.row(2) - b.projection.row(0);
-  m.row(3) = b.ray.y() * b.projection.row(2) - b.projection.row(1);
-  const Eigen::JacobiSVD<Eigen::Matrix4d> svd(m, Eigen::ComputeFullV);
-  const Eigen::Vector4d x = svd.matrixV().col(3);
-  if (std::abs(x[3]) < 1e-14) return std::nullopt;
-  return Eigen::Vector3d(x.head<3>() / x[3]);
-}
-
-// Whether two of the kept views see x at min_angle_deg or more apart; stops
-// at the first such pair.
-bool HasAngle(const std::vector<View>& views, const std::vector<size_t>& kept,
-              const Eigen::Vector3d& x, double min_angle_deg) {
-  const double max_cos = std::cos(min_angle_deg * M_PI / 180.0);
-  std::vector<Eigen::Vector3d> rays;
-  rays.reserve(kept.size());
-  for (const size_t i : kept) {
-    const Eigen::Vector3d ray = (x - views[i].center).normalized();
-    for (const Eigen::Vector3d& other : rays) {
-      if (ray.dot(other) <= max_cos) return true;
-    }
-    rays.push_back(ray);
+// The DLT point of the views `ids` (two: a hypothesis; more: the refit).
+template <int Rows, typename Ids>
+std::optional<Eigen::Vector3d> DltPointOf(const std::vector<View>& views,
+                                          const Ids& ids) {
+  Eigen::Matrix<double, Rows, 4> a(2 * ids.size(), 4);
+  for (size_t k = 0; k < ids.size(); ++k) {
+    SetDltRows(views[ids[k]].projection, views[ids[k]].ray, 2 * k, &a);
   }
-  return false;
+  return DltPoint(a);
 }
 
 // The view pairs tried as hypotheses: the max_pairs widest baselines,
@@ -154,7 +155,7 @@ std::optional<TriangulatedTrack> TriangulateTrack(
   std::vector<size_t> best;
   for (const auto& [a, b] :
        WidestPairs(views, static_cast<size_t>(options.max_pair_samples))) {
-    const auto x = TriangulateTwoViews(views[a], views[b]);
+    const auto x = DltPointOf<4>(views, std::array<size_t, 2>{a, b});
     if (!x) continue;
     if (TriangulationAngleDeg(*x, views[a].center, views[b].center) <
         options.min_angle_deg) {
@@ -166,22 +167,16 @@ std::optional<TriangulatedTrack> TriangulateTrack(
   }
   if (best.size() < 2) return std::nullopt;
   // Refit on the inliers, then keep the rays that still agree.
-  std::vector<Rigid3d> p;
-  std::vector<Eigen::Vector2d> r;
-  for (const size_t i : best) {
-    p.push_back(*views[i].cam_from_world);
-    r.push_back(views[i].ray);
-  }
-  const auto x = TriangulateDlt(p, r);
+  const auto x = DltPointOf<Eigen::Dynamic>(views, best);
   if (!x) return std::nullopt;
-  const std::vector<size_t> kept = inliers_of(*x);
-  if (kept.size() < 2 || !HasAngle(views, kept, *x, options.min_angle_deg)) {
+  SfmPoint point;
+  point.xyz = *x;
+  for (const size_t i : inliers_of(*x)) point.track.push_back(elements[i]);
+  if (point.track.size() < 2 ||
+      !rec.HasTriangulationAngle(point, options.min_angle_deg)) {
     return std::nullopt;
   }
-  TriangulatedTrack out;
-  out.xyz = *x;
-  for (const size_t i : kept) out.inliers.push_back(elements[i]);
-  return out;
+  return TriangulatedTrack{point.xyz, std::move(point.track)};
 }
 
 int64_t TriangulateOrExtendTrack(Reconstruction* rec,
