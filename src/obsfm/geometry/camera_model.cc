@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace obsfm {
 
@@ -69,6 +70,14 @@ Eigen::Vector2d CameraIntrinsics::ProjectToPixel(
   Eigen::Vector2d pixel;
   ProjectWithParams(params.data(), point_in_camera.data(), pixel.data());
   return pixel;
+}
+
+double CameraIntrinsics::PixelError(const Eigen::Vector3d& point_in_camera,
+                                    const Eigen::Vector2d& observed) const {
+  if (point_in_camera.z() <= 1e-12) {
+    return std::numeric_limits<double>::infinity();
+  }
+  return (ProjectToPixel(point_in_camera) - observed).norm();
 }
 
 }  // namespace obsfm

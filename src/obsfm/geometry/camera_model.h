@@ -75,6 +75,10 @@ struct CameraIntrinsics {
   Eigen::Vector3d PixelToRay(const Eigen::Vector2d& pixel) const;
   // Camera-frame point (z > 0) -> pixel, distortion applied.
   Eigen::Vector2d ProjectToPixel(const Eigen::Vector3d& point_in_camera) const;
+  // Pixels between the projection of a camera-frame point and an
+  // observation; infinite at or behind the camera (no projection there).
+  double PixelError(const Eigen::Vector3d& point_in_camera,
+                    const Eigen::Vector2d& observed) const;
 };
 
 }  // namespace obsfm

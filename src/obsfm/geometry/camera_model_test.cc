@@ -81,6 +81,19 @@ TEST(CameraIntrinsics, PinholeRays) {
   EXPECT_FALSE(cam.HasDistortion());
 }
 
+// Hand-computed: (1, 0.5, 2) projects to (50 + 25, 40 + 12.5) px; an
+// observation at (78, 56.5) is 3 and 4 px off. At or behind the camera
+// there is no projection.
+TEST(CameraIntrinsics, PixelErrorIsTheDistanceToTheProjection) {
+  CameraIntrinsics cam;
+  cam.focal_px = 50;
+  cam.cx = 50;
+  cam.cy = 40;
+  EXPECT_NEAR(cam.PixelError({1, 0.5, 2}, {78, 56.5}), 5.0, 1e-12);
+  EXPECT_TRUE(std::isinf(cam.PixelError({1, 0.5, 0}, {75, 52.5})));
+  EXPECT_TRUE(std::isinf(cam.PixelError({1, 0.5, -2}, {75, 52.5})));
+}
+
 // Hand-computed: 1000 x 750 at f 800 centred reaches 625 px = 0.78125; with
 // cx 300 the farthest corner is (700, 375) away: 794.1 px = 0.99265.
 TEST(CameraIntrinsics, CornerRadiusIsTheFarthestCornerOverTheFocal) {

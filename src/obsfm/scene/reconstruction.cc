@@ -3,7 +3,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace obsfm {
 
@@ -71,11 +70,9 @@ size_t Reconstruction::NumObservations() const {
 double Reconstruction::ReprojectionError(const Eigen::Vector3d& xyz,
                                          const TrackElement& e) const {
   const SfmImage& image = images.at(e.image_id);
-  const Eigen::Vector3d x = image.cam_from_world * xyz;
-  if (x.z() <= 1e-12) return std::numeric_limits<double>::infinity();
-  const Eigen::Vector2d pixel =
-      cameras.at(image.camera_id).intrinsics.ProjectToPixel(x);
-  return (pixel - image.points2D.at(e.point2D_idx)).norm();
+  return cameras.at(image.camera_id)
+      .intrinsics.PixelError(image.cam_from_world * xyz,
+                             image.points2D.at(e.point2D_idx));
 }
 
 bool Reconstruction::HasTriangulationAngle(const SfmPoint& point,

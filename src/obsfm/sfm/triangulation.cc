@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <limits>
 #include <stdexcept>
 
 namespace obsfm {
@@ -97,9 +96,7 @@ std::vector<View> ViewsOf(const Reconstruction& rec,
 
 // As Reconstruction::ReprojectionError, on a looked-up view.
 double ReprojectionError(const View& v, const Eigen::Vector3d& xyz) {
-  const Eigen::Vector3d x = v.projection * xyz.homogeneous();
-  if (x.z() <= 1e-12) return std::numeric_limits<double>::infinity();
-  return (v.intrinsics->ProjectToPixel(x) - v.pixel).norm();
+  return v.intrinsics->PixelError(v.projection * xyz.homogeneous(), v.pixel);
 }
 
 // The DLT point of the views `ids` (two: a hypothesis; more: the refit).
