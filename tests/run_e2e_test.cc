@@ -155,6 +155,44 @@ TEST_F(RunE2eTest, GlobalMapperOrientsTheBlockAsWellAsIncremental) {
   }
 }
 
+// GNSS priors that fix no scale (the demo's database with every image's
+// prior at the first one's, as a receiver without a fix writes them):
+// the global mapper cannot position by them, so the block is mapped
+// incrementally; the similarity refuses them, and the model stays in its
+// own frame with every image oriented, as close to the truth (after a
+// similarity) as the demo's run.
+TEST_F(RunE2eTest, GnssAtOnePositionIsMappedIncrementallyInItsOwnFrame) {
+  ASSERT_EQ(demo_.code, 0) << demo_.out;
+  const fs::path out = root_ / "one_position";
+  fs::create_directories(out);
+  const fs::path db = out / "database.db";
+  fs::copy_file(Workspace() / "database.db", db,
+                fs::copy_options::overwrite_existing);
+  const auto spoilt = RunCommand(
+      "sqlite3 " + db.string() +
+      " 'UPDATE images SET (prior_tx, prior_ty, prior_tz) = (SELECT "
+      "prior_tx, prior_ty, prior_tz FROM images ORDER BY image_id LIMIT 1)'");
+  ASSERT_EQ(spoilt.code, 0) << spoilt.out;
+  const fs::path b = Block();
+  const auto mapped = RunCommand(fmt::format(
+      "{} -v 0 map --mapper global --no-repair --database {} --images {} "
+      "--pos {} --rig {} --truth {} --truth-rig {} --out {}",
+      kObsfm, db.string(), (b / "images").string(), (b / "pos.csv").string(),
+      (b / "rig.json").string(), (b / "truth.csv").string(),
+      (b / "truth_rig.json").string(), out.string()));
+  ASSERT_EQ(mapped.code, 0) << mapped.out;
+  EXPECT_NE(mapped.out.find("mapped incrementally"), std::string::npos)
+      << mapped.out;
+  const Json s = Json::parse(ReadFileBytes((out / "summary.json").string()));
+  EXPECT_EQ(s["mapper_kind"], "incremental");
+  EXPECT_EQ(s["images_oriented"], 30) << s["unregistered"].dump();
+  EXPECT_FALSE(s["georeferenced"].get<bool>());
+  EXPECT_NE(s["gnss"]["failure"].get<std::string>().find("fix no scale"),
+            std::string::npos);
+  EXPECT_LT(s["gt"]["rotation_rmse_deg"].get<double>(),
+            1.5 * Summary()["gt"]["rotation_rmse_deg"].get<double>() + 0.01);
+}
+
 // The GPU backends (lavapipe and PoCL on CPU-only machines: SIFT and
 // matching) orient the block as the CPU path does: the same pairs
 // verified, the same images, the reprojection RMSE within 5 %, every

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <stdexcept>
 
 #include "obsfm/geometry/geodetic.h"
@@ -327,46 +328,89 @@ void WarnFarFromPriors(const GeoreferenceResult& fit, MapSummary* summary) {
       fit.outliers.size(), JoinFirst(names, 5)));
 }
 
+// The images of at least one verified pair.
+size_t ImagesWithPairs(const MapperInput& input) {
+  std::set<int64_t> ids;
+  for (const VerifiedPair& p : input.pairs) {
+    ids.insert({p.image_id1, p.image_id2});
+  }
+  return ids.size();
+}
+
+std::vector<Reconstruction> RunIncremental(const MapperInput& input,
+                                           const MapStageOptions& options,
+                                           MapperSummary* summary) {
+  IncrementalMapperOptions mapper_options = options.mapper;
+  mapper_options.ba.num_threads = options.num_threads;
+  return RunIncrementalMapper(input, mapper_options, summary);
+}
+
+// The global mapper; where its largest model holds under half of the
+// images with a verified pair (GNSS priors that fix no frame: one
+// position in every image, or no attitude priors and too few long
+// baselines), the incremental mapper's models instead when they hold
+// more, with a warning either way.
+std::vector<Reconstruction> RunGlobal(const MapperInput& input,
+                                      const MapStageOptions& options,
+                                      MapSummary* summary) {
+  summary->mapper_kind = "global";
+  summary->global = GlobalMapperReport();
+  std::vector<Reconstruction> models = RunGlobalMapper(
+      input, GlobalOptionsOf(options), &summary->mapper, &summary->global);
+  if (const size_t n = summary->global.rejected_attitude_priors.size()) {
+    summary->warnings.push_back(fmt::format(
+        "global mapper: the attitude priors of {} images disagree with the "
+        "relative rotations and were not used (see "
+        "global_mapper.attitude_priors_rejected)",
+        n));
+  }
+  const size_t placed = models.empty() ? 0 : models[0].NumRegistered();
+  const size_t connected = ImagesWithPairs(input);
+  if (2 * placed >= connected) return models;
+  const auto& why = summary->mapper.unregistered;
+  std::string warning = fmt::format(
+      "global mapper: its largest model holds {} of the {} images with a "
+      "verified pair{}; mapped incrementally",
+      placed, connected,
+      why.empty() ? ""
+                  : fmt::format(" (e.g. {}: {})", why.begin()->first,
+                                why.begin()->second));
+  MapperSummary incremental;
+  std::vector<Reconstruction> others =
+      RunIncremental(input, options, &incremental);
+  if (others.empty() || others[0].NumRegistered() <= placed) {
+    warning += ", which oriented no more: the global models kept";
+  } else {
+    summary->mapper = incremental;
+    summary->mapper_kind = "incremental";
+    models = std::move(others);
+  }
+  spdlog::warn("map: {}", warning);
+  summary->warnings.push_back(warning);
+  return models;
+}
+
 // Step 2: the mapper the options name; the global one only for a block
 // with GNSS priors (else incremental, with a warning).
 std::vector<Reconstruction> RunMapper(const MapperInput& input,
                                       const MapStageOptions& options,
                                       MapSummary* summary) {
-  bool global = options.mapper_kind == MapStageOptions::MapperKind::kGlobal;
-  if (global) {
+  if (options.mapper_kind == MapStageOptions::MapperKind::kGlobal) {
     const size_t with_gnss =
         std::count_if(input.scene.images.begin(), input.scene.images.end(),
                       [](const auto& entry) {
                         return entry.second.prior_center.has_value();
                       });
-    if (with_gnss < 3) {
-      const std::string warning = fmt::format(
-          "global mapper: {} of {} images have a GNSS prior (it positions by "
-          "them): mapped incrementally",
-          with_gnss, input.scene.images.size());
-      spdlog::warn("map: {}", warning);
-      summary->warnings.push_back(warning);
-      global = false;
-    }
-  }
-  if (global) {
-    summary->mapper_kind = "global";
-    summary->global = GlobalMapperReport();
-    std::vector<Reconstruction> models = RunGlobalMapper(
-        input, GlobalOptionsOf(options), &summary->mapper, &summary->global);
-    if (const size_t n = summary->global.rejected_attitude_priors.size()) {
-      summary->warnings.push_back(fmt::format(
-          "global mapper: the attitude priors of {} images disagree with the "
-          "relative rotations and were not used (see "
-          "global_mapper.attitude_priors_rejected)",
-          n));
-    }
-    return models;
+    if (with_gnss >= 3) return RunGlobal(input, options, summary);
+    const std::string warning = fmt::format(
+        "global mapper: {} of {} images have a GNSS prior (it positions by "
+        "them): mapped incrementally",
+        with_gnss, input.scene.images.size());
+    spdlog::warn("map: {}", warning);
+    summary->warnings.push_back(warning);
   }
   summary->mapper_kind = "incremental";
-  IncrementalMapperOptions mapper_options = options.mapper;
-  mapper_options.ba.num_threads = options.num_threads;
-  return RunIncrementalMapper(input, mapper_options, &summary->mapper);
+  return RunIncremental(input, options, &summary->mapper);
 }
 
 // Steps 0-2 of MapDatabase: the repair before mapping, tracks and the
@@ -509,15 +553,26 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   const bool in_gnss_frame = summary.mapper_kind == "global";
   if (!models.empty() && in_gnss_frame) {
     summary.georeference = FitToPriors(options.georeference, models[0]);
+    ResolveRollAboutPriorLine(options.georeference, &models[0],
+                              &summary.georeference);
     summary.georeferenced = true;
   } else if (!models.empty()) {
     summary.georeference =
         GeoreferenceToPriors(options.georeference, &models[0]);
     summary.georeferenced = summary.georeference.ok;
     if (!summary.georeferenced && summary.georeference.images_with_priors > 0) {
+      const std::string& why = summary.georeference.failure;
       summary.warnings.push_back(
-          "GNSS priors could not be fitted: the model stays in its own frame");
+          fmt::format("GNSS priors could not be fitted{}; the model stays in "
+                      "its own frame",
+                      why.empty() ? "" : ": " + why));
     }
+  }
+  if (!summary.georeference.roll_from.empty()) {
+    summary.warnings.push_back(fmt::format(
+        "the GNSS priors lie on a line (a corridor) and fix no turn about "
+        "it: turned {:.2f} deg about it by the {}",
+        summary.georeference.roll_deg, summary.georeference.roll_from));
   }
   WarnFarFromPriors(summary.georeference, &summary);
   stage("georeference", t3);
@@ -795,6 +850,13 @@ std::string MapSummaryToJson(const MapSummary& s) {
                  {"similarity_rmse_m", s.georeference.rmse_m},
                  {"scale", s.georeference.world_from_model.scale},
                  {"outliers", outliers}};
+    if (!s.georeference.failure.empty()) {
+      j["gnss"]["failure"] = s.georeference.failure;
+    }
+    if (!s.georeference.roll_from.empty()) {
+      j["gnss"]["roll_about_line"] = {{"deg", s.georeference.roll_deg},
+                                      {"from", s.georeference.roll_from}};
+    }
   }
   if (s.has_gcps) {
     const GroundControlReport& g = s.ground_control;

@@ -20,6 +20,10 @@ obsfm_add_test(sfm self_calibration_test SRCS self_calibration_test.cc
 obsfm_add_test(sfm relative_pose_test SRCS relative_pose_test.cc
   DEPS obsfm_sfm)
 obsfm_add_test(sfm georeference_test SRCS georeference_test.cc DEPS obsfm_sfm)
+obsfm_add_test(sfm ground_control_test SRCS ground_control_test.cc
+  DEPS obsfm_sfm)
+obsfm_add_test(sfm model_comparison_test SRCS model_comparison_test.cc
+  DEPS obsfm_sfm)
 obsfm_add_test(sfm rotation_averaging_test SRCS rotation_averaging_test.cc
   DEPS obsfm_sfm)
 obsfm_add_test(sfm global_mapper_test SRCS global_mapper_test.cc

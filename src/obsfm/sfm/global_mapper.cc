@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "obsfm/sfm/absolute_pose.h"
+#include "obsfm/sfm/georeference.h"
 #include "obsfm/sfm/pair_poses.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
@@ -338,18 +339,21 @@ class GlobalMapper {
       const std::vector<int64_t>& component, const std::vector<PairPose>& poses,
       const RotationAveragingResult& rotations) {
     std::map<int64_t, Eigen::Quaterniond> cam_from_world;
-    size_t with_center = 0;
     for (const int64_t id : component) {
       cam_from_world[id] = rotations.rotations.at(id);
-      with_center += input_.scene.images.at(id).prior_center ? 1 : 0;
     }
-    if (with_center < 3) {
+    std::vector<const SfmImage*> images;
+    for (const int64_t id : component) {
+      images.push_back(&input_.scene.images.at(id));
+    }
+    const std::string why =
+        WhyPriorsFixNoScale(images, options_.min_gnss_spread_sigmas);
+    if (!why.empty()) {
       for (const int64_t id : component) {
-        Unregister(
-            id, fmt::format("in a view-graph component of {} images with {} "
-                            "GNSS priors: the global mapper positions by them "
-                            "(3 needed; --mapper incremental maps without)",
-                            component.size(), with_center));
+        Unregister(id, fmt::format("in a view-graph component of {} images: "
+                                   "{} (the global mapper positions by them; "
+                                   "--mapper incremental maps without)",
+                                   component.size(), why));
       }
       return std::nullopt;
     }
@@ -702,6 +706,10 @@ void GlobalMapperOptions::Check() const {
   ba.Check();
   calibration.Check();
   relative_pose.Check();
+  if (!(min_gnss_spread_sigmas >= 0)) {
+    throw std::invalid_argument(
+        "global mapper: min_gnss_spread_sigmas must be >= 0");
+  }
   if (!(first_triangulation_max_error_px > 0) || !(filter_max_error_px > 0) ||
       !(filter_min_tri_angle_deg >= 0 && filter_min_tri_angle_deg < 90)) {
     throw std::invalid_argument(

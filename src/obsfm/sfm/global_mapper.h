@@ -32,6 +32,10 @@ struct GlobalMapperOptions {
   // rotations are turned into the GNSS frame by the relative translations.
   // GNSS priors are needed either way: three or more per component.
   bool use_attitude_priors = true;
+  // A component's GNSS priors spread less than this many times their
+  // sigma give it no scale: not mapped (WhyPriorsFixNoScale, as
+  // GeoreferenceOptions::min_spread_sigmas).
+  double min_gnss_spread_sigmas = 1.0;
   // Triangulation: the first pass from the positioned cameras accepts rays
   // up to this error (pixels); later passes use `triangulation`.
   double first_triangulation_max_error_px = 12.0;

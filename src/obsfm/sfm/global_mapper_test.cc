@@ -192,20 +192,74 @@ TEST(GlobalMapper, AStripsAttitudePriorsHalfwayRoundAreNotUsed) {
   EXPECT_LE(b.rotation_rmse_deg, 1.2 * g.rotation_rmse_deg + 0.002);
 }
 
-// Without GNSS the global mapper cannot position: every image is reported
-// with the reason (the map stage maps such a block incrementally).
-TEST(GlobalMapper, WithoutGnssEveryImageIsReported) {
+// A 30-image block whose GNSS priors `spoil` makes unusable: no model,
+// every image reported with a reason that says `why` (the map stage maps
+// such a block incrementally).
+void CheckEveryImageReported(void (*spoil)(SfmImage*), const std::string& why) {
   SyntheticSceneOptions options;
   options.strips = 2;
   options.exposures_per_strip = 3;
   SyntheticScene scene = MakeSyntheticScene(options);
-  for (auto& [id, image] : scene.input.scene.images) image.prior_center.reset();
+  for (auto& [id, image] : scene.input.scene.images) spoil(&image);
   const Mapped global = MapGlobally(scene.input);
   EXPECT_TRUE(global.models.empty());
   ASSERT_EQ(global.summary.unregistered.size(), 30u);
-  EXPECT_NE(global.summary.unregistered.begin()->second.find("GNSS priors"),
-            std::string::npos)
-      << global.summary.unregistered.begin()->second;
+  const std::string& reason = global.summary.unregistered.begin()->second;
+  EXPECT_NE(reason.find(why), std::string::npos) << reason;
+}
+
+// Without GNSS the global mapper cannot position.
+TEST(GlobalMapper, WithoutGnssEveryImageIsReported) {
+  CheckEveryImageReported([](SfmImage* image) { image->prior_center.reset(); },
+                          "0 GNSS priors (3 needed)");
+}
+
+// GNSS priors at one position (a receiver without a fix) fix no scale.
+TEST(GlobalMapper, GnssPriorsAtOnePositionAreReported) {
+  CheckEveryImageReported(
+      [](SfmImage* image) { image->prior_center = Eigen::Vector3d(1, 2, 3); },
+      "fix no scale");
+}
+
+// One strip (a corridor): the rig's cameras share a position, the GNSS
+// priors lie on a line and fix no turn about it. As the map stage
+// finishes them, both mappers' models come within a degree of the true
+// rotations in the GNSS frame (no similarity to the truth): the turn from
+// the attitude priors (1 deg noise). Without it the incremental model was
+// 73 deg off, the global one 2.4 deg (150-image strip).
+TEST(GlobalMapper, ACorridorIsTurnedAboutItsLineByTheAttitudePriors) {
+  SyntheticSceneOptions options;
+  options.strips = 1;
+  options.exposures_per_strip = 10;
+  options.attitude_sigma_deg = 1.0;
+  options.pairs_per_image = 4;
+  const SyntheticScene scene = MakeSyntheticScene(options);
+  const Mapped global = MapGlobally(scene.input);
+  ASSERT_EQ(global.models.size(), 1u) << Unregistered(global.summary);
+  Reconstruction rec = global.models[0];
+  GeoreferenceResult turned;
+  ResolveRollAboutPriorLine({}, &rec, &turned);
+  EXPECT_EQ(turned.roll_from, "attitude priors (50)");
+
+  std::vector<Reconstruction> incremental =
+      RunIncrementalMapper(scene.input, IncrementalMapperOptions{}, nullptr);
+  ASSERT_FALSE(incremental.empty());
+  const GeoreferenceResult fit = GeoreferenceToPriors({}, &incremental[0]);
+  ASSERT_TRUE(fit.ok);
+  EXPECT_EQ(fit.roll_from.rfind("attitude priors", 0), 0u) << fit.roll_from;
+  const PoseErrors g = ErrorsAgainstTruth(rec, scene, false);
+  const PoseErrors i = ErrorsAgainstTruth(incremental[0], scene, false);
+  std::printf(
+      "in the GNSS frame: global %.3f deg (turned %.2f deg), "
+      "incremental %.3f deg (turned %.2f deg)\n",
+      g.rotation_rmse_deg, turned.roll_deg, i.rotation_rmse_deg, fit.roll_deg);
+  EXPECT_LT(g.rotation_rmse_deg, 1.0);
+  EXPECT_LT(i.rotation_rmse_deg, 1.0);
+  // Against the truth after a similarity (its turn about the line from the
+  // rotations): as accurate as the incremental mapper.
+  EXPECT_LE(ErrorsAgainstTruth(rec, scene).rotation_rmse_deg,
+            1.2 * ErrorsAgainstTruth(incremental[0], scene).rotation_rmse_deg +
+                0.005);
 }
 
 // A pair whose matches are shifted by one (every one wrong, still

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "obsfm/sfm/georeference.h"
@@ -64,6 +66,19 @@ GroundControlReport AdjustWithGroundControl(
     }
     std::vector<Eigen::Vector3d> known;
     for (const auto* g : control) known.push_back(g->known);
+    // Points on a line (along a road) fix no turn about it: within a
+    // degree it takes this spread across at their sigma.
+    const double across_m =
+        std::max(options.sigma_xy_m, options.sigma_z_m) / std::tan(M_PI / 180);
+    const PointSpread spread = SpreadOf(known);
+    if (spread.rms[1] < across_m) {
+      report.warnings.push_back(fmt::format(
+          "the {} usable control points lie {:.2f} m RMS about a line (a turn "
+          "about it within 1 deg needs {:.2f} m at their sigma) and there is "
+          "no GNSS: the model cannot be put in the GCP frame",
+          control.size(), spread.rms[1], across_m));
+      return report;
+    }
     const Sim3d sim = EstimateSim3(model_xyz, known);
     rec->Transform(sim);
     for (Eigen::Vector3d& x : model_xyz) x = sim * x;

@@ -7,9 +7,37 @@
 #include "obsfm/sfm/georeference.h"
 
 namespace obsfm {
+namespace {
+
+// Reference centres on a line (one strip, the rig's cameras at one
+// position) fix the similarity but for its turn about the line: that from
+// the rotations (on a synthetic 150-image strip the centres alone left it
+// 178 deg off).
+void ResolveTurnAboutLine(const std::vector<const PoseSample*>& ref,
+                          const std::vector<const PoseSample*>& est,
+                          const std::vector<Eigen::Vector3d>& ref_centers,
+                          Sim3d* sim) {
+  const PointSpread spread = SpreadOf(ref_centers);
+  if (spread.rms[1] >= 0.01 * spread.rms[0]) return;
+  std::vector<Eigen::Quaterniond> cam_from_estimate, cam_from_reference;
+  for (size_t i = 0; i < ref.size(); ++i) {
+    cam_from_estimate.push_back(est[i]->cam_from_world);
+    cam_from_reference.push_back(ref[i]->cam_from_world);
+  }
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(
+      TwistTowardsRotations(sim->rotation, spread.axis, cam_from_estimate,
+                            cam_from_reference),
+      spread.axis));
+  const Eigen::Vector3d& pivot = spread.centroid;
+  sim->rotation = (turn * sim->rotation).normalized();
+  sim->translation = turn * (sim->translation - pivot) + pivot;
+}
+
+}  // namespace
 
 PoseComparison ComparePoses(const std::map<std::string, PoseSample>& reference,
-                            const std::map<std::string, PoseSample>& estimate) {
+                            const std::map<std::string, PoseSample>& estimate,
+                            bool align) {
   std::vector<const PoseSample*> ref, est;
   for (const auto& [name, pose] : reference) {
     const auto it = estimate.find(name);
@@ -27,7 +55,10 @@ PoseComparison ComparePoses(const std::map<std::string, PoseSample>& reference,
   }
   PoseComparison c;
   c.common_images = ref.size();
-  c.reference_from_estimate = EstimateSim3(ce, cr);
+  if (align) {
+    c.reference_from_estimate = EstimateSim3(ce, cr);
+    ResolveTurnAboutLine(ref, est, cr, &c.reference_from_estimate);
+  }
   const Sim3d& sim = c.reference_from_estimate;
   double c2 = 0, r2 = 0;
   Eigen::Vector3d lo = cr[0], hi = cr[0];

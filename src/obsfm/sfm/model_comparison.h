@@ -26,9 +26,13 @@ struct PoseComparison {
   Sim3d reference_from_estimate;
 };
 
-// Throws std::invalid_argument with fewer than 3 common images.
+// Reference centres on a line (one strip) fix the similarity but for its
+// turn about the line: that is taken from the rotations. Without `align`
+// the poses are compared as they are (an estimate in the reference's
+// frame). Throws std::invalid_argument with fewer than 3 common images.
 PoseComparison ComparePoses(const std::map<std::string, PoseSample>& reference,
-                            const std::map<std::string, PoseSample>& estimate);
+                            const std::map<std::string, PoseSample>& estimate,
+                            bool align = true);
 
 // The registered images of a model by name.
 std::map<std::string, PoseSample> PoseSamplesOf(const Reconstruction& model);

@@ -46,6 +46,30 @@ TEST(Tracks, ChainsJoinAndConflictsAreDropped) {
   EXPECT_EQ(tracks.TrackOf(3, 0), -1);  // only in the watermark pair
 }
 
+// Two points seen by four images (features 0 and 1), every pair matched,
+// but pair 1-4, the first, has them swapped (two wrong matches). Joined in
+// pair order the wrong matches came first, each took one point's track to
+// the other's feature of image 4, and the right matches to image 4 were
+// refused after them. The right ones close triangles, the wrong ones none:
+// joined first, they make the two tracks, and the wrong ones are refused.
+TEST(Tracks, MatchesATriangleConfirmsJoinFirst) {
+  const std::map<int64_t, size_t> features = {{1, 2}, {2, 2}, {3, 2}, {4, 2}};
+  const std::vector<VerifiedPair> pairs = {
+      Pair(1, 4, {{0, 1}, {1, 0}}), Pair(1, 2, {{0, 0}, {1, 1}}),
+      Pair(1, 3, {{0, 0}, {1, 1}}), Pair(2, 3, {{0, 0}, {1, 1}}),
+      Pair(2, 4, {{0, 0}, {1, 1}}), Pair(3, 4, {{0, 0}, {1, 1}}),
+  };
+  const Tracks tracks = BuildTracks(features, pairs);
+  ASSERT_EQ(tracks.tracks.size(), 2u);
+  EXPECT_EQ(tracks.refused_matches, 2u);
+  for (const uint32_t f : {0u, 1u}) {
+    const int32_t t = tracks.TrackOf(1, f);
+    ASSERT_GE(t, 0);
+    EXPECT_EQ(tracks.tracks[t],
+              (std::vector<TrackElement>{{1, f}, {2, f}, {3, f}, {4, f}}));
+  }
+}
+
 // Features 0 and 1 of images 1 and 2 are one keypoint with two
 // orientations: matched orientation to orientation they make two parallel
 // tracks of one point; merged, image 3's match to either joins one track.

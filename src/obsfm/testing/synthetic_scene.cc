@@ -8,7 +8,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "obsfm/sfm/georeference.h"
+#include "obsfm/sfm/model_comparison.h"
 
 namespace obsfm {
 namespace {
@@ -308,28 +308,13 @@ void AddImageWithoutPairs(SyntheticScene* scene, int64_t image_id,
 
 PoseErrors ErrorsAgainstTruth(const Reconstruction& rec,
                               const SyntheticScene& scene, bool align) {
-  std::vector<Eigen::Vector3d> est, truth;
+  std::map<std::string, PoseSample> truth;
   for (const int64_t id : rec.RegisteredImageIds()) {
-    est.push_back(rec.images.at(id).Center());
-    truth.push_back(scene.true_cam_from_world.at(id).Inverse().translation);
+    const Rigid3d& pose = scene.true_cam_from_world.at(id);
+    truth[rec.images.at(id).name] = {pose.rotation, pose.Inverse().translation};
   }
-  const Sim3d sim = align ? EstimateSim3(est, truth) : Sim3d();
-  PoseErrors e;
-  size_t i = 0;
-  for (const int64_t id : rec.RegisteredImageIds()) {
-    e.center_rmse_m += (sim * est[i] - truth[i]).squaredNorm();
-    ++i;
-    const Eigen::Quaterniond r =
-        rec.images.at(id).cam_from_world.rotation * sim.rotation.conjugate();
-    const double angle =
-        Eigen::AngleAxisd(
-            (scene.true_cam_from_world.at(id).rotation * r.conjugate()))
-            .angle();
-    e.rotation_rmse_deg += std::pow(angle * 180 / M_PI, 2);
-  }
-  e.center_rmse_m = std::sqrt(e.center_rmse_m / est.size());
-  e.rotation_rmse_deg = std::sqrt(e.rotation_rmse_deg / est.size());
-  return e;
+  const PoseComparison c = ComparePoses(truth, PoseSamplesOf(rec), align);
+  return {c.position_rmse, c.rotation_rmse_deg};
 }
 
 }  // namespace obsfm
