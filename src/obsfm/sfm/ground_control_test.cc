@@ -70,8 +70,8 @@ std::vector<GroundControlPoint> Observe(
 // Four control points spread over the ground put the model in their frame.
 TEST(GroundControl, SpreadControlPointsPutTheModelInTheirFrame) {
   TwoCameras t = MakeTwoCameras();
-  const auto gcps = Observe(&t, {{-10, -15, 0}, {50, -10, 2}, {45, 20, 1},
-                                 {-5, 18, -1}});
+  const auto gcps =
+      Observe(&t, {{-10, -15, 0}, {50, -10, 2}, {45, 20, 1}, {-5, 18, -1}});
   const GroundControlReport report =
       AdjustWithGroundControl({}, false, gcps, &t.model);
   EXPECT_TRUE(report.adjusted);
@@ -83,8 +83,7 @@ TEST(GroundControl, SpreadControlPointsPutTheModelInTheirFrame) {
 // the model left as it was.
 TEST(GroundControl, ControlPointsOnALineAreRefusedWithoutGnss) {
   TwoCameras t = MakeTwoCameras();
-  const auto gcps =
-      Observe(&t, {{-10, 0, 0}, {20, 0.01, 0}, {50, -0.01, 0}});
+  const auto gcps = Observe(&t, {{-10, 0, 0}, {20, 0.01, 0}, {50, -0.01, 0}});
   const Eigen::Vector3d before = t.model.images.at(1).Center();
   const GroundControlReport report =
       AdjustWithGroundControl({}, false, gcps, &t.model);

@@ -8,13 +8,14 @@ namespace obsfm {
 namespace {
 
 // `n` cameras with centres from `center(i)`, each turned its own way.
-std::map<std::string, PoseSample> Cameras(
-    int n, Eigen::Vector3d (*center)(int)) {
+std::map<std::string, PoseSample> Cameras(int n,
+                                          Eigen::Vector3d (*center)(int)) {
   std::map<std::string, PoseSample> poses;
   for (int i = 0; i < n; ++i) {
     PoseSample p;
     p.cam_from_world = Eigen::AngleAxisd(
-        0.3 * i, Eigen::Vector3d(std::sin(i), 1, std::cos(2.0 * i)).normalized());
+        0.3 * i,
+        Eigen::Vector3d(std::sin(i), 1, std::cos(2.0 * i)).normalized());
     p.center = center(i);
     poses[std::to_string(i)] = p;
   }
@@ -27,8 +28,7 @@ std::map<std::string, PoseSample> InOtherFrame(
     const std::map<std::string, PoseSample>& reference) {
   Sim3d sim;
   sim.scale = 2;
-  sim.rotation =
-      Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, -1, 2).normalized());
+  sim.rotation = Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, -1, 2).normalized());
   sim.translation = Eigen::Vector3d(7, 8, -9);
   std::map<std::string, PoseSample> out;
   for (const auto& [name, p] : reference) {
@@ -38,8 +38,9 @@ std::map<std::string, PoseSample> InOtherFrame(
 }
 
 TEST(ComparePoses, TheSameBlockInAnotherFrameHasNoError) {
-  const auto reference = Cameras(
-      12, [](int i) { return Eigen::Vector3d(10.0 * (i % 4), 7.0 * (i / 4), 1); });
+  const auto reference = Cameras(12, [](int i) {
+    return Eigen::Vector3d(10.0 * (i % 4), 7.0 * (i / 4), 1);
+  });
   const PoseComparison c = ComparePoses(reference, InOtherFrame(reference));
   EXPECT_EQ(c.common_images, 12u);
   EXPECT_NEAR(c.position_rmse, 0, 1e-9);
