@@ -138,6 +138,14 @@ double TwistTowardsDown(const Eigen::Quaterniond& target_from_model,
 
 }  // namespace
 
+Sim3d TurnAboutLine(const Eigen::Vector3d& axis, double angle,
+                    const Eigen::Vector3d& pivot) {
+  Sim3d turn;
+  turn.rotation = Eigen::AngleAxisd(angle, axis);
+  turn.translation = pivot - turn.rotation * pivot;
+  return turn;
+}
+
 double TwistTowardsRotations(
     const Eigen::Quaterniond& target_from_model, const Eigen::Vector3d& axis,
     const std::vector<Eigen::Quaterniond>& cam_from_model,
@@ -249,11 +257,7 @@ void ResolveRollAboutPriorLine(const GeoreferenceOptions& options,
     angle = TwistTowardsDown(same, axis, model);
     result->roll_from = "cameras looking down";
   }
-  Sim3d turn;
-  turn.rotation = Eigen::AngleAxisd(angle, axis);
-  const Eigen::Vector3d pivot = SpreadOf(centers).centroid;
-  turn.translation = pivot - turn.rotation * pivot;
-  rec->Transform(turn);
+  rec->Transform(TurnAboutLine(axis, angle, SpreadOf(centers).centroid));
   result->roll_deg = angle * 180 / M_PI;
 }
 

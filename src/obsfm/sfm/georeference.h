@@ -53,6 +53,11 @@ double TwistTowardsRotations(
     const std::vector<Eigen::Quaterniond>& cam_from_model,
     const std::vector<Eigen::Quaterniond>& cam_from_target);
 
+// The turn by `angle` (radians) about the line along `axis` (unit)
+// through `pivot`.
+Sim3d TurnAboutLine(const Eigen::Vector3d& axis, double angle,
+                    const Eigen::Vector3d& pivot);
+
 struct GeoreferenceOptions {
   // Inlier distance of a camera centre to its prior; 0: 3 x the norm of the
   // prior's standard deviations.

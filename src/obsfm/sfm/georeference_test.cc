@@ -211,12 +211,8 @@ TEST(Georeference, ResolveRollTurnsAModelInThePriorsFrameBack) {
   for (auto& [id, image] : rec.images) {
     image.prior_rotation = image.cam_from_world.rotation;
   }
-  Sim3d turn;
-  const Eigen::Vector3d along = Eigen::Vector3d(1, 1, 0).normalized();
-  turn.rotation = Eigen::AngleAxisd(0.05, along);
-  const Eigen::Vector3d pivot = rec.images.at(1).Center();
-  turn.translation = pivot - turn.rotation * pivot;
-  rec.Transform(turn);
+  rec.Transform(TurnAboutLine(Eigen::Vector3d(1, 1, 0).normalized(), 0.05,
+                              rec.images.at(1).Center()));
   GeoreferenceResult result;
   ResolveRollAboutPriorLine({}, &rec, &result);
   // The line's direction from the noisy priors: a thousandth of a degree.

@@ -24,13 +24,13 @@ void ResolveTurnAboutLine(const std::vector<const PoseSample*>& ref,
     cam_from_estimate.push_back(est[i]->cam_from_world);
     cam_from_reference.push_back(ref[i]->cam_from_world);
   }
-  const Eigen::Quaterniond turn(Eigen::AngleAxisd(
+  const Sim3d turn = TurnAboutLine(
+      spread.axis,
       TwistTowardsRotations(sim->rotation, spread.axis, cam_from_estimate,
                             cam_from_reference),
-      spread.axis));
-  const Eigen::Vector3d& pivot = spread.centroid;
-  sim->rotation = (turn * sim->rotation).normalized();
-  sim->translation = turn * (sim->translation - pivot) + pivot;
+      spread.centroid);
+  sim->rotation = (turn.rotation * sim->rotation).normalized();
+  sim->translation = turn * sim->translation;
 }
 
 }  // namespace
