@@ -1,6 +1,8 @@
 // The obsfm command line: one executable, one subcommand per stage
 // (see shared interfaces spec). Exit codes: 0 success, 2 bad input or usage,
 // 1 any other failure.
+#include <glog/logging.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <functional>
@@ -96,6 +98,11 @@ int main(int argc, char** argv) {
     return 0;
   }
   InitLogging(verbosity);
+  // Ceres logs through glog: its warnings (a linear solve that failed, and
+  // the trust region that shrank past it) are debug output here.
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  FLAGS_minloglevel = verbosity >= 2 ? google::GLOG_INFO : google::GLOG_ERROR;
   host::RegisterComputeBackends(ComputeRegistry::Default());
   try {
     return run ? run() : 0;

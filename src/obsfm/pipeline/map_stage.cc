@@ -767,6 +767,8 @@ nlohmann::ordered_json GlobalToJson(const GlobalMapperReport& g) {
             {"iterations", p.iterations}}},
           {"ba_rounds", g.ba_rounds},
           {"images_reregistered", g.images_reregistered},
+          {"images_strained", g.images_strained},
+          {"strained_neighbours", g.strained_neighbours},
           {"relative_pose_s", g.relative_pose_s},
           {"rotation_averaging_s", g.rotation_averaging_s},
           {"positioning_s", g.positioning_s},

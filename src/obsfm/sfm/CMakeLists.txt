@@ -3,7 +3,7 @@ obsfm_add_library(obsfm_sfm
        self_calibration.cc relative_pose.cc
        incremental_mapper.cc georeference.cc
        rotation_averaging.cc global_positioning.cc global_mapper.cc
-       absolute_pose.cc pair_poses.cc
+       absolute_pose.cc pair_poses.cc strained_images.cc
        colmap_model.cc ground_control.cc model_comparison.cc
   DEPS obsfm_scene obsfm_matching obsfm_geometry obsfm_util Ceres::ceres
        opencv_core opencv_calib3d)
@@ -26,5 +26,7 @@ obsfm_add_test(sfm model_comparison_test SRCS model_comparison_test.cc
   DEPS obsfm_sfm)
 obsfm_add_test(sfm rotation_averaging_test SRCS rotation_averaging_test.cc
   DEPS obsfm_sfm)
+obsfm_add_test(sfm strained_images_test SRCS strained_images_test.cc
+  DEPS obsfm_testing)
 obsfm_add_test(sfm global_mapper_test SRCS global_mapper_test.cc
   DEPS obsfm_testing)

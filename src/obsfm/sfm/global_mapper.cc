@@ -539,11 +539,16 @@ class GlobalMapper {
       ++report_->ba_rounds;
       summary_->global_ba_times += s.times;
       const size_t before = rec->NumObservations();
-      const size_t removed = rec->FilterPoints(
-          options_.filter_max_error_px, options_.filter_min_tri_angle_deg);
-      SyncTrackPoints(*rec);
-      const size_t created = Retriangulate(
-          rec, options_.triangulation, options_.filter_max_error_px, subset);
+      auto [removed, created] = FilterAndRetriangulate(rec, subset);
+      // On the state the round hands on (on the 5000-image block a strip
+      // corner's images were strained after the filtering of the last
+      // round, not before it).
+      if (!subset && AdjustStrained(rec) > 0) {
+        const auto [removed_after, created_after] =
+            FilterAndRetriangulate(rec, subset);
+        removed += removed_after;
+        created += created_after;
+      }
       Log(
           fmt::format("global BA round {}{} {}; {} observations filtered, {} "
                       "points retriangulated",
@@ -554,6 +559,45 @@ class GlobalMapper {
       if (change < 0.001 && round + 1 >= min_rounds) break;
     }
     report_->ba_s += timer.ElapsedSeconds();
+  }
+
+  // Observations beyond the filter's bounds out, then the tracks
+  // retriangulated (of `subset` only, when given): how many observations
+  // went, how many points came.
+  std::pair<size_t, size_t> FilterAndRetriangulate(
+      Reconstruction* rec, const std::vector<int32_t>* subset) {
+    const size_t removed = rec->FilterPoints(options_.filter_max_error_px,
+                                             options_.filter_min_tri_angle_deg);
+    SyncTrackPoints(*rec);
+    const size_t created = Retriangulate(rec, options_.triangulation,
+                                         options_.filter_max_error_px, subset);
+    return {removed, created};
+  }
+
+  // The images a full round left strained, adjusted again with their
+  // neighbours (sfm/strained_images.h); returns how many were.
+  size_t AdjustStrained(Reconstruction* rec) {
+    if (!options_.adjust_strained_images) return 0;
+    StrainedImagesOptions strained = options_.strained;
+    strained.ba = options_.ba;
+    strained.ba.max_num_iterations = options_.ba_max_iterations;
+    strained.ba.use_position_priors = true;
+    strained.ba.num_threads = options_.num_threads;
+    const StrainedImagesResult r = AdjustStrainedImages(strained, rec);
+    if (r.strained.empty()) return 0;
+    ++summary_->global_ba_runs;
+    summary_->global_ba_times += r.ba.times;
+    report_->images_strained += r.strained.size();
+    report_->strained_neighbours += r.neighbours.size();
+    std::vector<std::string> names;
+    for (const int64_t id : r.strained)
+      names.push_back(rec->images.at(id).name);
+    Log(fmt::format(
+        "{} strained images (RMSE above {:.3f} px, {}x the median image's) "
+        "adjusted with {} neighbours, the rest held: {}; {}",
+        r.strained.size(), r.bound_px, options_.strained.rmse_ratio,
+        r.neighbours.size(), r.ba.BriefReport(), JoinFirst(names, 6)));
+    return r.strained.size();
   }
 
   // The observations of a registered image taken out (its points keep the
@@ -706,6 +750,7 @@ void GlobalMapperOptions::Check() const {
   ba.Check();
   calibration.Check();
   relative_pose.Check();
+  if (adjust_strained_images) strained.Check();
   if (!(min_gnss_spread_sigmas >= 0)) {
     throw std::invalid_argument(
         "global mapper: min_gnss_spread_sigmas must be >= 0");

@@ -10,6 +10,7 @@
 #include "obsfm/sfm/pair_poses.h"
 #include "obsfm/sfm/rotation_averaging.h"
 #include "obsfm/sfm/self_calibration.h"
+#include "obsfm/sfm/strained_images.h"
 #include "obsfm/sfm/triangulation.h"
 
 namespace obsfm {
@@ -56,6 +57,13 @@ struct GlobalMapperOptions {
   // than 0.1 % of the observations change.
   int ba_rounds = 5;
   int ba_max_iterations = 50;
+  // After each full round's filtering and retriangulation, the images left
+  // strained (their RMSE well above the median image's: a region off
+  // whose disagreeing observations the filter had taken) adjusted again
+  // with their neighbours, the rest held, then filtered and retriangulated
+  // again (sfm/strained_images.h; its adjustment options from `ba`).
+  bool adjust_strained_images = true;
+  StrainedImagesOptions strained;
   BundleAdjustmentOptions ba;
   SelfCalibrationOptions calibration;
   // An image left with fewer observations than this after the adjustments
@@ -114,6 +122,9 @@ struct GlobalMapperReport {
   GlobalPositioningSummary positioning;  // of the largest model
   size_t ba_rounds = 0;
   size_t images_reregistered = 0;  // by their 2D-3D correspondences
+  // Images adjusted again as strained (above the RMSE ratio; counted once
+  // a refinement) and the neighbours adjusted with them.
+  size_t images_strained = 0, strained_neighbours = 0;
   double relative_pose_s = 0, rotation_averaging_s = 0, positioning_s = 0,
          triangulation_s = 0, ba_s = 0;
 };

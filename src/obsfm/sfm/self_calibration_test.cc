@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include "obsfm/sfm/triangulation.h"
 #include "obsfm/testing/synthetic_scene.h"
 
 namespace obsfm {
@@ -88,22 +87,15 @@ SyntheticSceneOptions TwoStripOptions() {
 TrueModel MakeTrueModel(double prior_error, bool distortion_known,
                         const SyntheticSceneOptions& o = TwoStripOptions()) {
   TrueModel m{MakeSyntheticScene(o), {}, {}};
-  m.rec = m.scene.input.scene;
+  m.rec = ModelAtTruth(m.scene);
   for (auto& [id, camera] : m.rec.cameras) {
-    camera.intrinsics = m.scene.true_cameras.at(id);
     camera.prior = camera.intrinsics;
     camera.prior.focal_px *= 1 + prior_error;
     if (!distortion_known) camera.prior.k1 = camera.prior.k2 = 0;
     camera.distortion_known = distortion_known;
   }
-  for (auto& [id, image] : m.rec.images) {
-    image.cam_from_world = m.scene.true_cam_from_world.at(id);
-    image.registered = true;
+  for (const auto& [id, image] : m.rec.images) {
     m.config.variable_images.insert(id);
-  }
-  for (const auto& track : m.scene.input.tracks.tracks) {
-    const auto x = TriangulateTrack(m.rec, track, TriangulationOptions{});
-    if (x) m.rec.AddPoint(x->xyz, x->inliers);
   }
   m.config.refine_intrinsics = true;
   m.config.gauge_image1 = *m.config.variable_images.begin();

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "obsfm/sfm/model_comparison.h"
+#include "obsfm/sfm/triangulation.h"
 
 namespace obsfm {
 namespace {
@@ -294,6 +295,25 @@ std::vector<GroundControlPoint> MakeSyntheticGcps(const SyntheticScene& scene,
     gcps.push_back(std::move(g));
   }
   return gcps;
+}
+
+Reconstruction ModelAtTruth(const SyntheticScene& scene,
+                            size_t min_track_length) {
+  Reconstruction rec = scene.input.scene;
+  for (auto& [id, camera] : rec.cameras) {
+    camera.intrinsics = scene.true_cameras.at(id);
+  }
+  for (auto& [id, image] : rec.images) {
+    image.registered = true;
+    image.cam_from_world = scene.true_cam_from_world.at(id);
+  }
+  const TriangulationOptions options;
+  for (const auto& track : scene.input.tracks.tracks) {
+    if (track.size() < min_track_length) continue;
+    const auto made = TriangulateTrack(rec, track, options);
+    if (made) rec.AddPoint(made->xyz, made->inliers);
+  }
+  return rec;
 }
 
 void AddImageWithoutPairs(SyntheticScene* scene, int64_t image_id,

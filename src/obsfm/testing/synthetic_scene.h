@@ -60,6 +60,12 @@ std::vector<GroundControlPoint> MakeSyntheticGcps(const SyntheticScene& scene,
                                                   double pixel_noise,
                                                   unsigned seed);
 
+// The scene's images registered at their true poses with the true
+// intrinsics, and every track of min_track_length elements or more
+// triangulated from them: a converged model up to the noise.
+Reconstruction ModelAtTruth(const SyntheticScene& scene,
+                            size_t min_track_length = 2);
+
 // Adds an image of camera 1 with no features and no verified pair.
 void AddImageWithoutPairs(SyntheticScene* scene, int64_t image_id,
                           const std::string& name);
