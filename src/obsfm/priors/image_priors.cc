@@ -11,19 +11,13 @@
 
 #include "obsfm/priors/attitude.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/median.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/threading.h"
 
 namespace obsfm {
 namespace {
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  return values[mid];
-}
 
 std::string CameraIds(const Rig& rig) {
   std::string out;

@@ -4,16 +4,11 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "obsfm/util/median.h"
 #include "obsfm/util/threading.h"
 
 namespace obsfm {
 namespace {
-
-double Median(std::vector<double> values) {
-  std::nth_element(values.begin(), values.begin() + values.size() / 2,
-                   values.end());
-  return values[values.size() / 2];
-}
 
 // The strained images and the images sharing at least min_shared_points
 // points with them, the most shared first up to max_images.
