@@ -31,3 +31,14 @@ endif()
 if(OBSFM_OPENCL)
   find_package(OpenCL REQUIRED)
 endif()
+
+# OpenBLAS: the float GEMM of the matcher's dot products on CPUs without
+# AVX-512 VNNI. Debian's build picks its kernels by CPU at run time.
+find_library(OPENBLAS_LIBRARY NAMES openblas REQUIRED)
+find_path(OPENBLAS_INCLUDE_DIR cblas.h REQUIRED
+          PATH_SUFFIXES ${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread
+                        ${CMAKE_LIBRARY_ARCHITECTURE}/openblas-openmp
+                        ${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial openblas)
+add_library(obsfm_openblas INTERFACE)
+target_link_libraries(obsfm_openblas INTERFACE ${OPENBLAS_LIBRARY})
+target_include_directories(obsfm_openblas INTERFACE ${OPENBLAS_INCLUDE_DIR})

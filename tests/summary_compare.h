@@ -15,11 +15,13 @@
 
 namespace obsfm {
 
-// The summary without what differs from run to run: times, how many of the
+// The summary without what differs from run to run: times (of the stages,
+// the map steps and the match stage's parts), how many of the
 // repair's pairs a killed run had matched already, and how the work was
 // spread over MPI ranks.
 inline nlohmann::json Comparable(nlohmann::json summary) {
-  for (const char* key : {"timings_s", "map_timings_s", "mapper", "cluster"}) {
+  for (const char* key :
+       {"timings_s", "map_timings_s", "match_thread_s", "mapper", "cluster"}) {
     summary.erase(key);
   }
   if (summary.contains("repair")) {

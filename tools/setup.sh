@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 # One list for the whole project, later stages included.
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git clang-format
-  libeigen3-dev libceres-dev libopencv-dev
+  libeigen3-dev libopenblas-dev libceres-dev libopencv-dev
   libvulkan-dev mesa-vulkan-drivers glslang-tools spirv-tools vulkan-tools
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libnanoflann-dev libboost-dev libboost-graph-dev

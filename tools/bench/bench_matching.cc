@@ -1,12 +1,19 @@
 // Descriptor matching throughput of every backend on the same pairs:
 //   obsfm_bench_matching [--image IMAGE] [--sizes 4096,8192,16384]
-//     [--pairs 8] [--backends opencv,flann,cpu,vulkan,opencl]
+//     [--pairs 8] [--threads 1]
+//     [--backends opencv,flann,cpu,cpu-blas,vulkan,opencl]
 // Pairs: the image and warped copies (SIFT, the first n features of each) or,
 // without --image, synthetic descriptor pairs (half of them noisy copies). Each
 // backend matches `pairs` pairs; GPU backends as one batch (MatchBatch) of
-// distinct images, the CPU paths one pair after the other on one thread.
-// Matches are compared with the CPU brute force.
+// distinct images, the CPU paths (cpu: the fastest dot-product kernel of this
+// CPU, cpu-blas: OpenBLAS's float GEMM) pair by pair on --threads threads.
+// Matches are compared with the CPU brute force. Each line gives the dot
+// products a second (n1 x n2 x 128 multiply-adds a pair) and, for the CPU
+// kernels, their share of this CPU's peak for that kernel's instruction,
+// measured by a loop of independent multiply-adds in registers on one core,
+// times the threads.
 #include <fmt/format.h>
+#include <immintrin.h>
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
@@ -19,6 +26,7 @@
 #include "obsfm/feature/sift.h"
 #include "obsfm/matching/matcher.h"
 #include "obsfm/testing/synthetic_descriptors.h"
+#include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
 
 namespace obsfm {
@@ -94,14 +102,76 @@ PairSet SyntheticPairs(int n, int pairs) {
   return set;
 }
 
+// Multiply-adds a second of one core in a loop of independent
+// instructions on registers: AVX-512 VNNI (64 uint8 x int8 a vpdpbusd) and
+// fp32 FMA (8 a 256-bit vfmadd; AVX2 with FMA, what OpenBLAS runs here).
+constexpr int kPeakChains = 12;
+constexpr long kPeakIterations = 20'000'000;
+
+__attribute__((target("avx512f,avx512bw,avx512vnni"))) double VnniPeak() {
+  __m512i acc[kPeakChains];
+  for (auto& a : acc) a = _mm512_setzero_si512();
+  volatile int seed = 0x01010101;  // not known to the compiler
+  const __m512i x = _mm512_set1_epi32(seed);
+  Timer timer;
+  for (long i = 0; i < kPeakIterations; ++i) {
+#pragma GCC unroll 16
+    for (auto& a : acc) a = _mm512_dpbusd_epi32(a, x, x);
+  }
+  for (int c = 1; c < kPeakChains; ++c) {
+    acc[0] = _mm512_add_epi32(acc[0], acc[c]);
+  }
+  int sink[16];
+  _mm512_storeu_si512(sink, acc[0]);
+  const double s = timer.ElapsedSeconds();
+  return sink[0] == 42 ? 0 : 64.0 * kPeakChains * kPeakIterations / s;
+}
+
+__attribute__((target("avx2,fma"))) double FmaPeak() {
+  __m256 acc[kPeakChains];
+  for (auto& a : acc) a = _mm256_setzero_ps();
+  volatile float seed = 1e-9f;
+  const __m256 x = _mm256_set1_ps(seed);
+  Timer timer;
+  for (long i = 0; i < kPeakIterations; ++i) {
+#pragma GCC unroll 16
+    for (auto& a : acc) a = _mm256_fmadd_ps(a, x, x);
+  }
+  for (int c = 1; c < kPeakChains; ++c) {
+    acc[0] = _mm256_add_ps(acc[0], acc[c]);
+  }
+  float sink[8];
+  _mm256_storeu_ps(sink, acc[0]);
+  const double s = timer.ElapsedSeconds();
+  return sink[0] == 42 ? 0 : 8.0 * kPeakChains * kPeakIterations / s;
+}
+
+struct Peaks {
+  double vnni = 0, fma = 0;  // multiply-adds a second, one core
+};
+
+// The CPU peak of the kernel a backend runs (0: none measured).
+double PeakFor(const std::string& name, const Peaks& peaks) {
+  if (name == "cpu-blas") return peaks.fma;
+  if (name == "cpu") {
+    return DotKernelSupported(DotKernel::kAvx512Vnni) ? peaks.vnni : peaks.fma;
+  }
+  return 0;
+}
+
+bool IsCpu(const std::string& name) {
+  return name == "cpu" || name == "cpu-blas" || name == "flann";
+}
+
 std::unique_ptr<FeatureMatcher> MatcherFor(const std::string& name) {
   MatchingOptions o;
   if (name == "flann") {
     o.compute = {ComputeBackend::kCpu, ""};
     o.flann_min_features = 1;
-  } else if (name == "cpu") {
+  } else if (name == "cpu" || name == "cpu-blas") {
     o.compute = {ComputeBackend::kCpu, ""};
     o.flann_min_features = 0;
+    o.dot_kernel = name == "cpu" ? DotKernel::kAuto : DotKernel::kBlas;
   } else {
     o.compute = {ParseBackend(name), ""};
   }
@@ -110,7 +180,8 @@ std::unique_ptr<FeatureMatcher> MatcherFor(const std::string& name) {
       [](const MatchingOptions& cpu) { return FeatureMatcher::Create(cpu); });
 }
 
-void Bench(const PairSet& set, const std::vector<std::string>& backends) {
+void Bench(const PairSet& set, const std::vector<std::string>& backends,
+           int threads, const Peaks& peaks) {
   const int pairs = static_cast<int>(set.first.size());
   const auto reference = MatcherFor("cpu");
   std::vector<FeatureMatches> expected;
@@ -133,18 +204,37 @@ void Bench(const PairSet& set, const std::vector<std::string>& backends) {
         tasks.push_back(
             {2 * k, 2 * k + 1, &set.first[k], &set.second[k], nullptr});
       }
-      const auto results = matcher->MatchBatch(tasks);
+      std::vector<FeatureMatches> results(pairs);
+      if (IsCpu(name)) {
+        ParallelFor(pairs, threads, [&](size_t begin, size_t end) {
+          for (size_t k = begin; k < end; ++k) {
+            results[k] = matcher->MatchBatch({tasks[k]}).at(0);
+          }
+        });
+      } else {
+        results = matcher->MatchBatch(tasks);
+      }
       for (int k = 0; k < pairs; ++k) {
         matches += results[k].size();
         identical += results[k] == expected[k];
       }
     }
     const double s = timer.ElapsedSeconds();
-    fmt::print("  {:>7}: {:7.3f} s, {:8.2f} pairs/s, {} matches{}\n", name, s,
-               pairs / s, matches,
-               name == "opencv" ? ""
-                                : fmt::format(", {}/{} pairs identical to cpu",
-                                              identical, pairs));
+    double macs = 0;
+    for (int k = 0; k < pairs; ++k) {
+      macs += 128.0 * set.first[k].rows() * set.second[k].rows();
+    }
+    const double peak = PeakFor(name, peaks) * (IsCpu(name) ? threads : 1);
+    fmt::print(
+        "  {:>8}: {:7.3f} s, {:8.2f} pairs/s, {:7.1f} G products/s{}, {} "
+        "matches{}\n",
+        name, s, pairs / s, macs / s / 1e9,
+        peak > 0 ? fmt::format(" ({:.0f} % of peak)", 100 * macs / s / peak)
+                 : "",
+        matches,
+        name == "opencv"
+            ? ""
+            : fmt::format(", {}/{} pairs identical to cpu", identical, pairs));
   }
 }
 
@@ -157,13 +247,25 @@ int main(int argc, char** argv) {
   std::string image;
   std::vector<int> sizes = {4096, 8192, 16384};
   int pairs = 8;
-  std::vector<std::string> backends = {"opencv", "flann", "cpu", "vulkan",
-                                       "opencl"};
+  int threads = 1;
+  std::vector<std::string> backends = {"opencv",   "flann",  "cpu",
+                                       "cpu-blas", "vulkan", "opencl"};
   app.add_option("--image", image, "SIFT of this image and warped copies");
   app.add_option("--sizes", sizes, "features an image")->delimiter(',');
   app.add_option("--pairs", pairs, "pairs a measurement");
+  app.add_option("--threads", threads, "threads of the CPU backends")
+      ->check(CLI::PositiveNumber);
   app.add_option("--backends", backends)->delimiter(',');
   CLI11_PARSE(app, argc, argv);
+  Peaks peaks;
+  if (DotKernelSupported(DotKernel::kAvx512Vnni)) peaks.vnni = VnniPeak();
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    peaks.fma = FmaPeak();
+  }
+  fmt::print(
+      "peak multiply-adds of one core (register loop): int8 VNNI {:.1f} G/s, "
+      "fp32 FMA {:.1f} G/s; CPU backends on {} thread(s)\n",
+      peaks.vnni / 1e9, peaks.fma / 1e9, threads);
   host::RegisterComputeBackends(ComputeRegistry::Default());
   const PairSet sift =
       image.empty()
@@ -176,7 +278,7 @@ int main(int argc, char** argv) {
     fmt::print("{} pairs of {} x {} features ({}):\n", pairs,
                set.first[0].rows(), set.second[0].rows(),
                image.empty() ? "synthetic" : image);
-    Bench(set, backends);
+    Bench(set, backends, threads, peaks);
   }
   return 0;
 }

@@ -57,6 +57,12 @@ void AddFeatureFlags(CLI::App* cmd, SiftExtractionOptions& sift) {
                   "features per image before extra orientations")
       ->capture_default_str()
       ->check(CheckedBy(&SiftExtractionOptions::max_num_features));
+  cmd->add_option("--sift-first-octave", sift.first_octave,
+                  "first SIFT octave: -1 upsamples the image once (COLMAP), "
+                  "0 starts at its own size (SiftGPU's default, the paper's "
+                  "setting): about a quarter of the pixels to blur")
+      ->capture_default_str()
+      ->check(CheckedBy(&SiftExtractionOptions::first_octave));
 }
 
 void ComputeFlags::Add(CLI::App* cmd) {

@@ -43,7 +43,7 @@ void AddMethodFlag(CLI::App* cmd, std::string& method);
 // --threads (0 = all cores).
 void AddThreadsFlag(CLI::App* cmd, int& threads);
 
-// --max-image-size, --max-features.
+// --max-image-size, --max-features, --sift-first-octave.
 void AddFeatureFlags(CLI::App* cmd, SiftExtractionOptions& sift);
 
 // --backend and --device: where SIFT and matching run (ComputeRegistry).

@@ -38,9 +38,11 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
                   "descriptor distance, radians")
       ->capture_default_str()
       ->check(CheckedBy(&MatchingOptions::max_distance));
-  cmd->add_option("--flann-min-features", options->matching.flann_min_features,
-                  "FLANN kd-trees instead of brute force when both images have "
-                  "this many features (0 = always brute force)")
+  cmd->add_option(
+         "--flann-min-features", options->matching.flann_min_features,
+         "approximate FLANN kd-trees (COLMAP 3.8) instead of every exact "
+         "product when both images have this many features (0 = "
+         "always exact)")
       ->capture_default_str()
       ->check(CheckedBy(&MatchingOptions::flann_min_features));
   cmd->add_flag(
@@ -88,6 +90,14 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
       if (s.cluster.workers > 0) {
         fmt::print("cluster: {}\n",
                    DescribeTraffic(s.cluster, s.pairs_matched, "pair"));
+      }
+      if (s.pairs_matched > 0 && s.cluster.workers == 0) {
+        const double n = static_cast<double>(s.pairs_matched);
+        fmt::print(
+            "per pair: {:.4f} s matching, {:.4f} s verification, {:.4f} s "
+            "reading features, {:.4f} s writing (thread-seconds)\n",
+            s.matching_s / n, s.verification_s / n, s.reading_s / n,
+            s.writing_s / n);
       }
       fmt::print("time: {:.2f} s\n", s.time_s);
       return 0;

@@ -266,6 +266,9 @@ void SiftExtractionOptions::Check() const {
     throw std::invalid_argument(
         "num_octaves and octave_resolution must be >= 1");
   }
+  if (first_octave < -1 || first_octave > 3) {
+    throw std::invalid_argument("first_octave must lie in [-1, 3]");
+  }
   if (!(peak_threshold > 0) || !(edge_threshold > 0)) {
     throw std::invalid_argument("peak and edge thresholds must be > 0");
   }

@@ -180,27 +180,35 @@ TEST(Sift, MatchesUnderAKnownHomography) {
 }
 
 // The reference: COLMAP 3.8's CPU SIFT on the same image. Same algorithm and
-// parameters, so the same features up to JPEG decoding differences.
-TEST(Sift, AgreesWithColmap) {
+// parameters, so the same features up to JPEG decoding differences; with
+// the upsampled first octave (COLMAP's default) and without (SiftGPU's).
+class SiftAgainstColmap : public testing::TestWithParam<int> {};
+
+TEST_P(SiftAgainstColmap, AgreesWithColmap) {
   if (std::system("command -v colmap > /dev/null 2>&1") != 0) {
     GTEST_SKIP() << "colmap is not installed";
   }
-  const auto dir = std::filesystem::temp_directory_path() / "obsfm_sift_colmap";
+  const int first_octave = GetParam();
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("obsfm_sift_colmap" + std::to_string(first_octave));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "images");
   std::filesystem::copy(kImage, dir / "images" / "a.jpg");
   const std::string db_path = (dir / "colmap.db").string();
-  ASSERT_EQ(
-      std::system(("QT_QPA_PLATFORM=offscreen colmap feature_extractor "
-                   "--database_path " +
-                   db_path + " --image_path " + (dir / "images").string() +
-                   " --SiftExtraction.use_gpu 0 > /dev/null 2>&1")
-                      .c_str()),
-      0);
+  ASSERT_EQ(std::system(
+                ("QT_QPA_PLATFORM=offscreen colmap feature_extractor "
+                 "--database_path " +
+                 db_path + " --image_path " + (dir / "images").string() +
+                 " --SiftExtraction.use_gpu 0 --SiftExtraction.first_octave " +
+                 std::to_string(first_octave) + " > /dev/null 2>&1")
+                    .c_str()),
+            0);
   const Database db = Database::Open(db_path);
   const FeatureKeypoints ck = db.ReadKeypoints(1);
   const FeatureDescriptors cd = db.ReadDescriptors(1);
-  const Features ours = Extract(ReadGreyImage(kImage));
+  SiftExtractionOptions options;
+  options.first_octave = first_octave;
+  const Features ours = Extract(ReadGreyImage(kImage), options);
   EXPECT_NEAR(static_cast<double>(ours.keypoints.size()) / ck.size(), 1.0,
               0.02);
   // For each of our keypoints the nearest COLMAP keypoint: most are within
@@ -231,6 +239,19 @@ TEST(Sift, AgreesWithColmap) {
   EXPECT_GT(close, 0.6 * ours.keypoints.size());
   EXPECT_LT(descriptor_error / close, 200.0);
   std::filesystem::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(FirstOctave, SiftAgainstColmap,
+                         testing::Values(-1, 0));
+
+TEST(Sift, FirstOctaveOutsideItsRangeIsRefused) {
+  SiftExtractionOptions options;
+  for (const int first_octave : {-2, 4}) {
+    options.first_octave = first_octave;
+    EXPECT_THROW(options.Check(), std::invalid_argument) << first_octave;
+  }
+  options.first_octave = 0;
+  EXPECT_NO_THROW(options.Check());
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "match_numerics.h"
+#include "obsfm/matching/descriptor_products.h"
 #include "obsfm/matching/two_nearest.h"
 
 namespace obsfm {
@@ -50,20 +51,22 @@ class BandMask {
  public:
   explicit BandMask(const EpipolarGuide& guide)
       : guide_(guide), band_(guide.AsFloat()) {}
-  // Sets the dot products of rows start.. off the band to -1.
-  void Mask(Eigen::Index start, Eigen::MatrixXf* dots) const {
-    for (Eigen::Index r = 0; r < dots->rows(); ++r) {
+  // Sets the products of rows start.. (row-major, `stride` floats a row,
+  // `columns` candidates) off the band to -1.
+  void Mask(std::ptrdiff_t start, std::ptrdiff_t count, std::ptrdiff_t columns,
+            std::ptrdiff_t stride, float* dots) const {
+    for (std::ptrdiff_t r = 0; r < count; ++r) {
       const Eigen::Vector2f x = guide_.points1.at(start + r).cast<float>();
       float line[3];
       for (int k = 0; k < 3; ++k) {
         line[k] = obsfm_epipolar_line(band_.e[3 * k], band_.e[3 * k + 1],
                                       band_.e[3 * k + 2], x.x(), x.y());
       }
-      for (Eigen::Index j = 0; j < dots->cols(); ++j) {
+      for (std::ptrdiff_t j = 0; j < columns; ++j) {
         const Eigen::Vector2f y = guide_.points2.at(j).cast<float>();
         if (obsfm_outside_band(line[0], line[1], line[2], y.x(), y.y(),
                                band_.max_distance_sq)) {
-          (*dots)(r, j) = -1;
+          dots[r * stride + j] = -1;
         }
       }
     }
@@ -74,10 +77,11 @@ class BandMask {
   const EpipolarGuide::FloatBand band_;
 };
 
-// On the CPU: brute force, one float matrix product for all dot products
-// (descriptors are unit vectors scaled to 512), then COLMAP's rule: the best
-// neighbour within max_distance whose angular distance is below max_ratio
-// times the second best, kept when the reverse search agrees.
+// On the CPU: brute force over every exact dot product (descriptors are
+// unit vectors scaled to 512), in row blocks that stay in cache, then
+// COLMAP's rule: the best neighbour within max_distance whose angular
+// distance is below max_ratio times the second best, kept when the reverse
+// search agrees.
 class BruteForceMatcher : public FeatureMatcher {
  public:
   explicit BruteForceMatcher(const MatchingOptions& options)
@@ -88,36 +92,30 @@ class BruteForceMatcher : public FeatureMatcher {
                        const FeatureDescriptors& d2,
                        const EpipolarGuide* guide) const override {
     if (d1.rows() == 0 || d2.rows() == 0) return {};
-    // Large sets without a guide: approximate neighbours.
+    // Large sets without a guide, when asked for: approximate neighbours.
     if (!guide && options_.flann_min_features > 0 &&
         std::min(d1.rows(), d2.rows()) >= options_.flann_min_features) {
       return MatchesFromNeighbours(options_, FlannBests(d1, d2, options_),
                                    FlannBests(d2, d1, options_));
     }
-    const Eigen::MatrixXf b = d2.cast<float>();
-    // Best and second-best dot product per row (forward) and per column
-    // (backward), over blocks of rows so the dot matrix stays small.
-    std::vector<TwoNearest> rows(d1.rows()), cols(d2.rows());
+    const DescriptorProducts products(d2, options_.dot_kernel);
+    TwoNearestScan scan(static_cast<int>(d1.rows()),
+                        static_cast<int>(d2.rows()));
     const auto band = guide ? std::make_unique<BandMask>(*guide) : nullptr;
-    // About 1 MB of dot products a block: cache-sized (a 1024-row block of
-    // 16k columns, 64 MB, ran 2x slower per product than 8 MB blocks).
-    const Eigen::Index kBlock =
-        std::max<Eigen::Index>(16, (1 << 18) / d2.rows());
-    for (Eigen::Index start = 0; start < d1.rows(); start += kBlock) {
-      const Eigen::Index count = std::min(kBlock, d1.rows() - start);
-      Eigen::MatrixXf dots =
-          d1.middleRows(start, count).cast<float>() * b.transpose();
-      if (band) band->Mask(start, &dots);
-      for (Eigen::Index j = 0; j < dots.cols(); ++j) {
-        for (Eigen::Index r = 0; r < count; ++r) {
-          const float d = dots(r, j);
-          if (d < 0) continue;  // outside the epipolar band
-          rows[start + r].Add(d, static_cast<int>(j));
-          cols[j].Add(d, static_cast<int>(start + r));
-        }
-      }
+    // About 256k products (1 MB) a block: in the core's L2 cache.
+    constexpr int kRows = DescriptorProducts::kRowGranularity;
+    const std::ptrdiff_t kBlock = std::max<std::ptrdiff_t>(
+        kRows, (1 << 18) / products.stride() / kRows * kRows);
+    std::vector<float> dots;
+    for (std::ptrdiff_t start = 0; start < d1.rows(); start += kBlock) {
+      const std::ptrdiff_t count = std::min(kBlock, d1.rows() - start);
+      products.Compute(d1, start, count, &dots);
+      if (band)
+        band->Mask(start, count, d2.rows(), products.stride(), dots.data());
+      scan.AddRows(dots.data(), products.stride(), static_cast<int>(start),
+                   static_cast<int>(count));
     }
-    return MatchesFromNeighbours(options_, rows, cols);
+    return MatchesFromNeighbours(options_, scan.rows(), scan.columns());
   }
 };
 

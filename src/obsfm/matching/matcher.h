@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "obsfm/feature/sift.h"
+#include "obsfm/matching/descriptor_products.h"
 #include "obsfm/scene/features.h"
 
 namespace obsfm {
@@ -19,12 +20,13 @@ struct MatchingOptions {
   // The most matches a pair keeps, the first in row order (COLMAP 3.8's
   // max_num_matches). Every descriptor takes part: nothing is truncated.
   int max_num_matches = 32768;
+  // CPU: the kernel of the exact dot products (descriptor_products.h).
+  DotKernel dot_kernel = DotKernel::kAuto;
   // CPU: when both images have at least this many features (and no guide),
-  // approximate neighbours from FLANN kd-trees instead of brute force
-  // (0: always brute force). Measured on one core (tools/bench): brute force
-  // 0.69 s against FLANN 0.93 s at 8k x 8k, 3.3 s against 2.4 s at 16k, 15 s
-  // against 6.9 s at 32k, FLANN keeping 99.3-99.7 % of the correct matches.
-  int flann_min_features = 12288;
+  // approximate neighbours from FLANN kd-trees as COLMAP 3.8 instead of
+  // every exact product (0: always exact). The exact products are faster
+  // at every size on a CPU with AVX2 (tools/bench/obsfm_bench_matching).
+  int flann_min_features = 0;
   int flann_trees = 4;     // randomised kd-trees (COLMAP 3.8)
   int flann_checks = 128;  // leaves visited per query (COLMAP 3.8)
 

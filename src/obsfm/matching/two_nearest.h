@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstddef>
 #include <vector>
 
 #include "obsfm/matching/matcher.h"
@@ -27,6 +28,27 @@ struct TwoNearest {
   // The union of two candidate sets, in any order (the GPU's partials):
   // the same result as Add over all of them in index order.
   void Merge(const TwoNearest& other);
+};
+
+// The two nearest of every row and every column of a dot matrix given in
+// blocks of rows, row-major, the rows in increasing order over the calls:
+// the same as TwoNearest::Add over each row and column in index order, with
+// SIMD across columns (run-time dispatch: AVX-512, AVX2, baseline). A
+// negative product is no candidate (off the epipolar band).
+class TwoNearestScan {
+ public:
+  TwoNearestScan(int rows, int columns);
+  // Rows first_row.. first_row + count - 1, `stride` floats apart.
+  void AddRows(const float* dots, std::ptrdiff_t stride, int first_row,
+               int count);
+  const std::vector<TwoNearest>& rows() const { return rows_; }
+  std::vector<TwoNearest> columns() const;
+
+ private:
+  std::vector<TwoNearest> rows_;
+  // The columns' state, one array a field so that it vectorises.
+  std::vector<float> col_first_, col_second_;
+  std::vector<int> col_index_;
 };
 
 // COLMAP 3.8's rule on the bests of every row (descriptors 1 against 2)

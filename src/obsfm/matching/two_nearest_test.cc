@@ -62,5 +62,48 @@ TEST(TwoNearest, AtMostMaxNumMatches) {
   EXPECT_EQ(MatchesFromNeighbours(o, rows, cols).size(), 5u);
 }
 
+// The vectorised scan over row blocks gives Add over every row and column
+// in index order: small integer products so that ties are frequent, -1 for
+// candidates off the band, widths around the SIMD lane count.
+TEST(TwoNearestScan, EqualsAddOverEveryRowAndColumn) {
+  std::mt19937 rng(8);
+  std::uniform_int_distribution<int> dot(-1, 5), block(1, 7);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n1 = 1 + trial % 23, n2 = 1 + (7 * trial) % 53;
+    const std::ptrdiff_t stride = n2 + trial % 3;
+    std::vector<float> dots(n1 * stride, 99);  // padding never read
+    for (int i = 0; i < n1; ++i) {
+      for (int j = 0; j < n2; ++j) dots[i * stride + j] = dot(rng);
+    }
+    std::vector<TwoNearest> rows(n1), cols(n2);
+    for (int i = 0; i < n1; ++i) {
+      for (int j = 0; j < n2; ++j) {
+        const float d = dots[i * stride + j];
+        if (d < 0) continue;
+        rows[i].Add(d, j);
+        cols[j].Add(d, i);
+      }
+    }
+    TwoNearestScan scan(n1, n2);
+    for (int start = 0; start < n1;) {
+      const int count = std::min(n1 - start, block(rng));
+      scan.AddRows(dots.data() + start * stride, stride, start, count);
+      start += count;
+    }
+    const std::vector<TwoNearest> scanned_cols = scan.columns();
+    for (int i = 0; i < n1; ++i) {
+      ASSERT_EQ(scan.rows()[i].first, rows[i].first) << trial << " row " << i;
+      ASSERT_EQ(scan.rows()[i].second, rows[i].second) << trial << " row " << i;
+      ASSERT_EQ(scan.rows()[i].index, rows[i].index) << trial << " row " << i;
+    }
+    for (int j = 0; j < n2; ++j) {
+      ASSERT_EQ(scanned_cols[j].first, cols[j].first) << trial << " col " << j;
+      ASSERT_EQ(scanned_cols[j].second, cols[j].second)
+          << trial << " col " << j;
+      ASSERT_EQ(scanned_cols[j].index, cols[j].index) << trial << " col " << j;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace obsfm

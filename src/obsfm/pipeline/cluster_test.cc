@@ -189,7 +189,6 @@ TEST(ClusterWorker, AnImageStaysUntilEveryBatchUpToItsLastHasFinished) {
   LocalCluster cluster(1);
   WorkerSetup setup;
   setup.num_threads = 2;
-  setup.matching.matching.flann_min_features = 0;  // brute force: slow
   std::thread worker([&] { ServeCoordinator(cluster.worker(0), setup); });
   WorkerLinks& links = cluster.coordinator();
   EXPECT_EQ(GreetWorkers(links).at(0).threads, 2);

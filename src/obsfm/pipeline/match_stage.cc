@@ -176,6 +176,7 @@ MatchSummary MatchPairList(
   std::vector<PairResult> pending;
   auto flush = [&] {  // under the commit lock
     if (pending.empty()) return;
+    Timer write_timer;
     DatabaseTransaction transaction(db);
     for (const PairResult& r : pending) {
       db.WriteMatches(r.id1, r.id2, r.matches);
@@ -183,11 +184,15 @@ MatchSummary MatchPairList(
     }
     transaction.Commit();
     pending.clear();
+    summary.writing_s += write_timer.ElapsedSeconds();
   };
   size_t done = 0;
   auto commit = [&](MatchedPair& m) {  // under the commit lock
     PairResult& r = m.result;
     summary.pair_seconds[Database::PairId(r.id1, r.id2)] = m.seconds;
+    summary.matching_s += m.match_seconds;
+    summary.verification_s += m.verify_seconds;
+    summary.reading_s += m.read_seconds;
     summary.matches += r.matches.size();
     summary.inliers += r.geometry.inlier_matches.size();
     summary.pairs_verified += IsUsableTwoViewConfig(r.geometry.config);
@@ -235,6 +240,16 @@ MatchSummary MatchPairList(
   }
   flush();
   summary.time_s = timer.ElapsedSeconds();
+  if (summary.pairs_matched > 0 && !options.workers) {
+    spdlog::info(
+        "match: {} pairs in {:.2f} s; per pair {:.4f} s matching, {:.4f} s "
+        "verification, {:.4f} s reading features, {:.4f} s writing",
+        summary.pairs_matched, summary.time_s,
+        summary.matching_s / summary.pairs_matched,
+        summary.verification_s / summary.pairs_matched,
+        summary.reading_s / summary.pairs_matched,
+        summary.writing_s / summary.pairs_matched);
+  }
   return summary;
 }
 

@@ -47,6 +47,10 @@ struct MatchSummary {
   size_t matches = 0;         // raw matches of this run
   size_t inliers = 0;         // verified matches of this run
   double time_s = 0;
+  // Thread-seconds of this run's descriptor matching, geometric
+  // verification, feature reading from the database and writing of the
+  // results (local threads; a distributed run's workers report none).
+  double matching_s = 0, verification_s = 0, reading_s = 0, writing_s = 0;
   // Seconds of matching plus verification of each pair of this run, by
   // Database::PairId (one thread each; for comparisons of pair sets).
   std::map<uint64_t, double> pair_seconds;

@@ -69,6 +69,7 @@ std::vector<MatchedPair> MatchAndVerify(
   std::vector<std::shared_ptr<const ImageFeatures>> features;
   std::vector<std::optional<EpipolarGuide>> guides(pairs.size());
   std::vector<FeatureMatcher::Task> tasks;
+  Timer read_timer;
   for (size_t i = 0; i < pairs.size(); ++i) {
     const auto f1 = source(pairs[i].first);
     const auto f2 = source(pairs[i].second);
@@ -80,6 +81,7 @@ std::vector<MatchedPair> MatchAndVerify(
     features.push_back(f1);
     features.push_back(f2);
   }
+  const double read_share = read_timer.ElapsedSeconds() / pairs.size();
   Timer match_timer;
   std::vector<FeatureMatches> matches = matcher.MatchBatch(tasks);
   const double match_share = match_timer.ElapsedSeconds() / pairs.size();
@@ -93,7 +95,10 @@ std::vector<MatchedPair> MatchAndVerify(
     m.result.geometry = EstimateTwoViewGeometry(
         f1.camera, f1.calibrated, f1.keypoints, f2.camera, f2.calibrated,
         f2.keypoints, m.result.matches, options.verification);
-    m.seconds = match_share + verify_timer.ElapsedSeconds();
+    m.match_seconds = match_share;
+    m.verify_seconds = verify_timer.ElapsedSeconds();
+    m.read_seconds = read_share;
+    m.seconds = match_share + m.verify_seconds;
     out.push_back(std::move(m));
   }
   return out;

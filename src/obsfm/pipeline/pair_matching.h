@@ -44,6 +44,8 @@ struct MatchedPair {
   bool guided = false;
   // The pair's share of its batch's matching, plus its verification.
   double seconds = 0;
+  // Its parts, and its share of the batch's feature reading.
+  double match_seconds = 0, verify_seconds = 0, read_seconds = 0;
 };
 
 using FeatureSource =

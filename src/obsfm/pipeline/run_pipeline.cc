@@ -579,6 +579,14 @@ void PipelineRun::WriteRunTimings() const {
     cluster["match"] = traffic(summary_.matching.cluster);
   }
   if (!cluster.empty()) j["cluster"] = cluster;
+  // Where the match stage's time went this run (thread-seconds).
+  const MatchSummary& m = summary_.matching;
+  if (m.pairs_matched > 0 && m.cluster.workers == 0) {
+    j["match_thread_s"] = Json{{"matching", m.matching_s},
+                               {"verification", m.verification_s},
+                               {"reading", m.reading_s},
+                               {"writing", m.writing_s}};
+  }
   j["backend"] = summary_.matching.backend.empty()
                      ? j.value("backend", std::string("cpu"))
                      : summary_.matching.backend;
