@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
 #include "obsfm/matching/matcher.h"
 #include "obsfm/matching/two_nearest.h"
@@ -32,17 +33,19 @@ int64_t IntegerDot(const FeatureDescriptors& a, int i,
   return sum;
 }
 
-// The kernels this CPU runs, each named: VNNI is what this project's
-// machines have; a CPU without it reads as skipped.
+// Every kernel, the one every CPU runs first: a CPU without VNNI (which
+// this project's machines have) tests BLAS, then reads as skipped.
 std::vector<DotKernel> KernelsUnderTest() {
-  return {DotKernel::kAvx512Vnni, DotKernel::kBlas};
+  return {DotKernel::kBlas, DotKernel::kAvx512Vnni};
 }
 
 TEST(DescriptorProducts, EveryKernelGivesTheExactIntegerProducts) {
   std::mt19937 rng(5);
+  std::string missing;
   for (const DotKernel kernel : KernelsUnderTest()) {
     if (!DotKernelSupported(kernel)) {
-      GTEST_SKIP() << DotKernelName(kernel) << " not on this CPU";
+      missing = DotKernelName(kernel);
+      continue;
     }
     for (const auto [n1, n2, start] : {std::tuple{1, 1, 0},
                                        {13, 33, 0},
@@ -67,6 +70,7 @@ TEST(DescriptorProducts, EveryKernelGivesTheExactIntegerProducts) {
       }
     }
   }
+  if (!missing.empty()) GTEST_SKIP() << missing << " not on this CPU";
 }
 
 TEST(DescriptorProducts, QueryRowsOutOfRangeAreRefused) {
@@ -81,6 +85,7 @@ TEST(DescriptorProducts, QueryRowsOutOfRangeAreRefused) {
 // The matcher's matches with each kernel are those of a plain loop over
 // the integer products with TwoNearest::Add, the rule of every backend.
 TEST(DescriptorProducts, MatchesOfEveryKernelAreThoseOfThePlainLoop) {
+  std::string missing;
   for (const unsigned seed : {3u, 4u}) {
     auto [a, b] = SyntheticDescriptorPair(900 + 37 * seed, seed);
     // Repeated descriptors: equal products, the lower index must win.
@@ -99,13 +104,15 @@ TEST(DescriptorProducts, MatchesOfEveryKernelAreThoseOfThePlainLoop) {
     ASSERT_GT(expected.size(), 100u);
     for (const DotKernel kernel : KernelsUnderTest()) {
       if (!DotKernelSupported(kernel)) {
-        GTEST_SKIP() << DotKernelName(kernel) << " not on this CPU";
+        missing = DotKernelName(kernel);
+        continue;
       }
       options.dot_kernel = kernel;
       EXPECT_EQ(FeatureMatcher::Create(options)->Match(a, b), expected)
           << DotKernelName(kernel) << " seed " << seed;
     }
   }
+  if (!missing.empty()) GTEST_SKIP() << missing << " not on this CPU";
 }
 
 }  // namespace
