@@ -89,7 +89,13 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run,
         fmt::print("cluster: {}\n",
                    DescribeTraffic(s.cluster, s.images_extracted, "image"));
       }
-      fmt::print("time: {:.2f} s\n", s.time_s);
+      fmt::print("time: {:.2f} s", s.time_s);
+      if (s.images_extracted > 0 && s.time_s > 0) {
+        fmt::print(" ({:.2f} s an image, {:.0f} images an hour)",
+                   s.time_s / s.images_extracted,
+                   3600.0 * s.images_extracted / s.time_s);
+      }
+      fmt::print("\n");
       return 0;
     };
   });

@@ -99,7 +99,11 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
             s.matching_s / n, s.verification_s / n, s.reading_s / n,
             s.writing_s / n);
       }
-      fmt::print("time: {:.2f} s\n", s.time_s);
+      fmt::print("time: {:.2f} s", s.time_s);
+      if (s.pairs_matched > 0 && s.time_s > 0) {
+        fmt::print(" ({:.1f} pairs a second)", s.pairs_matched / s.time_s);
+      }
+      fmt::print("\n");
       return 0;
     };
   });
