@@ -257,6 +257,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--backends", backends)->delimiter(',');
   CLI11_PARSE(app, argc, argv);
+  UseOneBlasThreadPerCaller();  // as the obsfm program
   Peaks peaks;
   if (DotKernelSupported(DotKernel::kAvx512Vnni)) peaks.vnni = VnniPeak();
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {

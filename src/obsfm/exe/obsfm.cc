@@ -1,7 +1,6 @@
 // The obsfm command line: one executable, one subcommand per stage
 // (see shared interfaces spec). Exit codes: 0 success, 2 bad input or usage,
 // 1 any other failure.
-#include <cblas.h>  // OpenBLAS, through the matching module
 #include <glog/logging.h>
 
 #include <CLI/CLI.hpp>
@@ -18,6 +17,7 @@
 #include "obsfm/util/error.h"
 #include "obsfm/util/logging.h"
 #include "obsfm/util/string_util.h"
+#include "obsfm/util/threading.h"
 
 namespace {
 
@@ -104,10 +104,7 @@ int main(int argc, char** argv) {
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;
   FLAGS_minloglevel = verbosity >= 2 ? google::GLOG_INFO : google::GLOG_ERROR;
-  // BLAS calls (the matcher's products on CPUs without VNNI, SuiteSparse in
-  // Ceres through libblas) run on threads obsfm already spreads its work
-  // over: one BLAS thread each keeps --threads the whole program's.
-  openblas_set_num_threads(1);
+  UseOneBlasThreadPerCaller();
   host::RegisterComputeBackends(ComputeRegistry::Default());
   try {
     return run ? run() : 0;

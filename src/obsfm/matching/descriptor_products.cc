@@ -4,7 +4,6 @@
 #include <immintrin.h>
 
 #include <cstring>
-#include <mutex>
 #include <stdexcept>
 
 namespace obsfm {
@@ -87,13 +86,6 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"))) void VnniPanel(
 }
 #undef OBSFM_PANEL_ROWS
 
-void UseOneBlasThread() {
-  // Callers run pairs on their own threads; BLAS threads on top of them
-  // would only contend for the same cores.
-  static std::once_flag once;
-  std::call_once(once, [] { openblas_set_num_threads(1); });
-}
-
 }  // namespace
 
 std::string DotKernelName(DotKernel kernel) {
@@ -118,7 +110,6 @@ DescriptorProducts::DescriptorProducts(const FeatureDescriptors& data,
       columns_(data.rows()),
       stride_(RoundUp(std::max<std::ptrdiff_t>(data.rows(), 1), kPanelCols)) {
   if (kernel_ == DotKernel::kBlas) {
-    UseOneBlasThread();
     data_float_.resize(columns_ * kDims);
     for (std::ptrdiff_t k = 0; k < columns_ * kDims; ++k) {
       data_float_[k] = data.data()[k];

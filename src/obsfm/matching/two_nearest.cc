@@ -35,6 +35,21 @@ inline void AddBranchless(float d, int j, float& first, float& second,
   first = std::max(first, d);
 }
 
+// The end of a row's scan: the columns past the last full set of lanes
+// (from `full` on), then the lanes' two nearest merged into `best`.
+void FinishRow(const float* dots, int row, int full, int columns,
+               const float* first, const float* second, const int* index,
+               float* col_first, float* col_second, int* col_index,
+               TwoNearest* best) {
+  for (int j = full; j < columns; ++j) {
+    AddBranchless(dots[j], row, col_first[j], col_second[j], col_index[j]);
+    best->Add(dots[j], j);
+  }
+  for (int l = 0; l < kLanes; ++l) {
+    best->Merge(TwoNearest{first[l], second[l], index[l]});
+  }
+}
+
 // One row of products: its columns' states updated in place, its own two
 // nearest kept per lane (columns j = lane mod kLanes) and merged at the end.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
@@ -59,13 +74,8 @@ ScanRow(const float* dots, int row, int columns, float* col_first,
     }
   }
   TwoNearest best;
-  for (int j = full; j < columns; ++j) {
-    AddBranchless(dots[j], row, col_first[j], col_second[j], col_index[j]);
-    best.Add(dots[j], j);
-  }
-  for (int l = 0; l < kLanes; ++l) {
-    best.Merge(TwoNearest{first[l], second[l], index[l]});
-  }
+  FinishRow(dots, row, full, columns, first, second, index, col_first,
+            col_second, col_index, &best);
   return best;
 }
 
@@ -115,14 +125,8 @@ __attribute__((target("avx512f"))) void ScanFourRowsAvx512(
     _mm512_storeu_ps(first, rf[q]);
     _mm512_storeu_ps(second, rs[q]);
     _mm512_storeu_si512(index, ri[q]);
-    for (int j = full; j < columns; ++j) {
-      const float d = dots[q * stride + j];
-      AddBranchless(d, row + q, col_first[j], col_second[j], col_index[j]);
-      bests[q].Add(d, j);
-    }
-    for (int l = 0; l < kLanes; ++l) {
-      bests[q].Merge(TwoNearest{first[l], second[l], index[l]});
-    }
+    FinishRow(dots + q * stride, row + q, full, columns, first, second, index,
+              col_first, col_second, col_index, &bests[q]);
   }
 }
 #else

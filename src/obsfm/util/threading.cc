@@ -1,5 +1,6 @@
 #include "obsfm/util/threading.h"
 
+#include <cblas.h>
 #include <sched.h>
 #include <unistd.h>
 
@@ -10,6 +11,11 @@
 #include <vector>
 
 namespace obsfm {
+
+void UseOneBlasThreadPerCaller() {
+  static std::once_flag once;
+  std::call_once(once, [] { openblas_set_num_threads(1); });
+}
 
 int ResolveNumThreads(int requested) {
   if (requested > 0) return requested;

@@ -15,6 +15,12 @@ int AllowedCores();
 // This machine's physical memory (8 GiB when the system does not say).
 size_t PhysicalMemoryBytes();
 
+// One BLAS thread for every thread that calls the BLAS (OpenBLAS, which also
+// serves SuiteSparse in Ceres through libblas): its callers already spread
+// the work over the cores, so that --threads stays the program's. Once for
+// the process; later calls do nothing.
+void UseOneBlasThreadPerCaller();
+
 // Calls body(begin, end) on contiguous chunks of [0, count) from num_threads
 // threads and waits for all. The first exception thrown is rethrown.
 void ParallelFor(size_t count, int num_threads,
