@@ -382,10 +382,10 @@ TEST(GpuSift, AutoTakesAGpuOnlyWhenThereIsOne) {
   if (gpu) EXPECT_NE(e->backend(), ComputeBackend::kCpu);
 }
 
-// Without a GPU, auto takes PoCL for large images (faster there than the
-// native code, tools/bench) and the CPU path for small ones; the same
-// features either way.
-TEST(GpuSift, AutoWithoutAGpuTakesPoclForLargeImages) {
+// Without a GPU, auto takes the CPU path at every size, PoCL present or
+// not (the native vectorised path is faster than the kernels under PoCL,
+// tools/bench/bench_sift).
+TEST(GpuSift, AutoWithoutAGpuTakesTheCpuPathAtEverySize) {
   const ComputeInventory& inventory = Registry().Inventory();
   if (inventory.BestGpu(ComputeBackend::kVulkan) ||
       inventory.BestGpu(ComputeBackend::kOpenCl)) {
@@ -403,9 +403,7 @@ TEST(GpuSift, AutoWithoutAGpuTakesPoclForLargeImages) {
   EXPECT_EQ(e->Extract(small, &f.keypoints, &f.descriptors),
             ComputeBackend::kCpu);
   EXPECT_EQ(e->Extract(large, &f.keypoints, &f.descriptors),
-            ComputeBackend::kOpenCl);
-  ExpectSameFeatures(
-      Compare(Extract(*CreateVlfeatSiftExtractor({}), large), f));
+            ComputeBackend::kCpu);
 }
 
 }  // namespace

@@ -104,24 +104,6 @@ void RegisterOpenCl(ComputeRegistry& registry) {
         return gpu::CreateGpuFeatureMatcher(opencl::CreateKernelDevice(d.index),
                                             options);
       });
-  // Without a GPU, auto still takes PoCL (an OpenCL CPU device) for large
-  // images, where it beats the native code (README, tools/bench).
-  registry.AddAutoFallback<FeatureExtractor, SiftExtractionOptions>(
-      [](const SiftExtractionOptions& options)
-          -> std::unique_ptr<FeatureExtractor> {
-        if (!gpu::GpuSiftImplements(options)) return nullptr;
-        for (const auto& d : opencl::ListOpenClDevices()) {
-          if (!(d.type & CL_DEVICE_TYPE_CPU)) continue;
-          const int index = d.index;
-          return gpu::CreateSizeSplitSiftExtractor(
-              [index, options] {
-                return gpu::CreateGpuSiftExtractor(
-                    opencl::CreateKernelDevice(index), options);
-              },
-              CreateVlfeatSiftExtractor(options), options);
-        }
-        return nullptr;
-      });
 }
 #endif
 

@@ -506,57 +506,7 @@ void GpuSiftExtractor::AppendDetections(const SiftOctave& octave,
   }
 }
 
-// Large images to the extractor make_large_ makes, the rest to cpu_.
-class SizeSplitSiftExtractor : public FeatureExtractor {
- public:
-  SizeSplitSiftExtractor(
-      std::function<std::unique_ptr<FeatureExtractor>()> make_large,
-      std::unique_ptr<FeatureExtractor> cpu,
-      const SiftExtractionOptions& options)
-      : FeatureExtractor(options),
-        make_large_(std::move(make_large)),
-        cpu_(std::move(cpu)) {}
-  ComputeBackend backend() const override { return ComputeBackend::kCpu; }
-
- protected:
-  ComputeBackend Detect(const cv::Mat& gray, FeatureKeypoints* keypoints,
-                        FeatureDescriptors* descriptors) const override {
-    // Extract has already brought the image to max_image_size.
-    const bool large = std::max(gray.cols, gray.rows) >= kSoftwareSiftMinSide;
-    const FeatureExtractor* e = large ? Large() : nullptr;
-    return (e ? e : cpu_.get())->Extract(gray, keypoints, descriptors);
-  }
-
- private:
-  const FeatureExtractor* Large() const {
-    std::call_once(made_, [this] {
-      try {
-        large_ = make_large_();
-      } catch (const std::exception& e) {
-        spdlog::warn(
-            "backend auto: SIFT on the OpenCL CPU device failed "
-            "({}); the native CPU code",
-            e.what());
-      }
-    });
-    return large_.get();
-  }
-
-  std::function<std::unique_ptr<FeatureExtractor>()> make_large_;
-  std::unique_ptr<FeatureExtractor> cpu_;
-  mutable std::once_flag made_;
-  mutable std::unique_ptr<FeatureExtractor> large_;
-};
-
 }  // namespace
-
-std::unique_ptr<FeatureExtractor> CreateSizeSplitSiftExtractor(
-    std::function<std::unique_ptr<FeatureExtractor>()> make_large,
-    std::unique_ptr<FeatureExtractor> cpu,
-    const SiftExtractionOptions& options) {
-  return std::make_unique<SizeSplitSiftExtractor>(std::move(make_large),
-                                                  std::move(cpu), options);
-}
 
 SiftFirstOctave BuildFirstOctave(const FeatureExtractor& extractor,
                                  const cv::Mat& gray) {

@@ -1,6 +1,5 @@
 #pragma once
 
-#include <functional>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <vector>
@@ -22,23 +21,6 @@ std::unique_ptr<FeatureExtractor> CreateGpuSiftExtractor(
 // Whether the GPU SIFT implements these options (CreateGpuSiftExtractor
 // refuses the others).
 bool GpuSiftImplements(const SiftExtractionOptions& options);
-
-// Detection images of at least this many pixels on their longer side go to
-// a software driver's GPU SIFT under auto (PoCL: faster than the native
-// code from about 2000 x 1500 on, tools/bench/bench_sift); smaller ones to
-// the CPU path, which runs several images at once.
-inline constexpr int kSoftwareSiftMinSide = 1600;
-
-// What `--backend auto` takes for SIFT on a machine without a GPU: the
-// extractor `make_large` makes (a GPU extractor on a CPU device, made on
-// the first large image; if that fails, one warning and the CPU path) for
-// images whose detection image has a side of kSoftwareSiftMinSide or more,
-// `cpu` for the rest. Reports backend() kCpu; Extract says which one
-// produced each image.
-std::unique_ptr<FeatureExtractor> CreateSizeSplitSiftExtractor(
-    std::function<std::unique_ptr<FeatureExtractor>()> make_large,
-    std::unique_ptr<FeatureExtractor> cpu,
-    const SiftExtractionOptions& options);
 
 // The first octave of an image as the device builds it, whole (no tiles):
 // what the parity tests hold against VLFeat's own buffers.

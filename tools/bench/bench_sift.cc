@@ -1,8 +1,9 @@
 // SIFT extraction per image on every backend of this machine, in one run:
 //   obsfm_bench_sift IMAGE [--sizes 1000x750,2000x1500,3200x2400]
 // e.g. IMAGE = ../shared/data/brighton_beach/images/DJI_0018.JPG, resized
-// to each size. Rows: the VLFeat CPU path on 1 thread, on all threads (one
-// image a thread, seconds an image = wall / images), OpenCV's SIFT (its own
+// to each size. Rows: the CPU path on 1 thread, on all threads (3 images a
+// thread, seconds an image = wall / images), the same with VLFeat's own
+// loops (and how many features are identical), OpenCV's SIFT (its own
 // threads), then each Vulkan and OpenCL device (lavapipe and PoCL on a
 // CPU-only machine) with its kernel profile, device bytes, and agreement
 // with the CPU path (features within 0.01 px). Peak host RSS at the end.
@@ -65,6 +66,36 @@ void PrintProfile(const gpu::KernelDevice& device) {
   fmt::print("    kernels {:.3f} s:{}\n", total, line);
 }
 
+// Seconds an image of throughput, each thread extracting kImagesAThread
+// images in turn, as the extract stage's workers do.
+constexpr int kImagesAThread = 3;
+double SecondsAnImage(const FeatureExtractor& extractor, const cv::Mat& image,
+                      int threads) {
+  Timer timer;
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back([&] {
+      double unused;
+      for (int i = 0; i < kImagesAThread; ++i) Run(extractor, image, &unused);
+    });
+  }
+  for (auto& t : pool) t.join();
+  return timer.ElapsedSeconds() / (threads * kImagesAThread);
+}
+
+// Features equal in position, shape and every descriptor byte.
+size_t Identical(const Features& a, const Features& b) {
+  size_t same = 0;
+  for (size_t i = 0; i < std::min(a.keypoints.size(), b.keypoints.size());
+       ++i) {
+    const FeatureKeypoint &p = a.keypoints[i], &q = b.keypoints[i];
+    same += p.x == q.x && p.y == q.y && p.a11 == q.a11 && p.a12 == q.a12 &&
+            p.a21 == q.a21 && p.a22 == q.a22 &&
+            a.descriptors.row(i) == b.descriptors.row(i);
+  }
+  return same;
+}
+
 int Main(int argc, char** argv) {
   CLI::App app("SIFT extraction time per image on every backend");
   std::string path, sizes_flag = "1000x750,2000x1500,3200x2400";
@@ -94,28 +125,27 @@ int Main(int argc, char** argv) {
   const int threads =
       std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   SiftExtractionOptions options;
+  SiftExtractionOptions vlfeat_loops = options;
+  vlfeat_loops.vectorized = false;
   const auto cpu = CreateVlfeatSiftExtractor(options);
+  const auto cpu_vlfeat = CreateVlfeatSiftExtractor(vlfeat_loops);
   for (const cv::Size size : sizes) {
     cv::Mat image;
     cv::resize(grey, image, size, 0, 0, cv::INTER_AREA);
     fmt::print("{}x{}:\n", size.width, size.height);
     double s = 0;
     const Features reference = Run(*cpu, image, &s);
-    fmt::print("  vlfeat 1 thread      {:7.3f} s  {} features\n", s,
+    fmt::print("  cpu 1 thread         {:7.3f} s  {} features\n", s,
                reference.keypoints.size());
-    {
-      Timer timer;
-      std::vector<std::thread> pool;
-      for (int t = 0; t < threads; ++t) {
-        pool.emplace_back([&] {
-          double unused;
-          Run(*cpu, image, &unused);
-        });
-      }
-      for (auto& t : pool) t.join();
-      fmt::print("  vlfeat {} threads     {:7.3f} s an image\n", threads,
-                 timer.ElapsedSeconds() / threads);
-    }
+    fmt::print("  cpu {} threads        {:7.3f} s an image\n", threads,
+               SecondsAnImage(*cpu, image, threads));
+    const Features loops = Run(*cpu_vlfeat, image, &s);
+    fmt::print(
+        "  vlfeat loops 1 thread{:7.3f} s  {} features, {} identical "
+        "(keypoint and descriptor bytes)\n",
+        s, loops.keypoints.size(), Identical(reference, loops));
+    fmt::print("  vlfeat loops {} threads{:6.3f} s an image\n", threads,
+               SecondsAnImage(*cpu_vlfeat, image, threads));
     {
       const auto sift = cv::SIFT::create();
       std::vector<cv::KeyPoint> keypoints;

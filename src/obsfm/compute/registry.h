@@ -61,9 +61,9 @@ class ComputeRegistry {
   }
 
   // What `auto` makes of Interface on a machine where no GPU serves it,
-  // before the native CPU code: a factory that may decline (nullptr), e.g.
-  // SIFT on PoCL for large images, where it is faster than the native
-  // code. Not used when --device is given.
+  // before the native CPU code: a factory that may decline (nullptr), for
+  // an interface whose software-driver kernels beat the native code. Not
+  // used when --device is given.
   template <typename Interface, typename Options>
   void AddAutoFallback(
       const std::function<std::unique_ptr<Interface>(const Options&)>&

@@ -43,14 +43,9 @@ void AddDevicesCommand(CLI::App& app, std::function<int()>& run) {
         }
         const auto chosen = registry.AutoDeviceFor(what);
         fmt::print("{}: on {}cpu; auto: {}\n", what, backends,
-                   chosen ? DescribeDevice(*chosen)
-                   : any_gpu
-                       ? std::string("cpu (no GPU backend has it yet)")
-                       : std::string(what == "SIFT"
-                                         ? "cpu (no GPU; images detected at "
-                                           "1600 px or more on PoCL when "
-                                           "there is an OpenCL CPU device)"
-                                         : "cpu (no GPU)"));
+                   chosen    ? DescribeDevice(*chosen)
+                   : any_gpu ? std::string("cpu (no GPU backend has it yet)")
+                             : std::string("cpu (no GPU)"));
       }
       return 0;
     };

@@ -1,11 +1,19 @@
 find_library(VLFEAT_LIBRARY vl REQUIRED)
 
 obsfm_add_library(obsfm_feature
-  SRCS sift.cc sift_plan.cc
+  SRCS sift.cc sift_plan.cc vlfeat_descriptors.cc vlfeat_scale_space.cc
   DEPS obsfm_compute obsfm_image obsfm_scene obsfm_util Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs ${VLFEAT_LIBRARY})
+# VLFeat's values bit for bit: no fused multiply-add in the vectorised loops
+# (no-trapping-math lets branches become selects; it changes no value).
+set_source_files_properties(vlfeat_descriptors.cc vlfeat_scale_space.cc
+  PROPERTIES COMPILE_OPTIONS
+  "-ffp-contract=off;-fno-trapping-math")
 
 obsfm_add_test(feature sift_test SRCS sift_test.cc
   DEPS obsfm_feature obsfm_io opencv_imgcodecs opencv_calib3d opencv_features2d)
 
 obsfm_add_test(feature sift_numerics_test SRCS sift_numerics_test.cc
+  DEPS obsfm_feature)
+
+obsfm_add_test(feature vlfeat_dense_test SRCS vlfeat_dense_test.cc
   DEPS obsfm_feature)

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <tuple>
 
 #include "obsfm/feature/sift_plan.h"
+#include "obsfm/feature/vlfeat_dense.h"
 
 extern "C" {
 #include <vl/sift.h>
@@ -29,6 +31,17 @@ VlSiftPtr NewVlSift(int width, int height, int num_octaves, int first_octave,
   return sift;
 }
 
+int FirstOctave(VlSiftFilt* sift, const float* image,
+                const SiftExtractionOptions& options) {
+  return options.vectorized ? ProcessFirstOctave(sift, image)
+                            : vl_sift_process_first_octave(sift, image);
+}
+
+int NextOctave(VlSiftFilt* sift, const SiftExtractionOptions& options) {
+  return options.vectorized ? ProcessNextOctave(sift)
+                            : vl_sift_process_next_octave(sift);
+}
+
 // Where a tile's keypoints go: tile octave pixels -> image pixels.
 struct TileFrame {
   double octave_x0 = 0, octave_y0 = 0;  // tile origin in octave pixels
@@ -42,10 +55,18 @@ struct TileFrame {
 void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
                    const SiftExtractionOptions& options,
                    std::vector<SiftDetection>* out) {
-  vl_sift_detect(sift);
+  if (options.vectorized) {
+    Detect(sift);
+  } else {
+    vl_sift_detect(sift);
+  }
   const VlSiftKeypoint* detected = vl_sift_get_keypoints(sift);
   const int count = vl_sift_get_nkeypoints(sift);
   const double xper = std::pow(2.0, vl_sift_get_octave_index(sift));
+  // Keypoints and orientations first, then every descriptor at once.
+  std::vector<const VlSiftKeypoint*> described;
+  std::vector<double> described_angles;
+  const size_t first = out->size();
   for (int i = 0; i < count; ++i) {
     const VlSiftKeypoint& k = detected[i];
     const double u = k.x / xper + frame.octave_x0;
@@ -61,7 +82,9 @@ void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
     double angles[4] = {0, 0, 0, 0};
     const int orientations =
         options.upright ? 1
-                        : vl_sift_calc_keypoint_orientations(sift, angles, &k);
+        : options.vectorized
+            ? CalcKeypointOrientations(sift, angles, &k)
+            : vl_sift_calc_keypoint_orientations(sift, angles, &k);
     const float x = static_cast<float>(u * frame.octave_scale);
     const float y = static_cast<float>(v * frame.octave_scale);
     const float sigma = static_cast<float>(k.sigma / xper * frame.octave_scale);
@@ -70,14 +93,33 @@ void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
       // VLFeat puts pixel centres at integers; COLMAP at +0.5.
       d.keypoints.push_back(FeatureKeypoint::FromScaleOrientation(
           x + 0.5f, y + 0.5f, sigma, static_cast<float>(angles[o])));
-      // VLFeat leaves the descriptor untouched for keypoints on the last
-      // row or column (COLMAP then stores whatever memory held): zeros.
-      float descriptor[128] = {};
-      vl_sift_calc_keypoint_descriptor(sift, descriptor, &k, angles[o]);
-      d.descriptors.push_back(
-          QuantizeVlfeatDescriptor(descriptor, options.root_sift));
+      described.push_back(&k);
+      described_angles.push_back(angles[o]);
     }
     out->push_back(std::move(d));
+  }
+  // VLFeat leaves the descriptor untouched for keypoints on the last row or
+  // column (COLMAP then stores whatever memory held): zeros.
+  std::vector<float> raw(128 * described.size(), 0.0f);
+  std::vector<float*> slots(described.size());
+  for (size_t j = 0; j < described.size(); ++j) slots[j] = &raw[128 * j];
+  if (options.vectorized) {
+    CalcKeypointDescriptors(sift, static_cast<int>(described.size()),
+                            described.data(), described_angles.data(),
+                            slots.data());
+  } else {
+    for (size_t j = 0; j < described.size(); ++j) {
+      vl_sift_calc_keypoint_descriptor(sift, slots[j], described[j],
+                                       described_angles[j]);
+    }
+  }
+  size_t j = 0;
+  for (size_t i = first; i < out->size(); ++i) {
+    SiftDetection& d = (*out)[i];
+    for (size_t o = 0; o < d.keypoints.size(); ++o) {
+      d.descriptors.push_back(
+          QuantizeVlfeatDescriptor(slots[j++], options.root_sift));
+    }
   }
 }
 
@@ -90,8 +132,8 @@ void DetectWhole(const cv::Mat& image, const SiftExtractionOptions& options,
   bool first = true;
   while (true) {
     const int status =
-        first ? vl_sift_process_first_octave(sift.get(), image.ptr<float>())
-              : vl_sift_process_next_octave(sift.get());
+        first ? FirstOctave(sift.get(), image.ptr<float>(), options)
+              : NextOctave(sift.get(), options);
     first = false;
     if (status != VL_ERR_OK) break;
     TileFrame frame;
@@ -132,44 +174,122 @@ int SiftTileMargin(const SiftExtractionOptions& options) {
 
 namespace {
 
-// One octave at a time, each in tiles of `tile_size` octave pixels plus a
-// margin wide enough that every kept value equals the whole-image one; the
-// next octave's base is stitched from the tiles' cores. Peak memory is one
-// tile's scale space plus two float images of the input size.
+// One VLFeat filter a thread for the tiles of every image it extracts, as
+// large as the largest tile so far: fresh buffers for each tile would
+// fault in every page of its scale space again (VLFeat's buffers scale
+// with the octave's pixels, whatever the first octave).
+class TileFilter {
+ public:
+  // The filter for a tile of width x height input pixels, in the state
+  // vl_sift_new(width, height, 1, S, first_octave) leaves it.
+  VlSiftFilt* For(int width, int height, int first_octave,
+                  const SiftExtractionOptions& options) {
+    const int64_t pixels =
+        (static_cast<int64_t>(width) << -std::min(first_octave, 0)) *
+        (static_cast<int64_t>(height) << -std::min(first_octave, 0));
+    if (!filter_ || pixels > capacity_ ||
+        filter_->S != options.octave_resolution) {
+      filter_ = NewVlSift(width, height, 1, first_octave, options);
+      capacity_ = pixels;
+    }
+    VlSiftFilt* f = filter_.get();
+    f->width = width;
+    f->height = height;
+    f->o_min = f->o_cur = first_octave;
+    f->sigman = 0.5;
+    f->grad_o = first_octave - 1;
+    vl_sift_set_peak_thresh(f, options.peak_threshold);
+    vl_sift_set_edge_thresh(f, options.edge_threshold);
+    return f;
+  }
+
+ private:
+  VlSiftPtr filter_{nullptr, &vl_sift_delete};
+  int64_t capacity_ = 0;
+};
+
+// The scale space of tile t of `octave` in `filter`, from the image (the
+// first octave) or the octave's stitched base, up to Gaussian level
+// `last_level`; nullptr where VLFeat has no octave to build.
+VlSiftFilt* BuildTile(const cv::Mat& image, const cv::Mat& base,
+                      const SiftOctave& octave, const SiftTile& t,
+                      const SiftExtractionOptions& options, int last_level,
+                      TileFilter* filter) {
+  VlSiftFilt* sift = nullptr;
+  cv::Mat pixels;
+  if (base.empty() && octave.octave == -1) {
+    // Input pixels; VLFeat upsamples the tile.
+    const cv::Rect input(t.rx0 / 2, t.ry0 / 2, (t.rx1 + 1) / 2 - t.rx0 / 2,
+                         (t.ry1 + 1) / 2 - t.ry0 / 2);
+    pixels = image(input).clone();
+    sift = filter->For(input.width, input.height, -1, options);
+  } else {
+    const cv::Mat& source = base.empty() ? image : base;
+    pixels =
+        source(cv::Rect(t.rx0, t.ry0, t.rx1 - t.rx0, t.ry1 - t.ry0)).clone();
+    sift = filter->For(pixels.cols, pixels.rows, 0, options);
+    // The base is already blurred to level s_min: no blur on top.
+    if (!base.empty()) {
+      sift->sigman = sift->sigma0 * std::pow(sift->sigmak, sift->s_min);
+    }
+  }
+  const int status =
+      options.vectorized
+          ? ProcessFirstOctave(sift, pixels.ptr<float>(), last_level)
+          : vl_sift_process_first_octave(sift, pixels.ptr<float>());
+  return status == VL_ERR_OK ? sift : nullptr;
+}
+
+// The tile's core of level s_best sampled at even pixels into the next
+// octave's base (VLFeat's copy_and_downsample).
+void StitchNextBase(const VlSiftFilt* sift, const SiftTile& t, int s_best,
+                    cv::Mat* next) {
+  const float* level = vl_sift_get_octave(sift, s_best);
+  const int stride = vl_sift_get_octave_width(sift);
+  for (int y = t.cy0 / 2; y < std::min(next->rows, (t.cy1 + 1) / 2); ++y) {
+    float* row = next->ptr<float>(y);
+    const float* in = level + static_cast<size_t>(2 * y - t.ry0) * stride;
+    for (int x = t.cx0 / 2; x < std::min(next->cols, (t.cx1 + 1) / 2); ++x) {
+      row[x] = in[2 * x - t.rx0];
+    }
+  }
+}
+
+// Octaves in tiles of `tile_size` octave pixels plus a margin wide enough
+// that every kept value equals the whole-image one. COLMAP keeps whole DoG
+// levels from the coarsest down until max_num_features detections are
+// passed, so finer octaves past that point are never needed: first every
+// octave's base, finest first (each tile blurred up to the level the next
+// base samples), then detection from the coarsest octave down, stopping
+// after the octave that passes the budget (as the GPU path does). The same
+// features as detecting everything; on a 3200 x 2400 image the upsampled
+// octave is then never searched or described. Peak memory is one tile's
+// scale space plus the octaves' bases.
 void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
                  SiftFeatureCollector* collector) {
   const int s_best = options.octave_resolution - 1;  // min(s_min + S, s_max)
-  std::vector<SiftDetection> detections;
-  cv::Mat base;  // octave's level s_min; empty for the first octave
-  for (const SiftOctave& octave :
-       PlanSiftOctaves(image.cols, image.rows, options, true)) {
-    cv::Mat next;
-    if (!octave.last) {
-      next.create(octave.height >> 1, octave.width >> 1, CV_32F);
-    }
+  static thread_local TileFilter filter;
+  const std::vector<SiftOctave> octaves =
+      PlanSiftOctaves(image.cols, image.rows, options, true);
+  const int n = static_cast<int>(octaves.size());
+  std::vector<cv::Mat> bases(n);  // level s_min; empty for the first octave
+  for (int o = 0; o + 1 < n; ++o) {
+    const SiftOctave& octave = octaves[o];
+    bases[o + 1].create(octave.height >> 1, octave.width >> 1, CV_32F);
     for (const SiftTile& t : octave.tiles) {
-      VlSiftPtr sift(nullptr, &vl_sift_delete);
-      cv::Mat pixels;
-      if (base.empty() && octave.octave == -1) {
-        // Input pixels; VLFeat upsamples the tile.
-        const cv::Rect input(t.rx0 / 2, t.ry0 / 2, (t.rx1 + 1) / 2 - t.rx0 / 2,
-                             (t.ry1 + 1) / 2 - t.ry0 / 2);
-        pixels = image(input).clone();
-        sift = NewVlSift(input.width, input.height, 1, -1, options);
-      } else {
-        const cv::Mat& source = base.empty() ? image : base;
-        pixels = source(cv::Rect(t.rx0, t.ry0, t.rx1 - t.rx0, t.ry1 - t.ry0))
-                     .clone();
-        sift = NewVlSift(pixels.cols, pixels.rows, 1, 0, options);
-        // The base is already blurred to level s_min: no blur on top.
-        if (!base.empty()) {
-          sift->sigman = sift->sigma0 * std::pow(sift->sigmak, sift->s_min);
-        }
-      }
-      if (vl_sift_process_first_octave(sift.get(), pixels.ptr<float>()) !=
-          VL_ERR_OK) {
-        continue;
-      }
+      const VlSiftFilt* sift =
+          BuildTile(image, bases[o], octave, t, options, s_best, &filter);
+      if (sift) StitchNextBase(sift, t, s_best, &bases[o + 1]);
+    }
+  }
+  std::vector<std::vector<SiftDetection>> detections(n);
+  size_t detected = 0;
+  for (int o = n - 1; o >= 0; --o) {
+    const SiftOctave& octave = octaves[o];
+    for (const SiftTile& t : octave.tiles) {
+      VlSiftFilt* sift = BuildTile(image, bases[o], octave, t, options,
+                                   std::numeric_limits<int>::max(), &filter);
+      if (!sift) continue;
       TileFrame frame;
       frame.octave_x0 = t.rx0;
       frame.octave_y0 = t.ry0;
@@ -178,23 +298,12 @@ void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
       frame.core_y0 = t.core_y0();
       frame.core_x1 = t.core_x1();
       frame.core_y1 = t.core_y1();
-      CollectOctave(sift.get(), frame, options, &detections);
-      if (octave.last) continue;
-      // Next base = level s_best sampled at even pixels (VLFeat's
-      // copy_and_downsample).
-      const float* level = vl_sift_get_octave(sift.get(), s_best);
-      const int stride = vl_sift_get_octave_width(sift.get());
-      for (int y = t.cy0 / 2; y < std::min(next.rows, (t.cy1 + 1) / 2); ++y) {
-        float* row = next.ptr<float>(y);
-        const float* in = level + static_cast<size_t>(2 * y - t.ry0) * stride;
-        for (int x = t.cx0 / 2; x < std::min(next.cols, (t.cx1 + 1) / 2); ++x) {
-          row[x] = in[2 * x - t.rx0];
-        }
-      }
+      CollectOctave(sift, frame, options, &detections[o]);
     }
-    collector->AddOctave(&detections);
-    base = next;
+    detected += detections[o].size();
+    if (detected > static_cast<size_t>(options.max_num_features)) break;
   }
+  for (auto& octave : detections) collector->AddOctave(&octave);
 }
 
 // The CPU backend: VLFeat's SIFT, driven as COLMAP 3.8 drives it, so its
@@ -249,10 +358,11 @@ size_t EstimateSiftBytes(int width, int height,
     space_w = std::min(space_w, one_tile);
     space_h = std::min(space_h, one_tile);
   }
-  // Bytes a pixel: 4 decoding (colour + grey); 9 for the detection image
-  // (bytes, floats, the stitched next octave); 88 for VLFeat's scale space
-  // (6 Gaussian, 5 DoG, 10 gradient levels and a buffer, floats).
-  const double bytes = 4.0 * width * height + 9.0 * detect_w * detect_h +
+  // Bytes a pixel: 4 decoding (colour + grey); 11 for the detection image
+  // (bytes, floats, and the stitched bases of the octaves after the first,
+  // 4 x (1 + 1/4 + ...)); 88 for VLFeat's scale space (6 Gaussian, 5 DoG,
+  // 10 gradient levels and a buffer, floats).
+  const double bytes = 4.0 * width * height + 11.0 * detect_w * detect_h +
                        88.0 * space_w * space_h;
   return static_cast<size_t>(bytes);
 }

@@ -35,6 +35,10 @@ struct SiftExtractionOptions {
   // but a bounded scale space (88 bytes a pixel); 0: whole octaves, as
   // COLMAP (1.9 GB for an image detected at 3200x1800).
   int tile_size = 1024;
+  // The CPU path's scale space, gradients and descriptors by vectorised
+  // loops (feature/vlfeat_dense.h) with VLFeat's values bit for bit; false:
+  // VLFeat's own loops, several times slower.
+  bool vectorized = true;
 
   void Check() const;  // throws std::invalid_argument
 };

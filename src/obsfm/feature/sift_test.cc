@@ -141,6 +141,39 @@ TEST(Sift, TiledOctavesEqualWholeOctaves) {
   }
 }
 
+// The vectorised stages against VLFeat's own loops through the whole
+// extractor: whole and tiled octaves, first octaves -1 and 0, and option
+// sets alternating on one thread (its VLFeat filter is reused across
+// images and must take each image's thresholds).
+TEST(Sift, VectorizedStagesGiveVlfeatsFeaturesExactly) {
+  const cv::Mat grey = ReadGreyImage(kImage);
+  for (const int tile_size : {0, 256, 1024}) {
+    for (const int first_octave : {-1, 0}) {
+      for (const double peak : {0.02 / 3, 0.02}) {
+        SiftExtractionOptions vlfeat;
+        vlfeat.tile_size = tile_size;
+        vlfeat.first_octave = first_octave;
+        vlfeat.peak_threshold = peak;
+        vlfeat.vectorized = false;
+        SiftExtractionOptions vectorized = vlfeat;
+        vectorized.vectorized = true;
+        const Features a = Extract(grey, vlfeat);
+        const Features b = Extract(grey, vectorized);
+        ASSERT_GT(a.keypoints.size(), 100u);
+        ASSERT_EQ(a.keypoints.size(), b.keypoints.size())
+            << "tile " << tile_size << " octave " << first_octave;
+        for (size_t i = 0; i < a.keypoints.size(); ++i) {
+          const FeatureKeypoint &p = a.keypoints[i], &q = b.keypoints[i];
+          ASSERT_TRUE(p.x == q.x && p.y == q.y && p.a11 == q.a11 &&
+                      p.a12 == q.a12 && p.a21 == q.a21 && p.a22 == q.a22)
+              << "keypoint " << i << " tile " << tile_size;
+        }
+        EXPECT_TRUE(a.descriptors == b.descriptors);
+      }
+    }
+  }
+}
+
 // Matches of the image against a copy warped by a known homography: most
 // ratio-test + cross-check matches must agree with it within 3 px.
 TEST(Sift, MatchesUnderAKnownHomography) {

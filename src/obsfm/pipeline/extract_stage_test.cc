@@ -156,20 +156,20 @@ TEST_F(ExtractStageTest, BadImagesAreSkippedAndListed) {
 TEST(ExtractMemory, ThreadsFitTheBudget) {
   SiftExtractionOptions sift;
   // 4000x2250 is detected at 3200x1800; its octaves are tiled in 1024 px
-  // cores with 82 px margins: decode 4 B x 9 Mpx, detection image 9 B x
+  // cores with 82 px margins: decode 4 B x 9 Mpx, detection image 11 B x
   // 5.76 Mpx, one tile's scale space 88 B x 1188^2.
   EXPECT_EQ(EstimateSiftBytes(4000, 2250, sift),
-            size_t(4.0 * 9e6 + 9.0 * 5.76e6 + 88.0 * 1188 * 1188));
+            size_t(4.0 * 9e6 + 11.0 * 5.76e6 + 88.0 * 1188 * 1188));
   // 640x360 upsampled is 1280x720: its first octave is 1188 x 720.
   EXPECT_EQ(EstimateSiftBytes(640, 360, sift),
-            size_t(4.0 * 230400 + 9.0 * 230400 + 88.0 * 1188 * 720));
+            size_t(4.0 * 230400 + 11.0 * 230400 + 88.0 * 1188 * 720));
   sift.first_octave = 0;
   EXPECT_EQ(EstimateSiftBytes(640, 360, sift),
-            size_t(4.0 * 230400 + 9.0 * 230400 + 88.0 * 640 * 360));
+            size_t(4.0 * 230400 + 11.0 * 230400 + 88.0 * 640 * 360));
   sift.first_octave = -1;
   sift.tile_size = 0;  // whole octaves, as COLMAP
   EXPECT_EQ(EstimateSiftBytes(4000, 2250, sift),
-            size_t(4.0 * 9e6 + 9.0 * 5.76e6 + 88.0 * 6400 * 3600));
+            size_t(4.0 * 9e6 + 11.0 * 5.76e6 + 88.0 * 6400 * 3600));
   EXPECT_EQ(ThreadsWithinMemory(16, 2000, 9000), 4);
   EXPECT_EQ(ThreadsWithinMemory(2, 2000, 9000), 2);
   EXPECT_EQ(ThreadsWithinMemory(8, 20000, 9000), 1);  // never zero
