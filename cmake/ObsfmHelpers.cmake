@@ -31,6 +31,21 @@ function(obsfm_add_test module name)
   endif()
 endfunction()
 
+# obsfm_add_emulated_test(MODULE NAME CPU): the test program MODULE_NAME run
+# again on an emulated CPU model (tools/run_on_cpu.sh: qemu-user), as
+# MODULE/NAME_on_CPU, for the clones of run-time dispatched loops that this
+# machine's CPU would not pick.
+function(obsfm_add_emulated_test module name cpu)
+  if(NOT OBSFM_BUILD_TESTS)
+    return()
+  endif()
+  add_test(NAME ${module}/${name}_on_${cpu}
+           COMMAND ${PROJECT_SOURCE_DIR}/tools/run_on_cpu.sh ${cpu}
+                   $<TARGET_FILE:${module}_${name}>)
+  set_tests_properties(${module}/${name}_on_${cpu} PROPERTIES TIMEOUT 600
+                       SKIP_RETURN_CODE 77)
+endfunction()
+
 # gaussian_blur -> GaussianBlur (names of embedded symbols).
 function(obsfm_camel_case out_var name)
   set(symbol "")

@@ -20,6 +20,7 @@ PACKAGES=(
   libexiv2-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libvlfeat-dev clang libclang-rt-14-dev
   openmpi-bin libopenmpi-dev
+  qemu-user
   colmap chromium
 )
 

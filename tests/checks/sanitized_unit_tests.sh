@@ -14,8 +14,12 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_strin
 # same test programs run the same code.
 export GTEST_FILTER=${GTEST_FILTER:--IncrementalMapper.ASparsePairSetOrientsEveryImage:GlobalMapper.ObliqueBlockAsAccurateAsIncremental}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+# Not the runs on emulated CPUs (NAME_on_CPU): the sanitizers' shadow
+# memory is not qemu-user's to map.
 if [[ $# -gt 0 ]]; then
-  ctest --test-dir "$CHECK_BUILD" --output-on-failure --no-tests=error -R "^$1/"
+  ctest --test-dir "$CHECK_BUILD" --output-on-failure --no-tests=error -R "^$1/" \
+    -E '_on_[A-Za-z]+$'
 else
-  ctest --test-dir "$CHECK_BUILD" --output-on-failure -E '^(tests|host|checks)/'
+  ctest --test-dir "$CHECK_BUILD" --output-on-failure \
+    -E '^(tests|host|checks)/|_on_[A-Za-z]+$'
 fi

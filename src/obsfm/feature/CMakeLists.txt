@@ -17,3 +17,6 @@ obsfm_add_test(feature sift_numerics_test SRCS sift_numerics_test.cc
 
 obsfm_add_test(feature vlfeat_dense_test SRCS vlfeat_dense_test.cc
   DEPS obsfm_feature)
+# The baseline and AVX2 clones of the vectorised loops, bit for bit too.
+obsfm_add_emulated_test(feature vlfeat_dense_test Nehalem)
+obsfm_add_emulated_test(feature vlfeat_dense_test Haswell)
