@@ -101,6 +101,9 @@ int Main(int argc, char** argv) {
   std::string path, sizes_flag = "1000x750,2000x1500,3200x2400";
   app.add_option("image", path, "an image, resized to each size")->required();
   app.add_option("--sizes", sizes_flag, "WxH list");
+  bool vlfeat_rows = true;
+  app.add_flag("!--no-vlfeat-loops", vlfeat_rows,
+               "leave out the rows of VLFeat's own loops");
   CLI11_PARSE(app, argc, argv);
   cv::Mat grey;
   try {
@@ -139,13 +142,15 @@ int Main(int argc, char** argv) {
                reference.keypoints.size());
     fmt::print("  cpu {} threads        {:7.3f} s an image\n", threads,
                SecondsAnImage(*cpu, image, threads));
-    const Features loops = Run(*cpu_vlfeat, image, &s);
-    fmt::print(
-        "  vlfeat loops 1 thread{:7.3f} s  {} features, {} identical "
-        "(keypoint and descriptor bytes)\n",
-        s, loops.keypoints.size(), Identical(reference, loops));
-    fmt::print("  vlfeat loops {} threads{:6.3f} s an image\n", threads,
-               SecondsAnImage(*cpu_vlfeat, image, threads));
+    if (vlfeat_rows) {
+      const Features loops = Run(*cpu_vlfeat, image, &s);
+      fmt::print(
+          "  vlfeat loops 1 thread{:7.3f} s  {} features, {} identical "
+          "(keypoint and descriptor bytes)\n",
+          s, loops.keypoints.size(), Identical(reference, loops));
+      fmt::print("  vlfeat loops {} threads{:6.3f} s an image\n", threads,
+                 SecondsAnImage(*cpu_vlfeat, image, threads));
+    }
     {
       const auto sift = cv::SIFT::create();
       std::vector<cv::KeyPoint> keypoints;

@@ -35,7 +35,7 @@ step 30 devices "$build/obsfm" devices
 step 180 "parity tests" ctest --test-dir "$build" --output-on-failure \
   -R '^host/'
 step 120 "sift bench" "$build/tools/bench/obsfm_bench_sift" "$image" \
-  --sizes 1536x1024,3200x2400
+  --sizes 1536x1024,3200x2400 --no-vlfeat-loops
 step 120 "matching bench" "$build/tools/bench/obsfm_bench_matching" \
   --sizes 8192 --pairs 32 --backends cpu,vulkan,opencl
 echo "gpu check: $failed step(s) failed"
