@@ -1,5 +1,7 @@
 #include "obsfm/feature/sift.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -178,6 +180,20 @@ namespace {
 // large as the largest tile so far: fresh buffers for each tile would
 // fault in every page of its scale space again (VLFeat's buffers scale
 // with the octave's pixels, whatever the first octave).
+// Asks the kernel for huge pages in a buffer not yet touched, so that
+// faulting in a scale space of some 100 MB takes tens of faults, not tens of
+// thousands (a hint: where transparent huge pages are off, nothing changes).
+void AdviseHugePages(void* buffer, size_t bytes) {
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const uintptr_t begin =
+      (reinterpret_cast<uintptr_t>(buffer) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t end =
+      (reinterpret_cast<uintptr_t>(buffer) + bytes) & ~(kHuge - 1);
+  if (end > begin) {
+    madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  }
+}
+
 class TileFilter {
  public:
   // The filter for a tile of width x height input pixels, in the state
@@ -191,6 +207,12 @@ class TileFilter {
         filter_->S != options.octave_resolution) {
       filter_ = NewVlSift(width, height, 1, first_octave, options);
       capacity_ = pixels;
+      const size_t floats = static_cast<size_t>(pixels) * sizeof(float);
+      const VlSiftFilt* f = filter_.get();
+      AdviseHugePages(f->octave, floats * (f->s_max - f->s_min + 1));
+      AdviseHugePages(f->dog, floats * (f->s_max - f->s_min));
+      AdviseHugePages(f->grad, 2 * floats * (f->s_max - f->s_min));
+      AdviseHugePages(f->temp, floats);
     }
     VlSiftFilt* f = filter_.get();
     f->width = width;
