@@ -29,9 +29,8 @@ CameraIntrinsics IntrinsicsFromColmap(int model,
 // The simplest COLMAP model that holds `in` exactly, SIMPLE_RADIAL at
 // least: SIMPLE_RADIAL (no k2, k3, p1, p2), RADIAL (no k3, p1, p2), OPENCV
 // (no k3), else FULL_OPENCV. COLMAP refines every parameter of the model it
-// is given: FULL_OPENCV cameras without a known distortion made its mapper
-// re-initialise 85 times on a 40-image block; SIMPLE_RADIAL oriented 32
-// (issue 15's report).
+// is given, and FULL_OPENCV cameras without a known distortion leave its
+// mapper re-initialising where SIMPLE_RADIAL orients the block.
 CameraModelId SimplestColmapModel(const CameraIntrinsics& in);
 
 // The model an exported camera gets: `preferred` (a CameraModelId, say its

@@ -98,7 +98,7 @@ void CheckAgainstIncremental(const SyntheticScene& scene, bool focal_observable,
   }
 }
 
-// The block: five-camera oblique rig, 10 % wrong matches in every
+// A five-camera oblique rig, 10 % wrong matches in every
 // pair, 2 m GNSS noise, 2 deg attitude noise.
 // Each image's three strongest pairs (about MST-Expansion's density; every
 // pair would make the sanitized build's run of this test minutes long).
@@ -125,9 +125,8 @@ SyntheticSceneOptions SparseNadirBlock(int strips, int exposures) {
 // the strips apart). The flat nadir block leaves tilt, focal length and
 // height trading off, and each mapper settles in one of two solutions by
 // the build's rounding: about 0.05 m and 0.055 deg, or 0.075 m and 0.15 to
-// 0.19 deg from the truth (session 20, GCC: global 0.049 m 0.056 deg,
-// incremental 0.079 m 0.186 deg; Clang with sanitizers: global 0.072 m
-// 0.150 deg, incremental 0.049 m 0.053 deg). Either is a tie: the global
+// 0.19 deg from the truth, and GCC and Clang builds land the two mappers in
+// different ones. Either is a tie: the global
 // mapper within 30 % of the incremental one or in the worse of the two.
 TEST(GlobalMapper, SparseNadirBlockAsAccurateAsIncremental) {
   CheckAgainstIncremental(MakeSyntheticScene(SparseNadirBlock(4, 12)), false,

@@ -152,7 +152,7 @@ void CheckIterativeSolverMatchesDense(const Reconstruction& mapped,
   }
 }
 
-// The synthetic check: a five-camera oblique block, sigma 0.5 px,
+// A five-camera oblique block, sigma 0.5 px,
 // 10 % wrong matches in every pair, focal priors 2 % off, no distortion prior.
 TEST(IncrementalMapper, SyntheticObliqueBlockIsRecovered) {
   SyntheticSceneOptions options;

@@ -36,7 +36,7 @@ struct Case {
   double observed[2];
 };
 
-// A strongly distorted lens (the k of issue 14's rig), random poses and
+// A strongly distorted lens (a rig's real k), random poses and
 // points in front of the camera out to the image corners.
 Case RandomCase(std::mt19937& rng) {
   std::uniform_real_distribution<double> u(-1, 1);

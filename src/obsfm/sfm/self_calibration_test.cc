@@ -28,7 +28,7 @@ TEST(SelfCalibration, RadialDistortionMustNotFoldBeforeTheCorner) {
   EXPECT_TRUE(RadialDistortionIsMonotonic(k));
   k.k1 = -0.6;
   EXPECT_FALSE(RadialDistortionIsMonotonic(k));
-  // The factory lens (1200 x 900, f 935): 1 + 3 k1 r^2 + 5 k2 r^4 +
+  // A factory lens (1200 x 900, f 935): 1 + 3 k1 r^2 + 5 k2 r^4 +
   // 7 k3 r^6 = 1.11 at the corner; monotonic.
   CameraIntrinsics factory = Camera(1200, 900, 935);
   factory.k1 = 0.178;
