@@ -7,6 +7,10 @@
 # Without qemu-x86_64 the test reads as skipped (exit 77), or fails when
 # OBSFM_FAIL_ON_SKIP is set, as CI sets it.
 set -euo pipefail
+if (($# < 2)); then
+  echo "usage: $0 CPU PROGRAM [ARG...]" >&2
+  exit 2
+fi
 cpu=$1
 shift
 if ! command -v qemu-x86_64 > /dev/null; then

@@ -33,9 +33,12 @@ VlSiftPtr NewVlSift(int width, int height, int num_octaves, int first_octave,
   return sift;
 }
 
+// The first octave's levels up to `last_level` (VLFeat's own loops build
+// them all).
 int FirstOctave(VlSiftFilt* sift, const float* image,
-                const SiftExtractionOptions& options) {
-  return options.vectorized ? ProcessFirstOctave(sift, image)
+                const SiftExtractionOptions& options,
+                int last_level = INT_MAX) {
+  return options.vectorized ? ProcessFirstOctave(sift, image, last_level)
                             : vl_sift_process_first_octave(sift, image);
 }
 
@@ -255,11 +258,10 @@ VlSiftFilt* BuildTile(const cv::Mat& image, const cv::Mat& base,
       sift->sigman = sift->sigma0 * std::pow(sift->sigmak, sift->s_min);
     }
   }
-  const int status =
-      options.vectorized
-          ? ProcessFirstOctave(sift, pixels.ptr<float>(), last_level)
-          : vl_sift_process_first_octave(sift, pixels.ptr<float>());
-  return status == VL_ERR_OK ? sift : nullptr;
+  return FirstOctave(sift, pixels.ptr<float>(), options, last_level) ==
+                 VL_ERR_OK
+             ? sift
+             : nullptr;
 }
 
 // The tile's core of level s_best sampled at even pixels into the next
@@ -309,8 +311,8 @@ void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
   for (int o = n - 1; o >= 0; --o) {
     const SiftOctave& octave = octaves[o];
     for (const SiftTile& t : octave.tiles) {
-      VlSiftFilt* sift = BuildTile(image, bases[o], octave, t, options,
-                                   std::numeric_limits<int>::max(), &filter);
+      VlSiftFilt* sift =
+          BuildTile(image, bases[o], octave, t, options, INT_MAX, &filter);
       if (!sift) continue;
       TileFrame frame;
       frame.octave_x0 = t.rx0;

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <climits>
+
 extern "C" {
 #include <vl/sift.h>
 }
@@ -19,7 +21,7 @@ namespace obsfm {
 // unbuilt when it is below s_max (for a base that needs only the lower
 // ones). Returns VL_ERR_OK or VL_ERR_EOF.
 int ProcessFirstOctave(VlSiftFilt* f, const float* image,
-                       int last_level = 1 << 30);
+                       int last_level = INT_MAX);
 
 // vl_sift_process_next_octave.
 int ProcessNextOctave(VlSiftFilt* f);
@@ -29,9 +31,10 @@ int ProcessNextOctave(VlSiftFilt* f);
 void Detect(VlSiftFilt* f);
 
 // VLFeat's update_gradient: the current octave's gradient magnitudes and
-// angles, levels s_min + 1 .. s_max - 2, into f->grad; VLFeat's own
-// orientation call then finds them up to date.
-void UpdateGradient(VlSiftFilt* f);
+// angles, levels s_min + 1 .. s_max - 2, into f->grad (VLFeat's own calls
+// then find them up to date). False, with nothing written, for octaves
+// below VLFeat's minimum size (2 x 2), which are left to VLFeat's calls.
+bool UpdateGradient(VlSiftFilt* f);
 
 // vl_sift_calc_keypoint_orientations: up to 4 angles of keypoint k of the
 // current octave; returns how many.

@@ -201,11 +201,10 @@ bool PrepareDescriptor(VlSiftFilt* f, const VlSiftKeypoint* k, double angle0,
       wd.yi >= h - 1 || si < f->s_min + 1 || si > f->s_max - 2) {
     return false;
   }
-  if (f->grad_o != f->o_cur && (w < 2 || h < 2)) {
+  if (!UpdateGradient(f)) {
     vl_sift_calc_keypoint_descriptor(f, descriptor, k, angle0);
     return false;
   }
-  UpdateGradient(f);
   const float wsigma = static_cast<float>(f->windowSize);
   wd.two_wsigma2 = 2.0 * wsigma * wsigma;
   wd.expn = Expn().values;
@@ -338,10 +337,8 @@ int CalcKeypointOrientations(VlSiftFilt* f, double angles[4],
       si > f->s_max - 2) {
     return 0;
   }
-  if (f->grad_o != f->o_cur && (w < 2 || h < 2)) {
+  if (!UpdateGradient(f))
     return vl_sift_calc_keypoint_orientations(f, angles, k);
-  }
-  UpdateGradient(f);
   double hist[kOrientationBins] = {};
   const float* pt = f->grad + 2 * xi + 2 * static_cast<size_t>(w) * yi +
                     2 * static_cast<size_t>(w) * h * (si - f->s_min - 1);

@@ -376,12 +376,11 @@ int ProcessFirstOctave(VlSiftFilt* f, const float* image, int last_level) {
 int ProcessNextOctave(VlSiftFilt* f) {
   if (f->o_cur == f->o_min + f->O - 1) return VL_ERR_EOF;
   const int s_best = std::min(f->s_min + f->S, f->s_max);
-  const int w = f->octave_width, h = f->octave_height;
+  const int w = f->octave_width;
   const int w2 = ShiftLeft(f->width, -(f->o_cur + 1));
   const int h2 = ShiftLeft(f->height, -(f->o_cur + 1));
   // Level s_best lies three levels after level s_min: no overlap.
   Downsample(Level(f, s_best), w, w2, h2, 1, Level(f, f->s_min));
-  (void)h;
   f->o_cur += 1;
   f->nkeys = 0;
   f->octave_width = w2;
@@ -433,14 +432,10 @@ void Detect(VlSiftFilt* f) {
   f->nkeys = static_cast<int>(kept - f->keys);
 }
 
-void UpdateGradient(VlSiftFilt* f) {
-  if (f->grad_o == f->o_cur) return;
+bool UpdateGradient(VlSiftFilt* f) {
+  if (f->grad_o == f->o_cur) return true;
   const int w = f->octave_width, h = f->octave_height;
-  if (w < 2 || h < 2) {
-    // Below VLFeat's minimum octave: its own routine, called through the
-    // orientation, as it would be.
-    return;
-  }
+  if (w < 2 || h < 2) return false;  // below VLFeat's minimum octave
   const size_t plane = static_cast<size_t>(w) * h;
   for (int s = f->s_min + 1; s <= f->s_max - 2; ++s) {
     const float* src = Level(f, s);
@@ -454,6 +449,7 @@ void UpdateGradient(VlSiftFilt* f) {
     }
   }
   f->grad_o = f->o_cur;
+  return true;
 }
 
 }  // namespace obsfm
