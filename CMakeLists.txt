@@ -25,7 +25,7 @@ if(OBSFM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 # The libFuzzer targets (fuzz/), also named by the checks of tests/.
-set(OBSFM_FUZZ_TARGETS pos_reader rig gcp_reader pair_list exif_xmp)
+set(OBSFM_FUZZ_TARGETS pos_reader rig gcp_reader pair_list exif_xmp database)
 if(OBSFM_FUZZ)
   # The libraries instrumented for coverage; the targets link libFuzzer.
   add_compile_options(-fsanitize=fuzzer-no-link)

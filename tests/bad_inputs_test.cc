@@ -2,12 +2,16 @@
 // files, the command, the exit code and message expected, and that nothing
 // was written where the command refused and no input file was changed.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
+#include <cmath>
 #include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -74,7 +78,83 @@ struct Row {
   std::string message;  // expected in the output
   std::string absent;   // must not exist afterwards (relative), or ""
   std::function<void(const fs::path&)> prepare = nullptr;  // more setup
+  // The input put right: the same command then succeeds and says
+  // `rerun_message` (a row without it is not rerun).
+  std::function<void(const fs::path&)> fix = nullptr;
+  std::string rerun_message = "";
 };
+
+// SQL on a row's database (the sqlite3 shell: no foreign-key checks, as a
+// damaged or hand-edited file has none).
+void Sql(const fs::path& d, const std::string& sql) {
+  const obsfm::CommandResult r = obsfm::RunCommand(
+      "sqlite3 " + (d / "db.db").string() + " \"" + sql + "\"");
+  ASSERT_EQ(r.code, 0) << sql << "\n" << r.out;
+}
+
+void Obsfm(const fs::path& d, const std::string& args) {
+  std::string line = std::string(OBSFM_BINARY) + " -v 0 " + args;
+  for (size_t at; (at = line.find("{d}")) != std::string::npos;) {
+    line.replace(at, 3, d.string());
+  }
+  const obsfm::CommandResult r = obsfm::RunCommand(line);
+  ASSERT_EQ(r.code, 0) << line << "\n" << r.out;
+}
+
+// The three images' features at 320 px, and for `matched` their pairs.
+const std::string kExtract =
+    "extract --images {d}/img --database {d}/db.db --max-image-size 320";
+const std::string kMatch = "match --database {d}/db.db --pairs {d}/pl.txt";
+const std::string kMap =
+    "map --database {d}/db.db --images {d}/img --out "
+    "{d}/out";
+const std::string kMapNoImages =
+    "map --database {d}/db.db --images {d} --out {d}/out";
+const char* kThreePairs =
+    "DJI_0018.JPG DJI_0019.JPG\nDJI_0018.JPG DJI_0020.JPG\n"
+    "DJI_0019.JPG DJI_0020.JPG\n";
+std::function<void(const fs::path&)> Extracted(
+    const std::string& then_sql, bool matched = false,
+    const std::string& extract = kExtract) {
+  return [then_sql, matched, extract](const fs::path& d) {
+    Obsfm(d, extract);
+    if (matched) Obsfm(d, kMatch);
+    if (!then_sql.empty()) Sql(d, then_sql);
+  };
+}
+std::vector<std::pair<std::string, std::string>> WithPairs(
+    std::vector<std::pair<std::string, std::string>> files) {
+  files.push_back({"pl.txt", kThreePairs});
+  return files;
+}
+void SetFirstKeypointX(const fs::path& d, int64_t image_id, float x) {
+  obsfm::Database db = obsfm::Database::Open((d / "db.db").string());
+  obsfm::FeatureKeypoints keypoints = db.ReadKeypoints(image_id);
+  keypoints.at(0).x = x;
+  db.WriteKeypoints(image_id, keypoints);
+}
+// Five images (the fewest of these that give a model) and their ten pairs.
+std::vector<std::pair<std::string, std::string>> FiveImages(
+    const std::string& extra_name = "", const std::string& extra = "") {
+  std::vector<std::pair<std::string, std::string>> files =
+      Folder(extra_name, extra);
+  std::string pairs;
+  for (int a = 18; a <= 22; ++a) {
+    if (a >= 21) {
+      const std::string name = "DJI_00" + std::to_string(a) + ".JPG";
+      files.push_back({"img/" + name, Original(name)});
+    }
+    for (int b = a + 1; b <= 22; ++b) {
+      pairs += "DJI_00" + std::to_string(a) + ".JPG DJI_00" +
+               std::to_string(b) + ".JPG\n";
+    }
+  }
+  files.push_back({"pl.txt", pairs});
+  return files;
+}
+const char* kImage19 =
+    "(SELECT image_id FROM images WHERE name = "
+    "'DJI_0019.JPG')";
 
 std::vector<Row> PosRows() {
   const std::string rig = kRig;
@@ -384,10 +464,203 @@ std::vector<Row> DatabaseRows() {
   };
 }
 
+std::vector<Row> FeatureRows() {
+  const std::string no_keypoints =
+      std::string("DELETE FROM keypoints WHERE image_id = ") + kImage19;
+  const std::string no_descriptors =
+      std::string("DELETE FROM descriptors WHERE image_id = ") + kImage19;
+  const auto reextract = [](const fs::path& d) { Obsfm(d, kExtract); };
+  const auto blob = [&](const std::string& name, const std::string& sql,
+                        const std::string& message, const std::string& fix) {
+    return Row{name,           WithPairs(Folder("", "")),
+               kMatch,         2,
+               message,        "",
+               Extracted(sql), [fix](const fs::path& d) { Sql(d, fix); },
+               "pairs: 3 ("};
+  };
+  return {
+      Row{"match: pairs of an image not extracted yet wait, none stored",
+          WithPairs(Folder("", "")), kMatch, 2,
+          "db.db: 2 pairs wait for the features of 1 images not extracted yet "
+          "(DJI_0019.JPG)",
+          "", Extracted(no_keypoints + "; " + no_descriptors), reextract,
+          "pairs: 3 (2 matched now, 1 already done)"},
+      Row{"match: keypoints without descriptors wait",
+          WithPairs(Folder("", "")), kMatch, 2,
+          "2 pairs wait for the features of 1 images", "",
+          Extracted(no_descriptors), reextract,
+          "pairs: 3 (2 matched now, 1 already done)"},
+      Row{"match: pairs of an image extraction skipped are left out",
+          {{"p.csv", kPosJpg},
+           {"r.json", kRig},
+           {"img/a.jpg", Jpeg(600, 400)},
+           {"img/b.jpg", Jpeg(600, 400)},
+           {"img/c.jpg", Jpeg(300, 200)},
+           {"pl.txt", "a.jpg b.jpg\na.jpg c.jpg\n"}},
+          kMatch,
+          0,
+          "left out: 1 pairs of images skipped at extraction\n  c.jpg: 300 x "
+          "200 px",
+          "",
+          [](const fs::path& d) {
+            Obsfm(d,
+                  "extract --images {d}/img --database {d}/db.db --pos "
+                  "{d}/p.csv --rig {d}/r.json");
+          }},
+      blob("match: keypoints rows 2^31-1",
+           "UPDATE keypoints SET rows = 2147483647 WHERE image_id = 1",
+           "db.db: keypoints of image 1: rows=2147483647, cols=6 do not fit "
+           "its blob of",
+           "UPDATE keypoints SET rows = length(data) / 24"),
+      blob("match: keypoints rows -5",
+           "UPDATE keypoints SET rows = -5 WHERE image_id = 1",
+           "db.db: keypoints of image 1: rows=-5, cols=6 do not fit",
+           "UPDATE keypoints SET rows = length(data) / 24"),
+      blob("match: keypoints of 3 columns",
+           "UPDATE keypoints SET cols = 3 WHERE image_id = 2",
+           "db.db: keypoints of image 2: 3 columns (COLMAP writes 2, 4 or 6)",
+           "UPDATE keypoints SET cols = 6"),
+      Row{"match: a NaN keypoint", WithPairs(Folder("", "")), kMatch, 2,
+          "db.db: keypoints of image 3: keypoint 0 holds nan", "",
+          [](const fs::path& d) {
+            Obsfm(d, kExtract);
+            SetFirstKeypointX(d, 3, std::nanf(""));
+          },
+          [](const fs::path& d) {
+            Sql(d, "DELETE FROM keypoints WHERE image_id = 3");
+            Obsfm(d, kExtract);
+          },
+          "pairs: 3 ("},
+      blob("match: descriptors rows past their blob",
+           "UPDATE descriptors SET rows = rows + 1 WHERE image_id = 2",
+           "db.db: descriptors of image 2: rows=",
+           "UPDATE descriptors SET rows = length(data) / 128"),
+      blob("match: an image naming no camera",
+           "UPDATE images SET camera_id = 99 WHERE image_id = 2",
+           "db.db: image \"DJI_0019.JPG\" names camera 99, which the cameras "
+           "table does not hold",
+           "UPDATE images SET camera_id = 1"),
+      blob("match: a camera of 0 x 0 px", "UPDATE cameras SET width = 0",
+           "db.db: camera 1 is 0 x 360 px", "UPDATE cameras SET width = 640"),
+      Row{"map: two-view geometry rows past its blob", FiveImages(), kMap, 2,
+          "db.db: two-view geometry of images 1 and 3: rows=", "",
+          Extracted("UPDATE two_view_geometries SET rows = rows + 7 WHERE "
+                    "pair_id = 2147483650",
+                    true, "extract --images {d}/img --database {d}/db.db"),
+          [](const fs::path& d) {
+            Sql(d, "UPDATE two_view_geometries SET rows = length(data) / 8");
+          },
+          "images: "},
+      Row{"map: a 0-byte database",
+          {{"db.db", ""}},
+          kMapNoImages,
+          2,
+          "db.db: is empty (0 bytes), not a database",
+          "out/summary.json"},
+      Row{"match: a 0-byte database is left as it is",
+          {{"db.db", ""}, {"pl.txt", "a b\n"}},
+          kMatch,
+          2,
+          "db.db: is empty (0 bytes)",
+          ""},
+      Row{"map: an SQLite file without COLMAP's tables",
+          {},
+          kMapNoImages,
+          2,
+          "db.db: is an SQLite file without COLMAP's tables",
+          "",
+          [](const fs::path& d) { Sql(d, "CREATE TABLE notes (a TEXT)"); }},
+      Row{"map: a database without images",
+          {},
+          kMapNoImages,
+          2,
+          "db.db: holds no images",
+          "out/summary.json",
+          [](const fs::path& d) {
+            obsfm::Database::Open((d / "db.db").string());
+          }},
+      Row{"run: blank images give no model: exit 3 with the reason",
+          {{"img/a.jpg", Jpeg(600, 400)},
+           {"img/b.jpg", Jpeg(600, 400)},
+           {"img/c.jpg", Jpeg(600, 400)}},
+          "run --images {d}/img --out {d}/out",
+          3,
+          "error: no model: ",
+          ""},
+      Row{"run: a name that is not UTF-8 is skipped by name",
+          FiveImages("bad\xff.JPG", Original("DJI_0023.JPG")),
+          "run --images {d}/img --out {d}/out", 0,
+          "img/bad\\xff.JPG: the image name is not UTF-8", ""},
+  };
+}
+
+// A rendered block's run, and its GCP file as g.txt with `edit` applied to
+// each observation line's fields (x y z px py image gcp role).
+std::function<void(const fs::path&)> DemoWithGcps(
+    const std::function<void(std::vector<std::string>&)>& edit) {
+  return [edit](const fs::path& d) {
+    Obsfm(d,
+          "demo --strips 2 --exposures 2 --width 320 --height 240 "
+          "--progress 0 --out {d}/demo");
+    const obsfm::TextFile gcps =
+        obsfm::TextFile::Read((d / "demo/block/gcp_list.txt").string());
+    std::string text = gcps.lines.at(0) + "\n";
+    for (size_t i = 1; i < gcps.lines.size(); ++i) {
+      std::vector<std::string> fields;
+      std::istringstream in(gcps.lines[i]);
+      for (std::string f; in >> f;) fields.push_back(f);
+      if (fields.size() >= 7) edit(fields);
+      for (const std::string& f : fields) text += f + " ";
+      text += "\n";
+    }
+    std::ofstream(d / "g.txt") << text;
+  };
+}
+
+std::vector<Row> GcpRows() {
+  const std::string map =
+      "map --database {d}/demo/workspace/database.db --images "
+      "{d}/demo/block/images --pos {d}/demo/block/pos.csv --rig "
+      "{d}/demo/block/rig.json --gcp {d}/g.txt --out {d}/out";
+  const auto restore = [](const fs::path& d) {
+    fs::copy_file(d / "demo/block/gcp_list.txt", d / "g.txt",
+                  fs::copy_options::overwrite_existing);
+  };
+  // Every GCP at the first one's position.
+  auto first = std::make_shared<std::vector<std::string>>();
+  return {
+      Row{"map: GCPs given one position are refused",
+          {},
+          map,
+          2,
+          "is given the position of GCP 'gcp01' (line 2): two points cannot "
+          "lie in one place",
+          "out/summary.json",
+          DemoWithGcps([first](std::vector<std::string>& f) {
+            if (first->empty()) *first = f;
+            std::copy(first->begin(), first->begin() + 3, f.begin());
+          }),
+          restore,
+          "GCP: "},
+      Row{"map: a GCP 1000 km up is refused",
+          {},
+          map,
+          2,
+          "g.txt:2: 114.357 30.5277 1e+06 in WGS84 has a height of 1e+06 m: no "
+          "ground lies there",
+          "out/summary.json",
+          DemoWithGcps([](std::vector<std::string>& f) {
+            if (f[6] == "gcp01") f[2] = "1000000";
+          }),
+          restore,
+          "GCP: "},
+  };
+}
+
 std::vector<Row> AllRows() {
   std::vector<Row> rows;
   for (auto part : {PosRows(), RigRows(), ImageRows(), CliRows(), OutputRows(),
-                    DatabaseRows()}) {
+                    DatabaseRows(), FeatureRows(), GcpRows()}) {
     for (Row& row : part) rows.push_back(std::move(row));
   }
   return rows;
@@ -443,7 +716,9 @@ TEST(BadInputs, EveryRowIsAnsweredAndNothingIsDamaged) {
       EXPECT_NE(error.find(row.message), std::string::npos) << row.name;
       EXPECT_LT(error.size(), 600u) << row.name;
       // Repeated warnings come as one (a header of 100 000 unknown columns).
-      EXPECT_LE(std::count(r.out.begin(), r.out.end(), '\n'), 10) << row.name;
+      if (row.code == 2) {
+        EXPECT_LE(std::count(r.out.begin(), r.out.end(), '\n'), 10) << row.name;
+      }
       EXPECT_EQ(r.out.find("error: "), r.out.size() - error.size())
           << row.name << ": more than one error\n"
           << r.out;
@@ -452,6 +727,16 @@ TEST(BadInputs, EveryRowIsAnsweredAndNothingIsDamaged) {
       EXPECT_FALSE(fs::exists(d / row.absent)) << row.name;
     }
     EXPECT_EQ(Fingerprints(d, inputs), before) << row.name << ": input changed";
+    if (row.fix) {
+      row.fix(d);
+      const obsfm::CommandResult rerun = obsfm::RunCommand(
+          std::string(OBSFM_BINARY) + " -v 1 " + Expand(row.args, d.string()));
+      EXPECT_EQ(rerun.code, 0) << row.name << ", fixed\n" << rerun.out;
+      EXPECT_NE(rerun.out.find(row.rerun_message), std::string::npos)
+          << row.name << ", fixed: expected \"" << row.rerun_message
+          << "\" in\n"
+          << obsfm::EchoText(rerun.out, 2000);
+    }
   }
 }
 

@@ -1,7 +1,9 @@
 // `mpirun -np N obsfm run` on a rendered block: 1, 2 and 3 ranks give the
 // database and the model of a plain run; a rank killed with SIGKILL in the
 // middle of matching fails the run with a message naming it, and a rerun
-// (with another number of ranks) ends with the plain run's database.
+// (with another number of ranks) ends with the plain run's database. Every
+// command ends on every rank, after its work and after a bad flag; a rank
+// that fails before it serves fails the run at once, named on rank 0.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -12,6 +14,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "obsfm/testing/database_contents.h"
 #include "obsfm/util/text_file.h"
@@ -166,6 +170,98 @@ TEST_F(ClusterMpiTest, ARankKilledInMatchingFailsTheRunAndARerunFinishesIt) {
   ASSERT_EQ(rerun.code, 0) << rerun.out;
   EXPECT_EQ(DatabaseDifference(Db(plain), Db(killed)), "");
   EXPECT_EQ(Difference(Summary(plain), Summary(killed), ""), "");
+}
+
+// `obsfm ARGS` under mpirun with `ranks`, killed after `limit_s`: a
+// command that has not ended by then hangs.
+CommandResult Mpirun(int ranks, const std::string& args, int limit_s = 120) {
+  return RunCommand(fmt::format(
+      "timeout -k 5 {} mpirun --oversubscribe --allow-run-as-root -np {} {}",
+      limit_s, ranks, args));
+}
+
+size_t Count(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos;
+       at = text.find(what, at + 1)) {
+    ++n;
+  }
+  return n;
+}
+
+TEST_F(ClusterMpiTest, EveryCommandEndsOnEveryRankAfterWorkAndAfterABadFlag) {
+  const fs::path block = Block(2, 2);
+  const std::string images = (block / "images").string();
+  const std::string priors =
+      fmt::format("--pos {} --rig {}", (block / "pos.csv").string(),
+                  (block / "rig.json").string());
+  const std::string small =
+      "--strips 2 --exposures 2 --width 320 "
+      "--height 240 --progress 0";
+  for (const int ranks : {2, 3}) {
+    const fs::path ws = root_ / fmt::format("np{}", ranks);
+    const std::string db = (ws / "database.db").string();
+    const std::string o = kObsfm + " -v 0 ";
+    const std::vector<std::pair<std::string, std::string>> commands = {
+        {"pairs", fmt::format("--images {} {} --out {}", images, priors,
+                              (ws / "pairs").string())},
+        {"extract", fmt::format("--threads 1 --images {} {} "
+                                "--database {}",
+                                images, priors, db)},
+        {"match", fmt::format("--threads 1 --database {} "
+                              "--pairs {}",
+                              db, (ws / "pairs" / "pairs.txt").string())},
+        {"map", fmt::format("--threads 1 --images {} --database {} --out {}",
+                            images, db, (ws / "map").string())},
+        {"run", fmt::format("--progress 0 --threads 1 --images {} {} --out {}",
+                            images, priors, (ws / "run").string())},
+        {"demo", fmt::format("{} --out {}", small, (ws / "demo").string())},
+        {"eval", fmt::format("{} --methods mst --out {}", small,
+                             (ws / "eval").string())},
+        {"devices", ""},
+    };
+    // Each command's inputs are its predecessors' outputs.
+    for (const auto& [command, args] : commands) {
+      const CommandResult done = Mpirun(ranks, o + command + " " + args);
+      EXPECT_EQ(done.code, 0)
+          << ranks << " ranks, " << command << ": " << done.out;
+      const CommandResult bad =
+          Mpirun(ranks, o + command + " --no-such-flag " + args, 60);
+      EXPECT_NE(bad.code, 124) << ranks << " ranks, " << command << " hung";
+      EXPECT_EQ(bad.code, 2) << bad.out;
+      // Said once, by rank 0.
+      EXPECT_EQ(Count(bad.out, "error: "), 1u) << bad.out;
+      EXPECT_NE(bad.out.find("--no-such-flag"), std::string::npos) << bad.out;
+    }
+    EXPECT_TRUE(fs::exists(ws / "map" / "summary.json")) << ranks;
+    EXPECT_TRUE(fs::exists(ws / "run" / "summary.json")) << ranks;
+  }
+}
+
+TEST_F(ClusterMpiTest, ARankThatCannotSeeTheImagesFailsTheRunAtOnceByName) {
+  const fs::path block = Block(2, 2);
+  const fs::path ws = root_ / "ws";
+  const std::string run = fmt::format(
+      "{} -v 0 run --progress 0 --threads 1 --pos {} --rig {} --out {}", kObsfm,
+      (block / "pos.csv").string(), (block / "rig.json").string(), ws.string());
+  // Rank 1 is given a folder its node does not have.
+  const std::string missing = (root_ / "not-on-this-node").string();
+  const CommandResult failed =
+      Mpirun(2,
+             fmt::format("sh -c 'if [ \"$OMPI_COMM_WORLD_RANK\" = 1 ]; then "
+                         "exec {} --images {}; else exec {} --images {}; fi'",
+                         run, missing, run, (block / "images").string()),
+             60);
+  EXPECT_NE(failed.code, 124) << "hung: " << failed.out;
+  EXPECT_NE(failed.code, 0) << failed.out;
+  EXPECT_NE(failed.out.find("worker 1"), std::string::npos) << failed.out;
+  EXPECT_NE(failed.out.find(missing), std::string::npos) << failed.out;
+  EXPECT_FALSE(DoneStages(ws).count("extract")) << failed.out;
+
+  const CommandResult rerun =
+      Mpirun(2, run + " --images " + (block / "images").string());
+  ASSERT_EQ(rerun.code, 0) << rerun.out;
+  EXPECT_TRUE(DoneStages(ws).count("report")) << rerun.out;
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// End to end on a camera with strong lens distortion (issue 14): a rendered
+// End to end on a camera with strong lens distortion: a rendered
 // single-camera nadir block, 1200 x 900 at f 935 px with the reported
 // factory calibration (k1 0.178, k2 -0.475, k3 0.402), an irregular flight
 // (positions off the plan by N(0, 3 m), attitude N(0, 5 deg) on each angle),
@@ -116,7 +116,7 @@ TEST_F(DistortedLensE2eTest, ARigFocalLength20PercentOffIsFlaggedNotFollowed) {
   EXPECT_TRUE(flagged) << s["warnings"];
 }
 
-// The global mapper (issue 17) on the same database: as the incremental
+// The global mapper on the same database: as the incremental
 // mapper, every image at the true focal length and within 2 GSD.
 TEST_F(DistortedLensE2eTest, TheGlobalMapperOrientsItAtTheTrueFocalLength) {
   ASSERT_EQ(run_.code, 0) << run_.out;

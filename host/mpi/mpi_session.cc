@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace obsfm::host {
 namespace {
@@ -130,11 +131,14 @@ class RankZeroLinks : public WorkerLinks {
 };
 
 // A worker rank's link to rank 0; its threads send, its main thread
-// receives (MPI calls one at a time: MPI_THREAD_SERIALIZED).
+// receives (MPI calls one at a time: MPI_THREAD_SERIALIZED). It remembers
+// whether the stop came, and whether the failure and the last message went.
 class WorkerRankLink : public CoordinatorLink {
  public:
   void Send(uint8_t kind, std::string body) override {
     std::unique_lock<std::mutex> lock(mutex_);
+    failed_sent_ |= kind == kWorkerFailedKind;
+    stopped_sent_ |= kind == kWorkerStoppedKind;
     sends_.Start(0, kind, std::move(body));
     // Waits with the lock released between polls: the main thread goes on
     // receiving (rank 0 may be sending to us at the same time).
@@ -152,15 +156,29 @@ class WorkerRankLink : public CoordinatorLink {
       {
         std::lock_guard<std::mutex> lock(mutex_);
         sends_.Progress();
-        if (TryReceive(0, &m)) return m;
+        if (TryReceive(0, &m)) {
+          stop_received_ |= m.kind == kStopWorkerKind;
+          return m;
+        }
       }
       backoff.Wait();
     }
+  }
+  // The way out of a rank that did not serve to the end: its error, what
+  // rank 0 still sends dropped until the stop, the last message.
+  void End(const std::string& error) {
+    if (stopped_sent_) return;
+    if (!error.empty() && !failed_sent_) {
+      Send(kWorkerFailedKind, error);
+    }
+    while (!stop_received_) Receive();
+    Send(kWorkerStoppedKind, "");
   }
 
  private:
   std::mutex mutex_;
   PendingSends sends_;
+  bool stop_received_ = false, failed_sent_ = false, stopped_sent_ = false;
 };
 
 // Rank 0 stopped by the launcher (a rank died, the job was cancelled):
@@ -200,28 +218,20 @@ class MpiSession : public ClusterSession {
     }
   }
   ~MpiSession() override {
-    if (rank_ == 0) {
-      // Every worker is stopped, whether rank 0 used them or failed first.
-      if (links_) links_->StopLocal();
-      PendingSends stops;
-      for (int r = 1; r < size_; ++r) stops.Start(r, kStopWorkerKind, "");
-      // What workers still send (results of a failed run's work in
-      // flight) is received and dropped until each has said it stopped: a
-      // large send is never left waiting for a receive that will not come.
-      int stopped = 0;
-      Backoff backoff;
-      ClusterMessage m;
-      while (stopped < size_ - 1 || !stops.Progress() ||
-             (links_ && !links_->sends().Progress())) {
-        if (TryReceive(MPI_ANY_SOURCE, &m)) {
-          stopped += m.kind == kWorkerStoppedKind;
-          backoff.Reset();
-        } else {
-          backoff.Wait();
-        }
-      }
+    try {
+      if (!ended_) End("");
+    } catch (const std::exception&) {
+      // MPI failed; finalising is all that is left.
     }
     MPI_Finalize();
+  }
+  std::vector<std::string> End(const std::string& error) override {
+    ended_ = true;
+    if (rank_ > 0) {
+      coordinator_.End(error);
+      return {};
+    }
+    return StopWorkers(error);
   }
   int rank() const override { return rank_; }
   int size() const override { return size_; }
@@ -239,7 +249,37 @@ class MpiSession : public ClusterSession {
   }
 
  private:
+  // Rank 0: every worker is stopped, whether rank 0 used them or failed
+  // first; the failures they report on the way are returned, but for those
+  // that are rank 0's own `error` again (a bad flag fails every rank).
+  std::vector<std::string> StopWorkers(const std::string& error) {
+    if (links_) links_->StopLocal();
+    PendingSends stops;
+    for (int r = 1; r < size_; ++r) stops.Start(r, kStopWorkerKind, "");
+    // What workers still send (results of a failed run's work in flight)
+    // is received and dropped until each has said it stopped: a large send
+    // is never left waiting for a receive that will not come.
+    std::vector<std::string> failures;
+    int stopped = 0;
+    Backoff backoff;
+    ClusterMessage m;
+    while (stopped < size_ - 1 || !stops.Progress() ||
+           (links_ && !links_->sends().Progress())) {
+      if (!TryReceive(MPI_ANY_SOURCE, &m)) {
+        backoff.Wait();
+        continue;
+      }
+      backoff.Reset();
+      stopped += m.kind == kWorkerStoppedKind;
+      if (m.kind == kWorkerFailedKind && m.body != error) {
+        failures.push_back("rank " + std::to_string(m.worker) + ": " + m.body);
+      }
+    }
+    return failures;
+  }
+
   int rank_ = 0, size_ = 1, local_rank_ = 0, local_size_ = 1;
+  bool ended_ = false;
   std::unique_ptr<RankZeroLinks> links_;
   WorkerRankLink coordinator_;
 };

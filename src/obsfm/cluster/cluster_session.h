@@ -1,6 +1,8 @@
 #pragma once
 
 #include <functional>
+#include <string>
+#include <vector>
 
 #include "obsfm/cluster/links.h"
 
@@ -24,6 +26,14 @@ class ClusterSession {
       const std::function<void(CoordinatorLink&)>& serve) = 0;
   // Ranks > 0: rank 0.
   virtual CoordinatorLink& Coordinator() = 0;
+  // This rank's way out, whatever the command did (served, failed before
+  // serving, had nothing to serve): called once on every rank, with the
+  // rank's error (empty when none). Rank 0 stops every worker and returns
+  // the errors the worker ranks reported and it did not receive in the run
+  // ("rank 2: ..."), its own left out; a worker rank sends its error to
+  // rank 0 and waits to be stopped. No rank can then wait for another that
+  // has left.
+  virtual std::vector<std::string> End(const std::string& error) = 0;
 };
 
 }  // namespace obsfm

@@ -10,6 +10,9 @@
 
 namespace obsfm {
 
+// A worker's failure (text): the coordinator fails the run with it, and a
+// worker rank that failed before serving says so with it.
+inline constexpr uint8_t kWorkerFailedKind = 6;
 // The kind of the message that stops a worker (the session sends it when
 // it ends; the other kinds are the protocol's, pipeline/cluster_protocol.h).
 inline constexpr uint8_t kStopWorkerKind = 7;

@@ -9,6 +9,7 @@
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
 #include "obsfm/pipeline/extract_stage.h"
+#include "obsfm/util/string_util.h"
 
 namespace fs = std::filesystem;
 
@@ -62,7 +63,7 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run,
                  s.images_total, s.images_extracted, s.images_already_done,
                  s.skipped.size());
       for (const auto& [name, why] : s.skipped) {
-        fmt::print("  skipped {}: {}\n", name, why);
+        fmt::print("  skipped {}: {}\n", EchoText(name, 200), why);
       }
       fmt::print(
           "features: {} ({:.0f} per image), backend {}, priors {}\n",

@@ -3,13 +3,17 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
 
 #include "obsfm/pipeline/workspace.h"
 #include "obsfm/scene/colmap_camera.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
+#include "obsfm/util/text_file.h"
 
 namespace fs = std::filesystem;
 
@@ -137,8 +141,7 @@ void MakeOutputFolder(const std::string& out, const std::string& allowed) {
                       EchoText(name, 60)));
     }
   }
-  fs::create_directories(out, ec);
-  if (ec) throw InputError(out, 0, "cannot create folder: " + ec.message());
+  CreateWritableFolder(out);
 }
 
 void AddSelfCalibrationFlags(CLI::App* cmd, IncrementalMapperOptions& m) {
@@ -252,11 +255,57 @@ void AddBlockFlags(CLI::App* cmd, SyntheticBlockOptions& block) {
       ->capture_default_str();
 }
 
-void PrintRunSummary(const RunSummary& s) {
-  for (const std::string& w : s.warnings) {
+namespace {
+
+constexpr char kNoModel[] = "no model: ";
+
+}  // namespace
+
+void PrintWarnings(const std::vector<std::string>& warnings) {
+  for (const std::string& w : warnings) {
+    // ThrowIfNoModel says it as the error.
+    if (w.rfind(kNoModel, 0) == 0) continue;
     fmt::print(stderr, "warning: {}\n", w);
   }
+}
+
+void ThrowIfNoModel(size_t models,
+                    const std::map<std::string, std::string>& unregistered,
+                    const std::vector<std::string>& warnings) {
+  if (models > 0) return;
+  // The mapper's most common reason for leaving an image out says why.
+  std::map<std::string, size_t> reasons;
+  for (const auto& [name, why] : unregistered) ++reasons[why];
+  const auto top = std::max_element(
+      reasons.begin(), reasons.end(),
+      [](const auto& a, const auto& b) { return a.second < b.second; });
+  std::string why = "too few verified matches to initialise";
+  for (const std::string& w : warnings) {
+    if (w.rfind(kNoModel, 0) == 0) why = w.substr(sizeof(kNoModel) - 1);
+  }
+  if (top != reasons.end()) {
+    why = fmt::format("{} of {} images: {}", top->second, unregistered.size(),
+                      top->first);
+  }
+  throw NoResultError(fmt::format(
+      "no model: no image could be oriented ({}); what was computed is "
+      "kept, summary.json says more",
+      why));
+}
+
+void ThrowIfNoModel(const MapSummary& map) {
+  ThrowIfNoModel(map.models.size(), map.unregistered, map.warnings);
+}
+
+void PrintRunSummary(const RunSummary& s) {
+  PrintWarnings(s.warnings);
   fmt::print("{}", RunBriefReport(s));
+  // summary.json: also when the map stage was done before.
+  const auto j = nlohmann::json::parse(
+      ReadFileBytes((std::filesystem::path(s.out) / "summary.json").string()));
+  ThrowIfNoModel(j.value("models", nlohmann::json::array()).size(),
+                 j.value("unregistered", std::map<std::string, std::string>()),
+                 j.value("warnings", std::vector<std::string>()));
 }
 
 }  // namespace obsfm::cli

@@ -3,6 +3,7 @@
 // Flag groups several subcommands share (priors, compute backend and device,
 // features, threads, run, block, truth), each declared once.
 #include <CLI/CLI.hpp>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -164,7 +165,15 @@ void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig);
 // eval).
 void AddBlockFlags(CLI::App* cmd, SyntheticBlockOptions& block);
 
-// Warnings and the brief report of a run.
+// Warnings on stderr, one a line.
+void PrintWarnings(const std::vector<std::string>& warnings);
+// NoResultError (exit code 3) with the reason when the map has no model:
+// the commonest of the images' (name: why), else the "no model: " warning.
+void ThrowIfNoModel(size_t models,
+                    const std::map<std::string, std::string>& unregistered,
+                    const std::vector<std::string>& warnings);
+void ThrowIfNoModel(const MapSummary& map);
+// The run's warnings and brief report; NoResultError when it has no model.
 void PrintRunSummary(const RunSummary& s);
 
 }  // namespace obsfm::cli

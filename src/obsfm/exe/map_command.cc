@@ -8,6 +8,7 @@
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
 #include "obsfm/pipeline/map_stage.h"
+#include "obsfm/pipeline/workspace.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/progress.h"
 #include "obsfm/util/timer.h"
@@ -119,6 +120,14 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
         input.truth =
             ReadTruthFile(*truth, truth_rig->empty() ? flags->rig : *truth_rig);
       }
+      // A run's workspace is the run's while it goes on: its lock is taken
+      // (and refused, naming the holder) before anything is written there.
+      FileLock lock;
+      if (std::filesystem::exists(std::filesystem::path(*out) /
+                                  Workspace::kLockName)) {
+        lock = FileLock::Acquire(
+            std::filesystem::path(*out) / Workspace::kLockName, *out);
+      }
       MakeOutputFolder(*out, input.database_path);
       options->num_threads = flags->threads;
       const MapSummary s = MapDatabase(input, *options);
@@ -154,9 +163,7 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
       for (const auto& [name, why] : s.unregistered) {
         fmt::print("  not oriented {}: {}\n", name, why);
       }
-      for (const std::string& w : s.warnings) {
-        fmt::print(stderr, "warning: {}\n", w);
-      }
+      PrintWarnings(s.warnings);
       std::string times;
       for (const auto& [stage, seconds] : s.timings_s) {
         times += fmt::format("{}{} {:.2f} s", times.empty() ? "" : ", ", stage,
@@ -164,6 +171,7 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
       }
       fmt::print("time: {}\n", times);
       fmt::print("wrote {}/sparse/ and {}/summary.json\n", *out, *out);
+      ThrowIfNoModel(s);
       return 0;
     };
   });

@@ -9,6 +9,8 @@
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
 #include "obsfm/pipeline/match_stage.h"
+#include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 
 namespace fs = std::filesystem;
 
@@ -75,6 +77,11 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
       if (role.served) return 0;
       options->workers = role.workers;
       const MatchSummary s = MatchPairs(*database, *pairs, *options);
+      if (s.pairs_total == 0) {
+        throw InputError(*pairs, 0,
+                         "holds no pairs (\"name1 name2\" a line, as "
+                         "COLMAP's pair lists)");
+      }
       fmt::print("pairs: {} ({} matched now, {} already done), {} verified{}\n",
                  s.pairs_total, s.pairs_matched, s.pairs_already_done,
                  s.pairs_verified,
@@ -87,6 +94,13 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
           s.matches, s.inliers,
           s.pairs_verified ? double(s.inliers) / s.pairs_verified : 0.0,
           s.backend);
+      if (s.pairs_left_out > 0) {
+        fmt::print("left out: {} pairs of images skipped at extraction\n",
+                   s.pairs_left_out);
+        for (const auto& [name, why] : s.skipped_images) {
+          fmt::print("  {}: {}\n", EchoText(name, 200), EchoText(why, 300));
+        }
+      }
       if (s.cluster.workers > 0) {
         fmt::print("cluster: {}\n",
                    DescribeTraffic(s.cluster, s.pairs_matched, "pair"));

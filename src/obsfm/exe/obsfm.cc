@@ -1,10 +1,11 @@
 // The obsfm command line: one executable, one subcommand per stage
 // (see shared interfaces spec). Exit codes: 0 success, 2 bad input or usage,
-// 1 any other failure.
+// 3 no result (no model), 1 any other failure.
 #include <glog/logging.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <iostream>
 #include <map>
@@ -25,6 +26,7 @@ namespace {
 // escaped (no terminal escape sequence gets through), cut at 1000
 // characters.
 void PrintError(const std::string& message) {
+  std::fflush(stdout);  // what the command printed comes first
   std::fprintf(stderr, "error: %s\n", obsfm::EchoText(message, 1000).c_str());
 }
 
@@ -49,6 +51,82 @@ std::string UnknownCommand(CLI::App& app, int argc, char** argv) {
            "\"; the commands: " + names;
   }
   return "";
+}
+
+// What a rank's command came to: its exit code and error line (empty
+// when none).
+struct Outcome {
+  int code = 0;
+  std::string error;
+};
+
+// "PATH: cannot create directories: Read-only file system" for the
+// standard library's "filesystem error: cannot create directories:
+// Read-only file system [PATH]"; a folder the user may not write, or a
+// path through a file, is bad input (2), anything else a failure (1).
+Outcome FilesystemFailure(const std::filesystem::filesystem_error& e) {
+  std::string what = e.what();
+  const std::string prefix = "filesystem error: ";
+  if (what.rfind(prefix, 0) == 0) what.erase(0, prefix.size());
+  const std::string path = e.path1().string();
+  if (!path.empty()) {
+    const size_t at = what.rfind(" [" + path + "]");
+    if (at != std::string::npos) what.erase(at);
+    what = path + ": " + what;
+  }
+  const std::errc code = static_cast<std::errc>(e.code().value());
+  const bool input = code == std::errc::permission_denied ||
+                     code == std::errc::read_only_file_system ||
+                     code == std::errc::not_a_directory ||
+                     code == std::errc::is_a_directory ||
+                     code == std::errc::file_exists ||
+                     code == std::errc::operation_not_permitted ||
+                     code == std::errc::no_such_file_or_directory;
+  return {input ? 2 : 1, what};
+}
+
+// Parses the command line and runs the command. A rank above 0 prints no
+// help and runs only the commands that spread over the ranks: it reports
+// their errors to rank 0, and has no error of any other command.
+Outcome ParseAndRun(CLI::App& app, const std::function<int()>& run, int argc,
+                    char** argv, const int& verbosity, bool worker_rank) {
+  using namespace obsfm;
+  const auto distributed = [&] {
+    return !app.get_subcommands().empty() &&
+           IsDistributedCommand(app.get_subcommands().front()->get_name());
+  };
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {  // --help, --version
+    return {worker_rank ? 0 : app.exit(e), ""};
+  } catch (const CLI::ParseError& e) {
+    if (worker_rank && !distributed()) return {};
+    const std::string unknown = UnknownCommand(app, argc, argv);
+    return {2, (unknown.empty() ? EchoText(e.what(), 300) : unknown) +
+                   " (see --help)"};
+  }
+  if (worker_rank && !distributed()) return {};
+  InitLogging(verbosity);
+  // Ceres logs through glog: its warnings (a linear solve that failed, and
+  // the trust region that shrank past it) are debug output here.
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  FLAGS_minloglevel = verbosity >= 2 ? google::GLOG_INFO : google::GLOG_ERROR;
+  UseOneBlasThreadPerCaller();
+  host::RegisterComputeBackends(ComputeRegistry::Default());
+  try {
+    return {run ? run() : 0, ""};
+  } catch (const InputError& e) {
+    return {2, e.what()};
+  } catch (const NoResultError& e) {
+    return {3, e.what()};
+  } catch (const std::filesystem::filesystem_error& e) {
+    return FilesystemFailure(e);
+  } catch (const std::invalid_argument& e) {
+    return {2, e.what()};
+  } catch (const std::exception& e) {
+    return {1, e.what()};
+  }
 }
 
 }  // namespace
@@ -76,46 +154,23 @@ int main(int argc, char** argv) {
   }
   std::function<int()> run;
   RegisterCommands(app, run, cluster.get());
-
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    const std::string unknown = UnknownCommand(app, argc, argv);
-    std::fprintf(
-        stderr, "error: %s (see --help)\n",
-        unknown.empty() ? EchoText(e.what(), 300).c_str() : unknown.c_str());
-    return 2;
+  const bool worker_rank = cluster && cluster->rank() > 0;
+  Outcome outcome = ParseAndRun(app, run, argc, argv, verbosity, worker_rank);
+  if (!cluster) {
+    if (!outcome.error.empty()) PrintError(outcome.error);
+    return outcome.code;
   }
-
-  // A command that does not spread over the ranks runs on rank 0 alone.
-  if (cluster && cluster->rank() > 0 &&
-      !IsDistributedCommand(app.get_subcommands().front()->get_name())) {
-    return 0;
-  }
-  InitLogging(verbosity);
-  // Ceres logs through glog: its warnings (a linear solve that failed, and
-  // the trust region that shrank past it) are debug output here.
-  google::InitGoogleLogging(argv[0]);
-  FLAGS_logtostderr = true;
-  FLAGS_minloglevel = verbosity >= 2 ? google::GLOG_INFO : google::GLOG_ERROR;
-  UseOneBlasThreadPerCaller();
-  host::RegisterComputeBackends(ComputeRegistry::Default());
+  // Every rank leaves through the session, whatever happened: rank 0 says
+  // why it failed before it waits for the workers to stop, then why they
+  // did.
+  if (!worker_rank && !outcome.error.empty()) PrintError(outcome.error);
   try {
-    return run ? run() : 0;
-  } catch (const InputError& e) {
-    PrintError(e.what());
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    PrintError(e.what());
-    return 2;
+    for (const std::string& failure : cluster->End(outcome.error)) {
+      PrintError(failure);
+    }
   } catch (const std::exception& e) {
     PrintError(e.what());
-    return 1;
+    if (outcome.code == 0) outcome.code = 1;
   }
+  return outcome.code;
 }

@@ -6,10 +6,12 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <stdexcept>
 #include <tuple>
 
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 
 namespace obsfm {
 namespace {
@@ -75,7 +77,10 @@ class Statement {
   void Blob(int col, T* out, size_t count) const {
     const size_t bytes = static_cast<size_t>(sqlite3_column_bytes(stmt_, col));
     if (bytes < count * sizeof(T)) {
-      throw std::runtime_error(path_ + ": truncated blob");
+      throw InputError(path_, 0,
+                       fmt::format("a {} blob of {} bytes where {} are due",
+                                   sqlite3_column_name(stmt_, col), bytes,
+                                   count * sizeof(T)));
     }
     if (count)
       std::memcpy(out, sqlite3_column_blob(stmt_, col), count * sizeof(T));
@@ -105,6 +110,25 @@ Matrix ReadMatrix(const Statement& s, int col) {
   RowMajorOf<Matrix> row_major;
   s.Blob(col, row_major.data(), row_major.size());
   return row_major;
+}
+
+// The row count of a keypoints, descriptors or matches row, checked
+// against its columns and its blob: a count that does not fit the blob
+// (negative, huge, or more than it holds) is bad input named by the row,
+// never an allocation.
+size_t CheckedRows(const Statement& s, const std::string& path,
+                   const std::string& what, int64_t rows, int64_t cols,
+                   int data_col, size_t value_bytes) {
+  const size_t bytes = s.Bytes(data_col);
+  if (rows < 0 || cols <= 0 ||
+      static_cast<uint64_t>(rows) > bytes / value_bytes / cols ||
+      static_cast<size_t>(rows) * cols * value_bytes != bytes) {
+    throw InputError(path, 0,
+                     fmt::format("{}: rows={}, cols={} do not fit its blob "
+                                 "of {} bytes",
+                                 what, rows, cols, bytes));
+  }
+  return static_cast<size_t>(rows);
 }
 
 }  // namespace
@@ -146,6 +170,9 @@ Database Database::Open(const std::string& path) {
   database.Execute(
       "CREATE TABLE IF NOT EXISTS obsfm_image_backends (name TEXT PRIMARY "
       "KEY NOT NULL, backend TEXT NOT NULL);");
+  database.Execute(
+      "CREATE TABLE IF NOT EXISTS obsfm_skipped_images (name TEXT PRIMARY "
+      "KEY NOT NULL, reason TEXT NOT NULL);");
   if (database.NumRows("images") == 0 &&
       !database.ReadInfo(kPriorPositionsKey)) {
     database.WriteInfo(kPriorPositionsKey, kPriorPositionsLocalEnu);
@@ -153,8 +180,53 @@ Database Database::Open(const std::string& path) {
   return database;
 }
 
+Database Database::OpenExisting(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(path, 0, "database not found");
+  }
+  if (std::filesystem::file_size(path, ec) == 0) {
+    throw InputError(path, 0,
+                     "is empty (0 bytes), not a database: give the one that "
+                     "extract (or COLMAP) wrote");
+  }
+  sqlite3* db = nullptr;
+  const int opened =
+      sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+  int has_images = 0;
+  const int rc =
+      opened != SQLITE_OK
+          ? opened
+          : sqlite3_exec(
+                db,
+                "SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                "name = 'images';",
+                [](void* found, int, char**, char**) {
+                  *static_cast<int*>(found) = 1;
+                  return 0;
+                },
+                &has_images, nullptr);
+  const std::string message = db ? sqlite3_errmsg(db) : "out of memory";
+  sqlite3_close_v2(db);
+  if (rc == SQLITE_NOTADB || rc == SQLITE_CORRUPT) {
+    throw InputError(
+        path, 0, "is not a database (COLMAP's is an SQLite file): " + message);
+  }
+  if (rc != SQLITE_OK) {
+    throw std::runtime_error(path + ": cannot read database: " + message);
+  }
+  if (!has_images) {
+    throw InputError(path, 0,
+                     "is an SQLite file without COLMAP's tables (no images "
+                     "table): give the database that extract (or COLMAP) "
+                     "wrote");
+  }
+  return Open(path);
+}
+
 // obsfm's key-value tables: obsfm_info (key, value), obsfm_image_files
-// (name, fingerprint) and obsfm_image_backends (name, backend).
+// (name, fingerprint), obsfm_image_backends (name, backend) and
+// obsfm_skipped_images (name, reason).
 std::optional<std::string> Database::ReadValue(const KeyValueTable& t,
                                                const std::string& key) const {
   Statement s(db_,
@@ -184,6 +256,19 @@ const Database::KeyValueTable Database::kImageFilesTable = {
     "obsfm_image_files", "name", "fingerprint"};
 const Database::KeyValueTable Database::kImageBackendsTable = {
     "obsfm_image_backends", "name", "backend"};
+const Database::KeyValueTable Database::kSkippedImagesTable = {
+    "obsfm_skipped_images", "name", "reason"};
+
+std::map<std::string, std::string> Database::ReadValues(
+    const KeyValueTable& t) const {
+  Statement s(
+      db_,
+      Prepare(fmt::format("SELECT {}, {} FROM {};", t.key, t.value, t.name)),
+      path_);
+  std::map<std::string, std::string> values;
+  while (s.Step()) values[s.Text(0)] = s.Text(1);
+  return values;
+}
 
 std::optional<std::string> Database::ReadInfo(const std::string& key) const {
   return ReadValue(kInfoTable, key);
@@ -203,19 +288,28 @@ void Database::WriteImageFingerprint(const std::string& name,
 }
 
 std::map<std::string, std::string> Database::ReadImageBackends() const {
-  const KeyValueTable& t = kImageBackendsTable;
-  Statement s(
-      db_,
-      Prepare(fmt::format("SELECT {}, {} FROM {};", t.key, t.value, t.name)),
-      path_);
-  std::map<std::string, std::string> backends;
-  while (s.Step()) backends[s.Text(0)] = s.Text(1);
-  return backends;
+  return ReadValues(kImageBackendsTable);
 }
 
 void Database::WriteImageBackend(const std::string& name,
                                  const std::string& backend) {
   WriteValue(kImageBackendsTable, name, backend);
+}
+
+std::map<std::string, std::string> Database::ReadSkippedImages() const {
+  return ReadValues(kSkippedImagesTable);
+}
+
+void Database::WriteSkippedImage(const std::string& name,
+                                 const std::string& why) {
+  WriteValue(kSkippedImagesTable, name, why);
+}
+
+void Database::ClearSkippedImage(const std::string& name) {
+  Statement s(db_, Prepare("DELETE FROM obsfm_skipped_images WHERE name = ?;"),
+              path_);
+  s.Bind(1, name);
+  s.Step();
 }
 
 Database::Database(Database&& other) noexcept
@@ -309,10 +403,25 @@ std::vector<DbCamera> Database::ReadCameras() const {
     DbCamera c;
     c.camera_id = s.Int(0);
     c.model = static_cast<int>(s.Int(1));
-    c.width = static_cast<int>(s.Int(2));
-    c.height = static_cast<int>(s.Int(3));
+    // A camera no image can have, or parameters that are no numbers, is
+    // the file's fault, not a model to export.
+    const int64_t width = s.Int(2), height = s.Int(3);
+    if (width <= 0 || height <= 0 || width > 1000000 || height > 1000000) {
+      throw InputError(
+          path_, 0,
+          fmt::format("camera {} is {} x {} px", c.camera_id, width, height));
+    }
+    c.width = static_cast<int>(width);
+    c.height = static_cast<int>(height);
     c.params.resize(s.Bytes(4) / sizeof(double));
     s.Blob(4, c.params.data(), c.params.size());
+    for (const double p : c.params) {
+      if (!std::isfinite(p)) {
+        throw InputError(
+            path_, 0,
+            fmt::format("camera {} has a parameter {}", c.camera_id, p));
+      }
+    }
     c.prior_focal_length = s.Int(5) != 0;
     cameras.push_back(c);
   }
@@ -366,6 +475,19 @@ std::vector<DbImage> Database::ReadImages() const {
               path_);
   std::vector<DbImage> images;
   while (s.Step()) images.push_back(ImageFromRow(s));
+  // Every reader looks the camera up: a dangling id is the file's fault.
+  Statement orphan(db_,
+                   Prepare("SELECT name, camera_id FROM images WHERE "
+                           "camera_id NOT IN (SELECT camera_id FROM cameras) "
+                           "ORDER BY image_id LIMIT 1;"),
+                   path_);
+  if (orphan.Step()) {
+    throw InputError(
+        path_, 0,
+        fmt::format("image \"{}\" names camera {}, which the cameras table "
+                    "does not hold",
+                    EchoText(orphan.Text(0), 200), orphan.Int(1)));
+  }
   return images;
 }
 
@@ -414,18 +536,34 @@ FeatureKeypoints Database::ReadKeypoints(int64_t image_id) const {
       path_);
   s.Bind(1, image_id);
   if (!s.Step()) return {};
-  const int64_t rows = s.Int(0), cols = s.Int(1);
+  const std::string what = fmt::format("keypoints of image {}", image_id);
+  const int64_t cols = s.Int(1);
+  // COLMAP's layouts: x y; x y scale orientation; x y and the affine shape.
+  if (cols != 2 && cols != 4 && cols != 6) {
+    throw InputError(
+        path_, 0,
+        fmt::format("{}: {} columns (COLMAP writes 2, 4 or 6)", what, cols));
+  }
+  const size_t rows =
+      CheckedRows(s, path_, what, s.Int(0), cols, 2, sizeof(float));
   std::vector<float> data(rows * cols);
   s.Blob(2, data.data(), data.size());
+  for (size_t i = 0; i < data.size(); ++i) {
+    if (!std::isfinite(data[i])) {
+      throw InputError(
+          path_, 0,
+          fmt::format("{}: keypoint {} holds {}", what, i / cols, data[i]));
+    }
+  }
   FeatureKeypoints keypoints(rows);
-  for (int64_t r = 0; r < rows; ++r) {
+  for (size_t r = 0; r < rows; ++r) {
     const float* p = &data[r * cols];
-    if (cols >= 6) {
+    if (cols == 6) {
       keypoints[r] = {p[0], p[1], p[2], p[3], p[4], p[5]};
     } else if (cols == 4) {
       keypoints[r] =
           FeatureKeypoint::FromScaleOrientation(p[0], p[1], p[2], p[3]);
-    } else if (cols >= 2) {
+    } else {
       keypoints[r] = FeatureKeypoint{p[0], p[1], 1, 0, 0, 1};
     }
   }
@@ -451,9 +589,13 @@ FeatureDescriptors Database::ReadDescriptors(int64_t image_id) const {
       path_);
   s.Bind(1, image_id);
   if (!s.Step()) return FeatureDescriptors(0, 128);
-  const int64_t rows = s.Int(0), cols = s.Int(1);
-  if (cols != 128)
-    throw std::runtime_error(path_ + ": descriptors are not 128-D");
+  const std::string what = fmt::format("descriptors of image {}", image_id);
+  if (s.Int(1) != 128) {
+    throw InputError(
+        path_, 0,
+        fmt::format("{}: {} columns, not SIFT's 128", what, s.Int(1)));
+  }
+  const size_t rows = CheckedRows(s, path_, what, s.Int(0), 128, 2, 1);
   FeatureDescriptors descriptors(rows, 128);
   s.Blob(2, descriptors.data(), descriptors.size());
   return descriptors;
@@ -475,13 +617,16 @@ std::vector<uint32_t> OrderedMatchData(int64_t id1, int64_t id2,
 }
 
 FeatureMatches MatchesFromData(int64_t id1, int64_t id2, const Statement& s,
+                               const std::string& path, const char* table,
                                int rows_col, int data_col) {
-  const int64_t rows = s.Int(rows_col);
+  const size_t rows = CheckedRows(
+      s, path, fmt::format("{} of images {} and {}", table, id1, id2),
+      s.Int(rows_col), 2, data_col, sizeof(uint32_t));
   std::vector<uint32_t> data(rows * 2);
   s.Blob(data_col, data.data(), data.size());
   FeatureMatches matches(rows);
   const bool swap = id1 > id2;
-  for (int64_t r = 0; r < rows; ++r) {
+  for (size_t r = 0; r < rows; ++r) {
     matches[r] = swap ? FeatureMatch{data[2 * r + 1], data[2 * r]}
                       : FeatureMatch{data[2 * r], data[2 * r + 1]};
   }
@@ -513,7 +658,7 @@ FeatureMatches Database::ReadMatches(int64_t id1, int64_t id2) const {
               path_);
   s.Bind(1, static_cast<int64_t>(PairId(id1, id2)));
   if (!s.Step()) return {};
-  return MatchesFromData(id1, id2, s, 0, 1);
+  return MatchesFromData(id1, id2, s, path_, "matches", 0, 1);
 }
 
 bool Database::HasTwoViewGeometry(int64_t id1, int64_t id2) const {
@@ -563,7 +708,8 @@ TwoViewGeometry Database::ReadTwoViewGeometry(int64_t id1, int64_t id2) const {
   s.Bind(1, static_cast<int64_t>(PairId(id1, id2)));
   TwoViewGeometry g;
   if (!s.Step()) return g;
-  g.inlier_matches = MatchesFromData(id1, id2, s, 0, 1);
+  g.inlier_matches =
+      MatchesFromData(id1, id2, s, path_, "two-view geometry", 0, 1);
   g.config = TwoViewConfigFromCode(s.Int(2));
   g.F = ReadMatrix<Eigen::Matrix3d>(s, 3);
   g.E = ReadMatrix<Eigen::Matrix3d>(s, 4);
@@ -592,7 +738,8 @@ std::vector<VerifiedPair> Database::ReadVerifiedPairs() const {
     VerifiedPair p;
     std::tie(p.image_id1, p.image_id2) =
         ImagePair(static_cast<uint64_t>(s.Int(0)));
-    p.inlier_matches = MatchesFromData(p.image_id1, p.image_id2, s, 1, 2);
+    p.inlier_matches = MatchesFromData(p.image_id1, p.image_id2, s, path_,
+                                       "two-view geometry", 1, 2);
     p.config = TwoViewConfigFromCode(s.Int(3));
     pairs.push_back(std::move(p));
   }

@@ -53,6 +53,10 @@ class Database {
   // Opens (creating the file and the tables when missing). A database with
   // no images is marked as obsfm's (kPriorPositionsKey).
   static Database Open(const std::string& path);
+  // A database that must exist with COLMAP's tables (match, map): a
+  // missing, empty (0 bytes) or foreign SQLite file is an InputError, and
+  // nothing is written to it.
+  static Database OpenExisting(const std::string& path);
 
   // obsfm's notes in its own table beside COLMAP's (nullopt: none).
   std::optional<std::string> ReadInfo(const std::string& key) const;
@@ -69,6 +73,13 @@ class Database {
   // with them: a resumed run reports the whole block's, by image name.
   std::map<std::string, std::string> ReadImageBackends() const;
   void WriteImageBackend(const std::string& name, const std::string& backend);
+  // Why extraction skipped an image it could not use (a file that is not a
+  // readable image, a size its camera does not have), by image name: its
+  // pairs are left out of matching with the reason, not stored as done.
+  // Cleared when the image's features are written.
+  std::map<std::string, std::string> ReadSkippedImages() const;
+  void WriteSkippedImage(const std::string& name, const std::string& why);
+  void ClearSkippedImage(const std::string& name);
   Database(Database&& other) noexcept;
   Database& operator=(Database&& other) noexcept;
   Database(const Database&) = delete;
@@ -137,7 +148,10 @@ class Database {
     const char* key;
     const char* value;
   };
-  static const KeyValueTable kInfoTable, kImageFilesTable, kImageBackendsTable;
+  static const KeyValueTable kInfoTable, kImageFilesTable, kImageBackendsTable,
+      kSkippedImagesTable;
+  std::map<std::string, std::string> ReadValues(
+      const KeyValueTable& table) const;
   std::optional<std::string> ReadValue(const KeyValueTable& table,
                                        const std::string& key) const;
   void WriteValue(const KeyValueTable& table, const std::string& key,

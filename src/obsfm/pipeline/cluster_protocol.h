@@ -24,7 +24,7 @@ enum class ClusterKind : uint8_t {
   kExtracted = 3,                 // worker: ExtractedImage
   kMatch = 4,                     // coordinator: MatchBatch
   kMatched = 5,                   // worker: MatchedBatch
-  kError = 6,                     // worker: what failed (text); the run fails
+  kError = kWorkerFailedKind,     // worker: what failed (text); the run fails
   kStop = kStopWorkerKind,        // coordinator: no more work
   kStopped = kWorkerStoppedKind,  // worker: its last message
 };

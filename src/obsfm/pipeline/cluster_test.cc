@@ -163,6 +163,34 @@ TEST_F(ClusterTest, AWorkersErrorFailsTheStage) {
   worker.join();
 }
 
+TEST(ClusterWorker, AnImageItCannotOpenIsAnErrorNotASkippedImage) {
+  // The coordinator listed the file: a worker that cannot open it sees
+  // another file system, and the image must not be recorded as bad.
+  LocalCluster cluster(1);
+  WorkerSetup setup;
+  bool threw = false;
+  std::thread worker([&] {
+    try {
+      ServeCoordinator(cluster.worker(0), setup);
+    } catch (const std::runtime_error&) {
+      threw = true;
+    }
+  });
+  WorkerLinks& links = cluster.coordinator();
+  GreetWorkers(links);
+  ExtractTask task;
+  task.path = "/nonexistent-obsfm-folder/DJI_0001.JPG";
+  links.Send(0, static_cast<uint8_t>(ClusterKind::kExtract), Encode(task));
+  const ClusterMessage m = links.Receive();
+  EXPECT_EQ(m.kind, static_cast<uint8_t>(ClusterKind::kError));
+  EXPECT_NE(m.body.find("cannot open /nonexistent-obsfm-folder/DJI_0001.JPG"),
+            std::string::npos)
+      << m.body;
+  links.Send(0, static_cast<uint8_t>(ClusterKind::kStop), "");
+  worker.join();
+  EXPECT_TRUE(threw);
+}
+
 // Random features of an image of `n` keypoints.
 std::shared_ptr<const ImageFeatures> RandomFeatures(int n, unsigned seed) {
   std::mt19937 rng(seed);

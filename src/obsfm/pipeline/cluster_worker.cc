@@ -1,5 +1,10 @@
 #include "obsfm/pipeline/cluster_worker.h"
 
+#include <fmt/format.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -7,6 +12,7 @@
 #include <thread>
 
 #include "obsfm/pipeline/cluster_protocol.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
 
 namespace obsfm {
@@ -27,6 +33,14 @@ class WorkerState {
   }
 
   void Extract(const ExtractTask& task) {
+    // The coordinator listed the image: a worker that cannot open it sees
+    // another file system, and skipping it as a bad image would lose it.
+    if (!std::ifstream(task.path, std::ios::binary)) {
+      throw std::runtime_error(fmt::format(
+          "cannot open {} ({}): every rank must see the images at the "
+          "coordinator's paths",
+          EchoText(task.path, 300), std::strerror(errno)));
+    }
     std::call_once(extractor_once_,
                    [&] { extractor_ = FeatureExtractor::Create(setup_.sift); });
     const ExtractedImage e =

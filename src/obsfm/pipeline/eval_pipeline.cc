@@ -14,6 +14,7 @@
 #include "obsfm/report/eval_report.h"
 #include "obsfm/report/run_report.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/json_text.h"
 #include "obsfm/util/progress.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/timer.h"
@@ -181,7 +182,7 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
     for (const auto& [id, s] : ms.pair_seconds) pair_seconds[id] = s;
     Json j = Json::object();
     for (const auto& [id, s] : pair_seconds) j[std::to_string(id)] = s;
-    WriteFileAtomically(times_path.string(), j.dump() + "\n");
+    WriteFileAtomically(times_path.string(), JsonText(j, -1) + "\n");
   }
   std::map<std::string, int64_t> image_ids;
   for (const DbImage& image : Database::Open(db_path.string()).ReadImages()) {
@@ -283,7 +284,7 @@ std::string EvalToJson(const EvalSummary& s) {
     for (const EvalRow& r : *rows) a.push_back(RowToJson(r));
     j[key] = a;
   }
-  return j.dump(2) + "\n";
+  return JsonText(j) + "\n";
 }
 
 }  // namespace obsfm

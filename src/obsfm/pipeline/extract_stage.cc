@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <mutex>
 
 #include "obsfm/image/image_file.h"
@@ -158,8 +159,10 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   // Priors and cameras, all read and checked before the database is touched.
   Rig rig;
   std::vector<ImageJob> jobs;
-  // A rig file states the focal length; EXIF only when it has one.
-  bool focal_known = true;
+  // A rig file states the focal length; EXIF only for the cameras whose
+  // images have plausible focal tags (one untagged image of another camera
+  // does not make them unknown).
+  std::map<std::string, bool> focal_known_of;
   auto take_block = [&](const PriorBlock& block) {
     rig = block.rig;
     for (const ImagePrior& image : block.images) {
@@ -175,9 +178,13 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
     for (const auto& [path, why] : exif.unreadable) {
       summary.skipped.emplace_back(fs::path(path).filename().string(), why);
     }
-    for (const ImageMetadata& m : exif.metadata) {
-      focal_known = focal_known && (!input.rig_path.empty() || m.focal_35mm ||
-                                    m.focal_plane_px_per_mm);
+    if (input.rig_path.empty()) {
+      for (size_t i = 0; i < exif.metadata.size(); ++i) {
+        auto [it, fresh] =
+            focal_known_of.try_emplace(exif.pos.records[i].camera, true);
+        it->second =
+            it->second && KnownFocalFromExif(exif.metadata[i]).has_value();
+      }
     }
     if (exif.has_gps) {
       take_block(PriorsFromExif(exif, input));
@@ -201,8 +208,10 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   // camera is refused with nothing written.
   std::vector<DbCamera> camera_rows;
   for (const RigCamera& camera : rig.cameras) {
-    camera_rows.push_back(
-        ToDbCamera(camera, focal_known, options.colmap_camera_model));
+    camera_rows.push_back(ToDbCamera(
+        camera,
+        focal_known_of.count(camera.id) == 0 || focal_known_of.at(camera.id),
+        options.colmap_camera_model));
   }
   Database db = Database::Open(database_path);
   RefuseOtherFilesUnderOurNames(db, database_path, input.image_folder, jobs);
@@ -287,8 +296,10 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
     if (!e.skip.empty()) {
       spdlog::warn("{}: {}; skipped", path_of(job), e.skip);
       summary.skipped.emplace_back(job.name, e.skip);
+      db.WriteSkippedImage(job.name, e.skip);
     } else {
       DatabaseTransaction transaction(db);
+      db.ClearSkippedImage(job.name);
       db.WriteKeypoints(image_ids[todo[k]], e.keypoints);
       db.WriteDescriptors(image_ids[todo[k]], e.descriptors);
       db.WriteImageFingerprint(job.name, e.fingerprint);

@@ -17,6 +17,7 @@
 #include "obsfm/priors/gcp_reader.h"
 #include "obsfm/sfm/colmap_model.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/json_text.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/timer.h"
@@ -136,14 +137,40 @@ void CheckGcpPosition(const std::string& path, const GcpObservation& o,
   if (!wgs.allFinite() || std::abs(wgs.x()) > 90 || std::abs(wgs.y()) > 180) {
     fail("is no position on the Earth (x and y swapped?)");
   }
+  // Ground heights lie within a few km of the datum (in feet, ten).
+  constexpr double kMinHeight = -1000, kMaxHeight = 30000;
+  if (wgs.z() < kMinHeight || wgs.z() > kMaxHeight) {
+    fail(
+        fmt::format("has a height of {} m: no ground lies there (heights "
+                    "are metres above the datum)",
+                    ShortNumber(wgs.z())));
+  }
   constexpr double kMaxDistanceKm = 50;
-  const double km =
-      frame.ToEnu(wgs.x(), wgs.y(), wgs.z()).head<2>().norm() / 1e3;
+  const double km = frame.ToEnu(wgs.x(), wgs.y(), wgs.z()).norm() / 1e3;
   if (gnss_frame && km > kMaxDistanceKm) {
     fail(
         fmt::format("lies {:.0f} km from the images' GNSS positions (more "
                     "than {:.0f} km: another CRS, or x and y swapped?)",
                     km, kMaxDistanceKm));
+  }
+}
+
+// Two control points in one place are a mistake in the file (a row copied,
+// a column pasted over), and an adjustment would pull their images
+// together: refused, naming both lines.
+void CheckGcpsApart(const std::string& path,
+                    const std::vector<GroundControlPoint>& gcps) {
+  constexpr double kSameM = 0.001;
+  for (size_t i = 0; i < gcps.size(); ++i) {
+    for (size_t j = i + 1; j < gcps.size(); ++j) {
+      if ((gcps[i].known - gcps[j].known).norm() > kSameM) continue;
+      throw InputError(
+          path, gcps[j].line,
+          fmt::format("GCP '{}' is given the position of GCP '{}' (line {}): "
+                      "two points cannot lie in one place",
+                      EchoText(gcps[j].name, 40), EchoText(gcps[i].name, 40),
+                      gcps[i].line));
+    }
   }
 }
 
@@ -226,6 +253,7 @@ std::vector<GroundControlPoint> LoadGroundControl(
     spdlog::warn("{}; {} repeated observation{} ignored", first_repeat, repeats,
                  repeats == 1 ? "" : "s");
   }
+  CheckGcpsApart(input.gcp_path, gcps);
   return gcps;
 }
 
@@ -252,7 +280,7 @@ MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
   MapperInput mapper_input;
   std::optional<Eigen::Vector2d> gps_origin;  // of COLMAP's GPS priors
   {
-    const Database db = Database::Open(input.database_path);
+    const Database db = Database::OpenExisting(input.database_path);
     mapper_input = LoadMapperInput(
         db, only_pairs.empty() ? nullptr : &only_pairs, &gps_origin);
     summary.pairs_selected = !input.selected_pairs.empty()
@@ -526,8 +554,9 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
     spdlog::info("map: stage {} done in {:.2f} s", name, t.ElapsedSeconds());
   };
 
-  if (!fs::exists(input.database_path)) {
-    throw InputError(input.database_path + ": database not found");
+  if (Database::OpenExisting(input.database_path).NumRows("images") == 0) {
+    throw InputError(input.database_path, 0,
+                     "holds no images: extract features into it first");
   }
   // 0. Repair; 1. tracks; 2. mapping (again after a repair of images it
   // left out).
@@ -880,6 +909,9 @@ std::string MapSummaryToJson(const MapSummary& s) {
                 {"control_used", g.control_used},
                 {"check_used", g.check_used},
                 {"adjusted", g.adjusted},
+                {"rolled_back", g.rolled_back},
+                {"gnss_spread_sigmas",
+                 {g.gnss_spread_sigmas.first, g.gnss_spread_sigmas.second}},
                 {"points", points}};
   }
   if (s.colmap_gps_priors) j["prior_positions"] = "colmap_gps_converted";
@@ -896,7 +928,7 @@ std::string MapSummaryToJson(const MapSummary& s) {
                {"images", g.common_images}};
   }
   j["warnings"] = s.warnings;
-  return j.dump(2) + "\n";
+  return JsonText(j) + "\n";
 }
 
 }  // namespace obsfm

@@ -80,6 +80,51 @@ class FeatureCache {
   std::deque<int64_t> order_;
 };
 
+// The images of a pair list without features (keypoints and descriptors):
+// their pairs are not matched, so that no stored pair claims work that was
+// not done.
+class FeaturelessImages {
+ public:
+  explicit FeaturelessImages(const Database& db)
+      : db_(db), skipped_(db.ReadSkippedImages()) {
+    for (const DbImage& image : db.ReadImages()) {
+      names_[image.image_id] = image.name;
+    }
+  }
+  // True, and counted in the summary, when an image of `pair` has none.
+  bool LeavesOut(const std::pair<int64_t, int64_t>& pair,
+                 MatchSummary* summary) {
+    const bool a = Lacks(pair.first), b = Lacks(pair.second);
+    if (!a && !b) return false;
+    const bool waits = (a && !skipped_.count(names_[pair.first])) ||
+                       (b && !skipped_.count(names_[pair.second]));
+    ++(waits ? summary->pairs_waiting : summary->pairs_left_out);
+    return true;
+  }
+  void Report(MatchSummary* summary) const {
+    for (const auto& [id, lacks] : lacks_) {
+      if (!lacks) continue;
+      const std::string& name = names_.at(id);
+      if (const auto it = skipped_.find(name); it != skipped_.end()) {
+        summary->skipped_images.emplace_back(name, it->second);
+      } else {
+        summary->images_not_extracted.push_back(name);
+      }
+    }
+  }
+
+ private:
+  bool Lacks(int64_t id) {
+    const auto it = lacks_.find(id);
+    if (it != lacks_.end()) return it->second;
+    return lacks_[id] = !db_.HasKeypoints(id) || !db_.HasDescriptors(id);
+  }
+  const Database& db_;
+  std::map<std::string, std::string> skipped_;
+  std::map<int64_t, std::string> names_;
+  std::map<int64_t, bool> lacks_;
+};
+
 }  // namespace
 
 void MatchStageOptions::Check() const {
@@ -135,8 +180,20 @@ std::vector<std::pair<int64_t, int64_t>> ReadPairList(
 MatchSummary MatchPairs(const std::string& database_path,
                         const std::string& pairs_path,
                         const MatchStageOptions& options) {
-  Database db = Database::Open(database_path);
-  return MatchPairList(db, ReadPairList(pairs_path, db), options);
+  Database db = Database::OpenExisting(database_path);
+  const MatchSummary summary =
+      MatchPairList(db, ReadPairList(pairs_path, db), options);
+  if (!summary.images_not_extracted.empty()) {
+    throw InputError(
+        database_path, 0,
+        fmt::format("{} pairs wait for the features of {} images not "
+                    "extracted yet ({}): extract them, then match again (the "
+                    "{} pairs matched now are kept)",
+                    summary.pairs_waiting, summary.images_not_extracted.size(),
+                    EchoText(Join(summary.images_not_extracted, ", "), 400),
+                    summary.pairs_matched));
+  }
+  return summary;
 }
 
 MatchSummary MatchPairList(
@@ -152,12 +209,22 @@ MatchSummary MatchPairList(
   summary.pairs_total = pairs.size();
 
   std::vector<std::pair<int64_t, int64_t>> todo;
+  FeaturelessImages featureless(db);
   for (const auto& p : pairs) {
     if (db.HasTwoViewGeometry(p.first, p.second)) {
       ++summary.pairs_already_done;
+    } else if (featureless.LeavesOut(p, &summary)) {
+      continue;
     } else {
       todo.push_back(p);
     }
+  }
+  featureless.Report(&summary);
+  if (summary.pairs_left_out > 0) {
+    spdlog::info(
+        "match: {} pairs left out: {} images were skipped at "
+        "extraction",
+        summary.pairs_left_out, summary.skipped_images.size());
   }
   if (summary.pairs_already_done > 0) {
     spdlog::info("match: {} of {} pairs already verified",

@@ -55,6 +55,12 @@ struct MatchSummary {
   // Database::PairId (one thread each; for comparisons of pair sets).
   std::map<uint64_t, double> pair_seconds;
   ClusterTraffic cluster;  // of a distributed run
+  // Pairs with an image that has no features, never matched nor stored:
+  // the images extraction skipped (name, why), whose pairs are left out,
+  // and those not extracted yet, whose pairs wait.
+  std::vector<std::pair<std::string, std::string>> skipped_images;
+  std::vector<std::string> images_not_extracted;
+  size_t pairs_left_out = 0, pairs_waiting = 0;
 };
 
 // Reads a COLMAP pair list ("name1 name2" a line; '#' comments). Unknown
@@ -66,11 +72,15 @@ std::vector<std::pair<int64_t, int64_t>> ReadPairList(const std::string& path,
 // Stage 4: descriptor matching and geometric verification of the listed
 // pairs; raw matches into `matches`, verified geometry and inliers into
 // `two_view_geometries`. Resumable: pairs that have a two-view geometry are
-// skipped; a crash loses at most one batch.
+// skipped; a crash loses at most one batch. A pair with an image that has
+// no features is never stored: an InputError naming the images, once the
+// other pairs are stored, when some are not extracted yet (the stage is
+// not done), a warning when extraction skipped them.
 MatchSummary MatchPairs(const std::string& database_path,
                         const std::string& pairs_path,
                         const MatchStageOptions& options);
-// The same for pairs of image ids (the repair's).
+// The same for pairs of image ids (the repair's), pairs waiting for
+// features in the summary only.
 MatchSummary MatchPairList(
     Database& database, const std::vector<std::pair<int64_t, int64_t>>& pairs,
     const MatchStageOptions& options);

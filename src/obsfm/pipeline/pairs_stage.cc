@@ -10,6 +10,7 @@
 #include "obsfm/pipeline/priors_stage.h"
 #include "obsfm/report/pair_figures.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/json_text.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/timer.h"
 
@@ -254,7 +255,7 @@ std::string PairsToJson(const PriorBlock& block, const PairSelection& s,
                      {"T_e", options.graph.expansion_threshold},
                      {"knn_max_num_neighbors", options.knn.max_num_neighbors},
                      {"knn_max_distance_m", options.knn.max_distance}};
-  return j.dump(2) + "\n";
+  return JsonText(j) + "\n";
 }
 
 void WritePairSelection(const PriorBlock& block, const PairSelection& s,

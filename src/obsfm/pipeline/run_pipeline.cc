@@ -15,6 +15,7 @@
 #include "obsfm/report/brief_report.h"
 #include "obsfm/report/run_report.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/json_text.h"
 #include "obsfm/util/progress.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
@@ -86,7 +87,7 @@ std::string ExhaustivePairsJson(size_t images, size_t pairs, double time_s) {
   j["components"] = images > 0 ? 1 : 0;
   j["time_s"] = time_s;
   j["priors"] = false;
-  return j.dump(2) + "\n";
+  return JsonText(j) + "\n";
 }
 
 // One stage of the table: whether the outputs an earlier run recorded as
@@ -253,7 +254,11 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
         redo.from = kMap;
       }
     }
-    const std::string method = ws_.Input("method");
+    // The method asked for (a block without priors records "exhaustive" as
+    // the method used).
+    const std::string requested = ws_.Input("method_requested");
+    const std::string method =
+        requested.empty() ? ws_.Input("method") : requested;
     const std::string wanted = PairMethodName(o_.pairs.method);
     if (!method.empty() && method != wanted && redo.from > kPairs) {
       spdlog::warn("run: pair method {} -> {}: redoing from pairs", method,
@@ -349,6 +354,9 @@ double PipelineRun::Priors() {
                       "skipped",
                       o_.pos, line, name));
     }
+    for (const std::string& far : block_->far_images) {
+      summary_.warnings.push_back(far);
+    }
     std::set<std::string> used(image_names_.begin(), image_names_.end());
     std::vector<std::string> unused;
     for (const std::string& f : files_) {
@@ -427,6 +435,7 @@ double PipelineRun::Pairs() {
     }
   }
   ws_.SetInput("method", summary_.method);
+  ws_.SetInput("method_requested", PairMethodName(o_.pairs.method));
   Note("pairs", fmt::format("{} pairs ({}), {:.2f} s", named.size(),
                             summary_.method, timer.ElapsedSeconds()));
   return timer.ElapsedSeconds();
@@ -447,7 +456,7 @@ double PipelineRun::Extract() {
       });
   for (const auto& [name, why] : summary_.extraction.skipped) {
     summary_.warnings.push_back(
-        fmt::format("{}/{}: {}; skipped", o_.images, name, why));
+        fmt::format("{}/{}: {}; skipped", o_.images, EchoText(name, 200), why));
   }
   return summary_.extraction.time_s;
 }
@@ -529,7 +538,7 @@ void PipelineRun::WriteRepairedPairs(const RepairSummary& repair) const {
                  {"still_weak", repair.still_weak},
                  {"max_pairs_per_image", o_.map.repair.max_pairs_per_image},
                  {"list", "repaired.txt"}};
-  WriteFileAtomically(path, j.dump(2) + "\n");
+  WriteFileAtomically(path, JsonText(j) + "\n");
 }
 
 // summary.json: the run's stage times (the map's own steps kept apart).
@@ -590,7 +599,7 @@ void PipelineRun::WriteRunTimings() const {
   j["backend"] = summary_.matching.backend.empty()
                      ? j.value("backend", std::string("cpu"))
                      : summary_.matching.backend;
-  WriteFileAtomically(path, j.dump(2) + "\n");
+  WriteFileAtomically(path, JsonText(j) + "\n");
 }
 
 // 6. Report.

@@ -12,6 +12,7 @@
 
 #include "obsfm/util/error.h"
 #include "obsfm/util/json_lines.h"
+#include "obsfm/util/json_text.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 
@@ -110,11 +111,7 @@ Workspace Workspace::Open(const fs::path& folder) {
                                  "workspace (no {}); give a new or empty --out",
                                  kRecordName));
   }
-  fs::create_directories(folder, ec);
-  if (ec) {
-    throw InputError(folder.string(), 0,
-                     "cannot create folder: " + ec.message());
-  }
+  CreateWritableFolder(folder.string());
   ws.lock_ = FileLock::Acquire(folder / kLockName, folder.string());
   if (fs::exists(folder / kRecordName)) {
     try {
@@ -195,7 +192,7 @@ void Workspace::Save() const {
     throw InputError(folder_.string(), 0,
                      "cannot create folder: " + ec.message());
   }
-  WriteFileAtomically(record_path(), record_.dump(2) + "\n");
+  WriteFileAtomically(record_path(), JsonText(record_) + "\n");
 }
 
 }  // namespace obsfm

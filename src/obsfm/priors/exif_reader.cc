@@ -12,6 +12,7 @@
 
 #include "obsfm/image/image_file.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/logging.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
 
@@ -193,13 +194,25 @@ std::vector<std::string> ListImageFiles(const std::string& folder) {
   return names;
 }
 
-double FocalFromExif(const ImageMetadata& meta, double default_focal_factor) {
+std::optional<double> KnownFocalFromExif(const ImageMetadata& meta) {
   const double max_size = std::max(meta.width, meta.height);
+  std::optional<double> focal;
   if (meta.focal_mm && *meta.focal_mm > 0 && meta.focal_plane_px_per_mm) {
-    return *meta.focal_mm * *meta.focal_plane_px_per_mm;
+    focal = *meta.focal_mm * *meta.focal_plane_px_per_mm;
+  } else if (meta.focal_35mm) {
+    focal = *meta.focal_35mm / 35.0 * max_size;
   }
-  if (meta.focal_35mm) return *meta.focal_35mm / 35.0 * max_size;
-  return default_focal_factor * max_size;
+  // From a fisheye (0.3 the size) to a long telephoto (10): a tag far past
+  // either is corrupt.
+  if (focal && !(*focal >= 0.05 * max_size && *focal <= 50 * max_size)) {
+    return std::nullopt;
+  }
+  return focal;
+}
+
+double FocalFromExif(const ImageMetadata& meta, double default_focal_factor) {
+  return KnownFocalFromExif(meta).value_or(default_focal_factor *
+                                           std::max(meta.width, meta.height));
 }
 
 ExifBlock ReadExifBlock(const std::string& folder,
@@ -230,7 +243,7 @@ ExifBlock ReadExifBlock(const std::string& folder,
       block.metadata.push_back(std::move(*read[i]));
     } else {
       const std::string path = (fs::path(folder) / names[i]).string();
-      spdlog::warn("{}: {}; skipped", path, errors[i]);
+      WarnOnce(fmt::format("{}: {}; skipped", EchoText(path, 300), errors[i]));
       block.unreadable.emplace_back(path, errors[i]);
     }
   }
@@ -250,8 +263,9 @@ ExifBlock ReadExifBlock(const std::string& folder,
     }
     block.has_gps &= gps;
     if (meta.orientation != 1) {
-      spdlog::warn("{}: EXIF Orientation {} is ignored (pixels used as stored)",
-                   meta.path, meta.orientation);
+      WarnOnce(fmt::format(
+          "{}: EXIF Orientation {} is ignored (pixels used as stored)",
+          EchoText(meta.path, 300), meta.orientation));
     }
     PosRecord record;
     record.image = meta.name;
@@ -268,6 +282,16 @@ ExifBlock ReadExifBlock(const std::string& folder,
       takeoff_heights.push_back(*meta.altitude - *meta.relative_altitude);
     }
 
+    const bool tagged =
+        meta.focal_35mm ||
+        (meta.focal_mm && *meta.focal_mm > 0 && meta.focal_plane_px_per_mm);
+    if (tagged && !KnownFocalFromExif(meta)) {
+      WarnOnce(fmt::format(
+          "{}: the EXIF focal length gives no lens's focal for a {} x {} px "
+          "image: ignored (the default, {} times its size, self-calibrated)",
+          EchoText(meta.path, 300), meta.width, meta.height,
+          kDefaultFocalFactor));
+    }
     const double focal = FocalFromExif(meta);
     const std::string key =
         fmt::format("{} {} {}x{} f{:.3f}", meta.make, meta.model, meta.width,

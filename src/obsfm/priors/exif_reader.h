@@ -43,11 +43,17 @@ ImageMetadata ReadImageMetadata(const std::string& path,
 // sorted by name. Throws InputError when the folder cannot be read.
 std::vector<std::string> ListImageFiles(const std::string& folder);
 
-// Focal length in pixels from EXIF: the focal plane resolution when present,
-// else the 35 mm equivalent as COLMAP does (f35 / 35 * max(width, height)),
-// else default_focal_factor * max(width, height) (COLMAP's default 1.2).
+// Focal length in pixels from EXIF's tags: the focal plane resolution when
+// present, else the 35 mm equivalent as COLMAP does (f35 / 35 * max(width,
+// height)); nullopt without them, or when they give a focal no lens has
+// (outside 0.05 to 50 times the image size: a corrupt tag).
+std::optional<double> KnownFocalFromExif(const ImageMetadata& meta);
+// COLMAP's focal for an image without tags, times max(width, height).
+inline constexpr double kDefaultFocalFactor = 1.2;
+// KnownFocalFromExif, else default_focal_factor * max(width, height)
+// (COLMAP's default 1.2).
 double FocalFromExif(const ImageMetadata& meta,
-                     double default_focal_factor = 1.2);
+                     double default_focal_factor = kDefaultFocalFactor);
 
 // Priors of an image folder without a POS file.
 struct ExifBlock {

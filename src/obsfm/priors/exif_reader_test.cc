@@ -43,6 +43,26 @@ TEST(ExifReader, ReadsDjiPhantomMetadata) {
   EXPECT_NEAR(FocalFromExif(m), 20.0 / 35.0 * 640.0, 1e-9);
 }
 
+TEST(ExifReader, AFocalNoLensHasIsNotKnown) {
+  ImageMetadata m;
+  m.width = 4000;
+  m.height = 3000;
+  EXPECT_FALSE(KnownFocalFromExif(m));  // no tags
+  EXPECT_NEAR(FocalFromExif(m), 1.2 * 4000, 1e-9);
+  m.focal_35mm = 20.0;
+  EXPECT_NEAR(*KnownFocalFromExif(m), 20.0 / 35.0 * 4000, 1e-9);
+  // A 35 mm equivalent of 1.4e11 mm: 1.6e13 px.
+  m.focal_35mm = 1.4e11;
+  EXPECT_FALSE(KnownFocalFromExif(m));
+  EXPECT_NEAR(FocalFromExif(m), 1.2 * 4000, 1e-9);
+  m.focal_35mm = 0.5;  // 57 px for a 4000 px image
+  EXPECT_FALSE(KnownFocalFromExif(m));
+  m.focal_35mm.reset();
+  m.focal_mm = 3.6;
+  m.focal_plane_px_per_mm = 640.0;  // 2304 px
+  EXPECT_NEAR(*KnownFocalFromExif(m), 2304, 1e-9);
+}
+
 TEST(ExifReader, ReadsTheResavedImagesToo) {
   const ImageMetadata m =
       ReadImageMetadata(kImages + "/DJI_0024.JPG", "DJI_0024.JPG");

@@ -122,6 +122,47 @@ std::vector<double> HeadingsFromTrack(
   return headings;
 }
 
+namespace {
+
+// Leaves out the records whose position lies more than kMaxKmFromBlock
+// from the median (per axis) of all, with a warning each; needs three.
+void LeaveOutFarImages(PosData* pos, PriorBlock* block) {
+  if (pos->records.size() < 3) return;
+  const auto median = [&](int axis) {
+    std::vector<double> v;
+    for (const PosRecord& r : pos->records) v.push_back(r.position[axis]);
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const Eigen::Vector2d centre(median(0), median(1));
+  // Geodetic: latitude, longitude degrees (the local scale at the centre).
+  constexpr double kKmPerDegree = 111.32;
+  const Eigen::Vector2d km_per_unit =
+      pos->geodetic
+          ? Eigen::Vector2d(kKmPerDegree,
+                            kKmPerDegree * std::cos(centre.x() * M_PI / 180))
+          : Eigen::Vector2d(1e-3, 1e-3);
+  std::vector<PosRecord> kept;
+  for (PosRecord& r : pos->records) {
+    const double km =
+        (r.position.head<2>() - centre).cwiseProduct(km_per_unit).norm();
+    if (km <= kMaxKmFromBlock) {
+      kept.push_back(std::move(r));
+      continue;
+    }
+    block->far_images.push_back(fmt::format(
+        "{}{}: image \"{}\" has its GNSS position {:.0f} km from the "
+        "block's (a receiver without a fix, a flipped latitude or longitude "
+        "reference?): left out",
+        pos->source, r.line > 0 ? fmt::format(":{}", r.line) : "",
+        EchoText(r.image, 200), km));
+    spdlog::warn("{}", block->far_images.back());
+  }
+  pos->records = std::move(kept);
+}
+
+}  // namespace
+
 PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
                            const PriorOptions& options,
                            const std::string& image_folder,
@@ -163,6 +204,7 @@ PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
         pos.source, 0,
         "none of its images is in the image folder " + image_folder);
   }
+  LeaveOutFarImages(&pos, &block);
   const size_t n = pos.records.size();
   block.images.resize(n);
   for (size_t i = 0; i < n; ++i) {

@@ -56,12 +56,18 @@ struct PriorBlock {
   std::vector<ImagePrior> images;
   // POS records dropped by skip_missing_images: (line, image).
   std::vector<std::pair<int, std::string>> missing_images;
+  // Images left out because their GNSS position lies more than
+  // kMaxKmFromBlock from the block's median (a receiver without a fix
+  // writes 0, 0; a flipped latitude or longitude reference): the warning.
+  std::vector<std::string> far_images;
 
   // Union of the envelopes of all valid footprints.
   Box2 FootprintExtent() const;
   int NumExposures() const;
   int NumInvalidFootprints() const;
 };
+
+inline constexpr double kMaxKmFromBlock = 50;
 
 // Checks the records against the rig (and the image folder when given),
 // converts positions to a local ENU frame around the block centre, computes

@@ -41,6 +41,34 @@ void ExpectBlockError(const std::string& pos_text, const std::string& rig_text,
   }
 }
 
+// A receiver without a fix (0, 0) and a flipped longitude reference put
+// two images thousands of km away: they are left out by name, the block's
+// frame is the others'.
+TEST(ImagePriors, ImagesFarFromTheBlockAreLeftOutByName) {
+  const PosData pos = ParsePos(Lines("image,lat,lon,alt\n"
+                                     "a_N.jpg,50.8200,-1.3000,110\n"
+                                     "b_N.jpg,50.8203,-1.3000,110\n"
+                                     "c_N.jpg,0,0,110\n"
+                                     "d_N.jpg,50.8206,1.3000,110\n"
+                                     "e_N.jpg,50.8209,-1.3000,110\n"),
+                               "pos.csv");
+  const PriorBlock block =
+      BuildPriorBlock(pos, ParseRig(kTwoCameraRig, "rig.json"), {});
+  ASSERT_EQ(block.images.size(), 3u);
+  EXPECT_EQ(block.images[2].name, "e_N.jpg");
+  ASSERT_EQ(block.far_images.size(), 2u);
+  EXPECT_NE(block.far_images[0].find("pos.csv:4: image \"c_N.jpg\" has its "
+                                     "GNSS position 5"),
+            std::string::npos)
+      << block.far_images[0];
+  // 2.6 deg of longitude at 50.8 deg N: 183 km.
+  EXPECT_NE(block.far_images[1].find("pos.csv:5: image \"d_N.jpg\""),
+            std::string::npos)
+      << block.far_images[1];
+  ASSERT_TRUE(block.enu);
+  EXPECT_NEAR(block.enu->lat0(), 50.8204, 1e-9);
+}
+
 TEST(ImagePriors, CamerasByPatternAndColumnExposuresShared) {
   const PosData pos = ParsePos(Lines("image,x,y,z,yaw,pitch,roll\n"
                                      "a_N.jpg,0,0,110,0,0,0\n"

@@ -9,6 +9,7 @@
 #include "obsfm/priors/attitude.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/json_lines.h"
+#include "obsfm/util/json_text.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 
@@ -288,7 +289,7 @@ std::string RigToJson(const Rig& rig) {
     root["cameras"].push_back(j);
   }
   if (rig.ground_elevation) root["ground_elevation"] = *rig.ground_elevation;
-  return root.dump(2) + "\n";
+  return JsonText(root) + "\n";
 }
 
 void WriteRigFile(const Rig& rig, const std::string& path) {

@@ -27,6 +27,33 @@ std::optional<Eigen::Vector3d> TriangulateGcp(const Reconstruction& rec,
   return TriangulateDlt(poses, rays);
 }
 
+namespace {
+
+// How far the oriented cameras lie from their GNSS positions, in units of
+// the priors' sigmas (RMS over images and axes), after the mean offset is
+// taken out: a GNSS bias (barometric heights, another datum) is what ground
+// control corrects, a camera pulled away from the others is not. Nullopt
+// without two images with priors.
+std::optional<double> SpreadFromPriors(const Reconstruction& rec) {
+  std::vector<Eigen::Vector3d> offsets, sigmas;
+  for (const auto& [id, image] : rec.images) {
+    if (!image.registered || !image.prior_center) continue;
+    offsets.push_back(image.Center() - *image.prior_center);
+    sigmas.push_back(image.prior_sigma);
+  }
+  if (offsets.size() < 2) return std::nullopt;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& o : offsets) mean += o;
+  mean /= static_cast<double>(offsets.size());
+  double sum = 0;
+  for (size_t i = 0; i < offsets.size(); ++i) {
+    sum += (offsets[i] - mean).cwiseQuotient(sigmas[i]).squaredNorm();
+  }
+  return std::sqrt(sum / (3.0 * offsets.size()));
+}
+
+}  // namespace
+
 void GroundControlOptions::Check() const {
   if (!(sigma_xy_m > 0) || !(sigma_z_m > 0)) {
     throw std::invalid_argument(
@@ -34,6 +61,53 @@ void GroundControlOptions::Check() const {
   }
   ba.Check();
 }
+
+namespace {
+
+// BA with the control points; with the GNSS priors in it too, rolled back
+// when it leaves the cameras far beyond their sigmas from their GNSS
+// positions (control that cannot be true, as four points in one place,
+// pulls the whole block onto them).
+void AdjustOrRollBack(const GroundControlOptions& options,
+                      std::vector<ControlPointBlock>& blocks,
+                      Reconstruction* rec, SelfCalibrationState* calibration,
+                      GroundControlReport* report) {
+  const bool with_gnss = options.ba.use_position_priors;
+  const std::optional<double> before =
+      with_gnss ? SpreadFromPriors(*rec) : std::nullopt;
+  SelfCalibrationState fresh;
+  SelfCalibrationState* state = calibration ? calibration : &fresh;
+  const Reconstruction kept = before ? *rec : Reconstruction();
+  const SelfCalibrationState kept_state = *state;
+  BundleAdjustmentConfig config;
+  for (const int64_t id : rec->RegisteredImageIds()) {
+    config.variable_images.insert(id);
+  }
+  config.refine_intrinsics = true;
+  config.control_points = &blocks;
+  report->ba = BundleAdjustWithSelfCalibration(options.calibration, options.ba,
+                                               config, rec, state);
+  report->adjusted = true;
+  const std::optional<double> after = before ? SpreadFromPriors(*rec) : before;
+  report->gnss_spread_sigmas = {before.value_or(0), after.value_or(0)};
+  if (!before || !after ||
+      *after <= std::max(kMaxGnssSpreadSigmas, 2 * *before)) {
+    return;
+  }
+  *rec = kept;
+  *state = kept_state;
+  report->adjusted = false;
+  report->rolled_back = true;
+  report->warnings.push_back(fmt::format(
+      "ground control: the adjusted cameras lie {:.1f} sigma (RMS, a common "
+      "shift allowed) from their GNSS positions, {:.1f} before: the control "
+      "points disagree with the GNSS far beyond their sigmas (coordinates, "
+      "CRS or heights wrong, or points given one position?); the adjustment "
+      "is rolled back and the model stays in the GNSS frame",
+      *after, *before));
+}
+
+}  // namespace
 
 GroundControlReport AdjustWithGroundControl(
     const GroundControlOptions& options, bool model_in_gcp_frame,
@@ -93,17 +167,7 @@ GroundControlReport AdjustWithGroundControl(
     blocks.push_back(std::move(b));
   }
   if (!blocks.empty()) {
-    BundleAdjustmentConfig config;
-    for (const int64_t id : rec->RegisteredImageIds()) {
-      config.variable_images.insert(id);
-    }
-    config.refine_intrinsics = true;
-    config.control_points = &blocks;
-    SelfCalibrationState fresh;
-    report.ba = BundleAdjustWithSelfCalibration(
-        options.calibration, options.ba, config, rec,
-        calibration ? calibration : &fresh);
-    report.adjusted = true;
+    AdjustOrRollBack(options, blocks, rec, calibration, &report);
   }
   // Residuals from the refined cameras.
   Eigen::Vector3d control2 = Eigen::Vector3d::Zero();

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "obsfm/scene/reconstruction.h"
@@ -39,8 +40,18 @@ struct GcpResidual {
   Eigen::Vector3d known = Eigen::Vector3d::Zero();     // survey, model frame
 };
 
+// With the GNSS priors in the adjustment: the most the cameras may spread
+// from their GNSS positions after it (RMS in units of the priors' sigmas, a
+// common shift allowed; or twice the spread before it) before it is rolled
+// back.
+inline constexpr double kMaxGnssSpreadSigmas = 5.0;
+
 struct GroundControlReport {
   bool adjusted = false;
+  // The adjustment with GNSS priors left the cameras far from them: undone.
+  bool rolled_back = false;
+  // SpreadFromPriors before and after the adjustment (0: no GNSS in it).
+  std::pair<double, double> gnss_spread_sigmas = {0, 0};
   size_t control_used = 0, check_used = 0;
   Eigen::Vector3d control_rmse_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d check_rmse_m = Eigen::Vector3d::Zero();
@@ -60,6 +71,9 @@ std::optional<Eigen::Vector3d> TriangulateGcp(const Reconstruction& rec,
 // constraints (GNSS priors too when `use_position_priors`). Afterwards every
 // point is triangulated again from the refined cameras and compared with its
 // survey: RMSE in X/Y/Z for control and check points (the paper's Table 5).
+// With the GNSS priors in the adjustment (`options.ba.use_position_priors`)
+// an adjustment that leaves the cameras more than kMaxGnssSpreadSigmas from
+// them is rolled back with a warning (`rolled_back`).
 // Self-calibration goes on from `calibration` (the mapper's; null: afresh).
 GroundControlReport AdjustWithGroundControl(
     const GroundControlOptions& options, bool model_in_gcp_frame,

@@ -24,4 +24,13 @@ class InputError : public std::runtime_error {
   std::string message_;
 };
 
+// A command that ran to its end without the result it exists for (no
+// model: no pair of images could start one). What it computed and why it
+// failed are written; the CLI prints what() after "error: " and exits with
+// code 3.
+class NoResultError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 }  // namespace obsfm

@@ -114,6 +114,8 @@ std::string ShortNumber(double value) { return fmt::format("{:.6g}", value); }
 std::string EchoText(std::string_view text, size_t max_chars) {
   std::string out;
   const size_t shown = std::min(text.size(), max_chars);
+  // Text that is not UTF-8 shows its bytes past ASCII as escapes too.
+  const bool utf8 = IsUtf8(text);
   for (size_t i = 0; i < shown; ++i) {
     const unsigned char c = static_cast<unsigned char>(text[i]);
     if (c == '\n') {
@@ -122,7 +124,7 @@ std::string EchoText(std::string_view text, size_t max_chars) {
       out += "\\t";
     } else if (c == '\r') {
       out += "\\r";
-    } else if (c < 0x20 || c == 0x7F) {
+    } else if (c < 0x20 || c == 0x7F || (c >= 0x80 && !utf8)) {
       out += fmt::format("\\x{:02x}", c);
     } else {
       out.push_back(static_cast<char>(c));
@@ -148,8 +150,44 @@ bool IsConfinedName(std::string_view name) {
   return true;
 }
 
+bool IsUtf8(std::string_view text) {
+  size_t i = 0;
+  while (i < text.size()) {
+    const auto byte = [&](size_t k) {
+      return static_cast<unsigned char>(text[k]);
+    };
+    const unsigned char c = byte(i);
+    // Length and the smallest code point of a sequence of that length
+    // (overlong forms are not UTF-8).
+    int length = 1;
+    uint32_t code = c, least = 0;
+    if (c >= 0xF0 && c <= 0xF4) {
+      length = 4, code = c & 0x07, least = 0x10000;
+    } else if ((c & 0xF0) == 0xE0) {
+      length = 3, code = c & 0x0F, least = 0x800;
+    } else if ((c & 0xE0) == 0xC0) {
+      length = 2, code = c & 0x1F, least = 0x80;
+    } else if (c >= 0x80) {
+      return false;
+    }
+    if (i + length > text.size()) return false;
+    for (int k = 1; k < length; ++k) {
+      if ((byte(i + k) & 0xC0) != 0x80) return false;
+      code = (code << 6) | (byte(i + k) & 0x3F);
+    }
+    if (code < least || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF))
+      return false;
+    i += length;
+  }
+  return true;
+}
+
 std::string PairListNameProblem(std::string_view name) {
   if (name.empty()) return "an empty image name";
+  if (!IsUtf8(name)) {
+    return "the image name is not UTF-8 (summary.json, the report and "
+           "COLMAP's text model hold names as UTF-8); rename the image";
+  }
   if (name.front() == '#') {
     return "the image name starts with '#', which pair lists read as a "
            "comment; rename the image";

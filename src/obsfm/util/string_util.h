@@ -35,6 +35,10 @@ bool IsConfinedName(std::string_view name);
 // control character; empty when it can.
 std::string PairListNameProblem(std::string_view name);
 
+// Whether `text` is well-formed UTF-8 (no overlong forms, surrogates or
+// code points past U+10FFFF).
+bool IsUtf8(std::string_view text);
+
 // 64-bit FNV-1a of bytes, continuing from `h` (chains several strings):
 // file fingerprints and cache keys, not for security.
 uint64_t Fnv1a64(std::string_view bytes, uint64_t h = 14695981039346656037ull);

@@ -93,5 +93,27 @@ TEST(StringUtil, JoinPutsTheSeparatorBetweenParts) {
   EXPECT_EQ(Join({"a", "", "c"}, "/"), "a//c");
 }
 
+TEST(StringUtil, IsUtf8AcceptsWellFormedTextOnly) {
+  EXPECT_TRUE(IsUtf8(""));
+  EXPECT_TRUE(IsUtf8("DJI_0018.JPG"));
+  EXPECT_TRUE(
+      IsUtf8("Br\xC3\xBC"
+             "cke_\xE6\x9D\xB1.jpg"));      // ü, 東
+  EXPECT_TRUE(IsUtf8("\xF0\x9F\x93\xB7"));  // U+1F4F7
+  EXPECT_FALSE(IsUtf8("bad\xFF.JPG"));      // never in UTF-8
+  EXPECT_FALSE(
+      IsUtf8("Br\xFC"
+             "cke.jpg"));                    // Latin-1 ü
+  EXPECT_FALSE(IsUtf8("\xC3"));              // cut short
+  EXPECT_FALSE(IsUtf8("\xC0\xAF"));          // overlong '/'
+  EXPECT_FALSE(IsUtf8("\xED\xA0\x80"));      // a surrogate
+  EXPECT_FALSE(IsUtf8("\xF4\x90\x80\x80"));  // past U+10FFFF
+  EXPECT_NE(PairListNameProblem("bad\xFF.JPG").find("not UTF-8"),
+            std::string::npos);
+  EXPECT_EQ(PairListNameProblem("Br\xC3\xBC"
+                                "cke.jpg"),
+            "");
+}
+
 }  // namespace
 }  // namespace obsfm

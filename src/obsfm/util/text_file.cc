@@ -1,5 +1,8 @@
 #include "obsfm/util/text_file.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
@@ -17,14 +20,32 @@ std::string ReadFileBytes(const std::string& path) {
   if (std::filesystem::is_directory(path)) {
     throw InputError(path, 0, "is a directory, expected a file");
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  // Opened without waiting: a FIFO nothing writes to would block the open
+  // for ever; once open, reads wait for a writer that is there (a shell's
+  // process substitution) and end at once when there is none.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
     throw InputError(path, 0,
                      std::string("cannot open: ") + std::strerror(errno));
   }
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  std::string bytes;
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof(buffer));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int error = errno;
+      ::close(fd);
+      throw InputError(path, 0,
+                       std::string("cannot read: ") + std::strerror(error));
+    }
+    if (n == 0) break;
+    bytes.append(buffer, static_cast<size_t>(n));
+  }
+  ::close(fd);
+  return bytes;
 }
 
 TextFile TextFile::Read(const std::string& path) {
@@ -53,17 +74,57 @@ std::vector<std::string> ListFilesUnder(const std::string& folder) {
 
 void WriteFileAtomically(const std::string& path, const std::string& content) {
   const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw std::runtime_error("cannot write " + tmp + ": " +
-                               std::strerror(errno));
-    }
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.flush();
-    if (!out) throw std::runtime_error("write failed: " + tmp);
+  const int fd =
+      ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw std::runtime_error("cannot write " + tmp + ": " +
+                             std::strerror(errno));
   }
-  std::filesystem::rename(tmp, path);
+  // The reason of a failed write (a full disk says so), and no partial
+  // file left behind it.
+  auto fail = [&](int error) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot write " + path + ": " +
+                             std::strerror(error));
+  };
+  for (size_t done = 0; done < content.size();) {
+    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail(n < 0 ? errno : ENOSPC);
+    done += static_cast<size_t>(n);
+  }
+  if (::close(fd) != 0) {
+    const int error = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot write " + path + ": " +
+                             std::strerror(error));
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot write " + path + ": " + ec.message());
+  }
+}
+
+void CreateWritableFolder(const std::string& folder) {
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw InputError(folder, 0, "cannot create folder: " + ec.message());
+  // A folder that exists may still refuse files (read-only, not ours):
+  // found now, not after the work whose results it would hold.
+  const std::string probe =
+      (std::filesystem::path(folder) / ".obsfm_write_test").string();
+  const int fd =
+      ::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw InputError(
+        folder, 0,
+        std::string("cannot write in folder: ") + std::strerror(errno));
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
 }
 
 }  // namespace obsfm

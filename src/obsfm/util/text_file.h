@@ -25,7 +25,12 @@ std::string ReadFileBytes(const std::string& path);
 std::vector<std::string> ListFilesUnder(const std::string& folder);
 
 // Writes a file atomically: to PATH.tmp, then renamed over PATH, so that a
-// crash never leaves a half-written output. Throws std::runtime_error.
+// crash never leaves a half-written output. Throws std::runtime_error with
+// the reason (no space left on device), PATH.tmp removed.
 void WriteFileAtomically(const std::string& path, const std::string& content);
+
+// Creates a folder (and its parents) and checks that files can be written
+// in it; throws InputError naming it with the reason.
+void CreateWritableFolder(const std::string& folder);
 
 }  // namespace obsfm
