@@ -542,6 +542,18 @@ std::vector<Row> FeatureRows() {
            "UPDATE images SET camera_id = 1"),
       blob("match: a camera of 0 x 0 px", "UPDATE cameras SET width = 0",
            "db.db: camera 1 is 0 x 360 px", "UPDATE cameras SET width = 640"),
+      Row{"extract: other settings than the database's features",
+          WithPairs(Folder("", "")), kExtract + " --max-features 100", 2,
+          "db.db: its features were extracted with other settings "
+          "(max_features 8192 -> 100): give a new database",
+          "", Extracted("")},
+      Row{"run: another --max-features redoes the extraction", FiveImages(),
+          "run --images {d}/img --out {d}/ws --max-features 4000", 0,
+          "warning: run: the features settings changed: redoing from extract",
+          "",
+          [](const fs::path& d) {
+            Obsfm(d, "run --images {d}/img --out {d}/ws");
+          }},
       Row{"map: two-view geometry rows past its blob", FiveImages(), kMap, 2,
           "db.db: two-view geometry of images 1 and 3: rows=", "",
           Extracted("UPDATE two_view_geometries SET rows = rows + 7 WHERE "
@@ -657,10 +669,26 @@ std::vector<Row> GcpRows() {
   };
 }
 
+std::vector<Row> DemoRows() {
+  const std::string small =
+      "demo --strips 2 --exposures 2 --progress 0 "
+      "--out {d}/demo";
+  return {Row{"demo: another image size than the block rendered before",
+              {},
+              small + " --width 400 --height 300",
+              2,
+              "demo/block: holds a block rendered before, 20 images of 320 x "
+              "240 px, not the 20 images of 400 x 300 px asked for",
+              "",
+              [small](const fs::path& d) {
+                Obsfm(d, small + " --width 320 --height 240");
+              }}};
+}
+
 std::vector<Row> AllRows() {
   std::vector<Row> rows;
   for (auto part : {PosRows(), RigRows(), ImageRows(), CliRows(), OutputRows(),
-                    DatabaseRows(), FeatureRows(), GcpRows()}) {
+                    DatabaseRows(), FeatureRows(), GcpRows(), DemoRows()}) {
     for (Row& row : part) rows.push_back(std::move(row));
   }
   return rows;

@@ -264,5 +264,29 @@ TEST_F(ClusterMpiTest, ARankThatCannotSeeTheImagesFailsTheRunAtOnceByName) {
   EXPECT_TRUE(DoneStages(ws).count("report")) << rerun.out;
 }
 
+TEST_F(ClusterMpiTest, RanksStartedWithOtherSettingsAreRefusedBeforeAnyWork) {
+  const fs::path block = Block(2, 2);
+  const fs::path db = root_ / "database.db";
+  const std::string extract = fmt::format(
+      "{} -v 0 extract --threads 1 --images {} --pos {} --rig {} --database {}",
+      kObsfm, (block / "images").string(), (block / "pos.csv").string(),
+      (block / "rig.json").string(), db.string());
+  const CommandResult mixed =
+      Mpirun(3,
+             fmt::format("sh -c 'if [ \"$OMPI_COMM_WORLD_RANK\" = 2 ]; then "
+                         "exec {} --max-features 100; else exec {}; fi'",
+                         extract, extract),
+             60);
+  EXPECT_NE(mixed.code, 124) << "hung: " << mixed.out;
+  EXPECT_NE(mixed.code, 0) << mixed.out;
+  EXPECT_NE(mixed.out.find("cluster worker 2 runs with other settings than "
+                           "worker 0 (max_features 8192 -> 100)"),
+            std::string::npos)
+      << mixed.out;
+  const CommandResult keypoints = RunCommand(
+      "sqlite3 " + db.string() + " 'SELECT COUNT(*) FROM keypoints'");
+  EXPECT_EQ(keypoints.out, "0\n") << "features were written";
+}
+
 }  // namespace
 }  // namespace obsfm

@@ -36,7 +36,8 @@ void AddDemoCommand(CLI::App& app, std::function<int()>& run) {
       const fs::path root(*out);
       const fs::path block_dir = root / "block";
       SyntheticBlock b;
-      if (const auto existing = ExistingSyntheticBlock(block_dir.string())) {
+      if (const auto existing =
+              ExistingSyntheticBlock(block_dir.string(), block.get())) {
         b = *existing;
         fmt::print("using the block rendered before in {}\n",
                    block_dir.string());

@@ -77,6 +77,17 @@ std::vector<WorkerHello> GreetWorkers(WorkerLinks& links) {
   }
   std::vector<WorkerHello> hellos;
   for (const std::string& h : links.hello) hellos.push_back(DecodeHello(h));
+  // Ranks started with other flags would mix their features and matches.
+  for (size_t w = 1; w < hellos.size(); ++w) {
+    if (hellos[w].settings != hellos[0].settings) {
+      throw std::runtime_error(fmt::format(
+          "cluster worker {} runs with other settings than worker 0 ({}): "
+          "start every rank with the same command line",
+          w,
+          EchoText(SettingsDifference(hellos[0].settings, hellos[w].settings),
+                   300)));
+    }
+  }
   return hellos;
 }
 

@@ -87,6 +87,7 @@ std::string Encode(const WorkerHello& hello) {
   w.Put(hello.memory_budget_bytes);
   w.Put<int32_t>(hello.pairs_per_call);
   w.PutString(hello.matcher_backend);
+  w.PutString(hello.settings);
   return w.Take();
 }
 
@@ -97,6 +98,7 @@ WorkerHello DecodeHello(const std::string& bytes) {
   hello.memory_budget_bytes = r.Get<uint64_t>();
   hello.pairs_per_call = r.Get<int32_t>();
   hello.matcher_backend = r.GetString();
+  hello.settings = r.GetString();
   ExpectEnd(r);
   if (hello.threads < 1 || hello.pairs_per_call < 1)
     throw std::runtime_error("cluster hello: threads");

@@ -34,6 +34,9 @@ struct WorkerHello {
   uint64_t memory_budget_bytes = 0;  // for images in flight
   int pairs_per_call = 1;  // its matcher's batch (FeatureMatcher::batch_size)
   std::string matcher_backend;  // BackendName of its matcher
+  // ExtractionSettings and MatchingSettings of its setup: every worker's
+  // must be the coordinator's own worker's.
+  std::string settings;
 };
 
 struct ExtractTask {

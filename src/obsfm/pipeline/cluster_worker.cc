@@ -129,6 +129,10 @@ void ServeCoordinator(CoordinatorLink& link, const WorkerSetup& setup) {
   WorkerState& state = *made;
   hello.pairs_per_call = state.pairs_per_call();
   hello.matcher_backend = state.matcher_backend();
+  ExtractionOptions extraction;
+  extraction.sift = setup.sift;
+  hello.settings = ExtractionSettings(extraction, setup.image) + " " +
+                   MatchingSettings(setup.matching);
   link.Send(static_cast<uint8_t>(ClusterKind::kHello), Encode(hello));
   // The first failure goes to the coordinator (which fails the run).
   std::mutex error_mutex;

@@ -144,6 +144,41 @@ void ExtractionOptions::Check() const {
   }
 }
 
+std::string ExtractionSettings(const ExtractionOptions& e,
+                               const ImageReadOptions& image) {
+  const SiftExtractionOptions& f = e.sift;
+  return fmt::format(
+      "max_image_size {} max_features {} first_octave {} octaves {} "
+      "levels {} peak {} edge {} orientations {} upright {} root_sift {} "
+      "camera_model {} max_pixels {}",
+      f.max_image_size, f.max_num_features, f.first_octave, f.num_octaves,
+      f.octave_resolution, f.peak_threshold, f.edge_threshold,
+      f.max_num_orientations, f.upright, f.root_sift, e.colmap_camera_model,
+      image.max_pixels);
+}
+
+namespace {
+
+constexpr char kSettingsKey[] = "extraction_settings";
+
+// Features of other settings are not added to a database's: refused, with
+// both, before anything is written (a database without features, or one
+// COLMAP wrote, takes these).
+void RefuseOtherSettings(Database& db, const std::string& path,
+                         const std::string& settings) {
+  const std::optional<std::string> recorded = db.ReadInfo(kSettingsKey);
+  if (recorded && *recorded != settings && db.NumRows("keypoints") > 0) {
+    throw InputError(
+        path, 0,
+        fmt::format("its features were extracted with other settings ({}): "
+                    "give a new database, or the same settings",
+                    EchoText(SettingsDifference(*recorded, settings), 300)));
+  }
+  db.WriteInfo(kSettingsKey, settings);
+}
+
+}  // namespace
+
 ExtractionSummary ExtractFeatures(const PriorsInput& input,
                                   const std::string& database_path,
                                   const ExtractionOptions& options) {
@@ -215,6 +250,8 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   }
   Database db = Database::Open(database_path);
   RefuseOtherFilesUnderOurNames(db, database_path, input.image_folder, jobs);
+  RefuseOtherSettings(db, database_path,
+                      ExtractionSettings(options, input.options.image));
   std::vector<int64_t> image_ids(jobs.size());
   {
     DatabaseTransaction transaction(db);

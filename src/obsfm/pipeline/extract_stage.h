@@ -78,6 +78,12 @@ struct ExtractionSummary {
   ClusterTraffic cluster;  // of a distributed run
 };
 
+// The settings the features depend on, as one line (the backend, threads
+// and tiling give the same features): recorded in the database, and in a
+// run's workspace, so that features of other settings are never mixed.
+std::string ExtractionSettings(const ExtractionOptions& options,
+                               const ImageReadOptions& image);
+
 // Stage 3: cameras (one row per rig camera, the COLMAP model of
 // ExtractionOptions::colmap_camera_model with the rig's or EXIF's
 // intrinsics), images (with the prior pose: cam_from_world
@@ -86,6 +92,7 @@ struct ExtractionSummary {
 // are skipped; each image's features are committed in one transaction, so
 // a crash loses at most the images in flight. Without a POS file and without
 // GPS in the images, cameras come from EXIF and no priors are written.
+// Features of other ExtractionSettings than the database's are refused.
 ExtractionSummary ExtractFeatures(const PriorsInput& input,
                                   const std::string& database_path,
                                   const ExtractionOptions& options);

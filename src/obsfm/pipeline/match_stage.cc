@@ -127,6 +127,21 @@ class FeaturelessImages {
 
 }  // namespace
 
+std::string MatchingSettings(const MatchStageOptions& m) {
+  const MatchingOptions& a = m.matching;
+  const VerificationOptions& v = m.verification;
+  return fmt::format(
+      "ratio {} distance {} cross_check {} max_matches {} flann {} {} {} "
+      "guided {} {} error {} confidence {} trials {} min_inliers {} "
+      "min_ratio {} h_ratio {} e_f_ratio {} watermark {} {} {} {}",
+      a.max_ratio, a.max_distance, a.cross_check, a.max_num_matches,
+      a.flann_min_features, a.flann_trees, a.flann_checks, m.guided_by_priors,
+      m.guided_max_angle_deg, v.max_error, v.confidence, v.max_num_trials,
+      v.min_num_inliers, v.min_inlier_ratio, v.max_h_inlier_ratio,
+      v.min_e_f_inlier_ratio, v.detect_watermark, v.watermark_border_size,
+      v.watermark_min_inlier_ratio, v.watermark_max_shift);
+}
+
 void MatchStageOptions::Check() const {
   matching.Check();
   verification.Check();

@@ -37,6 +37,10 @@ struct MatchStageOptions {
   void Check() const;  // throws std::invalid_argument
 };
 
+// The matching and verification settings the stored pairs depend on, as
+// one line of "key value" pairs (the backend and threads give the same).
+std::string MatchingSettings(const MatchStageOptions& options);
+
 struct MatchSummary {
   std::string backend;
   size_t pairs_total = 0;

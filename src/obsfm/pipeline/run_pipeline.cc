@@ -230,6 +230,9 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
       {"mapper", o_.map.mapper_kind == MapStageOptions::MapperKind::kGlobal
                      ? "global"
                      : ""}};
+  const std::map<std::string, std::string> stage_inputs = {
+      {"features", ExtractionSettings(o_.extraction, o_.priors.options.image)},
+      {"matching", MatchingSettings(o_.matching)}};
   if (ws_.HasInputs()) {
     const std::vector<std::string> changed = ws_.ChangedInputs(inputs);
     if (!changed.empty() && redo.from > kExtract) {
@@ -254,6 +257,18 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
         redo.from = kMap;
       }
     }
+    // Other feature or matching settings redo the stage they change (a
+    // workspace that recorded none keeps its own).
+    for (const auto& [key, stage] :
+         {std::pair{"features", kExtract}, std::pair{"matching", kMatch}}) {
+      const std::string recorded = ws_.Input(key);
+      if (!recorded.empty() && recorded != stage_inputs.at(key) &&
+          redo.from > static_cast<size_t>(stage)) {
+        spdlog::warn("run: the {} settings changed: redoing from {}", key,
+                     RunStageNames()[stage]);
+        redo = {static_cast<size_t>(stage), false};
+      }
+    }
     // The method asked for (a block without priors records "exhaustive" as
     // the method used).
     const std::string requested = ws_.Input("method_requested");
@@ -271,6 +286,7 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
   // running again is not refused as "other inputs".
   pending_inputs_ = inputs;
   pending_inputs_.insert(map_inputs.begin(), map_inputs.end());
+  pending_inputs_.insert(stage_inputs.begin(), stage_inputs.end());
   return redo;
 }
 

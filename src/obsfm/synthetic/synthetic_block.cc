@@ -11,6 +11,8 @@
 
 #include "obsfm/priors/gcp_reader.h"
 #include "obsfm/priors/image_priors.h"
+#include "obsfm/priors/rig.h"
+#include "obsfm/util/error.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
@@ -118,13 +120,29 @@ SyntheticBlock BlockPaths(const std::string& folder) {
 }  // namespace
 
 std::optional<SyntheticBlock> ExistingSyntheticBlock(
-    const std::string& folder) {
+    const std::string& folder, const SyntheticBlockOptions* expected) {
   SyntheticBlock block = BlockPaths(folder);
   if (!fs::exists(block.truth_rig)) return std::nullopt;
   if (fs::exists(fs::path(folder) / "gcp_list.txt")) {
     block.gcp = (fs::path(folder) / "gcp_list.txt").string();
   }
   block.num_images = static_cast<int>(ReadPosFile(block.truth).records.size());
+  if (!expected) return block;
+  const SyntheticBlockOptions& options = *expected;
+  const Rig rig = ReadRigFile(block.truth_rig);
+  const int wanted = options.strips * options.exposures_per_strip * 5;
+  const int width = rig.cameras.empty() ? 0 : rig.cameras[0].intrinsics.width;
+  const int height = rig.cameras.empty() ? 0 : rig.cameras[0].intrinsics.height;
+  if (block.num_images != wanted || width != options.image_width ||
+      height != options.image_height) {
+    throw InputError(
+        folder, 0,
+        fmt::format("holds a block rendered before, {} images of {} x {} px, "
+                    "not the {} images of {} x {} px asked for: give another "
+                    "--out, or remove the folder",
+                    block.num_images, width, height, wanted,
+                    options.image_width, options.image_height));
+  }
   return block;
 }
 

@@ -85,7 +85,11 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
                                     const std::string& folder);
 
 // The paths of a block rendered before into `folder` (truth_rig.json is
-// written last), or nullopt when there is none.
-std::optional<SyntheticBlock> ExistingSyntheticBlock(const std::string& folder);
+// written last), or nullopt when there is none. With `expected`, a block of
+// another number of images or image size is an InputError naming the
+// folder (a rerun would use it and say nothing); without, any is taken (a
+// block put there on purpose).
+std::optional<SyntheticBlock> ExistingSyntheticBlock(
+    const std::string& folder, const SyntheticBlockOptions* expected = nullptr);
 
 }  // namespace obsfm

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <sstream>
 
 namespace obsfm {
 
@@ -148,6 +149,19 @@ bool IsConfinedName(std::string_view name) {
     start = end + 1;
   }
   return true;
+}
+
+std::string SettingsDifference(const std::string& then,
+                               const std::string& now) {
+  std::istringstream a(then), b(now);
+  std::vector<std::string> changes;
+  for (std::string k1, v1, k2, v2; a >> k1 >> v1 && b >> k2 >> v2;) {
+    if (k1 != k2 || v1 != v2) {
+      changes.push_back(k1 == k2 ? k1 + " " + v1 + " -> " + v2
+                                 : k1 + " " + v1 + " -> " + k2 + " " + v2);
+    }
+  }
+  return Join(changes, ", ");
 }
 
 bool IsUtf8(std::string_view text) {

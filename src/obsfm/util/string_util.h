@@ -35,6 +35,10 @@ bool IsConfinedName(std::string_view name);
 // control character; empty when it can.
 std::string PairListNameProblem(std::string_view name);
 
+// The settings that differ between two lines of "key value" pairs (as
+// ExtractionSettings writes them), as "key then -> now, ...".
+std::string SettingsDifference(const std::string& then, const std::string& now);
+
 // Whether `text` is well-formed UTF-8 (no overlong forms, surrogates or
 // code points past U+10FFFF).
 bool IsUtf8(std::string_view text);
