@@ -369,8 +369,8 @@ std::vector<Row> CliRows() {
           ""},
       Row{"no command", {}, "", 2, "A subcommand is required", ""},
       Row{"unknown flag", good, kPairs + " --bogus", 2, "--bogus", "out"},
-      Row{"negative threads", good, kPairs + " --threads -1", 2, "--threads",
-          "out"},
+      Row{"negative threads", good, kPairs + " --threads -1", 2,
+          "--threads: must be a whole number >= 0 (not -1)", "out"},
       Row{"zero megapixels", good, kPairs + " --max-image-megapixels 0", 2,
           "--max-image-megapixels", "out"},
       Row{"unknown method", good, kPairs + " --method bogus", 2, "bogus",
@@ -382,6 +382,16 @@ std::vector<Row> CliRows() {
           "--max-range-factor", "out"},
       Row{"ground elevation nan", good, kPairs + " --ground-elevation nan", 2,
           "ground_elevation must be finite", "out"},
+      Row{"--truth-rig without --truth", good,
+          "run --images {d} --rig {d}/r.json --truth-rig {d}/r.json --out "
+          "{d}/out",
+          2, "--truth-rig requires --truth", "out"},
+      Row{"demo --seed -1",
+          {},
+          "demo --seed -1 --out {d}/out",
+          2,
+          "--seed",
+          "out"},
   };
 }
 

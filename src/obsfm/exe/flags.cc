@@ -25,10 +25,22 @@ void AddMethodFlag(CLI::App* cmd, std::string& method) {
       ->capture_default_str();
 }
 
+// A whole number >= 0, said in those words (CLI11's NonNegativeNumber
+// prints its bound, DBL_MAX, as 309 digits).
+const CLI::Validator kNonNegativeInteger(
+    [](std::string& text) -> std::string {
+      int64_t value = 0;
+      if (!CLI::detail::lexical_cast(text, value) || value < 0) {
+        return "must be a whole number >= 0 (not " + EchoText(text, 40) + ")";
+      }
+      return "";
+    },
+    "NONNEGATIVE");
+
 void AddThreadsFlag(CLI::App* cmd, int& threads) {
   cmd->add_option("--threads", threads, "worker threads (0 = all cores)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegativeInteger);
 }
 
 void AddColmapCameraModelFlag(CLI::App* cmd, std::string& model) {
@@ -228,13 +240,17 @@ void AddRepairFlags(CLI::App* cmd, RepairOptions& r) {
 }
 
 void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig) {
-  cmd->add_option("--truth", truth,
-                  "true poses (POS format, e.g. a rendered block's "
-                  "truth.csv): pose error after a similarity in summary.json")
-      ->check(CLI::ExistingFile);
+  CLI::Option* with_truth =
+      cmd->add_option("--truth", truth,
+                      "true poses (POS format, e.g. a rendered block's "
+                      "truth.csv): pose error after a similarity in "
+                      "summary.json")
+          ->check(CLI::ExistingFile);
+  // Without the truth it would be read by nothing, and said by nothing.
   cmd->add_option("--truth-rig", truth_rig,
                   "the rig of the truth file (default: --rig)")
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingFile)
+      ->needs(with_truth);
 }
 
 void AddBlockFlags(CLI::App* cmd, SyntheticBlockOptions& block) {
@@ -252,7 +268,8 @@ void AddBlockFlags(CLI::App* cmd, SyntheticBlockOptions& block) {
       ->capture_default_str()
       ->check(CheckedBy(&SyntheticBlockOptions::image_height));
   cmd->add_option("--seed", block.seed, "scene and flight seed")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kNonNegativeInteger);  // -1 would wrap to 4294967295
 }
 
 namespace {
