@@ -194,14 +194,24 @@ std::vector<std::string> ListImageFiles(const std::string& folder) {
   return names;
 }
 
+namespace {
+
+// The focal the EXIF tags give, plausible or not.
+std::optional<double> TaggedFocal(const ImageMetadata& meta) {
+  if (meta.focal_mm && *meta.focal_mm > 0 && meta.focal_plane_px_per_mm) {
+    return *meta.focal_mm * *meta.focal_plane_px_per_mm;
+  }
+  if (meta.focal_35mm) {
+    return *meta.focal_35mm / 35.0 * std::max(meta.width, meta.height);
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
 std::optional<double> KnownFocalFromExif(const ImageMetadata& meta) {
   const double max_size = std::max(meta.width, meta.height);
-  std::optional<double> focal;
-  if (meta.focal_mm && *meta.focal_mm > 0 && meta.focal_plane_px_per_mm) {
-    focal = *meta.focal_mm * *meta.focal_plane_px_per_mm;
-  } else if (meta.focal_35mm) {
-    focal = *meta.focal_35mm / 35.0 * max_size;
-  }
+  const std::optional<double> focal = TaggedFocal(meta);
   // From a fisheye (0.3 the size) to a long telephoto (10): a tag far past
   // either is corrupt.
   if (focal && !(*focal >= 0.05 * max_size && *focal <= 50 * max_size)) {
@@ -282,10 +292,7 @@ ExifBlock ReadExifBlock(const std::string& folder,
       takeoff_heights.push_back(*meta.altitude - *meta.relative_altitude);
     }
 
-    const bool tagged =
-        meta.focal_35mm ||
-        (meta.focal_mm && *meta.focal_mm > 0 && meta.focal_plane_px_per_mm);
-    if (tagged && !KnownFocalFromExif(meta)) {
+    if (TaggedFocal(meta) && !KnownFocalFromExif(meta)) {
       WarnOnce(fmt::format(
           "{}: the EXIF focal length gives no lens's focal for a {} x {} px "
           "image: ignored (the default, {} times its size, self-calibrated)",

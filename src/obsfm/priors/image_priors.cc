@@ -131,8 +131,7 @@ void LeaveOutFarImages(PosData* pos, PriorBlock* block) {
   const auto median = [&](int axis) {
     std::vector<double> v;
     for (const PosRecord& r : pos->records) v.push_back(r.position[axis]);
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
+    return Median(std::move(v));
   };
   const Eigen::Vector2d centre(median(0), median(1));
   // Geodetic: latitude, longitude degrees (the local scale at the centre).

@@ -83,7 +83,6 @@ void WriteFileAtomically(const std::string& path, const std::string& content) {
   // The reason of a failed write (a full disk says so), and no partial
   // file left behind it.
   auto fail = [&](int error) {
-    ::close(fd);
     ::unlink(tmp.c_str());
     throw std::runtime_error("cannot write " + path + ": " +
                              std::strerror(error));
@@ -91,21 +90,15 @@ void WriteFileAtomically(const std::string& path, const std::string& content) {
   for (size_t done = 0; done < content.size();) {
     const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) fail(n < 0 ? errno : ENOSPC);
+    if (n <= 0) {
+      const int error = n < 0 ? errno : ENOSPC;
+      ::close(fd);
+      fail(error);
+    }
     done += static_cast<size_t>(n);
   }
-  if (::close(fd) != 0) {
-    const int error = errno;
-    ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot write " + path + ": " +
-                             std::strerror(error));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot write " + path + ": " + ec.message());
-  }
+  if (::close(fd) != 0) fail(errno);
+  if (::rename(tmp.c_str(), path.c_str()) != 0) fail(errno);
 }
 
 void CreateWritableFolder(const std::string& folder) {
