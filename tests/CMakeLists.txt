@@ -50,6 +50,11 @@ foreach(target IN LISTS OBSFM_FUZZ_TARGETS)
                        SKIP_RETURN_CODE 77 COST 60)
 endforeach()
 
+obsfm_add_test(tests full_disk_test SRCS full_disk_test.cc DEPS obsfm_util)
+target_compile_definitions(tests_full_disk_test PRIVATE
+  OBSFM_BINARY="$<TARGET_FILE:obsfm>")
+add_dependencies(tests_full_disk_test obsfm)
+
 obsfm_add_test(tests run_kill_test SRCS run_kill_test.cc DEPS obsfm_util
   nlohmann_json::nlohmann_json)
 target_compile_definitions(tests_run_kill_test PRIVATE

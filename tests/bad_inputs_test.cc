@@ -1,8 +1,10 @@
 // Bad and hostile inputs against every subcommand, one table row each: the
 // files, the command, the exit code and message expected, and that nothing
 // was written where the command refused and no input file was changed.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <exiv2/exiv2.hpp>
@@ -11,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -57,6 +60,37 @@ std::string Bomb() {
     jpeg[k + 1] = '\x30';
   }
   return jpeg;
+}
+
+// A JPEG without its APP1 segments (EXIF and XMP): no GPS, no attitude.
+std::string WithoutExif(const std::string& jpeg) {
+  std::string out = jpeg.substr(0, 2);
+  for (size_t pos = 2; pos + 4 <= jpeg.size();) {
+    const auto marker = static_cast<uint8_t>(jpeg[pos + 1]);
+    if (marker == 0xDA) return out + jpeg.substr(pos);  // the scan
+    const size_t length = (size_t{static_cast<uint8_t>(jpeg[pos + 2])} << 8) |
+                          static_cast<uint8_t>(jpeg[pos + 3]);
+    if (marker != 0xE1) out += jpeg.substr(pos, 2 + length);
+    pos += 2 + length;
+  }
+  return out;
+}
+
+// `files` and an empty db.db (flags are checked before it is read).
+std::vector<std::pair<std::string, std::string>> WithDb(
+    std::vector<std::pair<std::string, std::string>> files) {
+  files.push_back({"db.db", ""});
+  return files;
+}
+
+// Five Brighton images without their EXIF.
+std::vector<std::pair<std::string, std::string>> WithoutGps() {
+  std::vector<std::pair<std::string, std::string>> files;
+  for (int i = 18; i <= 22; ++i) {
+    const std::string name = "DJI_00" + std::to_string(i) + ".JPG";
+    files.push_back({"img/" + name, WithoutExif(Original(name))});
+  }
+  return files;
 }
 
 // Three good images with GPS beside `extra`.
@@ -392,6 +426,22 @@ std::vector<Row> CliRows() {
           2,
           "--seed",
           "out"},
+      Row{"map --refine-rig without --rig-constraints", WithDb(Folder("", "")),
+          "map --images {d}/img --database {d}/db.db --out {d}/out "
+          "--refine-rig",
+          2, "--refine-rig requires --rig-constraints", "out"},
+      Row{"map --rig-constraints without a rig", WithDb(Folder("", "")),
+          "map --images {d}/img --database {d}/db.db --out {d}/out "
+          "--rig-constraints",
+          2, "--rig-constraints requires --rig", "out"},
+      Row{"extract --device with empty entries", Folder("", ""),
+          "extract --images {d}/img --database {d}/db.db --device ,,,", 2,
+          "--device: entry 1 of ',,,' is empty", "db.db"},
+      Row{"extract --max-memory-mb -1", Folder("", ""),
+          "extract --images {d}/img --database {d}/db.db --max-memory-mb -1", 2,
+          "--max-memory-mb: must be a whole number >= 0 (not -1)", "db.db"},
+      Row{"run --images a file", good, "run --images {d}/p.csv --out {d}/out",
+          2, "p.csv: is not a folder", "out"},
   };
 }
 
@@ -428,6 +478,16 @@ std::vector<Row> OutputRows() {
           2,
           "p.csv:2: expected 4 columns",
           "out/obsfm_run.json"},
+      Row{"run: a workspace inside its image folder resumes", FiveImages(),
+          "run --images {d}/img --out {d}/img/ws", 0,
+          "done before (skipped): pairs, extract, match, map", "",
+          [](const fs::path& d) {
+            Obsfm(d, "run --progress 0 --images {d}/img --out {d}/img/ws");
+          }},
+      Row{"run: --out the image folder itself", FiveImages(),
+          "run --images {d}/img --out {d}/img/", 2,
+          "img/: is the image folder: give the workspace its own",
+          "img/obsfm_run.json"},
       Row{"run workspace record corrupt",
           with({"out/obsfm_run.json", "{\"inputs\": "}),
           "run --images {d} --out {d}/out", 2, "not a valid workspace record",
@@ -453,6 +513,14 @@ std::vector<Row> DatabaseRows() {
           2,
           "db.db",
           ""},
+      Row{"extract: --database :memory: keeps nothing: refused", Folder("", ""),
+          "extract --images {d}/img --database :memory:", 2,
+          "error: :memory:: is no database file (SQLite would keep it in "
+          "memory",
+          ""},
+      Row{"extract: a URI database in memory: refused", Folder("", ""),
+          "extract --images {d}/img --database 'file:db?mode=memory'", 2,
+          "file:db?mode=memory: is no database file", "db"},
       Row{"match: unknown image in pair list",
           {{"pl.txt", "a.jpg b.jpg\n"}},
           "match --database {d}/db.db --pairs {d}/pl.txt",
@@ -609,6 +677,22 @@ std::vector<Row> FeatureRows() {
           3,
           "error: no model: ",
           ""},
+      Row{"run: images without GPS: said once, every pair matched",
+          WithoutGps(), "run --progress 0 --images {d}/img --out {d}/out", 0,
+          "warning: {d}/img: 5 of 5 images have no GPS position (first: "
+          "DJI_0018.JPG) and no POS file was given: no priors, every pair is "
+          "matched",
+          ""},
+      Row{"run: copies of one image give no model: no baseline, exit 3",
+          {{"img/a.jpg", Original("DJI_0018.JPG")},
+           {"img/b.jpg", Original("DJI_0018.JPG")},
+           {"img/c.jpg", Original("DJI_0018.JPG")},
+           {"img/d.jpg", Original("DJI_0018.JPG")}},
+          "run --images {d}/img --out {d}/out",
+          3,
+          "(4 of 4 images: no baseline: its verified pairs show the scene "
+          "from one place (median shift 0.0 px",
+          ""},
       Row{"run: a name that is not UTF-8 is skipped by name",
           FiveImages("bad\xff.JPG", Original("DJI_0023.JPG")),
           "run --images {d}/img --out {d}/out", 0,
@@ -687,8 +771,18 @@ std::vector<Row> DemoRows() {
               {},
               small + " --width 400 --height 300",
               2,
-              "demo/block: holds a block rendered before, 20 images of 320 x "
-              "240 px, not the 20 images of 400 x 300 px asked for",
+              "demo/block: holds a block rendered before with other settings "
+              "(width 320 -> 400, height 240 -> 300)",
+              "",
+              [small](const fs::path& d) {
+                Obsfm(d, small + " --width 320 --height 240");
+              }},
+          Row{"demo: another --seed than the block rendered before",
+              {},
+              small + " --width 320 --height 240 --seed 6",
+              2,
+              "demo/block: holds a block rendered before with other settings "
+              "(seed 5 -> 6): give another --out, or remove the folder",
               "",
               [small](const fs::path& d) {
                 Obsfm(d, small + " --width 320 --height 240");
@@ -741,9 +835,24 @@ TEST(BadInputs, EveryRowIsAnsweredAndNothingIsDamaged) {
     const obsfm::CommandResult r = obsfm::RunCommand(
         std::string(OBSFM_BINARY) + " -v 1 " + Expand(row.args, d.string()));
     EXPECT_EQ(r.code, row.code) << row.name << "\n" << r.out;
-    EXPECT_NE(r.out.find(row.message), std::string::npos)
-        << row.name << ": expected \"" << row.message << "\" in\n"
+    const std::string message = Expand(row.message, d.string());
+    EXPECT_NE(r.out.find(message), std::string::npos)
+        << row.name << ": expected \"" << message << "\" in\n"
         << obsfm::EchoText(r.out, 2000);
+    // Each warning once: not in the log as the stage runs and again with
+    // the summary.
+    std::set<std::string> warnings;
+    std::istringstream lines(r.out);
+    for (std::string line; std::getline(lines, line);) {
+      if (line.rfind("warning: ", 0) != 0) continue;
+      line.erase(0, 9);
+      for (const char* stage : {"run: ", "map: "}) {
+        if (line.rfind(stage, 0) == 0) line.erase(0, 5);
+      }
+      EXPECT_TRUE(warnings.insert(line).second)
+          << row.name << ": warned twice: " << line << "\n"
+          << r.out;
+    }
     if (row.code != 0) {
       // The error is the last line, the only one, and short whatever the
       // input held (warnings may come before it).
@@ -751,7 +860,7 @@ TEST(BadInputs, EveryRowIsAnsweredAndNothingIsDamaged) {
       const std::string error =
           r.out.substr(last == std::string::npos ? 0 : last + 1);
       EXPECT_EQ(error.rfind("error: ", 0), 0u) << row.name << "\n" << r.out;
-      EXPECT_NE(error.find(row.message), std::string::npos) << row.name;
+      EXPECT_NE(error.find(message), std::string::npos) << row.name;
       EXPECT_LT(error.size(), 600u) << row.name;
       // Repeated warnings come as one (a header of 100 000 unknown columns).
       if (row.code == 2) {
@@ -776,6 +885,112 @@ TEST(BadInputs, EveryRowIsAnsweredAndNothingIsDamaged) {
           << obsfm::EchoText(rerun.out, 2000);
     }
   }
+}
+
+// `map --out` a run's workspace while the run holds it (flock(1) holds the
+// run's lock here): refused before anything is written, then, once the
+// lock is free, the same command maps.
+TEST(BadInputs, MapIntoAWorkspaceARunHoldsIsRefused) {
+  obsfm::ScopedTestDir dir;
+  const fs::path d = dir.path();
+  for (const auto& [path, bytes] : FiveImages()) {
+    fs::create_directories((d / path).parent_path());
+    std::ofstream(d / path, std::ios::binary) << bytes;
+  }
+  Obsfm(d, "run --progress 0 --images {d}/img --out {d}/ws");
+  const fs::path summary = d / "ws" / "summary.json";
+  const std::string before = obsfm::ReadFileBytes(summary.string());
+  const std::string map =
+      fmt::format("{} -v 0 map --images {} --database {} --out {}",
+                  OBSFM_BINARY, (d / "img").string(),
+                  (d / "ws" / "database.db").string(), (d / "ws").string());
+  const obsfm::CommandResult held = obsfm::RunCommand(
+      "flock " + (d / "ws" / ".obsfm_run.lock").string() + " " + map);
+  EXPECT_EQ(held.code, 2) << held.out;
+  EXPECT_NE(held.out.find("ws: is in use by another obsfm (process "),
+            std::string::npos)
+      << held.out;
+  EXPECT_EQ(obsfm::ReadFileBytes(summary.string()), before);
+  const obsfm::CommandResult free = obsfm::RunCommand(map);
+  EXPECT_EQ(free.code, 0) << free.out;
+  EXPECT_NE(free.out.find(" of 5 oriented"), std::string::npos) << free.out;
+}
+
+// `--pos <(...)`: a pipe can be read once, and a run reads its inputs more
+// than once. Run again with new pipes of the same content, it resumes.
+TEST(BadInputs, InputsGivenAsPipesAreReadOnce) {
+  obsfm::ScopedTestDir dir;
+  const fs::path d = dir.path();
+  Obsfm(d,
+        "demo --strips 2 --exposures 2 --width 320 --height 240 --progress 0 "
+        "--out {d}/demo");
+  const fs::path block = d / "demo" / "block";
+  const std::string run = fmt::format(
+      "bash -c '{} -v 0 run --progress 0 --images {} --pos <(cat {}) --rig "
+      "<(cat {}) --out {}'",
+      OBSFM_BINARY, (block / "images").string(), (block / "pos.csv").string(),
+      (block / "rig.json").string(), (d / "ws").string());
+  const obsfm::CommandResult first = obsfm::RunCommand(run);
+  EXPECT_EQ(first.code, 0) << first.out;
+  EXPECT_NE(first.out.find("of 20 oriented"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("georeferenced: "), std::string::npos) << first.out;
+  const obsfm::CommandResult again = obsfm::RunCommand(run);
+  EXPECT_EQ(again.code, 0) << again.out;
+  EXPECT_NE(again.out.find("done before (skipped): pairs, extract, match, map"),
+            std::string::npos)
+      << again.out;
+}
+
+// A folder or file the user may not read is named with the system's
+// reason, never taken for an empty folder or a missing file. Root may read
+// anything, so as root the commands run as nobody (setpriv), from a copy
+// of the binary that nobody may run.
+TEST(BadInputs, WhatMayNotBeReadIsNamedWithTheReason) {
+  obsfm::ScopedTestDir dir;
+  fs::permissions(dir.path(), fs::perms::all);
+  std::string binary = OBSFM_BINARY;
+  std::string as_user;
+  if (geteuid() == 0) {
+    binary = (dir / "obsfm").string();
+    fs::copy_file(OBSFM_BINARY, binary);
+    as_user = "setpriv --reuid=65534 --regid=65534 --clear-groups ";
+  }
+  const fs::path img = dir / "img";
+  fs::create_directories(img / "sub");
+  for (int i = 18; i <= 22; ++i) {
+    const std::string name = "DJI_00" + std::to_string(i) + ".JPG";
+    std::ofstream(img / name, std::ios::binary) << Original(name);
+  }
+  std::ofstream(dir / "p.csv") << "image,lat,lon,alt\n";
+  const auto obsfm = [&](const std::string& args) {
+    return obsfm::RunCommand(as_user + binary + " -v 0 run --images " +
+                             img.string() + " --out " + (dir / "out").string() +
+                             args);
+  };
+  const auto expect_error = [](const obsfm::CommandResult& r,
+                               const std::string& message) {
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find(message), std::string::npos)
+        << "expected \"" << message << "\" in\n"
+        << r.out;
+  };
+  fs::permissions(img / "sub", fs::perms::none);
+  expect_error(obsfm(""), "error: " + (img / "sub").string() +
+                              ": cannot be listed: Permission denied");
+  fs::permissions(img, fs::perms::none);
+  expect_error(obsfm(""), "error: --images: " + img.string() +
+                              ": may not be read (Permission denied)");
+  fs::permissions(img, fs::perms::all);
+  fs::permissions(img / "sub", fs::perms::all);
+  fs::permissions(dir / "p.csv", fs::perms::none);
+  expect_error(obsfm(" --pos " + (dir / "p.csv").string()),
+               "error: --pos: " + (dir / "p.csv").string() +
+                   ": may not be read (Permission denied)");
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  // Readable again: the run goes through.
+  const obsfm::CommandResult fixed = obsfm("");
+  EXPECT_EQ(fixed.code, 0) << fixed.out;
+  EXPECT_NE(fixed.out.find(" of 5 oriented"), std::string::npos) << fixed.out;
 }
 
 }  // namespace

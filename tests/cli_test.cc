@@ -66,6 +66,14 @@ TEST_F(CliTest, DevicesListsBackendsAndSurvivesMissingLoaders) {
             std::string::npos)
       << none.out;
   EXPECT_NE(none.out.find("auto: cpu"), std::string::npos) << none.out;
+  // Built in, but with no device here: not listed as where the work runs.
+  for (const char* what : {"image operations", "SIFT", "matching"}) {
+    EXPECT_NE(none.out.find(std::string(what) +
+                            ": on cpu (vulkan, opencl: no device here); "
+                            "auto: cpu (no GPU)"),
+              std::string::npos)
+        << none.out;
+  }
 }
 
 TEST_F(CliTest, UnknownFlagsAndMissingArgumentsAreErrors) {

@@ -17,6 +17,7 @@
 #include "obsfm/io/database.h"
 #include "obsfm/sfm/colmap_model.h"
 #include "obsfm/testing/test_dir.h"
+#include "obsfm/util/text_file.h"
 #include "test_command.h"
 
 namespace fs = std::filesystem;
@@ -205,13 +206,16 @@ TEST_F(ExtractCliTest, ObsfmAndColmapMappersReconstructFromOurDatabase) {
 
   // obsfm's own mapper on the same database: every image oriented at
   // sub-pixel RMSE, georeferenced to the EXIF GNSS, and a model COLMAP
-  // reads.
+  // reads, in the camera model asked for.
   const std::string out = (dir_ / "obsfm_map").string();
   ASSERT_EQ(std::system((obsfm + "map --database " + db + " --images " +
                          (dir_ / "images").string() + " --out " + out +
-                         " > /dev/null")
+                         " --colmap-camera-model FULL_OPENCV > /dev/null")
                             .c_str()),
             0);
+  EXPECT_NE(obsfm::ReadFileBytes(out + "/sparse/cameras.txt")
+                .find("1 FULL_OPENCV 640 360 "),
+            std::string::npos);
   std::ifstream summary_file(out + "/summary.json");
   const auto summary = nlohmann::json::parse(summary_file);
   EXPECT_EQ(summary["images_total"], 18);

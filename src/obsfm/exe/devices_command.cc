@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <string>
 
 #include "obsfm/compute/registry.h"
@@ -33,16 +34,27 @@ void AddDevicesCommand(CLI::App& app, std::function<int()>& run) {
       // What each interface runs on under --backend auto.
       const bool any_gpu = inv.AutoDevice() != nullptr;
       const auto implementations = registry.Implementations();
+      // A backend built in but without a device here is said to be so, not
+      // listed among those the work can run on.
+      const auto has_device = [&](ComputeBackend b) {
+        return std::any_of(
+            inv.devices.begin(), inv.devices.end(),
+            [b](const ComputeDevice& d) { return d.backend == b; });
+      };
       for (const std::string what : {"image operations", "SIFT", "matching"}) {
-        std::string backends;
+        std::string usable, unusable;
         if (const auto it = implementations.find(what);
             it != implementations.end()) {
           for (const ComputeBackend b : it->second) {
-            backends += BackendName(b) + ", ";
+            (has_device(b) ? usable : unusable) += BackendName(b) + ", ";
           }
         }
+        if (!unusable.empty()) {
+          unusable.resize(unusable.size() - 2);
+          unusable = " (" + unusable + ": no device here)";
+        }
         const auto chosen = registry.AutoDeviceFor(what);
-        fmt::print("{}: on {}cpu; auto: {}\n", what, backends,
+        fmt::print("{}: on {}cpu{}; auto: {}\n", what, usable, unusable,
                    chosen    ? DescribeDevice(*chosen)
                    : any_gpu ? std::string("cpu (no GPU backend has it yet)")
                              : std::string("cpu (no GPU)"));

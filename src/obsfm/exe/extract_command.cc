@@ -42,7 +42,8 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run,
   cmd->add_option("--max-memory-mb", *memory_mb,
                   "fewer images at once when their SIFT memory would pass this "
                   "(0 = half the physical memory)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kNonNegativeInteger);  // -1 would wrap to 16 EB
   cmd->callback([&run, flags, database, compute, options, memory_mb, cluster] {
     run = [flags, database, compute, options, memory_mb, cluster]() {
       options->memory_budget_bytes = *memory_mb << 20;
@@ -74,7 +75,8 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run,
               ? fmt::format("written for {} images", s.priors_written)
           : s.priors ? std::string("not written (the images were in the "
                                    "database already)")
-                     : std::string("none"));
+          : s.no_priors_reason.empty() ? std::string("none")
+                                       : "none (" + s.no_priors_reason + ")");
       std::string by_backend;
       for (const auto& [backend, images] : s.images_by_backend) {
         by_backend += fmt::format("{}{} {}", by_backend.empty() ? "" : ", ",

@@ -2,16 +2,22 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "obsfm/pipeline/workspace.h"
 #include "obsfm/scene/colmap_camera.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/logging.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 
@@ -36,6 +42,33 @@ const CLI::Validator kNonNegativeInteger(
       return "";
     },
     "NONNEGATIVE");
+
+// "" when `path` is a `folder` (or a file) this process may read, else why
+// not, in the system's words.
+static std::string ReadablePathProblem(const std::string& path, bool folder) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    return errno == ENOENT ? fmt::format("{}: no such {}", EchoText(path, 200),
+                                         folder ? "folder" : "file")
+                           : fmt::format("{}: {}", EchoText(path, 200),
+                                         std::strerror(errno));
+  }
+  if (folder != S_ISDIR(st.st_mode)) {
+    return fmt::format("{}: is {}", EchoText(path, 200),
+                       folder ? "not a folder" : "a folder, not a file");
+  }
+  if (::access(path.c_str(), folder ? R_OK | X_OK : R_OK) != 0) {
+    return fmt::format("{}: may not be read ({})", EchoText(path, 200),
+                       std::strerror(errno));
+  }
+  return "";
+}
+
+const CLI::Validator kReadableFolder(
+    [](std::string& path) { return ReadablePathProblem(path, true); },
+    "FOLDER");
+const CLI::Validator kReadableFile(
+    [](std::string& path) { return ReadablePathProblem(path, false); }, "FILE");
 
 void AddThreadsFlag(CLI::App* cmd, int& threads) {
   cmd->add_option("--threads", threads, "worker threads (0 = all cores)")
@@ -89,7 +122,25 @@ void ComputeFlags::Add(CLI::App* cmd) {
       ->capture_default_str();
   cmd->add_option("--device", device,
                   "device index or name substring (obsfm devices); under "
-                  "mpirun a comma list, one per rank of a node");
+                  "mpirun a comma list, one per rank of a node")
+      ->check(CLI::Validator(
+          [](std::string& list) -> std::string {
+            // An empty entry would give its rank the automatic choice.
+            if (list.find(',') == std::string::npos) return "";
+            std::istringstream in(list + ",");
+            int entry = 0;
+            for (std::string item; std::getline(in, item, ',');) {
+              ++entry;
+              if (Trim(item).empty()) {
+                return fmt::format(
+                    "entry {} of '{}' is empty: give a device (index or "
+                    "name) for each, e.g. 0,1",
+                    entry, EchoText(list, 40));
+              }
+            }
+            return "";
+          },
+          "DEVICE[,DEVICE...]"));
 }
 
 ComputeRequest ComputeFlags::Request() const {
@@ -245,11 +296,11 @@ void AddTruthFlags(CLI::App* cmd, std::string& truth, std::string& truth_rig) {
                       "true poses (POS format, e.g. a rendered block's "
                       "truth.csv): pose error after a similarity in "
                       "summary.json")
-          ->check(CLI::ExistingFile);
+          ->check(kReadableFile);
   // Without the truth it would be read by nothing, and said by nothing.
   cmd->add_option("--truth-rig", truth_rig,
                   "the rig of the truth file (default: --rig)")
-      ->check(CLI::ExistingFile)
+      ->check(kReadableFile)
       ->needs(with_truth);
 }
 
@@ -280,8 +331,8 @@ constexpr char kNoModel[] = "no model: ";
 
 void PrintWarnings(const std::vector<std::string>& warnings) {
   for (const std::string& w : warnings) {
-    // ThrowIfNoModel says it as the error.
-    if (w.rfind(kNoModel, 0) == 0) continue;
+    // ThrowIfNoModel says it as the error; WarnOnce said it as it came.
+    if (w.rfind(kNoModel, 0) == 0 || WarnedOnce(w)) continue;
     fmt::print(stderr, "warning: {}\n", w);
   }
 }

@@ -9,8 +9,10 @@
 #include "obsfm/exe/flags.h"
 #include "obsfm/pipeline/map_stage.h"
 #include "obsfm/pipeline/workspace.h"
+#include "obsfm/scene/colmap_camera.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/progress.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/timer.h"
 
 namespace fs = std::filesystem;
@@ -30,10 +32,17 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   cmd->add_option("--database", *database,
                   "SQLite database (COLMAP 3.8 schema) with verified pairs")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(kReadableFile);
   cmd->add_option("--out", *out, "output folder (sparse/, summary.json)")
       ->required();
-  cmd->add_option("--gcp", *gcp, "ground control points (ODM gcp_list.txt)");
+  cmd->add_option("--gcp", *gcp, "ground control points (ODM gcp_list.txt)")
+      ->check(kReadableFile);
+  cmd->add_option("--colmap-camera-model", options->colmap_camera_model,
+                  "COLMAP camera model of the exported model: auto (the "
+                  "database's, larger when the refined camera needs it) or " +
+                      Join(ColmapModelNames(), ", "))
+      ->capture_default_str()
+      ->check(CheckedBy(&MapStageOptions::colmap_camera_model));
   auto truth = std::make_shared<std::string>();
   auto truth_rig = std::make_shared<std::string>();
   AddTruthFlags(cmd, *truth, *truth_rig);
@@ -80,12 +89,18 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
       "--single-model",
       [options](int64_t) { options->mapper.multiple_models = false; },
       "stop after the first model instead of mapping further components");
-  cmd->add_flag("--rig-constraints", options->rig_constraints,
-                "final adjustments with one pose per rig exposure (POS file "
-                "and rig)");
+  // Without what they act on they would be accepted and do nothing.
+  CLI::Option* rig_constraints =
+      cmd->add_flag("--rig-constraints", options->rig_constraints,
+                    "final adjustments with one pose per rig exposure (POS "
+                    "file and rig)");
+  if (CLI::Option* rig = cmd->get_option_no_throw("--rig")) {
+    rig_constraints->needs(rig);
+  }
   cmd->add_flag("--refine-rig", options->refine_cam_from_rig,
                 "with --rig-constraints, also refine each camera's pose in "
-                "the rig");
+                "the rig")
+      ->needs(rig_constraints);
   cmd->add_flag("!--no-gnss-ba", options->gnss_bundle_adjustment,
                 "no bundle adjustment with the GNSS priors after the "
                 "similarity");

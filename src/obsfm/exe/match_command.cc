@@ -28,10 +28,10 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
   cmd->add_option("--database", *database,
                   "SQLite database (COLMAP 3.8 schema)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(kReadableFile);
   cmd->add_option("--pairs", *pairs, "pair list, \"name1 name2\" a line")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(kReadableFile);
   compute->Add(cmd);
   cmd->add_option("--max-ratio", options->matching.max_ratio, "Lowe's ratio")
       ->capture_default_str()

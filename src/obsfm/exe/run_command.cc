@@ -21,13 +21,13 @@ void AddRunCommand(CLI::App& app, std::function<int()>& run,
   auto flags = std::make_shared<RunFlags>();
   cmd->add_option("--images", o->images, "image folder")
       ->required()
-      ->check(CLI::ExistingDirectory);
+      ->check(kReadableFolder);
   cmd->add_option("--pos", o->pos, "POS file (CSV flight log)")
-      ->check(CLI::ExistingFile);
+      ->check(kReadableFile);
   cmd->add_option("--rig", o->rig, "rig file (JSON cameras and mounts)")
-      ->check(CLI::ExistingFile);
+      ->check(kReadableFile);
   cmd->add_option("--gcp", o->gcp, "ground control points (ODM gcp_list.txt)")
-      ->check(CLI::ExistingFile);
+      ->check(kReadableFile);
   cmd->add_option("--out", o->out, "workspace folder")->required();
   cmd->add_option("--from", o->from,
                   "redo from this stage: priors, pairs, extract, match, map, "

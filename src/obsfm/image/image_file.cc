@@ -1,9 +1,16 @@
 #include "obsfm/image/image_file.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <exiv2/exiv2.hpp>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
@@ -16,26 +23,26 @@
 namespace obsfm {
 namespace {
 
-using Bytes = std::string;
+using Bytes = std::string_view;
 
-uint8_t At(const Bytes& b, size_t i) { return static_cast<uint8_t>(b[i]); }
+uint8_t At(Bytes b, size_t i) { return static_cast<uint8_t>(b[i]); }
 
-bool IsJpeg(const Bytes& b) {
+bool IsJpeg(Bytes b) {
   return b.size() >= 3 && At(b, 0) == 0xFF && At(b, 1) == 0xD8 &&
          At(b, 2) == 0xFF;
 }
 
-bool IsPng(const Bytes& b) { return b.rfind("\x89PNG\r\n\x1a\n", 0) == 0; }
+bool IsPng(Bytes b) { return b.rfind("\x89PNG\r\n\x1a\n", 0) == 0; }
 
 // Offset just past the entropy-coded data that starts at `pos`: at the next
 // marker (0xFF not followed by a stuffed 0x00 or a restart marker), or the
 // end of the file.
-size_t SkipEntropyData(const Bytes& b, size_t pos) {
+size_t SkipEntropyData(Bytes b, size_t pos) {
   while (pos + 1 < b.size()) {
-    if (At(b, pos) != 0xFF) {
-      ++pos;
-      continue;
-    }
+    // memchr: the entropy-coded data are most of a large image.
+    const void* ff = std::memchr(b.data() + pos, 0xFF, b.size() - pos - 1);
+    if (!ff) return b.size();
+    pos = static_cast<size_t>(static_cast<const char*>(ff) - b.data());
     const uint8_t next = At(b, pos + 1);
     if (next == 0x00 || (next >= 0xD0 && next <= 0xD7)) {
       pos += 2;
@@ -48,7 +55,7 @@ size_t SkipEntropyData(const Bytes& b, size_t pos) {
 
 // Walks the JPEG's segments and scans to its end-of-image marker; an empty
 // string when complete, else what is wrong.
-std::string JpegStructureProblem(const Bytes& b) {
+std::string JpegStructureProblem(Bytes b) {
   const auto cut_short = [&]() {
     return fmt::format(
         "truncated: the file ends ({} bytes) before the JPEG's end-of-image "
@@ -82,7 +89,7 @@ std::string JpegStructureProblem(const Bytes& b) {
 }
 
 // A PNG ends with its IEND chunk (length 0, type, CRC).
-std::string PngStructureProblem(const Bytes& b) {
+std::string PngStructureProblem(Bytes b) {
   static const Bytes kIend("\0\0\0\0IEND\xAE\x42\x60\x82", 12);
   if (b.size() < 8 + 25 + 12 ||
       b.compare(b.size() - kIend.size(), kIend.size(), kIend) != 0) {
@@ -94,7 +101,7 @@ std::string PngStructureProblem(const Bytes& b) {
   return "";
 }
 
-ImageFileInfo HeaderSize(const std::string& path, const Bytes& bytes) {
+ImageFileInfo HeaderSize(const std::string& path, Bytes bytes) {
   InitExiv2Once();
   ImageFileInfo info;
   try {
@@ -114,7 +121,7 @@ ImageFileInfo HeaderSize(const std::string& path, const Bytes& bytes) {
   return info;
 }
 
-ImageFileInfo Inspect(const std::string& path, const Bytes& bytes,
+ImageFileInfo Inspect(const std::string& path, Bytes bytes,
                       const ImageReadOptions& options) {
   options.Check();
   if (bytes.empty()) throw InputError(path, 0, "is empty, not an image");
@@ -136,6 +143,48 @@ ImageFileInfo Inspect(const std::string& path, const Bytes& bytes,
   }
   return info;
 }
+
+// A file's bytes mapped read-only: a header check of a 400 MB image reads
+// what it needs, and copies nothing.
+class MappedFile {
+ public:
+  explicit MappedFile(const std::string& path) {
+    const int fd = OpenInputFile(path);
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+      // Not a regular file (a pipe): read as a stream.
+      ::close(fd);
+      copy_ = ReadFileBytes(path);
+      view_ = copy_;
+      return;
+    }
+    size_ = static_cast<size_t>(st.st_size);
+    if (size_ > 0) {
+      data_ = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+    }
+    const int error = errno;
+    ::close(fd);
+    if (data_ == MAP_FAILED) {
+      data_ = nullptr;
+      throw InputError(path, 0,
+                       std::string("cannot read: ") + std::strerror(error));
+    }
+    view_ = Bytes(static_cast<const char*>(data_), data_ ? size_ : 0);
+  }
+  ~MappedFile() {
+    if (data_) ::munmap(data_, size_);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+
+  Bytes bytes() const { return view_; }
+
+ private:
+  void* data_ = nullptr;
+  size_t size_ = 0;
+  std::string copy_;
+  Bytes view_;
+};
 
 }  // namespace
 
@@ -174,12 +223,13 @@ std::string ImageFileFingerprint(const std::string& path) {
 
 ImageFileInfo InspectImageFile(const std::string& path,
                                const ImageReadOptions& options) {
-  return Inspect(path, ReadFileBytes(path), options);
+  const MappedFile file(path);
+  return Inspect(path, file.bytes(), options);
 }
 
 cv::Mat ReadImageFile(const std::string& path, int imread_flags,
                       const ImageReadOptions& options) {
-  const Bytes bytes = ReadFileBytes(path);
+  const std::string bytes = ReadFileBytes(path);
   const ImageFileInfo info = Inspect(path, bytes, options);
   cv::Mat pixels;
   try {

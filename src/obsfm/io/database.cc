@@ -134,6 +134,13 @@ size_t CheckedRows(const Statement& s, const std::string& path,
 }  // namespace
 
 Database Database::Open(const std::string& path) {
+  // SQLite takes these for a database in memory, or a URI whose options
+  // may say so: each would report work done and keep none of it.
+  if (path.empty() || path == ":memory:" || path.rfind("file:", 0) == 0) {
+    throw InputError(EchoText(path, 200), 0,
+                     "is no database file (SQLite would keep it in memory, or "
+                     "read it as a URI): give a file path");
+  }
   Database database;
   database.path_ = path;
   if (sqlite3_open_v2(

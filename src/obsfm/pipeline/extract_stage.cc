@@ -14,6 +14,7 @@
 #include "obsfm/io/database.h"
 #include "obsfm/pipeline/cluster_coordinator.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/logging.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
@@ -224,8 +225,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
     if (exif.has_gps) {
       take_block(PriorsFromExif(exif, input));
     } else {
-      spdlog::warn("{}: not every image has GPS: no prior poses",
-                   input.image_folder);
+      summary.no_priors_reason = exif.no_gps_reason;
       rig = input.rig_path.empty() ? exif.rig : ReadRigFile(input.rig_path);
       std::vector<std::pair<std::string, int>> cameras;
       for (const PosRecord& r : exif.pos.records) {
@@ -331,7 +331,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
     const ImageJob& job = jobs[todo[k]];
     ++done;
     if (!e.skip.empty()) {
-      spdlog::warn("{}: {}; skipped", path_of(job), e.skip);
+      WarnOnce(SkippedImageMessage(path_of(job), e.skip));
       summary.skipped.emplace_back(job.name, e.skip);
       db.WriteSkippedImage(job.name, e.skip);
     } else {

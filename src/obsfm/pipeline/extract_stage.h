@@ -69,9 +69,10 @@ struct ExtractionSummary {
   size_t images_total = 0;
   size_t images_extracted = 0;  // in this run
   size_t images_already_done = 0;
-  size_t features = 0;        // extracted in this run
-  bool priors = false;        // the images have prior poses
-  size_t priors_written = 0;  // image rows written now with prior poses
+  size_t features = 0;           // extracted in this run
+  bool priors = false;           // the images have prior poses
+  size_t priors_written = 0;     // image rows written now with prior poses
+  std::string no_priors_reason;  // why there are none (images without GPS)
   // Images skipped: name and why (unreadable, too small).
   std::vector<std::pair<std::string, std::string>> skipped;
   double time_s = 0;

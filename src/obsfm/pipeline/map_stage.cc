@@ -14,7 +14,9 @@
 #include "obsfm/image/image_file.h"
 #include "obsfm/io/database.h"
 #include "obsfm/pipeline/mapper_input.h"
+#include "obsfm/priors/gcp_positions.h"
 #include "obsfm/priors/gcp_reader.h"
+#include "obsfm/scene/colmap_camera.h"
 #include "obsfm/sfm/colmap_model.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/json_text.h"
@@ -122,58 +124,6 @@ void ColourPoints(const std::string& folder, Reconstruction* rec,
   }
 }
 
-// A GCP position that no CRS conversion can make (latitude and longitude
-// swapped give NaN or |latitude| > 90) or far from the images' GNSS frame
-// (another CRS than the file says: residuals of thousands of kilometres).
-void CheckGcpPosition(const std::string& path, const GcpObservation& o,
-                      const Eigen::Vector3d& wgs, const std::string& crs,
-                      const LocalEnuFrame& frame, bool gnss_frame) {
-  const auto fail = [&](const std::string& what) {
-    throw InputError(path, o.line,
-                     fmt::format("{} {} {} in {} {}", ShortNumber(o.geo.x()),
-                                 ShortNumber(o.geo.y()), ShortNumber(o.geo.z()),
-                                 EchoText(crs, 60), what));
-  };
-  if (!wgs.allFinite() || std::abs(wgs.x()) > 90 || std::abs(wgs.y()) > 180) {
-    fail("is no position on the Earth (x and y swapped?)");
-  }
-  // Ground heights lie within a few km of the datum (in feet, ten).
-  constexpr double kMinHeight = -1000, kMaxHeight = 30000;
-  if (wgs.z() < kMinHeight || wgs.z() > kMaxHeight) {
-    fail(
-        fmt::format("has a height of {} m: no ground lies there (heights "
-                    "are metres above the datum)",
-                    ShortNumber(wgs.z())));
-  }
-  constexpr double kMaxDistanceKm = 50;
-  const double km = frame.ToEnu(wgs.x(), wgs.y(), wgs.z()).norm() / 1e3;
-  if (gnss_frame && km > kMaxDistanceKm) {
-    fail(
-        fmt::format("lies {:.0f} km from the images' GNSS positions (more "
-                    "than {:.0f} km: another CRS, or x and y swapped?)",
-                    km, kMaxDistanceKm));
-  }
-}
-
-// Two control points in one place are a mistake in the file (a row copied,
-// a column pasted over), and an adjustment would pull their images
-// together: refused, naming both lines.
-void CheckGcpsApart(const std::string& path,
-                    const std::vector<GroundControlPoint>& gcps) {
-  constexpr double kSameM = 0.001;
-  for (size_t i = 0; i < gcps.size(); ++i) {
-    for (size_t j = i + 1; j < gcps.size(); ++j) {
-      if ((gcps[i].known - gcps[j].known).norm() > kSameM) continue;
-      throw InputError(
-          path, gcps[j].line,
-          fmt::format("GCP '{}' is given the position of GCP '{}' (line {}): "
-                      "two points cannot lie in one place",
-                      EchoText(gcps[j].name, 40), EchoText(gcps[i].name, 40),
-                      gcps[i].line));
-    }
-  }
-}
-
 // The GCP file in the model's ENU frame, checked against the database's
 // image names before anything is computed.
 std::vector<GroundControlPoint> LoadGroundControl(
@@ -208,18 +158,8 @@ std::vector<GroundControlPoint> LoadGroundControl(
                       o.pixel.x(), o.pixel.y(), k.width, k.height, o.image));
     }
   }
-  std::vector<Eigen::Vector3d> geo;
-  for (const GcpObservation& o : file.observations) geo.push_back(o.geo);
-  const std::vector<Eigen::Vector3d> wgs =
-      CrsToWgs84(file.crs, geo, input.gcp_path + ":1");
-  if (known_origin) {
-    *origin = *known_origin;
-  } else {
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    for (const Eigen::Vector3d& w : wgs) mean += w.head<2>();
-    *origin = mean / static_cast<double>(wgs.size());
-  }
-  const LocalEnuFrame frame(origin->x(), origin->y(), 0.0);
+  const std::vector<Eigen::Vector3d> enu =
+      GcpPositionsInFrame(file, known_origin, origin);
   std::map<std::string, size_t> index;
   std::map<std::pair<std::string, std::string>, int> seen;  // gcp, image
   size_t repeats = 0;
@@ -227,8 +167,6 @@ std::vector<GroundControlPoint> LoadGroundControl(
   std::vector<GroundControlPoint> gcps;
   for (size_t i = 0; i < file.observations.size(); ++i) {
     const GcpObservation& o = file.observations[i];
-    CheckGcpPosition(input.gcp_path, o, wgs[i], file.crs, frame,
-                     known_origin.has_value());
     if (auto [at, fresh] = seen.try_emplace({o.gcp, o.image}, o.line); !fresh) {
       // One warning for all repeats, the first named.
       if (repeats++ == 0) {
@@ -243,7 +181,7 @@ std::vector<GroundControlPoint> LoadGroundControl(
       GroundControlPoint g;
       g.name = o.gcp;
       g.check = o.role == GcpRole::kCheck;
-      g.known = frame.ToEnu(wgs[i].x(), wgs[i].y(), wgs[i].z());
+      g.known = enu[i];
       g.line = o.line;
       gcps.push_back(std::move(g));
     }
@@ -253,7 +191,6 @@ std::vector<GroundControlPoint> LoadGroundControl(
     spdlog::warn("{}; {} repeated observation{} ignored", first_repeat, repeats,
                  repeats == 1 ? "" : "s");
   }
-  CheckGcpsApart(input.gcp_path, gcps);
   return gcps;
 }
 
@@ -413,7 +350,7 @@ std::vector<Reconstruction> RunGlobal(const MapperInput& input,
     summary->mapper_kind = "incremental";
     models = std::move(others);
   }
-  spdlog::warn("map: {}", warning);
+  spdlog::info("map: {}", warning);
   summary->warnings.push_back(warning);
   return models;
 }
@@ -434,7 +371,7 @@ std::vector<Reconstruction> RunMapper(const MapperInput& input,
         "global mapper: {} of {} images have a GNSS prior (it positions by "
         "them): mapped incrementally",
         with_gnss, input.scene.images.size());
-    spdlog::warn("map: {}", warning);
+    spdlog::info("map: {}", warning);
     summary->warnings.push_back(warning);
   }
   summary->mapper_kind = "incremental";
@@ -505,6 +442,11 @@ void MapStageOptions::Check() const {
   mapper.Check();
   if (!(default_sigma_xy_m > 0) || !(default_sigma_z_m > 0)) {
     throw std::invalid_argument("default GNSS sigmas must be > 0");
+  }
+  if (colmap_camera_model != "auto" &&
+      !ColmapModelFromName(colmap_camera_model)) {
+    throw std::invalid_argument("colmap_camera_model must be auto or one of " +
+                                Join(ColmapModelNames(), ", "));
   }
 }
 
@@ -682,18 +624,32 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   stage("colours", t5);
   Timer t6;
   const fs::path out(input.out_folder);
-  fs::create_directories(out / "sparse");
-  for (size_t i = 0; i < models.size(); ++i) {
-    summary.models.push_back(StatsOf(models[i]));
-    const fs::path folder =
-        i == 0 ? out / "sparse" : out / "sparse" / std::to_string(i);
-    WriteColmapTextModel(models[i], folder.string());
-    WriteColmapBinaryModel(models[i], folder.string());
-    WritePointsPly(models[i], (folder / "points.ply").string());
+  for (Reconstruction& m : models) {
+    summary.models.push_back(StatsOf(m));
+    if (options.colmap_camera_model == "auto") continue;
+    for (auto& [id, camera] : m.cameras) {
+      camera.colmap_model =
+          static_cast<int>(*ColmapModelFromName(options.colmap_camera_model));
+    }
   }
+  // The models of this mapping replace the last ones as a whole (a full
+  // disk leaves those, and no other run's model stays in sparse/1).
+  WriteFolderAtomically((out / "sparse").string(), [&](const std::string& to) {
+    for (size_t i = 0; i < models.size(); ++i) {
+      const fs::path folder =
+          i == 0 ? fs::path(to) : fs::path(to) / std::to_string(i);
+      fs::create_directories(folder);
+      WriteColmapTextModel(models[i], folder.string());
+      WriteColmapBinaryModel(models[i], folder.string());
+      WritePointsPly(models[i], (folder / "points.ply").string());
+    }
+  });
   if (summary.has_gcps && summary.georeferenced && !models.empty()) {
-    ExportInCrs(models[0], *summary.enu_origin_lat_lon, summary.gcp_crs,
-                out / "georeferenced");
+    WriteFolderAtomically((out / "georeferenced").string(),
+                          [&](const std::string& to) {
+                            ExportInCrs(models[0], *summary.enu_origin_lat_lon,
+                                        summary.gcp_crs, to);
+                          });
   }
   stage("export", t6);
   if (!input.truth.empty() && !models.empty()) {

@@ -42,6 +42,10 @@ struct MapStageOptions {
   // optionally refined.
   bool rig_constraints = false;
   bool refine_cam_from_rig = false;
+  // Step 6: the COLMAP camera model of the exported model: "auto", the
+  // database camera's (a larger one when the refined camera needs it), or
+  // a model name preferred over it.
+  std::string colmap_camera_model = "auto";
   int num_threads = 0;
 
   void Check() const;

@@ -16,6 +16,7 @@
 #include "obsfm/report/run_report.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/json_text.h"
+#include "obsfm/util/logging.h"
 #include "obsfm/util/progress.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
@@ -111,10 +112,15 @@ struct Redo {
 // One `obsfm run`: the stage table over a workspace.
 class PipelineRun {
  public:
+  // The image folder is listed before the workspace is made: a folder that
+  // cannot be read leaves nothing behind.
   explicit PipelineRun(const RunOptions& options)
       : o_(options),
+        files_(ImageFolderFiles(options.images, options.out)),
         ws_(Workspace::Open(options.out)),
-        display_(ProgressDisplay::FromFlag(options.progress)) {}
+        display_(ProgressDisplay::FromFlag(options.progress)) {
+    KeepStreamedInputs();
+  }
 
   RunSummary Run();
 
@@ -135,11 +141,16 @@ class PipelineRun {
     if (display_.show) fmt::print(stderr, "{:<8} {}\n", stage, text);
   }
 
-  const RunOptions& o_;
+  static std::vector<std::string> ImageFolderFiles(const std::string& folder,
+                                                   const std::string& out);
+
+  void KeepStreamedInputs();
+
+  RunOptions o_;
+  std::vector<std::string> files_;  // in the image folder
   Workspace ws_;
   ProgressDisplay display_;
   RunSummary summary_;
-  std::vector<std::string> files_;  // in the image folder
   // Inputs to record once a stage has run on them (CheckInputs).
   std::map<std::string, std::string> pending_inputs_;
   PriorsInput priors_input_;
@@ -290,16 +301,52 @@ Redo PipelineRun::CheckInputs(size_t num_stages) {
   return redo;
 }
 
+// The image folder's files, less the workspace's own when it lies inside
+// (its database and report are no images, and would change the folder's
+// listing on every rerun).
+std::vector<std::string> PipelineRun::ImageFolderFiles(
+    const std::string& folder, const std::string& out) {
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) {
+    throw InputError(folder, 0, "is not a readable folder");
+  }
+  std::vector<std::string> files = ListFilesUnder(folder);
+  const fs::path inside = fs::weakly_canonical(out, ec).lexically_relative(
+      fs::weakly_canonical(folder, ec));
+  if (!ec && inside == ".") {
+    throw InputError(out, 0, "is the image folder: give the workspace its own");
+  }
+  if (!ec && !inside.empty() && *inside.begin() != "..") {
+    const std::string prefix = inside.string() + "/";
+    std::erase_if(
+        files, [&](const std::string& f) { return f.rfind(prefix, 0) == 0; });
+  }
+  if (files.empty()) throw InputError(folder, 0, "the image folder is empty");
+  return files;
+}
+
+// An input given as a pipe (`--pos <(...)`) can be read once, and the run
+// reads its inputs more than once (to fingerprint them, then to use them):
+// such an input is read once into the workspace, and that copy used.
+void PipelineRun::KeepStreamedInputs() {
+  for (auto [flag, path] : {std::pair{"pos", &o_.pos},
+                            {"rig", &o_.rig},
+                            {"gcp", &o_.gcp},
+                            {"truth", &o_.truth},
+                            {"truth-rig", &o_.truth_rig}}) {
+    std::error_code ec;
+    if (path->empty() || fs::is_regular_file(*path, ec)) continue;
+    const fs::path copy = ws_.folder() / "inputs" / flag;
+    fs::create_directories(copy.parent_path());
+    WriteFileAtomically(copy.string(), ReadFileBytes(*path));
+    spdlog::info("run: --{} {} is no regular file: read once into {}", flag,
+                 *path, copy.string());
+    *path = copy.string();
+  }
+}
+
 RunSummary PipelineRun::Run() {
   summary_.out = o_.out;
-  std::error_code ec;
-  if (!fs::is_directory(o_.images, ec)) {
-    throw InputError(o_.images, 0, "is not a readable folder");
-  }
-  files_ = ListFilesUnder(o_.images);
-  if (files_.empty()) {
-    throw InputError(o_.images, 0, "the image folder is empty");
-  }
   summary_.images_in_folder = files_.size();
 
   const std::vector<RunStage> stages = Stages();
@@ -341,10 +388,14 @@ double PipelineRun::Priors() {
   priors_input_.image_folder = o_.images;
   priors_input_.options.num_threads = o_.num_threads;
   priors_input_.options.skip_missing_images = true;
+  std::set<std::string> said_unreadable;  // not listed again as unused
   if (o_.pos.empty()) {
     const ExifBlock exif = ReadExifBlock(
         o_.images,
         {o_.num_threads, /*require_gps=*/false, o_.priors.options.image});
+    for (const auto& [path, why] : exif.unreadable) {
+      said_unreadable.insert(fs::path(path).filename().string());
+    }
     if (exif.has_gps) {
       block_ = PriorsFromExif(exif, priors_input_);
     } else {
@@ -352,10 +403,10 @@ double PipelineRun::Priors() {
       for (const PosRecord& r : exif.pos.records)
         image_names_.push_back(r.image);
       summary_.warnings.push_back(fmt::format(
-          "{}: not every image has GPS and no POS file was given: no priors, "
-          "every pair is matched",
-          o_.images));
-      spdlog::warn("run: {}", summary_.warnings.back());
+          "{}: {} and no POS file was given: no priors, every pair is "
+          "matched",
+          o_.images, exif.no_gps_reason));
+      spdlog::info("run: {}", summary_.warnings.back());
     }
   } else {
     block_ = LoadPriors(priors_input_);
@@ -376,7 +427,9 @@ double PipelineRun::Priors() {
     std::set<std::string> used(image_names_.begin(), image_names_.end());
     std::vector<std::string> unused;
     for (const std::string& f : files_) {
-      if (!used.count(f)) unused.push_back(f);
+      if (!used.count(f) && !said_unreadable.count(f)) {
+        unused.push_back(EchoText(f, 200));
+      }
     }
     if (!unused.empty()) {
       summary_.warnings.push_back(
@@ -384,7 +437,7 @@ double PipelineRun::Priors() {
                       unused.size(), unused.size() == 1 ? "" : "s", o_.images,
                       o_.pos.empty() ? "readable images" : "POS file " + o_.pos,
                       FirstFew(unused)));
-      spdlog::warn("run: {}", summary_.warnings.back());
+      spdlog::info("run: {}", summary_.warnings.back());
     }
   }
   summary_.images_used = image_names_.size();
@@ -472,7 +525,7 @@ double PipelineRun::Extract() {
       });
   for (const auto& [name, why] : summary_.extraction.skipped) {
     summary_.warnings.push_back(
-        fmt::format("{}/{}: {}; skipped", o_.images, EchoText(name, 200), why));
+        SkippedImageMessage((fs::path(o_.images) / name).string(), why));
   }
   return summary_.extraction.time_s;
 }

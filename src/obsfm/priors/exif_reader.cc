@@ -207,6 +207,35 @@ std::optional<double> TaggedFocal(const ImageMetadata& meta) {
   return std::nullopt;
 }
 
+// Images whose GPS gives latitude and longitude but no height take the
+// median height of the others (a UAV block flies at about one height),
+// with a warning; with no height in any image the block has no GNSS priors,
+// and says why.
+void FillMissingHeights(const std::vector<size_t>& without_height,
+                        std::vector<double> heights, ExifBlock* block) {
+  if (without_height.empty()) return;
+  const std::string first =
+      EchoText(block->pos.records[without_height[0]].image, 200);
+  if (heights.empty()) {
+    block->has_gps = false;
+    block->no_gps_reason = fmt::format(
+        "the images' GPS has latitude and longitude but no altitude (first: "
+        "{}); give a POS file with heights",
+        first);
+    return;
+  }
+  std::nth_element(heights.begin(), heights.begin() + heights.size() / 2,
+                   heights.end());
+  const double median = heights[heights.size() / 2];
+  for (const size_t i : without_height) {
+    block->pos.records[i].position.z() = median;
+  }
+  WarnOnce(fmt::format(
+      "{} of {} images have GPS latitude and longitude but no altitude "
+      "(first: {}): they take the others' median, {:.1f} m",
+      without_height.size(), block->metadata.size(), first, median));
+}
+
 }  // namespace
 
 std::optional<double> KnownFocalFromExif(const ImageMetadata& meta) {
@@ -253,7 +282,7 @@ ExifBlock ReadExifBlock(const std::string& folder,
       block.metadata.push_back(std::move(*read[i]));
     } else {
       const std::string path = (fs::path(folder) / names[i]).string();
-      WarnOnce(fmt::format("{}: {}; skipped", EchoText(path, 300), errors[i]));
+      WarnOnce(SkippedImageMessage(path, errors[i]));
       block.unreadable.emplace_back(path, errors[i]);
     }
   }
@@ -264,14 +293,24 @@ ExifBlock ReadExifBlock(const std::string& folder,
   block.pos.source = folder;
   block.pos.geodetic = true;
   std::map<std::string, int> camera_of_key;
-  std::vector<double> takeoff_heights;
+  std::vector<double> takeoff_heights, heights;
+  std::vector<size_t> without_height, without_position;
   for (const ImageMetadata& meta : block.metadata) {
-    const bool gps = meta.latitude && meta.longitude && meta.altitude;
-    if (!gps && options.require_gps) {
+    // DJI writes the height above the datum in XMP as well.
+    const std::optional<double> height =
+        meta.altitude ? meta.altitude : meta.absolute_altitude;
+    const bool gps = meta.latitude && meta.longitude && height;
+    if (!(meta.latitude && meta.longitude) && options.require_gps) {
       throw InputError(meta.path, 0,
                        "has no GPS position in EXIF (give a POS file)");
     }
-    block.has_gps &= gps;
+    if (!meta.latitude || !meta.longitude) {
+      without_position.push_back(block.pos.records.size());
+    } else if (!height) {
+      without_height.push_back(block.pos.records.size());
+    } else {
+      heights.push_back(*height);
+    }
     if (meta.orientation != 1) {
       WarnOnce(fmt::format(
           "{}: EXIF Orientation {} is ignored (pixels used as stored)",
@@ -279,8 +318,9 @@ ExifBlock ReadExifBlock(const std::string& folder,
     }
     PosRecord record;
     record.image = meta.name;
-    if (gps)
-      record.position = {*meta.latitude, *meta.longitude, *meta.altitude};
+    if (meta.latitude && meta.longitude) {
+      record.position = {*meta.latitude, *meta.longitude, height.value_or(0)};
+    }
     if (meta.gimbal_ypr) {
       record.attitude = AttitudeKind::kCameraGimbal;
       record.angles = *meta.gimbal_ypr;
@@ -289,7 +329,7 @@ ExifBlock ReadExifBlock(const std::string& folder,
       record.angles = *meta.flight_ypr;
     }
     if (gps && meta.relative_altitude) {
-      takeoff_heights.push_back(*meta.altitude - *meta.relative_altitude);
+      takeoff_heights.push_back(*height - *meta.relative_altitude);
     }
 
     if (TaggedFocal(meta) && !KnownFocalFromExif(meta)) {
@@ -321,6 +361,19 @@ ExifBlock ReadExifBlock(const std::string& folder,
     }
     record.camera = block.rig.cameras[it->second].id;
     block.pos.records.push_back(std::move(record));
+  }
+  FillMissingHeights(without_height, std::move(heights), &block);
+  if (!block.has_gps && options.require_gps) {
+    throw InputError(block.metadata[without_height[0]].path, 0,
+                     "has GPS latitude and longitude but no altitude, and no "
+                     "image has one (give a POS file)");
+  }
+  if (!without_position.empty()) {
+    block.has_gps = false;
+    block.no_gps_reason = fmt::format(
+        "{} of {} images have no GPS position (first: {})",
+        without_position.size(), block.metadata.size(),
+        EchoText(block.pos.records[without_position[0]].image, 200));
   }
   if (takeoff_heights.size() == block.metadata.size()) {
     std::nth_element(takeoff_heights.begin(),

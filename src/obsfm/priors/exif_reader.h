@@ -62,6 +62,7 @@ struct ExifBlock {
   Rig rig;      // one camera per (make, model, size, focal)
   std::vector<ImageMetadata> metadata;  // of pos.records, in order
   bool has_gps = true;                  // every image has a GPS position
+  std::string no_gps_reason;            // when not: which images lack what
   // Files that could not be decoded (skipped): path and reason.
   std::vector<std::pair<std::string, std::string>> unreadable;
 };
@@ -77,7 +78,10 @@ struct ExifBlockOptions {
 // Reads every image of a folder; files that cannot be decoded are skipped
 // with a warning and listed. The ground elevation is the median of GPS
 // altitude - RelativeAltitude (the take-off height) when the images carry
-// DJI RelativeAltitude. Throws InputError when no image is readable.
+// DJI RelativeAltitude. The GPS height is EXIF GPSAltitude, else DJI's XMP
+// AbsoluteAltitude; images with latitude and longitude but neither take the
+// median height of the others (with a warning). Throws InputError when no
+// image is readable.
 ExifBlock ReadExifBlock(const std::string& folder,
                         const ExifBlockOptions& options = {});
 

@@ -194,5 +194,59 @@ TEST(ExifReader, OutOfRangeGpsAndTruncatedFilesSkipTheImage) {
   std::filesystem::remove_all(dir);
 }
 
+// Removes the GPS height tags of an image: EXIF GPSAltitude, and with
+// `xmp_too` DJI's XMP AbsoluteAltitude.
+void DropHeight(const std::filesystem::path& path, bool xmp_too) {
+  auto image = Exiv2::ImageFactory::open(path.string());
+  image->readMetadata();
+  Exiv2::ExifData& exif = image->exifData();
+  auto tag = exif.findKey(Exiv2::ExifKey("Exif.GPSInfo.GPSAltitude"));
+  if (tag != exif.end()) exif.erase(tag);
+  Exiv2::XmpData& xmp = image->xmpData();
+  auto property = xmp.findKey(Exiv2::XmpKey("Xmp.drone-dji.AbsoluteAltitude"));
+  if (xmp_too && property != xmp.end()) xmp.erase(property);
+  image->writeMetadata();
+}
+
+TEST(ExifReader, AHeightMissingFromTheGpsIsTakenFromXmpOrTheOthers) {
+  const auto dir = std::filesystem::temp_directory_path() / "obsfm_exif_alt";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::vector<std::string> names = {"DJI_0018.JPG", "DJI_0019.JPG",
+                                          "DJI_0020.JPG"};
+  for (const std::string& name : names) {
+    std::filesystem::copy(kImages + "/" + name, dir / name);
+  }
+  const ExifBlock whole = ReadExifBlock(dir.string(), {1});
+  DropHeight(dir / names[1], /*xmp_too=*/false);
+  DropHeight(dir / names[2], /*xmp_too=*/true);
+  const ExifBlock block = ReadExifBlock(dir.string(), {1});
+  ASSERT_TRUE(block.has_gps);
+  ASSERT_EQ(block.pos.records.size(), 3u);
+  EXPECT_EQ(block.pos.records[0].position, whole.pos.records[0].position);
+  // DJI_0019: XMP AbsoluteAltitude (a few cm from its GPSAltitude).
+  ASSERT_TRUE(block.metadata[1].absolute_altitude);
+  EXPECT_FALSE(block.metadata[1].altitude);
+  EXPECT_EQ(block.pos.records[1].position.z(),
+            *block.metadata[1].absolute_altitude);
+  EXPECT_NEAR(block.pos.records[1].position.z(),
+              whole.pos.records[1].position.z(), 1.0);
+  // DJI_0020: neither; of two heights the median is the upper one.
+  const double upper = std::max(block.pos.records[0].position.z(),
+                                block.pos.records[1].position.z());
+  EXPECT_EQ(block.pos.records[2].position.z(), upper);
+  EXPECT_EQ(block.pos.records[2].position.head<2>(),
+            whole.pos.records[2].position.head<2>());
+
+  DropHeight(dir / names[0], /*xmp_too=*/true);
+  DropHeight(dir / names[1], /*xmp_too=*/true);
+  const ExifBlock none = ReadExifBlock(dir.string(), {1, false});
+  EXPECT_FALSE(none.has_gps);
+  EXPECT_EQ(none.no_gps_reason,
+            "the images' GPS has latitude and longitude but no altitude "
+            "(first: DJI_0018.JPG); give a POS file with heights");
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace obsfm

@@ -174,7 +174,51 @@ class Mapper {
     for (const auto* pair : candidates) {
       failed->insert(ImagePairId(pair->image_id1, pair->image_id2));
     }
+    ExplainFailedStart(candidates);
     return false;
+  }
+
+  // The median pixel shift of a pair's inlier matches.
+  double MedianShiftPx(const VerifiedPair& pair) const {
+    const SfmImage& image1 = input_.scene.images.at(pair.image_id1);
+    const SfmImage& image2 = input_.scene.images.at(pair.image_id2);
+    std::vector<double> shifts;
+    for (const FeatureMatch& m : pair.inlier_matches) {
+      shifts.push_back(
+          (image1.points2D[m.idx1] - image2.points2D[m.idx2]).norm());
+    }
+    if (shifts.empty()) return 0;
+    std::nth_element(shifts.begin(), shifts.begin() + shifts.size() / 2,
+                     shifts.end());
+    return shifts[shifts.size() / 2];
+  }
+
+  // Why the images of pairs that could not start a model stay out: pairs
+  // whose matches do not move at all (copies of one image, a camera that
+  // never moved) have no baseline to triangulate from, which "too few
+  // matches" would misstate.
+  void ExplainFailedStart(const std::vector<const VerifiedPair*>& candidates) {
+    constexpr double kNoParallaxPx = 1.0;
+    for (const auto* pair : candidates) {
+      const double shift = MedianShiftPx(*pair);
+      const std::string why =
+          shift < kNoParallaxPx
+              ? fmt::format(
+                    "no baseline: its verified pairs show the scene from one "
+                    "place (median shift {:.1f} px: copies of one image, or a "
+                    "camera that did not move)",
+                    shift)
+              : "in no pair that could start a model (too small a "
+                "triangulation angle or too few points)";
+      for (const int64_t id : {pair->image_id1, pair->image_id2}) {
+        auto [it, fresh] = last_failure_.try_emplace(id, why);
+        // One pair with parallax is enough to say the baseline is not it.
+        if (!fresh && shift >= kNoParallaxPx &&
+            it->second.starts_with("no baseline")) {
+          it->second = why;
+        }
+      }
+    }
   }
 
   // With `sideways`, the baseline must make 60 deg or more with both

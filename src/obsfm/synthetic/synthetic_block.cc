@@ -13,6 +13,7 @@
 #include "obsfm/priors/image_priors.h"
 #include "obsfm/priors/rig.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/threading.h"
 #include "obsfm/util/timer.h"
@@ -21,6 +22,8 @@ namespace fs = std::filesystem;
 
 namespace obsfm {
 namespace {
+
+constexpr char kSettingsFile[] = "render_settings.txt";
 
 RigCamera MakeCamera(const SyntheticBlockOptions& o, const std::string& id,
                      double focal_mm, double pitch, double roll, double k1,
@@ -119,6 +122,31 @@ SyntheticBlock BlockPaths(const std::string& folder) {
 
 }  // namespace
 
+std::string SyntheticBlockSettings(const SyntheticBlockOptions& o) {
+  const UrbanSceneOptions& u = o.scene;
+  return fmt::format(
+      "width {} height {} sensor_mm {} nadir_focal_mm {} oblique_focal_mm {} "
+      "oblique_deg {} nadir_only {} nadir_k {},{},{} oblique_k {},{} "
+      "flight_height_m {} strips {} exposures {} overlap {},{} heading {} "
+      "ground_m {} origin {},{} sigma {},{},{} wobble_deg {} jitter_m {} "
+      "rig_focal_error {} rig_distortion {} lighting {} noise {} gcps {},{},{} "
+      "margin_m {} terrain {},{},{},{} buildings {},{},{},{},{},{} scene_seed "
+      "{} jpeg {} seed {}",
+      o.image_width, o.image_height, o.sensor_width_mm, o.nadir_focal_mm,
+      o.oblique_focal_mm, o.oblique_angle_deg, o.nadir_only, o.nadir_k1,
+      o.nadir_k2, o.nadir_k3, o.oblique_k1, o.oblique_k2, o.flight_height_m,
+      o.strips, o.exposures_per_strip, o.forward_overlap, o.side_overlap,
+      o.strip_heading_deg, o.ground_elevation_m, o.origin_lat, o.origin_lon,
+      o.sigma_xy_m, o.sigma_z_m, o.sigma_attitude_deg, o.attitude_wobble_deg,
+      o.position_jitter_m, o.rig_focal_error, o.rig_distortion,
+      o.lighting_jitter, o.noise_sigma, o.gcp_count, o.gcp_control,
+      o.gcp_pixel_sigma, o.scene_margin_m, u.ground_elevation, u.terrain_cell_m,
+      u.relief_m, u.relief_wavelength_m, u.building_spacing_m,
+      u.building_probability, u.building_min_size_m, u.building_max_size_m,
+      u.building_min_height_m, u.building_max_height_m, u.seed, o.jpeg_quality,
+      o.seed);
+}
+
 std::optional<SyntheticBlock> ExistingSyntheticBlock(
     const std::string& folder, const SyntheticBlockOptions* expected) {
   SyntheticBlock block = BlockPaths(folder);
@@ -129,6 +157,17 @@ std::optional<SyntheticBlock> ExistingSyntheticBlock(
   block.num_images = static_cast<int>(ReadPosFile(block.truth).records.size());
   if (!expected) return block;
   const SyntheticBlockOptions& options = *expected;
+  const fs::path settings = fs::path(folder) / kSettingsFile;
+  if (fs::exists(settings)) {
+    const std::string then(Trim(ReadFileBytes(settings.string())));
+    const std::string now = SyntheticBlockSettings(options);
+    if (then == now) return block;
+    throw InputError(
+        folder, 0,
+        fmt::format("holds a block rendered before with other settings ({}): "
+                    "give another --out, or remove the folder",
+                    SettingsDifference(then, now)));
+  }
   const Rig rig = ReadRigFile(block.truth_rig);
   const int wanted = options.strips * options.exposures_per_strip * 5;
   const int width = rig.cameras.empty() ? 0 : rig.cameras[0].intrinsics.width;
@@ -298,6 +337,8 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
       WriteFileAtomically(block.gcp, text);
     }
   }
+  WriteFileAtomically((fs::path(folder) / kSettingsFile).string(),
+                      SyntheticBlockSettings(options) + "\n");
   // Last: its presence marks a complete block (ExistingSyntheticBlock).
   WriteRigFile(flight.rig, block.truth_rig);
   block.time_s = timer.ElapsedSeconds();

@@ -84,10 +84,15 @@ Rig SyntheticRig(const SyntheticBlockOptions& options);
 SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
                                     const std::string& folder);
 
+// The settings that make a block what it is (all but the thread count),
+// as "key value" pairs: written beside the block as render_settings.txt.
+std::string SyntheticBlockSettings(const SyntheticBlockOptions& options);
+
 // The paths of a block rendered before into `folder` (truth_rig.json is
 // written last), or nullopt when there is none. With `expected`, a block of
-// another number of images or image size is an InputError naming the
-// folder (a rerun would use it and say nothing); without, any is taken (a
+// other settings (render_settings.txt; without it, of another number of
+// images or image size) is an InputError naming the folder and what
+// differs (a rerun would use it and say nothing); without, any is taken (a
 // block put there on purpose).
 std::optional<SyntheticBlock> ExistingSyntheticBlock(
     const std::string& folder, const SyntheticBlockOptions* expected = nullptr);

@@ -5,6 +5,8 @@
 #include <mutex>
 #include <set>
 
+#include "obsfm/util/string_util.h"
+
 namespace obsfm {
 
 void InitLogging(int verbosity) {
@@ -17,14 +19,29 @@ void InitLogging(int verbosity) {
                                      : spdlog::level::debug);
 }
 
+namespace {
+
+std::mutex warned_mutex;
+std::set<std::string> warned;
+
+}  // namespace
+
 void WarnOnce(const std::string& message) {
-  static std::mutex mutex;
-  static std::set<std::string> said;
   {
-    std::lock_guard<std::mutex> lock(mutex);
-    if (!said.insert(message).second) return;
+    std::lock_guard<std::mutex> lock(warned_mutex);
+    if (!warned.insert(message).second) return;
   }
   spdlog::warn("{}", message);
+}
+
+bool WarnedOnce(const std::string& message) {
+  std::lock_guard<std::mutex> lock(warned_mutex);
+  return warned.count(message) > 0;
+}
+
+std::string SkippedImageMessage(const std::string& path,
+                                const std::string& why) {
+  return EchoText(path, 300) + ": " + why + "; skipped";
 }
 
 }  // namespace obsfm

@@ -14,4 +14,13 @@ void InitLogging(int verbosity = 1);
 // images' metadata again, and each reading would repeat it.
 void WarnOnce(const std::string& message);
 
+// Whether WarnOnce has said `message` in this process: a command's closing
+// list of warnings leaves those out.
+bool WarnedOnce(const std::string& message);
+
+// "PATH: WHY; skipped", the warning for an image left out, in one form for
+// every stage that says it (so that WarnOnce knows it again).
+std::string SkippedImageMessage(const std::string& path,
+                                const std::string& why);
+
 }  // namespace obsfm

@@ -16,18 +16,22 @@
 
 namespace obsfm {
 
-std::string ReadFileBytes(const std::string& path) {
+int OpenInputFile(const std::string& path) {
   if (std::filesystem::is_directory(path)) {
     throw InputError(path, 0, "is a directory, expected a file");
   }
-  // Opened without waiting: a FIFO nothing writes to would block the open
-  // for ever; once open, reads wait for a writer that is there (a shell's
-  // process substitution) and end at once when there is none.
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) {
     throw InputError(path, 0,
                      std::string("cannot open: ") + std::strerror(errno));
   }
+  return fd;
+}
+
+std::string ReadFileBytes(const std::string& path) {
+  // Once open, reads wait for a writer that is there (a shell's process
+  // substitution) and end at once when there is none.
+  const int fd = OpenInputFile(path);
   const int flags = ::fcntl(fd, F_GETFL);
   if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
   std::string bytes;
@@ -61,13 +65,17 @@ TextFile TextFile::Read(const std::string& path) {
 std::vector<std::string> ListFilesUnder(const std::string& folder) {
   std::vector<std::string> names;
   std::error_code ec;
+  std::filesystem::path at = folder;
   for (auto it = std::filesystem::recursive_directory_iterator(folder, ec);
        !ec && it != std::filesystem::recursive_directory_iterator();
        it.increment(ec)) {
+    at = it->path();
     if (it->is_regular_file()) {
       names.push_back(it->path().lexically_relative(folder).string());
     }
   }
+  // A folder that may not be listed is not an empty one.
+  if (ec) throw InputError(at.string(), 0, "cannot be listed: " + ec.message());
   std::sort(names.begin(), names.end());
   return names;
 }
@@ -118,6 +126,31 @@ void CreateWritableFolder(const std::string& folder) {
   }
   ::close(fd);
   ::unlink(probe.c_str());
+}
+
+}  // namespace obsfm
+
+namespace obsfm {
+
+void WriteFolderAtomically(
+    const std::string& folder,
+    const std::function<void(const std::string&)>& write) {
+  namespace fs = std::filesystem;
+  const fs::path target(folder), fresh(folder + ".new"), old(folder + ".old");
+  // Leftovers of a run killed here.
+  fs::remove_all(fresh);
+  fs::remove_all(old);
+  fs::create_directories(fresh);
+  try {
+    write(fresh.string());
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(fresh, ec);
+    throw;
+  }
+  if (fs::exists(target)) fs::rename(target, old);
+  fs::rename(fresh, target);
+  fs::remove_all(old);
 }
 
 }  // namespace obsfm
