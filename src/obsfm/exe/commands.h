@@ -7,7 +7,7 @@
 
 namespace obsfm {
 
-// Adds every subcommand of the interfaces spec to `app`; after parsing, `run`
+// Adds every subcommand of docs/interfaces.md to `app`; after parsing, `run`
 // holds the action of the chosen one. `cluster`: the MPI run this process
 // is a rank of (none: a plain run); extract, match and run spread their work
 // over it (cluster_role.h).

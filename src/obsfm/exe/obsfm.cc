@@ -1,5 +1,5 @@
 // The obsfm command line: one executable, one subcommand per stage
-// (see shared interfaces spec). Exit codes: 0 success, 2 bad input or usage,
+// (see docs/interfaces.md). Exit codes: 0 success, 2 bad input or usage,
 // 3 no result (no model), 1 any other failure.
 #include <glog/logging.h>
 

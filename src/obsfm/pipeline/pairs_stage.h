@@ -67,7 +67,7 @@ PairSelection SelectPairs(const PriorBlock& block,
 // pairs.txt (COLMAP matches_importer format: "name1 name2" a line).
 std::string PairsToText(const PriorBlock& block,
                         const std::vector<ImagePair>& pairs);
-// pairs.json with the interfaces spec keys and the parameters used.
+// pairs.json with the keys of docs/interfaces.md and the parameters used.
 std::string PairsToJson(const PriorBlock& block, const PairSelection& selection,
                         const PairSelectionOptions& options);
 

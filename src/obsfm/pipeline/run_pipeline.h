@@ -13,8 +13,8 @@
 
 namespace obsfm {
 
-// The whole pipeline as numbered stages over one workspace folder (see the
-// interfaces spec): 1 priors, 2 pairs, 3 extract, 4 match (with geometric
+// The whole pipeline as numbered stages over one workspace folder (see
+// docs/interfaces.md): 1 priors, 2 pairs, 3 extract, 4 match (with geometric
 // verification), 5 map (tracks, SfM, BA, georeferencing, export), 6 report.
 // Each stage records its completion in obsfm_run.json; a rerun skips
 // finished stages and resumes interrupted ones (extract and match keep

@@ -28,7 +28,7 @@ class FileLock {
   int fd_ = -1;
 };
 
-// An `obsfm run` workspace folder (see the interfaces spec) and its record,
+// An `obsfm run` workspace folder (docs/interfaces.md) and its record,
 // obsfm_run.json: the inputs it was made from (paths, file fingerprints,
 // the pair method) and, per stage, whether it is done and how long it took.
 // Every change of the record is saved at once, so an interrupted run

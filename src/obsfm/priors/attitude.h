@@ -2,7 +2,7 @@
 
 #include <Eigen/Core>
 
-// Attitude conventions of the interfaces spec, in one place. Frames:
+// Attitude conventions of docs/interfaces.md, in one place. Frames:
 //  - world: local east-north-up (ENU), metres;
 //  - platform (body): x toward the nose, y toward the right wing, z down;
 //  - camera: COLMAP/OpenCV, x to the image right, y to the image bottom,

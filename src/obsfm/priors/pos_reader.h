@@ -35,7 +35,7 @@ struct PosData {
   std::vector<PosRecord> records;
 };
 
-// Reads a POS CSV file of the interfaces spec. Every problem is an
+// Reads a POS CSV file of docs/interfaces.md. Every problem is an
 // InputError "FILE:LINE: what is wrong"; unknown columns are ignored with a
 // warning.
 PosData ReadPosFile(const std::string& path);

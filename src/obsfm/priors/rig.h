@@ -44,7 +44,7 @@ struct Rig {
   int MatchPattern(const std::string& image_name) const;
 };
 
-// Reads the rig JSON of the interfaces spec. Throws InputError with
+// Reads the rig JSON of docs/interfaces.md. Throws InputError with
 // "FILE:LINE: what is wrong" for unreadable files and invalid values.
 Rig ReadRigFile(const std::string& path);
 // Parses rig JSON text; `path` is only used in messages.
