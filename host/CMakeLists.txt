@@ -2,7 +2,7 @@
 # library interfaces, registered with obsfm/compute's registry by
 # host/register_backends.h; shaders/ and kernels/ embedded at build time.
 set(generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
-set(sources register_backends.cc gpu_sift/kernel_device.cc
+set(sources register_backends.cc kernel_device.cc
     gpu_sift/gpu_sift_extractor.cc gpu_sift/kernel_image_ops.cc
     gpu_match/gpu_feature_matcher.cc)
 set(libraries obsfm_matching obsfm_feature obsfm_compute obsfm_util spdlog::spdlog)

@@ -13,7 +13,7 @@
 #include <random>
 
 #include "host/gpu_sift/gpu_sift_extractor.h"
-#include "host/gpu_sift/kernel_device.h"
+#include "host/kernel_device.h"
 #include "host/register_backends.h"
 #include "host/testing/first_device.h"
 #include "host/testing/lost_device.h"

@@ -22,6 +22,34 @@
 namespace obsfm::host {
 namespace {
 
+#if defined(OBSFM_HAVE_VULKAN) || defined(OBSFM_HAVE_OPENCL)
+using KernelDeviceFactory =
+    std::unique_ptr<gpu::KernelDevice> (*)(int device_index);
+
+// A runtime's devices and, over its KernelDevice, the GPU image operations,
+// SIFT and matching: the same for every runtime.
+void RegisterKernelBackend(ComputeRegistry& registry, ComputeBackend backend,
+                           std::vector<ComputeDevice> (*list_devices)(),
+                           KernelDeviceFactory device) {
+  registry.AddBackend(backend, list_devices);
+  registry.AddFactory<ImageOps, ImageOpsOptions>(
+      backend, "image operations",
+      [device](const ComputeDevice& d, const ImageOpsOptions&) {
+        return gpu::CreateKernelImageOps(device(d.index));
+      });
+  registry.AddFactory<FeatureExtractor, SiftExtractionOptions>(
+      backend, "SIFT",
+      [device](const ComputeDevice& d, const SiftExtractionOptions& options) {
+        return gpu::CreateGpuSiftExtractor(device(d.index), options);
+      });
+  registry.AddFactory<FeatureMatcher, MatchingOptions>(
+      backend, "matching",
+      [device](const ComputeDevice& d, const MatchingOptions& options) {
+        return gpu::CreateGpuFeatureMatcher(device(d.index), options);
+      });
+}
+#endif
+
 #ifdef OBSFM_HAVE_VULKAN
 std::vector<ComputeDevice> ListVulkanDevices() {
   const vulkan::Instance instance = vulkan::Instance::Create(false);
@@ -44,26 +72,6 @@ std::vector<ComputeDevice> ListVulkanDevices() {
   return out;
 }
 
-void RegisterVulkan(ComputeRegistry& registry) {
-  registry.AddBackend(ComputeBackend::kVulkan, ListVulkanDevices);
-  registry.AddFactory<ImageOps, ImageOpsOptions>(
-      ComputeBackend::kVulkan, "image operations",
-      [](const ComputeDevice& d, const ImageOpsOptions&) {
-        return gpu::CreateKernelImageOps(vulkan::CreateKernelDevice(d.index));
-      });
-  registry.AddFactory<FeatureExtractor, SiftExtractionOptions>(
-      ComputeBackend::kVulkan, "SIFT",
-      [](const ComputeDevice& d, const SiftExtractionOptions& options) {
-        return gpu::CreateGpuSiftExtractor(vulkan::CreateKernelDevice(d.index),
-                                           options);
-      });
-  registry.AddFactory<FeatureMatcher, MatchingOptions>(
-      ComputeBackend::kVulkan, "matching",
-      [](const ComputeDevice& d, const MatchingOptions& options) {
-        return gpu::CreateGpuFeatureMatcher(vulkan::CreateKernelDevice(d.index),
-                                            options);
-      });
-}
 #endif
 
 #ifdef OBSFM_HAVE_OPENCL
@@ -85,26 +93,6 @@ std::vector<ComputeDevice> ListOpenClDevices() {
   return out;
 }
 
-void RegisterOpenCl(ComputeRegistry& registry) {
-  registry.AddBackend(ComputeBackend::kOpenCl, ListOpenClDevices);
-  registry.AddFactory<ImageOps, ImageOpsOptions>(
-      ComputeBackend::kOpenCl, "image operations",
-      [](const ComputeDevice& d, const ImageOpsOptions&) {
-        return gpu::CreateKernelImageOps(opencl::CreateKernelDevice(d.index));
-      });
-  registry.AddFactory<FeatureExtractor, SiftExtractionOptions>(
-      ComputeBackend::kOpenCl, "SIFT",
-      [](const ComputeDevice& d, const SiftExtractionOptions& options) {
-        return gpu::CreateGpuSiftExtractor(opencl::CreateKernelDevice(d.index),
-                                           options);
-      });
-  registry.AddFactory<FeatureMatcher, MatchingOptions>(
-      ComputeBackend::kOpenCl, "matching",
-      [](const ComputeDevice& d, const MatchingOptions& options) {
-        return gpu::CreateGpuFeatureMatcher(opencl::CreateKernelDevice(d.index),
-                                            options);
-      });
-}
 #endif
 
 // A runtime left out of the build is listed with the reason.
@@ -119,12 +107,14 @@ void RegisterNotBuilt(ComputeRegistry& registry, ComputeBackend backend,
 
 void RegisterComputeBackends(ComputeRegistry& registry) {
 #ifdef OBSFM_HAVE_VULKAN
-  RegisterVulkan(registry);
+  RegisterKernelBackend(registry, ComputeBackend::kVulkan, ListVulkanDevices,
+                        vulkan::CreateKernelDevice);
 #else
   RegisterNotBuilt(registry, ComputeBackend::kVulkan, "OBSFM_VULKAN");
 #endif
 #ifdef OBSFM_HAVE_OPENCL
-  RegisterOpenCl(registry);
+  RegisterKernelBackend(registry, ComputeBackend::kOpenCl, ListOpenClDevices,
+                        opencl::CreateKernelDevice);
 #else
   RegisterNotBuilt(registry, ComputeBackend::kOpenCl, "OBSFM_OPENCL");
 #endif

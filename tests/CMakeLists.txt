@@ -77,3 +77,7 @@ target_compile_definitions(tests_cluster_mpi_test PRIVATE
   $<$<BOOL:${OBSFM_MPI}>:OBSFM_HAVE_MPI>)
 add_dependencies(tests_cluster_mpi_test obsfm)
 set_tests_properties(tests/cluster_mpi_test PROPERTIES COST 60)
+
+# The library's includes held to the module map of docs/architecture.md.
+add_test(NAME tools/module_map
+         COMMAND ${PROJECT_SOURCE_DIR}/tools/check_module_map.sh)

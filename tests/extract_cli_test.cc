@@ -14,8 +14,8 @@
 #include <thread>
 
 #include "obsfm/geometry/geodetic.h"
+#include "obsfm/io/colmap_model.h"
 #include "obsfm/io/database.h"
-#include "obsfm/sfm/colmap_model.h"
 #include "obsfm/testing/test_dir.h"
 #include "obsfm/util/text_file.h"
 #include "test_command.h"

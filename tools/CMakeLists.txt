@@ -1,8 +1,8 @@
 add_executable(obsfm_simulate_flight simulate_flight.cc)
-target_link_libraries(obsfm_simulate_flight PRIVATE obsfm_priors CLI11::CLI11)
+target_link_libraries(obsfm_simulate_flight PRIVATE obsfm_synthetic CLI11::CLI11)
 
 add_executable(obsfm_bench_pairs bench/bench_pairs.cc)
-target_link_libraries(obsfm_bench_pairs PRIVATE obsfm_pipeline CLI11::CLI11)
+target_link_libraries(obsfm_bench_pairs PRIVATE obsfm_pipeline obsfm_synthetic CLI11::CLI11)
 set_target_properties(obsfm_bench_pairs PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
 
@@ -18,12 +18,12 @@ set_target_properties(obsfm_bench_sift_homography PROPERTIES RUNTIME_OUTPUT_DIRE
                       ${PROJECT_BINARY_DIR}/tools/bench)
 
 add_executable(obsfm_compare_models bench/compare_models.cc)
-target_link_libraries(obsfm_compare_models PRIVATE obsfm_sfm)
+target_link_libraries(obsfm_compare_models PRIVATE obsfm_sfm obsfm_io)
 set_target_properties(obsfm_compare_models PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
 
 add_executable(obsfm_bench_mapper bench/bench_mapper.cc)
-target_link_libraries(obsfm_bench_mapper PRIVATE obsfm_testing obsfm_io CLI11::CLI11)
+target_link_libraries(obsfm_bench_mapper PRIVATE obsfm_testing_sfm obsfm_io CLI11::CLI11)
 set_target_properties(obsfm_bench_mapper PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
 
@@ -48,6 +48,6 @@ set_target_properties(obsfm_bench_matching PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)
 
 add_executable(obsfm_bench_bundle_adjustment bench/bench_bundle_adjustment.cc)
-target_link_libraries(obsfm_bench_bundle_adjustment PRIVATE obsfm_sfm CLI11::CLI11)
+target_link_libraries(obsfm_bench_bundle_adjustment PRIVATE obsfm_sfm obsfm_io CLI11::CLI11)
 set_target_properties(obsfm_bench_bundle_adjustment PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/tools/bench)

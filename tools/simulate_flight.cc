@@ -7,7 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 
-#include "obsfm/priors/flight_simulator.h"
+#include "obsfm/synthetic/flight_simulator.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/timer.h"
 

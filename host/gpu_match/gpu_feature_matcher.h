@@ -2,7 +2,7 @@
 
 #include <memory>
 
-#include "host/gpu_sift/kernel_device.h"
+#include "host/kernel_device.h"
 #include "obsfm/matching/matcher.h"
 
 namespace obsfm::gpu {

@@ -4,7 +4,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "host/gpu_sift/kernel_device.h"
+#include "host/kernel_device.h"
 #include "obsfm/feature/sift.h"
 
 namespace obsfm::gpu {

@@ -2,7 +2,7 @@
 
 #include <memory>
 
-#include "host/gpu_sift/kernel_device.h"
+#include "host/kernel_device.h"
 #include "obsfm/compute/registry.h"
 #ifdef OBSFM_HAVE_OPENCL
 #include "host/opencl/opencl_kernel_device.h"

@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "host/gpu_sift/kernel_device.h"
+#include "host/kernel_device.h"
 
 namespace obsfm::gpu {
 

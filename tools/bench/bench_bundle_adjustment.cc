@@ -12,8 +12,8 @@
 #include <CLI/CLI.hpp>
 #include <random>
 
+#include "obsfm/io/colmap_model.h"
 #include "obsfm/sfm/bundle_adjustment.h"
-#include "obsfm/sfm/colmap_model.h"
 
 namespace {
 

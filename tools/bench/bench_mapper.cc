@@ -12,8 +12,8 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 
+#include "obsfm/io/colmap_model.h"
 #include "obsfm/io/database.h"
-#include "obsfm/sfm/colmap_model.h"
 #include "obsfm/testing/synthetic_scene.h"
 
 int main(int argc, char** argv) {

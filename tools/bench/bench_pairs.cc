@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "obsfm/pipeline/pairs_stage.h"
-#include "obsfm/priors/flight_simulator.h"
+#include "obsfm/synthetic/flight_simulator.h"
 #include "obsfm/util/timer.h"
 
 int main(int argc, char** argv) {

@@ -4,7 +4,7 @@
 //   obsfm_compare_models MODEL_A MODEL_B
 #include <fmt/format.h>
 
-#include "obsfm/sfm/colmap_model.h"
+#include "obsfm/io/colmap_model.h"
 #include "obsfm/sfm/model_comparison.h"
 
 int main(int argc, char** argv) {

@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <memory>
 
+#include "obsfm/eval/eval_pipeline.h"
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
-#include "obsfm/pipeline/eval_pipeline.h"
 #include "obsfm/util/timer.h"
 
 namespace fs = std::filesystem;

@@ -1,15 +1,15 @@
 obsfm_add_library(obsfm_pipeline
   SRCS priors_stage.cc pairs_stage.cc extract_stage.cc match_stage.cc map_stage.cc
        mapper_input.cc repair_stage.cc workspace.cc stage_steps.cc
-       run_pipeline.cc eval_pipeline.cc pair_matching.cc cluster_protocol.cc
+       run_pipeline.cc pair_matching.cc cluster_protocol.cc
        cluster_worker.cc cluster_coordinator.cc
-  DEPS obsfm_cluster obsfm_priors obsfm_pairs obsfm_graph obsfm_report obsfm_synthetic obsfm_feature obsfm_io obsfm_matching obsfm_sfm
+  DEPS obsfm_cluster obsfm_priors obsfm_pairs obsfm_graph obsfm_report obsfm_feature obsfm_io obsfm_matching obsfm_sfm
        nlohmann_json::nlohmann_json)
 
 obsfm_add_test(pipeline priors_stage_test SRCS priors_stage_test.cc
   DEPS obsfm_pipeline)
 obsfm_add_test(pipeline pairs_stage_test SRCS pairs_stage_test.cc
-  DEPS obsfm_pipeline)
+  DEPS obsfm_pipeline obsfm_synthetic)
 obsfm_add_test(pipeline extract_stage_test SRCS extract_stage_test.cc
   DEPS obsfm_pipeline)
 obsfm_add_test(pipeline match_stage_test SRCS match_stage_test.cc

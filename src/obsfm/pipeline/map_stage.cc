@@ -12,12 +12,12 @@
 
 #include "obsfm/geometry/geodetic.h"
 #include "obsfm/image/image_file.h"
+#include "obsfm/io/colmap_model.h"
 #include "obsfm/io/database.h"
 #include "obsfm/pipeline/mapper_input.h"
 #include "obsfm/priors/gcp_positions.h"
 #include "obsfm/priors/gcp_reader.h"
 #include "obsfm/scene/colmap_camera.h"
-#include "obsfm/sfm/colmap_model.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/json_text.h"
 #include "obsfm/util/string_util.h"

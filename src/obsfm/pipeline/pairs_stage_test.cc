@@ -10,7 +10,7 @@
 #include <set>
 
 #include "obsfm/pipeline/priors_stage.h"
-#include "obsfm/priors/flight_simulator.h"
+#include "obsfm/synthetic/flight_simulator.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/text_file.h"
 

@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "obsfm/io/colmap_model.h"
 #include "obsfm/report/html_page.h"
-#include "obsfm/sfm/colmap_model.h"
 #include "obsfm/util/text_file.h"
 
 namespace fs = std::filesystem;

@@ -12,7 +12,6 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "obsfm/matching/two_view.h"
 #include "obsfm/sfm/absolute_pose.h"
 #include "obsfm/sfm/relative_pose.h"
 #include "obsfm/util/timer.h"

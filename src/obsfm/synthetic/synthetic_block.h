@@ -6,7 +6,7 @@
 #include <string>
 
 #include "obsfm/priors/camera_pose.h"
-#include "obsfm/priors/flight_simulator.h"
+#include "obsfm/synthetic/flight_simulator.h"
 #include "obsfm/synthetic/scene_renderer.h"
 #include "obsfm/synthetic/urban_scene.h"
 

@@ -1,4 +1,4 @@
-#include "obsfm/pipeline/eval_pipeline.h"
+#include "obsfm/eval/eval_pipeline.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>

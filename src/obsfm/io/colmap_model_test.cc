@@ -1,4 +1,4 @@
-#include "obsfm/sfm/colmap_model.h"
+#include "obsfm/io/colmap_model.h"
 
 #include <gtest/gtest.h>
 

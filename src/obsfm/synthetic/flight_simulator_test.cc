@@ -1,4 +1,4 @@
-#include "obsfm/priors/flight_simulator.h"
+#include "obsfm/synthetic/flight_simulator.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "host/gpu_sift/kernel_device.h"
+#include "host/kernel_device.h"
 
 #include <algorithm>
 
