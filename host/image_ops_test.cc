@@ -81,13 +81,16 @@ TEST(ImageOpsTest, CpuDownsampleTakesEveryOtherPixel) {
 class GpuParityTest : public ::testing::TestWithParam<ComputeBackend> {};
 
 TEST_P(GpuParityTest, MatchesTheCpuReference) {
-  std::unique_ptr<ImageOps> ops;
-  try {
-    // Named explicitly: auto never takes a software driver.
-    ops = CreateImageOps({GetParam(), ""}, Registry());
-  } catch (const std::exception& e) {
-    GTEST_SKIP() << e.what();
+  // A backend without a device here is a skip (a failure under
+  // OBSFM_FAIL_ON_SKIP); one with a device must give its image operations.
+  const ComputeInventory inventory = Registry().Inventory();
+  for (const auto& [backend, why] : inventory.unavailable) {
+    if (backend == GetParam()) GTEST_SKIP() << why;
   }
+  // Named explicitly: auto never takes a software driver.
+  const std::unique_ptr<ImageOps> ops =
+      CreateImageOps({GetParam(), ""}, Registry());
+  ASSERT_NE(ops, nullptr);
   std::vector<cv::Mat> images = {RandomImage(1, 1, 3), RandomImage(17, 13, 4),
                                  RandomImage(257, 129, 5),
                                  RandomImage(640, 361, 6), RealImage()};

@@ -6,7 +6,7 @@ target_compile_definitions(tests_cli_test PRIVATE
 add_dependencies(tests_cli_test obsfm obsfm_simulate_flight)
 
 obsfm_add_test(tests extract_cli_test SRCS extract_cli_test.cc DEPS obsfm_io
-  obsfm_sfm nlohmann_json::nlohmann_json)
+  obsfm_sfm nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
 target_compile_definitions(tests_extract_cli_test PRIVATE
   OBSFM_BINARY="$<TARGET_FILE:obsfm>")
 add_dependencies(tests_extract_cli_test obsfm)

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <regex>
 #include <thread>
 
@@ -75,6 +77,12 @@ class ExtractCliTest : public ::testing::Test {
 };
 
 TEST_F(ExtractCliTest, SurvivesKillNine) {
+  // A 3200 x 2400 image fourth in the order holds the extraction for about
+  // a second after the first three commit: the kill lands while it runs.
+  cv::Mat noise(2400, 3200, CV_8UC1);
+  cv::randu(noise, 0, 255);
+  cv::GaussianBlur(noise, noise, cv::Size(0, 0), 2.0);
+  ASSERT_TRUE(cv::imwrite((dir_ / "images" / "DJI_0020a.JPG").string(), noise));
   const std::string pid_file = (dir_ / "pid").string();
   ASSERT_EQ(std::system((Extract("--threads 1") +
                          " > /dev/null 2>&1 & echo $! > " + pid_file)
@@ -95,7 +103,7 @@ TEST_F(ExtractCliTest, SurvivesKillNine) {
       // Busy while the writer commits: try again.
     }
   }
-  ::kill(pid, SIGKILL);
+  ASSERT_EQ(::kill(pid, SIGKILL), 0) << "extract ended before the kill";
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   ASSERT_GE(done, 3u);
   {
@@ -104,8 +112,8 @@ TEST_F(ExtractCliTest, SurvivesKillNine) {
     const size_t keypoints = db.NumRows("keypoints");
     EXPECT_EQ(keypoints,
               db.NumRows("descriptors"));  // one transaction an image
-    EXPECT_LT(keypoints, 18u);
-    EXPECT_EQ(db.NumRows("images"), 18u);
+    EXPECT_LT(keypoints, 19u);
+    EXPECT_EQ(db.NumRows("images"), 19u);
   }
   // The rerun does the rest and no more.
   const std::string log = (dir_ / "rerun.txt").string();
@@ -113,13 +121,13 @@ TEST_F(ExtractCliTest, SurvivesKillNine) {
   std::ifstream in(log);
   std::string first_line;
   std::getline(in, first_line);
-  EXPECT_NE(first_line.find("images: 18 ("), std::string::npos) << first_line;
+  EXPECT_NE(first_line.find("images: 19 ("), std::string::npos) << first_line;
   EXPECT_EQ(first_line.find(" 0 already done"), std::string::npos)
       << first_line;
   const obsfm::Database db =
       obsfm::Database::Open((dir_ / "database.db").string());
-  EXPECT_EQ(db.NumRows("keypoints"), 18u);
-  EXPECT_EQ(db.NumRows("descriptors"), 18u);
+  EXPECT_EQ(db.NumRows("keypoints"), 19u);
+  EXPECT_EQ(db.NumRows("descriptors"), 19u);
 }
 
 // `obsfm match --backend vulkan|opencl` (lavapipe and PoCL here, a GPU

@@ -1,8 +1,9 @@
-// `obsfm run` killed with SIGKILL at a random moment of each of its stages
-// in turn (priors, pairs, extract, match, map, report), each rerun going on
-// from what the killed one left: the last rerun's summary must be the one of
-// a run never interrupted. The moments are drawn from a seed printed with
-// the result (OBSFM_KILL_SEED repeats one).
+// `obsfm run` killed with SIGKILL in each of its stages in turn (priors,
+// pairs, extract, match, map, report), halfway through the stage's time in
+// an uninterrupted run, each rerun going on from what the killed one left:
+// the last rerun's summary must be the one of a run never interrupted, and
+// a kill that misses a stage long enough to hit (it ended first, or the
+// stage was done) fails the test.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -15,7 +16,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <random>
 #include <thread>
 
 #include "obsfm/util/text_file.h"
@@ -70,18 +70,20 @@ TEST_F(RunKillTest, KilledInEveryStageTheRerunsEndAsAnUninterruptedRun) {
       Json::parse(ReadFileBytes((reference / "summary.json").string()));
   const Json& stage_seconds = expected.at("timings_s");
 
-  const char* seed_text = std::getenv("OBSFM_KILL_SEED");
-  const unsigned seed =
-      seed_text ? std::stoul(seed_text) : std::random_device{}();
-  std::mt19937 rng(seed);
-  std::printf("OBSFM_KILL_SEED=%u\n", seed);
-
+  // Stages shorter than this (reading the priors, selecting the pairs,
+  // writing the report) can end between two looks at the workspace or
+  // within a loaded machine's scheduling delay; they are killed at their
+  // start and a miss is only reported.
+  constexpr double kMinHittableSeconds = 0.05;
   const fs::path workspace = root_ / "killed";
   for (size_t k = 0; k < kStages.size(); ++k) {
     const std::string& stage = kStages[k];
+    const double seconds = stage_seconds.value(stage, 0.0);
+    const bool hittable = seconds >= kMinHittableSeconds;
     if (DoneStages(workspace).count(stage)) {
       std::printf("stage %s: done by an earlier run before its kill\n",
                   stage.c_str());
+      EXPECT_FALSE(hittable) << "stage " << stage << " was never killed";
       continue;
     }
     const pid_t pid = fork();
@@ -100,24 +102,27 @@ TEST_F(RunKillTest, KilledInEveryStageTheRerunsEndAsAnUninterruptedRun) {
            std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
-    const double seconds = stage_seconds.value(stage, 0.0);
-    const int delay_ms = std::uniform_int_distribution<int>(
-        0, std::max(1, static_cast<int>(seconds * 900)))(rng);
+    const int delay_ms = hittable ? static_cast<int>(seconds * 500) : 0;
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     ::kill(pid, SIGKILL);
     int status = 0;
     waitpid(pid, &status, 0);
     const bool killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+    const bool in_stage = killed && !DoneStages(workspace).count(stage);
     std::printf("stage %s (%.2f s in the reference): killed %d ms in%s\n",
                 stage.c_str(), seconds, delay_ms,
-                killed ? "" : " (it had already ended)");
+                in_stage ? ""
+                : killed ? " (after the stage was done)"
+                         : " (it had already ended)");
+    if (hittable) {
+      EXPECT_TRUE(in_stage) << "the kill missed stage " << stage;
+    }
   }
   const CommandResult last = RunCommand(RunCommandLine(workspace));
   ASSERT_EQ(last.code, 0) << last.out;
   const Json got =
       Json::parse(ReadFileBytes((workspace / "summary.json").string()));
-  EXPECT_EQ(Difference(Comparable(got), Comparable(expected), ""), "")
-      << "OBSFM_KILL_SEED=" << seed;
+  EXPECT_EQ(Difference(Comparable(got), Comparable(expected), ""), "");
   EXPECT_EQ(got["images_oriented"], expected["images_oriented"]);
   EXPECT_GT(got["images_oriented"].get<int>(), 0);
 }

@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
@@ -77,17 +76,14 @@ TEST(ImageFile, ADecompressionBombIsRefusedBeforeDecoding) {
     jpeg[k + 1] = '\x30';
   }
   const std::string path = Write(dir.path() / "bomb.jpg", jpeg);
-  const auto start = std::chrono::steady_clock::now();
+  // Refused by the header's size, before any decoding.
   const std::string message =
       ErrorOf([&] { ReadImageFile(path, cv::IMREAD_COLOR); }, path);
   EXPECT_NE(message.find("declares 30000 x 30000 pixels (900 MP), more than "
-                         "the limit of 250 MP"),
+                         "the limit of 250 MP (--max-image-megapixels); not "
+                         "decoded"),
             std::string::npos)
       << message;
-  EXPECT_LT(
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count(),
-      5.0);  // not a timing assert: decoding it would take a minute
   ImageReadOptions small;
   small.max_pixels = 1000;
   const std::string normal =

@@ -94,8 +94,12 @@ TEST(RigCameraPose, PaperSite1Camera) {
   // Heading 90: nose east, right wing south.
   ExpectVec(CameraAxes(90, 0, 0, {0, 25, -15}).axis,
             {platform_axis.x(), -platform_axis.y(), -platform_axis.z()});
-  // Off-nadir angle is acos(cos25 cos15) = acos(0.875426) = 28.9046 deg.
-  EXPECT_NEAR(std::acos(platform_axis.z()) * 180 / M_PI, 28.9046, 1e-4);
+  // The camera's angle off the nadir at any heading is acos(cos25 cos15) =
+  // acos(0.875426) = 28.9046 deg.
+  for (const double heading : {0.0, 37.0, 90.0}) {
+    const Eigen::Vector3d axis = CameraAxes(heading, 0, 0, {0, 25, -15}).axis;
+    EXPECT_NEAR(std::acos(-axis.z()) * 180 / M_PI, 28.9046, 1e-4) << heading;
+  }
 }
 
 TEST(RigCameraPose, PlatformAttitudeTiltsTheNadirCamera) {
