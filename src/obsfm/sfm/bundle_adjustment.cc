@@ -532,8 +532,8 @@ class BundleAdjuster {
   }
 
   // Points first (eliminated), then the rest: given, Ceres need not find
-  // an independent set in the problem's graph (its preprocessing over the
-  // 165-image block's local BAs: 1.45 -> 1.12 s).
+  // an independent set in the problem's graph, which local BAs would pay
+  // for again and again.
   std::shared_ptr<ceres::ParameterBlockOrdering> SchurOrdering() {
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     for (const int64_t pid : point_ids_) {
@@ -574,9 +574,8 @@ class BundleAdjuster {
     }
     solver.linear_solver_ordering = SchurOrdering();
     solver.max_num_iterations = options_.max_num_iterations;
-    // Ceres's threads cost more in locking than they give on small problems
-    // (measured: a 90-image block maps in 22.6 s on one thread, 29.7 s on
-    // two).
+    // Ceres's threads cost more in locking than they give on small
+    // problems.
     const size_t per_thread = options_.min_residuals_per_thread;
     solver.num_threads =
         summary_.residuals < per_thread

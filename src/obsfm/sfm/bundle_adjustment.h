@@ -47,10 +47,9 @@ struct BundleAdjustmentOptions {
   // SPARSE_SCHUR up to the next (by default none), ITERATIVE_SCHUR above
   // (implicit Schur complement, Schur-Jacobi preconditioner). The explicit
   // reduced camera system costs every point its track length squared in block
-  // products (tracks of 21 images on a 1000-image oblique block): one global
-  // adjustment of that block took 99 s sparse, 25 s iterative, to the same
-  // RMSE in as many iterations; 18 s against 7 s at 500 images
-  // (tools/bench/bench_bundle_adjustment.cc, README). Dense stays up to a
+  // products, and oblique blocks have long tracks: the iterative solver
+  // reaches the same RMSE in as many iterations at a fraction of the time
+  // (tools/bench/bench_bundle_adjustment.cc). Dense stays up to a
   // few hundred images, where the direct solve is as fast and exact.
   int max_images_dense = 200;
   int max_images_sparse = 200;

@@ -46,9 +46,9 @@ struct GlobalMapperOptions {
   double filter_min_tri_angle_deg = 1.5;
   // Coarse to fine: the first adjustments on each image's longest this
   // many tracks (0: all), then every track triangulated from the adjusted
-  // cameras and adjusted again. On the 500-image synthetic block the first
-  // adjustment from the positioning took 20 iterations of 640k residuals;
-  // on the long tracks alone a sixth of them.
+  // cameras and adjusted again. The first adjustment from the positioning
+  // takes the most iterations, and the long tracks fix the cameras with a
+  // fraction of the residuals.
   int coarse_tracks_per_image = 100;
   // Bundle adjustment rounds, self-calibrated from the first (held
   // intrinsics let the first filter strip the image corners, where an

@@ -15,23 +15,22 @@ namespace obsfm {
 std::map<int64_t, double> ImageReprojectionRmse(const Reconstruction& rec,
                                                 int num_threads = 0);
 
-// A global adjustment can leave a weakly tied region off and not see it:
-// on the 5000-image synthetic block a chain of backward-looking images at a
-// strip's start ended up to 0.86 m from the truth. The filter had taken
-// their observations that disagreed (over 4 px), the adjustment converged
-// without them, and the retriangulation after it gave them back at 2 to 4
-// px: image RMSEs up to 1.6 px against the median image's 0.68, while the
-// tracks fit the true cameras. Such images stand out by their RMSE;
-// adjusted again with their neighbours and the rest held, by a direct
-// solver on that small problem, they settle (that block 0.0426 -> 0.0258 m).
+// A global adjustment can leave a weakly tied region off and not see it
+// (a chain of images at a strip's start of a large block): the filter takes
+// their observations that disagree (over 4 px), the adjustment converges
+// without them, and the retriangulation after it gives them back at a few
+// pixels, while the tracks fit the true cameras. Such images stand out by
+// their RMSE against the median image's; adjusted again with their
+// neighbours and the rest held, by a direct solver on that small problem,
+// they settle.
 struct StrainedImagesOptions {
   // Strained: an image RMSE above this many times the median image's.
   double rmse_ratio = 1.2;
   // Neighbours: the images sharing at least this many points with the
-  // strained ones, the most shared first, up to max_images in all (on the
-  // 5000-image block 200 did what 1000 did, in 31 s against 236). Every
-  // observation of their points enters: with a dozen from the held images
-  // a point, the points moved off the others and strained 161 images more.
+  // strained ones, the most shared first, up to max_images in all (more add
+  // time, not accuracy). Every observation of their points enters: with
+  // only some from the held images a point moves off the others and strains
+  // more images.
   int min_shared_points = 20;
   int max_images = 200;
   // The adjustment (a direct solver: dense Schur up to its
