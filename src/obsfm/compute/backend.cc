@@ -1,5 +1,7 @@
 #include "obsfm/compute/backend.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -43,8 +45,10 @@ std::string BackendName(ComputeBackend backend) {
   return "?";
 }
 
-std::string DeviceOfLocalRank(const std::string& devices, int local_rank) {
-  if (devices.find(',') == std::string::npos) return devices;
+namespace {
+
+// The entries of a comma list, trimmed.
+std::vector<std::string> DeviceList(const std::string& devices) {
   std::vector<std::string> list;
   for (size_t begin = 0;;) {
     const size_t comma = devices.find(',', begin);
@@ -53,7 +57,29 @@ std::string DeviceOfLocalRank(const std::string& devices, int local_rank) {
     if (comma == std::string::npos) break;
     begin = comma + 1;
   }
+  return list;
+}
+
+}  // namespace
+
+std::string DeviceOfLocalRank(const std::string& devices, int local_rank) {
+  if (devices.find(',') == std::string::npos) return devices;
+  const std::vector<std::string> list = DeviceList(devices);
   return list[static_cast<size_t>(std::max(0, local_rank)) % list.size()];
+}
+
+std::string DeviceListProblem(const std::string& devices) {
+  if (devices.find(',') == std::string::npos) return "";
+  const std::vector<std::string> list = DeviceList(devices);
+  for (size_t i = 0; i < list.size(); ++i) {
+    if (list[i].empty()) {
+      return fmt::format(
+          "entry {} of '{}' is empty: give a device (index or name) for "
+          "each, e.g. 0,1",
+          i + 1, EchoText(devices, 40));
+    }
+  }
+  return "";
 }
 
 }  // namespace obsfm

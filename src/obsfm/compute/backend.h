@@ -28,4 +28,8 @@ struct ComputeRequest {
 // GPU per rank); a single device (or none) is every rank's.
 std::string DeviceOfLocalRank(const std::string& devices, int local_rank);
 
+// Why a `--device` comma list is no list of devices ("" when it is): an
+// empty entry would give its rank the automatic choice.
+std::string DeviceListProblem(const std::string& devices);
+
 }  // namespace obsfm

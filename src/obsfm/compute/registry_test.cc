@@ -69,6 +69,14 @@ TEST(DeviceOfLocalRank, EachRankOfANodeTakesItsEntryOfTheList) {
   EXPECT_EQ(DeviceOfLocalRank("0, 1", 1), "1");
   EXPECT_EQ(DeviceOfLocalRank("0,1", 2), "0");  // more ranks than GPUs
   EXPECT_EQ(DeviceOfLocalRank("A100,H100,", 2), "");
+  // A list with an empty entry is refused at the flag, by its place.
+  EXPECT_EQ(DeviceListProblem(""), "");
+  EXPECT_EQ(DeviceListProblem("0, 1"), "");
+  EXPECT_EQ(DeviceListProblem(",,,"),
+            "entry 1 of ',,,' is empty: give a device (index or name) for "
+            "each, e.g. 0,1");
+  EXPECT_NE(DeviceListProblem("A100,H100,").find("entry 3 of"),
+            std::string::npos);
 }
 
 TEST(ComputeRegistry, AutoTakesAVulkanGpuThenAnOpenClGpuThenTheCpu) {

@@ -12,7 +12,6 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "obsfm/pipeline/workspace.h"
 #include "obsfm/scene/colmap_camera.h"
@@ -43,9 +42,11 @@ const CLI::Validator kNonNegativeInteger(
     },
     "NONNEGATIVE");
 
+namespace {
+
 // "" when `path` is a `folder` (or a file) this process may read, else why
 // not, in the system's words.
-static std::string ReadablePathProblem(const std::string& path, bool folder) {
+std::string ReadablePathProblem(const std::string& path, bool folder) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
     return errno == ENOENT ? fmt::format("{}: no such {}", EchoText(path, 200),
@@ -63,6 +64,8 @@ static std::string ReadablePathProblem(const std::string& path, bool folder) {
   }
   return "";
 }
+
+}  // namespace
 
 const CLI::Validator kReadableFolder(
     [](std::string& path) { return ReadablePathProblem(path, true); },
@@ -124,22 +127,7 @@ void ComputeFlags::Add(CLI::App* cmd) {
                   "device index or name substring (obsfm devices); under "
                   "mpirun a comma list, one per rank of a node")
       ->check(CLI::Validator(
-          [](std::string& list) -> std::string {
-            // An empty entry would give its rank the automatic choice.
-            if (list.find(',') == std::string::npos) return "";
-            std::istringstream in(list + ",");
-            int entry = 0;
-            for (std::string item; std::getline(in, item, ',');) {
-              ++entry;
-              if (Trim(item).empty()) {
-                return fmt::format(
-                    "entry {} of '{}' is empty: give a device (index or "
-                    "name) for each, e.g. 0,1",
-                    entry, EchoText(list, 40));
-              }
-            }
-            return "";
-          },
+          [](std::string& list) { return DeviceListProblem(list); },
           "DEVICE[,DEVICE...]"));
 }
 

@@ -18,9 +18,9 @@ namespace obsfm::cli {
 // Input paths checked with the reason the system gives (CLI11's
 // ExistingDirectory says "does not exist" of a folder it may not enter).
 extern const CLI::Validator kReadableFolder;
+extern const CLI::Validator kReadableFile;
 // A whole number >= 0, said in those words.
 extern const CLI::Validator kNonNegativeInteger;
-extern const CLI::Validator kReadableFile;
 
 // A CLI check that runs the options' own Check() with the given value (the
 // other fields at their defaults): a flag's range is the library's rule,

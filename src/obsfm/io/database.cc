@@ -257,6 +257,14 @@ void Database::WriteValue(const KeyValueTable& t, const std::string& key,
   s.Step();
 }
 
+void Database::EraseValue(const KeyValueTable& t, const std::string& key) {
+  Statement s(
+      db_, Prepare(fmt::format("DELETE FROM {} WHERE {} = ?;", t.name, t.key)),
+      path_);
+  s.Bind(1, key);
+  s.Step();
+}
+
 const Database::KeyValueTable Database::kInfoTable = {"obsfm_info", "key",
                                                       "value"};
 const Database::KeyValueTable Database::kImageFilesTable = {
@@ -313,10 +321,7 @@ void Database::WriteSkippedImage(const std::string& name,
 }
 
 void Database::ClearSkippedImage(const std::string& name) {
-  Statement s(db_, Prepare("DELETE FROM obsfm_skipped_images WHERE name = ?;"),
-              path_);
-  s.Bind(1, name);
-  s.Step();
+  EraseValue(kSkippedImagesTable, name);
 }
 
 Database::Database(Database&& other) noexcept

@@ -156,6 +156,7 @@ class Database {
                                        const std::string& key) const;
   void WriteValue(const KeyValueTable& table, const std::string& key,
                   const std::string& value);
+  void EraseValue(const KeyValueTable& table, const std::string& key);
 
   Database() = default;
   void Execute(const std::string& sql) const;

@@ -1,10 +1,10 @@
 #include "obsfm/pipeline/cluster_worker.h"
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -35,7 +35,7 @@ class WorkerState {
   void Extract(const ExtractTask& task) {
     // The coordinator listed the image: a worker that cannot open it sees
     // another file system, and skipping it as a bad image would lose it.
-    if (!std::ifstream(task.path, std::ios::binary)) {
+    if (::access(task.path.c_str(), R_OK) != 0) {
       throw std::runtime_error(fmt::format(
           "cannot open {} ({}): every rank must see the images at the "
           "coordinator's paths",

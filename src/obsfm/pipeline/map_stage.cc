@@ -624,12 +624,13 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   stage("colours", t5);
   Timer t6;
   const fs::path out(input.out_folder);
+  const std::optional<CameraModelId> preferred =
+      ColmapModelFromName(options.colmap_camera_model);  // none for "auto"
   for (Reconstruction& m : models) {
     summary.models.push_back(StatsOf(m));
-    if (options.colmap_camera_model == "auto") continue;
+    if (!preferred) continue;
     for (auto& [id, camera] : m.cameras) {
-      camera.colmap_model =
-          static_cast<int>(*ColmapModelFromName(options.colmap_camera_model));
+      camera.colmap_model = static_cast<int>(*preferred);
     }
   }
   // The models of this mapping replace the last ones as a whole (a full

@@ -13,6 +13,7 @@
 #include "obsfm/image/image_file.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/logging.h"
+#include "obsfm/util/median.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/threading.h"
 
@@ -224,9 +225,7 @@ void FillMissingHeights(const std::vector<size_t>& without_height,
         first);
     return;
   }
-  std::nth_element(heights.begin(), heights.begin() + heights.size() / 2,
-                   heights.end());
-  const double median = heights[heights.size() / 2];
+  const double median = Median(std::move(heights));
   for (const size_t i : without_height) {
     block->pos.records[i].position.z() = median;
   }

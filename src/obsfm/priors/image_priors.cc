@@ -9,8 +9,10 @@
 #include <stdexcept>
 #include <unordered_set>
 
+#include "obsfm/geometry/geodetic.h"
 #include "obsfm/priors/attitude.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/logging.h"
 #include "obsfm/util/median.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
@@ -134,17 +136,19 @@ void LeaveOutFarImages(PosData* pos, PriorBlock* block) {
     return Median(std::move(v));
   };
   const Eigen::Vector2d centre(median(0), median(1));
-  // Geodetic: latitude, longitude degrees (the local scale at the centre).
-  constexpr double kKmPerDegree = 111.32;
-  const Eigen::Vector2d km_per_unit =
+  // Geodetic positions (latitude, longitude) in metres about the centre.
+  const std::optional<LocalEnuFrame> frame =
       pos->geodetic
-          ? Eigen::Vector2d(kKmPerDegree,
-                            kKmPerDegree * std::cos(centre.x() * M_PI / 180))
-          : Eigen::Vector2d(1e-3, 1e-3);
+          ? std::optional<LocalEnuFrame>(std::in_place, centre.x(), centre.y())
+          : std::nullopt;
   std::vector<PosRecord> kept;
   for (PosRecord& r : pos->records) {
+    // Geodetic: the straight line at the datum (the ENU frame's
+    // horizontal part alone shrinks with the Earth's curve).
     const double km =
-        (r.position.head<2>() - centre).cwiseProduct(km_per_unit).norm();
+        (frame ? frame->ToEnu(r.position.x(), r.position.y(), 0).norm()
+               : (r.position.head<2>() - centre).norm()) /
+        1e3;
     if (km <= kMaxKmFromBlock) {
       kept.push_back(std::move(r));
       continue;
@@ -155,7 +159,7 @@ void LeaveOutFarImages(PosData* pos, PriorBlock* block) {
         "reference?): left out",
         pos->source, r.line > 0 ? fmt::format(":{}", r.line) : "",
         EchoText(r.image, 200), km));
-    spdlog::warn("{}", block->far_images.back());
+    WarnOnce(block->far_images.back());
   }
   pos->records = std::move(kept);
 }

@@ -14,6 +14,7 @@
 
 #include "obsfm/sfm/absolute_pose.h"
 #include "obsfm/sfm/relative_pose.h"
+#include "obsfm/util/median.h"
 #include "obsfm/util/timer.h"
 
 namespace obsfm {
@@ -186,10 +187,7 @@ class Mapper {
       shifts.push_back(
           (image1.points2D[m.idx1] - image2.points2D[m.idx2]).norm());
     }
-    if (shifts.empty()) return 0;
-    std::nth_element(shifts.begin(), shifts.begin() + shifts.size() / 2,
-                     shifts.end());
-    return shifts[shifts.size() / 2];
+    return Median(std::move(shifts));
   }
 
   // Why the images of pairs that could not start a model stay out: pairs

@@ -11,7 +11,6 @@
 
 #include "obsfm/priors/gcp_reader.h"
 #include "obsfm/priors/image_priors.h"
-#include "obsfm/priors/rig.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
@@ -158,29 +157,21 @@ std::optional<SyntheticBlock> ExistingSyntheticBlock(
   if (!expected) return block;
   const SyntheticBlockOptions& options = *expected;
   const fs::path settings = fs::path(folder) / kSettingsFile;
-  if (fs::exists(settings)) {
-    const std::string then(Trim(ReadFileBytes(settings.string())));
-    const std::string now = SyntheticBlockSettings(options);
-    if (then == now) return block;
+  if (!fs::exists(settings)) {
+    throw InputError(folder, 0,
+                     "holds a block rendered without a record of its settings "
+                     "(" +
+                         std::string(kSettingsFile) +
+                         "): give another --out, or remove the folder");
+  }
+  const std::string then(Trim(ReadFileBytes(settings.string())));
+  const std::string now = SyntheticBlockSettings(options);
+  if (then != now) {
     throw InputError(
         folder, 0,
         fmt::format("holds a block rendered before with other settings ({}): "
                     "give another --out, or remove the folder",
                     SettingsDifference(then, now)));
-  }
-  const Rig rig = ReadRigFile(block.truth_rig);
-  const int wanted = options.strips * options.exposures_per_strip * 5;
-  const int width = rig.cameras.empty() ? 0 : rig.cameras[0].intrinsics.width;
-  const int height = rig.cameras.empty() ? 0 : rig.cameras[0].intrinsics.height;
-  if (block.num_images != wanted || width != options.image_width ||
-      height != options.image_height) {
-    throw InputError(
-        folder, 0,
-        fmt::format("holds a block rendered before, {} images of {} x {} px, "
-                    "not the {} images of {} x {} px asked for: give another "
-                    "--out, or remove the folder",
-                    block.num_images, width, height, wanted,
-                    options.image_width, options.image_height));
   }
   return block;
 }

@@ -90,10 +90,10 @@ std::string SyntheticBlockSettings(const SyntheticBlockOptions& options);
 
 // The paths of a block rendered before into `folder` (truth_rig.json is
 // written last), or nullopt when there is none. With `expected`, a block of
-// other settings (render_settings.txt; without it, of another number of
-// images or image size) is an InputError naming the folder and what
-// differs (a rerun would use it and say nothing); without, any is taken (a
-// block put there on purpose).
+// other settings than its render_settings.txt records, or without that
+// record, is an InputError naming the folder and what differs (a rerun
+// would use it and say nothing); without, any is taken (a block put there
+// on purpose).
 std::optional<SyntheticBlock> ExistingSyntheticBlock(
     const std::string& folder, const SyntheticBlockOptions* expected = nullptr);
 

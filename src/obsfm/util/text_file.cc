@@ -128,10 +128,6 @@ void CreateWritableFolder(const std::string& folder) {
   ::unlink(probe.c_str());
 }
 
-}  // namespace obsfm
-
-namespace obsfm {
-
 void WriteFolderAtomically(
     const std::string& folder,
     const std::function<void(const std::string&)>& write) {
