@@ -14,9 +14,8 @@ find_package(nanoflann REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(PROJ REQUIRED CONFIG)
-if(OBSFM_BUILD_TESTS)
-  find_package(GTest REQUIRED)
-endif()
+# Also without the tests: the benchmarks link the test support library.
+find_package(GTest REQUIRED)
 
 add_library(obsfm_geographiclib INTERFACE)
 target_link_libraries(obsfm_geographiclib INTERFACE ${GeographicLib_LIBRARIES})

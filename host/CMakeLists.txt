@@ -66,7 +66,9 @@ obsfm_add_test(host image_ops_test SRCS image_ops_test.cc DEPS obsfm_host
   opencv_imgcodecs opencv_imgproc)
 obsfm_add_test(host gpu_sift_test SRCS gpu_sift_test.cc DEPS obsfm_host
   obsfm_matching opencv_imgcodecs opencv_imgproc)
-set_tests_properties(host/gpu_sift_test PROPERTIES COST 120)
 obsfm_add_test(host gpu_match_test SRCS gpu_match_test.cc DEPS obsfm_host
   obsfm_matching obsfm_testing)
-set_tests_properties(host/gpu_match_test PROPERTIES COST 160)
+if(OBSFM_BUILD_TESTS)
+  set_tests_properties(host/gpu_sift_test PROPERTIES COST 120)
+  set_tests_properties(host/gpu_match_test PROPERTIES COST 160)
+endif()

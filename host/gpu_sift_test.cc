@@ -92,7 +92,7 @@ Agreement Compare(const Features& reference, const Features& other) {
   return a;
 }
 
-// What the issue asks of the GPU backends against the CPU path.
+// The agreement every GPU backend keeps with the CPU path.
 void ExpectSameFeatures(const Agreement& a) {
   EXPECT_EQ(a.compared, a.reference);
   EXPECT_GE(a.Fraction(a.within_1e4_px), 0.999);
@@ -378,8 +378,11 @@ TEST(GpuSift, AutoTakesAGpuOnlyWhenThereIsOne) {
   const ComputeInventory& inventory = Registry().Inventory();
   const bool gpu = inventory.BestGpu(ComputeBackend::kVulkan) ||
                    inventory.BestGpu(ComputeBackend::kOpenCl);
-  if (!gpu) EXPECT_EQ(e->backend(), ComputeBackend::kCpu);
-  if (gpu) EXPECT_NE(e->backend(), ComputeBackend::kCpu);
+  if (gpu) {
+    EXPECT_NE(e->backend(), ComputeBackend::kCpu);
+  } else {
+    EXPECT_EQ(e->backend(), ComputeBackend::kCpu);
+  }
 }
 
 // Without a GPU, auto takes the CPU path at every size, PoCL present or

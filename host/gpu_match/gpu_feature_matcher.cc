@@ -40,8 +40,7 @@ struct Direction {
 
   Direction() = default;
   // CPU devices: one chunk (the query tiles are groups enough for a few
-  // cores; each group more reloads its query tile: PoCL 3x slower at 16
-  // chunks than at one).
+  // cores, and each chunk more reloads every query tile).
   Direction(int nq, int nd, bool cpu) : n_query(nq), n_data(nd) {
     query_tiles = CeilDiv(nq, OBSFM_MATCH_TILE);
     data_tiles = CeilDiv(nd, OBSFM_MATCH_TILE);

@@ -44,8 +44,8 @@
     best2[r] = second;                                                \
   }
 
-// The 4 x 4 block's dot products as scalars (lavapipe ran 1.5x slower with
-// a local array indexed in loops).
+// The 4 x 4 block's dot products as scalars: a local array indexed in
+// loops may live in memory instead of registers (lavapipe puts it there).
 #define OBSFM_MATCH_DECLARE_ROW(r) \
   uint acc##r##0 = 0u;             \
   uint acc##r##1 = 0u;             \

@@ -13,7 +13,7 @@
 #include <random>
 
 #include "obsfm/io/colmap_model.h"
-#include "obsfm/sfm/bundle_adjustment.h"
+#include "obsfm/sfm/bundle_adjustment/bundle_adjustment.h"
 
 namespace {
 

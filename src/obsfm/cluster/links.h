@@ -14,7 +14,7 @@ namespace obsfm {
 // worker rank that failed before serving says so with it.
 inline constexpr uint8_t kWorkerFailedKind = 6;
 // The kind of the message that stops a worker (the session sends it when
-// it ends; the other kinds are the protocol's, pipeline/cluster_protocol.h).
+// it ends; the other kinds are the protocol's, cluster/protocol.h).
 inline constexpr uint8_t kStopWorkerKind = 7;
 // A worker's last message, once its threads have finished: the coordinator
 // receives (and drops) what they still sent until every worker has said it.

@@ -73,156 +73,193 @@ void EvalOptions::Check() const {
   map.Check();
 }
 
-EvalSummary RunEvaluation(const EvalOptions& options) {
-  options.Check();
-  const fs::path out(options.out);
-  fs::create_directories(out);
-  const ProgressDisplay display = ProgressDisplay::FromFlag(options.progress);
-  const bool show = display.show;
-  auto note = [&](const std::string& text) {
-    if (show) fmt::print(stderr, "{}\n", text);
-  };
-  EvalSummary summary;
+namespace {
 
-  // The block (rendered once; a rerun reuses it).
-  const fs::path block_dir = out / "block";
-  SyntheticBlock block;
-  if (const auto existing = ExistingSyntheticBlock(block_dir.string())) {
-    block = *existing;
-    note("eval: using the block rendered before in " + block_dir.string());
-  } else {
-    SyntheticBlockOptions b = options.block;
-    b.num_threads = options.num_threads;
+// One evaluation in its folder: the block, every configuration's pairs,
+// the features and the union of the pairs matched once, then each
+// configuration mapped from its own pairs.
+class Evaluation {
+ public:
+  explicit Evaluation(const EvalOptions& options)
+      : options_(options),
+        out_(options.out),
+        display_(ProgressDisplay::FromFlag(options.progress)) {}
+
+  EvalSummary Run() {
+    fs::create_directories(out_);
+    block_ = BlockOnce();
+    priors_.pos_path = block_.pos;
+    priors_.rig_path = block_.rig;
+    priors_.image_folder = block_.images;
+    priors_.options.num_threads = options_.num_threads;
+    prior_block_ = LoadPriors(priors_);
+    summary_.images = prior_block_.images.size();
+    truth_ = ReadTruthFile(block_.truth, block_.truth_rig);
+    AddConfigurations();
+    const fs::path pairs_txt = SelectEveryConfigurationsPairs();
+    MatchUnionOnce(pairs_txt);
+    for (size_t k = 0; k < configs_.size(); ++k) {
+      configs_[k].rows->push_back(MapConfiguration(k));
+    }
+    summary_.json_path = (out_ / "eval.json").string();
+    WriteFileAtomically(summary_.json_path, EvalToJson(summary_));
+    summary_.html_path = (out_ / "eval.html").string();
+    WriteEvalReport(summary_.json_path, summary_.html_path);
+    return summary_;
+  }
+
+ private:
+  void Note(const std::string& text) const {
+    if (display_.show) fmt::print(stderr, "{}\n", text);
+  }
+
+  // The block, rendered once: a rerun reuses it.
+  SyntheticBlock BlockOnce() const {
+    const fs::path block_dir = out_ / "block";
+    if (const auto existing = ExistingSyntheticBlock(block_dir.string())) {
+      Note("eval: using the block rendered before in " + block_dir.string());
+      return *existing;
+    }
+    SyntheticBlockOptions b = options_.block;
+    b.num_threads = options_.num_threads;
     b.gcp_count = 0;  // the comparison is of relative orientation
-    note(fmt::format("eval: rendering {} images into {}",
+    Note(fmt::format("eval: rendering {} images into {}",
                      b.strips * b.exposures_per_strip * 5, block_dir.string()));
-    block = RenderSyntheticBlock(b, block_dir.string());
+    return RenderSyntheticBlock(b, block_dir.string());
   }
-  PriorsInput priors;
-  priors.pos_path = block.pos;
-  priors.rig_path = block.rig;
-  priors.image_folder = block.images;
-  priors.options.num_threads = options.num_threads;
-  const PriorBlock prior_block = LoadPriors(priors);
-  summary.images = prior_block.images.size();
-  const auto truth = ReadTruthFile(block.truth, block.truth_rig);
 
-  // Every configuration's pairs.
-  std::vector<Config> configs;
-  for (const PairMethod m : options.methods) {
-    Config c;
-    c.label = PairMethodName(m);
-    c.options = options.pairs;
-    c.options.method = m;
-    c.rows = &summary.methods;
-    configs.push_back(c);
-  }
-  // A sweep: MST-Expansion with one parameter set to each value.
-  auto sweep =
-      [&](const std::vector<double>& values, const char* name,
-          const std::function<void(PairSelectionOptions&, double)>& set,
-          std::vector<EvalRow>* rows) {
-        for (double v : values) {
-          Config c;
-          c.label = fmt::format("{}={:.1f}", name, v);
-          c.options = options.pairs;
-          c.options.method = PairMethod::kMstExpansion;
-          set(c.options, v);
-          c.parameter = v;
-          c.rows = rows;
-          configs.push_back(c);
-        }
-      };
-  if (options.sweep_overlap_ratio) {
-    sweep(
-        options.ro_values, "R_o",
-        [](PairSelectionOptions& o, double v) {
-          o.intertest.overlap_ratio = v;
-        },
-        &summary.sweep_ro);
-  }
-  if (options.sweep_weight_ratio) {
-    sweep(
-        options.rw_values, "R_w",
-        [](PairSelectionOptions& o, double v) { o.graph.weight_ratio = v; },
-        &summary.sweep_rw);
-  }
-  std::set<std::pair<size_t, size_t>> union_pairs;
-  for (Config& c : configs) {
-    c.options.intertest.num_threads = options.num_threads;
-    c.selection = SelectPairs(prior_block, c.options);
-    union_pairs.insert(c.selection.pairs.begin(), c.selection.pairs.end());
-    summary.intersection_tests = c.selection.intersection_tests;
-  }
-  summary.union_pairs = union_pairs.size();
-  const std::vector<ImagePair> all(union_pairs.begin(), union_pairs.end());
-  const fs::path pairs_txt = out / "pairs_union.txt";
-  WriteFileAtomically(pairs_txt.string(), PairsToText(prior_block, all));
-
-  // Features once, the union of the pairs once.
-  const fs::path db_path = out / "database.db";
-  summary.extract_s = ExtractStep(priors, db_path.string(), options.extraction,
-                                  options.num_threads, display)
-                          .time_s;
-  // Per-pair times persist so that a resumed evaluation keeps them.
-  const fs::path times_path = out / "pair_seconds.json";
-  std::map<uint64_t, double> pair_seconds;
-  if (fs::exists(times_path)) {
-    // Kept in a variable: items() of a temporary would dangle.
-    const Json stored = Json::parse(ReadFileBytes(times_path.string()));
-    for (const auto& [k, v] : stored.items()) {
-      pair_seconds[std::stoull(k)] = v.get<double>();
+  // The methods, then each sweep: MST-Expansion with one parameter set to
+  // each value.
+  void AddConfigurations() {
+    for (const PairMethod m : options_.methods) {
+      Config c;
+      c.label = PairMethodName(m);
+      c.options = options_.pairs;
+      c.options.method = m;
+      c.rows = &summary_.methods;
+      configs_.push_back(c);
+    }
+    if (options_.sweep_overlap_ratio) {
+      Sweep(
+          options_.ro_values, "R_o",
+          [](PairSelectionOptions& o, double v) {
+            o.intertest.overlap_ratio = v;
+          },
+          &summary_.sweep_ro);
+    }
+    if (options_.sweep_weight_ratio) {
+      Sweep(
+          options_.rw_values, "R_w",
+          [](PairSelectionOptions& o, double v) { o.graph.weight_ratio = v; },
+          &summary_.sweep_rw);
     }
   }
-  {
-    const MatchSummary ms =
-        MatchStep(db_path.string(), pairs_txt.string(), options.matching,
-                  options.num_threads, display);
-    summary.match_union_s = ms.time_s;
-    for (const auto& [id, s] : ms.pair_seconds) pair_seconds[id] = s;
-    Json j = Json::object();
-    for (const auto& [id, s] : pair_seconds) j[std::to_string(id)] = s;
-    WriteFileAtomically(times_path.string(), JsonText(j, -1) + "\n");
-  }
-  std::map<std::string, int64_t> image_ids;
-  for (const DbImage& image : Database::Open(db_path.string()).ReadImages()) {
-    image_ids[image.name] = image.image_id;
+
+  void Sweep(const std::vector<double>& values, const char* name,
+             const std::function<void(PairSelectionOptions&, double)>& set,
+             std::vector<EvalRow>* rows) {
+    for (double v : values) {
+      Config c;
+      c.label = fmt::format("{}={:.1f}", name, v);
+      c.options = options_.pairs;
+      c.options.method = PairMethod::kMstExpansion;
+      set(c.options, v);
+      c.parameter = v;
+      c.rows = rows;
+      configs_.push_back(c);
+    }
   }
 
-  // Each configuration: its pairs only, mapped and compared with the truth.
-  for (size_t k = 0; k < configs.size(); ++k) {
-    Config& c = configs[k];
+  // Each configuration's pairs; their union goes to pairs_union.txt, whose
+  // path is returned.
+  fs::path SelectEveryConfigurationsPairs() {
+    std::set<std::pair<size_t, size_t>> union_pairs;
+    for (Config& c : configs_) {
+      c.options.intertest.num_threads = options_.num_threads;
+      c.selection = SelectPairs(prior_block_, c.options);
+      union_pairs.insert(c.selection.pairs.begin(), c.selection.pairs.end());
+      summary_.intersection_tests = c.selection.intersection_tests;
+    }
+    summary_.union_pairs = union_pairs.size();
+    const std::vector<ImagePair> all(union_pairs.begin(), union_pairs.end());
+    const fs::path pairs_txt = out_ / "pairs_union.txt";
+    WriteFileAtomically(pairs_txt.string(), PairsToText(prior_block_, all));
+    return pairs_txt;
+  }
+
+  // Features once, the union of the pairs once; each pair's matching time
+  // persists in pair_seconds.json, so a resumed evaluation keeps it.
+  void MatchUnionOnce(const fs::path& pairs_txt) {
+    db_path_ = (out_ / "database.db").string();
+    summary_.extract_s = ExtractStep(priors_, db_path_, options_.extraction,
+                                     options_.num_threads, display_)
+                             .time_s;
+    const fs::path times_path = out_ / "pair_seconds.json";
+    if (fs::exists(times_path)) {
+      // Kept in a variable: items() of a temporary would dangle.
+      const Json stored = Json::parse(ReadFileBytes(times_path.string()));
+      for (const auto& [k, v] : stored.items()) {
+        pair_seconds_[std::stoull(k)] = v.get<double>();
+      }
+    }
+    const MatchSummary ms =
+        MatchStep(db_path_, pairs_txt.string(), options_.matching,
+                  options_.num_threads, display_);
+    summary_.match_union_s = ms.time_s;
+    for (const auto& [id, seconds] : ms.pair_seconds) {
+      pair_seconds_[id] = seconds;
+    }
+    Json j = Json::object();
+    for (const auto& [id, seconds] : pair_seconds_) {
+      j[std::to_string(id)] = seconds;
+    }
+    WriteFileAtomically(times_path.string(), JsonText(j, -1) + "\n");
+    for (const DbImage& image : Database::Open(db_path_).ReadImages()) {
+      image_ids_[image.name] = image.image_id;
+    }
+  }
+
+  // The map input of configuration c: its pairs only, with the truth; adds
+  // its pairs' matching time to the row.
+  MapInput MapInputOf(const Config& c, const fs::path& run, EvalRow* row) {
+    MapInput input;
+    input.database_path = db_path_;
+    input.image_folder = block_.images;
+    input.out_folder = run.string();
+    input.truth = truth_;
+    AddPriorsToMapInput(prior_block_, options_.map, &input);
+    for (const ImagePair& p : c.selection.pairs) {
+      const uint64_t id =
+          Database::PairId(image_ids_.at(prior_block_.images[p.first].name),
+                           image_ids_.at(prior_block_.images[p.second].name));
+      input.only_pairs.insert(id);
+      const auto t = pair_seconds_.find(id);
+      if (t != pair_seconds_.end()) row->match_s += t->second;
+    }
+    return input;
+  }
+
+  // Configuration k mapped in runs/LABEL and compared with the truth.
+  EvalRow MapConfiguration(size_t k) {
+    const Config& c = configs_[k];
     EvalRow row;
     row.label = c.label;
     row.method = PairMethodName(c.options.method);
     row.parameter = c.parameter;
-    row.images = summary.images;
+    row.images = summary_.images;
     row.pairs = c.selection.pairs.size();
-    const fs::path run = out / "runs" / c.label;
+    const fs::path run = out_ / "runs" / c.label;
     fs::create_directories(run / "pairs");
-    WritePairSelection(prior_block, c.selection, c.options,
+    WritePairSelection(prior_block_, c.selection, c.options,
                        (run / "pairs").string());
-    MapInput input;
-    input.database_path = db_path.string();
-    input.image_folder = block.images;
-    input.out_folder = run.string();
-    input.truth = truth;
-    AddPriorsToMapInput(prior_block, options.map, &input);
-    for (const ImagePair& p : c.selection.pairs) {
-      const uint64_t id =
-          Database::PairId(image_ids.at(prior_block.images[p.first].name),
-                           image_ids.at(prior_block.images[p.second].name));
-      input.only_pairs.insert(id);
-      const auto t = pair_seconds.find(id);
-      if (t != pair_seconds.end()) row.match_s += t->second;
-    }
+    const MapInput input = MapInputOf(c, run, &row);
     Timer map_timer;
     const MapSummary ms = MapStep(
-        input, options.map, options.num_threads, display,
+        input, options_.map, options_.num_threads, display_,
         [&](const MapSummary& m) {
           const size_t oriented = m.models.empty() ? 0 : m.models[0].images;
           return fmt::format(
-              "[{}/{}] {}: {} pairs, {}/{} oriented{}", k + 1, configs.size(),
+              "[{}/{}] {}: {} pairs, {}/{} oriented{}", k + 1, configs_.size(),
               c.label, row.pairs, oriented, row.images,
               m.ground_truth ? fmt::format(", centres {:.3f} m",
                                            m.ground_truth->position_rmse)
@@ -238,14 +275,28 @@ EvalSummary RunEvaluation(const EvalOptions& options) {
     }
     row.ground_truth = ms.ground_truth;
     WriteRunReport(run.string(), (run / "report.html").string());
-    c.rows->push_back(row);
+    return row;
   }
 
-  summary.json_path = (out / "eval.json").string();
-  WriteFileAtomically(summary.json_path, EvalToJson(summary));
-  summary.html_path = (out / "eval.html").string();
-  WriteEvalReport(summary.json_path, summary.html_path);
-  return summary;
+  const EvalOptions& options_;
+  const fs::path out_;
+  const ProgressDisplay display_;
+  EvalSummary summary_;
+  SyntheticBlock block_;
+  PriorsInput priors_;
+  PriorBlock prior_block_;
+  std::map<std::string, PoseSample> truth_;
+  std::vector<Config> configs_;
+  std::string db_path_;
+  std::map<uint64_t, double> pair_seconds_;
+  std::map<std::string, int64_t> image_ids_;
+};
+
+}  // namespace
+
+EvalSummary RunEvaluation(const EvalOptions& options) {
+  options.Check();
+  return Evaluation(options).Run();
 }
 
 std::string EvalTable(const std::vector<EvalRow>& rows) {

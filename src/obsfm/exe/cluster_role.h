@@ -1,7 +1,7 @@
 #pragma once
 
 #include "obsfm/cluster/cluster_session.h"
-#include "obsfm/pipeline/cluster_worker.h"
+#include "obsfm/cluster/worker.h"
 
 namespace obsfm::cli {
 

@@ -8,6 +8,7 @@
 #include "obsfm/exe/cluster_role.h"
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
+#include "obsfm/pipeline/cluster_setup.h"
 #include "obsfm/pipeline/extract_stage.h"
 #include "obsfm/util/string_util.h"
 
@@ -51,12 +52,11 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run,
       options->sift.compute = compute->Request();
       options->num_threads = flags->threads;
       PriorsInput input = flags->ToInput();
-      WorkerSetup setup;
-      setup.image = input.options.image;
-      setup.sift = options->sift;
-      setup.num_threads = options->num_threads;
-      setup.memory_budget_bytes = options->memory_budget_bytes;
-      const ClusterRole role = TakeClusterRole(cluster, setup);
+      // The workers match nothing here: the matching defaults.
+      const MatchStageOptions no_matching;
+      const ClusterRole role = TakeClusterRole(
+          cluster, ClusterWorkerSetup(input.options.image, *options,
+                                      no_matching, options->num_threads));
       if (role.served) return 0;
       options->workers = role.workers;
       const ExtractionSummary s = ExtractFeatures(input, *database, *options);

@@ -19,6 +19,133 @@ namespace fs = std::filesystem;
 
 namespace obsfm::cli {
 
+namespace {
+
+// The incremental mapper's thresholds.
+void AddIncrementalMapperFlags(CLI::App* cmd, IncrementalMapperOptions& m) {
+  cmd->add_option("--init-min-inliers", m.init_min_num_inliers,
+                  "initial pair: track-consistent inliers")
+      ->capture_default_str()
+      ->check(CheckedBy(&IncrementalMapperOptions::init_min_num_inliers));
+  cmd->add_option("--init-min-tri-angle", m.init_min_tri_angle_deg,
+                  "initial pair: median triangulation angle, degrees")
+      ->capture_default_str()
+      ->check(CheckedBy(&IncrementalMapperOptions::init_min_tri_angle_deg));
+  cmd->add_option("--abs-pose-min-inliers", m.abs_pose_min_num_inliers,
+                  "registration: 2D-3D inliers")
+      ->capture_default_str()
+      ->check(CheckedBy(&IncrementalMapperOptions::abs_pose_min_num_inliers));
+  cmd->add_option("--local-ba-every", m.local_ba_every,
+                  "local bundle adjustment after every N registrations (0 = "
+                  "none)")
+      ->capture_default_str()
+      ->check(CheckedBy(&IncrementalMapperOptions::local_ba_every));
+  cmd->add_option("--max-reprojection-error", m.filter_max_error_px,
+                  "observations above this are filtered, pixels")
+      ->capture_default_str()
+      ->check(CheckedBy(&IncrementalMapperOptions::filter_max_error_px));
+  cmd->add_option("--min-tri-angle", m.filter_min_tri_angle_deg,
+                  "points below this triangulation angle are filtered, degrees")
+      ->capture_default_str()
+      ->check(CheckedBy(&IncrementalMapperOptions::filter_min_tri_angle_deg));
+}
+
+void AddGcpSigmaFlags(CLI::App* cmd, GroundControlOptions& g) {
+  cmd->add_option("--gcp-sigma-xy", g.sigma_xy_m,
+                  "survey standard deviation of the control points, "
+                  "horizontal, metres")
+      ->capture_default_str()
+      ->check(CheckedBy(&GroundControlOptions::sigma_xy_m));
+  cmd->add_option("--gcp-sigma-z", g.sigma_z_m,
+                  "survey standard deviation of the control points, "
+                  "vertical, metres")
+      ->capture_default_str()
+      ->check(CheckedBy(&GroundControlOptions::sigma_z_m));
+}
+
+// The final adjustments' options: rig constraints, the GNSS adjustment.
+void AddFinalAdjustmentFlags(CLI::App* cmd, MapStageOptions& options) {
+  // Without what they act on they would be accepted and do nothing.
+  CLI::Option* rig_constraints =
+      cmd->add_flag("--rig-constraints", options.rig_constraints,
+                    "final adjustments with one pose per rig exposure (POS "
+                    "file and rig)");
+  if (CLI::Option* rig = cmd->get_option_no_throw("--rig")) {
+    rig_constraints->needs(rig);
+  }
+  cmd->add_flag("--refine-rig", options.refine_cam_from_rig,
+                "with --rig-constraints, also refine each camera's pose in "
+                "the rig")
+      ->needs(rig_constraints);
+  cmd->add_flag("!--no-gnss-ba", options.gnss_bundle_adjustment,
+                "no bundle adjustment with the GNSS priors after the "
+                "similarity");
+}
+
+// The GNSS sigmas from the POS file and the ENU origin of the priors (the
+// positions themselves come from the database), and the repair's
+// candidates: the Reduced-TCN of the default selection (every pair matched
+// so far counts as selected). Images without a GNSS frame map without.
+void AddPriorsFromFlags(const PriorFlags& flags, const MapStageOptions& options,
+                        MapInput* input) {
+  std::optional<PriorBlock> priors;
+  try {
+    priors = LoadPriors(flags.ToInput());
+  } catch (const InputError& e) {
+    if (!flags.pos.empty()) throw;
+    spdlog::warn("map: no GNSS frame from the images ({})", e.what());
+  }
+  if (!priors) return;
+  AddPriorsToMapInput(*priors, options, input);
+  if (options.repair.enabled) {
+    input->repair_candidates =
+        RepairCandidates(*priors, PairSelectionOptions{});
+  }
+}
+
+void PrintMapSummary(const MapSummary& s, const std::string& out) {
+  const ModelStats best = s.models.empty() ? ModelStats{} : s.models[0];
+  fmt::print("images: {} of {} oriented in {} model{}\n", best.images,
+             s.images_total, s.models.size(), s.models.size() == 1 ? "" : "s");
+  fmt::print(
+      "points: {}, observations {}, mean track length {:.2f}, "
+      "reprojection RMSE {:.3f} px\n",
+      best.points, best.observations, best.mean_track_length,
+      best.reprojection_rmse_px);
+  if (s.repair.ran) {
+    fmt::print("repair: {} weak images, {} pairs added, {} still weak\n",
+               s.repair.weak_images.size(), s.repair.pairs_added,
+               s.repair.still_weak);
+  }
+  if (s.georeferenced) {
+    fmt::print("georeferenced to {} GNSS priors ({} inliers, RMSE {:.2f} m)\n",
+               s.georeference.images_with_priors, s.georeference.inliers,
+               s.georeference.rmse_m);
+  }
+  if (s.has_gcps) {
+    const GroundControlReport& g = s.ground_control;
+    fmt::print(
+        "GCP: {} control, {} check points; RMSE control X {:.3f} Y {:.3f} "
+        "Z {:.3f} m, check X {:.3f} Y {:.3f} Z {:.3f} m\n",
+        g.control_used, g.check_used, g.control_rmse_m.x(),
+        g.control_rmse_m.y(), g.control_rmse_m.z(), g.check_rmse_m.x(),
+        g.check_rmse_m.y(), g.check_rmse_m.z());
+  }
+  for (const auto& [name, why] : s.unregistered) {
+    fmt::print("  not oriented {}: {}\n", name, why);
+  }
+  PrintWarnings(s.warnings);
+  std::string times;
+  for (const auto& [stage, seconds] : s.timings_s) {
+    times +=
+        fmt::format("{}{} {:.2f} s", times.empty() ? "" : ", ", stage, seconds);
+  }
+  fmt::print("time: {}\n", times);
+  fmt::print("wrote {}/sparse/ and {}/summary.json\n", out, out);
+}
+
+}  // namespace
+
 void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   auto* cmd = app.add_subcommand(
       "map",
@@ -46,64 +173,16 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   auto truth = std::make_shared<std::string>();
   auto truth_rig = std::make_shared<std::string>();
   AddTruthFlags(cmd, *truth, *truth_rig);
-  cmd->add_option("--gcp-sigma-xy", options->ground_control.sigma_xy_m,
-                  "survey standard deviation of the control points, "
-                  "horizontal, metres")
-      ->capture_default_str()
-      ->check(CheckedBy(&GroundControlOptions::sigma_xy_m));
-  cmd->add_option("--gcp-sigma-z", options->ground_control.sigma_z_m,
-                  "survey standard deviation of the control points, "
-                  "vertical, metres")
-      ->capture_default_str()
-      ->check(CheckedBy(&GroundControlOptions::sigma_z_m));
-  auto& m = options->mapper;
-  cmd->add_option("--init-min-inliers", m.init_min_num_inliers,
-                  "initial pair: track-consistent inliers")
-      ->capture_default_str()
-      ->check(CheckedBy(&IncrementalMapperOptions::init_min_num_inliers));
-  cmd->add_option("--init-min-tri-angle", m.init_min_tri_angle_deg,
-                  "initial pair: median triangulation angle, degrees")
-      ->capture_default_str()
-      ->check(CheckedBy(&IncrementalMapperOptions::init_min_tri_angle_deg));
-  cmd->add_option("--abs-pose-min-inliers", m.abs_pose_min_num_inliers,
-                  "registration: 2D-3D inliers")
-      ->capture_default_str()
-      ->check(CheckedBy(&IncrementalMapperOptions::abs_pose_min_num_inliers));
-  cmd->add_option("--local-ba-every", m.local_ba_every,
-                  "local bundle adjustment after every N registrations (0 = "
-                  "none)")
-      ->capture_default_str()
-      ->check(CheckedBy(&IncrementalMapperOptions::local_ba_every));
-  cmd->add_option("--max-reprojection-error", m.filter_max_error_px,
-                  "observations above this are filtered, pixels")
-      ->capture_default_str()
-      ->check(CheckedBy(&IncrementalMapperOptions::filter_max_error_px));
-  cmd->add_option("--min-tri-angle", m.filter_min_tri_angle_deg,
-                  "points below this triangulation angle are filtered, degrees")
-      ->capture_default_str()
-      ->check(CheckedBy(&IncrementalMapperOptions::filter_min_tri_angle_deg));
+  AddGcpSigmaFlags(cmd, options->ground_control);
+  AddIncrementalMapperFlags(cmd, options->mapper);
   AddMapperKindFlag(cmd, *options);
-  AddSelfCalibrationFlags(cmd, m);
+  AddSelfCalibrationFlags(cmd, options->mapper);
   AddRepairFlags(cmd, options->repair);
   cmd->add_flag(
       "--single-model",
       [options](int64_t) { options->mapper.multiple_models = false; },
       "stop after the first model instead of mapping further components");
-  // Without what they act on they would be accepted and do nothing.
-  CLI::Option* rig_constraints =
-      cmd->add_flag("--rig-constraints", options->rig_constraints,
-                    "final adjustments with one pose per rig exposure (POS "
-                    "file and rig)");
-  if (CLI::Option* rig = cmd->get_option_no_throw("--rig")) {
-    rig_constraints->needs(rig);
-  }
-  cmd->add_flag("--refine-rig", options->refine_cam_from_rig,
-                "with --rig-constraints, also refine each camera's pose in "
-                "the rig")
-      ->needs(rig_constraints);
-  cmd->add_flag("!--no-gnss-ba", options->gnss_bundle_adjustment,
-                "no bundle adjustment with the GNSS priors after the "
-                "similarity");
+  AddFinalAdjustmentFlags(cmd, *options);
   cmd->callback([&run, flags, database, out, gcp, options, truth, truth_rig] {
     run = [flags, database, out, gcp, options, truth, truth_rig]() {
       MapInput input;
@@ -111,26 +190,7 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
       input.image_folder = flags->images;
       input.out_folder = *out;
       input.gcp_path = *gcp;
-      {
-        // GNSS sigmas from the POS file and the ENU origin of the priors
-        // (the positions themselves come from the database).
-        std::optional<PriorBlock> priors;
-        try {
-          priors = LoadPriors(flags->ToInput());
-        } catch (const InputError& e) {
-          if (!flags->pos.empty()) throw;
-          spdlog::warn("map: no GNSS frame from the images ({})", e.what());
-        }
-        if (priors) {
-          AddPriorsToMapInput(*priors, *options, &input);
-          // The Reduced-TCN of the default selection: the repair's
-          // candidates (every pair matched so far counts as selected).
-          if (options->repair.enabled) {
-            input.repair_candidates =
-                RepairCandidates(*priors, PairSelectionOptions{});
-          }
-        }
-      }
+      AddPriorsFromFlags(*flags, *options, &input);
       if (!truth->empty()) {
         input.truth =
             ReadTruthFile(*truth, truth_rig->empty() ? flags->rig : *truth_rig);
@@ -138,54 +198,12 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
       // A run's workspace is the run's while it goes on: its lock is taken
       // (and refused, naming the holder) before anything is written there.
       FileLock lock;
-      if (std::filesystem::exists(std::filesystem::path(*out) /
-                                  Workspace::kLockName)) {
-        lock = FileLock::Acquire(
-            std::filesystem::path(*out) / Workspace::kLockName, *out);
-      }
+      const fs::path lock_path = fs::path(*out) / Workspace::kLockName;
+      if (fs::exists(lock_path)) lock = FileLock::Acquire(lock_path, *out);
       MakeOutputFolder(*out, input.database_path);
       options->num_threads = flags->threads;
       const MapSummary s = MapDatabase(input, *options);
-      const ModelStats best = s.models.empty() ? ModelStats{} : s.models[0];
-      fmt::print("images: {} of {} oriented in {} model{}\n", best.images,
-                 s.images_total, s.models.size(),
-                 s.models.size() == 1 ? "" : "s");
-      fmt::print(
-          "points: {}, observations {}, mean track length {:.2f}, "
-          "reprojection RMSE {:.3f} px\n",
-          best.points, best.observations, best.mean_track_length,
-          best.reprojection_rmse_px);
-      if (s.repair.ran) {
-        fmt::print("repair: {} weak images, {} pairs added, {} still weak\n",
-                   s.repair.weak_images.size(), s.repair.pairs_added,
-                   s.repair.still_weak);
-      }
-      if (s.georeferenced) {
-        fmt::print(
-            "georeferenced to {} GNSS priors ({} inliers, RMSE {:.2f} m)\n",
-            s.georeference.images_with_priors, s.georeference.inliers,
-            s.georeference.rmse_m);
-      }
-      if (s.has_gcps) {
-        const GroundControlReport& g = s.ground_control;
-        fmt::print(
-            "GCP: {} control, {} check points; RMSE control X {:.3f} Y {:.3f} "
-            "Z {:.3f} m, check X {:.3f} Y {:.3f} Z {:.3f} m\n",
-            g.control_used, g.check_used, g.control_rmse_m.x(),
-            g.control_rmse_m.y(), g.control_rmse_m.z(), g.check_rmse_m.x(),
-            g.check_rmse_m.y(), g.check_rmse_m.z());
-      }
-      for (const auto& [name, why] : s.unregistered) {
-        fmt::print("  not oriented {}: {}\n", name, why);
-      }
-      PrintWarnings(s.warnings);
-      std::string times;
-      for (const auto& [stage, seconds] : s.timings_s) {
-        times += fmt::format("{}{} {:.2f} s", times.empty() ? "" : ", ", stage,
-                             seconds);
-      }
-      fmt::print("time: {}\n", times);
-      fmt::print("wrote {}/sparse/ and {}/summary.json\n", *out, *out);
+      PrintMapSummary(s, *out);
       ThrowIfNoModel(s);
       return 0;
     };

@@ -8,6 +8,7 @@
 #include "obsfm/exe/cluster_role.h"
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
+#include "obsfm/pipeline/cluster_setup.h"
 #include "obsfm/pipeline/match_stage.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
@@ -70,10 +71,11 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
     run = [database, pairs, compute, options, cluster]() {
       compute->local_rank = LocalRank(cluster);
       options->matching.compute = compute->Request();
-      WorkerSetup setup;
-      setup.matching = *options;
-      setup.num_threads = options->num_threads;
-      const ClusterRole role = TakeClusterRole(cluster, setup);
+      // The workers extract nothing here: the extraction defaults.
+      const ExtractionOptions no_extraction;
+      const ClusterRole role = TakeClusterRole(
+          cluster, ClusterWorkerSetup(ImageReadOptions(), no_extraction,
+                                      *options, options->num_threads));
       if (role.served) return 0;
       options->workers = role.workers;
       const MatchSummary s = MatchPairs(*database, *pairs, *options);

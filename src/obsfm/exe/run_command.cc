@@ -8,6 +8,7 @@
 #include "obsfm/exe/cluster_role.h"
 #include "obsfm/exe/commands.h"
 #include "obsfm/exe/flags.h"
+#include "obsfm/pipeline/cluster_setup.h"
 #include "obsfm/pipeline/run_pipeline.h"
 
 namespace fs = std::filesystem;
@@ -47,13 +48,9 @@ void AddRunCommand(CLI::App& app, std::function<int()>& run,
     run = [o, flags, cluster]() {
       flags->compute.local_rank = LocalRank(cluster);
       flags->Apply(*o);
-      WorkerSetup setup;
-      setup.image = o->priors.options.image;
-      setup.sift = o->extraction.sift;
-      setup.matching = o->matching;
-      setup.num_threads = o->num_threads;
-      setup.memory_budget_bytes = o->extraction.memory_budget_bytes;
-      const ClusterRole role = TakeClusterRole(cluster, setup);
+      const ClusterRole role = TakeClusterRole(
+          cluster, ClusterWorkerSetup(o->priors.options.image, o->extraction,
+                                      o->matching, o->num_threads));
       if (role.served) return 0;
       o->extraction.workers = o->matching.workers = role.workers;
       PrintRunSummary(RunPipeline(*o));

@@ -1,7 +1,7 @@
 find_library(VLFEAT_LIBRARY vl REQUIRED)
 
 obsfm_add_library(obsfm_feature
-  SRCS sift.cc sift_plan.cc vlfeat_descriptors.cc vlfeat_scale_space.cc
+  SRCS sift.cc sift_plan.cc image_extraction.cc vlfeat_descriptors.cc vlfeat_scale_space.cc
   DEPS obsfm_compute obsfm_image obsfm_scene obsfm_util Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs ${VLFEAT_LIBRARY})
 # VLFeat's values bit for bit: no fused multiply-add in the vectorised loops
 # (no-trapping-math lets branches become selects; it changes no value).

@@ -1,5 +1,5 @@
 obsfm_add_library(obsfm_matching
-  SRCS descriptor_products.cc matcher.cc two_nearest.cc two_view.cc
+  SRCS descriptor_products.cc matcher.cc pair_matching.cc two_nearest.cc two_view.cc
   DEPS obsfm_openblas obsfm_feature obsfm_scene obsfm_geometry opencv_core opencv_calib3d)
 
 obsfm_add_test(matching matcher_test SRCS matcher_test.cc

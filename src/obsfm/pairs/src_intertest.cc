@@ -6,6 +6,7 @@
 #include <memory>
 #include <mutex>
 #include <nanoflann.hpp>
+#include <optional>
 #include <stdexcept>
 
 #include "obsfm/util/threading.h"
@@ -242,246 +243,300 @@ SrcInterTestResult SrcInterTest(const std::vector<FootprintInput>& images,
 
 namespace {
 
-SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
-                                 const SrcInterTestOptions& options) {
-  const uint32_t n = static_cast<uint32_t>(images.size());
-  SrcInterTestResult result;
-  if (n < 2) return result;
+// SDC's four-quadrant indicator (Q_1..Q_4; Q_5 = the number of zeros) and
+// the non-intersection counter of one search (Eq. 2-3).
+class SdcIndicator {
+ public:
+  explicit SdcIndicator(int max_misses) : max_misses_(max_misses) {}
 
-  std::vector<ImageFrame> frames(n);
-  ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      if (images[i].valid) frames[i] = MakeFrame(images[i]);
+  // After a test in quadrant q: true when the search stops.
+  bool Update(int q, bool hit) {
+    if (hit) {
+      any_hit_ = true;
+      misses_ = 0;
+      if (!quadrant_hit_[q]) quadrant_hit_[q] = true, --zeros_;
+    } else {
+      ++misses_;
+      if (quadrant_hit_[q]) quadrant_hit_[q] = false, ++zeros_;
     }
-  });
-  std::vector<SearchState> states(n);
-  std::atomic<uint64_t> tests{0}, visited{0};
-  std::atomic<int> capped{0};
-  // One arena per ParallelFor chunk (= thread), in chunk order.
-  std::mutex arenas_mutex;
-  std::vector<std::pair<size_t, std::unique_ptr<HitArena>>> arenas;
-  auto new_arena = [&](size_t begin) {
-    std::lock_guard<std::mutex> lock(arenas_mutex);
-    arenas.emplace_back(begin, std::make_unique<HitArena>());
-    return std::pair<int, HitArena*>(static_cast<int>(arenas.size()) - 1,
-                                     arenas.back().second.get());
-  };
-  // Copies one image's hits into its thread's arena.
-  auto store = [](SearchState& state, const std::vector<CandidatePair>& hits,
-                  int arena_id, HitArena& arena) {
-    CandidatePair* out = arena.Reserve(hits.size());
-    std::copy(hits.begin(), hits.end(), out);
-    arena.Commit(hits.size());
-    state.hits = out;
-    state.count = static_cast<uint32_t>(hits.size());
-    state.arena = arena_id;
-    state.block = arena.CurrentBlock();
-  };
+    // Before the first hit all four are zero by construction.
+    return (any_hit_ && zeros_ == 4) || misses_ > max_misses_;
+  }
 
-  if (!options.use_sdc) {
-    // The exhaustive test: each pair once, in any order.
-    ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
-      const auto [arena_id, arena] = new_arena(begin);
-      std::vector<CandidatePair> hits;
-      uint64_t local = 0;
-      for (size_t t = begin; t < end; ++t) {
-        hits.clear();
-        if (images[t].valid) {
-          for (uint32_t other = static_cast<uint32_t>(t) + 1; other < n;
-               ++other) {
-            const CandidatePair pair =
-                Evaluate(static_cast<uint32_t>(t), images[t], frames[t], other,
-                         images[other], frames[other], options.overlap_ratio);
-            ++local;
-            if (pair.area > 0) hits.push_back(pair);
-          }
-        }
-        store(states[t], hits, arena_id, *arena);
+ private:
+  int max_misses_;
+  bool quadrant_hit_[4] = {false, false, false, false};
+  int zeros_ = 4;
+  bool any_hit_ = false;
+  int misses_ = 0;
+};
+
+// The intersection tests over images in search order, on all cores: each
+// thread's searches store their hits in its own arena, and a pair found by
+// two simultaneous searches is kept once.
+class OrderedSearch {
+ public:
+  OrderedSearch(const std::vector<FootprintInput>& images,
+                const SrcInterTestOptions& options)
+      : images_(images),
+        options_(options),
+        n_(static_cast<uint32_t>(images.size())),
+        frames_(n_),
+        states_(n_),
+        phase_(n_) {
+    ParallelFor(n_, options.num_threads, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) {
+        if (images[i].valid) frames_[i] = MakeFrame(images[i]);
       }
-      tests.fetch_add(local);
-      visited.fetch_add(local);
     });
-  } else {
-    CenterCloud cloud{&images};
-    const KdTree tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-    // 0 = not started, 1 = searching, 2 = done (its state is final).
-    std::vector<std::atomic<uint8_t>> phase(n);
-    for (auto& p : phase) p.store(0, std::memory_order_relaxed);
-    const uint32_t limit = static_cast<uint32_t>(options.max_neighbors);
+    for (auto& p : phase_) p.store(0, std::memory_order_relaxed);
+  }
 
-    ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
-      const auto [arena_id, arena] = new_arena(begin);
-      std::vector<CandidatePair> hits;
-      std::vector<std::pair<uint32_t, double>> found;
-      const nanoflann::SearchParams sorted(32, 0.0f, true);
-      double previous_stop_ratio = 0;
-      uint64_t local_tests = 0, local_visited = 0;
+  SrcInterTestResult Run() {
+    if (options_.use_sdc) {
+      SearchAll();
+    } else {
+      TestAll();
+    }
+    DropConcurrentCopies();
+    SrcInterTestResult result;
+    result.pairs = Collect();
+    result.intersection_tests = tests_.load();
+    result.neighbors_visited = visited_.load();
+    result.images_capped = capped_.load();
+    return result;
+  }
+
+ private:
+  // What one thread's searches share: its arena and scratch vectors.
+  struct ThreadWork {
+    int arena_id = -1;
+    HitArena* arena = nullptr;
+    std::vector<CandidatePair> hits;
+    std::vector<std::pair<uint32_t, double>> found;
+    double previous_stop_ratio = 0;  // of its previous search
+    uint64_t tests = 0, visited = 0;
+  };
+
+  ThreadWork NewThreadWork() {
+    std::lock_guard<std::mutex> lock(arenas_mutex_);
+    arenas_.push_back(std::make_unique<HitArena>());
+    ThreadWork work;
+    work.arena_id = static_cast<int>(arenas_.size()) - 1;
+    work.arena = arenas_.back().get();
+    return work;
+  }
+
+  // Copies one image's hits into its thread's arena.
+  static void Store(SearchState& state, ThreadWork& work) {
+    CandidatePair* out = work.arena->Reserve(work.hits.size());
+    std::copy(work.hits.begin(), work.hits.end(), out);
+    work.arena->Commit(work.hits.size());
+    state.hits = out;
+    state.count = static_cast<uint32_t>(work.hits.size());
+    state.arena = work.arena_id;
+    state.block = work.arena->CurrentBlock();
+  }
+
+  CandidatePair Test(uint32_t t, uint32_t other) const {
+    return Evaluate(t, images_[t], frames_[t], other, images_[other],
+                    frames_[other], options_.overlap_ratio);
+  }
+
+  // The exhaustive test: each pair once, in any order.
+  void TestAll() {
+    ParallelFor(n_, options_.num_threads, [&](size_t begin, size_t end) {
+      ThreadWork work = NewThreadWork();
       for (size_t t = begin; t < end; ++t) {
-        SearchState& state = states[t];
-        const FootprintInput& target = images[t];
-        hits.clear();
-        if (!target.valid) {
-          store(state, hits, arena_id, *arena);
-          phase[t].store(2, std::memory_order_release);
-          continue;
-        }
-        phase[t].store(1, std::memory_order_release);
-        // Four-quadrant indicator (Q_1..Q_4; Q_5 = number of zeros) and the
-        // non-intersection counter.
-        bool quadrant_hit[4] = {false, false, false, false};
-        int zeros = 4;
-        bool any_hit = false;
-        int misses = 0;
-        bool stopped = false;
-        // Neighbours in growing discs, sorted by distance, until the SDC
-        // stops the search: the work per image follows the local density,
-        // not n. The first disc is the target's footprint radius (farthest
-        // vertex from the centre) scaled by where the previous search
-        // stopped; discs grow by 1.5.
-        double radius = 0;
-        for (const auto& v : target.polygon.vertices) {
-          radius = std::max(radius, (v - target.center).norm());
-        }
-        // Start near where the previous search of a similar footprint
-        // stopped: one query is then usually enough.
-        const double footprint_radius = std::max(radius, 1e-3);
-        radius = std::max(footprint_radius,
-                          1.1 * previous_stop_ratio * footprint_radius);
-        double last_distance = -1.0;
-        std::vector<uint32_t> at_last_distance;
-        uint32_t walked = 0;
-        while (!stopped) {
-          found.clear();
-          const size_t got = tree.radiusSearch(target.center.data(),
-                                               radius * radius, found, sorted);
-          auto next = std::lower_bound(
-              found.begin(), found.end(), last_distance,
-              [](const auto& entry, double d) { return entry.second < d; });
-          for (; next != found.end() && !stopped; ++next) {
-            const uint32_t other = next->first;
-            const double distance = next->second;
-            if (other == t) continue;
-            if (distance == last_distance &&
-                std::find(at_last_distance.begin(), at_last_distance.end(),
-                          other) != at_last_distance.end()) {
-              continue;
-            }
-            if (walked >= limit) {
-              capped.fetch_add(1, std::memory_order_relaxed);
-              stopped = true;
-              break;
-            }
-            ++walked;
-            if (distance != last_distance) at_last_distance.clear();
-            last_distance = distance;
-            at_last_distance.push_back(other);
-            ++local_visited;
-
-            // Reuse the other image's finished search where it reached us.
-            const uint8_t other_phase =
-                phase[other].load(std::memory_order_acquire);
-            bool hit = false, known = false;
-            if (!images[other].valid) {
-              known = true;  // no footprint: intersects nothing
-            } else if (other_phase == 2) {
-              const SearchState& done = states[other];
-              if (FindHit(done, other, static_cast<uint32_t>(t))) {
-                known = hit = true;
-              } else if (distance < done.stop_distance ||
-                         (distance == done.stop_distance && done.last == t)) {
-                known = true;  // it tested us and missed
-              }
-            }
-            if (!known) {
-              const CandidatePair pair =
-                  Evaluate(static_cast<uint32_t>(t), target, frames[t], other,
-                           images[other], frames[other], options.overlap_ratio);
-              ++local_tests;
-              hit = pair.area > 0;
-              if (hit) {
-                hits.push_back(pair);
-                if (other_phase == 1) state.concurrent.push_back(other);
-              }
-            }
-
-            const int q = Quadrant(images[other].center - target.center);
-            if (hit) {
-              any_hit = true;
-              misses = 0;
-              if (!quadrant_hit[q]) {
-                quadrant_hit[q] = true;
-                --zeros;
-              }
-            } else {
-              ++misses;
-              if (quadrant_hit[q]) {
-                quadrant_hit[q] = false;
-                ++zeros;
-              }
-            }
-            if ((any_hit && zeros == 4) ||
-                misses > options.max_consecutive_misses) {
-              stopped = true;
-            }
+        work.hits.clear();
+        if (images_[t].valid) {
+          for (uint32_t other = static_cast<uint32_t>(t) + 1; other < n_;
+               ++other) {
+            const CandidatePair pair = Test(static_cast<uint32_t>(t), other);
+            ++work.tests;
+            if (pair.area > 0) work.hits.push_back(pair);
           }
-          if (stopped || got >= n) break;  // done, or every image seen
-          radius *= 1.5;
         }
-        if (last_distance > 0) {
-          previous_stop_ratio = std::sqrt(last_distance) / footprint_radius;
-        }
-        state.last =
-            at_last_distance.empty() ? UINT32_MAX : at_last_distance.back();
-        state.stop_distance = last_distance;
-        // Sorted by partner for the lookups of later searches.
-        std::sort(hits.begin(), hits.end(),
-                  [t](const CandidatePair& a, const CandidatePair& b) {
-                    return Partner(a, t) < Partner(b, t);
-                  });
-        store(state, hits, arena_id, *arena);
-        phase[t].store(2, std::memory_order_release);
+        Store(states_[t], work);
       }
-      tests.fetch_add(local_tests);
-      visited.fetch_add(local_visited);
+      tests_.fetch_add(work.tests);
+      visited_.fetch_add(work.tests);
     });
   }
 
-  // Drop the second copy of a pair that two simultaneous searches both
+  void SearchAll() {
+    CenterCloud cloud{&images_};
+    const KdTree tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    ParallelFor(n_, options_.num_threads, [&](size_t begin, size_t end) {
+      ThreadWork work = NewThreadWork();
+      for (size_t t = begin; t < end; ++t) {
+        work.hits.clear();
+        if (images_[t].valid) {
+          phase_[t].store(1, std::memory_order_release);
+          Search(tree, static_cast<uint32_t>(t), work);
+        }
+        Store(states_[t], work);
+        phase_[t].store(2, std::memory_order_release);
+      }
+      tests_.fetch_add(work.tests);
+      visited_.fetch_add(work.visited);
+    });
+  }
+
+  // Whether `other` (in `other_phase`) intersects target t, from other's
+  // finished search where it reached t; nullopt when it did not (t must
+  // test it).
+  std::optional<bool> KnownResult(uint32_t t, uint32_t other,
+                                  uint8_t other_phase, double distance) const {
+    if (!images_[other].valid) return false;  // no footprint
+    if (other_phase != 2) return std::nullopt;
+    const SearchState& done = states_[other];
+    if (FindHit(done, other, t)) return true;
+    if (distance < done.stop_distance ||
+        (distance == done.stop_distance && done.last == t)) {
+      return false;  // it tested t and missed
+    }
+    return std::nullopt;
+  }
+
+  // One target's search: neighbours in growing discs, sorted by distance,
+  // until the SDC stops it, so the work per image follows the local
+  // density, not n. The first disc is the footprint's radius (its farthest
+  // vertex from the centre) scaled by where the thread's previous search
+  // stopped, so that one query is usually enough; discs grow by 1.5.
+  void Search(const KdTree& tree, uint32_t t, ThreadWork& work) {
+    const FootprintInput& target = images_[t];
+    SearchState& state = states_[t];
+    const nanoflann::SearchParams sorted(32, 0.0f, true);
+    const uint32_t limit = static_cast<uint32_t>(options_.max_neighbors);
+    SdcIndicator sdc(options_.max_consecutive_misses);
+    double radius = 0;
+    for (const auto& v : target.polygon.vertices) {
+      radius = std::max(radius, (v - target.center).norm());
+    }
+    const double footprint_radius = std::max(radius, 1e-3);
+    radius = std::max(footprint_radius,
+                      1.1 * work.previous_stop_ratio * footprint_radius);
+    double last_distance = -1.0;
+    std::vector<uint32_t> at_last_distance;
+    uint32_t walked = 0;
+    bool stopped = false;
+    while (!stopped) {
+      work.found.clear();
+      const size_t got = tree.radiusSearch(target.center.data(),
+                                           radius * radius, work.found, sorted);
+      // The discs overlap: skip what the smaller one gave.
+      auto next = std::lower_bound(
+          work.found.begin(), work.found.end(), last_distance,
+          [](const auto& entry, double d) { return entry.second < d; });
+      for (; next != work.found.end() && !stopped; ++next) {
+        const auto [other, distance] = *next;
+        if (other == t) continue;
+        if (distance == last_distance && Contains(at_last_distance, other)) {
+          continue;
+        }
+        if (walked >= limit) {
+          capped_.fetch_add(1, std::memory_order_relaxed);
+          stopped = true;
+          break;
+        }
+        ++walked;
+        if (distance != last_distance) at_last_distance.clear();
+        last_distance = distance;
+        at_last_distance.push_back(other);
+        ++work.visited;
+        stopped = sdc.Update(Quadrant(images_[other].center - target.center),
+                             TestNeighbour(t, other, distance, work));
+      }
+      if (stopped || got >= n_) break;  // done, or every image seen
+      radius *= 1.5;
+    }
+    if (last_distance > 0) {
+      work.previous_stop_ratio = std::sqrt(last_distance) / footprint_radius;
+    }
+    state.last =
+        at_last_distance.empty() ? UINT32_MAX : at_last_distance.back();
+    state.stop_distance = last_distance;
+    // Sorted by partner for the lookups of later searches.
+    std::sort(work.hits.begin(), work.hits.end(),
+              [t](const CandidatePair& a, const CandidatePair& b) {
+                return Partner(a, t) < Partner(b, t);
+              });
+  }
+
+  // Whether neighbour `other` intersects target t: reused from other's
+  // search where it reached t, else tested (a hit goes to t's hits).
+  bool TestNeighbour(uint32_t t, uint32_t other, double distance,
+                     ThreadWork& work) {
+    const uint8_t other_phase = phase_[other].load(std::memory_order_acquire);
+    if (const auto known = KnownResult(t, other, other_phase, distance)) {
+      return *known;
+    }
+    const CandidatePair pair = Test(t, other);
+    ++work.tests;
+    if (pair.area <= 0) return false;
+    work.hits.push_back(pair);
+    if (other_phase == 1) states_[t].concurrent.push_back(other);
+    return true;
+  }
+
+  // Drops the second copy of a pair that two simultaneous searches both
   // computed: a copy made while the partner was searching goes when the
   // partner kept a copy not made so, or when both were and the partner has
   // the lower index.
-  size_t total = 0;
-  for (uint32_t t = 0; t < n; ++t) {
-    SearchState& s = states[t];
-    for (uint32_t p : s.concurrent) {
-      if (FindHit(states[p], p, t) &&
-          (!Contains(states[p].concurrent, t) || p < t)) {
-        s.dropped.push_back(p);
+  void DropConcurrentCopies() {
+    for (uint32_t t = 0; t < n_; ++t) {
+      SearchState& s = states_[t];
+      for (uint32_t p : s.concurrent) {
+        if (FindHit(states_[p], p, t) &&
+            (!Contains(states_[p].concurrent, t) || p < t)) {
+          s.dropped.push_back(p);
+        }
       }
     }
-    total += s.count - s.dropped.size();
   }
-  // Collect in image order; each arena block is freed once read, so the
+
+  // The pairs in image order; each arena block is freed once read, so the
   // peak stays near one copy of the pairs.
-  result.pairs.reserve(total);
-  std::vector<int> last_block(arenas.size(), 0);
-  for (uint32_t t = 0; t < n; ++t) {
-    SearchState& s = states[t];
-    if (s.arena < 0) continue;
-    HitArena& arena = *arenas[s.arena].second;
-    while (last_block[s.arena] < s.block) arena.Free(last_block[s.arena]++);
-    for (uint32_t r = 0; r < s.count; ++r) {
-      if (!s.dropped.empty() && Contains(s.dropped, Partner(s.hits[r], t)))
-        continue;
-      result.pairs.push_back(s.hits[r]);
+  std::vector<CandidatePair> Collect() {
+    size_t total = 0;
+    for (const SearchState& s : states_) total += s.count - s.dropped.size();
+    std::vector<CandidatePair> pairs;
+    pairs.reserve(total);
+    std::vector<int> last_block(arenas_.size(), 0);
+    for (uint32_t t = 0; t < n_; ++t) {
+      const SearchState& s = states_[t];
+      if (s.arena < 0) continue;
+      HitArena& arena = *arenas_[s.arena];
+      while (last_block[s.arena] < s.block) arena.Free(last_block[s.arena]++);
+      for (uint32_t r = 0; r < s.count; ++r) {
+        if (!s.dropped.empty() && Contains(s.dropped, Partner(s.hits[r], t)))
+          continue;
+        pairs.push_back(s.hits[r]);
+      }
     }
+    arenas_.clear();
+    std::vector<SearchState>().swap(states_);
+    return pairs;
   }
-  arenas.clear();
-  std::vector<SearchState>().swap(states);
-  result.intersection_tests = tests.load();
-  result.neighbors_visited = visited.load();
-  result.images_capped = capped.load();
-  return result;
+
+  const std::vector<FootprintInput>& images_;
+  const SrcInterTestOptions& options_;
+  const uint32_t n_;
+  std::vector<ImageFrame> frames_;
+  std::vector<SearchState> states_;
+  // Per image: 0 = not started, 1 = searching, 2 = done (its state final).
+  std::vector<std::atomic<uint8_t>> phase_;
+  std::mutex arenas_mutex_;
+  std::vector<std::unique_ptr<HitArena>> arenas_;
+  std::atomic<uint64_t> tests_{0}, visited_{0};
+  std::atomic<int> capped_{0};
+};
+
+SrcInterTestResult SearchInOrder(const std::vector<FootprintInput>& images,
+                                 const SrcInterTestOptions& options) {
+  if (images.size() < 2) return {};
+  return OrderedSearch(images, options).Run();
 }
 
 }  // namespace

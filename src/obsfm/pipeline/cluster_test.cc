@@ -8,9 +8,10 @@
 #include <thread>
 
 #include "obsfm/cluster/byte_stream.h"
-#include "obsfm/pipeline/cluster_coordinator.h"
-#include "obsfm/pipeline/cluster_protocol.h"
-#include "obsfm/pipeline/cluster_worker.h"
+#include "obsfm/cluster/coordinator.h"
+#include "obsfm/cluster/protocol.h"
+#include "obsfm/cluster/worker.h"
+#include "obsfm/pipeline/cluster_setup.h"
 #include "obsfm/pipeline/extract_stage.h"
 #include "obsfm/pipeline/match_stage.h"
 #include "obsfm/testing/database_contents.h"
@@ -36,9 +37,9 @@ SiftExtractionOptions SmallSift() {
 class ThreadWorkers {
  public:
   explicit ThreadWorkers(int n, int threads = 1) : cluster_(n) {
-    WorkerSetup setup;
-    setup.sift = SmallSift();
-    setup.num_threads = threads;
+    ExtractionOptions extraction;
+    extraction.sift = SmallSift();
+    const WorkerSetup setup = ClusterWorkerSetup({}, extraction, {}, threads);
     for (int w = 0; w < n; ++w) {
       threads_.emplace_back(
           [this, w, setup] { ServeCoordinator(cluster_.worker(w), setup); });

@@ -10,9 +10,9 @@
 #include <map>
 #include <mutex>
 
+#include "obsfm/cluster/coordinator.h"
 #include "obsfm/image/image_file.h"
 #include "obsfm/io/database.h"
-#include "obsfm/pipeline/cluster_coordinator.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/logging.h"
 #include "obsfm/util/string_util.h"
@@ -87,45 +87,7 @@ int64_t FindOrWriteCamera(Database& db, const std::vector<DbCamera>& existing,
   return db.WriteCamera(camera);
 }
 
-// Why one image cannot use its camera ("" when it can).
-std::string SizeProblem(const cv::Mat& grey, const ExpectedCamera& camera) {
-  if (grey.cols < 16 || grey.rows < 16) {
-    return fmt::format("too small ({} x {} px)", grey.cols, grey.rows);
-  }
-  if (grey.cols != camera.width || grey.rows != camera.height) {
-    return fmt::format("{} x {} px, not the {} x {} px of camera \"{}\"",
-                       grey.cols, grey.rows, camera.width, camera.height,
-                       EchoText(camera.id, 40));
-  }
-  return "";
-}
-
 }  // namespace
-
-ExtractedImage ExtractImage(const FeatureExtractor& extractor,
-                            const std::string& path,
-                            const ImageReadOptions& read,
-                            const ExpectedCamera& camera) {
-  ExtractedImage e;
-  cv::Mat grey;
-  try {
-    grey = ReadGreyImage(path, read);
-    e.fingerprint = ImageFileFingerprint(path);
-  } catch (const InputError& error) {
-    e.skip = error.message();
-    return e;
-  }
-  e.skip = SizeProblem(grey, camera);
-  e.extractor_backend = BackendName(extractor.backend());
-  if (e.skip.empty()) {
-    e.backend = extractor.Extract(grey, &e.keypoints, &e.descriptors);
-    // A GPU backend that left this image to the CPU path (auto's split by
-    // size reports kCpu itself: not a fallback).
-    e.cpu_fallback = extractor.backend() != ComputeBackend::kCpu &&
-                     e.backend == ComputeBackend::kCpu;
-  }
-  return e;
-}
 
 int ThreadsWithinMemory(int threads, size_t bytes_per_image,
                         size_t budget_bytes) {
@@ -180,6 +142,187 @@ void RefuseOtherSettings(Database& db, const std::string& path,
 
 }  // namespace
 
+namespace {
+
+// The images to extract, their cameras and prior poses, read and checked
+// before the database is touched.
+struct ImagePlan {
+  Rig rig;
+  std::vector<ImageJob> jobs;
+  // A rig file states the focal length; EXIF only for the cameras whose
+  // images have plausible focal tags (one untagged image of another camera
+  // does not make them unknown).
+  std::map<std::string, bool> focal_known_of;
+
+  void Take(const PriorBlock& block) {
+    rig = block.rig;
+    for (const ImagePrior& image : block.images) {
+      jobs.push_back({image.name, image.camera, image.pose});
+    }
+  }
+};
+
+// The plan from the EXIF of the image folder (no POS file); images whose
+// EXIF cannot be read are `skipped`.
+ImagePlan PlanFromExif(const PriorsInput& input, ExtractionSummary* summary) {
+  ImagePlan plan;
+  const ExifBlock exif =
+      ReadExifBlock(input.image_folder,
+                    {input.options.num_threads, false, input.options.image});
+  for (const auto& [path, why] : exif.unreadable) {
+    summary->skipped.emplace_back(fs::path(path).filename().string(), why);
+  }
+  if (input.rig_path.empty()) {
+    for (size_t i = 0; i < exif.metadata.size(); ++i) {
+      auto [it, fresh] =
+          plan.focal_known_of.try_emplace(exif.pos.records[i].camera, true);
+      it->second =
+          it->second && KnownFocalFromExif(exif.metadata[i]).has_value();
+    }
+  }
+  if (exif.has_gps) {
+    plan.Take(PriorsFromExif(exif, input));
+    return plan;
+  }
+  summary->no_priors_reason = exif.no_gps_reason;
+  plan.rig = input.rig_path.empty() ? exif.rig : ReadRigFile(input.rig_path);
+  std::vector<std::pair<std::string, int>> cameras;
+  for (const PosRecord& r : exif.pos.records) {
+    const int camera = plan.rig.FindCamera(r.camera);
+    plan.jobs.push_back({r.image, camera >= 0 ? camera : 0, std::nullopt});
+    cameras.emplace_back(r.image, plan.jobs.back().camera);
+  }
+  if (!input.rig_path.empty()) CheckRigImageSizes(plan.rig, cameras, input);
+  return plan;
+}
+
+// One camera row a rig camera, decided before the database is touched: a
+// model that cannot hold a camera is refused with nothing written.
+std::vector<DbCamera> CameraRows(const ImagePlan& plan,
+                                 const std::string& model_name) {
+  std::vector<DbCamera> rows;
+  for (const RigCamera& camera : plan.rig.cameras) {
+    const auto known = plan.focal_known_of.find(camera.id);
+    rows.push_back(
+        ToDbCamera(camera, known == plan.focal_known_of.end() || known->second,
+                   model_name));
+  }
+  return rows;
+}
+
+// The image rows, in one transaction: images already in the database (one
+// COLMAP made, a resumed run) keep theirs, and a camera row is written only
+// for images written now (no camera that no image uses). Returns each job's
+// image id.
+std::vector<int64_t> WriteImageRows(Database& db,
+                                    const std::vector<ImageJob>& jobs,
+                                    const std::vector<DbCamera>& camera_rows,
+                                    ExtractionSummary* summary) {
+  std::vector<int64_t> image_ids(jobs.size());
+  DatabaseTransaction transaction(db);
+  const std::vector<DbCamera> existing = db.ReadCameras();
+  std::vector<int64_t> camera_ids(camera_rows.size(), -1);
+  auto camera_id = [&](int camera) {
+    if (camera_ids[camera] < 0) {
+      camera_ids[camera] = FindOrWriteCamera(db, existing, camera_rows[camera]);
+    }
+    return camera_ids[camera];
+  };
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (const auto row = db.ReadImage(jobs[i].name)) {
+      image_ids[i] = row->image_id;
+      continue;
+    }
+    DbImage image;
+    image.name = jobs[i].name;
+    image.camera_id = camera_id(jobs[i].camera);
+    if (jobs[i].pose) {
+      const Eigen::Quaterniond q(jobs[i].pose->cam_from_world);
+      image.prior_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
+      image.prior_t = jobs[i].pose->center;
+      ++summary->priors_written;
+    }
+    image_ids[i] = db.WriteImage(image);
+  }
+  transaction.Commit();
+  return image_ids;
+}
+
+// The jobs whose images have no features yet.
+std::vector<size_t> ImagesWithoutFeatures(const Database& db,
+                                          const std::vector<int64_t>& image_ids,
+                                          ExtractionSummary* summary) {
+  std::vector<size_t> todo;
+  for (size_t i = 0; i < image_ids.size(); ++i) {
+    if (db.HasKeypoints(image_ids[i]) && db.HasDescriptors(image_ids[i])) {
+      ++summary->images_already_done;
+    } else {
+      todo.push_back(i);
+    }
+  }
+  if (summary->images_already_done > 0) {
+    spdlog::info("extract: {} of {} images already have features",
+                 summary->images_already_done, image_ids.size());
+  }
+  return todo;
+}
+
+// The largest camera's SIFT memory estimate.
+size_t SiftBytesPerImage(const Rig& rig, const SiftExtractionOptions& sift) {
+  size_t bytes = 0;
+  for (const RigCamera& camera : rig.cameras) {
+    bytes = std::max(bytes, EstimateSiftBytes(camera.intrinsics.width,
+                                              camera.intrinsics.height, sift));
+  }
+  return bytes;
+}
+
+// Images extracted here at once: the threads asked for, fewer when their
+// SIFT memory would pass the budget.
+int LocalExtractionThreads(const ExtractionOptions& options, size_t images,
+                           size_t bytes_per_image) {
+  const size_t budget = options.memory_budget_bytes > 0
+                            ? options.memory_budget_bytes
+                            : PhysicalMemoryBytes() / 2;
+  const int wanted = std::min<int>(ResolveNumThreads(options.num_threads),
+                                   std::max<size_t>(1, images));
+  const int threads = ThreadsWithinMemory(wanted, bytes_per_image, budget);
+  if (threads < wanted) {
+    spdlog::info(
+        "extract: {} images at once, not {}: about {} MB each within {} MB",
+        threads, wanted, bytes_per_image >> 20, budget >> 20);
+  }
+  return threads;
+}
+
+// Writes one image's result: its features in one transaction, or the reason
+// it was skipped (with a warning naming the file).
+void CommitExtracted(Database& db, const ImageJob& job, int64_t image_id,
+                     const std::string& path, const ExtractedImage& e,
+                     ExtractionSummary* summary) {
+  if (!e.skip.empty()) {
+    WarnOnce(SkippedImageMessage(path, e.skip));
+    summary->skipped.emplace_back(job.name, e.skip);
+    db.WriteSkippedImage(job.name, e.skip);
+    return;
+  }
+  DatabaseTransaction transaction(db);
+  db.ClearSkippedImage(job.name);
+  db.WriteKeypoints(image_id, e.keypoints);
+  db.WriteDescriptors(image_id, e.descriptors);
+  db.WriteImageFingerprint(job.name, e.fingerprint);
+  db.WriteImageBackend(
+      job.name, e.cpu_fallback ? "cpu fallback" : BackendName(e.backend));
+  if (summary->backend.empty()) summary->backend = e.extractor_backend;
+  transaction.Commit();
+  summary->features += e.keypoints.size();
+  ++summary->images_extracted;
+  ++summary->images_by_backend[BackendName(e.backend)];
+  if (e.cpu_fallback) summary->cpu_fallback.push_back(job.name);
+}
+
+}  // namespace
+
 ExtractionSummary ExtractFeatures(const PriorsInput& input,
                                   const std::string& database_path,
                                   const ExtractionOptions& options) {
@@ -192,168 +335,48 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   ExtractionSummary summary;
   if (extractor) summary.backend = BackendName(extractor->backend());
 
-  // Priors and cameras, all read and checked before the database is touched.
-  Rig rig;
-  std::vector<ImageJob> jobs;
-  // A rig file states the focal length; EXIF only for the cameras whose
-  // images have plausible focal tags (one untagged image of another camera
-  // does not make them unknown).
-  std::map<std::string, bool> focal_known_of;
-  auto take_block = [&](const PriorBlock& block) {
-    rig = block.rig;
-    for (const ImagePrior& image : block.images) {
-      jobs.push_back({image.name, image.camera, image.pose});
-    }
-  };
+  ImagePlan plan;
   if (!input.pos_path.empty()) {
-    take_block(LoadPriors(input));
+    plan.Take(LoadPriors(input));
   } else {
-    const ExifBlock exif =
-        ReadExifBlock(input.image_folder,
-                      {input.options.num_threads, false, input.options.image});
-    for (const auto& [path, why] : exif.unreadable) {
-      summary.skipped.emplace_back(fs::path(path).filename().string(), why);
-    }
-    if (input.rig_path.empty()) {
-      for (size_t i = 0; i < exif.metadata.size(); ++i) {
-        auto [it, fresh] =
-            focal_known_of.try_emplace(exif.pos.records[i].camera, true);
-        it->second =
-            it->second && KnownFocalFromExif(exif.metadata[i]).has_value();
-      }
-    }
-    if (exif.has_gps) {
-      take_block(PriorsFromExif(exif, input));
-    } else {
-      summary.no_priors_reason = exif.no_gps_reason;
-      rig = input.rig_path.empty() ? exif.rig : ReadRigFile(input.rig_path);
-      std::vector<std::pair<std::string, int>> cameras;
-      for (const PosRecord& r : exif.pos.records) {
-        const int camera = rig.FindCamera(r.camera);
-        jobs.push_back({r.image, camera >= 0 ? camera : 0, std::nullopt});
-        cameras.emplace_back(r.image, jobs.back().camera);
-      }
-      if (!input.rig_path.empty()) CheckRigImageSizes(rig, cameras, input);
-    }
+    plan = PlanFromExif(input, &summary);
   }
+  const std::vector<ImageJob>& jobs = plan.jobs;
   summary.priors = !jobs.empty() && jobs.front().pose.has_value();
   summary.images_total = jobs.size();
+  const std::vector<DbCamera> camera_rows =
+      CameraRows(plan, options.colmap_camera_model);
 
-  // Decided before the database is touched: a model that cannot hold a
-  // camera is refused with nothing written.
-  std::vector<DbCamera> camera_rows;
-  for (const RigCamera& camera : rig.cameras) {
-    camera_rows.push_back(ToDbCamera(
-        camera,
-        focal_known_of.count(camera.id) == 0 || focal_known_of.at(camera.id),
-        options.colmap_camera_model));
-  }
   Database db = Database::Open(database_path);
   RefuseOtherFilesUnderOurNames(db, database_path, input.image_folder, jobs);
   RefuseOtherSettings(db, database_path,
                       ExtractionSettings(options, input.options.image));
-  std::vector<int64_t> image_ids(jobs.size());
-  {
-    DatabaseTransaction transaction(db);
-    const std::vector<DbCamera> existing = db.ReadCameras();
-    // A camera row only for images written now: images already in the
-    // database (one COLMAP made, a resumed run) keep theirs, and a camera
-    // no image uses is not added.
-    std::vector<int64_t> camera_ids(camera_rows.size(), -1);
-    auto camera_id = [&](int camera) {
-      if (camera_ids[camera] < 0) {
-        camera_ids[camera] =
-            FindOrWriteCamera(db, existing, camera_rows[camera]);
-      }
-      return camera_ids[camera];
-    };
-    for (size_t i = 0; i < jobs.size(); ++i) {
-      if (const auto row = db.ReadImage(jobs[i].name)) {
-        image_ids[i] = row->image_id;
-        continue;
-      }
-      DbImage image;
-      image.name = jobs[i].name;
-      image.camera_id = camera_id(jobs[i].camera);
-      if (jobs[i].pose) {
-        const Eigen::Quaterniond q(jobs[i].pose->cam_from_world);
-        image.prior_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
-        image.prior_t = jobs[i].pose->center;
-        ++summary.priors_written;
-      }
-      image_ids[i] = db.WriteImage(image);
-    }
-    transaction.Commit();
-  }
+  const std::vector<int64_t> image_ids =
+      WriteImageRows(db, jobs, camera_rows, &summary);
+  const std::vector<size_t> todo =
+      ImagesWithoutFeatures(db, image_ids, &summary);
 
-  std::vector<size_t> todo;
-  for (size_t i = 0; i < jobs.size(); ++i) {
-    if (db.HasKeypoints(image_ids[i]) && db.HasDescriptors(image_ids[i])) {
-      ++summary.images_already_done;
-    } else {
-      todo.push_back(i);
-    }
-  }
-  if (summary.images_already_done > 0) {
-    spdlog::info("extract: {} of {} images already have features",
-                 summary.images_already_done, jobs.size());
-  }
-
-  // Workers extract; each image is committed in one transaction.
-  size_t bytes_per_image = 0;
-  for (const RigCamera& camera : rig.cameras) {
-    bytes_per_image =
-        std::max(bytes_per_image,
-                 EstimateSiftBytes(camera.intrinsics.width,
-                                   camera.intrinsics.height, options.sift));
-  }
-  const size_t budget = options.memory_budget_bytes > 0
-                            ? options.memory_budget_bytes
-                            : PhysicalMemoryBytes() / 2;
-  const int wanted = std::min<int>(ResolveNumThreads(options.num_threads),
-                                   std::max<size_t>(1, todo.size()));
-  const int threads = ThreadsWithinMemory(wanted, bytes_per_image, budget);
-  if (threads < wanted) {
-    spdlog::info(
-        "extract: {} images at once, not {}: about {} MB each within {} MB",
-        threads, wanted, bytes_per_image >> 20, budget >> 20);
-  }
   auto expected = [&](const ImageJob& job) {
-    const RigCamera& camera = rig.cameras[job.camera];
+    const RigCamera& camera = plan.rig.cameras[job.camera];
     return ExpectedCamera{camera.id, camera.intrinsics.width,
                           camera.intrinsics.height};
   };
   auto path_of = [&](const ImageJob& job) {
     return (fs::path(input.image_folder) / job.name).string();
   };
+  // Each image is committed here, as it arrives, in one transaction.
   size_t done = 0;
   auto commit = [&](size_t k, ExtractedImage& e) {
     const ImageJob& job = jobs[todo[k]];
     ++done;
-    if (!e.skip.empty()) {
-      WarnOnce(SkippedImageMessage(path_of(job), e.skip));
-      summary.skipped.emplace_back(job.name, e.skip);
-      db.WriteSkippedImage(job.name, e.skip);
-    } else {
-      DatabaseTransaction transaction(db);
-      db.ClearSkippedImage(job.name);
-      db.WriteKeypoints(image_ids[todo[k]], e.keypoints);
-      db.WriteDescriptors(image_ids[todo[k]], e.descriptors);
-      db.WriteImageFingerprint(job.name, e.fingerprint);
-      const bool fallback = e.cpu_fallback;
-      db.WriteImageBackend(job.name,
-                           fallback ? "cpu fallback" : BackendName(e.backend));
-      if (summary.backend.empty()) summary.backend = e.extractor_backend;
-      transaction.Commit();
-      summary.features += e.keypoints.size();
-      ++summary.images_extracted;
-      ++summary.images_by_backend[BackendName(e.backend)];
-      if (fallback) summary.cpu_fallback.push_back(job.name);
+    CommitExtracted(db, job, image_ids[todo[k]], path_of(job), e, &summary);
+    if (e.skip.empty()) {
       spdlog::info("extract: [{}/{}] {}: {} features", done, todo.size(),
                    job.name, e.keypoints.size());
     }
     if (options.progress) options.progress(done, todo.size());
   };
+  const size_t bytes_per_image = SiftBytesPerImage(plan.rig, options.sift);
   if (options.workers) {
     std::vector<ExtractTask> tasks;
     for (const size_t i : todo) {
@@ -367,14 +390,15 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
         "extract: {}",
         DescribeTraffic(summary.cluster, summary.images_extracted, "image"));
   } else {
-    WorkQueue(threads).Run<ExtractedImage>(
-        todo.size(),
-        [&](size_t k) {
-          const ImageJob& job = jobs[todo[k]];
-          return ExtractImage(*extractor, path_of(job), input.options.image,
-                              expected(job));
-        },
-        commit);
+    WorkQueue(LocalExtractionThreads(options, todo.size(), bytes_per_image))
+        .Run<ExtractedImage>(
+            todo.size(),
+            [&](size_t k) {
+              const ImageJob& job = jobs[todo[k]];
+              return ExtractImage(*extractor, path_of(job), input.options.image,
+                                  expected(job));
+            },
+            commit);
   }
   summary.time_s = timer.ElapsedSeconds();
   return summary;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "obsfm/cluster/traffic.h"
+#include "obsfm/feature/image_extraction.h"
 #include "obsfm/feature/sift.h"
 #include "obsfm/pipeline/priors_stage.h"
 #include "obsfm/util/progress.h"
@@ -31,30 +32,6 @@ struct ExtractionOptions {
 
   void Check() const;  // throws std::invalid_argument
 };
-
-// The camera an image must fit: its size and its rig camera's name.
-struct ExpectedCamera {
-  std::string id;
-  int width = 0, height = 0;
-};
-
-// One image's features, wherever they are computed (no database).
-struct ExtractedImage {
-  std::string skip;         // why the image is skipped, or empty
-  std::string fingerprint;  // of the file (ImageFileFingerprint)
-  ComputeBackend backend = ComputeBackend::kCpu;  // that produced them
-  bool cpu_fallback = false;      // a GPU extractor left it to the CPU path
-  std::string extractor_backend;  // the extractor's (--backend)
-  FeatureKeypoints keypoints;
-  FeatureDescriptors descriptors{0, 128};
-};
-
-// Reads the image safely (image_file.h) and extracts its features; an
-// unreadable image or one of another size is `skip`ped, not thrown.
-ExtractedImage ExtractImage(const FeatureExtractor& extractor,
-                            const std::string& path,
-                            const ImageReadOptions& read,
-                            const ExpectedCamera& camera);
 
 // Images extracted at once within the budget: at least 1, at most `threads`.
 int ThreadsWithinMemory(int threads, size_t bytes_per_image,

@@ -478,24 +478,178 @@ std::map<std::string, PoseSample> ReadTruthFile(const std::string& truth_path,
   return poses;
 }
 
+namespace {
+
+// Adds a stage's time to the summary: a stage done twice (repair, tracks,
+// mapper) adds to its time.
+void StageDone(const std::string& name, const Timer& t, MapSummary* summary) {
+  auto& timings = summary->timings_s;
+  auto it =
+      std::find_if(timings.begin(), timings.end(),
+                   [&](const auto& entry) { return entry.first == name; });
+  if (it == timings.end()) {
+    timings.push_back({name, t.ElapsedSeconds()});
+  } else {
+    it->second += t.ElapsedSeconds();
+  }
+  spdlog::info("map: stage {} done in {:.2f} s", name, t.ElapsedSeconds());
+}
+
+void WarnAboutModels(const std::vector<Reconstruction>& models,
+                     MapSummary* summary) {
+  if (models.empty()) {
+    summary->warnings.push_back(
+        "no model: too few verified matches to initialise");
+  } else if (models.size() > 1) {
+    summary->warnings.push_back(
+        fmt::format("the block split into {} models; the largest is in sparse/",
+                    models.size()));
+  }
+  if (!summary->unregistered.empty()) {
+    summary->warnings.push_back(
+        fmt::format("{} images not oriented (see unregistered)",
+                    summary->unregistered.size()));
+  }
+}
+
+// Stage 3: the largest model put in the GNSS priors' frame by a similarity
+// (the global mapper's is there already: only its fit is measured).
+void GeoreferenceLargest(const MapStageOptions& options, Reconstruction* model,
+                         MapSummary* summary) {
+  GeoreferenceResult& fit = summary->georeference;
+  if (summary->mapper_kind == "global") {
+    fit = FitToPriors(options.georeference, *model);
+    ResolveRollAboutPriorLine(options.georeference, model, &fit);
+    summary->georeferenced = true;
+  } else {
+    fit = GeoreferenceToPriors(options.georeference, model);
+    summary->georeferenced = fit.ok;
+    if (!fit.ok && fit.images_with_priors > 0) {
+      summary->warnings.push_back(
+          fmt::format("GNSS priors could not be fitted{}; the model stays in "
+                      "its own frame",
+                      fit.failure.empty() ? "" : ": " + fit.failure));
+    }
+  }
+  if (!fit.roll_from.empty()) {
+    summary->warnings.push_back(fmt::format(
+        "the GNSS priors lie on a line (a corridor) and fix no turn about "
+        "it: turned {:.2f} deg about it by the {}",
+        fit.roll_deg, fit.roll_from));
+  }
+}
+
+// With --rig-constraints, an adjustment of the model keeps its rig.
+void UseRig(const MapStageOptions& options, Reconstruction* model,
+            BundleAdjustmentOptions* ba) {
+  if (!options.rig_constraints) return;
+  model->EstimateCamFromRig();
+  ba->rig_constraints = true;
+  ba->refine_cam_from_rig = options.refine_cam_from_rig;
+}
+
+// Stage 4: every image of the largest model adjusted with its GNSS prior.
+void AdjustWithGnss(const MapStageOptions& options, Reconstruction* model,
+                    MapSummary* summary) {
+  BundleAdjustmentOptions ba = options.mapper.ba;
+  UseRig(options, model, &ba);
+  ba.use_position_priors = true;
+  ba.num_threads = options.num_threads;
+  BundleAdjustmentConfig config;
+  for (const int64_t id : model->RegisteredImageIds()) {
+    config.variable_images.insert(id);
+  }
+  config.refine_intrinsics = true;
+  summary->gnss_ba =
+      BundleAdjustWithSelfCalibration(options.mapper.calibration, ba, config,
+                                      model, &summary->mapper.calibration);
+  model->FilterPoints(options.mapper.filter_max_error_px,
+                      options.mapper.filter_min_tri_angle_deg);
+  spdlog::info("map: GNSS BA {}", summary->gnss_ba.BriefReport());
+}
+
+// Stage 4b: the absolute adjustment with the ground control points.
+void AdjustWithControl(const MapInput& input, const MapStageOptions& options,
+                       const std::vector<GroundControlPoint>& gcps,
+                       Reconstruction* model, MapSummary* summary) {
+  GroundControlOptions gcp_options = options.ground_control;
+  gcp_options.ba = options.mapper.ba;
+  gcp_options.calibration = options.mapper.calibration;
+  gcp_options.ba.num_threads = options.num_threads;
+  // With GNSS in the same ENU frame the priors stay in the adjustment.
+  const bool same_frame =
+      summary->georeferenced &&
+      (input.enu_origin_lat_lon.has_value() || summary->colmap_gps_priors);
+  gcp_options.ba.use_position_priors = same_frame;
+  UseRig(options, model, &gcp_options.ba);
+  summary->ground_control = AdjustWithGroundControl(
+      gcp_options, same_frame, gcps, model, &summary->mapper.calibration);
+  for (const std::string& w : summary->ground_control.warnings) {
+    summary->warnings.push_back(w);
+  }
+  if (summary->ground_control.adjusted) {
+    model->FilterPoints(options.mapper.filter_max_error_px,
+                        options.mapper.filter_min_tri_angle_deg);
+    summary->georeferenced = true;
+  }
+}
+
+// Stage 5: the points' colours from the images, when they can be read.
+void ColourModels(const std::string& image_folder,
+                  std::vector<Reconstruction>* models, MapSummary* summary) {
+  std::set<std::string> unread;
+  for (Reconstruction& m : *models) ColourPoints(image_folder, &m, &unread);
+  if (!unread.empty()) {
+    summary->warnings.push_back(fmt::format(
+        "{} of the oriented images could not be read from {} (e.g. {}): "
+        "their points have no colour from them",
+        unread.size(), image_folder, *unread.begin()));
+  }
+}
+
+// Stage 6: the models of this mapping replace the last ones as a whole (a
+// full disk leaves those, and no other run's model stays in sparse/1);
+// with GCPs the largest also in their CRS.
+void ExportModels(const MapInput& input, const MapStageOptions& options,
+                  std::vector<Reconstruction>* models, MapSummary* summary) {
+  const fs::path out(input.out_folder);
+  const std::optional<CameraModelId> preferred =
+      ColmapModelFromName(options.colmap_camera_model);  // none for "auto"
+  for (Reconstruction& m : *models) {
+    summary->models.push_back(StatsOf(m));
+    if (!preferred) continue;
+    for (auto& [id, camera] : m.cameras) {
+      camera.colmap_model = static_cast<int>(*preferred);
+    }
+  }
+  WriteFolderAtomically((out / "sparse").string(), [&](const std::string& to) {
+    for (size_t i = 0; i < models->size(); ++i) {
+      const fs::path folder =
+          i == 0 ? fs::path(to) : fs::path(to) / std::to_string(i);
+      fs::create_directories(folder);
+      WriteColmapTextModel((*models)[i], folder.string());
+      WriteColmapBinaryModel((*models)[i], folder.string());
+      WritePointsPly((*models)[i], (folder / "points.ply").string());
+    }
+  });
+  if (summary->has_gcps && summary->georeferenced && !models->empty()) {
+    WriteFolderAtomically(
+        (out / "georeferenced").string(), [&](const std::string& to) {
+          ExportInCrs(models->front(), *summary->enu_origin_lat_lon,
+                      summary->gcp_crs, to);
+        });
+  }
+}
+
+}  // namespace
+
 MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   options.Check();
   MapSummary summary;
   Timer total;
-  // A step done twice (repair, tracks, mapper) adds to its time.
   auto stage = [&](const std::string& name, Timer& t) {
-    auto& timings = summary.timings_s;
-    auto it =
-        std::find_if(timings.begin(), timings.end(),
-                     [&](const auto& entry) { return entry.first == name; });
-    if (it == timings.end()) {
-      timings.push_back({name, t.ElapsedSeconds()});
-    } else {
-      it->second += t.ElapsedSeconds();
-    }
-    spdlog::info("map: stage {} done in {:.2f} s", name, t.ElapsedSeconds());
+    StageDone(name, t, &summary);
   };
-
   if (Database::OpenExisting(input.database_path).NumRows("images") == 0) {
     throw InputError(input.database_path, 0,
                      "holds no images: extract features into it first");
@@ -505,267 +659,260 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   std::vector<GroundControlPoint> gcps;
   std::vector<Reconstruction> models =
       RepairAndMap(input, options, stage, &summary, &gcps);
-  if (models.empty()) {
-    summary.warnings.push_back(
-        "no model: too few verified matches to initialise");
-  } else if (models.size() > 1) {
-    summary.warnings.push_back(
-        fmt::format("the block split into {} models; the largest is in sparse/",
-                    models.size()));
-  }
-  if (!summary.unregistered.empty()) {
-    summary.warnings.push_back(
-        fmt::format("{} images not oriented (see unregistered)",
-                    summary.unregistered.size()));
-  }
+  WarnAboutModels(models, &summary);
+  Reconstruction* largest = models.empty() ? nullptr : &models[0];
 
-  // 3. Similarity to the GNSS priors; 4. BA with the priors.
-  Timer t3;
-  const bool in_gnss_frame = summary.mapper_kind == "global";
-  if (!models.empty() && in_gnss_frame) {
-    summary.georeference = FitToPriors(options.georeference, models[0]);
-    ResolveRollAboutPriorLine(options.georeference, &models[0],
-                              &summary.georeference);
-    summary.georeferenced = true;
-  } else if (!models.empty()) {
-    summary.georeference =
-        GeoreferenceToPriors(options.georeference, &models[0]);
-    summary.georeferenced = summary.georeference.ok;
-    if (!summary.georeferenced && summary.georeference.images_with_priors > 0) {
-      const std::string& why = summary.georeference.failure;
-      summary.warnings.push_back(
-          fmt::format("GNSS priors could not be fitted{}; the model stays in "
-                      "its own frame",
-                      why.empty() ? "" : ": " + why));
-    }
-  }
-  if (!summary.georeference.roll_from.empty()) {
-    summary.warnings.push_back(fmt::format(
-        "the GNSS priors lie on a line (a corridor) and fix no turn about "
-        "it: turned {:.2f} deg about it by the {}",
-        summary.georeference.roll_deg, summary.georeference.roll_from));
-  }
+  Timer georeference_timer;
+  if (largest) GeoreferenceLargest(options, largest, &summary);
   WarnFarFromPriors(summary.georeference, &summary);
-  stage("georeference", t3);
-  Timer t4;
-  auto use_rig = [&](BundleAdjustmentOptions* ba) {
-    if (!options.rig_constraints || models.empty()) return;
-    models[0].EstimateCamFromRig();
-    ba->rig_constraints = true;
-    ba->refine_cam_from_rig = options.refine_cam_from_rig;
-  };
+  stage("georeference", georeference_timer);
   // The global mapper adjusted with the priors all along; with rig
   // constraints it needs this adjustment still.
+  Timer gnss_timer;
   if (summary.georeferenced && options.gnss_bundle_adjustment &&
-      (!in_gnss_frame || options.rig_constraints)) {
-    BundleAdjustmentOptions ba = options.mapper.ba;
-    use_rig(&ba);
-    ba.use_position_priors = true;
-    ba.num_threads = options.num_threads;
-    BundleAdjustmentConfig config;
-    for (const int64_t id : models[0].RegisteredImageIds()) {
-      config.variable_images.insert(id);
-    }
-    config.refine_intrinsics = true;
-    summary.gnss_ba = BundleAdjustWithSelfCalibration(
-        options.mapper.calibration, ba, config, &models[0],
-        &summary.mapper.calibration);
-    models[0].FilterPoints(options.mapper.filter_max_error_px,
-                           options.mapper.filter_min_tri_angle_deg);
-    spdlog::info("map: GNSS BA {}", summary.gnss_ba.BriefReport());
+      (summary.mapper_kind != "global" || options.rig_constraints)) {
+    AdjustWithGnss(options, largest, &summary);
   }
-  stage("gnss_ba", t4);
-  Timer t4b;
-  if (summary.has_gcps && !models.empty()) {
-    GroundControlOptions gcp_options = options.ground_control;
-    gcp_options.ba = options.mapper.ba;
-    gcp_options.calibration = options.mapper.calibration;
-    gcp_options.ba.num_threads = options.num_threads;
-    // With GNSS in the same ENU frame the priors stay in the adjustment.
-    const bool same_frame =
-        summary.georeferenced &&
-        (input.enu_origin_lat_lon.has_value() || summary.colmap_gps_priors);
-    gcp_options.ba.use_position_priors = same_frame;
-    use_rig(&gcp_options.ba);
-    summary.ground_control = AdjustWithGroundControl(
-        gcp_options, same_frame, gcps, &models[0], &summary.mapper.calibration);
-    for (const std::string& w : summary.ground_control.warnings) {
-      summary.warnings.push_back(w);
-    }
-    if (summary.ground_control.adjusted) {
-      models[0].FilterPoints(options.mapper.filter_max_error_px,
-                             options.mapper.filter_min_tri_angle_deg);
-      summary.georeferenced = true;
-    }
+  stage("gnss_ba", gnss_timer);
+  Timer control_timer;
+  if (summary.has_gcps && largest) {
+    AdjustWithControl(input, options, gcps, largest, &summary);
   }
-  stage("ground_control", t4b);
+  stage("ground_control", control_timer);
 
   for (const std::string& event : summary.mapper.calibration.events) {
     summary.warnings.push_back("self-calibration: " + event);
   }
-  if (!models.empty()) {
-    summary.cameras = CameraReportsOf(models[0], summary.mapper.calibration);
+  if (largest) {
+    summary.cameras = CameraReportsOf(*largest, summary.mapper.calibration);
   }
-
-  // 5. Colours; 6. export.
-  Timer t5;
+  Timer colour_timer;
   if (!input.image_folder.empty()) {
-    std::set<std::string> unread;
-    for (Reconstruction& m : models) {
-      ColourPoints(input.image_folder, &m, &unread);
-    }
-    if (!unread.empty()) {
-      summary.warnings.push_back(fmt::format(
-          "{} of the oriented images could not be read from {} (e.g. {}): "
-          "their points have no colour from them",
-          unread.size(), input.image_folder, *unread.begin()));
-    }
+    ColourModels(input.image_folder, &models, &summary);
   }
-  stage("colours", t5);
-  Timer t6;
-  const fs::path out(input.out_folder);
-  const std::optional<CameraModelId> preferred =
-      ColmapModelFromName(options.colmap_camera_model);  // none for "auto"
-  for (Reconstruction& m : models) {
-    summary.models.push_back(StatsOf(m));
-    if (!preferred) continue;
-    for (auto& [id, camera] : m.cameras) {
-      camera.colmap_model = static_cast<int>(*preferred);
-    }
-  }
-  // The models of this mapping replace the last ones as a whole (a full
-  // disk leaves those, and no other run's model stays in sparse/1).
-  WriteFolderAtomically((out / "sparse").string(), [&](const std::string& to) {
-    for (size_t i = 0; i < models.size(); ++i) {
-      const fs::path folder =
-          i == 0 ? fs::path(to) : fs::path(to) / std::to_string(i);
-      fs::create_directories(folder);
-      WriteColmapTextModel(models[i], folder.string());
-      WriteColmapBinaryModel(models[i], folder.string());
-      WritePointsPly(models[i], (folder / "points.ply").string());
-    }
-  });
-  if (summary.has_gcps && summary.georeferenced && !models.empty()) {
-    WriteFolderAtomically((out / "georeferenced").string(),
-                          [&](const std::string& to) {
-                            ExportInCrs(models[0], *summary.enu_origin_lat_lon,
-                                        summary.gcp_crs, to);
-                          });
-  }
-  stage("export", t6);
-  if (!input.truth.empty() && !models.empty()) {
+  stage("colours", colour_timer);
+  Timer export_timer;
+  ExportModels(input, options, &models, &summary);
+  stage("export", export_timer);
+  if (!input.truth.empty() && largest) {
     try {
-      summary.ground_truth =
-          ComparePoses(input.truth, PoseSamplesOf(models[0]));
+      summary.ground_truth = ComparePoses(input.truth, PoseSamplesOf(*largest));
     } catch (const std::invalid_argument& e) {
       summary.warnings.push_back(std::string("ground truth: ") + e.what());
     }
   }
   summary.timings_s.push_back({"total", total.ElapsedSeconds()});
-  WriteFileAtomically((out / "summary.json").string(),
+  WriteFileAtomically((fs::path(input.out_folder) / "summary.json").string(),
                       MapSummaryToJson(summary));
   return summary;
 }
 
+// summary.json's objects, one to_json a type (found by nlohmann's
+// serializer through argument-dependent lookup, so in this namespace).
+using Json = nlohmann::ordered_json;
+
+void to_json(Json& j, const WeakImage& w) {
+  j = {{"image", w.name},
+       {"verified_pairs", w.verified_pairs},
+       {"failed_pairs", w.failed_pairs},
+       {"multiview_features", w.multiview_features},
+       {"reason", w.reason}};
+}
+
+void to_json(Json& j, const RepairedPair& p) {
+  j = {{"image1", p.name1},
+       {"image2", p.name2},
+       {"weight", p.weight},
+       {"for_image", p.image.empty() ? Json(nullptr) : Json(p.image)},
+       {"verified", p.verified},
+       {"inliers", p.inliers}};
+}
+
 namespace {
 
-nlohmann::ordered_json RepairToJson(const RepairSummary& r) {
-  nlohmann::ordered_json weak = nlohmann::ordered_json::array();
-  for (const WeakImage& w : r.weak_images) {
-    if (weak.size() >= 1000) break;
-    weak.push_back({{"image", w.name},
-                    {"verified_pairs", w.verified_pairs},
-                    {"failed_pairs", w.failed_pairs},
-                    {"multiview_features", w.multiview_features},
-                    {"reason", w.reason}});
+// The first 1000 of a list (a summary stays readable on a huge block).
+template <typename T>
+Json FirstThousand(const std::vector<T>& list) {
+  Json out = Json::array();
+  for (const T& item : list) {
+    if (out.size() >= 1000) break;
+    out.push_back(item);
   }
-  nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
-  for (const RepairedPair& p : r.pairs) {
-    pairs.push_back(
-        {{"image1", p.name1},
-         {"image2", p.name2},
-         {"weight", p.weight},
-         {"for_image", p.image.empty() ? nlohmann::ordered_json(nullptr)
-                                       : nlohmann::ordered_json(p.image)},
-         {"verified", p.verified},
-         {"inliers", p.inliers}});
-  }
-  return {{"ran", r.ran},
-          {"pairs_before", r.pairs_before},
-          {"pairs_reused", r.pairs_reused},
-          {"budget", r.budget},
-          {"candidates", r.candidates},
-          {"rounds", r.rounds},
-          {"weak_images", r.weak_images.size()},
-          {"still_weak", r.still_weak},
-          {"pairs_added", r.pairs_added},
-          {"unoriented", r.unoriented},
-          {"remapped", r.remapped},
-          {"time_s", r.time_s},
-          {"weak", weak},
-          {"pairs", pairs}};
-}
-
-// Inside Ceres, summed over the mapper's adjustments of one kind.
-nlohmann::ordered_json TimesJson(const BundleAdjustmentTimes& t) {
-  return {{"setup_s", t.setup_s},
-          {"evaluation_s", t.evaluation_s},
-          {"linear_solver_s", t.linear_solver_s},
-          {"linear_solver_iterations", t.linear_solver_iterations}};
-}
-
-nlohmann::ordered_json GlobalToJson(const GlobalMapperReport& g) {
-  nlohmann::ordered_json dropped = nlohmann::ordered_json::array();
-  for (const GlobalMapperReport::DroppedPair& d : g.dropped_pairs) {
-    if (dropped.size() >= 1000) break;
-    dropped.push_back({{"image1", d.image1},
-                       {"image2", d.image2},
-                       {"residual_deg", d.residual_deg},
-                       {"bridge", d.bridge}});
-  }
-  nlohmann::ordered_json rejected = nlohmann::ordered_json::array();
-  for (const auto& [image, deg] : g.rejected_attitude_priors) {
-    rejected.push_back({{"image", image}, {"angle_deg", deg}});
-  }
-  const GlobalPositioningSummary& p = g.positioning;
-  return {{"pairs", g.pairs},
-          {"relative_poses", g.relative_poses},
-          {"relative_poses_from_prior", g.relative_poses_from_prior},
-          {"rotations_from_priors", g.rotations_from_priors},
-          {"frame_pairs", g.frame_pairs},
-          {"frame_rms_deg", g.frame_rms_deg},
-          {"rotation_averaging_rounds", g.rotation_averaging_rounds},
-          {"rotation_rms_residual_deg", g.rotation_rms_residual_deg},
-          {"relative_rotation_sigma_deg", g.relative_rotation_sigma_deg},
-          {"pairs_readmitted", g.pairs_readmitted},
-          {"pairs_dropped", g.dropped_pairs.size()},
-          {"dropped", dropped},
-          {"components", g.components},
-          {"images_from_prior", g.images_from_prior},
-          {"attitude_priors_rejected", rejected},
-          {"positioning",
-           {{"images", p.images},
-            {"images_with_prior", p.images_with_prior},
-            {"tracks", p.tracks},
-            {"rays", p.observations},
-            {"initial_rms_deg", p.initial_rms_deg},
-            {"final_rms_deg", p.final_rms_deg},
-            {"iterations", p.iterations}}},
-          {"ba_rounds", g.ba_rounds},
-          {"images_reregistered", g.images_reregistered},
-          {"images_strained", g.images_strained},
-          {"strained_neighbours", g.strained_neighbours},
-          {"relative_pose_s", g.relative_pose_s},
-          {"rotation_averaging_s", g.rotation_averaging_s},
-          {"positioning_s", g.positioning_s},
-          {"triangulation_s", g.triangulation_s},
-          {"ba_s", g.ba_s}};
+  return out;
 }
 
 }  // namespace
 
+void to_json(Json& j, const RepairSummary& r) {
+  j = {{"ran", r.ran},
+       {"pairs_before", r.pairs_before},
+       {"pairs_reused", r.pairs_reused},
+       {"budget", r.budget},
+       {"candidates", r.candidates},
+       {"rounds", r.rounds},
+       {"weak_images", r.weak_images.size()},
+       {"still_weak", r.still_weak},
+       {"pairs_added", r.pairs_added},
+       {"unoriented", r.unoriented},
+       {"remapped", r.remapped},
+       {"time_s", r.time_s},
+       {"weak", FirstThousand(r.weak_images)},
+       {"pairs", r.pairs}};
+}
+
+// Inside Ceres, summed over the mapper's adjustments of one kind.
+void to_json(Json& j, const BundleAdjustmentTimes& t) {
+  j = {{"setup_s", t.setup_s},
+       {"evaluation_s", t.evaluation_s},
+       {"linear_solver_s", t.linear_solver_s},
+       {"linear_solver_iterations", t.linear_solver_iterations}};
+}
+
+void to_json(Json& j, const MapperSummary& m) {
+  j = {{"local_ba_runs", m.local_ba_runs},
+       {"global_ba_runs", m.global_ba_runs},
+       {"init_s", m.init_s},
+       {"registration_s", m.registration_s},
+       {"triangulation_s", m.triangulation_s},
+       {"local_ba_s", m.local_ba_s},
+       {"global_ba_s", m.global_ba_s},
+       {"local_ba", m.local_ba_times},
+       {"global_ba", m.global_ba_times}};
+}
+
+void to_json(Json& j, const GlobalMapperReport::DroppedPair& d) {
+  j = {{"image1", d.image1},
+       {"image2", d.image2},
+       {"residual_deg", d.residual_deg},
+       {"bridge", d.bridge}};
+}
+
+void to_json(Json& j, const GlobalPositioningSummary& p) {
+  j = {{"images", p.images},
+       {"images_with_prior", p.images_with_prior},
+       {"tracks", p.tracks},
+       {"rays", p.observations},
+       {"initial_rms_deg", p.initial_rms_deg},
+       {"final_rms_deg", p.final_rms_deg},
+       {"iterations", p.iterations}};
+}
+
+void to_json(Json& j, const GlobalMapperReport& g) {
+  Json rejected = Json::array();
+  for (const auto& [image, deg] : g.rejected_attitude_priors) {
+    rejected.push_back({{"image", image}, {"angle_deg", deg}});
+  }
+  j = {{"pairs", g.pairs},
+       {"relative_poses", g.relative_poses},
+       {"relative_poses_from_prior", g.relative_poses_from_prior},
+       {"rotations_from_priors", g.rotations_from_priors},
+       {"frame_pairs", g.frame_pairs},
+       {"frame_rms_deg", g.frame_rms_deg},
+       {"rotation_averaging_rounds", g.rotation_averaging_rounds},
+       {"rotation_rms_residual_deg", g.rotation_rms_residual_deg},
+       {"relative_rotation_sigma_deg", g.relative_rotation_sigma_deg},
+       {"pairs_readmitted", g.pairs_readmitted},
+       {"pairs_dropped", g.dropped_pairs.size()},
+       {"dropped", FirstThousand(g.dropped_pairs)},
+       {"components", g.components},
+       {"images_from_prior", g.images_from_prior},
+       {"attitude_priors_rejected", rejected},
+       {"positioning", g.positioning},
+       {"ba_rounds", g.ba_rounds},
+       {"images_reregistered", g.images_reregistered},
+       {"images_strained", g.images_strained},
+       {"strained_neighbours", g.strained_neighbours},
+       {"relative_pose_s", g.relative_pose_s},
+       {"rotation_averaging_s", g.rotation_averaging_s},
+       {"positioning_s", g.positioning_s},
+       {"triangulation_s", g.triangulation_s},
+       {"ba_s", g.ba_s}};
+}
+
+void to_json(Json& j, const ModelStats& m) {
+  j = {{"images", m.images},
+       {"points", m.points},
+       {"observations", m.observations},
+       {"reprojection_rmse_px", m.reprojection_rmse_px}};
+}
+
+void to_json(Json& j, const CameraReport& r) {
+  const SfmCamera& camera = r.camera;
+  const CameraIntrinsics &k = camera.intrinsics, &prior = camera.prior;
+  const bool known = camera.focal_known && prior.focal_px > 0;
+  using Status = CameraCalibrationState::Status;
+  j = {
+      {"camera_id", camera.camera_id},
+      {"self_calibration", CalibrationStatusName(r.calibration.status)},
+      {"focal_px", k.focal_px},
+      {"prior_focal_px", known ? Json(prior.focal_px) : nullptr},
+      {"focal_change", known ? Json(k.focal_px / prior.focal_px - 1) : nullptr},
+      {"principal_point_px", {k.cx, k.cy}},
+      {"radial", {k.k1, k.k2, k.k3}},
+      {"prior_radial", {prior.k1, prior.k2, prior.k3}},
+      {"tangential", {k.p1, k.p2}},
+      {"held", r.calibration.status == Status::kHeld ||
+                   r.calibration.status == Status::kFocalHeld}};
+  if (!r.calibration.reason.empty()) j["reason"] = r.calibration.reason;
+}
+
+// The fit of the model to the GNSS priors ("gnss").
+void to_json(Json& j, const GeoreferenceResult& g) {
+  Json outliers = Json::array();
+  for (const auto& [image, metres] : g.outliers) {
+    if (outliers.size() >= 1000) break;
+    outliers.push_back({{"image", image}, {"distance_m", metres}});
+  }
+  j = {{"images_with_priors", g.images_with_priors},
+       {"inliers", g.inliers},
+       {"similarity_rmse_m", g.rmse_m},
+       {"scale", g.world_from_model.scale},
+       {"outliers", outliers}};
+  if (!g.failure.empty()) j["failure"] = g.failure;
+  if (!g.roll_from.empty()) {
+    j["roll_about_line"] = {{"deg", g.roll_deg}, {"from", g.roll_from}};
+  }
+}
+
+namespace {
+
+std::vector<double> Xyz(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
+
+}  // namespace
+
+void to_json(Json& j, const GcpResidual& r) {
+  j = {{"name", r.name},
+       {"role", r.check ? "check" : "control"},
+       {"observations", r.observations},
+       {"measured", r.measured},
+       {"position_enu_m", Xyz(r.known)}};
+  if (r.measured) j["residual_m"] = Xyz(r.residual);
+}
+
+void to_json(Json& j, const GroundControlReport& g) {
+  j = {{"control_rmse_m", Xyz(g.control_rmse_m)},
+       {"check_rmse_m", Xyz(g.check_rmse_m)},
+       {"control_used", g.control_used},
+       {"check_used", g.check_used},
+       {"adjusted", g.adjusted},
+       {"rolled_back", g.rolled_back},
+       {"gnss_spread_sigmas",
+        {g.gnss_spread_sigmas.first, g.gnss_spread_sigmas.second}},
+       {"points", g.residuals}};
+}
+
+void to_json(Json& j, const PoseComparison& g) {
+  j = {{"position_rmse_m", g.position_rmse},
+       {"rotation_rmse_deg", g.rotation_rmse_deg},
+       {"position_max_m", g.position_max},
+       {"rotation_max_deg", g.rotation_max_deg},
+       {"images", g.common_images}};
+}
+
 std::string MapSummaryToJson(const MapSummary& s) {
-  nlohmann::ordered_json j;
+  Json j;
   const ModelStats best = s.models.empty() ? ModelStats{} : s.models[0];
   j["images_total"] = s.images_total;
   j["images_oriented"] = best.images;
@@ -776,114 +923,27 @@ std::string MapSummaryToJson(const MapSummary& s) {
   j["pairs_selected"] = s.pairs_selected;
   j["pairs_verified"] = s.pairs_verified;
   j["backend"] = s.backend;
-  nlohmann::ordered_json timings = nlohmann::ordered_json::object();
+  Json timings = Json::object();
   for (const auto& [name, seconds] : s.timings_s) timings[name] = seconds;
   j["timings_s"] = timings;
   j["tracks"] = s.tracks;
   j["mapper_kind"] = s.mapper_kind;
-  if (s.mapper_kind == "global") j["global_mapper"] = GlobalToJson(s.global);
-  j["mapper"] = {{"local_ba_runs", s.mapper.local_ba_runs},
-                 {"global_ba_runs", s.mapper.global_ba_runs},
-                 {"init_s", s.mapper.init_s},
-                 {"registration_s", s.mapper.registration_s},
-                 {"triangulation_s", s.mapper.triangulation_s},
-                 {"local_ba_s", s.mapper.local_ba_s},
-                 {"global_ba_s", s.mapper.global_ba_s},
-                 {"local_ba", TimesJson(s.mapper.local_ba_times)},
-                 {"global_ba", TimesJson(s.mapper.global_ba_times)}};
-  nlohmann::ordered_json models = nlohmann::ordered_json::array();
-  for (const ModelStats& m : s.models) {
-    models.push_back({{"images", m.images},
-                      {"points", m.points},
-                      {"observations", m.observations},
-                      {"reprojection_rmse_px", m.reprojection_rmse_px}});
-  }
-  j["models"] = models;
-  nlohmann::ordered_json cameras = nlohmann::ordered_json::array();
-  for (const auto& [camera, calibration] : s.cameras) {
-    const CameraIntrinsics &k = camera.intrinsics, &prior = camera.prior;
-    const bool known = camera.focal_known && prior.focal_px > 0;
-    nlohmann::ordered_json c = {
-        {"camera_id", camera.camera_id},
-        {"self_calibration", CalibrationStatusName(calibration.status)},
-        {"focal_px", k.focal_px},
-        {"prior_focal_px",
-         known ? nlohmann::ordered_json(prior.focal_px) : nullptr},
-        {"focal_change",
-         known ? nlohmann::ordered_json(k.focal_px / prior.focal_px - 1)
-               : nullptr},
-        {"principal_point_px", {k.cx, k.cy}},
-        {"radial", {k.k1, k.k2, k.k3}},
-        {"prior_radial", {prior.k1, prior.k2, prior.k3}},
-        {"tangential", {k.p1, k.p2}},
-        {"held",
-         calibration.status == CameraCalibrationState::Status::kHeld ||
-             calibration.status == CameraCalibrationState::Status::kFocalHeld}};
-    if (!calibration.reason.empty()) c["reason"] = calibration.reason;
-    cameras.push_back(c);
-  }
-  j["calibration"] = cameras;
+  if (s.mapper_kind == "global") j["global_mapper"] = s.global;
+  j["mapper"] = s.mapper;
+  j["models"] = s.models;
+  j["calibration"] = s.cameras;
   j["pairs_repaired"] = s.repair.pairs.size();
-  j["repair"] = RepairToJson(s.repair);
+  j["repair"] = s.repair;
   j["unregistered"] = s.unregistered;
   j["georeferenced"] = s.georeferenced;
-  if (s.georeference.images_with_priors > 0) {
-    nlohmann::ordered_json outliers = nlohmann::ordered_json::array();
-    for (const auto& [image, metres] : s.georeference.outliers) {
-      if (outliers.size() >= 1000) break;
-      outliers.push_back({{"image", image}, {"distance_m", metres}});
-    }
-    j["gnss"] = {{"images_with_priors", s.georeference.images_with_priors},
-                 {"inliers", s.georeference.inliers},
-                 {"similarity_rmse_m", s.georeference.rmse_m},
-                 {"scale", s.georeference.world_from_model.scale},
-                 {"outliers", outliers}};
-    if (!s.georeference.failure.empty()) {
-      j["gnss"]["failure"] = s.georeference.failure;
-    }
-    if (!s.georeference.roll_from.empty()) {
-      j["gnss"]["roll_about_line"] = {{"deg", s.georeference.roll_deg},
-                                      {"from", s.georeference.roll_from}};
-    }
-  }
-  if (s.has_gcps) {
-    const GroundControlReport& g = s.ground_control;
-    auto vec = [](const Eigen::Vector3d& v) {
-      return std::vector<double>{v.x(), v.y(), v.z()};
-    };
-    nlohmann::ordered_json points = nlohmann::ordered_json::array();
-    for (const GcpResidual& r : g.residuals) {
-      nlohmann::ordered_json p = {{"name", r.name},
-                                  {"role", r.check ? "check" : "control"},
-                                  {"observations", r.observations},
-                                  {"measured", r.measured}};
-      p["position_enu_m"] = vec(r.known);
-      if (r.measured) p["residual_m"] = vec(r.residual);
-      points.push_back(p);
-    }
-    j["gcp"] = {{"control_rmse_m", vec(g.control_rmse_m)},
-                {"check_rmse_m", vec(g.check_rmse_m)},
-                {"control_used", g.control_used},
-                {"check_used", g.check_used},
-                {"adjusted", g.adjusted},
-                {"rolled_back", g.rolled_back},
-                {"gnss_spread_sigmas",
-                 {g.gnss_spread_sigmas.first, g.gnss_spread_sigmas.second}},
-                {"points", points}};
-  }
+  if (s.georeference.images_with_priors > 0) j["gnss"] = s.georeference;
+  if (s.has_gcps) j["gcp"] = s.ground_control;
   if (s.colmap_gps_priors) j["prior_positions"] = "colmap_gps_converted";
   if (s.enu_origin_lat_lon) {
     j["enu_origin_lat_lon"] = {s.enu_origin_lat_lon->x(),
                                s.enu_origin_lat_lon->y()};
   }
-  if (s.ground_truth) {
-    const PoseComparison& g = *s.ground_truth;
-    j["gt"] = {{"position_rmse_m", g.position_rmse},
-               {"rotation_rmse_deg", g.rotation_rmse_deg},
-               {"position_max_m", g.position_max},
-               {"rotation_max_deg", g.rotation_max_deg},
-               {"images", g.common_images}};
-  }
+  if (s.ground_truth) j["gt"] = *s.ground_truth;
   j["warnings"] = s.warnings;
   return JsonText(j) + "\n";
 }

@@ -8,11 +8,11 @@
 
 #include "obsfm/pipeline/repair_stage.h"
 #include "obsfm/priors/image_priors.h"
-#include "obsfm/sfm/bundle_adjustment.h"
-#include "obsfm/sfm/georeference.h"
-#include "obsfm/sfm/global_mapper.h"
-#include "obsfm/sfm/ground_control.h"
-#include "obsfm/sfm/incremental_mapper.h"
+#include "obsfm/sfm/bundle_adjustment/bundle_adjustment.h"
+#include "obsfm/sfm/georeferencing/georeference.h"
+#include "obsfm/sfm/georeferencing/ground_control.h"
+#include "obsfm/sfm/global/global_mapper.h"
+#include "obsfm/sfm/incremental/incremental_mapper.h"
 #include "obsfm/sfm/model_comparison.h"
 
 namespace obsfm {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "obsfm/io/database.h"
-#include "obsfm/sfm/incremental_mapper.h"
+#include "obsfm/sfm/incremental/incremental_mapper.h"
 
 namespace obsfm {
 

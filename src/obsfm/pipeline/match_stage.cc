@@ -12,9 +12,8 @@
 #include <optional>
 #include <set>
 
-#include "obsfm/pipeline/cluster_coordinator.h"
-#include "obsfm/pipeline/pair_matching.h"
-#include "obsfm/priors/camera_pose.h"
+#include "obsfm/cluster/coordinator.h"
+#include "obsfm/matching/pair_matching.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
@@ -24,6 +23,19 @@
 
 namespace obsfm {
 namespace {
+
+// The prior pose of a database image row (none without both prior_q and
+// prior_t).
+std::optional<CameraPose> PriorPoseOf(const DbImage& i) {
+  if (i.prior_q.hasNaN() || i.prior_t.hasNaN()) return std::nullopt;
+  CameraPose pose;
+  pose.cam_from_world =
+      Eigen::Quaterniond(i.prior_q[0], i.prior_q[1], i.prior_q[2], i.prior_q[3])
+          .normalized()
+          .toRotationMatrix();
+  pose.center = i.prior_t;
+  return pose;
+}
 
 // Features of recently used images: pair lists sorted by their first image
 // reuse it many times in a row.
@@ -142,6 +154,10 @@ std::string MatchingSettings(const MatchStageOptions& m) {
       v.watermark_min_inlier_ratio, v.watermark_max_shift);
 }
 
+PairMatchingOptions MatchStageOptions::PairMatching() const {
+  return {verification, guided_by_priors, guided_max_angle_deg};
+}
+
 void MatchStageOptions::Check() const {
   matching.Check();
   verification.Check();
@@ -219,6 +235,7 @@ MatchSummary MatchPairList(
   // A distributed run's matchers are the workers'.
   const auto matcher =
       options.workers ? nullptr : FeatureMatcher::Create(options.matching);
+  const PairMatchingOptions pair_matching = options.PairMatching();
   MatchSummary summary;
   if (matcher) summary.backend = BackendName(matcher->backend());
   summary.pairs_total = pairs.size();
@@ -308,7 +325,7 @@ MatchSummary MatchPairList(
           [&](size_t k) {
             const size_t begin = k * batch;
             const size_t end = std::min(todo.size(), begin + batch);
-            return MatchAndVerify(*matcher, features, options,
+            return MatchAndVerify(*matcher, features, pair_matching,
                                   {todo.begin() + begin, todo.begin() + end});
           },
           [&](size_t, std::vector<MatchedPair>& results) {

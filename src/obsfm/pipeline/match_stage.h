@@ -8,6 +8,7 @@
 #include "obsfm/cluster/traffic.h"
 #include "obsfm/io/database.h"
 #include "obsfm/matching/matcher.h"
+#include "obsfm/matching/pair_matching.h"
 #include "obsfm/matching/two_view.h"
 #include "obsfm/util/progress.h"
 
@@ -34,7 +35,8 @@ struct MatchStageOptions {
   // small enough to spread, large enough for full GPU matcher calls.
   int cluster_batch_pairs = 8;
 
-  void Check() const;  // throws std::invalid_argument
+  PairMatchingOptions PairMatching() const;  // what each pair needs of these
+  void Check() const;                        // throws std::invalid_argument
 };
 
 // The matching and verification settings the stored pairs depend on, as

@@ -2,7 +2,7 @@ obsfm_add_library(obsfm_priors
   SRCS attitude.cc rig.cc pos_reader.cc exif_reader.cc camera_pose.cc
        footprint.cc image_priors.cc gcp_reader.cc
        gcp_positions.cc
-  DEPS obsfm_geometry obsfm_image obsfm_util fmt::fmt nlohmann_json::nlohmann_json exiv2lib
+  DEPS obsfm_geometry obsfm_scene obsfm_image obsfm_util fmt::fmt nlohmann_json::nlohmann_json exiv2lib
        opencv_core opencv_imgcodecs PROJ::proj)
 
 foreach(test attitude_test rig_test pos_reader_test exif_reader_test

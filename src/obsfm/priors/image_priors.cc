@@ -164,18 +164,12 @@ void LeaveOutFarImages(PosData* pos, PriorBlock* block) {
   pos->records = std::move(kept);
 }
 
-}  // namespace
-
-PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
-                           const PriorOptions& options,
-                           const std::string& image_folder,
-                           std::optional<double> ground_from_exif) {
-  options.Check();
-  if (rig.cameras.empty()) throw InputError("the rig has no cameras");
-  PriorBlock block;
-  block.rig = rig;
-
-  // Cameras and (optionally) files on disk, before any computation.
+// The records whose image is in `image_folder` (all without one); a
+// missing image is an error, or with skip_missing_images a warning and an
+// entry of block->missing_images.
+PosData RecordsOfImagesThere(const PosData& pos_in,
+                             const std::string& image_folder,
+                             const PriorOptions& options, PriorBlock* block) {
   std::unordered_set<std::string> on_disk;
   if (!image_folder.empty()) {
     std::error_code ec;
@@ -186,7 +180,7 @@ PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
       on_disk.insert(std::move(name));
     }
   }
-  PosData pos;  // the records whose image is there
+  PosData pos;
   pos.source = pos_in.source;
   pos.geodetic = pos_in.geodetic;
   for (const PosRecord& r : pos_in.records) {
@@ -197,7 +191,7 @@ PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
                       image_folder));
       if (!options.skip_missing_images) throw missing;
       spdlog::warn("{}; skipped", missing.what());
-      block.missing_images.emplace_back(r.line, r.image);
+      block->missing_images.emplace_back(r.line, r.image);
       continue;
     }
     pos.records.push_back(r);
@@ -207,10 +201,160 @@ PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
         pos.source, 0,
         "none of its images is in the image folder " + image_folder);
   }
-  LeaveOutFarImages(&pos, &block);
+  return pos;
+}
+
+// Each image's GNSS position in a local ENU frame around the block's mean
+// (geodetic records), else as given.
+void PlaceInEnu(const PosData& pos, const PriorOptions& options,
+                PriorBlock* block) {
   const size_t n = pos.records.size();
-  block.images.resize(n);
-  for (size_t i = 0; i < n; ++i) {
+  if (!pos.geodetic) {
+    for (size_t i = 0; i < n; ++i) {
+      block->images[i].gnss_position = pos.records[i].position;
+    }
+    return;
+  }
+  double lat = 0, lon = 0;
+  for (const auto& r : pos.records) {
+    lat += r.position.x();
+    lon += r.position.y();
+  }
+  block->enu.emplace(lat / n, lon / n, 0.0);
+  ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const Eigen::Vector3d& p = pos.records[i].position;
+      block->images[i].gnss_position = block->enu->ToEnu(p.x(), p.y(), p.z());
+    }
+  });
+}
+
+// The ground plane: the option, the rig file's, the EXIF's, else the
+// assumed flying height below the median camera (with a warning). With
+// h0 = 0 an elevation maps to the same ENU z at the origin.
+void SetGroundPlane(const PriorOptions& options, const Rig& rig,
+                    std::optional<double> ground_from_exif,
+                    const std::string& source, PriorBlock* block) {
+  std::optional<double> ground;
+  if (options.ground_elevation) {
+    ground = options.ground_elevation;
+    block->ground_source = "option";
+  } else if (rig.ground_elevation) {
+    ground = rig.ground_elevation;
+    block->ground_source = "rig";
+  } else if (ground_from_exif) {
+    ground = ground_from_exif;
+    block->ground_source = "exif";
+  }
+  if (ground) {
+    block->ground_z =
+        block->enu
+            ? block->enu->ToEnu(block->enu->lat0(), block->enu->lon0(), *ground)
+                  .z()
+            : *ground;
+    return;
+  }
+  std::vector<double> heights;
+  for (const ImagePrior& image : block->images) {
+    heights.push_back(image.gnss_position.z());
+  }
+  block->ground_z = Median(heights) - options.assumed_flight_height;
+  block->ground_source = "assumed";
+  spdlog::warn(
+      "{}: no ground elevation given (rig \"ground_elevation\" or "
+      "--ground-elevation); assuming the ground {} m below the median "
+      "camera height",
+      source, options.assumed_flight_height);
+}
+
+// Exposures: consecutive rows at one position are one shot of the rig.
+// Returns each exposure's position.
+std::vector<Eigen::Vector3d> GroupExposures(const PriorOptions& options,
+                                            PriorBlock* block) {
+  std::vector<Eigen::Vector3d> positions;
+  for (ImagePrior& image : block->images) {
+    const Eigen::Vector3d& p = image.gnss_position;
+    if (positions.empty() ||
+        (p - positions.back()).norm() > options.exposure_merge_distance) {
+      positions.push_back(p);
+    }
+    image.exposure = static_cast<int>(positions.size()) - 1;
+  }
+  return positions;
+}
+
+// The platform's attitude from the record: its angles (of the platform, or
+// of the camera through its mount), or level along `heading` without any.
+Eigen::Matrix3d WorldFromPlatformOf(const PosRecord& r,
+                                    const Eigen::Matrix3d& platform_from_camera,
+                                    double heading) {
+  switch (r.attitude) {
+    case AttitudeKind::kNone:
+      return WorldFromPlatform(heading, 0.0, 0.0);
+    case AttitudeKind::kPlatformYpr:
+      return WorldFromPlatform(r.angles[0], r.angles[1], r.angles[2]);
+    case AttitudeKind::kCameraOpk:
+    case AttitudeKind::kCameraGimbal:
+      break;
+  }
+  // The angles give the camera itself; the platform follows from the
+  // mount, for the lever arm.
+  const Eigen::Matrix3d world_from_camera =
+      r.attitude == AttitudeKind::kCameraOpk
+          ? WorldFromCameraOpk(r.angles[0], r.angles[1], r.angles[2])
+          : WorldFromCameraGimbal(r.angles[0], r.angles[1], r.angles[2]);
+  return world_from_camera * platform_from_camera.transpose();
+}
+
+// Every image's pose (Eq. 1) and footprint; images without attitude face
+// along `headings` of their exposure.
+void PosesAndFootprints(const PosData& pos, const Rig& rig,
+                        const PriorOptions& options,
+                        const std::vector<double>& headings,
+                        PriorBlock* block) {
+  // Border rays once per rig camera: the same for all its images.
+  std::vector<std::vector<Eigen::Vector3d>> border_rays;
+  std::vector<Eigen::Matrix3d> platform_from_camera;
+  for (const auto& camera : rig.cameras) {
+    border_rays.push_back(
+        BorderRays(camera.intrinsics, options.footprint.samples_per_edge));
+    platform_from_camera.push_back(camera.PlatformFromCamera());
+  }
+  ParallelFor(
+      pos.records.size(), options.num_threads, [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) {
+          ImagePrior& image = block->images[i];
+          const RigCamera& camera = rig.cameras[image.camera];
+          const Eigen::Matrix3d& mount = platform_from_camera[image.camera];
+          image.world_from_platform = WorldFromPlatformOf(
+              pos.records[i], mount,
+              headings.empty() ? 0.0 : headings[image.exposure]);
+          image.pose =
+              RigCameraPose(image.world_from_platform, image.gnss_position,
+                            mount, camera.lever_arm);
+          image.footprint =
+              ComputeFootprint(image.pose, border_rays[image.camera],
+                               camera.intrinsics.HasDistortion(),
+                               block->ground_z, options.footprint);
+        }
+      });
+}
+
+}  // namespace
+
+PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
+                           const PriorOptions& options,
+                           const std::string& image_folder,
+                           std::optional<double> ground_from_exif) {
+  options.Check();
+  if (rig.cameras.empty()) throw InputError("the rig has no cameras");
+  PriorBlock block;
+  block.rig = rig;
+  // Cameras and (optionally) files on disk, before any computation.
+  PosData pos = RecordsOfImagesThere(pos_in, image_folder, options, &block);
+  LeaveOutFarImages(&pos, &block);
+  block.images.resize(pos.records.size());
+  for (size_t i = 0; i < pos.records.size(); ++i) {
     const PosRecord& r = pos.records[i];
     ImagePrior& image = block.images[i];
     image.name = r.image;
@@ -219,121 +363,17 @@ PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
     image.sigma_xy = r.sigma_xy;
     image.sigma_z = r.sigma_z;
   }
-
-  // Positions in a local ENU frame around the block centre.
-  if (pos.geodetic) {
-    double lat = 0, lon = 0;
-    for (const auto& r : pos.records) {
-      lat += r.position.x();
-      lon += r.position.y();
-    }
-    block.enu.emplace(lat / n, lon / n, 0.0);
-    ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
-      for (size_t i = begin; i < end; ++i) {
-        const Eigen::Vector3d& p = pos.records[i].position;
-        block.images[i].gnss_position = block.enu->ToEnu(p.x(), p.y(), p.z());
-      }
-    });
-  } else {
-    for (size_t i = 0; i < n; ++i) {
-      block.images[i].gnss_position = pos.records[i].position;
-    }
-  }
-
-  // Ground plane. With h0 = 0 an elevation maps to the same ENU z at the
-  // origin.
-  std::optional<double> ground;
-  if (options.ground_elevation) {
-    ground = options.ground_elevation;
-    block.ground_source = "option";
-  } else if (rig.ground_elevation) {
-    ground = rig.ground_elevation;
-    block.ground_source = "rig";
-  } else if (ground_from_exif) {
-    ground = ground_from_exif;
-    block.ground_source = "exif";
-  }
-  if (ground) {
-    block.ground_z =
-        block.enu
-            ? block.enu->ToEnu(block.enu->lat0(), block.enu->lon0(), *ground)
-                  .z()
-            : *ground;
-  } else {
-    std::vector<double> heights(n);
-    for (size_t i = 0; i < n; ++i)
-      heights[i] = block.images[i].gnss_position.z();
-    block.ground_z = Median(heights) - options.assumed_flight_height;
-    block.ground_source = "assumed";
-    spdlog::warn(
-        "{}: no ground elevation given (rig \"ground_elevation\" or "
-        "--ground-elevation); assuming the ground {} m below the median "
-        "camera height",
-        pos.source, options.assumed_flight_height);
-  }
-
-  // Exposures: consecutive rows at one position are one shot of the rig.
-  std::vector<Eigen::Vector3d> exposure_positions;
-  for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d& p = block.images[i].gnss_position;
-    if (i == 0 || (p - exposure_positions.back()).norm() >
-                      options.exposure_merge_distance) {
-      exposure_positions.push_back(p);
-    }
-    block.images[i].exposure = static_cast<int>(exposure_positions.size()) - 1;
-  }
-  std::vector<double> headings;
+  PlaceInEnu(pos, options, &block);
+  SetGroundPlane(options, rig, ground_from_exif, pos.source, &block);
+  const std::vector<Eigen::Vector3d> exposures =
+      GroupExposures(options, &block);
   const bool any_without_attitude = std::any_of(
       pos.records.begin(), pos.records.end(),
       [](const PosRecord& r) { return r.attitude == AttitudeKind::kNone; });
-  if (any_without_attitude) headings = HeadingsFromTrack(exposure_positions);
-
-  // Border rays once per rig camera: the same for all its images.
-  std::vector<std::vector<Eigen::Vector3d>> border_rays;
-  for (const auto& camera : rig.cameras) {
-    border_rays.push_back(
-        BorderRays(camera.intrinsics, options.footprint.samples_per_edge));
-  }
-  std::vector<Eigen::Matrix3d> platform_from_camera;
-  for (const auto& camera : rig.cameras) {
-    platform_from_camera.push_back(camera.PlatformFromCamera());
-  }
-
-  ParallelFor(n, options.num_threads, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      const PosRecord& r = pos.records[i];
-      ImagePrior& image = block.images[i];
-      const RigCamera& camera = rig.cameras[image.camera];
-      const Eigen::Matrix3d& mount = platform_from_camera[image.camera];
-      switch (r.attitude) {
-        case AttitudeKind::kNone:
-          image.world_from_platform =
-              WorldFromPlatform(headings[image.exposure], 0.0, 0.0);
-          break;
-        case AttitudeKind::kPlatformYpr:
-          image.world_from_platform =
-              WorldFromPlatform(r.angles[0], r.angles[1], r.angles[2]);
-          break;
-        case AttitudeKind::kCameraOpk:
-        case AttitudeKind::kCameraGimbal: {
-          // The angles give the camera itself; the platform follows from
-          // the mount, for the lever arm.
-          const Eigen::Matrix3d world_from_camera =
-              r.attitude == AttitudeKind::kCameraOpk
-                  ? WorldFromCameraOpk(r.angles[0], r.angles[1], r.angles[2])
-                  : WorldFromCameraGimbal(r.angles[0], r.angles[1],
-                                          r.angles[2]);
-          image.world_from_platform = world_from_camera * mount.transpose();
-          break;
-        }
-      }
-      image.pose = RigCameraPose(image.world_from_platform, image.gnss_position,
-                                 mount, camera.lever_arm);
-      image.footprint = ComputeFootprint(image.pose, border_rays[image.camera],
-                                         camera.intrinsics.HasDistortion(),
-                                         block.ground_z, options.footprint);
-    }
-  });
+  const std::vector<double> headings = any_without_attitude
+                                           ? HeadingsFromTrack(exposures)
+                                           : std::vector<double>();
+  PosesAndFootprints(pos, rig, options, headings, &block);
   return block;
 }
 

@@ -213,88 +213,90 @@ std::string GcpMap(const Json& gcp, const Reconstruction* model) {
   return svg + "</svg>";
 }
 
-}  // namespace
+// A JSON file of the workspace, or an empty object when it is not there.
+Json ReadJsonIfThere(const fs::path& path) {
+  return fs::exists(path) ? Json::parse(ReadBytes(path)) : Json::object();
+}
 
-void WriteRunReport(const std::string& workspace, const std::string& path) {
-  const fs::path ws(workspace);
-  Json summary = Json::object();
-  if (fs::exists(ws / "summary.json")) {
-    summary = Json::parse(ReadBytes(ws / "summary.json"));
+// The workspace's model, if it has one that can be read.
+std::optional<Reconstruction> ReadModelIfThere(const fs::path& ws) {
+  if (!fs::exists(ws / "sparse" / "images.txt")) return std::nullopt;
+  try {
+    return ReadColmapTextModel((ws / "sparse").string());
+  } catch (const std::exception& e) {
+    spdlog::warn("report: cannot read the model: {}", e.what());
+    return std::nullopt;
   }
-  Json pairs = Json::object();
-  if (fs::exists(ws / "pairs" / "pairs.json")) {
-    pairs = Json::parse(ReadBytes(ws / "pairs" / "pairs.json"));
-  }
-  std::optional<Reconstruction> model;
-  if (fs::exists(ws / "sparse" / "images.txt")) {
-    try {
-      model = ReadColmapTextModel((ws / "sparse").string());
-    } catch (const std::exception& e) {
-      spdlog::warn("report: cannot read the model: {}", e.what());
-    }
-  }
+}
 
-  std::string html = HtmlPageStart("obsfm report");
-  html += fmt::format("<p>Workspace: <code>{}</code></p>\n",
-                      HtmlEscape(fs::absolute(ws).string()));
+std::string TableRow(const std::string& key, const std::string& value) {
+  return fmt::format("<tr><th>{}</th><td>{}</td></tr>", HtmlEscape(key),
+                     HtmlEscape(value));
+}
 
-  // Summary table.
-  auto row = [](const std::string& k, const std::string& v) {
-    return fmt::format("<tr><th>{}</th><td>{}</td></tr>", HtmlEscape(k),
-                       HtmlEscape(v));
-  };
-  std::string table = "<table>";
-  table += row("images oriented",
-               fmt::format("{} of {}", summary.value("images_oriented", 0),
-                           summary.value("images_total", 0)));
-  table += row("points", std::to_string(summary.value("points", 0)));
-  table +=
-      row("observations", std::to_string(summary.value("observations", 0)));
-  table += row("mean track length",
-               fmt::format("{:.2f}", summary.value("mean_track_length", 0.0)));
-  table +=
-      row("reprojection RMSE",
-          fmt::format("{:.3f} px", summary.value("reprojection_rmse_px", 0.0)));
-  table +=
-      row("pair selection", fmt::format("{} ({} pairs; {} intersection tests)",
-                                        pairs.value("method", std::string("?")),
-                                        pairs.value("pairs", 0),
-                                        pairs.value("intersection_tests", 0)));
-  table +=
-      row("pairs verified", std::to_string(summary.value("pairs_verified", 0)));
-  table += row("backend", summary.value("backend", std::string("cpu")));
+// The rows from the summary's optional parts: the backends that produced
+// the features, the ground truth, the GCP errors.
+std::string OptionalSummaryRows(const Json& summary) {
+  std::string rows;
   if (summary.contains("features_backend")) {
-    // Which backend produced how many images' features.
     std::string features;
     for (const auto& [backend, images] : summary["features_backend"].items()) {
       features += fmt::format("{}{} {} images", features.empty() ? "" : ", ",
                               backend, images.get<size_t>());
     }
-    table += row("features from", features);
+    rows += TableRow("features from", features);
   }
   if (summary.contains("gt")) {
     const Json& g = summary["gt"];
-    table += row("ground truth (after a similarity)",
-                 fmt::format("centres {:.3f} m RMSE (max {:.3f} m), rotations "
-                             "{:.4f} deg RMSE",
-                             g.value("position_rmse_m", 0.0),
-                             g.value("position_max_m", 0.0),
-                             g.value("rotation_rmse_deg", 0.0)));
+    rows += TableRow("ground truth (after a similarity)",
+                     fmt::format("centres {:.3f} m RMSE (max {:.3f} m), "
+                                 "rotations {:.4f} deg RMSE",
+                                 g.value("position_rmse_m", 0.0),
+                                 g.value("position_max_m", 0.0),
+                                 g.value("rotation_rmse_deg", 0.0)));
   }
   if (summary.contains("gcp")) {
     const Json& c = summary["gcp"]["control_rmse_m"];
     const Json& k = summary["gcp"]["check_rmse_m"];
-    table += row("GCP RMSE X/Y/Z",
-                 fmt::format("control {:.3f} / {:.3f} / {:.3f} m, check {:.3f} "
-                             "/ {:.3f} / {:.3f} m",
-                             c[0].get<double>(), c[1].get<double>(),
-                             c[2].get<double>(), k[0].get<double>(),
-                             k[1].get<double>(), k[2].get<double>()));
+    rows += TableRow(
+        "GCP RMSE X/Y/Z",
+        fmt::format("control {:.3f} / {:.3f} / {:.3f} m, check {:.3f} / "
+                    "{:.3f} / {:.3f} m",
+                    c[0].get<double>(), c[1].get<double>(), c[2].get<double>(),
+                    k[0].get<double>(), k[1].get<double>(),
+                    k[2].get<double>()));
   }
-  table += "</table>\n";
-  html += "<section><h2>Summary</h2>" + table + "</section>\n";
+  return rows;
+}
 
-  // Time per stage.
+std::string SummarySection(const Json& summary, const Json& pairs) {
+  std::string table = "<table>";
+  table += TableRow("images oriented",
+                    fmt::format("{} of {}", summary.value("images_oriented", 0),
+                                summary.value("images_total", 0)));
+  table += TableRow("points", std::to_string(summary.value("points", 0)));
+  table += TableRow("observations",
+                    std::to_string(summary.value("observations", 0)));
+  table +=
+      TableRow("mean track length",
+               fmt::format("{:.2f}", summary.value("mean_track_length", 0.0)));
+  table += TableRow(
+      "reprojection RMSE",
+      fmt::format("{:.3f} px", summary.value("reprojection_rmse_px", 0.0)));
+  table += TableRow("pair selection",
+                    fmt::format("{} ({} pairs; {} intersection tests)",
+                                pairs.value("method", std::string("?")),
+                                pairs.value("pairs", 0),
+                                pairs.value("intersection_tests", 0)));
+  table += TableRow("pairs verified",
+                    std::to_string(summary.value("pairs_verified", 0)));
+  table += TableRow("backend", summary.value("backend", std::string("cpu")));
+  table += OptionalSummaryRows(summary) + "</table>\n";
+  return "<section><h2>Summary</h2>" + table + "</section>\n";
+}
+
+// Seconds per pipeline stage, then the map stage's steps.
+std::string StageTimesFigure(const Json& summary) {
   std::vector<std::pair<std::string, double>> times;
   for (const char* key : {"timings_s", "map_timings_s"}) {
     if (!summary.contains(key)) continue;
@@ -305,73 +307,110 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
            seconds.get<double>()});
     }
   }
-  if (!times.empty()) {
-    html += HtmlFigure(
-        "fig-times", "Time per stage", SvgBarChart(times, "s", "#4c78a8"),
-        "Seconds per pipeline stage, then the map stage's steps.");
-  }
+  if (times.empty()) return "";
+  return HtmlFigure("fig-times", "Time per stage",
+                    SvgBarChart(times, "s", "#4c78a8"),
+                    "Seconds per pipeline stage, then the map stage's steps.");
+}
 
-  // Footprints, match graph, weight matrix (from the pairs stage).
-  if (fs::exists(ws / "pairs" / "footprints.svg")) {
-    html +=
-        HtmlFigure("fig-footprints", "Footprints",
-                   InlineSvgFile((ws / "pairs" / "footprints.svg").string()),
-                   "Ground footprints of the prior poses, by rig camera.");
+// Footprints, match graph and weight matrix, as the pairs stage drew them.
+std::string PairFigures(const fs::path& ws, const Json& pairs) {
+  std::string html;
+  const fs::path folder = ws / "pairs";
+  if (fs::exists(folder / "footprints.svg")) {
+    html += HtmlFigure("fig-footprints", "Footprints",
+                       InlineSvgFile((folder / "footprints.svg").string()),
+                       "Ground footprints of the prior poses, by rig camera.");
   }
   std::string method = pairs.value("method", std::string());
   std::replace(method.begin(), method.end(), '-', '_');
-  if (!method.empty() &&
-      fs::exists(ws / "pairs" / ("graph_" + method + ".svg"))) {
-    html += HtmlFigure(
-        "fig-graph", "Match graph",
-        InlineSvgFile((ws / "pairs" / ("graph_" + method + ".svg")).string()),
-        "Selected pairs over the footprint centres, coloured by "
-        "edge weight.");
+  if (method.empty()) return html;
+  const fs::path graph = folder / ("graph_" + method + ".svg");
+  if (fs::exists(graph)) {
+    html +=
+        HtmlFigure("fig-graph", "Match graph", InlineSvgFile(graph.string()),
+                   "Selected pairs over the footprint centres, coloured by "
+                   "edge weight.");
   }
-  if (!method.empty() &&
-      fs::exists(ws / "pairs" / ("weights_" + method + ".png"))) {
+  const fs::path weights = folder / ("weights_" + method + ".png");
+  if (fs::exists(weights)) {
     html += HtmlFigure(
         "fig-matrix", "Adjacency and weight matrix",
         fmt::format(
             "<img alt=\"weight matrix\" src=\"data:image/png;base64,{}\">",
-            Base64(ReadBytes(ws / "pairs" / ("weights_" + method + ".png")))),
+            Base64(ReadBytes(weights))),
         "Entry (i, j): weight of the pair of images i and j; white: not "
         "selected.");
   }
+  return html;
+}
 
-  if (model) {
-    const auto errors = PerImageErrors(*model);
-    if (!errors.empty() && errors.size() <= kMaxImageBars) {
-      html += HtmlFigure("fig-residuals", "Reprojection error per image",
-                         SvgBarChart(errors, "px", "#54a24b"),
-                         "Mean reprojection error of each oriented image.");
-    } else if (!errors.empty()) {
-      // Many images: a histogram of the per-image means.
-      double top = 0;
-      for (const auto& [name, e] : errors) top = std::max(top, e);
-      constexpr int kBins = 20;
-      const double width = std::max(top, 1e-6) / kBins;
-      std::vector<std::pair<std::string, double>> bins(kBins);
-      for (int b = 0; b < kBins; ++b) {
-        bins[b].first =
-            fmt::format("{:.3f} - {:.3f} px", b * width, (b + 1) * width);
-      }
-      for (const auto& [name, e] : errors) {
-        bins[std::min(kBins - 1, static_cast<int>(e / width))].second += 1;
-      }
-      html += HtmlFigure("fig-residuals", "Reprojection error per image",
-                         SvgBarChart(bins, "images", "#54a24b"),
-                         "Histogram of the mean reprojection error of the "
-                         "oriented images.");
-    }
-    const std::string top = TopView(*model);
-    if (!top.empty()) {
-      html +=
-          HtmlFigure("fig-topview", "Points and cameras (top view)", top,
-                     "Sparse points in their colours, camera centres with "
-                     "their viewing directions (red); east right, north up.");
-    }
+// Each oriented image's mean reprojection error: bars, or a histogram of
+// them for many images.
+std::string ResidualsFigure(const Reconstruction& model) {
+  const auto errors = PerImageErrors(model);
+  if (errors.empty()) return "";
+  if (errors.size() <= kMaxImageBars) {
+    return HtmlFigure("fig-residuals", "Reprojection error per image",
+                      SvgBarChart(errors, "px", "#54a24b"),
+                      "Mean reprojection error of each oriented image.");
   }
+  double top = 0;
+  for (const auto& [name, e] : errors) top = std::max(top, e);
+  constexpr int kBins = 20;
+  const double width = std::max(top, 1e-6) / kBins;
+  std::vector<std::pair<std::string, double>> bins(kBins);
+  for (int b = 0; b < kBins; ++b) {
+    bins[b].first =
+        fmt::format("{:.3f} - {:.3f} px", b * width, (b + 1) * width);
+  }
+  for (const auto& [name, e] : errors) {
+    bins[std::min(kBins - 1, static_cast<int>(e / width))].second += 1;
+  }
+  return HtmlFigure("fig-residuals", "Reprojection error per image",
+                    SvgBarChart(bins, "images", "#54a24b"),
+                    "Histogram of the mean reprojection error of the "
+                    "oriented images.");
+}
+
+std::string ModelFigures(const Reconstruction& model) {
+  std::string html = ResidualsFigure(model);
+  const std::string top = TopView(model);
+  if (!top.empty()) {
+    html += HtmlFigure("fig-topview", "Points and cameras (top view)", top,
+                       "Sparse points in their colours, camera centres with "
+                       "their viewing directions (red); east right, north up.");
+  }
+  return html;
+}
+
+std::string UnregisteredSection(const Json& summary) {
+  if (!summary.contains("unregistered") || summary["unregistered"].empty()) {
+    return "";
+  }
+  std::string list = "<ul>";
+  for (const auto& [name, why] : summary["unregistered"].items()) {
+    list += fmt::format("<li><code>{}</code>: {}</li>", HtmlEscape(name),
+                        HtmlEscape(why.get<std::string>()));
+  }
+  return "<section><h2>Images not oriented</h2>" + list + "</ul></section>\n";
+}
+
+}  // namespace
+
+void WriteRunReport(const std::string& workspace, const std::string& path) {
+  const fs::path ws(workspace);
+  const Json summary = ReadJsonIfThere(ws / "summary.json");
+  const Json pairs = ReadJsonIfThere(ws / "pairs" / "pairs.json");
+  const std::optional<Reconstruction> model = ReadModelIfThere(ws);
+
+  std::string html = HtmlPageStart("obsfm report");
+  html += fmt::format("<p>Workspace: <code>{}</code></p>\n",
+                      HtmlEscape(fs::absolute(ws).string()));
+  html += SummarySection(summary, pairs);
+  html += StageTimesFigure(summary);
+  html += PairFigures(ws, pairs);
+  if (model) html += ModelFigures(*model);
   if (summary.contains("gcp")) {
     const std::string map = GcpMap(summary["gcp"], model ? &*model : nullptr);
     if (!map.empty()) {
@@ -380,15 +419,7 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
                          "show the horizontal residual (images minus survey).");
     }
   }
-  if (summary.contains("unregistered") && !summary["unregistered"].empty()) {
-    std::string list = "<ul>";
-    for (const auto& [name, why] : summary["unregistered"].items()) {
-      list += fmt::format("<li><code>{}</code>: {}</li>", HtmlEscape(name),
-                          HtmlEscape(why.get<std::string>()));
-    }
-    html +=
-        "<section><h2>Images not oriented</h2>" + list + "</ul></section>\n";
-  }
+  html += UnregisteredSection(summary);
   html += HtmlPageEnd();
   WriteFileAtomically(path, html);
 }

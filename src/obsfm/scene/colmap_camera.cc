@@ -34,7 +34,15 @@ CameraIntrinsics IntrinsicsFromColmap(int model, const std::vector<double>& p,
           in.p1 = p.at(6);
           in.p2 = p.at(7);
         }
-        if (m == CameraModelId::kFullOpenCv) in.k3 = p.at(8);
+        if (m == CameraModelId::kFullOpenCv) {
+          in.k3 = p.at(8);
+          // The rational model's denominator: no term of ours holds it.
+          if (p.at(9) != 0 || p.at(10) != 0 || p.at(11) != 0) {
+            throw std::runtime_error(
+                "camera model 6 (FULL_OPENCV): k4, k5, k6 (the rational "
+                "model) are not supported");
+          }
+        }
         break;
       default:
         throw std::runtime_error("camera model " + std::to_string(model) +

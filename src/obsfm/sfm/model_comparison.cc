@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "obsfm/sfm/georeference.h"
+#include "obsfm/sfm/georeferencing/georeference.h"
 
 namespace obsfm {
 namespace {

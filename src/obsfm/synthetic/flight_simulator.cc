@@ -187,7 +187,7 @@ FlightPlanOptions PaperSitePreset(const std::string& name) {
     o.seed = 2;
   } else if (name == "site3") {
     // Five Sony NEX-7: nadir 16 mm, four obliques 35 mm at 45 deg; 175 m;
-    // 75/70 % measured on the nadir images; 750 images.
+    // 75/70 % overlap of the nadir images; 750 images.
     o.rig.cameras = {SonyCamera("N", 16.0, 23.4, 15.6, 0.0, 0.0),
                      SonyCamera("F", 35.0, 23.4, 15.6, 45.0, 0.0),
                      SonyCamera("B", 35.0, 23.4, 15.6, -45.0, 0.0),

@@ -176,10 +176,9 @@ std::optional<SyntheticBlock> ExistingSyntheticBlock(
   return block;
 }
 
-SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
-                                    const std::string& folder) {
-  options.Check();
-  Timer timer;
+namespace {
+
+FlightPlanOptions FlightPlanOf(const SyntheticBlockOptions& options) {
   FlightPlanOptions plan;
   plan.rig = SyntheticRig(options);
   plan.flight_height = options.flight_height_m;
@@ -195,10 +194,146 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
   plan.sigma_xy = options.sigma_xy_m;
   plan.sigma_z = options.sigma_z_m;
   plan.sigma_attitude_deg = options.sigma_attitude_deg;
-  plan.name_prefix = "s";
   plan.seed = options.seed;
-  const SimulatedFlight flight = SimulateFlight(plan);
+  return plan;
+}
 
+// GCP sites on open ground, spread over the nadir coverage.
+std::vector<GcpSite> PlaceGcpSites(const PriorBlock& truth,
+                                   const UrbanScene& scene,
+                                   const SyntheticBlockOptions& options) {
+  std::vector<GcpSite> sites;
+  if (options.gcp_count <= 0) return sites;
+  Box2 nadir = Box2::Empty();
+  for (const ImagePrior& image : truth.images) {
+    if (image.camera == 0) nadir.Extend(image.footprint.polygon.Envelope());
+  }
+  std::mt19937_64 rng(options.seed ^ 0x6c9u);
+  std::uniform_real_distribution<double> unit(0.1, 0.9);
+  for (int tries = 0;
+       tries < 2000 && static_cast<int>(sites.size()) < options.gcp_count;
+       ++tries) {
+    const Eigen::Vector2d xy(nadir.min.x() + unit(rng) * nadir.Width(),
+                             nadir.min.y() + unit(rng) * nadir.Height());
+    if (!scene.IsOpenGround(xy, 4.0)) continue;
+    bool far = true;
+    for (const GcpSite& s : sites) {
+      far &= (s.enu.head<2>() - xy).norm() > 0.15 * nadir.Width();
+    }
+    if (!far) continue;
+    GcpSite site;
+    site.name = fmt::format("gcp{:02d}", sites.size() + 1);
+    site.enu = Eigen::Vector3d(xy.x(), xy.y(), scene.TerrainHeight(xy));
+    site.control = static_cast<int>(sites.size()) < options.gcp_control;
+    sites.push_back(site);
+  }
+  return sites;
+}
+
+// (site, pixel) of each GCP an image sees, by image.
+using GcpObservations =
+    std::vector<std::vector<std::pair<size_t, Eigen::Vector2d>>>;
+
+// Renders every image into block.images and finds the GCP sites each sees
+// (by the depth buffer; the pixel with the observation noise).
+GcpObservations RenderImages(const PriorBlock& truth, const Rig& rig,
+                             const SceneRenderer& renderer,
+                             const std::vector<GcpSite>& sites,
+                             const SyntheticBlockOptions& options,
+                             const SyntheticBlock& block) {
+  std::vector<PixelRays> rays;
+  for (const RigCamera& camera : rig.cameras) {
+    rays.push_back(PixelRays::Compute(camera.intrinsics));
+  }
+  GcpObservations seen(truth.images.size());
+  ParallelFor(
+      truth.images.size(), options.num_threads, [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) {
+          const ImagePrior& image = truth.images[i];
+          const CameraIntrinsics& camera = rig.cameras[image.camera].intrinsics;
+          std::mt19937_64 rng(options.seed * 7919 + i);
+          std::normal_distribution<double> normal(0.0, 1.0);
+          RenderOptions look;
+          look.gain = static_cast<float>(std::clamp(
+              1.0 + options.lighting_jitter * normal(rng), 0.6, 1.4));
+          look.noise_sigma = options.noise_sigma;
+          look.noise_seed = options.seed * 104729 + i;
+          look.texture_seed = static_cast<uint32_t>(options.seed);
+          const RenderedImage rendered =
+              renderer.Render(camera, rays[image.camera], image.pose, look);
+          const std::string path =
+              (fs::path(block.images) / image.name).string();
+          if (!cv::imwrite(path, rendered.image,
+                           {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality})) {
+            throw std::runtime_error(fmt::format("cannot write {}", path));
+          }
+          for (size_t g = 0; g < sites.size(); ++g) {
+            const auto pixel = SceneRenderer::VisiblePixel(
+                camera, image.pose, rendered.depth, sites[g].enu);
+            if (!pixel) continue;
+            const Eigen::Vector2d noisy =
+                *pixel + options.gcp_pixel_sigma *
+                             Eigen::Vector2d(normal(rng), normal(rng));
+            if (noisy.x() < 0 || noisy.y() < 0 || noisy.x() >= camera.width ||
+                noisy.y() >= camera.height) {
+              continue;
+            }
+            seen[i].emplace_back(g, noisy);
+          }
+        }
+      });
+  return seen;
+}
+
+// The rig file a user would have: the focal length off by rig_focal_error,
+// the distortion only with rig_distortion.
+void WriteNominalRig(Rig rig, const SyntheticBlockOptions& options,
+                     const std::string& path) {
+  for (RigCamera& camera : rig.cameras) {
+    CameraIntrinsics& k = camera.intrinsics;
+    k.focal_px *= 1.0 + options.rig_focal_error;
+    if (!options.rig_distortion) k.k1 = k.k2 = k.k3 = k.p1 = k.p2 = 0.0;
+  }
+  WriteRigFile(rig, path);
+}
+
+// gcp_list.txt (ODM's, WGS84) with the observations of the sites seen
+// twice or more (only those can be triangulated), when there are any.
+void WriteGcpList(const PriorBlock& truth, const std::vector<GcpSite>& sites,
+                  const GcpObservations& seen, const std::string& folder,
+                  SyntheticBlock* block) {
+  if (sites.empty()) return;
+  std::vector<int> views(sites.size(), 0);
+  for (const auto& image : seen) {
+    for (const auto& [g, pixel] : image) ++views[g];
+  }
+  std::string text = "WGS84\n";
+  for (size_t i = 0; i < seen.size(); ++i) {
+    for (const auto& [g, pixel] : seen[i]) {
+      if (views[g] < 2) continue;
+      const Eigen::Vector3d lat_lon_alt = truth.enu->ToGeodetic(sites[g].enu);
+      text +=
+          fmt::format("{:.9f} {:.9f} {:.4f} {:.3f} {:.3f} {} {} {}\n",
+                      lat_lon_alt.y(), lat_lon_alt.x(), lat_lon_alt.z(),
+                      pixel.x(), pixel.y(), truth.images[i].name, sites[g].name,
+                      sites[g].control ? "control" : "check");
+      ++block->num_gcp_observations;
+    }
+  }
+  for (int v : views) block->num_gcps += v >= 2;
+  if (block->num_gcps > 0) {
+    block->gcp = (fs::path(folder) / "gcp_list.txt").string();
+    WriteFileAtomically(block->gcp, text);
+  }
+}
+
+}  // namespace
+
+SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
+                                    const std::string& folder) {
+  options.Check();
+  Timer timer;
+  const SimulatedFlight flight = SimulateFlight(FlightPlanOf(options));
   // Exact poses and footprints in the truth's ENU frame: the scene's frame.
   const PriorBlock truth =
       BuildPriorBlock(flight.truth, flight.rig, PriorOptions());
@@ -215,119 +350,13 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
   block.num_triangles = static_cast<int>(scene.triangles().size());
   block.num_buildings = static_cast<int>(scene.buildings().size());
   fs::create_directories(block.images);
-
-  // GCP sites on open ground, spread over the nadir coverage.
-  std::vector<GcpSite> sites;
-  if (options.gcp_count > 0) {
-    Box2 nadir = Box2::Empty();
-    for (const ImagePrior& image : truth.images) {
-      if (image.camera == 0) nadir.Extend(image.footprint.polygon.Envelope());
-    }
-    std::mt19937_64 rng(options.seed ^ 0x6c9u);
-    std::uniform_real_distribution<double> unit(0.1, 0.9);
-    for (int tries = 0;
-         tries < 2000 && static_cast<int>(sites.size()) < options.gcp_count;
-         ++tries) {
-      const Eigen::Vector2d xy(nadir.min.x() + unit(rng) * nadir.Width(),
-                               nadir.min.y() + unit(rng) * nadir.Height());
-      if (!scene.IsOpenGround(xy, 4.0)) continue;
-      bool far = true;
-      for (const GcpSite& s : sites) {
-        far &= (s.enu.head<2>() - xy).norm() > 0.15 * nadir.Width();
-      }
-      if (!far) continue;
-      GcpSite site;
-      site.name = fmt::format("gcp{:02d}", sites.size() + 1);
-      site.enu = Eigen::Vector3d(xy.x(), xy.y(), scene.TerrainHeight(xy));
-      site.control = static_cast<int>(sites.size()) < options.gcp_control;
-      sites.push_back(site);
-    }
-  }
-
-  std::vector<PixelRays> rays;
-  for (const RigCamera& camera : flight.rig.cameras) {
-    rays.push_back(PixelRays::Compute(camera.intrinsics));
-  }
-  // GCP observations (site, pixel) by image.
-  std::vector<std::vector<std::pair<size_t, Eigen::Vector2d>>> gcp_seen(
-      truth.images.size());
-  std::vector<Eigen::Vector3d> sites_wgs84;
-  for (const GcpSite& s : sites) {
-    const Eigen::Vector3d g = truth.enu->ToGeodetic(s.enu);
-    sites_wgs84.emplace_back(g.y(), g.x(), g.z());  // lon, lat, alt
-  }
-  ParallelFor(
-      truth.images.size(), options.num_threads, [&](size_t begin, size_t end) {
-        for (size_t i = begin; i < end; ++i) {
-          const ImagePrior& image = truth.images[i];
-          const RigCamera& camera = flight.rig.cameras[image.camera];
-          std::mt19937_64 rng(options.seed * 7919 + i);
-          std::normal_distribution<double> normal(0.0, 1.0);
-          RenderOptions look;
-          look.gain = static_cast<float>(std::clamp(
-              1.0 + options.lighting_jitter * normal(rng), 0.6, 1.4));
-          look.noise_sigma = options.noise_sigma;
-          look.noise_seed = options.seed * 104729 + i;
-          look.texture_seed = static_cast<uint32_t>(options.seed);
-          const RenderedImage rendered = renderer.Render(
-              camera.intrinsics, rays[image.camera], image.pose, look);
-          const std::string path =
-              (fs::path(block.images) / image.name).string();
-          if (!cv::imwrite(path, rendered.image,
-                           {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality})) {
-            throw std::runtime_error("cannot write " + path);
-          }
-          for (size_t g = 0; g < sites.size(); ++g) {
-            const auto pixel = SceneRenderer::VisiblePixel(
-                camera.intrinsics, image.pose, rendered.depth, sites[g].enu);
-            if (!pixel) continue;
-            const Eigen::Vector2d noisy =
-                *pixel + options.gcp_pixel_sigma *
-                             Eigen::Vector2d(normal(rng), normal(rng));
-            if (noisy.x() < 0 || noisy.y() < 0 ||
-                noisy.x() >= camera.intrinsics.width ||
-                noisy.y() >= camera.intrinsics.height) {
-              continue;
-            }
-            gcp_seen[i].emplace_back(g, noisy);
-          }
-        }
-      });
-
+  const std::vector<GcpSite> sites = PlaceGcpSites(truth, scene, options);
+  const GcpObservations seen =
+      RenderImages(truth, flight.rig, renderer, sites, options, block);
   WritePosFile(flight.observed, block.pos);
   WritePosFile(flight.truth, block.truth);
-  Rig nominal = flight.rig;
-  for (RigCamera& camera : nominal.cameras) {
-    CameraIntrinsics& k = camera.intrinsics;
-    k.focal_px *= 1.0 + options.rig_focal_error;
-    if (!options.rig_distortion) k.k1 = k.k2 = k.k3 = k.p1 = k.p2 = 0.0;
-  }
-  WriteRigFile(nominal, block.rig);
-
-  if (!sites.empty()) {
-    // Only points seen twice can be triangulated.
-    std::vector<int> views(sites.size(), 0);
-    for (const auto& seen : gcp_seen) {
-      for (const auto& [g, pixel] : seen) ++views[g];
-    }
-    std::string text = "WGS84\n";
-    for (size_t i = 0; i < gcp_seen.size(); ++i) {
-      for (const auto& [g, pixel] : gcp_seen[i]) {
-        if (views[g] < 2) continue;
-        text += fmt::format("{:.9f} {:.9f} {:.4f} {:.3f} {:.3f} {} {} {}\n",
-                            sites_wgs84[g].x(), sites_wgs84[g].y(),
-                            sites_wgs84[g].z(), pixel.x(), pixel.y(),
-                            truth.images[i].name, sites[g].name,
-                            sites[g].control ? "control" : "check");
-        ++block.num_gcp_observations;
-      }
-    }
-    for (int v : views) block.num_gcps += v >= 2;
-    if (block.num_gcps > 0) {
-      block.gcp = (fs::path(folder) / "gcp_list.txt").string();
-      WriteFileAtomically(block.gcp, text);
-    }
-  }
+  WriteNominalRig(flight.rig, options, block.rig);
+  WriteGcpList(truth, sites, seen, folder, &block);
   WriteFileAtomically((fs::path(folder) / kSettingsFile).string(),
                       SyntheticBlockSettings(options) + "\n");
   // Last: its presence marks a complete block (ExistingSyntheticBlock).

@@ -1,5 +1,7 @@
 #include "obsfm/testing/synthetic_scene.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -8,8 +10,8 @@
 #include <set>
 #include <stdexcept>
 
+#include "obsfm/sfm/estimators/triangulation.h"
 #include "obsfm/sfm/model_comparison.h"
-#include "obsfm/sfm/triangulation.h"
 
 namespace obsfm {
 namespace {
@@ -62,15 +64,27 @@ void SyntheticSceneOptions::Check() const {
   }
 }
 
-SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
-  o.Check();
-  SyntheticScene scene;
-  std::mt19937 rng(o.seed);
-  std::normal_distribution<double> gauss(0, 1);
-  std::mt19937 attitude_rng(o.seed * 7919u + 13u);
-  std::normal_distribution<double> attitude_gauss(0, 1);
-  std::uniform_real_distribution<double> unit(0, 1);
+namespace {
 
+// The scene's random draws, in one order: the generators and the normal
+// distributions (which keep a second value between calls) are shared by
+// every step, so a scene depends on its seed only.
+struct Draws {
+  explicit Draws(unsigned seed) : rng(seed), attitude_rng(seed * 7919u + 13u) {}
+  std::mt19937 rng;
+  std::normal_distribution<double> gauss{0, 1};
+  std::uniform_real_distribution<double> unit{0, 1};
+  // A generator of its own for the attitude priors: the other streams'
+  // draws do not depend on them.
+  std::mt19937 attitude_rng;
+  std::normal_distribution<double> attitude_gauss{0, 1};
+};
+
+// The cameras (true intrinsics, and the priors the mapper starts from);
+// returns each camera's mount in the rig.
+std::vector<Eigen::Matrix3d> AddRig(const SyntheticSceneOptions& o,
+                                    SyntheticScene* scene_out) {
+  SyntheticScene& scene = *scene_out;
   // Rig: nadir, forward, backward, left, right (tilted 45 deg about the
   // camera's x or y axis).
   const double tilt = M_PI / 4;
@@ -105,8 +119,17 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
     prior.focal_known = true;
     scene.input.scene.cameras[id] = prior;
   }
+  return mounts;
+}
 
-  // Terrain with relief and box buildings; points on the ground and walls.
+// Terrain with relief and box buildings: the points, on the ground and on
+// the walls.
+std::vector<Eigen::Vector3d> ScenePoints(const SyntheticSceneOptions& o,
+                                         Draws& draws,
+                                         SyntheticScene* scene_out) {
+  SyntheticScene& scene = *scene_out;
+  std::mt19937& rng = draws.rng;
+  std::uniform_real_distribution<double>& unit = draws.unit;
   const double length = (o.exposures_per_strip - 1) * o.along_spacing_m;
   const double width = (o.strips - 1) * o.across_spacing_m;
   const double margin = o.flying_height_m * 1.2;
@@ -153,10 +176,26 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
   scene.block_min = {0, 0};
   scene.block_max = {length, width};
 
-  // Exposures and projections.
+  return points;
+}
+
+// Which feature of each image sees which point: image -> point -> feature.
+using PointsSeen = std::map<int64_t, std::map<size_t, uint32_t>>;
+
+// The exposures of the serpentine flight, each image's priors and its
+// noisy projections of the points.
+PointsSeen AddExposures(const SyntheticSceneOptions& o,
+                        const std::vector<Eigen::Matrix3d>& mounts,
+                        const std::vector<Eigen::Vector3d>& points,
+                        Draws& draws, SyntheticScene* scene_out) {
+  SyntheticScene& scene = *scene_out;
+  std::mt19937& rng = draws.rng;
+  std::normal_distribution<double>& gauss = draws.gauss;
+  std::mt19937& attitude_rng = draws.attitude_rng;
+  std::normal_distribution<double>& attitude_gauss = draws.attitude_gauss;
+  const double length = (o.exposures_per_strip - 1) * o.along_spacing_m;
   int64_t image_id = 1;
-  std::map<int64_t, std::map<size_t, uint32_t>>
-      seen;  // image: point -> feature
+  PointsSeen seen;
   for (int s = 0; s < o.strips; ++s) {
     for (int e = 0; e < o.exposures_per_strip; ++e) {
       const double heading = s % 2 ? M_PI : 0.0;  // serpentine
@@ -176,16 +215,15 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
         scene.true_cam_from_world[image_id] = cam_from_world;
         SfmImage image;
         image.image_id = image_id;
-        image.name = "s" + std::to_string(s) + "_e" + std::to_string(e) + "_c" +
-                     std::to_string(c) + ".jpg";
+        image.name = fmt::format("s{}_e{}_c{}.jpg", s, e, c);
         image.camera_id = static_cast<int64_t>(c) + 1;
         image.prior_center =
             center + o.gnss_sigma_m *
                          Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
         image.prior_sigma = Eigen::Vector3d::Constant(o.gnss_sigma_m);
         {
-          // A generator of its own: the scenes of the other streams stay
-          // as they were before attitude priors.
+          // From the attitude generator: the other draws do not depend on
+          // the attitude noise.
           const Eigen::Vector3d v =
               o.attitude_sigma_deg * M_PI / 180 *
               Eigen::Vector3d(attitude_gauss(attitude_rng),
@@ -216,17 +254,29 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
     }
   }
 
-  // Pairs: the shared points, a share of them replaced by wrong matches.
+  return seen;
+}
+
+std::map<int64_t, size_t> NumFeatures(const SyntheticScene& scene) {
   std::map<int64_t, size_t> num_features;
   for (const auto& [id, image] : scene.input.scene.images) {
     num_features[id] = image.points2D.size();
   }
+  return num_features;
+}
+
+// Pairs: the shared points, a share of them replaced by wrong matches.
+void AddPairs(const SyntheticSceneOptions& o, const PointsSeen& seen,
+              size_t num_points, Draws& draws, SyntheticScene* scene_out) {
+  SyntheticScene& scene = *scene_out;
+  std::mt19937& rng = draws.rng;
+  std::uniform_real_distribution<double>& unit = draws.unit;
+  const std::map<int64_t, size_t> num_features = NumFeatures(scene);
   // Who sees each point, so that only pairs sharing points are visited
   // (all image pairs took most of an hour at 5000 images). Pairs come out
   // ordered by (image_id1, image_id2), matches by point, as the draws of
   // the wrong matches need.
-  std::vector<std::vector<std::pair<int64_t, uint32_t>>> observers(
-      points.size());
+  std::vector<std::vector<std::pair<int64_t, uint32_t>>> observers(num_points);
   for (const auto& [id, features] : seen) {
     for (const auto& [p, feature] : features) {
       observers[p].push_back({id, feature});
@@ -246,15 +296,27 @@ SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
       pair.image_id2 = id2;
       pair.config = TwoViewConfig::kCalibrated;
       pair.inlier_matches = std::move(matches);
-      const uint32_t n2 = static_cast<uint32_t>(num_features[id2]);
+      const uint32_t n2 = static_cast<uint32_t>(num_features.at(id2));
       for (FeatureMatch& m : pair.inlier_matches) {
         if (unit(rng) < o.outlier_ratio) m.idx2 = rng() % n2;
       }
       scene.input.pairs.push_back(std::move(pair));
     }
   }
+}
+
+}  // namespace
+
+SyntheticScene MakeSyntheticScene(const SyntheticSceneOptions& o) {
+  o.Check();
+  SyntheticScene scene;
+  Draws draws(o.seed);
+  const std::vector<Eigen::Matrix3d> mounts = AddRig(o, &scene);
+  const std::vector<Eigen::Vector3d> points = ScenePoints(o, draws, &scene);
+  const PointsSeen seen = AddExposures(o, mounts, points, draws, &scene);
+  AddPairs(o, seen, points.size(), draws, &scene);
   scene.input.pairs = StrongestPairs(scene.input.pairs, o.pairs_per_image);
-  scene.input.tracks = BuildTracks(num_features, scene.input.pairs);
+  scene.input.tracks = BuildTracks(NumFeatures(scene), scene.input.pairs);
   return scene;
 }
 

@@ -3,8 +3,8 @@
 #include <map>
 #include <string>
 
-#include "obsfm/sfm/ground_control.h"
-#include "obsfm/sfm/incremental_mapper.h"
+#include "obsfm/sfm/georeferencing/ground_control.h"
+#include "obsfm/sfm/incremental/incremental_mapper.h"
 
 namespace obsfm {
 

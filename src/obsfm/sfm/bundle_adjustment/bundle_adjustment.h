@@ -1,0 +1,132 @@
+#pragma once
+
+#include <cstdint>
+#include <set>
+#include <string>
+
+#include "obsfm/scene/reconstruction.h"
+
+namespace obsfm {
+
+// Bundle adjustment of Eq. 9 (reprojection error with a robust loss) with
+// Ceres; beyond the paper, GNSS camera-centre priors as weighted residuals.
+struct BundleAdjustmentOptions {
+  double loss_scale_px = 1.0;  // soft-L1 loss: quadratic below, linear above
+  // Self-calibration: one intrinsics block per camera, shared by its images;
+  // any subset can be fixed.
+  bool refine_focal = true;
+  bool refine_principal_point = false;
+  bool refine_radial = true;  // k1, k2
+  bool refine_k3 = false;
+  bool refine_tangential = false;  // p1, p2
+  // Beyond COLMAP: a known focal prior (rig file, EXIF) is a soft
+  // constraint with this relative standard deviation (0: none). Over a flat,
+  // nadir block focal length and height trade off freely and BA drifts (on
+  // the Brighton images COLMAP's focal moves 25 % off); obliques and relief
+  // still override it.
+  double focal_prior_sigma = 0.05;
+  // A known distortion (a rig file's calibration) is a soft constraint too:
+  // the radial displacement's change at four radii out to the image corner,
+  // with this standard deviation in pixels (0: none). Distortion and focal
+  // length trade off along a valley a weak block cannot see across.
+  double distortion_prior_sigma_px = 1.0;
+  // Camera centres pulled to their GNSS priors (sigma from the POS file);
+  // the model must be in the priors' frame (see georeference.h).
+  bool use_position_priors = false;
+  double prior_loss_scale = 3.0;  // Huber, in sigmas
+  // Beyond the paper: the images of one exposure share one rig pose
+  // (SfmImage::exposure; cam_from_rig of the reconstruction, estimated from
+  // the images by EstimateCamFromRig), cam_from_rig fixed or refined.
+  bool rig_constraints = false;
+  bool refine_cam_from_rig = false;
+  int max_num_iterations = 100;
+  int num_threads = 0;  // 0: all cores
+  // One more thread for every this many residuals, up to num_threads.
+  int min_residuals_per_thread = 100000;
+  // Linear solver by the variable poses: DENSE_SCHUR up to this many,
+  // SPARSE_SCHUR up to the next (by default none), ITERATIVE_SCHUR above
+  // (implicit Schur complement, Schur-Jacobi preconditioner). The explicit
+  // reduced camera system costs every point its track length squared in block
+  // products, and oblique blocks have long tracks: the iterative solver
+  // reaches the same RMSE in as many iterations at a fraction of the time
+  // (tools/bench/bench_bundle_adjustment.cc). Dense stays up to a
+  // few hundred images, where the direct solve is as fast and exact.
+  int max_images_dense = 200;
+  int max_images_sparse = 200;
+
+  void Check() const;  // throws std::invalid_argument
+};
+
+// A ground control point in an absolute adjustment: its position (refined)
+// pulled to the surveyed one with these standard deviations, and its image
+// observations (pixels) as reprojection residuals.
+struct ControlPointBlock {
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+  Eigen::Vector3d known = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sigma = Eigen::Vector3d::Constant(0.02);
+  std::vector<std::pair<int64_t, Eigen::Vector2d>> observations;
+};
+
+// What a run adjusts: the poses of `variable_images` and every point they
+// observe; other images observing those points enter with fixed poses.
+// Intrinsics are refined (per the options) only when refine_intrinsics.
+struct BundleAdjustmentConfig {
+  std::set<int64_t> variable_images;
+  std::set<int64_t> constant_images;  // fixed even when listed as variable
+  bool refine_intrinsics = false;
+  // With refine_intrinsics: cameras held entirely, and cameras whose focal
+  // length alone is held (see self_calibration.h).
+  std::set<int64_t> constant_cameras;
+  std::set<int64_t> focal_held_cameras;
+  // Without position priors the gauge (7 DoF) is fixed by holding this
+  // image's pose and the largest translation component of the second.
+  int64_t gauge_image1 = -1, gauge_image2 = -1;
+  // Per point at most this many observations from images whose pose is
+  // constant (0: all). A local adjustment's points can be seen by dozens of
+  // fixed images on long tracks; a dozen fix a point as well, at a fraction
+  // of the residuals (the global adjustments use them all).
+  int max_constant_observations_per_point = 0;
+  // Points held too (0: none): those with at least this many observations
+  // from constant images that are seen by at most one variable image, or
+  // (with a focus image) not by the focus image. Rays from that many fixed
+  // images fix such a point far better than the images adjusted here, which
+  // it still constrains, at one residual an image instead of a dozen. A
+  // local adjustment around a new image (the focus) then refines that
+  // image's points and the poses around it; the neighbours' other points
+  // move in the global adjustments, which refine every point.
+  int hold_points_min_constant_observations = 0;
+  int64_t focus_image = -1;
+  // The summary's RMSEs cost two projections of every observation, which
+  // the local adjustments do not need: off, they read 0.
+  bool compute_rmse = true;
+  // Absolute adjustment with control points (three or more fix the gauge).
+  std::vector<ControlPointBlock>* control_points = nullptr;
+};
+
+// Where an adjustment's time went: building the problem (ours and Ceres'
+// preprocessor), residuals and Jacobians, and the linear solver (Schur
+// elimination and factorization or conjugate gradients); summed over runs
+// for the mapper's profile.
+struct BundleAdjustmentTimes {
+  double setup_s = 0, evaluation_s = 0, linear_solver_s = 0;
+  // Conjugate gradient steps (a direct solver counts 1 a solve).
+  size_t linear_solver_iterations = 0;
+  BundleAdjustmentTimes& operator+=(const BundleAdjustmentTimes& other);
+  std::string Report() const;
+};
+
+struct BundleAdjustmentSummary {
+  size_t images = 0, points = 0, residuals = 0;
+  double initial_rmse_px = 0, final_rmse_px = 0;
+  int iterations = 0;
+  double time_s = 0;
+  BundleAdjustmentTimes times;
+  bool converged = false;
+  std::string BriefReport() const;
+};
+
+BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
+                                     const BundleAdjustmentConfig& config,
+                                     Reconstruction* reconstruction);
+
+}  // namespace obsfm

@@ -1,0 +1,169 @@
+#include "obsfm/sfm/bundle_adjustment/reprojection_cost.h"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace obsfm {
+namespace {
+
+using RowMajor2x3 = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d s;
+  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return s;
+}
+
+// Rotation of a unit quaternion (w, v) as a matrix and applied to a point
+// by X + 2w (v x X) + 2 v x (v x X), the polynomial whose derivative we take.
+struct QuaternionRotation {
+  double w;
+  Eigen::Vector3d v;
+
+  Eigen::Vector3d Apply(const Eigen::Vector3d& X) const {
+    const Eigen::Vector3d c = v.cross(X);
+    return X + 2 * w * c + 2 * v.cross(c);
+  }
+  Eigen::Matrix3d Matrix() const {
+    return Eigen::Quaterniond(w, v.x(), v.y(), v.z()).toRotationMatrix();
+  }
+  // d Apply(X) / d(w, v): 3 x 4.
+  Eigen::Matrix<double, 3, 4> Derivative(const Eigen::Vector3d& X) const {
+    Eigen::Matrix<double, 3, 4> d;
+    d.col(0) = 2 * v.cross(X);
+    d.rightCols<3>() =
+        -2 * w * Skew(X) + 2 * (v.dot(X) * Eigen::Matrix3d::Identity() +
+                                v * X.transpose() - 2 * X * v.transpose());
+    return d;
+  }
+};
+
+// The pixel of camera-frame point x against the observation; for each
+// non-null pointer the derivatives by the intrinsics (2 x kNumCameraParams)
+// and by x (2 x 3), row-major. False (and a large residual, zero
+// derivatives) at or behind the camera.
+bool ProjectCameraPoint(const double* camera, const Eigen::Vector3d& x,
+                        const double* observed, double* residual,
+                        double* d_camera, RowMajor2x3* d_x) {
+  if (x.z() <= 1e-12) {
+    residual[0] = residual[1] = 1e6;
+    if (d_camera) Eigen::Map<Eigen::Matrix<double, 2, 8>>(d_camera).setZero();
+    return false;
+  }
+  const double a = x.x() / x.z(), b = x.y() / x.z();
+  const double f = camera[kFocal], k1 = camera[kK1], k2 = camera[kK2],
+               k3 = camera[kK3], p1 = camera[kP1], p2 = camera[kP2];
+  const double r2 = a * a + b * b;
+  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  const double xd = a * radial + 2 * p1 * a * b + p2 * (r2 + 2 * a * a);
+  const double yd = b * radial + p1 * (r2 + 2 * b * b) + 2 * p2 * a * b;
+  residual[0] = f * xd + camera[kCx] - observed[0];
+  residual[1] = f * yd + camera[kCy] - observed[1];
+
+  if (d_camera) {
+    Eigen::Map<Eigen::Matrix<double, 2, kNumCameraParams, Eigen::RowMajor>> J(
+        d_camera);
+    J.col(kFocal) << xd, yd;
+    J.col(kCx) << 1, 0;
+    J.col(kCy) << 0, 1;
+    J.col(kK1) << f * a * r2, f * b * r2;
+    J.col(kK2) << f * a * r2 * r2, f * b * r2 * r2;
+    J.col(kK3) << f * a * r2 * r2 * r2, f * b * r2 * r2 * r2;
+    J.col(kP1) << f * 2 * a * b, f * (r2 + 2 * b * b);
+    J.col(kP2) << f * (r2 + 2 * a * a), f * 2 * a * b;
+  }
+  if (!d_x) return true;
+  // Distortion, then the perspective division.
+  const double d_radial = k1 + r2 * (2 * k2 + 3 * k3 * r2);
+  const double cross = 2 * a * b * d_radial + 2 * p1 * a + 2 * p2 * b;
+  Eigen::Matrix2d distortion;
+  distortion << radial + 2 * a * a * d_radial + 2 * p1 * b + 6 * p2 * a, cross,
+      cross, radial + 2 * b * b * d_radial + 6 * p1 * b + 2 * p2 * a;
+  RowMajor2x3 division;
+  division << 1, 0, -a, 0, 1, -b;
+  *d_x = (f / x.z()) * distortion * division;
+  return true;
+}
+
+}  // namespace
+
+void EvaluateReprojection(const double* camera, const double* pose,
+                          const double* point, const double* observed,
+                          double* residual, double* d_camera, double* d_pose,
+                          double* d_point) {
+  const QuaternionRotation rotation{pose[0], {pose[1], pose[2], pose[3]}};
+  const Eigen::Vector3d X(point[0], point[1], point[2]);
+  const Eigen::Vector3d x =
+      rotation.Apply(X) + Eigen::Vector3d(pose[4], pose[5], pose[6]);
+  RowMajor2x3 d_x;
+  const bool wants_x = d_pose || d_point;
+  if (!ProjectCameraPoint(camera, x, observed, residual, d_camera,
+                          wants_x ? &d_x : nullptr)) {
+    if (d_pose) Eigen::Map<Eigen::Matrix<double, 2, 7>>(d_pose).setZero();
+    if (d_point) Eigen::Map<Eigen::Matrix<double, 2, 3>>(d_point).setZero();
+    return;
+  }
+  if (d_pose) {
+    Eigen::Map<Eigen::Matrix<double, 2, kPoseParams, Eigen::RowMajor>> J(
+        d_pose);
+    J.leftCols<4>() = d_x * rotation.Derivative(X);
+    J.rightCols<3>() = d_x;
+  }
+  if (d_point) {
+    Eigen::Map<RowMajor2x3> J(d_point);
+    J = d_x * rotation.Matrix();
+  }
+}
+
+bool ReprojectionCost::Evaluate(double const* const* parameters,
+                                double* residuals, double** jacobians) const {
+  EvaluateReprojection(
+      parameters[0], parameters[1], parameters[2], observed_.data(), residuals,
+      jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr,
+      jacobians ? jacobians[2] : nullptr);
+  return true;
+}
+
+bool FixedCameraReprojectionCost::Evaluate(double const* const* parameters,
+                                           double* residuals,
+                                           double** jacobians) const {
+  EvaluateReprojection(camera_.data(), parameters[0], parameters[1],
+                       observed_.data(), residuals, nullptr,
+                       jacobians ? jacobians[0] : nullptr,
+                       jacobians ? jacobians[1] : nullptr);
+  return true;
+}
+
+FixedPoseReprojectionCost::FixedPoseReprojectionCost(
+    double x, double y, const std::array<double, kNumCameraParams>& camera,
+    const std::array<double, kPoseParams>& pose)
+    : observed_{x, y}, camera_(camera) {
+  Eigen::Map<Eigen::Matrix3d>(rotation_.data()) =
+      Eigen::Quaterniond(pose[0], pose[1], pose[2], pose[3])
+          .normalized()
+          .toRotationMatrix();
+  translation_ = {pose[4], pose[5], pose[6]};
+}
+
+bool FixedPoseReprojectionCost::Evaluate(double const* const* parameters,
+                                         double* residuals,
+                                         double** jacobians) const {
+  const Eigen::Map<const Eigen::Matrix3d> R(rotation_.data());
+  const Eigen::Vector3d x =
+      R * Eigen::Map<const Eigen::Vector3d>(parameters[0]) +
+      Eigen::Map<const Eigen::Vector3d>(translation_.data());
+  double* d_point = jacobians ? jacobians[0] : nullptr;
+  RowMajor2x3 d_x;
+  if (!ProjectCameraPoint(camera_.data(), x, observed_.data(), residuals,
+                          nullptr, d_point ? &d_x : nullptr)) {
+    if (d_point) Eigen::Map<RowMajor2x3>(d_point).setZero();
+    return true;
+  }
+  if (d_point) {
+    Eigen::Map<RowMajor2x3> J(d_point);
+    J = d_x * R;
+  }
+  return true;
+}
+
+}  // namespace obsfm
