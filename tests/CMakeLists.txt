@@ -50,6 +50,12 @@ foreach(target IN LISTS OBSFM_FUZZ_TARGETS)
                        SKIP_RETURN_CODE 77 COST 60)
 endforeach()
 
+obsfm_add_test(tests determinism_test SRCS determinism_test.cc
+  DEPS obsfm_io obsfm_util nlohmann_json::nlohmann_json opencv_imgcodecs)
+target_compile_definitions(tests_determinism_test PRIVATE
+  OBSFM_BINARY="$<TARGET_FILE:obsfm>")
+add_dependencies(tests_determinism_test obsfm)
+
 obsfm_add_test(tests full_disk_test SRCS full_disk_test.cc DEPS obsfm_util)
 target_compile_definitions(tests_full_disk_test PRIVATE
   OBSFM_BINARY="$<TARGET_FILE:obsfm>")

@@ -4,8 +4,6 @@
 // and the stages a workspace records done.
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -32,17 +30,13 @@ inline nlohmann::json Comparable(nlohmann::json summary) {
 }
 
 // Where two summaries differ ("" when they agree): every key and value the
-// same, real numbers to 1e-9 relative (a mapping's last digits depend on
-// the order Ceres meets the blocks in, which follows their addresses).
+// same, real numbers bit for bit (the same inputs give the same model).
 inline std::string Difference(const nlohmann::json& a, const nlohmann::json& b,
                               const std::string& at) {
   if (a.is_number_float() || b.is_number_float()) {
     if (!a.is_number() || !b.is_number()) return at + ": not both numbers";
     const double x = a.get<double>(), y = b.get<double>();
-    const double scale = std::max({1.0, std::abs(x), std::abs(y)});
-    return std::abs(x - y) <= 1e-9 * scale
-               ? ""
-               : fmt::format("{}: {} against {}", at, x, y);
+    return x == y ? "" : fmt::format("{}: {} against {}", at, x, y);
   }
   if (a.type() != b.type() || a.size() != b.size()) {
     return at + ": " + a.dump().substr(0, 200) + " against " +

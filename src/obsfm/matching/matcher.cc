@@ -26,6 +26,12 @@ std::vector<TwoNearest> FlannBests(const FeatureDescriptors& queries,
   cv::Mat q, d;
   cv::eigen2cv(Eigen::MatrixXf(queries.cast<float>()), q);
   cv::eigen2cv(Eigen::MatrixXf(data.cast<float>()), d);
+  // FLANN draws its randomised trees from OpenCV's generator of this
+  // thread, whose state depends on what the thread ran before: seeded by
+  // the pair's sizes, the trees (and so the matches) do not depend on which
+  // thread, or which rank of a cluster, matched the pair.
+  cvflann::seed_random(
+      static_cast<unsigned>(queries.rows() * 2654435761u + data.rows()));
   cv::flann::Index index(d, cv::flann::KDTreeIndexParams(options.flann_trees),
                          cvflann::FLANN_DIST_L2);
   const int k = std::min<int>(2, data.rows());

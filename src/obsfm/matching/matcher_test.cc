@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <set>
+#include <thread>
 #include <tuple>
 
 #include "obsfm/feature/sift.h"
@@ -125,6 +127,34 @@ TEST(Matcher, FlannAgreesWithBruteForce) {
   }
   EXPECT_GT(shared, 0.97 * exact.size());
   EXPECT_LT(approximate.size(), 1.03 * exact.size());
+}
+
+// FLANN's trees are random: they must not depend on what the thread drew
+// before, or a pair's matches would depend on which thread (or cluster
+// rank) took it.
+TEST(Matcher, FlannMatchesDoNotDependOnTheThreadsHistory) {
+  // Named, not structured bindings: the threads' lambdas capture them.
+  const auto images = ImageAndWarp(KnownHomography());
+  const Features& a = images.first;
+  const Features& b = images.second;
+  MatchingOptions flann;
+  flann.flann_min_features = 1;
+  const auto matcher = FeatureMatcher::Create(flann);
+  FeatureMatches fresh, after_other_work;
+  std::thread([&] {
+    fresh = matcher->Match(a.descriptors, b.descriptors);
+  }).join();
+  std::thread([&] {
+    matcher->Match(b.descriptors, a.descriptors);
+    for (int i = 0; i < 1000; ++i) cv::theRNG().next();
+    after_other_work = matcher->Match(a.descriptors, b.descriptors);
+  }).join();
+  ASSERT_GT(fresh.size(), 500u);
+  ASSERT_EQ(fresh.size(), after_other_work.size());
+  for (size_t i = 0; i < fresh.size(); ++i) {
+    ASSERT_EQ(fresh[i].idx1, after_other_work[i].idx1) << i;
+    ASSERT_EQ(fresh[i].idx2, after_other_work[i].idx2) << i;
+  }
 }
 
 // A 1000 x 800 pinhole camera, f = 900 px.

@@ -111,7 +111,9 @@ void ColourPoints(const std::string& folder, Reconstruction* rec,
       const int y =
           std::clamp(int(image.points2D[i].y() * sy), 0, bgr.rows - 1);
       const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
-      sum[pid] += Eigen::Vector3d(c[2], c[1], c[0]);
+      // From zero: a default Eigen vector (map's operator[]) holds garbage.
+      sum.try_emplace(pid, Eigen::Vector3d::Zero()).first->second +=
+          Eigen::Vector3d(c[2], c[1], c[0]);
       ++count[pid];
     }
   }

@@ -7,8 +7,7 @@
 namespace obsfm {
 namespace {
 
-CameraIntrinsics Camera(double k1, double k2, double p1, double p2,
-                        double k3) {
+CameraIntrinsics Camera(double k1, double k2, double p1, double p2, double k3) {
   CameraIntrinsics in;
   in.width = 4000;
   in.height = 2250;
@@ -39,9 +38,9 @@ void ExpectSame(const CameraIntrinsics& a, const CameraIntrinsics& b) {
 TEST(ColmapCamera, ParametersAreReadInEachModelsOrder) {
   // COLMAP's orders (src/colmap/sensor/models.h): f, cx, cy[, k[, k2]] and
   // fx, fy, cx, cy[, k1, k2, p1, p2[, k3, k4, k5, k6]].
-  const CameraIntrinsics radial = IntrinsicsFromColmap(
-      static_cast<int>(CameraModelId::kRadial), {1000, 320, 240, -0.1, 0.02},
-      640, 480);
+  const CameraIntrinsics radial =
+      IntrinsicsFromColmap(static_cast<int>(CameraModelId::kRadial),
+                           {1000, 320, 240, -0.1, 0.02}, 640, 480);
   EXPECT_EQ(radial.focal_px, 1000);
   EXPECT_EQ(radial.cx, 320);
   EXPECT_EQ(radial.cy, 240);
@@ -64,9 +63,9 @@ TEST(ColmapCamera, ParametersAreReadInEachModelsOrder) {
       {900, 900, 320, 240, -0.1, 0.02, 0, 0, 0.003, 0, 0, 0}, 640, 480);
   EXPECT_EQ(full.k3, 0.003);
 
-  const CameraIntrinsics pinhole = IntrinsicsFromColmap(
-      static_cast<int>(CameraModelId::kSimplePinhole), {800, 320, 240}, 640,
-      480);
+  const CameraIntrinsics pinhole =
+      IntrinsicsFromColmap(static_cast<int>(CameraModelId::kSimplePinhole),
+                           {800, 320, 240}, 640, 480);
   EXPECT_EQ(pinhole.focal_px, 800);
   EXPECT_FALSE(pinhole.HasDistortion());
 }
@@ -107,10 +106,10 @@ TEST(ColmapCamera, TheSimplestModelHoldsTheCameraExactly) {
         Camera(-0.1, 0.02, 0, 0, 0), Camera(-0.1, 0.02, 3e-4, 1e-4, 0),
         Camera(-0.1, 0.02, 3e-4, 1e-4, 0.001)}) {
     const CameraModelId model = SimplestColmapModel(in);
-    ExpectSame(IntrinsicsFromColmap(static_cast<int>(model),
-                                    ColmapParams(model, in), in.width,
-                                    in.height),
-               in);
+    ExpectSame(
+        IntrinsicsFromColmap(static_cast<int>(model), ColmapParams(model, in),
+                             in.width, in.height),
+        in);
   }
 }
 

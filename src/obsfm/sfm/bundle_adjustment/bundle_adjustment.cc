@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <unordered_set>
 
@@ -150,24 +151,64 @@ struct DistortionPriorCost {
   double radius[kRadii];
 };
 
+// A pose's parameters: quaternion w x y z, translation.
+std::array<double, kPoseParams> PoseParams(const Rigid3d& t) {
+  const Eigen::Quaterniond q = t.rotation.normalized();
+  return {q.w(),
+          q.x(),
+          q.y(),
+          q.z(),
+          t.translation.x(),
+          t.translation.y(),
+          t.translation.z()};
+}
+
+// The parameter blocks of one adjustment in one buffer, in the order they
+// are first used. Ceres orders the blocks of an elimination group by their
+// addresses: blocks spread over the heap would make the solve's order of
+// summation, and so its last digits, depend on the heap's history (what
+// ran before in the process), where the same inputs must give the same
+// model.
+class ParameterArena {
+ public:
+  explicit ParameterArena(size_t capacity)
+      : values_(new double[capacity]), capacity_(capacity) {}
+
+  // A block holding a copy of values[0..n).
+  double* Add(const double* values, size_t n) {
+    if (used_ + n > capacity_) {
+      throw std::logic_error("bundle adjustment: parameter arena too small");
+    }
+    double* block = values_.get() + used_;
+    std::copy(values, values + n, block);
+    used_ += n;
+    return block;
+  }
+
+ private:
+  std::unique_ptr<double[]> values_;
+  size_t capacity_ = 0, used_ = 0;
+};
+
 // One parameter block a pose: the Schur eliminator then sees one camera
 // block per image (a quarter of the cells of separate rotation and
 // translation blocks) of one size, its specialised kernels.
 struct PoseBlock {
-  std::array<double, kPoseParams> params;  // quaternion w x y z, translation
+  double* params = nullptr;  // kPoseParams, in the adjustment's arena
 
-  double* data() { return params.data(); }
-  static PoseBlock From(const Rigid3d& t) {
-    const Eigen::Quaterniond q = t.rotation.normalized();
-    return {{q.w(), q.x(), q.y(), q.z(), t.translation.x(), t.translation.y(),
-             t.translation.z()}};
-  }
+  double* data() const { return params; }
   Rigid3d ToRigid() const {
     return {Eigen::Quaterniond(params[0], params[1], params[2], params[3])
                 .normalized(),
             Eigen::Vector3d(params[4], params[5], params[6])};
   }
 };
+
+std::array<double, kNumCameraParams> CameraParams(const double* block) {
+  std::array<double, kNumCameraParams> params;
+  std::copy(block, block + kNumCameraParams, params.begin());
+  return params;
+}
 
 // Rotation on the unit sphere, translation free or (scale gauge) with one
 // component held.
@@ -200,6 +241,7 @@ class BundleAdjuster {
     options_.Check();
     Timer timer;
     if (!CollectPoints()) return summary_;
+    arena_ = std::make_unique<ParameterArena>(ArenaCapacity());
     loss_ = new ceres::SoftLOneLoss(options_.loss_scale_px);
     AddPointObservations();
     AddControlPoints();
@@ -234,11 +276,24 @@ class BundleAdjuster {
     return !point_ids_.empty();
   }
 
+  // Every block this adjustment can have: its points and control points,
+  // a pose an image, exposure and rig camera, intrinsics a camera.
+  size_t ArenaCapacity() const {
+    const size_t control =
+        config_.control_points ? config_.control_points->size() : 0;
+    return 3 * (point_ids_.size() + control) +
+           kPoseParams * (2 * rec_->images.size() + rec_->cameras.size()) +
+           kNumCameraParams * rec_->cameras.size();
+  }
+
+  PoseBlock NewPose(const Rigid3d& pose) {
+    return {arena_->Add(PoseParams(pose).data(), kPoseParams)};
+  }
+
   PoseBlock& PoseOf(int64_t image_id) {
     auto [it, inserted] = poses_.try_emplace(image_id);
-    if (inserted) {
-      it->second = PoseBlock::From(rec_->images.at(image_id).cam_from_world);
-    }
+    if (inserted)
+      it->second = NewPose(rec_->images.at(image_id).cam_from_world);
     return it->second;
   }
 
@@ -251,13 +306,13 @@ class BundleAdjuster {
   std::pair<PoseBlock*, PoseBlock*> RigBlocksOf(const SfmImage& image) {
     const Rigid3d& cam_from_rig = rec_->cam_from_rig.at(image.camera_id);
     auto [c, c_new] = rig_cameras_.try_emplace(image.camera_id);
-    if (c_new) c->second = PoseBlock::From(cam_from_rig);
+    if (c_new) c->second = NewPose(cam_from_rig);
     auto [r, r_new] = rig_poses_.try_emplace(image.exposure);
     if (r_new) {
       // rig_from_world = cam_from_rig^-1 * cam_from_world.
       const Rigid3d rig_from_cam = cam_from_rig.Inverse();
       const Rigid3d& c2w = image.cam_from_world;
-      r->second = PoseBlock::From(
+      r->second = NewPose(
           {rig_from_cam.rotation * c2w.rotation,
            rig_from_cam.rotation * c2w.translation + rig_from_cam.translation});
     }
@@ -276,7 +331,9 @@ class BundleAdjuster {
     const SfmImage& image = rec_->images.at(image_id);
     auto [cam, inserted] = cameras_.try_emplace(image.camera_id);
     if (inserted) {
-      cam->second = rec_->cameras.at(image.camera_id).intrinsics.Params();
+      cam->second = arena_->Add(
+          rec_->cameras.at(image.camera_id).intrinsics.Params().data(),
+          kNumCameraParams);
     }
     if (InRig(image)) {
       auto [rig, cam_from_rig] = RigBlocksOf(image);
@@ -285,28 +342,29 @@ class BundleAdjuster {
                                           kNumCameraParams, kPoseParams,
                                           kPoseParams, 3>(
               new RigReprojectionCost(observed)),
-          loss_, cam->second.data(), rig->data(), cam_from_rig->data(), point);
+          loss_, cam->second, rig->data(), cam_from_rig->data(), point);
       return;
     }
     const bool constant_pose = HoldsPose(image);
     const bool constant_camera = !RefinesCamera(image.camera_id);
     if (constant_camera && constant_pose) {
       problem_.AddResidualBlock(
-          new FixedPoseReprojectionCost(
-              observed.x(), observed.y(), cam->second,
-              PoseBlock::From(image.cam_from_world).params),
+          new FixedPoseReprojectionCost(observed.x(), observed.y(),
+                                        CameraParams(cam->second),
+                                        PoseParams(image.cam_from_world)),
           loss_, point);
       return;
     }
     PoseBlock& pose = PoseOf(image_id);
     if (constant_camera) {
-      problem_.AddResidualBlock(new FixedCameraReprojectionCost(
-                                    observed.x(), observed.y(), cam->second),
-                                loss_, pose.data(), point);
+      problem_.AddResidualBlock(
+          new FixedCameraReprojectionCost(observed.x(), observed.y(),
+                                          CameraParams(cam->second)),
+          loss_, pose.data(), point);
       return;
     }
     problem_.AddResidualBlock(new ReprojectionCost(observed.x(), observed.y()),
-                              loss_, cam->second.data(), pose.data(), point);
+                              loss_, cam->second, pose.data(), point);
   }
 
   bool HoldsPose(const SfmImage& image) const {
@@ -342,6 +400,8 @@ class BundleAdjuster {
     const int max_constant = config_.max_constant_observations_per_point;
     for (const int64_t pid : point_ids_) {
       SfmPoint& point = rec_->mutable_point(pid);
+      double* xyz = arena_->Add(point.xyz.data(), 3);
+      point_blocks_.emplace_back(pid, xyz);
       const bool held = HoldsPoint(point);
       int constant = 0;
       for (const TrackElement& e : point.track) {
@@ -354,12 +414,11 @@ class BundleAdjuster {
           continue;
         }
         initial2_ += std::pow(rec_->ReprojectionError(point.xyz, e), 2);
-        AddObservation(e.image_id, image.points2D[e.point2D_idx],
-                       point.xyz.data());
+        AddObservation(e.image_id, image.points2D[e.point2D_idx], xyz);
         observations_.emplace_back(pid, e);
         ++summary_.residuals;
       }
-      if (held) held_points_.push_back(point.xyz.data());
+      if (held) held_points_.push_back(xyz);
     }
     for (double* xyz : held_points_) {
       // (A point seen only from held images has no residual here.)
@@ -372,10 +431,12 @@ class BundleAdjuster {
   void AddControlPoints() {
     if (!config_.control_points) return;
     for (ControlPointBlock& cp : *config_.control_points) {
+      double* xyz = arena_->Add(cp.xyz.data(), 3);
+      control_blocks_.push_back(xyz);
       bool used = false;
       for (const auto& [image_id, pixel] : cp.observations) {
         if (!rec_->images.at(image_id).registered) continue;
-        AddObservation(image_id, pixel, cp.xyz.data());
+        AddObservation(image_id, pixel, xyz);
         used = true;
       }
       if (!used) continue;
@@ -383,7 +444,7 @@ class BundleAdjuster {
       problem_.AddResidualBlock(
           new ceres::AutoDiffCostFunction<PointPriorCost, 3, 3>(
               new PointPriorCost(cp.known, cp.sigma)),
-          new ceres::HuberLoss(options_.prior_loss_scale), cp.xyz.data());
+          new ceres::HuberLoss(options_.prior_loss_scale), xyz);
     }
   }
 
@@ -485,7 +546,7 @@ class BundleAdjuster {
   void ParameterizeCameras() {
     const std::vector<int> fixed_by_options = FixedIntrinsics();
     for (auto& [camera_id, params] : cameras_) {
-      if (!problem_.HasParameterBlock(params.data())) continue;  // held fixed
+      if (!problem_.HasParameterBlock(params)) continue;  // held fixed
       std::vector<int> fixed = fixed_by_options;
       if (config_.focal_held_cameras.count(camera_id) &&
           std::find(fixed.begin(), fixed.end(), kFocal) == fixed.end()) {
@@ -494,13 +555,13 @@ class BundleAdjuster {
       if (!config_.refine_intrinsics ||
           config_.constant_cameras.count(camera_id) ||
           fixed.size() == static_cast<size_t>(kNumCameraParams)) {
-        problem_.SetParameterBlockConstant(params.data());
+        problem_.SetParameterBlockConstant(params);
         continue;
       }
-      AddIntrinsicsPriors(rec_->cameras.at(camera_id), fixed, params.data());
+      AddIntrinsicsPriors(rec_->cameras.at(camera_id), fixed, params);
       if (!fixed.empty()) {
         problem_.SetManifold(
-            params.data(), new ceres::SubsetManifold(kNumCameraParams, fixed));
+            params, new ceres::SubsetManifold(kNumCameraParams, fixed));
       }
     }
   }
@@ -536,15 +597,11 @@ class BundleAdjuster {
   // for again and again.
   std::shared_ptr<ceres::ParameterBlockOrdering> SchurOrdering() {
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    for (const int64_t pid : point_ids_) {
-      double* xyz = rec_->mutable_point(pid).xyz.data();
+    for (const auto& [pid, xyz] : point_blocks_) {
       if (problem_.HasParameterBlock(xyz)) ordering->AddElementToGroup(xyz, 0);
     }
-    if (config_.control_points) {
-      for (ControlPointBlock& cp : *config_.control_points) {
-        if (problem_.HasParameterBlock(cp.xyz.data()))
-          ordering->AddElementToGroup(cp.xyz.data(), 0);
-      }
+    for (double* xyz : control_blocks_) {
+      if (problem_.HasParameterBlock(xyz)) ordering->AddElementToGroup(xyz, 0);
     }
     auto add_rest = [&](double* block) {
       if (problem_.HasParameterBlock(block))
@@ -553,7 +610,7 @@ class BundleAdjuster {
     for (auto& [id, pose] : poses_) add_rest(pose.data());
     for (auto& [id, pose] : rig_poses_) add_rest(pose.data());
     for (auto& [id, pose] : rig_cameras_) add_rest(pose.data());
-    for (auto& [id, params] : cameras_) add_rest(params.data());
+    for (auto& [id, params] : cameras_) add_rest(params);
     return ordering;
   }
 
@@ -606,7 +663,7 @@ class BundleAdjuster {
     size_t n = 0;
     auto count = [&](const std::map<int64_t, PoseBlock>& blocks) {
       for (const auto& [id, pose] : blocks) {
-        const double* data = pose.params.data();
+        const double* data = pose.data();
         if (problem_.HasParameterBlock(data) &&
             !problem_.IsParameterBlockConstant(data))
           ++n;
@@ -637,7 +694,14 @@ class BundleAdjuster {
               cam_from_rig.translation};
     }
     for (const auto& [camera_id, params] : cameras_) {
-      rec_->cameras.at(camera_id).intrinsics.SetParams(params.data());
+      rec_->cameras.at(camera_id).intrinsics.SetParams(params);
+    }
+    for (const auto& [pid, xyz] : point_blocks_) {
+      rec_->mutable_point(pid).xyz = Eigen::Map<const Eigen::Vector3d>(xyz);
+    }
+    for (size_t i = 0; i < control_blocks_.size(); ++i) {
+      (*config_.control_points)[i].xyz =
+          Eigen::Map<const Eigen::Vector3d>(control_blocks_[i]);
     }
     // Over the observations adjusted, as the initial RMSE.
     if (!config_.compute_rmse) return;
@@ -655,9 +719,13 @@ class BundleAdjuster {
   ceres::LossFunction* loss_ = nullptr;  // owned by problem_
   BundleAdjustmentSummary summary_;
   std::unordered_set<int64_t> point_ids_;
+  std::unique_ptr<ParameterArena> arena_;
+  // The points' and control points' blocks in the arena (written back).
+  std::vector<std::pair<int64_t, double*>> point_blocks_;
+  std::vector<double*> control_blocks_;
   std::vector<double*> held_points_;
   std::map<int64_t, PoseBlock> poses_;
-  std::map<int64_t, std::array<double, kNumCameraParams>> cameras_;
+  std::map<int64_t, double*> cameras_;
   std::map<int64_t, PoseBlock> rig_poses_, rig_cameras_;
   std::map<int64_t, int64_t> rig_images_;  // image id: exposure
   std::set<int64_t> fixed_exposures_;

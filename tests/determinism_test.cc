@@ -1,0 +1,131 @@
+// The same inputs and options give the same model: `obsfm run` twice on one
+// rendered block, on two threads, writes the same bytes into sparse/ and
+// the same summary.json, times aside. The block is one whose map stage
+// repairs weak images (matching more pairs in the process), so that the
+// adjustments and the points' colours are computed after other work has
+// shaped the heap.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "obsfm/io/colmap_model.h"
+#include "obsfm/util/text_file.h"
+#include "summary_compare.h"
+#include "test_command.h"
+
+namespace fs = std::filesystem;
+
+namespace obsfm {
+namespace {
+
+const std::string kObsfm = OBSFM_BINARY;
+
+// Where two files first differ ("" when they are the same bytes).
+std::string FirstDifference(const fs::path& a, const fs::path& b) {
+  const std::string x = ReadFileBytes(a.string()),
+                    y = ReadFileBytes(b.string());
+  if (x == y) return "";
+  size_t i = 0;
+  while (i < x.size() && i < y.size() && x[i] == y[i]) ++i;
+  return fmt::format("{} and {} differ from byte {} (of {} and {})", a.string(),
+                     b.string(), i, x.size(), y.size());
+}
+
+class Determinism : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() /
+            fmt::format("obsfm_determinism_{}", getpid());
+    fs::remove_all(root_);
+    const CommandResult demo = RunCommand(
+        kObsfm +
+        " -v 0 demo --strips 2 --exposures 4 --width 640 --height 427 "
+        "--threads 2 --progress 0 --out " +
+        root_.string());
+    ASSERT_EQ(demo.code, 0) << demo.out;
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+
+  static CommandResult Run(const std::string& name) {
+    const fs::path b = root_ / "block";
+    return RunCommand(fmt::format(
+        "{} -v 0 run --progress 0 --threads 2 --images {} --pos {} --rig {} "
+        "--gcp {} --out {}",
+        kObsfm, (b / "images").string(), (b / "pos.csv").string(),
+        (b / "rig.json").string(), (b / "gcp_list.txt").string(),
+        (root_ / name).string()));
+  }
+
+  static fs::path root_;
+};
+
+fs::path Determinism::root_;
+
+TEST_F(Determinism, TwoRunsWriteTheSameModel) {
+  const CommandResult first = Run("first"), second = Run("second");
+  ASSERT_EQ(first.code, 0) << first.out;
+  ASSERT_EQ(second.code, 0) << second.out;
+  const nlohmann::json summary = nlohmann::json::parse(
+      ReadFileBytes((root_ / "first" / "summary.json").string()));
+  // The block is one the repair works on.
+  ASSERT_GT(summary["repair"]["pairs_added"].get<int>(), 0) << summary.dump();
+  for (const char* file :
+       {"cameras.txt", "images.txt", "points3D.txt", "cameras.bin",
+        "images.bin", "points3D.bin", "points.ply"}) {
+    EXPECT_EQ(FirstDifference(root_ / "first" / "sparse" / file,
+                              root_ / "second" / "sparse" / file),
+              "");
+  }
+  // Every number of the summary the same, bit for bit.
+  EXPECT_EQ(Comparable(summary).dump(),
+            Comparable(nlohmann::json::parse(ReadFileBytes(
+                           (root_ / "second" / "summary.json").string())))
+                .dump());
+}
+
+// Each point's colour is the mean (rounded) of the pixels under its
+// observations in the images: the model's own data, worked out here.
+TEST_F(Determinism, EachPointHasTheMeanColourOfItsObservations) {
+  const fs::path workspace = root_ / "workspace";
+  const Reconstruction model =
+      ReadColmapTextModel((workspace / "sparse").string());
+  std::map<int64_t, cv::Mat> images;
+  for (const auto& [id, image] : model.images) {
+    if (!image.registered) continue;
+    images[id] = cv::imread((root_ / "block" / "images" / image.name).string(),
+                            cv::IMREAD_COLOR);
+    ASSERT_FALSE(images[id].empty()) << image.name;
+  }
+  size_t wrong = 0;
+  for (const auto& [pid, point] : model.points()) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const TrackElement& e : point.track) {
+      const Eigen::Vector2d& xy =
+          model.images.at(e.image_id).points2D.at(e.point2D_idx);
+      const cv::Mat& bgr = images.at(e.image_id);
+      const cv::Vec3b c =
+          bgr.at<cv::Vec3b>(std::clamp(int(xy.y()), 0, bgr.rows - 1),
+                            std::clamp(int(xy.x()), 0, bgr.cols - 1));
+      sum += Eigen::Vector3d(c[2], c[1], c[0]);
+    }
+    const Eigen::Vector3d mean = sum / point.track.size();
+    for (int k = 0; k < 3; ++k) {
+      if (point.color[k] != std::lround(mean[k])) {
+        ++wrong;
+        break;
+      }
+    }
+  }
+  EXPECT_EQ(wrong, 0u) << "of " << model.points().size() << " points";
+}
+
+}  // namespace
+}  // namespace obsfm
