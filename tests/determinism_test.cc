@@ -54,14 +54,25 @@ class Determinism : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
 
-  static CommandResult Run(const std::string& name) {
+  static CommandResult Run(const std::string& name, int threads = 2) {
     const fs::path b = root_ / "block";
     return RunCommand(fmt::format(
-        "{} -v 0 run --progress 0 --threads 2 --images {} --pos {} --rig {} "
+        "{} -v 0 run --progress 0 --threads {} --images {} --pos {} --rig {} "
         "--gcp {} --out {}",
-        kObsfm, (b / "images").string(), (b / "pos.csv").string(),
+        kObsfm, threads, (b / "images").string(), (b / "pos.csv").string(),
         (b / "rig.json").string(), (b / "gcp_list.txt").string(),
         (root_ / name).string()));
+  }
+
+  // Run(name, threads) unless an earlier test ran it.
+  static CommandResult RunOnce(const std::string& name, int threads) {
+    if (fs::exists(root_ / name / "summary.json")) return {0, ""};
+    return Run(name, threads);
+  }
+
+  static nlohmann::json Summary(const std::string& name) {
+    return nlohmann::json::parse(
+        ReadFileBytes((root_ / name / "summary.json").string()));
   }
 
   static fs::path root_;
@@ -70,7 +81,7 @@ class Determinism : public ::testing::Test {
 fs::path Determinism::root_;
 
 TEST_F(Determinism, TwoRunsWriteTheSameModel) {
-  const CommandResult first = Run("first"), second = Run("second");
+  const CommandResult first = RunOnce("first", 2), second = Run("second");
   ASSERT_EQ(first.code, 0) << first.out;
   ASSERT_EQ(second.code, 0) << second.out;
   const nlohmann::json summary = nlohmann::json::parse(
@@ -89,6 +100,25 @@ TEST_F(Determinism, TwoRunsWriteTheSameModel) {
             Comparable(nlohmann::json::parse(ReadFileBytes(
                            (root_ / "second" / "summary.json").string())))
                 .dump());
+}
+
+// One thread against two: the same images and numbers. (Adjustments of
+// 100 000 residuals or more run Ceres on several threads, which sums in
+// another order; this block's are smaller, so it must agree bit for bit.)
+TEST_F(Determinism, OneThreadGivesTheModelOfTwo) {
+  const CommandResult one = Run("one_thread", 1), two = RunOnce("first", 2);
+  ASSERT_EQ(one.code, 0) << one.out;
+  ASSERT_EQ(two.code, 0) << two.out;
+  const nlohmann::json a = Comparable(Summary("one_thread"));
+  const nlohmann::json b = Comparable(Summary("first"));
+  EXPECT_EQ(a["images_oriented"], b["images_oriented"]);
+  EXPECT_EQ(a["unregistered"], b["unregistered"]);
+  EXPECT_EQ(a["points"], b["points"]);
+  for (const char* key : {"reprojection_rmse_px", "mean_track_length"}) {
+    const double x = a[key].get<double>(), y = b[key].get<double>();
+    EXPECT_LE(std::abs(x - y), 1e-6 * std::max(1.0, std::abs(y))) << key;
+  }
+  EXPECT_EQ(Difference(a, b, ""), "");
 }
 
 // Each point's colour is the mean (rounded) of the pixels under its
