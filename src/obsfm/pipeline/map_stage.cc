@@ -856,6 +856,11 @@ void to_json(Json& j, const CameraReport& r) {
       {"held", r.calibration.status == Status::kHeld ||
                    r.calibration.status == Status::kFocalHeld}};
   if (!r.calibration.reason.empty()) j["reason"] = r.calibration.reason;
+  if (r.calibration.wanted_focal_px > 0) {
+    j["wanted_focal_px"] = r.calibration.wanted_focal_px;
+    j["rmse_refined_px"] = r.calibration.rmse_refined_px;
+    j["rmse_held_px"] = r.calibration.rmse_held_px;
+  }
 }
 
 // The fit of the model to the GNSS priors ("gnss").

@@ -278,6 +278,10 @@ BundleAdjustmentSummary BundleAdjustWithSelfCalibration(
   if (failures.empty()) return first;
 
   // Redo from the state before, the failed cameras held.
+  std::vector<double> wanted_focal;
+  for (const Failure& f : failures) {
+    wanted_focal.push_back(rec->cameras.at(f.camera_id).intrinsics.focal_px);
+  }
   const AdjustedState refined_result(*rec, config);
   before.Restore(rec, config);
   std::vector<Status> held_status;
@@ -294,7 +298,8 @@ BundleAdjustmentSummary BundleAdjustWithSelfCalibration(
     const Failure& f = failures[i];
     const Status status =
         data_disagree ? Status::kPriorRejected : held_status[i];
-    state->cameras[f.camera_id] = {status, f.why};
+    state->cameras[f.camera_id] = {status, f.why, wanted_focal[i],
+                                   first.final_rmse_px, held.final_rmse_px};
     const std::string line =
         data_disagree
             ? fmt::format(

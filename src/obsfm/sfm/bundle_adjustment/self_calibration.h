@@ -63,6 +63,11 @@ struct CameraCalibrationState {
   };
   Status status = Status::kNotRefined;
   std::string reason;  // why held or rejected
+  // What the data wanted when the camera was last held or its prior
+  // rejected: the refined focal length, and the adjustment's RMSE with the
+  // camera refined and held (0: never so).
+  double wanted_focal_px = 0;
+  double rmse_refined_px = 0, rmse_held_px = 0;
 };
 
 struct SelfCalibrationState {

@@ -37,15 +37,15 @@ TEST(SelfCalibration, RadialDistortionMustNotFoldBeforeTheCorner) {
   EXPECT_TRUE(RadialDistortionIsMonotonic(factory));
 }
 
-TEST(SelfCalibration, TheIssuesRunawayIsCaughtByTheFocalBound) {
+TEST(SelfCalibration, ARunawayWithAMonotonicCurveIsCaughtByTheFocalBound) {
   SfmCamera camera;
   camera.prior = Camera(1200, 900, 935);
   camera.focal_known = true;
   camera.intrinsics = camera.prior;
   EXPECT_EQ(ImplausibleIntrinsics(camera, 0.1, true), "");
-  // The reported runaway: f 2134, k1 1.67, k2 -7.8 (k3 held at 0.402). Its
-  // distortion is still monotonic out to the corner (r = 0.351: 1.03), so
-  // only the focal bound catches it.
+  // A runaway seen on a real block: f 2134, k1 1.67, k2 -7.8 (k3 held at
+  // 0.402). Its distortion is still monotonic out to the corner (r = 0.351:
+  // 1.03), so only the focal bound catches it.
   camera.intrinsics.focal_px = 2134;
   camera.intrinsics.k1 = 1.67;
   camera.intrinsics.k2 = -7.8;
@@ -138,7 +138,11 @@ TEST(SelfCalibration, NoDataMoveAFocalPastTheHardBound) {
   ASSERT_EQ(state.events.size(), m.rec.cameras.size());
   for (const auto& [id, camera] : m.rec.cameras) {
     EXPECT_DOUBLE_EQ(camera.intrinsics.focal_px, camera.prior.focal_px) << id;
-    EXPECT_EQ(state.cameras.at(id).status, Status::kFocalHeld) << id;
+    const CameraCalibrationState& s = state.cameras.at(id);
+    EXPECT_EQ(s.status, Status::kFocalHeld) << id;
+    // What the data wanted: the true focal length, at a lower RMSE.
+    EXPECT_NEAR(s.wanted_focal_px, 800, 0.01 * 800) << id;
+    EXPECT_GT(s.rmse_held_px, 2 * s.rmse_refined_px) << id;
   }
   EXPECT_EQ(state.events[0].find("the prior is wrong"), std::string::npos)
       << state.events[0];
