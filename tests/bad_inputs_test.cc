@@ -620,6 +620,9 @@ std::vector<Row> FeatureRows() {
            "UPDATE images SET camera_id = 1"),
       blob("match: a camera of 0 x 0 px", "UPDATE cameras SET width = 0",
            "db.db: camera 1 is 0 x 360 px", "UPDATE cameras SET width = 640"),
+      blob("match: a camera model obsfm cannot hold",
+           "UPDATE cameras SET model = 5", "db.db: camera 1: camera model 5",
+           "UPDATE cameras SET model = 2"),
       Row{"extract: other settings than the database's features",
           WithPairs(Folder("", "")), kExtract + " --max-features 100", 2,
           "db.db: its features were extracted with other settings "

@@ -84,8 +84,7 @@ TEST_F(Determinism, TwoRunsWriteTheSameModel) {
   const CommandResult first = RunOnce("first", 2), second = Run("second");
   ASSERT_EQ(first.code, 0) << first.out;
   ASSERT_EQ(second.code, 0) << second.out;
-  const nlohmann::json summary = nlohmann::json::parse(
-      ReadFileBytes((root_ / "first" / "summary.json").string()));
+  const nlohmann::json summary = Summary("first");
   // The block is one the repair works on.
   ASSERT_GT(summary["repair"]["pairs_added"].get<int>(), 0) << summary.dump();
   for (const char* file :
@@ -96,10 +95,7 @@ TEST_F(Determinism, TwoRunsWriteTheSameModel) {
               "");
   }
   // Every number of the summary the same, bit for bit.
-  EXPECT_EQ(Comparable(summary).dump(),
-            Comparable(nlohmann::json::parse(ReadFileBytes(
-                           (root_ / "second" / "summary.json").string())))
-                .dump());
+  EXPECT_EQ(Comparable(summary).dump(), Comparable(Summary("second")).dump());
 }
 
 // One thread against two: the same images and numbers. (Adjustments of

@@ -50,22 +50,24 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
       ->check(CheckedBy(&MatchingOptions::flann_min_features));
   cmd->add_flag(
       "--no-watermark-test",
-      [options](int64_t) { options->verification.detect_watermark = false; },
+      [options](int64_t) {
+        options->pair.verification.detect_watermark = false;
+      },
       "do not mark pairs matched only by a border translation as WATERMARK");
-  cmd->add_option("--max-error", options->verification.max_error,
+  cmd->add_option("--max-error", options->pair.verification.max_error,
                   "RANSAC threshold, pixels")
       ->capture_default_str()
       ->check(CheckedBy(&VerificationOptions::max_error));
-  cmd->add_option("--min-inliers", options->verification.min_num_inliers,
+  cmd->add_option("--min-inliers", options->pair.verification.min_num_inliers,
                   "verified pairs need this many inliers")
       ->capture_default_str()
       ->check(CheckedBy(&VerificationOptions::min_num_inliers));
-  cmd->add_flag("--guided", options->guided_by_priors,
+  cmd->add_flag("--guided", options->pair.guided_by_priors,
                 "only candidates near the epipolar lines of the prior poses");
-  cmd->add_option("--guided-max-angle", options->guided_max_angle_deg,
+  cmd->add_option("--guided-max-angle", options->pair.guided_max_angle_deg,
                   "half-width of the epipolar band, degrees")
       ->capture_default_str()
-      ->check(CheckedBy(&MatchStageOptions::guided_max_angle_deg));
+      ->check(CheckedBy(&PairMatchingOptions::guided_max_angle_deg));
   AddThreadsFlag(cmd, options->num_threads);
   cmd->callback([&run, database, pairs, compute, options, cluster] {
     run = [database, pairs, compute, options, cluster]() {
@@ -87,7 +89,7 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
       fmt::print("pairs: {} ({} matched now, {} already done), {} verified{}\n",
                  s.pairs_total, s.pairs_matched, s.pairs_already_done,
                  s.pairs_verified,
-                 options->guided_by_priors
+                 options->pair.guided_by_priors
                      ? fmt::format(", {} guided by prior poses", s.pairs_guided)
                      : std::string());
       fmt::print(

@@ -813,9 +813,15 @@ void DatabaseTransaction::Commit() {
   done_ = true;
 }
 
-CameraIntrinsics IntrinsicsOf(const DbCamera& camera) {
-  return IntrinsicsFromColmap(camera.model, camera.params, camera.width,
-                              camera.height);
+CameraIntrinsics IntrinsicsOf(const DbCamera& camera,
+                              const std::string& database_path) {
+  try {
+    return IntrinsicsFromColmap(camera.model, camera.params, camera.width,
+                                camera.height);
+  } catch (const std::runtime_error& e) {
+    throw InputError(database_path, 0,
+                     fmt::format("camera {}: {}", camera.camera_id, e.what()));
+  }
 }
 
 }  // namespace obsfm

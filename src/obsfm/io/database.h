@@ -167,8 +167,11 @@ class Database {
   std::string path_;
 };
 
-// The intrinsics of a database camera (IntrinsicsFromColmap).
-CameraIntrinsics IntrinsicsOf(const DbCamera& camera);
+// The intrinsics of a database camera (IntrinsicsFromColmap); a camera
+// model or parameters obsfm cannot hold are an InputError naming the
+// database and the camera.
+CameraIntrinsics IntrinsicsOf(const DbCamera& camera,
+                              const std::string& database_path);
 
 // RAII transaction: commits in Commit(), rolls back when destroyed without.
 class DatabaseTransaction {

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <stdexcept>
 
 #include "obsfm/util/timer.h"
 
@@ -49,6 +50,13 @@ std::shared_ptr<const ImageFeatures> MakeImageFeatures(
     }
   }
   return f;
+}
+
+void PairMatchingOptions::Check() const {
+  verification.Check();
+  if (!(guided_max_angle_deg > 0 && guided_max_angle_deg < 90)) {
+    throw std::invalid_argument("guided_max_angle_deg must lie in (0, 90)");
+  }
 }
 
 std::vector<MatchedPair> MatchAndVerify(

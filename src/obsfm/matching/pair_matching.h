@@ -36,11 +36,17 @@ std::shared_ptr<const ImageFeatures> MakeImageFeatures(
     const std::optional<CameraPose>& prior);
 
 // How a pair is verified and whether its candidates are held to the
-// epipolar band of the prior poses (MatchStageOptions documents each).
+// epipolar band of the prior poses.
 struct PairMatchingOptions {
   VerificationOptions verification;
+  // Beyond the paper: restrict candidates to the epipolar band of the prior
+  // poses (database prior_q/prior_t); pairs without priors, or with camera
+  // centres closer than 1 cm, are matched unguided. Off by default: attitude
+  // priors can be wrong (see the Brighton Beach images rotated by 180 deg).
   bool guided_by_priors = false;
-  double guided_max_angle_deg = 3.0;
+  double guided_max_angle_deg = 3.0;  // half-width of the band
+
+  void Check() const;  // throws std::invalid_argument
 };
 
 struct PairResult {

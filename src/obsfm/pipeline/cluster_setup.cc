@@ -10,7 +10,7 @@ WorkerSetup ClusterWorkerSetup(const ImageReadOptions& image,
   setup.image = image;
   setup.sift = extraction.sift;
   setup.matcher = matching.matching;
-  setup.pair_matching = matching.PairMatching();
+  setup.pair_matching = matching.pair;
   setup.num_threads = num_threads;
   setup.memory_budget_bytes = extraction.memory_budget_bytes;
   setup.settings =

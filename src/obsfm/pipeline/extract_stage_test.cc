@@ -109,7 +109,8 @@ TEST_F(ExtractStageTest, CamerasAndPriorsFromRigAndPos) {
   input.pos_path = (dir_ / "pos.csv").string();
   input.rig_path = (dir_ / "rig.json").string();
   const std::string db_path = (dir_ / "database.db").string();
-  const ExtractionSummary s = ExtractFeatures(input, db_path, {});
+  const ExtractionOptions defaults;
+  const ExtractionSummary s = ExtractFeatures(input, db_path, defaults);
   EXPECT_EQ(s.images_extracted, 3u);
   const Database db = Database::Open(db_path);
   const auto cameras = db.ReadCameras();
@@ -138,8 +139,9 @@ TEST_F(ExtractStageTest, BadImagesAreSkippedAndListed) {
               cv::Mat(100, 120, CV_8UC3, cv::Scalar(90, 90, 90)));
   PriorsInput input;
   input.image_folder = (dir_ / "images").string();
+  const ExtractionOptions defaults;
   const ExtractionSummary s =
-      ExtractFeatures(input, (dir_ / "database.db").string(), {});
+      ExtractFeatures(input, (dir_ / "database.db").string(), defaults);
   // No GPS in the PNGs: no priors; cameras from EXIF or defaults.
   EXPECT_FALSE(s.priors);
   EXPECT_EQ(s.images_total, 5u);      // the truncated file is not an image

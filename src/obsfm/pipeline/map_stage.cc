@@ -84,8 +84,12 @@ void ExportInCrs(const Reconstruction& rec, const Eigen::Vector2d& origin,
 // read are added to `unread` (their observations give no colour).
 void ColourPoints(const std::string& folder, Reconstruction* rec,
                   std::set<std::string>* unread) {
-  std::map<int64_t, Eigen::Vector3d> sum;
-  std::map<int64_t, int> count;
+  // Per point: the sum of its observations' colours and how many.
+  struct ColourSum {
+    Eigen::Vector3d rgb = Eigen::Vector3d::Zero();
+    int count = 0;
+  };
+  std::map<int64_t, ColourSum> sums;
   for (const int64_t id : rec->RegisteredImageIds()) {
     const SfmImage& image = rec->images.at(id);
     if (!IsConfinedName(image.name)) {
@@ -111,14 +115,13 @@ void ColourPoints(const std::string& folder, Reconstruction* rec,
       const int y =
           std::clamp(int(image.points2D[i].y() * sy), 0, bgr.rows - 1);
       const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
-      // From zero: a default Eigen vector (map's operator[]) holds garbage.
-      sum.try_emplace(pid, Eigen::Vector3d::Zero()).first->second +=
-          Eigen::Vector3d(c[2], c[1], c[0]);
-      ++count[pid];
+      ColourSum& s = sums[pid];
+      s.rgb += Eigen::Vector3d(c[2], c[1], c[0]);
+      ++s.count;
     }
   }
-  for (const auto& [pid, s] : sum) {
-    const Eigen::Vector3d mean = s / count[pid];
+  for (const auto& [pid, s] : sums) {
+    const Eigen::Vector3d mean = s.rgb / s.count;
     for (int c = 0; c < 3; ++c) {
       rec->mutable_point(pid).color[c] =
           static_cast<uint8_t>(std::lround(std::clamp(mean[c], 0.0, 255.0)));

@@ -53,7 +53,7 @@ MapperInput LoadMapperInput(const Database& db,
   for (const DbCamera& c : db.ReadCameras()) {
     SfmCamera camera;
     camera.camera_id = c.camera_id;
-    camera.intrinsics = IntrinsicsOf(c);
+    camera.intrinsics = IntrinsicsOf(c, db.path());
     camera.prior = camera.intrinsics;
     camera.focal_known = c.prior_focal_length;
     camera.distortion_known = camera.intrinsics.HasDistortion();

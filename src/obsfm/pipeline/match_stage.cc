@@ -66,8 +66,8 @@ class FeatureCache {
     const DbCamera& camera = cameras_.at(camera_of_.at(image_id));
     const auto prior = priors_.find(image_id);
     auto features = MakeImageFeatures(
-        std::move(keypoints), std::move(descriptors), IntrinsicsOf(camera),
-        camera.prior_focal_length,
+        std::move(keypoints), std::move(descriptors),
+        IntrinsicsOf(camera, db_.path()), camera.prior_focal_length,
         prior != priors_.end() ? std::optional<CameraPose>(prior->second)
                                : std::nullopt);
     std::lock_guard<std::mutex> lock(mutex_);
@@ -141,31 +141,25 @@ class FeaturelessImages {
 
 std::string MatchingSettings(const MatchStageOptions& m) {
   const MatchingOptions& a = m.matching;
-  const VerificationOptions& v = m.verification;
+  const VerificationOptions& v = m.pair.verification;
   return fmt::format(
       "ratio {} distance {} cross_check {} max_matches {} flann {} {} {} "
       "guided {} {} error {} confidence {} trials {} min_inliers {} "
       "min_ratio {} h_ratio {} e_f_ratio {} watermark {} {} {} {}",
       a.max_ratio, a.max_distance, a.cross_check, a.max_num_matches,
-      a.flann_min_features, a.flann_trees, a.flann_checks, m.guided_by_priors,
-      m.guided_max_angle_deg, v.max_error, v.confidence, v.max_num_trials,
-      v.min_num_inliers, v.min_inlier_ratio, v.max_h_inlier_ratio,
-      v.min_e_f_inlier_ratio, v.detect_watermark, v.watermark_border_size,
-      v.watermark_min_inlier_ratio, v.watermark_max_shift);
-}
-
-PairMatchingOptions MatchStageOptions::PairMatching() const {
-  return {verification, guided_by_priors, guided_max_angle_deg};
+      a.flann_min_features, a.flann_trees, a.flann_checks,
+      m.pair.guided_by_priors, m.pair.guided_max_angle_deg, v.max_error,
+      v.confidence, v.max_num_trials, v.min_num_inliers, v.min_inlier_ratio,
+      v.max_h_inlier_ratio, v.min_e_f_inlier_ratio, v.detect_watermark,
+      v.watermark_border_size, v.watermark_min_inlier_ratio,
+      v.watermark_max_shift);
 }
 
 void MatchStageOptions::Check() const {
   matching.Check();
-  verification.Check();
+  pair.Check();
   if (batch_size < 1 || cluster_batch_pairs < 1) {
     throw std::invalid_argument("batch_size and cluster_batch_pairs >= 1");
-  }
-  if (!(guided_max_angle_deg > 0 && guided_max_angle_deg < 90)) {
-    throw std::invalid_argument("guided_max_angle_deg must lie in (0, 90)");
   }
 }
 
@@ -235,7 +229,6 @@ MatchSummary MatchPairList(
   // A distributed run's matchers are the workers'.
   const auto matcher =
       options.workers ? nullptr : FeatureMatcher::Create(options.matching);
-  const PairMatchingOptions pair_matching = options.PairMatching();
   MatchSummary summary;
   if (matcher) summary.backend = BackendName(matcher->backend());
   summary.pairs_total = pairs.size();
@@ -325,7 +318,7 @@ MatchSummary MatchPairList(
           [&](size_t k) {
             const size_t begin = k * batch;
             const size_t end = std::min(todo.size(), begin + batch);
-            return MatchAndVerify(*matcher, features, pair_matching,
+            return MatchAndVerify(*matcher, features, options.pair,
                                   {todo.begin() + begin, todo.begin() + end});
           },
           [&](size_t, std::vector<MatchedPair>& results) {

@@ -18,16 +18,10 @@ class WorkerLinks;
 
 struct MatchStageOptions {
   MatchingOptions matching;
-  VerificationOptions verification;
-  int num_threads = 0;  // pairs matched at once (0 = all cores)
-  int batch_size = 32;  // pairs committed in one transaction
-  // Beyond the paper: restrict candidates to the epipolar band of the prior
-  // poses (database prior_q/prior_t); pairs without priors, or with camera
-  // centres closer than 1 cm, are matched unguided. Off by default: attitude
-  // priors can be wrong (see the Brighton Beach images rotated by 180 deg).
-  bool guided_by_priors = false;
-  double guided_max_angle_deg = 3.0;  // half-width of the band
-  ProgressCallback progress;          // (pairs done, pairs to do) of this run
+  PairMatchingOptions pair;   // verification, guidance by the prior poses
+  int num_threads = 0;        // pairs matched at once (0 = all cores)
+  int batch_size = 32;        // pairs committed in one transaction
+  ProgressCallback progress;  // (pairs done, pairs to do) of this run
   // A distributed run's workers (cluster/links.h), which then match and
   // verify every pair (this process writes the database); none: here.
   WorkerLinks* workers = nullptr;
@@ -35,8 +29,7 @@ struct MatchStageOptions {
   // small enough to spread, large enough for full GPU matcher calls.
   int cluster_batch_pairs = 8;
 
-  PairMatchingOptions PairMatching() const;  // what each pair needs of these
-  void Check() const;                        // throws std::invalid_argument
+  void Check() const;  // throws std::invalid_argument
 };
 
 // The matching and verification settings the stored pairs depend on, as

@@ -61,7 +61,7 @@ void ExpectInliersFitTheirModel(const Database& db, int64_t id1, int64_t id2) {
   const FeatureKeypoints k1 = db.ReadKeypoints(id1), k2 = db.ReadKeypoints(id2);
   std::map<int64_t, CameraIntrinsics> cameras;
   for (const DbCamera& c : db.ReadCameras()) {
-    cameras[c.camera_id] = IntrinsicsOf(c);
+    cameras[c.camera_id] = IntrinsicsOf(c, db.path());
   }
   const CameraIntrinsics& c1 = cameras.at(db.ReadImages()[id1 - 1].camera_id);
   const CameraIntrinsics& c2 = cameras.at(db.ReadImages()[id2 - 1].camera_id);
