@@ -98,15 +98,21 @@ TEST_F(RunKillTest, KilledInEveryStageTheRerunsEndAsAnUninterruptedRun) {
     // drawn within the stage's reference time.
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::minutes(5);
+    // A run that ends first (done, or failed) ends the wait at once.
+    int status = 0;
+    bool ended = false;
     while (k > 0 && !DoneStages(workspace).count(kStages[k - 1]) &&
-           std::chrono::steady_clock::now() < deadline) {
+           std::chrono::steady_clock::now() < deadline &&
+           !(ended = waitpid(pid, &status, WNOHANG) == pid)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
-    const int delay_ms = hittable ? static_cast<int>(seconds * 500) : 0;
+    const int delay_ms =
+        hittable && !ended ? static_cast<int>(seconds * 500) : 0;
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
-    ::kill(pid, SIGKILL);
-    int status = 0;
-    waitpid(pid, &status, 0);
+    if (!ended) {
+      ::kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+    }
     const bool killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
     const bool in_stage = killed && !DoneStages(workspace).count(stage);
     std::printf("stage %s (%.2f s in the reference): killed %d ms in%s\n",
