@@ -281,6 +281,18 @@ std::vector<Row> RigRows() {
           "{\"cameras\": [{" + camera +
               ", \"focal_px\": 500, \"mount\": {\"pitch\": \"down\"}}]}",
           "r.json:1:"),
+      rig("rig readout -5 ms",
+          "{\"cameras\": [{" + camera +
+              ", \"focal_px\": 500,\n \"readout_ms\": -5}]}",
+          "r.json:2: \"readout_ms\" must lie in [0, 1000] ms"),
+      rig("rig readout 5 s",
+          "{\"cameras\": [{" + camera +
+              ", \"focal_px\": 500, \"readout_ms\": 5000}]}",
+          "r.json:1: \"readout_ms\" must lie in [0, 1000] ms"),
+      rig("rig readout 1e400",
+          "{\"cameras\": [{" + camera +
+              ", \"focal_px\": 500,\n\n \"readout_ms\": 1e400}]}",
+          "r.json:3: invalid JSON: number overflow"),
       Row{"rig missing", {{"p.csv", kPos}}, kPairs, 2, "r.json", "out"},
       Row{"rig is a folder",
           {{"p.csv", kPos}, {"r.json/x", ""}},
@@ -430,6 +442,10 @@ std::vector<Row> CliRows() {
           "map --images {d}/img --database {d}/db.db --out {d}/out "
           "--refine-rig",
           2, "--refine-rig requires --rig-constraints", "out"},
+      Row{"map --rolling-shutter sideways", WithDb(Folder("", "")),
+          "map --images {d}/img --database {d}/db.db --out {d}/out "
+          "--rolling-shutter sideways",
+          2, "--rolling-shutter", "out"},
       Row{"map --rig-constraints without a rig", WithDb(Folder("", "")),
           "map --images {d}/img --database {d}/db.db --out {d}/out "
           "--rig-constraints",
@@ -635,6 +651,11 @@ std::vector<Row> FeatureRows() {
           [](const fs::path& d) {
             Obsfm(d, "run --images {d}/img --out {d}/ws");
           }},
+      Row{"map: a camera readout that does not parse", FiveImages(), kMap, 2,
+          "db.db: obsfm_camera_readouts: camera 1 has readout \"-0.01 table\"",
+          "out/summary.json",
+          Extracted("UPDATE obsfm_camera_readouts SET readout = '-0.01 table'",
+                    true, "extract --images {d}/img --database {d}/db.db")},
       Row{"map: two-view geometry rows past its blob", FiveImages(), kMap, 2,
           "db.db: two-view geometry of images 1 and 3: rows=", "",
           Extracted("UPDATE two_view_geometries SET rows = rows + 7 WHERE "

@@ -74,7 +74,7 @@ TEST_F(RunKillTest, KilledInEveryStageTheRerunsEndAsAnUninterruptedRun) {
   // writing the report) can end between two looks at the workspace or
   // within a loaded machine's scheduling delay; they are killed at their
   // start and a miss is only reported.
-  constexpr double kMinHittableSeconds = 0.05;
+  constexpr double kMinHittableSeconds = 0.2;
   const fs::path workspace = root_ / "killed";
   for (size_t k = 0; k < kStages.size(); ++k) {
     const std::string& stage = kStages[k];

@@ -1,6 +1,6 @@
 // Renders a synthetic oblique five-camera block with ground truth:
 // images/, pos.csv (noisy), rig.json (nominal), truth.csv, truth_rig.json,
-// gcp_list.txt.
+// gcp_list.txt; truth_motion.csv with a rolling shutter (--readout-ms).
 //   obsfm_render_block --out /tmp/block --strips 3 --exposures 6
 #include <fmt/format.h>
 
@@ -43,6 +43,15 @@ int main(int argc, char** argv) {
   app.add_flag("--rig-distortion", o.rig_distortion,
                "the rig file carries the true distortion (factory "
                "calibration)");
+  app.add_option("--readout-ms", o.readout_ms,
+                 "rolling shutter: the frame readout time (0: global shutter)")
+      ->capture_default_str();
+  app.add_option("--ground-speed", o.ground_speed_m_s,
+                 "with a rolling shutter: the speed along the strips, m/s")
+      ->capture_default_str();
+  app.add_option("--turn-rate", o.turn_rate_deg_s,
+                 "with a rolling shutter: the turn rate sigma, deg/s")
+      ->capture_default_str();
   app.add_option("--noise", o.noise_sigma, "sensor noise, grey levels")
       ->capture_default_str();
   app.add_option("--lighting-jitter", o.lighting_jitter)->capture_default_str();

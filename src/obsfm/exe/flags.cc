@@ -263,6 +263,20 @@ void AddMapperKindFlag(CLI::App* cmd, MapStageOptions& map) {
       ->default_str("incremental");
 }
 
+void AddRollingShutterFlag(CLI::App* cmd, MapStageOptions& map) {
+  cmd->add_option_function<std::string>(
+         "--rolling-shutter",
+         [&map](const std::string& mode) {
+           map.rolling_shutter = *RollingShutterModeFromName(mode);
+         },
+         "auto: model the rolling shutter of every camera with a readout "
+         "time (rig file readout_ms, XMP Camera:LineReadoutTime, the "
+         "camera table); on: require one for every camera; off: model all "
+         "as global shutters")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->default_str("auto");
+}
+
 void AddRepairFlags(CLI::App* cmd, RepairOptions& r) {
   cmd->add_flag("!--no-repair", r.enabled,
                 "no extra pairs matched for weakly registered images");

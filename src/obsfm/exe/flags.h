@@ -156,6 +156,8 @@ void MakeOutputFolder(const std::string& out, const std::string& allowed = "");
 
 // --mapper incremental|global (map, run).
 void AddMapperKindFlag(CLI::App* cmd, MapStageOptions& map);
+// --rolling-shutter auto|on|off.
+void AddRollingShutterFlag(CLI::App* cmd, MapStageOptions& map);
 
 // Self-calibration of the mapper (map, run): what is refined, the priors
 // and the bounds that keep the intrinsics physical.

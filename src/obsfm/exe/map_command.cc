@@ -176,6 +176,7 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   AddGcpSigmaFlags(cmd, options->ground_control);
   AddIncrementalMapperFlags(cmd, options->mapper);
   AddMapperKindFlag(cmd, *options);
+  AddRollingShutterFlag(cmd, *options);
   AddSelfCalibrationFlags(cmd, options->mapper);
   AddRepairFlags(cmd, options->repair);
   cmd->add_flag(

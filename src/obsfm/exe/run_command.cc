@@ -41,6 +41,7 @@ void AddRunCommand(CLI::App& app, std::function<int()>& run,
       ->check(CheckedBy(&RunOptions::max_images_without_priors));
   flags->Add(cmd, *o);
   AddMapperKindFlag(cmd, o->map);
+  AddRollingShutterFlag(cmd, o->map);
   AddSelfCalibrationFlags(cmd, o->map.mapper);
   AddRepairFlags(cmd, o->map.repair);
   AddTruthFlags(cmd, o->truth, o->truth_rig);

@@ -14,6 +14,35 @@
 
 namespace obsfm {
 
+void WriteRollingShutterMotions(const Reconstruction& rec,
+                                const std::string& folder) {
+  const std::filesystem::path path =
+      std::filesystem::path(folder) / "rolling_shutter.txt";
+  std::string text =
+      "# Rolling-shutter images, one line each: the pose in images.txt is the\n"
+      "# pose when the middle row was read; row y was read at\n"
+      "# t = READOUT_MS / 1000 * (y - HEIGHT / 2) / HEIGHT seconds, when a\n"
+      "# camera-frame point x0 (at t = 0) was at Exp(W t) (x0 - V t).\n"
+      "#   IMAGE_ID, NAME, READOUT_MS, WX, WY, WZ (rad/s), VX, VY, VZ (model\n"
+      "#   units/s), HELD (1: held at zero by the adjustment)\n";
+  size_t lines = 0;
+  for (const int64_t id : rec.RegisteredImageIds()) {
+    const SfmImage& image = rec.images.at(id);
+    const SfmCamera& camera = rec.cameras.at(image.camera_id);
+    if (!camera.RollingShutter()) continue;
+    text += fmt::format("{} {} {:.17g} {:.17g} {}\n", id, image.name,
+                        1000 * camera.readout_s, fmt::join(image.motion, " "),
+                        image.motion_held ? 1 : 0);
+    ++lines;
+  }
+  std::error_code ec;
+  if (lines == 0) {
+    std::filesystem::remove(path, ec);
+    return;
+  }
+  WriteFileAtomically(path.string(), text);
+}
+
 void WriteColmapTextModel(const Reconstruction& rec,
                           const std::string& folder) {
   std::filesystem::create_directories(folder);

@@ -15,6 +15,14 @@ namespace obsfm {
 void WriteColmapTextModel(const Reconstruction& reconstruction,
                           const std::string& folder);
 
+// rolling_shutter.txt beside them when a camera has a readout time (COLMAP's
+// model has no place for it): per registered image of such a camera its
+// readout and its velocities during it (rolling_shutter.h), and whether they
+// were held at zero. Nothing is written (and an old file is removed) when no
+// camera has one.
+void WriteRollingShutterMotions(const Reconstruction& reconstruction,
+                                const std::string& folder);
+
 // The same model in COLMAP's binary format (cameras.bin, images.bin,
 // points3D.bin; little-endian, COLMAP 3.8's layout), which COLMAP reads in
 // preference to the text files.

@@ -4,12 +4,14 @@
 #include <sqlite3.h>
 
 #include <Eigen/Geometry>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
 #include <tuple>
 
+#include "obsfm/geometry/rolling_shutter.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 
@@ -180,6 +182,9 @@ Database Database::Open(const std::string& path) {
   database.Execute(
       "CREATE TABLE IF NOT EXISTS obsfm_skipped_images (name TEXT PRIMARY "
       "KEY NOT NULL, reason TEXT NOT NULL);");
+  database.Execute(
+      "CREATE TABLE IF NOT EXISTS obsfm_camera_readouts (camera_id TEXT "
+      "PRIMARY KEY NOT NULL, readout TEXT NOT NULL);");
   if (database.NumRows("images") == 0 &&
       !database.ReadInfo(kPriorPositionsKey)) {
     database.WriteInfo(kPriorPositionsKey, kPriorPositionsLocalEnu);
@@ -273,6 +278,8 @@ const Database::KeyValueTable Database::kImageBackendsTable = {
     "obsfm_image_backends", "name", "backend"};
 const Database::KeyValueTable Database::kSkippedImagesTable = {
     "obsfm_skipped_images", "name", "reason"};
+const Database::KeyValueTable Database::kCameraReadoutsTable = {
+    "obsfm_camera_readouts", "camera_id", "readout"};
 
 std::map<std::string, std::string> Database::ReadValues(
     const KeyValueTable& t) const {
@@ -322,6 +329,38 @@ void Database::WriteSkippedImage(const std::string& name,
 
 void Database::ClearSkippedImage(const std::string& name) {
   EraseValue(kSkippedImagesTable, name);
+}
+
+// A row holds "SECONDS SOURCE"; one that does not parse (edited by hand) is
+// an error naming the database and the camera, not a global shutter.
+std::map<int64_t, Database::CameraReadout> Database::ReadCameraReadouts()
+    const {
+  std::map<int64_t, CameraReadout> readouts;
+  for (const auto& [key, value] : ReadValues(kCameraReadoutsTable)) {
+    const size_t space = value.find(' ');
+    int64_t id = 0;
+    const auto [end, ec] =
+        std::from_chars(key.data(), key.data() + key.size(), id);
+    const bool id_ok = ec == std::errc() && end == key.data() + key.size();
+    const auto seconds = ParseFiniteDouble(value.substr(0, space));
+    if (!id_ok || !seconds || space == std::string::npos || *seconds < 0 ||
+        *seconds > kMaxReadoutS) {
+      throw InputError(
+          path_, 0,
+          fmt::format("obsfm_camera_readouts: camera {} has "
+                      "readout \"{}\", not \"SECONDS SOURCE\" "
+                      "with SECONDS in [0, {}]",
+                      EchoText(key, 40), EchoText(value, 60), kMaxReadoutS));
+    }
+    readouts[id] = {*seconds, value.substr(space + 1)};
+  }
+  return readouts;
+}
+
+void Database::WriteCameraReadout(int64_t camera_id,
+                                  const CameraReadout& readout) {
+  WriteValue(kCameraReadoutsTable, std::to_string(camera_id),
+             fmt::format("{:.17g} {}", readout.readout_s, readout.source));
 }
 
 Database::Database(Database&& other) noexcept

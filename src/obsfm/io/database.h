@@ -78,6 +78,14 @@ class Database {
   // pairs are left out of matching with the reason, not stored as done.
   // Cleared when the image's features are written.
   std::map<std::string, std::string> ReadSkippedImages() const;
+  // A rolling-shutter camera's frame readout time (seconds) and where it
+  // came from ("rig", "xmp", "table"), by camera id: what the mapper models.
+  struct CameraReadout {
+    double readout_s = 0;
+    std::string source;
+  };
+  std::map<int64_t, CameraReadout> ReadCameraReadouts() const;
+  void WriteCameraReadout(int64_t camera_id, const CameraReadout& readout);
   void WriteSkippedImage(const std::string& name, const std::string& why);
   void ClearSkippedImage(const std::string& name);
   Database(Database&& other) noexcept;
@@ -149,7 +157,7 @@ class Database {
     const char* value;
   };
   static const KeyValueTable kInfoTable, kImageFilesTable, kImageBackendsTable,
-      kSkippedImagesTable;
+      kSkippedImagesTable, kCameraReadoutsTable;
   std::map<std::string, std::string> ReadValues(
       const KeyValueTable& table) const;
   std::optional<std::string> ReadValue(const KeyValueTable& table,

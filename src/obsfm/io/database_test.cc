@@ -1,10 +1,13 @@
 #include "obsfm/io/database.h"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <Eigen/Geometry>
 #include <cstdlib>
 #include <filesystem>
+
+#include "obsfm/util/error.h"
 
 namespace obsfm {
 namespace {
@@ -135,6 +138,52 @@ TEST_F(DatabaseTest, UpdatesACameraInPlace) {
   EXPECT_TRUE(cameras[0].prior_focal_length);
   camera.camera_id = 7;
   EXPECT_THROW(db.UpdateCamera(camera), std::runtime_error);
+}
+
+// SQL on the file itself, as a hand edit would be.
+void ExecuteSql(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
+      << sqlite3_errmsg(db);
+  sqlite3_close(db);
+}
+
+TEST_F(DatabaseTest, CameraReadoutsRoundTripAndABadRowIsNamed) {
+  {
+    Database db = Database::Open(path_);
+    EXPECT_TRUE(db.ReadCameraReadouts().empty());
+    db.WriteCameraReadout(3, {0.0475, "xmp"});
+    db.WriteCameraReadout(1, {0.033, "table"});
+    db.WriteCameraReadout(3, {0.05, "rig"});  // replaces
+  }
+  {
+    const Database db = Database::Open(path_);
+    const auto readouts = db.ReadCameraReadouts();
+    ASSERT_EQ(readouts.size(), 2u);
+    EXPECT_EQ(readouts.at(1).readout_s, 0.033);
+    EXPECT_EQ(readouts.at(1).source, "table");
+    EXPECT_EQ(readouts.at(3).readout_s, 0.05);
+    EXPECT_EQ(readouts.at(3).source, "rig");
+  }
+  for (const char* row :
+       {"'2', '-0.01 rig'", "'2', '7 rig'", "'x', '0.03 rig'", "'2', 'fast'"}) {
+    ExecuteSql(path_, std::string("INSERT OR REPLACE INTO "
+                                  "obsfm_camera_readouts VALUES (") +
+                          row + ");");
+    const Database db = Database::Open(path_);
+    try {
+      db.ReadCameraReadouts();
+      ADD_FAILURE() << "no error for " << row;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), path_);
+      EXPECT_NE(e.message().find("obsfm_camera_readouts"), std::string::npos)
+          << e.what();
+    }
+    ExecuteSql(path_,
+               "DELETE FROM obsfm_camera_readouts WHERE camera_id != '1' AND "
+               "camera_id != '3';");
+  }
 }
 
 TEST_F(DatabaseTest, DeletesPairsNotKept) {

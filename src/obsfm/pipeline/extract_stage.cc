@@ -214,7 +214,7 @@ std::vector<DbCamera> CameraRows(const ImagePlan& plan,
 // COLMAP made, a resumed run) keep theirs, and a camera row is written only
 // for images written now (no camera that no image uses). Returns each job's
 // image id.
-std::vector<int64_t> WriteImageRows(Database& db,
+std::vector<int64_t> WriteImageRows(Database& db, const Rig& rig,
                                     const std::vector<ImageJob>& jobs,
                                     const std::vector<DbCamera>& camera_rows,
                                     ExtractionSummary* summary) {
@@ -225,6 +225,11 @@ std::vector<int64_t> WriteImageRows(Database& db,
   auto camera_id = [&](int camera) {
     if (camera_ids[camera] < 0) {
       camera_ids[camera] = FindOrWriteCamera(db, existing, camera_rows[camera]);
+      const RigCamera& rig_camera = rig.cameras[camera];
+      if (rig_camera.readout_s > 0) {
+        db.WriteCameraReadout(camera_ids[camera], {rig_camera.readout_s,
+                                                   rig_camera.readout_source});
+      }
     }
     return camera_ids[camera];
   };
@@ -352,7 +357,7 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   RefuseOtherSettings(db, database_path,
                       ExtractionSettings(options, input.options.image));
   const std::vector<int64_t> image_ids =
-      WriteImageRows(db, jobs, camera_rows, &summary);
+      WriteImageRows(db, plan.rig, jobs, camera_rows, &summary);
   const std::vector<size_t> todo =
       ImagesWithoutFeatures(db, image_ids, &summary);
 

@@ -212,6 +212,28 @@ std::vector<CameraReport> CameraReportsOf(const Reconstruction& rec,
   return reports;
 }
 
+// The readout times the mapper models, per the mode: off drops them all;
+// on refuses a camera that images use without one, naming it.
+void ApplyRollingShutterMode(MapStageOptions::RollingShutterMode mode,
+                             const std::string& database_path,
+                             Reconstruction* scene) {
+  using Mode = MapStageOptions::RollingShutterMode;
+  if (mode == Mode::kOff) {
+    for (auto& [id, camera] : scene->cameras) camera.readout_s = 0;
+    return;
+  }
+  if (mode != Mode::kOn) return;
+  for (const auto& [id, image] : scene->images) {
+    if (scene->cameras.at(image.camera_id).RollingShutter()) continue;
+    throw InputError(
+        database_path, 0,
+        fmt::format("--rolling-shutter on: camera {} (of {}) has no readout "
+                    "time; give readout_ms in the rig file, or use "
+                    "--rolling-shutter auto",
+                    image.camera_id, EchoText(image.name, 200)));
+  }
+}
+
 // Step 1 of MapDatabase: the mapper's input from the database, with GNSS
 // sigmas and exposures, and the ground control points.
 MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
@@ -230,6 +252,9 @@ MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
                              : only_pairs.empty() ? db.NumRows("matches")
                                                   : only_pairs.size();
   }
+  ApplyRollingShutterMode(options.rolling_shutter, input.database_path,
+                          &mapper_input.scene);
+  summary.rolling_shutter = RollingShutterModeName(options.rolling_shutter);
   summary.images_total = mapper_input.scene.images.size();
   summary.enu_origin_lat_lon =
       input.enu_origin_lat_lon ? input.enu_origin_lat_lon : gps_origin;
@@ -442,6 +467,20 @@ std::vector<Reconstruction> RepairAndMap(
 
 }  // namespace
 
+std::optional<MapStageOptions::RollingShutterMode> RollingShutterModeFromName(
+    const std::string& name) {
+  using Mode = MapStageOptions::RollingShutterMode;
+  if (name == "auto") return Mode::kAuto;
+  if (name == "on") return Mode::kOn;
+  if (name == "off") return Mode::kOff;
+  return std::nullopt;
+}
+
+const char* RollingShutterModeName(MapStageOptions::RollingShutterMode mode) {
+  using Mode = MapStageOptions::RollingShutterMode;
+  return mode == Mode::kOn ? "on" : mode == Mode::kOff ? "off" : "auto";
+}
+
 void MapStageOptions::Check() const {
   repair.Check();
   mapper.Check();
@@ -612,6 +651,21 @@ void ColourModels(const std::string& image_folder,
   }
 }
 
+// Rolling-shutter images whose velocities an adjustment held at zero (past
+// what a flight allows): one warning naming them.
+void WarnHeldMotions(const Reconstruction& model, MapSummary* summary) {
+  for (const int64_t id : model.RegisteredImageIds()) {
+    const SfmImage& image = model.images.at(id);
+    if (image.motion_held) summary->motion_held.push_back(image.name);
+  }
+  if (summary->motion_held.empty()) return;
+  const std::string warning = fmt::format(
+      "rolling shutter: {} image(s) moved faster during the readout than a "
+      "flight allows; their velocities are held at zero: {}",
+      summary->motion_held.size(), JoinFirst(summary->motion_held, 5));
+  summary->warnings.push_back(warning);
+}
+
 // Stage 6: the models of this mapping replace the last ones as a whole (a
 // full disk leaves those, and no other run's model stays in sparse/1);
 // with GCPs the largest also in their CRS.
@@ -634,6 +688,7 @@ void ExportModels(const MapInput& input, const MapStageOptions& options,
       fs::create_directories(folder);
       WriteColmapTextModel((*models)[i], folder.string());
       WriteColmapBinaryModel((*models)[i], folder.string());
+      WriteRollingShutterMotions((*models)[i], folder.string());
       WritePointsPly((*models)[i], (folder / "points.ply").string());
     }
   });
@@ -690,6 +745,7 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   }
   if (largest) {
     summary.cameras = CameraReportsOf(*largest, summary.mapper.calibration);
+    WarnHeldMotions(*largest, &summary);
   }
   Timer colour_timer;
   if (!input.image_folder.empty()) {
@@ -859,6 +915,10 @@ void to_json(Json& j, const CameraReport& r) {
       {"held", r.calibration.status == Status::kHeld ||
                    r.calibration.status == Status::kFocalHeld}};
   if (!r.calibration.reason.empty()) j["reason"] = r.calibration.reason;
+  if (camera.RollingShutter()) {
+    j["readout_ms"] = 1000 * camera.readout_s;
+    j["readout_source"] = camera.readout_source;
+  }
   if (r.calibration.wanted_focal_px > 0) {
     j["wanted_focal_px"] = r.calibration.wanted_focal_px;
     j["rmse_refined_px"] = r.calibration.rmse_refined_px;
@@ -942,6 +1002,8 @@ std::string MapSummaryToJson(const MapSummary& s) {
   j["mapper"] = s.mapper;
   j["models"] = s.models;
   j["calibration"] = s.cameras;
+  j["rolling_shutter"] = {{"mode", s.rolling_shutter},
+                          {"motion_held", s.motion_held}};
   j["pairs_repaired"] = s.repair.pairs.size();
   j["repair"] = s.repair;
   j["unregistered"] = s.unregistered;

@@ -46,10 +46,21 @@ struct MapStageOptions {
   // database camera's (a larger one when the refined camera needs it), or
   // a model name preferred over it.
   std::string colmap_camera_model = "auto";
+  // Rolling shutter (`--rolling-shutter`): auto models every camera whose
+  // readout time the database holds (rig file, XMP, the camera table); on
+  // requires one for every camera; off models every camera as a global
+  // shutter.
+  enum class RollingShutterMode { kAuto, kOn, kOff };
+  RollingShutterMode rolling_shutter = RollingShutterMode::kAuto;
   int num_threads = 0;
 
   void Check() const;
 };
+
+// "auto", "on", "off" (nullopt for other text).
+std::optional<MapStageOptions::RollingShutterMode> RollingShutterModeFromName(
+    const std::string& name);
+const char* RollingShutterModeName(MapStageOptions::RollingShutterMode mode);
 
 struct ModelStats {
   size_t images = 0, points = 0, observations = 0;
@@ -87,6 +98,10 @@ struct MapSummary {
   RepairSummary repair;
   std::vector<std::string> warnings;
   std::string backend = "cpu";  // of feature extraction and matching
+  // Rolling shutter: the mode, and the images of the largest model whose
+  // velocities the adjustments held at zero.
+  std::string rolling_shutter = "auto";
+  std::vector<std::string> motion_held;
   // Against the true poses, when given (synthetic data).
   std::optional<PoseComparison> ground_truth;
 };

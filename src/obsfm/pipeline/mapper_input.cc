@@ -50,6 +50,8 @@ MapperInput LoadMapperInput(const Database& db,
                             const std::set<uint64_t>* only_pairs,
                             std::optional<Eigen::Vector2d>* gps_origin) {
   MapperInput input;
+  const std::map<int64_t, Database::CameraReadout> readouts =
+      db.ReadCameraReadouts();
   for (const DbCamera& c : db.ReadCameras()) {
     SfmCamera camera;
     camera.camera_id = c.camera_id;
@@ -58,6 +60,10 @@ MapperInput LoadMapperInput(const Database& db,
     camera.focal_known = c.prior_focal_length;
     camera.distortion_known = camera.intrinsics.HasDistortion();
     camera.colmap_model = c.model;
+    if (const auto r = readouts.find(c.camera_id); r != readouts.end()) {
+      camera.readout_s = r->second.readout_s;
+      camera.readout_source = r->second.source;
+    }
     input.scene.cameras[c.camera_id] = camera;
   }
   for (const DbImage& d : ReadPriorPositions(db, gps_origin)) {

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "obsfm/image/image_file.h"
+#include "obsfm/priors/readout_table.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/logging.h"
 #include "obsfm/util/median.h"
@@ -74,6 +75,27 @@ std::optional<Eigen::Vector3d> XmpAngles(const Exiv2::XmpData& xmp,
   return Eigen::Vector3d(*yaw, *pitch, *roll);
 }
 
+// XMP Camera:LineReadoutTime, milliseconds: a value that is there but no
+// finite number is refused, not taken for a global shutter.
+std::optional<double> XmpReadoutMs(const Exiv2::XmpData& xmp,
+                                   const std::string& path) {
+  // By the property's name: a key naming a prefix Exiv2 has not registered
+  // is an error, and writers' prefixes for the namespace vary.
+  const auto it = std::find_if(xmp.begin(), xmp.end(), [](const auto& d) {
+    return d.tagName() == "LineReadoutTime";
+  });
+  if (it == xmp.end()) return std::nullopt;
+  const std::string text = it->toString();
+  const auto value = ParseFiniteDouble(text);
+  if (!value) {
+    throw InputError(path, 0,
+                     fmt::format("XMP Camera:LineReadoutTime \"{}\" is not a "
+                                 "finite number of milliseconds",
+                                 EchoText(text, 40)));
+  }
+  return value;
+}
+
 // Out-of-range positions and angles are refused as the POS reader refuses
 // them: one latitude of 100.8 moved the block's local origin and left every
 // footprint invalid without a word.
@@ -98,6 +120,9 @@ void CheckRanges(const ImageMetadata& m) {
     if (value && (*value < -1000 || *value > 50000)) {
       refuse(what, *value, "[-1000, 50000] m");
     }
+  }
+  if (m.readout_ms && !(*m.readout_ms >= 0 && *m.readout_ms <= 1000)) {
+    refuse("XMP Camera:LineReadoutTime", *m.readout_ms, "[0, 1000] ms");
   }
   for (const auto& [what, angles] : {std::pair{"XMP gimbal", m.gimbal_ypr},
                                      std::pair{"XMP flight", m.flight_ypr}}) {
@@ -169,6 +194,7 @@ ImageMetadata ReadImageMetadata(const std::string& path,
     meta.flight_ypr = XmpAngles(xmp, "Xmp.drone-dji.Flight");
     meta.relative_altitude = XmpNumber(xmp, "Xmp.drone-dji.RelativeAltitude");
     meta.absolute_altitude = XmpNumber(xmp, "Xmp.drone-dji.AbsoluteAltitude");
+    meta.readout_ms = XmpReadoutMs(xmp, path);
   } catch (const Exiv2::AnyError& e) {
     throw InputError(path, 0, std::string("cannot read metadata: ") + e.what());
   }
@@ -233,6 +259,17 @@ void FillMissingHeights(const std::vector<size_t>& without_height,
       "{} of {} images have GPS latitude and longitude but no altitude "
       "(first: {}): they take the others' median, {:.1f} m",
       without_height.size(), block->metadata.size(), first, median));
+}
+
+// The rolling shutter's readout: the image's XMP, else the table.
+void SetReadout(const ImageMetadata& meta, RigCamera* camera) {
+  if (meta.readout_ms) {
+    camera->readout_s = *meta.readout_ms / 1000;
+    if (camera->readout_s > 0) camera->readout_source = "xmp";
+  } else if (const auto table = TableReadoutS(meta.make, meta.model)) {
+    camera->readout_s = *table;
+    camera->readout_source = "table";
+  }
 }
 
 }  // namespace
@@ -356,6 +393,7 @@ ExifBlock ReadExifBlock(const std::string& folder,
       camera.intrinsics.focal_px = focal;
       camera.intrinsics.cx = meta.width / 2.0;
       camera.intrinsics.cy = meta.height / 2.0;
+      SetReadout(meta, &camera);
       block.rig.cameras.push_back(camera);
     }
     record.camera = block.rig.cameras[it->second].id;

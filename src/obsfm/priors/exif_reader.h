@@ -29,6 +29,9 @@ struct ImageMetadata {
   std::optional<Eigen::Vector3d> flight_ypr;
   std::optional<double> relative_altitude;
   std::optional<double> absolute_altitude;
+  // XMP Camera:LineReadoutTime (Parrot, Pix4D's camera XMP): the rolling
+  // shutter's frame readout, milliseconds.
+  std::optional<double> readout_ms;
 };
 
 // Reads the metadata of one image (exiv2), its size from the header

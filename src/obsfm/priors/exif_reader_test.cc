@@ -84,6 +84,9 @@ TEST(ExifReader, BlockFromTheFolder) {
   // GPS altitude - RelativeAltitude = 158.509 m in every image.
   ASSERT_TRUE(block.rig.ground_elevation);
   EXPECT_NEAR(*block.rig.ground_elevation, 158.509, 1e-3);
+  // The FC300S writes no readout time: the camera table's.
+  EXPECT_DOUBLE_EQ(block.rig.cameras[0].readout_s, 0.033);
+  EXPECT_EQ(block.rig.cameras[0].readout_source, "table");
   for (const PosRecord& r : block.pos.records) {
     EXPECT_EQ(r.attitude, AttitudeKind::kCameraGimbal);
     EXPECT_EQ(r.camera, "FC300S");
@@ -245,6 +248,48 @@ TEST(ExifReader, AHeightMissingFromTheGpsIsTakenFromXmpOrTheOthers) {
   EXPECT_EQ(none.no_gps_reason,
             "the images' GPS has latitude and longitude but no altitude "
             "(first: DJI_0018.JPG); give a POS file with heights");
+  std::filesystem::remove_all(dir);
+}
+
+// Writes XMP Camera:LineReadoutTime (Pix4D's camera namespace, as Parrot
+// writes it) into a copy of an image.
+std::filesystem::path WithReadout(const std::string& value,
+                                  const std::filesystem::path& dir) {
+  const std::filesystem::path path = dir / "DJI_0018.JPG";
+  std::filesystem::remove(path);
+  std::filesystem::copy(kImages + "/DJI_0018.JPG", path);
+  Exiv2::XmpProperties::registerNs("http://pix4d.com/camera/1.0/", "Camera");
+  auto image = Exiv2::ImageFactory::open(path.string());
+  image->readMetadata();
+  image->xmpData()["Xmp.Camera.LineReadoutTime"] = value;
+  image->writeMetadata();
+  return path;
+}
+
+TEST(ExifReader, XmpLineReadoutTimeIsTheCamerasReadout) {
+  const auto dir = std::filesystem::temp_directory_path() / "obsfm_exif_rs";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  WithReadout("47.5", dir);
+  const ExifBlock block = ReadExifBlock(dir.string(), {1});
+  ASSERT_EQ(block.rig.cameras.size(), 1u);
+  EXPECT_DOUBLE_EQ(block.rig.cameras[0].readout_s, 0.0475);
+  EXPECT_EQ(block.rig.cameras[0].readout_source, "xmp");
+
+  for (const auto& [value, fragment] :
+       {std::pair{"-3", "out of range [0, 1000] ms"},
+        std::pair{"1500", "out of range [0, 1000] ms"},
+        std::pair{"fast", "not a finite number"},
+        std::pair{"nan", "not a finite number"}}) {
+    const auto path = WithReadout(value, dir);
+    try {
+      ReadImageMetadata(path.string(), "DJI_0018.JPG");
+      ADD_FAILURE() << "no error for " << value;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), path.string());
+      EXPECT_NE(e.message().find(fragment), std::string::npos) << e.what();
+    }
+  }
   std::filesystem::remove_all(dir);
 }
 

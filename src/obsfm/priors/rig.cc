@@ -1,11 +1,13 @@
 #include "obsfm/priors/rig.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "obsfm/geometry/rolling_shutter.h"
 #include "obsfm/priors/attitude.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/json_lines.h"
@@ -32,6 +34,17 @@ class RigParser {
   RigParser(const std::string& text, const std::string& path)
       : text_(text), path_(path) {}
 
+  // The line of the literal a message quotes ("number overflow parsing
+  // '1e999'"), 0 when it quotes none or the text does not hold it.
+  int LineOfQuotedLiteral(const std::string& message) const {
+    const size_t open = message.find('\'');
+    const size_t close =
+        open == std::string::npos ? open : message.find('\'', open + 1);
+    if (close == std::string::npos || close == open + 1) return 0;
+    const size_t at = text_.find(message.substr(open + 1, close - open - 1));
+    return at == std::string::npos ? 0 : LineOfOffset(text_, at);
+  }
+
   Rig Parse() {
     CheckJsonLimits(text_, path_);
     json root;
@@ -51,7 +64,8 @@ class RigParser {
       std::string what = e.what();
       const size_t end = what.find("] ");
       if (end != std::string::npos) what = what.substr(end + 2);
-      throw InputError(path_, 0, "invalid JSON: " + what);
+      throw InputError(path_, LineOfQuotedLiteral(what),
+                       "invalid JSON: " + what);
     }
     lines_ = JsonPointerLines(text_);
     if (!root.is_object()) Fail("", "the rig file must hold a JSON object");
@@ -120,9 +134,11 @@ class RigParser {
                         size_t num_cameras) const {
     if (!c.is_object()) Fail(ptr, "a camera must be a JSON object");
     static const std::set<std::string> kKeys = {
-        "id", "width", "height",    "focal_px",     "focal_mm", "sensor_mm",
-        "cx", "cy",    "k1",        "k2",           "k3",       "p1",
-        "p2", "mount", "lever_arm", "image_pattern"};
+        "id",        "width",     "height",    "focal_px",
+        "focal_mm",  "sensor_mm", "cx",        "cy",
+        "k1",        "k2",        "k3",        "p1",
+        "p2",        "mount",     "lever_arm", "image_pattern",
+        "readout_ms"};
     WarnUnknownKeys(c, ptr, kKeys);
 
     RigCamera camera;
@@ -209,6 +225,16 @@ class RigParser {
       camera.lever_arm = Eigen::Vector3d(l[0].get<double>(), l[1].get<double>(),
                                          l[2].get<double>());
     }
+    if (c.contains("readout_ms")) {
+      const double ms = Number(c, "readout_ms", ptr);
+      if (!(std::isfinite(ms) && ms >= 0 && ms <= 1000 * kMaxReadoutS)) {
+        Fail(ptr + "/readout_ms",
+             fmt::format("\"readout_ms\" must lie in [0, {:.0f}] ms",
+                         1000 * kMaxReadoutS));
+      }
+      camera.readout_s = ms / 1000;
+      if (ms > 0) camera.readout_source = "rig";
+    }
     if (c.contains("image_pattern")) {
       if (!c["image_pattern"].is_string()) {
         Fail(ptr + "/image_pattern", "\"image_pattern\" must be a string");
@@ -286,6 +312,7 @@ std::string RigToJson(const Rig& rig) {
       j["lever_arm"] = {c.lever_arm.x(), c.lever_arm.y(), c.lever_arm.z()};
     }
     if (!c.image_pattern.empty()) j["image_pattern"] = c.image_pattern;
+    if (c.readout_s > 0) j["readout_ms"] = 1000 * c.readout_s;
     root["cameras"].push_back(j);
   }
   if (rig.ground_elevation) root["ground_elevation"] = *rig.ground_elevation;

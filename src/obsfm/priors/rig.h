@@ -27,6 +27,12 @@ struct RigCamera {
   // Sensor size when given as focal_mm + sensor_mm (kept for writing back).
   std::optional<double> focal_mm;
   std::optional<Eigen::Vector2d> sensor_mm;
+  // Rolling shutter: the time the sensor takes to read a frame, top row to
+  // bottom (0: a global shutter, or unknown), and where it came from: "rig"
+  // (the rig file's readout_ms), "xmp" (the image's metadata) or "table"
+  // (the camera model's entry in rolling_shutter_table.h).
+  double readout_s = 0.0;
+  std::string readout_source;
 
   // platform_from_camera rotation of the mount.
   Eigen::Matrix3d PlatformFromCamera() const;

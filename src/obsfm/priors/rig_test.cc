@@ -128,6 +128,32 @@ TEST(Rig, BadInputNamesTheLine) {
   ExpectRigError("[1, 2]", 1, "JSON object");
 }
 
+TEST(Rig, ReadoutTimeInMillisecondsRoundTrips) {
+  const Rig rig = ParseRig(R"({"cameras": [
+    {"id": "a", "width": 640, "height": 480, "focal_px": 500,
+     "readout_ms": 47.5},
+    {"id": "b", "width": 640, "height": 480, "focal_px": 500}]})",
+                           "a.json");
+  EXPECT_DOUBLE_EQ(rig.cameras[0].readout_s, 0.0475);
+  EXPECT_EQ(rig.cameras[0].readout_source, "rig");
+  EXPECT_EQ(rig.cameras[1].readout_s, 0.0);
+  EXPECT_EQ(rig.cameras[1].readout_source, "");
+  const Rig back = ParseRig(RigToJson(rig), "b.json");
+  EXPECT_DOUBLE_EQ(back.cameras[0].readout_s, 0.0475);
+  EXPECT_EQ(back.cameras[1].readout_s, 0.0);
+}
+
+TEST(Rig, ReadoutOutsideZeroToOneSecondNamesTheLine) {
+  const std::string head =
+      "{\"cameras\": [{\"id\": \"a\", \"width\": 10, \"height\": 10, "
+      "\"focal_px\": 5,\n\n \"readout_ms\": ";
+  for (const char* value : {"-1", "1000.5", "\"fast\""}) {
+    ExpectRigError(head + value + "}]}", 3, "readout_ms");
+  }
+  // Past a double: the JSON library's error, at the line of the number.
+  ExpectRigError(head + "1e999}]}", 3, "1e999");
+}
+
 TEST(Rig, UnreadableFile) {
   try {
     ReadRigFile("/nonexistent/rig.json");

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace obsfm {
 
@@ -67,12 +68,37 @@ size_t Reconstruction::NumObservations() const {
   return n;
 }
 
+Rigid3d Reconstruction::CamFromWorldAtRow(const SfmImage& image,
+                                          double row) const {
+  const SfmCamera& camera = cameras.at(image.camera_id);
+  if (!camera.RollingShutter()) return image.cam_from_world;
+  const double t = RowTime(row, camera.intrinsics.height, camera.readout_s);
+  Eigen::Matrix3d rotation;
+  Eigen::Vector3d translation;
+  CamFromWorldAtTime(image.cam_from_world.rotation.toRotationMatrix(),
+                     image.cam_from_world.translation, image.motion, t,
+                     &rotation, &translation);
+  return {Eigen::Quaterniond(rotation), translation};
+}
+
 double Reconstruction::ReprojectionError(const Eigen::Vector3d& xyz,
                                          const TrackElement& e) const {
   const SfmImage& image = images.at(e.image_id);
-  return cameras.at(image.camera_id)
-      .intrinsics.PixelError(image.cam_from_world * xyz,
-                             image.points2D.at(e.point2D_idx));
+  const SfmCamera& camera = cameras.at(image.camera_id);
+  const Eigen::Vector2d& observed = image.points2D.at(e.point2D_idx);
+  const Eigen::Vector3d x0 = image.cam_from_world * xyz;
+  if (!camera.RollingShutter()) {
+    return camera.intrinsics.PixelError(x0, observed);
+  }
+  // From the observed row, one step: as the adjustment's residual.
+  const auto params = camera.intrinsics.Params();
+  Eigen::Vector2d pixel;
+  if (!ProjectRollingShutter(params.data(), x0.data(), image.motion.data(),
+                             camera.readout_s, camera.intrinsics.height,
+                             observed.y(), 1, pixel.data())) {
+    return std::numeric_limits<double>::infinity();
+  }
+  return (pixel - observed).norm();
 }
 
 bool Reconstruction::HasTriangulationAngle(const SfmPoint& point,
@@ -193,6 +219,8 @@ void Reconstruction::Transform(const Sim3d& sim) {
         (image.cam_from_world.rotation * sim.rotation.conjugate()).normalized();
     image.cam_from_world.translation =
         -(image.cam_from_world.rotation * center);
+    // The camera-frame linear velocity scales with the model.
+    for (int k = 3; k < kMotionParams; ++k) image.motion[k] *= sim.scale;
   }
   // The rig frame scales with the model.
   for (auto& [id, pose] : cam_from_rig) pose.translation *= sim.scale;

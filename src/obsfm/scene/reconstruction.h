@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "obsfm/geometry/camera_model.h"
+#include "obsfm/geometry/rolling_shutter.h"
 #include "obsfm/scene/correspondences.h"
 
 namespace obsfm {
@@ -52,6 +53,13 @@ struct SfmCamera {
   // The COLMAP model of its database row (CameraModelId; -1: none), which
   // the exported model keeps when it holds the refined camera.
   int colmap_model = -1;
+  // Rolling shutter: the sensor's readout time in use (0: the camera is
+  // modelled as a global shutter; see rolling_shutter.h), and where it came
+  // from ("rig", "xmp", "table", or empty).
+  double readout_s = 0.0;
+  std::string readout_source;
+
+  bool RollingShutter() const { return readout_s > 0; }
 };
 
 struct SfmImage {
@@ -71,6 +79,12 @@ struct SfmImage {
   // Attitude prior (IMU and rig mount: cam_from_world rotation), when known;
   // the global mapper starts rotation averaging from it.
   std::optional<Eigen::Quaterniond> prior_rotation;
+  // Rolling shutter (a camera with a readout time): the image's angular and
+  // linear velocity during the readout, camera frame (rolling_shutter.h).
+  // motion_held: the adjustment drove it past what a flight allows, so it
+  // is held at zero.
+  ImageMotion motion{};
+  bool motion_held = false;
 
   Eigen::Vector3d Center() const {
     return -(cam_from_world.rotation.conjugate() * cam_from_world.translation);
@@ -112,8 +126,11 @@ class Reconstruction {
   size_t NumRegistered() const;
   size_t NumObservations() const;
 
+  // cam_from_world when row `row` of the image was read (the pose itself
+  // for a global-shutter camera).
+  Rigid3d CamFromWorldAtRow(const SfmImage& image, double row) const;
   // Reprojection error of one observation in pixels (infinite behind the
-  // camera).
+  // camera); a rolling-shutter image's at the time of the row it lands on.
   double ReprojectionError(const Eigen::Vector3d& xyz,
                            const TrackElement& element) const;
   // Whether two rays of the track meet at min_angle_deg or more (stops at

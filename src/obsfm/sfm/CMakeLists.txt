@@ -40,3 +40,5 @@ obsfm_add_test(sfm georeference_test SRCS georeferencing/georeference_test.cc
   DEPS obsfm_sfm)
 obsfm_add_test(sfm ground_control_test
   SRCS georeferencing/ground_control_test.cc DEPS obsfm_sfm)
+obsfm_add_test(sfm rolling_shutter_adjustment_test
+  SRCS bundle_adjustment/rolling_shutter_adjustment_test.cc DEPS obsfm_sfm)

@@ -100,15 +100,24 @@ PixelRays PixelRays::Compute(const CameraIntrinsics& camera) {
 RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
                                     const PixelRays& rays,
                                     const CameraPose& pose,
-                                    const RenderOptions& options) const {
+                                    const RenderOptions& options,
+                                    const ShutterMotion& shutter) const {
   options.Check();
   const double f = camera.focal_px;
-  // Pinhole buffer over the rays' bounds, at the camera's resolution.
-  const Eigen::Vector2d origin = rays.min - Eigen::Vector2d::Constant(1.0 / f);
-  const int bw =
-      static_cast<int>(std::ceil((rays.max.x() - origin.x()) * f)) + 2;
-  const int bh =
-      static_cast<int>(std::ceil((rays.max.y() - origin.y()) * f)) + 2;
+  // Pinhole buffer over the rays' bounds, at the camera's resolution (wider
+  // by what a rolling shutter's turn adds).
+  const double turn =
+      Eigen::Vector3d(shutter.motion[0], shutter.motion[1], shutter.motion[2])
+          .norm() *
+      shutter.readout_s;
+  const Eigen::Vector2d margin = Eigen::Vector2d::Constant(1.0 / f + 2 * turn);
+  const Eigen::Vector2d origin = rays.min - margin;
+  const int bw = static_cast<int>(
+                     std::ceil((rays.max.x() + margin.x() - origin.x()) * f)) +
+                 2;
+  const int bh = static_cast<int>(
+                     std::ceil((rays.max.y() + margin.y() - origin.y()) * f)) +
+                 2;
   std::vector<float> inv_depth(static_cast<size_t>(bw) * bh, 0.0f);
   std::vector<int32_t> ids(inv_depth.size(), -1);
   const Eigen::Matrix3d& R = pose.cam_from_world;
@@ -163,18 +172,37 @@ RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
   out.image.create(camera.height, camera.width, CV_8UC3);
   out.depth.create(camera.height, camera.width, CV_32F);
   const Eigen::Vector3d sun = options.sun_direction.normalized();
-  const Eigen::Matrix3d world_from_cam = R.transpose();
   const uint32_t seed = options.texture_seed;
   std::mt19937_64 rng(options.noise_seed);
   std::normal_distribution<float> noise(0.0f, 1.0f);
+  const bool rolling = shutter.readout_s > 0;
   for (int y = 0; y < camera.height; ++y) {
     auto* row = out.image.ptr<cv::Vec3b>(y);
     auto* depth_row = out.depth.ptr<float>(y);
+    // The row's pose, and the turn from it into the buffer's.
+    Eigen::Matrix3d R_row = R;
+    Eigen::Vector3d T_row = -(R * C);
+    if (rolling) {
+      CamFromWorldAtTime(R, -(R * C), shutter.motion,
+                         RowTime(y + 0.5, camera.height, shutter.readout_s),
+                         &R_row, &T_row);
+    }
+    const Eigen::Matrix3d world_from_cam = R_row.transpose();
+    const Eigen::Vector3d C_row =
+        rolling ? Eigen::Vector3d(-(world_from_cam * T_row)) : C;
+    const Eigen::Matrix3d buffer_from_row = R * world_from_cam;
     for (int x = 0; x < camera.width; ++x) {
       const Eigen::Vector2f& ray =
           rays.rays[static_cast<size_t>(y) * camera.width + x];
-      const int bx = static_cast<int>((ray.x() - origin.x()) * f);
-      const int by = static_cast<int>((ray.y() - origin.y()) * f);
+      const Eigen::Vector3d ray_row(ray.x(), ray.y(), 1.0);
+      Eigen::Vector2d look(ray.x(), ray.y());
+      if (rolling) {
+        const Eigen::Vector3d b = buffer_from_row * ray_row;
+        look = b.z() > 0 ? Eigen::Vector2d(b.head<2>() / b.z())
+                         : Eigen::Vector2d::Constant(-1e9);
+      }
+      const int bx = static_cast<int>((look.x() - origin.x()) * f);
+      const int by = static_cast<int>((look.y() - origin.y()) * f);
       const int id = (bx >= 0 && by >= 0 && bx < bw && by < bh)
                          ? ids[static_cast<size_t>(by) * bw + bx]
                          : -1;
@@ -182,15 +210,14 @@ RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
       float z = std::numeric_limits<float>::infinity();
       if (id >= 0) {
         const SceneTriangle& tri = tris[id];
-        const Eigen::Vector3d d =
-            world_from_cam * Eigen::Vector3d(ray.x(), ray.y(), 1.0);
+        const Eigen::Vector3d d = world_from_cam * ray_row;
         const double denom = tri.normal.dot(d);
         const double t = std::abs(denom) > 1e-12
-                             ? tri.normal.dot(tri.v[0] - C) / denom
+                             ? tri.normal.dot(tri.v[0] - C_row) / denom
                              : -1.0;
         if (t > 0) {
           z = static_cast<float>(t);  // d has camera z = 1
-          const Eigen::Vector3d p = C + t * d;
+          const Eigen::Vector3d p = C_row + t * d;
           const double cos_incidence =
               std::max(0.2, std::abs(denom) / d.norm());
           const double footprint = t * d.norm() / f / cos_incidence;
@@ -236,10 +263,22 @@ RenderedImage SceneRenderer::Render(const CameraIntrinsics& camera,
 
 std::optional<Eigen::Vector2d> SceneRenderer::VisiblePixel(
     const CameraIntrinsics& camera, const CameraPose& pose,
-    const cv::Mat& depth, const Eigen::Vector3d& point, double tolerance) {
-  const Eigen::Vector3d pc = pose.cam_from_world * (point - pose.center);
+    const cv::Mat& depth, const Eigen::Vector3d& point, double tolerance,
+    const ShutterMotion& shutter) {
+  Eigen::Vector3d pc = pose.cam_from_world * (point - pose.center);
   if (pc.z() <= kNearZ) return std::nullopt;
-  const Eigen::Vector2d pixel = camera.ProjectToPixel(pc);
+  Eigen::Vector2d pixel = camera.ProjectToPixel(pc);
+  if (shutter.readout_s > 0) {
+    if (!ProjectRollingShutterPixel(camera, pc, shutter.motion,
+                                    shutter.readout_s, &pixel)) {
+      return std::nullopt;
+    }
+    // The point in the camera when its row was read.
+    const Eigen::Vector3d at_zero = pc;
+    MovingCameraPoint(at_zero.data(), shutter.motion.data(),
+                      RowTime(pixel.y(), camera.height, shutter.readout_s),
+                      pc.data());
+  }
   const int x = static_cast<int>(std::floor(pixel.x()));
   const int y = static_cast<int>(std::floor(pixel.y()));
   if (x < 0 || y < 0 || x >= camera.width || y >= camera.height) {

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "obsfm/geometry/camera_model.h"
+#include "obsfm/geometry/rolling_shutter.h"
 #include "obsfm/priors/camera_pose.h"
 #include "obsfm/synthetic/urban_scene.h"
 
@@ -34,6 +35,13 @@ struct PixelRays {
   static PixelRays Compute(const CameraIntrinsics& camera);
 };
 
+// A rolling-shutter exposure: row y is seen from the pose at its time
+// (rolling_shutter.h); readout_s 0 renders a global shutter.
+struct ShutterMotion {
+  double readout_s = 0.0;
+  ImageMotion motion{};
+};
+
 struct RenderedImage {
   cv::Mat image;  // CV_8UC3, BGR
   cv::Mat depth;  // CV_32F, camera z of the visible surface, +inf for sky
@@ -49,16 +57,22 @@ class SceneRenderer {
  public:
   explicit SceneRenderer(const UrbanScene& scene) : scene_(scene) {}
 
+  // With a rolling shutter each row's rays leave from the pose at the row's
+  // time, and each pixel's colour is exact on the surface it hits; which
+  // surface comes from the buffer of the middle row's pose, the rays turned
+  // into it, so an occlusion edge is off by the parallax of the centre's
+  // motion during the readout (decimetres, seen from a flight height: under
+  // a pixel).
   RenderedImage Render(const CameraIntrinsics& camera, const PixelRays& rays,
-                       const CameraPose& pose,
-                       const RenderOptions& options) const;
+                       const CameraPose& pose, const RenderOptions& options,
+                       const ShutterMotion& shutter = {}) const;
 
   // The pixel at which `point` is seen, when it is in the image and not
   // hidden (the depth at that pixel matches within `tolerance` relative).
   static std::optional<Eigen::Vector2d> VisiblePixel(
       const CameraIntrinsics& camera, const CameraPose& pose,
       const cv::Mat& depth, const Eigen::Vector3d& point,
-      double tolerance = 0.01);
+      double tolerance = 0.01, const ShutterMotion& shutter = {});
 
  private:
   const UrbanScene& scene_;

@@ -272,6 +272,89 @@ TEST(SceneRendererTest, VisiblePixelSeesOcclusion) {
   EXPECT_EQ(hidden, roofs);
 }
 
+// A rolling-shutter image's row y is the global-shutter image rendered from
+// the pose at the row's time (visibility aside, which comes from the middle
+// row's buffer: pixels at occlusion edges may differ).
+TEST(SceneRendererTest, ARollingShutterRowIsTheViewFromThePoseAtItsTime) {
+  const UrbanScene scene = Scene();
+  const SceneRenderer renderer(scene);
+  const CameraIntrinsics k = Camera();
+  const PixelRays rays = PixelRays::Compute(k);
+  const CameraPose pose = LookDown(Eigen::Vector3d(0, -40, 120), 30);
+  ShutterMotion shutter;
+  shutter.readout_s = 0.05;
+  shutter.motion = {0.3, -0.2, 0.4, 15, -4, 2};
+  const RenderedImage rolling =
+      renderer.Render(k, rays, pose, RenderOptions(), shutter);
+  const RenderedImage still = renderer.Render(k, rays, pose, RenderOptions());
+  for (const int y : {0, 101, 250, k.height - 1}) {
+    CameraPose at_row;
+    Eigen::Vector3d t;
+    CamFromWorldAtTime(pose.cam_from_world,
+                       -(pose.cam_from_world * pose.center), shutter.motion,
+                       RowTime(y + 0.5, k.height, 0.05), &at_row.cam_from_world,
+                       &t);
+    at_row.center = -(at_row.cam_from_world.transpose() * t);
+    const RenderedImage view =
+        renderer.Render(k, rays, at_row, RenderOptions());
+    // Pixels at a triangle's edge may take its neighbour's plane, a grey
+    // level or two off; at an occlusion edge, which moves by the parallax of
+    // the centre's motion (a fraction of a pixel here), another surface.
+    int same = 0, close = 0, moved = 0;
+    for (int x = 0; x < k.width; ++x) {
+      const cv::Vec3b a = rolling.image.at<cv::Vec3b>(y, x);
+      const cv::Vec3b b = view.image.at<cv::Vec3b>(y, x);
+      same += a == b;
+      close += cv::norm(cv::Vec3i(a) - cv::Vec3i(b), cv::NORM_INF) <= 4;
+      moved += a != still.image.at<cv::Vec3b>(y, x);
+    }
+    EXPECT_GE(same, 0.9 * k.width) << "row " << y;
+    EXPECT_GE(close, 0.97 * k.width) << "row " << y;
+    // Away from the middle the rows moved (the middle row's time is 0.5 row).
+    if (std::abs(y - k.height / 2) > 50) {
+      EXPECT_GT(moved, k.width / 4) << y;
+    }
+  }
+}
+
+TEST(SceneRendererTest, VisiblePixelOfARollingShutterImageIsReadAtItsRow) {
+  const UrbanScene scene = Scene();
+  const SceneRenderer renderer(scene);
+  const CameraIntrinsics k = Camera();
+  const PixelRays rays = PixelRays::Compute(k);
+  const CameraPose pose = LookDown(Eigen::Vector3d(0, 0, 140), 0);
+  ShutterMotion shutter;
+  shutter.readout_s = 0.04;
+  shutter.motion = {-0.2, 0.3, 0.1, 12, 3, 0};
+  const RenderedImage r =
+      renderer.Render(k, rays, pose, RenderOptions(), shutter);
+  int seen = 0;
+  for (const Building& b : scene.buildings()) {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (const auto& corner : b.corners) c += corner / 4;
+    const Eigen::Vector3d roof(c.x(), c.y(), b.top_z);
+    const auto pixel =
+        SceneRenderer::VisiblePixel(k, pose, r.depth, roof, 0.01, shutter);
+    if (!pixel) continue;
+    ++seen;
+    // The ray through the pixel from the pose of its row meets the roof.
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t;
+    CamFromWorldAtTime(pose.cam_from_world,
+                       -(pose.cam_from_world * pose.center), shutter.motion,
+                       RowTime(pixel->y(), k.height, 0.04), &R, &t);
+    const Eigen::Vector3d x = R * roof + t;
+    EXPECT_LT((k.ProjectToPixel(x) - *pixel).norm(), 1e-6);
+    // Where a global shutter would put it is pixels away.
+    const Eigen::Vector2d still =
+        k.ProjectToPixel(pose.cam_from_world * (roof - pose.center));
+    if (std::abs(pixel->y() - k.height / 2.0) > 60) {
+      EXPECT_GT((still - *pixel).norm(), 1.0);
+    }
+  }
+  EXPECT_GT(seen, 3);
+}
+
 // SIFT matches between a nadir and an oblique view satisfy the true
 // epipolar geometry: the renderer gives real multi-view data.
 TEST(SceneRendererTest, SiftMatchesFollowTheTrueEpipolarGeometry) {

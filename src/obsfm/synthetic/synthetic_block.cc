@@ -1,9 +1,12 @@
 #include "obsfm/synthetic/synthetic_block.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
@@ -12,6 +15,7 @@
 #include "obsfm/priors/gcp_reader.h"
 #include "obsfm/priors/image_priors.h"
 #include "obsfm/util/error.h"
+#include "obsfm/util/median.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/threading.h"
@@ -49,6 +53,25 @@ struct GcpSite {
   bool control = true;
 };
 
+Rig SyntheticRigCameras(const SyntheticBlockOptions& o) {
+  Rig rig;
+  const double a = o.oblique_angle_deg;
+  const RigCamera nadir = MakeCamera(o, "N", o.nadir_focal_mm, 0, 0, o.nadir_k1,
+                                     o.nadir_k2, o.nadir_k3);
+  rig.ground_elevation = o.ground_elevation_m;
+  if (o.nadir_only) {
+    rig.cameras = {nadir};
+    return rig;
+  }
+  rig.cameras = {
+      nadir,
+      MakeCamera(o, "F", o.oblique_focal_mm, a, 0, o.oblique_k1, o.oblique_k2),
+      MakeCamera(o, "B", o.oblique_focal_mm, -a, 0, o.oblique_k1, o.oblique_k2),
+      MakeCamera(o, "L", o.oblique_focal_mm, 0, -a, o.oblique_k1, o.oblique_k2),
+      MakeCamera(o, "R", o.oblique_focal_mm, 0, a, o.oblique_k1, o.oblique_k2)};
+  return rig;
+}
+
 }  // namespace
 
 void SyntheticBlockOptions::Check() const {
@@ -81,6 +104,13 @@ void SyntheticBlockOptions::Check() const {
   if (!(lighting_jitter >= 0) || !(noise_sigma >= 0)) {
     throw std::invalid_argument("lighting_jitter and noise_sigma must be >= 0");
   }
+  if (!(readout_ms >= 0 && readout_ms <= 1000 * kMaxReadoutS) ||
+      !(ground_speed_m_s >= 0 && ground_speed_m_s <= 100) ||
+      !(turn_rate_deg_s >= 0 && turn_rate_deg_s <= 90)) {
+    throw std::invalid_argument(
+        "readout_ms must lie in [0, 1000], ground_speed_m_s in [0, 100] and "
+        "turn_rate_deg_s in [0, 90]");
+  }
   if (jpeg_quality < 1 || jpeg_quality > 100) {
     throw std::invalid_argument("jpeg_quality must lie in [1, 100]");
   }
@@ -88,21 +118,11 @@ void SyntheticBlockOptions::Check() const {
 }
 
 Rig SyntheticRig(const SyntheticBlockOptions& o) {
-  Rig rig;
-  const double a = o.oblique_angle_deg;
-  const RigCamera nadir = MakeCamera(o, "N", o.nadir_focal_mm, 0, 0, o.nadir_k1,
-                                     o.nadir_k2, o.nadir_k3);
-  rig.ground_elevation = o.ground_elevation_m;
-  if (o.nadir_only) {
-    rig.cameras = {nadir};
-    return rig;
+  Rig rig = SyntheticRigCameras(o);
+  for (RigCamera& camera : rig.cameras) {
+    camera.readout_s = o.readout_ms / 1000;
+    if (camera.readout_s > 0) camera.readout_source = "rig";
   }
-  rig.cameras = {
-      nadir,
-      MakeCamera(o, "F", o.oblique_focal_mm, a, 0, o.oblique_k1, o.oblique_k2),
-      MakeCamera(o, "B", o.oblique_focal_mm, -a, 0, o.oblique_k1, o.oblique_k2),
-      MakeCamera(o, "L", o.oblique_focal_mm, 0, -a, o.oblique_k1, o.oblique_k2),
-      MakeCamera(o, "R", o.oblique_focal_mm, 0, a, o.oblique_k1, o.oblique_k2)};
   return rig;
 }
 
@@ -116,6 +136,9 @@ SyntheticBlock BlockPaths(const std::string& folder) {
   block.rig = (fs::path(folder) / "rig.json").string();
   block.truth = (fs::path(folder) / "truth.csv").string();
   block.truth_rig = (fs::path(folder) / "truth_rig.json").string();
+  if (fs::exists(fs::path(folder) / "truth_motion.csv")) {
+    block.truth_motion = (fs::path(folder) / "truth_motion.csv").string();
+  }
   return block;
 }
 
@@ -124,26 +147,37 @@ SyntheticBlock BlockPaths(const std::string& folder) {
 std::string SyntheticBlockSettings(const SyntheticBlockOptions& o) {
   const UrbanSceneOptions& u = o.scene;
   return fmt::format(
-      "width {} height {} sensor_mm {} nadir_focal_mm {} oblique_focal_mm {} "
-      "oblique_deg {} nadir_only {} nadir_k {},{},{} oblique_k {},{} "
-      "flight_height_m {} strips {} exposures {} overlap {},{} heading {} "
-      "ground_m {} origin {},{} sigma {},{},{} wobble_deg {} jitter_m {} "
-      "rig_focal_error {} rig_distortion {} lighting {} noise {} gcps {},{},{} "
-      "margin_m {} terrain {},{},{},{} buildings {},{},{},{},{},{} scene_seed "
-      "{} jpeg {} seed {}",
-      o.image_width, o.image_height, o.sensor_width_mm, o.nadir_focal_mm,
-      o.oblique_focal_mm, o.oblique_angle_deg, o.nadir_only, o.nadir_k1,
-      o.nadir_k2, o.nadir_k3, o.oblique_k1, o.oblique_k2, o.flight_height_m,
-      o.strips, o.exposures_per_strip, o.forward_overlap, o.side_overlap,
-      o.strip_heading_deg, o.ground_elevation_m, o.origin_lat, o.origin_lon,
-      o.sigma_xy_m, o.sigma_z_m, o.sigma_attitude_deg, o.attitude_wobble_deg,
-      o.position_jitter_m, o.rig_focal_error, o.rig_distortion,
-      o.lighting_jitter, o.noise_sigma, o.gcp_count, o.gcp_control,
-      o.gcp_pixel_sigma, o.scene_margin_m, u.ground_elevation, u.terrain_cell_m,
-      u.relief_m, u.relief_wavelength_m, u.building_spacing_m,
-      u.building_probability, u.building_min_size_m, u.building_max_size_m,
-      u.building_min_height_m, u.building_max_height_m, u.seed, o.jpeg_quality,
-      o.seed);
+             "width {} height {} sensor_mm {} nadir_focal_mm {} "
+             "oblique_focal_mm {} "
+             "oblique_deg {} nadir_only {} nadir_k {},{},{} oblique_k {},{} "
+             "flight_height_m {} strips {} exposures {} overlap {},{} heading "
+             "{} "
+             "ground_m {} origin {},{} sigma {},{},{} wobble_deg {} jitter_m "
+             "{} "
+             "rig_focal_error {} rig_distortion {} lighting {} noise {} gcps "
+             "{},{},{} "
+             "margin_m {} terrain {},{},{},{} buildings {},{},{},{},{},{} "
+             "scene_seed "
+             "{} jpeg {} seed {}",
+             o.image_width, o.image_height, o.sensor_width_mm, o.nadir_focal_mm,
+             o.oblique_focal_mm, o.oblique_angle_deg, o.nadir_only, o.nadir_k1,
+             o.nadir_k2, o.nadir_k3, o.oblique_k1, o.oblique_k2,
+             o.flight_height_m, o.strips, o.exposures_per_strip,
+             o.forward_overlap, o.side_overlap, o.strip_heading_deg,
+             o.ground_elevation_m, o.origin_lat, o.origin_lon, o.sigma_xy_m,
+             o.sigma_z_m, o.sigma_attitude_deg, o.attitude_wobble_deg,
+             o.position_jitter_m, o.rig_focal_error, o.rig_distortion,
+             o.lighting_jitter, o.noise_sigma, o.gcp_count, o.gcp_control,
+             o.gcp_pixel_sigma, o.scene_margin_m, u.ground_elevation,
+             u.terrain_cell_m, u.relief_m, u.relief_wavelength_m,
+             u.building_spacing_m, u.building_probability,
+             u.building_min_size_m, u.building_max_size_m,
+             u.building_min_height_m, u.building_max_height_m, u.seed,
+             o.jpeg_quality, o.seed) +
+         (o.readout_ms > 0
+              ? fmt::format(" readout_ms {} speed_m_s {} turn_deg_s {}",
+                            o.readout_ms, o.ground_speed_m_s, o.turn_rate_deg_s)
+              : std::string());
 }
 
 std::optional<SyntheticBlock> ExistingSyntheticBlock(
@@ -234,11 +268,92 @@ std::vector<GcpSite> PlaceGcpSites(const PriorBlock& truth,
 using GcpObservations =
     std::vector<std::vector<std::pair<size_t, Eigen::Vector2d>>>;
 
+// The flight direction at each exposure: to the neighbour whose spacing is
+// nearest the median (not across the turn between strips).
+std::map<int, Eigen::Vector3d> FlightDirections(const PriorBlock& truth) {
+  std::map<int, Eigen::Vector3d> positions;
+  for (const ImagePrior& image : truth.images) {
+    positions.emplace(image.exposure, image.gnss_position);
+  }
+  std::vector<Eigen::Vector3d> track;
+  for (const auto& [exposure, p] : positions) track.push_back(p);
+  std::vector<double> spacings;
+  for (size_t j = 1; j < track.size(); ++j) {
+    spacings.push_back((track[j] - track[j - 1]).norm());
+  }
+  const double median = spacings.empty() ? 0 : Median(spacings);
+  std::map<int, Eigen::Vector3d> directions;
+  size_t j = 0;
+  for (const auto& [exposure, p] : positions) {
+    const double back = j > 0 ? spacings[j - 1] : 1e300;
+    const double ahead = j + 1 < track.size() ? spacings[j] : 1e300;
+    Eigen::Vector3d d = Eigen::Vector3d::UnitY();
+    if (std::abs(ahead - median) <= std::abs(back - median) && ahead < 1e300) {
+      d = track[j + 1] - p;
+    } else if (back < 1e300) {
+      d = p - track[j - 1];
+    }
+    d.z() = 0;
+    directions[exposure] =
+        d.norm() > 0 ? d.normalized() : Eigen::Vector3d(0, 1, 0);
+    ++j;
+  }
+  return directions;
+}
+
+// Each image's true velocities with a rolling shutter (none without): the
+// platform's along its strip and its turn, drawn per exposure, in each
+// camera's frame.
+std::vector<ShutterMotion> TrueMotions(const PriorBlock& truth,
+                                       const SyntheticBlockOptions& options) {
+  std::vector<ShutterMotion> motions(truth.images.size());
+  if (options.readout_ms <= 0) return motions;
+  const std::map<int, Eigen::Vector3d> directions = FlightDirections(truth);
+  std::map<int, Eigen::Vector3d> turn_of_exposure;
+  std::mt19937_64 rng(options.seed * 15485863 + 17);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double rate = options.turn_rate_deg_s * M_PI / 180;
+  for (const auto& [exposure, d] : directions) {
+    turn_of_exposure[exposure] =
+        rate * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+  }
+  for (size_t i = 0; i < truth.images.size(); ++i) {
+    const ImagePrior& image = truth.images[i];
+    const Eigen::Matrix3d& cam_from_world = image.pose.cam_from_world;
+    const Eigen::Vector3d angular =
+        cam_from_world *
+        (image.world_from_platform * turn_of_exposure.at(image.exposure));
+    const Eigen::Vector3d linear =
+        cam_from_world *
+        (options.ground_speed_m_s * directions.at(image.exposure));
+    motions[i].readout_s = options.readout_ms / 1000;
+    motions[i].motion = {angular.x(), angular.y(), angular.z(),
+                         linear.x(),  linear.y(),  linear.z()};
+  }
+  return motions;
+}
+
+void WriteTrueMotions(const PriorBlock& truth,
+                      const std::vector<ShutterMotion>& motions,
+                      SyntheticBlock* block) {
+  if (motions.empty() || motions.front().readout_s <= 0) return;
+  std::string text =
+      "# Per image its velocities during the readout, camera frame "
+      "(rolling_shutter.h): image, wx, wy, wz (rad/s), vx, vy, vz (m/s)\n";
+  for (size_t i = 0; i < motions.size(); ++i) {
+    text += fmt::format("{},{:.17g}\n", truth.images[i].name,
+                        fmt::join(motions[i].motion, ","));
+  }
+  block->truth_motion = (fs::path(block->folder) / "truth_motion.csv").string();
+  WriteFileAtomically(block->truth_motion, text);
+}
+
 // Renders every image into block.images and finds the GCP sites each sees
 // (by the depth buffer; the pixel with the observation noise).
 GcpObservations RenderImages(const PriorBlock& truth, const Rig& rig,
                              const SceneRenderer& renderer,
                              const std::vector<GcpSite>& sites,
+                             const std::vector<ShutterMotion>& motions,
                              const SyntheticBlockOptions& options,
                              const SyntheticBlock& block) {
   std::vector<PixelRays> rays;
@@ -259,8 +374,8 @@ GcpObservations RenderImages(const PriorBlock& truth, const Rig& rig,
           look.noise_sigma = options.noise_sigma;
           look.noise_seed = options.seed * 104729 + i;
           look.texture_seed = static_cast<uint32_t>(options.seed);
-          const RenderedImage rendered =
-              renderer.Render(camera, rays[image.camera], image.pose, look);
+          const RenderedImage rendered = renderer.Render(
+              camera, rays[image.camera], image.pose, look, motions[i]);
           const std::string path =
               (fs::path(block.images) / image.name).string();
           if (!cv::imwrite(path, rendered.image,
@@ -268,8 +383,9 @@ GcpObservations RenderImages(const PriorBlock& truth, const Rig& rig,
             throw std::runtime_error(fmt::format("cannot write {}", path));
           }
           for (size_t g = 0; g < sites.size(); ++g) {
-            const auto pixel = SceneRenderer::VisiblePixel(
-                camera, image.pose, rendered.depth, sites[g].enu);
+            const auto pixel =
+                SceneRenderer::VisiblePixel(camera, image.pose, rendered.depth,
+                                            sites[g].enu, 0.01, motions[i]);
             if (!pixel) continue;
             const Eigen::Vector2d noisy =
                 *pixel + options.gcp_pixel_sigma *
@@ -351,8 +467,10 @@ SyntheticBlock RenderSyntheticBlock(const SyntheticBlockOptions& options,
   block.num_buildings = static_cast<int>(scene.buildings().size());
   fs::create_directories(block.images);
   const std::vector<GcpSite> sites = PlaceGcpSites(truth, scene, options);
+  const std::vector<ShutterMotion> motions = TrueMotions(truth, options);
   const GcpObservations seen =
-      RenderImages(truth, flight.rig, renderer, sites, options, block);
+      RenderImages(truth, flight.rig, renderer, sites, motions, options, block);
+  WriteTrueMotions(truth, motions, &block);
   WritePosFile(flight.observed, block.pos);
   WritePosFile(flight.truth, block.truth);
   WriteNominalRig(flight.rig, options, block.rig);

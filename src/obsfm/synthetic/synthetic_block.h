@@ -51,6 +51,14 @@ struct SyntheticBlockOptions {
   int gcp_count = 10;
   int gcp_control = 4;
   double gcp_pixel_sigma = 0.5;
+  // Rolling shutter: every camera reads its frame in readout_ms (0: a
+  // global shutter; the rig files carry it) while the platform flies along
+  // its strip at ground_speed_m_s and turns at a random rate of
+  // turn_rate_deg_s standard deviation about each axis, drawn per exposure.
+  // truth_motion.csv holds each image's velocities (rolling_shutter.h).
+  double readout_ms = 0.0;
+  double ground_speed_m_s = 12.0;
+  double turn_rate_deg_s = 3.0;
   // Scene margin around the union of footprints, metres.
   double scene_margin_m = 40.0;
   UrbanSceneOptions scene;
@@ -64,12 +72,13 @@ struct SyntheticBlockOptions {
 // Paths of what RenderSyntheticBlock writes under its output folder.
 struct SyntheticBlock {
   std::string folder;
-  std::string images;     // images/*.jpg
-  std::string pos;        // pos.csv: the noisy flight log
-  std::string rig;        // rig.json: nominal cameras
-  std::string truth;      // truth.csv: exact platform poses
-  std::string truth_rig;  // truth_rig.json: exact cameras
-  std::string gcp;        // gcp_list.txt (WGS84), empty without GCPs
+  std::string images;        // images/*.jpg
+  std::string pos;           // pos.csv: the noisy flight log
+  std::string rig;           // rig.json: nominal cameras
+  std::string truth;         // truth.csv: exact platform poses
+  std::string truth_rig;     // truth_rig.json: exact cameras
+  std::string gcp;           // gcp_list.txt (WGS84), empty without GCPs
+  std::string truth_motion;  // truth_motion.csv, with a rolling shutter
   int num_images = 0;
   int num_gcps = 0, num_gcp_observations = 0;
   int num_triangles = 0, num_buildings = 0;

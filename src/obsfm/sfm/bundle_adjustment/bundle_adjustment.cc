@@ -38,6 +38,44 @@ void ReprojectionResidual(const T* camera, const T* pose, const T* point,
   residual[1] = pixel[1] - T(observed.y());
 }
 
+// The residual of an observation in a rolling-shutter image through a rig
+// (RollingShutterReprojectionCost's, on any scalar type): the point read at
+// the time of the row it lands on (one fixed-point step from the observed
+// row; rolling_shutter.h), motion[6] the image's velocities.
+template <typename T>
+void RollingShutterResidual(const T* camera, const T* pose, const T* motion,
+                            const T* point, const Eigen::Vector2d& observed,
+                            double readout_s, int height, T* residual) {
+  T x[3];
+  ceres::UnitQuaternionRotatePoint(pose, point, x);
+  for (int k = 0; k < 3; ++k) x[k] += pose[4 + k];
+  T pixel[2];
+  if (!ProjectRollingShutter(camera, x, motion, readout_s, height,
+                             T(observed.y()), 1, pixel)) {
+    residual[0] = residual[1] = T(1e6);
+    return;
+  }
+  residual[0] = pixel[0] - T(observed.x());
+  residual[1] = pixel[1] - T(observed.y());
+}
+
+// An image's velocities against zero, as the displacement each causes over
+// the readout (pixels at the image's median depth, in sigmas): angle and
+// translation trade off over flat ground, and a weak image could otherwise
+// take any shear.
+struct MotionPriorCost {
+  MotionPriorCost(double angular_scale, double linear_scale)
+      : angular_scale(angular_scale), linear_scale(linear_scale) {}
+  template <typename T>
+  bool operator()(const T* motion, T* residual) const {
+    for (int k = 0; k < kMotionParams; ++k) {
+      residual[k] = T(k < 3 ? angular_scale : linear_scale) * motion[k];
+    }
+    return true;
+  }
+  double angular_scale, linear_scale;
+};
+
 // Camera centre -R^T t of a pose[7] against its GNSS prior, in sigmas.
 struct PositionPriorCost {
   PositionPriorCost(const Eigen::Vector3d& prior, const Eigen::Vector3d& sigma)
@@ -79,6 +117,23 @@ struct RigReprojectionCost {
     return true;
   }
   Eigen::Vector2d observed;
+};
+
+// RollingShutterResidual through a rig.
+struct RigRollingShutterCost {
+  Eigen::Vector2d observed;
+  double readout_s;
+  int height;
+  template <typename T>
+  bool operator()(const T* camera, const T* rig_from_world,
+                  const T* cam_from_rig, const T* motion, const T* point,
+                  T* residual) const {
+    T pose[kPoseParams];
+    ComposeRig(rig_from_world, cam_from_rig, pose);
+    RollingShutterResidual(camera, pose, motion, point, observed, readout_s,
+                           height, residual);
+    return true;
+  }
 };
 
 // PositionPriorCost through a rig.
@@ -256,7 +311,9 @@ class BundleAdjuster {
     ParameterizeRig();
     AddPositionPriors();
     ParameterizeCameras();
+    ParameterizeMotions();
     Solve();
+    if (HoldImplausibleMotions()) Solve();
     WriteBack();
     summary_.time_s = timer.ElapsedSeconds();
     BundleAdjustmentTimes& times = summary_.times;
@@ -283,6 +340,7 @@ class BundleAdjuster {
         config_.control_points ? config_.control_points->size() : 0;
     return 3 * (point_ids_.size() + control) +
            kPoseParams * (2 * rec_->images.size() + rec_->cameras.size()) +
+           kMotionParams * rec_->images.size() +
            kNumCameraParams * rec_->cameras.size();
   }
 
@@ -325,6 +383,41 @@ class BundleAdjuster {
            !config_.constant_cameras.count(camera_id);
   }
 
+  // The image's velocities (a rolling-shutter image's).
+  double* MotionOf(int64_t image_id) {
+    auto [it, inserted] = motions_.try_emplace(image_id);
+    if (inserted) {
+      it->second =
+          arena_->Add(rec_->images.at(image_id).motion.data(), kMotionParams);
+    }
+    return it->second;
+  }
+
+  // A rolling-shutter observation: every block in the residual, the held
+  // ones set constant with the others of their kind.
+  void AddRollingShutterObservation(const SfmImage& image,
+                                    const Eigen::Vector2d& observed,
+                                    double* camera, double* point) {
+    const SfmCamera& sfm_camera = rec_->cameras.at(image.camera_id);
+    const double readout = sfm_camera.readout_s;
+    const int height = sfm_camera.intrinsics.height;
+    double* motion = MotionOf(image.image_id);
+    if (InRig(image)) {
+      auto [rig, cam_from_rig] = RigBlocksOf(image);
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RigRollingShutterCost, 2,
+                                          kNumCameraParams, kPoseParams,
+                                          kPoseParams, kMotionParams, 3>(
+              new RigRollingShutterCost{observed, readout, height}),
+          loss_, camera, rig->data(), cam_from_rig->data(), motion, point);
+      return;
+    }
+    problem_.AddResidualBlock(new RollingShutterReprojectionCost(
+                                  observed.x(), observed.y(), readout, height),
+                              loss_, camera, PoseOf(image.image_id).data(),
+                              motion, point);
+  }
+
   // One reprojection residual, with the cost whose blocks vary here.
   void AddObservation(int64_t image_id, const Eigen::Vector2d& observed,
                       double* point) {
@@ -334,6 +427,10 @@ class BundleAdjuster {
       cam->second = arena_->Add(
           rec_->cameras.at(image.camera_id).intrinsics.Params().data(),
           kNumCameraParams);
+    }
+    if (rec_->cameras.at(image.camera_id).RollingShutter()) {
+      AddRollingShutterObservation(image, observed, cam->second, point);
+      return;
     }
     if (InRig(image)) {
       auto [rig, cam_from_rig] = RigBlocksOf(image);
@@ -592,6 +689,72 @@ class BundleAdjuster {
     }
   }
 
+  // Velocities: held with their image's pose, when held before, and in a
+  // model of fewer than min_images_for_motion images; else refined against
+  // their prior.
+  void ParameterizeMotions() {
+    const bool refine = !motions_.empty() &&
+                        rec_->NumRegistered() >=
+                            static_cast<size_t>(options_.min_images_for_motion);
+    for (auto& [image_id, motion] : motions_) {
+      const SfmImage& image = rec_->images.at(image_id);
+      const bool fixed = InRig(image)
+                             ? fixed_exposures_.count(image.exposure) > 0
+                             : FixedByGauge(image_id);
+      if (!refine || fixed || image.motion_held) {
+        problem_.SetParameterBlockConstant(motion);
+        continue;
+      }
+      AddMotionPrior(image, motion);
+    }
+  }
+
+  void AddMotionPrior(const SfmImage& image, double* motion) {
+    const SfmCamera& camera = rec_->cameras.at(image.camera_id);
+    std::vector<double> depths;
+    for (const int64_t pid : image.point3D_ids) {
+      if (pid < 0) continue;
+      const double z = (image.cam_from_world * rec_->point(pid).xyz).z();
+      if (z > 0) depths.push_back(z);
+    }
+    if (depths.empty()) {
+      problem_.SetParameterBlockConstant(motion);
+      return;
+    }
+    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2,
+                     depths.end());
+    const double depth = depths[depths.size() / 2];
+    const double angular = camera.intrinsics.focal_px * camera.readout_s /
+                           options_.motion_prior_sigma_px;
+    problem_.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<MotionPriorCost, kMotionParams,
+                                        kMotionParams>(
+            new MotionPriorCost(angular, angular / depth)),
+        nullptr, motion);
+  }
+
+  // In the GNSS frame (metres), velocities past what a flight allows are
+  // not motion but a weak image taking up error: they are held at zero.
+  // True when any was, for one more solve.
+  bool HoldImplausibleMotions() {
+    if (!options_.use_position_priors) return false;
+    bool held = false;
+    for (auto& [image_id, motion] : motions_) {
+      if (problem_.IsParameterBlockConstant(motion)) continue;
+      const double turn = Eigen::Map<const Eigen::Vector3d>(motion).norm();
+      const double speed = Eigen::Map<const Eigen::Vector3d>(motion + 3).norm();
+      if (turn <= options_.max_turn_rate_deg_s * M_PI / 180 &&
+          speed <= options_.max_speed_m_s) {
+        continue;
+      }
+      std::fill(motion, motion + kMotionParams, 0.0);
+      problem_.SetParameterBlockConstant(motion);
+      summary_.motion_held.push_back(image_id);
+      held = true;
+    }
+    return held;
+  }
+
   // Points first (eliminated), then the rest: given, Ceres need not find
   // an independent set in the problem's graph, which local BAs would pay
   // for again and again.
@@ -611,6 +774,7 @@ class BundleAdjuster {
     for (auto& [id, pose] : rig_poses_) add_rest(pose.data());
     for (auto& [id, pose] : rig_cameras_) add_rest(pose.data());
     for (auto& [id, params] : cameras_) add_rest(params);
+    for (auto& [id, motion] : motions_) add_rest(motion);
     return ordering;
   }
 
@@ -696,6 +860,13 @@ class BundleAdjuster {
     for (const auto& [camera_id, params] : cameras_) {
       rec_->cameras.at(camera_id).intrinsics.SetParams(params);
     }
+    for (const auto& [image_id, motion] : motions_) {
+      SfmImage& image = rec_->images.at(image_id);
+      std::copy(motion, motion + kMotionParams, image.motion.begin());
+    }
+    for (const int64_t image_id : summary_.motion_held) {
+      rec_->images.at(image_id).motion_held = true;
+    }
     for (const auto& [pid, xyz] : point_blocks_) {
       rec_->mutable_point(pid).xyz = Eigen::Map<const Eigen::Vector3d>(xyz);
     }
@@ -726,6 +897,7 @@ class BundleAdjuster {
   std::vector<double*> held_points_;
   std::map<int64_t, PoseBlock> poses_;
   std::map<int64_t, double*> cameras_;
+  std::map<int64_t, double*> motions_;  // rolling-shutter images
   std::map<int64_t, PoseBlock> rig_poses_, rig_cameras_;
   std::map<int64_t, int64_t> rig_images_;  // image id: exposure
   std::set<int64_t> fixed_exposures_;
@@ -744,6 +916,12 @@ void BundleAdjustmentOptions::Check() const {
   if (!(focal_prior_sigma >= 0) || !(distortion_prior_sigma_px >= 0)) {
     throw std::invalid_argument(
         "focal_prior_sigma and distortion_prior_sigma_px must be >= 0");
+  }
+  if (!(motion_prior_sigma_px > 0) || !(max_speed_m_s > 0) ||
+      !(max_turn_rate_deg_s > 0) || min_images_for_motion < 2) {
+    throw std::invalid_argument(
+        "motion_prior_sigma_px, max_speed_m_s and max_turn_rate_deg_s must be "
+        "> 0, min_images_for_motion >= 2");
   }
   if (max_num_iterations < 1)
     throw std::invalid_argument("max_num_iterations must be >= 1");

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "obsfm/scene/reconstruction.h"
 
@@ -39,6 +40,21 @@ struct BundleAdjustmentOptions {
   // the images by EstimateCamFromRig), cam_from_rig fixed or refined.
   bool rig_constraints = false;
   bool refine_cam_from_rig = false;
+  // Rolling shutter (cameras with a readout time): each image's velocities
+  // are refined, pulled to zero with this standard deviation of the
+  // displacement they cause over the readout (pixels).
+  double motion_prior_sigma_px = 10.0;
+  // In the GNSS frame (use_position_priors: metres), velocities above these
+  // are held at zero (BundleAdjustmentSummary::motion_held): faster than
+  // mapping flights go, they are error taken up by a weak image.
+  double max_speed_m_s = 30.0;
+  double max_turn_rate_deg_s = 60.0;
+  // The velocities are refined once the model holds this many registered
+  // images; below, they stay as they are: a pair's geometry cannot tell a
+  // turn during the readout from a wrong relative pose, and with the
+  // velocities free a wrong twin of the initial pair fits as well as the
+  // true one.
+  int min_images_for_motion = 5;
   int max_num_iterations = 100;
   int num_threads = 0;  // 0: all cores
   // One more thread for every this many residuals, up to num_threads.
@@ -122,6 +138,8 @@ struct BundleAdjustmentSummary {
   double time_s = 0;
   BundleAdjustmentTimes times;
   bool converged = false;
+  // Images whose velocities were held at zero (see the options).
+  std::vector<int64_t> motion_held;
   std::string BriefReport() const;
 };
 

@@ -2,6 +2,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 
 namespace obsfm {
 namespace {
@@ -85,7 +87,115 @@ bool ProjectCameraPoint(const double* camera, const Eigen::Vector3d& x,
   return true;
 }
 
+using RowMajor2x8 = Eigen::Matrix<double, 2, kNumCameraParams, Eigen::RowMajor>;
+using RowMajor2x6 = Eigen::Matrix<double, 2, kMotionParams, Eigen::RowMajor>;
+
+// z = Exp(w t) (x0 - d t) of a point x0 in a moving camera, and its
+// derivatives by x0, by the motion (w, d) and by t.
+struct MovedPoint {
+  Eigen::Vector3d z;
+  Eigen::Matrix3d by_x0;
+  Eigen::Matrix<double, 3, kMotionParams> by_motion;
+  Eigen::Vector3d by_t;
+
+  MovedPoint(const double* motion, const Eigen::Vector3d& x0, double t) {
+    const Eigen::Vector3d w(motion[0], motion[1], motion[2]);
+    const Eigen::Vector3d d(motion[3], motion[4], motion[5]);
+    const Eigen::Vector3d theta = w * t;
+    const double angle = theta.norm();
+    const Eigen::Matrix3d M =
+        angle > 0 ? Eigen::AngleAxisd(angle, theta / angle).toRotationMatrix()
+                  : Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d y = x0 - d * t;
+    z = M * y;
+    by_x0 = M;
+    // d(Exp(theta) y)/d theta = -[Exp(theta) y]x J_l(theta), the rotation's
+    // left Jacobian; theta = w t.
+    const Eigen::Matrix3d S = Skew(theta);
+    Eigen::Matrix3d left = Eigen::Matrix3d::Identity();
+    if (angle > 1e-6) {
+      left += (1 - std::cos(angle)) / (angle * angle) * S +
+              (angle - std::sin(angle)) / (angle * angle * angle) * S * S;
+    } else {
+      left += 0.5 * S;
+    }
+    by_motion.leftCols<3>() = -t * Skew(z) * left;
+    by_motion.rightCols<3>() = -t * M;
+    by_t = w.cross(z) - M * d;
+  }
+};
+
 }  // namespace
+
+bool RollingShutterReprojectionCost::Evaluate(double const* const* parameters,
+                                              double* residuals,
+                                              double** jacobians) const {
+  const double* camera = parameters[0];
+  const double* pose = parameters[1];
+  const double* motion = parameters[2];
+  const double* point = parameters[3];
+  const QuaternionRotation rotation{pose[0], {pose[1], pose[2], pose[3]}};
+  const Eigen::Vector3d X(point[0], point[1], point[2]);
+  const Eigen::Vector3d x0 =
+      rotation.Apply(X) + Eigen::Vector3d(pose[4], pose[5], pose[6]);
+  const bool wants = jacobians != nullptr;
+  auto fail = [&]() {
+    residuals[0] = residuals[1] = 1e6;
+    for (int b = 0; wants && b < 4; ++b) {
+      static constexpr int kSizes[4] = {kNumCameraParams, kPoseParams,
+                                        kMotionParams, 3};
+      if (jacobians[b])
+        std::fill(jacobians[b], jacobians[b] + 2 * kSizes[b], 0.0);
+    }
+    return true;
+  };
+  // The step: projected at the observed row's time, the point lands on row
+  // y0, read at t1.
+  const double rate = readout_s_ / height_;
+  const MovedPoint at_t0(motion, x0, rate * (observed_[1] - 0.5 * height_));
+  double r0[2];
+  RowMajor2x8 d0_camera;
+  RowMajor2x3 d0_z;
+  if (!ProjectCameraPoint(camera, at_t0.z, observed_.data(), r0,
+                          wants ? d0_camera.data() : nullptr,
+                          wants ? &d0_z : nullptr)) {
+    return fail();
+  }
+  const double y0 = r0[1] + observed_[1];
+  const MovedPoint at_t1(motion, x0, rate * (y0 - 0.5 * height_));
+  RowMajor2x8 d_camera;
+  RowMajor2x3 d_z;
+  if (!ProjectCameraPoint(camera, at_t1.z, observed_.data(), residuals,
+                          wants ? d_camera.data() : nullptr,
+                          wants ? &d_z : nullptr)) {
+    return fail();
+  }
+  if (!wants) return true;
+  // t1 moves with y0: the chain through it.
+  const Eigen::Vector2d by_t1 = d_z * at_t1.by_t;
+  const Eigen::Matrix<double, 1, 3> y0_by_z = d0_z.row(1);
+  const Eigen::Matrix<double, 2, 3> by_x0 =
+      d_z * at_t1.by_x0 + rate * by_t1 * (y0_by_z * at_t0.by_x0);
+  if (jacobians[0]) {
+    Eigen::Map<RowMajor2x8> J(jacobians[0]);
+    J = d_camera + rate * by_t1 * d0_camera.row(1);
+  }
+  if (jacobians[1]) {
+    Eigen::Map<Eigen::Matrix<double, 2, kPoseParams, Eigen::RowMajor>> J(
+        jacobians[1]);
+    J.leftCols<4>() = by_x0 * rotation.Derivative(X);
+    J.rightCols<3>() = by_x0;
+  }
+  if (jacobians[2]) {
+    Eigen::Map<RowMajor2x6> J(jacobians[2]);
+    J = d_z * at_t1.by_motion + rate * by_t1 * (y0_by_z * at_t0.by_motion);
+  }
+  if (jacobians[3]) {
+    Eigen::Map<RowMajor2x3> J(jacobians[3]);
+    J = by_x0 * rotation.Matrix();
+  }
+  return true;
+}
 
 void EvaluateReprojection(const double* camera, const double* pose,
                           const double* point, const double* observed,

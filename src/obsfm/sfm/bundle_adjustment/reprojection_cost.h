@@ -5,6 +5,7 @@
 #include <array>
 
 #include "obsfm/geometry/camera_model.h"
+#include "obsfm/geometry/rolling_shutter.h"
 
 namespace obsfm {
 
@@ -36,6 +37,26 @@ class ReprojectionCost final
 
  private:
   std::array<double, 2> observed_;
+};
+
+// A rolling-shutter image (rolling_shutter.h): blocks camera, pose,
+// motion[kMotionParams] (the image's velocities) and point; the point read
+// at the time of the row it lands on, one fixed-point step from the
+// observed row, and the Jacobian exact through that step.
+class RollingShutterReprojectionCost final
+    : public ceres::SizedCostFunction<2, kNumCameraParams, kPoseParams,
+                                      kMotionParams, 3> {
+ public:
+  RollingShutterReprojectionCost(double x, double y, double readout_s,
+                                 int height)
+      : observed_{x, y}, readout_s_(readout_s), height_(height) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  std::array<double, 2> observed_;
+  double readout_s_;
+  int height_;
 };
 
 // Intrinsics held: pose and point.

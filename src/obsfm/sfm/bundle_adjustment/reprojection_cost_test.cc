@@ -99,6 +99,79 @@ TEST(ReprojectionCost, ValuesAndJacobiansMatchAutodiff) {
 }
 
 // The rotation's derivative against central differences along the manifold.
+// The rolling-shutter residual's reference: the templated projection of
+// rolling_shutter.h (one step from the observed row) by autodiff.
+struct RollingShutterReference {
+  double observed[2];
+  double readout_s;
+  int height;
+  template <typename T>
+  bool operator()(const T* camera, const T* pose, const T* motion,
+                  const T* point, T* residual) const {
+    T x[3];
+    ceres::QuaternionRotatePoint(pose, point, x);
+    for (int k = 0; k < 3; ++k) x[k] += pose[4 + k];
+    T pixel[2];
+    if (!ProjectRollingShutter(camera, x, motion, readout_s, height,
+                               T(observed[1]), 1, pixel)) {
+      return false;
+    }
+    residual[0] = pixel[0] - T(observed[0]);
+    residual[1] = pixel[1] - T(observed[1]);
+    return true;
+  }
+};
+
+TEST(ReprojectionCost, RollingShutterJacobiansMatchAutodiff) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 200; ++trial) {
+    Case c = RandomCase(rng);
+    // Fast motions, so that every term of the chain through the row's time
+    // shows: 1 rad/s, 30 m/s (and none at all once).
+    std::array<double, kMotionParams> motion = {
+        u(rng), u(rng), u(rng), 30 * u(rng), 30 * u(rng), 30 * u(rng)};
+    if (trial == 0) motion.fill(0.0);
+    const double readout = 0.05;
+    const int height = 900;
+    c.observed[1] = 450 + 400 * u(rng);
+    ceres::AutoDiffCostFunction<RollingShutterReference, 2, kNumCameraParams,
+                                kPoseParams, kMotionParams, 3>
+        reference(new RollingShutterReference{
+            {c.observed[0], c.observed[1]}, readout, height});
+    RollingShutterReprojectionCost cost(c.observed[0], c.observed[1], readout,
+                                        height);
+    const double* params[4] = {c.camera.data(), c.pose.data(), motion.data(),
+                               c.point.data()};
+    double r[2], r_ref[2];
+    double jc[16], jp[14], jm[12], jx[6];
+    double jc_ref[16], jp_ref[14], jm_ref[12], jx_ref[6];
+    double* jacobians[4] = {jc, jp, jm, jx};
+    double* jacobians_ref[4] = {jc_ref, jp_ref, jm_ref, jx_ref};
+    ASSERT_TRUE(cost.Evaluate(params, r, jacobians));
+    ASSERT_TRUE(reference.Evaluate(params, r_ref, jacobians_ref));
+    for (int k = 0; k < 2; ++k) EXPECT_NEAR(r[k], r_ref[k], 1e-8);
+    for (int k = 0; k < 16; ++k) {
+      EXPECT_NEAR(jc[k], jc_ref[k], 1e-6 * (1 + std::abs(jc_ref[k]))) << k;
+    }
+    for (int k = 0; k < 12; ++k) {
+      EXPECT_NEAR(jm[k], jm_ref[k], 1e-6 * (1 + std::abs(jm_ref[k]))) << k;
+    }
+    for (int k = 0; k < 6; ++k) {
+      EXPECT_NEAR(jx[k], jx_ref[k], 1e-7 * (1 + std::abs(jx_ref[k]))) << k;
+    }
+    Eigen::Matrix<double, 4, 3, Eigen::RowMajor> plus;
+    ceres::QuaternionManifold().PlusJacobian(c.pose.data(), plus.data());
+    using Pose2x7 = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
+    const Pose2x7 ours = Eigen::Map<Pose2x7>(jp);
+    const Pose2x7 ref = Eigen::Map<Pose2x7>(jp_ref);
+    EXPECT_LT((ours.leftCols<4>() * plus - ref.leftCols<4>() * plus).norm(),
+              1e-6 * (ref.leftCols<4>() * plus).norm());
+    EXPECT_LT((ours.rightCols<3>() - ref.rightCols<3>()).norm(),
+              1e-8 * (1 + ref.rightCols<3>().norm()));
+  }
+}
+
 TEST(ReprojectionCost, RotationDerivativeMatchesFiniteDifferences) {
   std::mt19937 rng(11);
   const ceres::QuaternionManifold manifold;

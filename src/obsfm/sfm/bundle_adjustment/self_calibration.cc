@@ -168,15 +168,17 @@ struct Failure {
   bool hard = false;  // physical, beyond max_focal_change_rejected
 };
 
-// What an adjustment changes (poses, rigs, intrinsics, points, control
-// points), so that it can be undone without copying the reconstruction's
-// keypoints and tracks.
+// What an adjustment changes (poses and rolling-shutter velocities, rigs,
+// intrinsics, points, control points), so that it can be undone without copying
+// the reconstruction's keypoints and tracks.
 class AdjustedState {
  public:
   AdjustedState(const Reconstruction& rec, const BundleAdjustmentConfig& config)
       : cam_from_rig_(rec.cam_from_rig) {
     for (const auto& [id, image] : rec.images) {
-      if (image.registered) poses_[id] = image.cam_from_world;
+      if (!image.registered) continue;
+      poses_[id] = image.cam_from_world;
+      motions_[id] = {image.motion, image.motion_held};
     }
     for (const auto& [id, camera] : rec.cameras) {
       intrinsics_[id] = camera.intrinsics;
@@ -195,6 +197,10 @@ class AdjustedState {
     for (const auto& [id, pose] : poses_) {
       rec->images.at(id).cam_from_world = pose;
     }
+    for (const auto& [id, motion] : motions_) {
+      rec->images.at(id).motion = motion.first;
+      rec->images.at(id).motion_held = motion.second;
+    }
     for (const auto& [id, k] : intrinsics_) rec->cameras.at(id).intrinsics = k;
     for (const auto& [id, xyz] : points_) rec->mutable_point(id).xyz = xyz;
     for (size_t i = 0; i < control_.size(); ++i) {
@@ -208,6 +214,7 @@ class AdjustedState {
 
  private:
   std::map<int64_t, Rigid3d> cam_from_rig_, poses_;
+  std::map<int64_t, std::pair<ImageMotion, bool>> motions_;  // rolling shutter
   std::map<int64_t, CameraIntrinsics> intrinsics_;
   std::unordered_map<int64_t, Eigen::Vector3d> points_;
   std::vector<Eigen::Vector3d> control_;

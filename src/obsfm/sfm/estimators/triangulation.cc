@@ -85,10 +85,13 @@ std::vector<View> ViewsOf(const Reconstruction& rec,
   for (size_t i = 0; i < elements.size(); ++i) {
     const SfmImage& image = rec.images.at(elements[i].image_id);
     View& v = views[i];
-    v.projection = ProjectionOf(image.cam_from_world);
-    v.center = image.Center();
-    v.intrinsics = &rec.cameras.at(image.camera_id).intrinsics;
     v.pixel = image.points2D.at(elements[i].point2D_idx);
+    // A rolling-shutter image's ray leaves from its pose when the row was
+    // read.
+    const Rigid3d pose = rec.CamFromWorldAtRow(image, v.pixel.y());
+    v.projection = ProjectionOf(pose);
+    v.center = -(pose.rotation.conjugate() * pose.translation);
+    v.intrinsics = &rec.cameras.at(image.camera_id).intrinsics;
     v.ray = v.intrinsics->PixelToRay(v.pixel).head<2>();
   }
   return views;

@@ -18,7 +18,8 @@ std::optional<Eigen::Vector3d> TriangulateGcp(const Reconstruction& rec,
   for (const auto& [image_id, pixel] : gcp.observations) {
     auto it = rec.images.find(image_id);
     if (it == rec.images.end() || !it->second.registered) continue;
-    poses.push_back(it->second.cam_from_world);
+    // A rolling-shutter image's ray from its pose when the row was read.
+    poses.push_back(rec.CamFromWorldAtRow(it->second, pixel.y()));
     rays.push_back(rec.cameras.at(it->second.camera_id)
                        .intrinsics.PixelToRay(pixel)
                        .head<2>());

@@ -277,11 +277,17 @@ class Mapper {
     config.gauge_image2 = pair.image_id2;
     BundleAdjustmentOptions ba = options_.ba;
     ba.max_num_iterations = kInitMaxIterations;
+    SfmImage& image1 = rec->images.at(pair.image_id1);
     SfmImage& image2 = rec->images.at(pair.image_id2);
     const Rigid3d start = image2.cam_from_world;
+    const ImageMotion motion1 = image1.motion, motion2 = image2.motion;
     const double rmse = BundleAdjust(ba, config, rec).final_rmse_px;
     const Rigid3d adjusted = image2.cam_from_world;
+    // Each hypothesis from the same start, its velocities too.
     image2.cam_from_world = start;
+    image1.motion = motion1;
+    image2.motion = motion2;
+    image1.motion_held = image2.motion_held = false;
     for (const int64_t id : ids) rec->DeletePoint(id);
     return {rmse, adjusted};
   }
