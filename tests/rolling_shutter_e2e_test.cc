@@ -41,9 +41,9 @@ class RollingShutterE2eTest : public ::testing::Test {
         "--ground-speed 14 --turn-rate 4 --rig-distortion --gcps 0",
         OBSFM_RENDER_BLOCK, Block().string()));
     if (render_.code != 0) return;
-    run_ = RunCommand(fmt::format("{} -v 0 run --progress 0 {} --out {}",
-                                  kObsfm, BlockFlags(),
-                                  Workspace("run").string()));
+    run_ =
+        RunCommand(fmt::format("{} -v 0 run --progress 0 {} --out {}", kObsfm,
+                               BlockFlags(), Workspace("run").string()));
     if (run_.code != 0) return;
     off_ = Map("off", "--rolling-shutter off");
   }
@@ -65,10 +65,9 @@ class RollingShutterE2eTest : public ::testing::Test {
     fs::create_directories(out);
     fs::copy_file(Workspace("run") / "database.db", out / "database.db",
                   fs::copy_options::overwrite_existing);
-    return RunCommand(fmt::format("{} -v 0 map {} --database {} --out {} {}",
-                                  kObsfm, BlockFlags(),
-                                  (out / "database.db").string(), out.string(),
-                                  flags));
+    return RunCommand(fmt::format(
+        "{} -v 0 map {} --database {} --out {} {}", kObsfm, BlockFlags(),
+        (out / "database.db").string(), out.string(), flags));
   }
   static Json SummaryOf(const std::string& name) {
     return Json::parse(
@@ -168,7 +167,8 @@ TEST_F(RollingShutterE2eTest, TheGlobalMapperModelsItToo) {
 }
 
 // --rolling-shutter on needs every camera's readout: a rig file without
-// one is an error naming the camera, before anything is written.
+// one is an error naming the rig file and camera before anything is
+// extracted; `map` on a database without one names the camera too.
 TEST_F(RollingShutterE2eTest, OnWithoutAReadoutNamesTheCamera) {
   ASSERT_EQ(render_.code, 0) << render_.out;
   const fs::path out = Workspace("no_readout");
@@ -184,10 +184,26 @@ TEST_F(RollingShutterE2eTest, OnWithoutAReadoutNamesTheCamera) {
       kObsfm, (Block() / "images").string(), (Block() / "pos.csv").string(),
       (out / "rig.json").string(), (out / "ws").string()));
   EXPECT_EQ(r.code, 2) << r.out;
-  EXPECT_NE(r.out.find("--rolling-shutter on: camera 1"), std::string::npos)
+  EXPECT_NE(r.out.find((out / "rig.json").string() +
+                       ": --rolling-shutter on: camera \"N\" has no readout"),
+            std::string::npos)
       << r.out;
-  EXPECT_NE(r.out.find("readout_ms"), std::string::npos) << r.out;
-  EXPECT_FALSE(fs::exists(out / "ws" / "sparse"));
+  EXPECT_FALSE(fs::exists(out / "ws" / "database.db"));
+
+  // The run's database without its readouts, mapped with on.
+  ASSERT_EQ(run_.code, 0) << run_.out;
+  const fs::path db = out / "database.db";
+  fs::copy_file(Workspace("run") / "database.db", db);
+  const CommandResult clear = RunCommand(
+      "sqlite3 " + db.string() + " 'DELETE FROM obsfm_camera_readouts'");
+  ASSERT_EQ(clear.code, 0) << clear.out;
+  const CommandResult map = RunCommand(
+      fmt::format("{} -v 0 map {} --database {} --out {} --rolling-shutter on",
+                  kObsfm, BlockFlags(), db.string(), (out / "map").string()));
+  EXPECT_EQ(map.code, 2) << map.out;
+  EXPECT_NE(map.out.find("--rolling-shutter on: camera 1"), std::string::npos)
+      << map.out;
+  EXPECT_FALSE(fs::exists(out / "map" / "sparse"));
 }
 
 }  // namespace

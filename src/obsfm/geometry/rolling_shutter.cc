@@ -31,14 +31,16 @@ void CamFromWorldAtTime(const Eigen::Matrix3d& rotation,
                         const ImageMotion& motion, double t,
                         Eigen::Matrix3d* rotation_t,
                         Eigen::Vector3d* translation_t) {
-  const Eigen::Vector3d w = Eigen::Vector3d(motion[0], motion[1], motion[2]) * t;
+  const Eigen::Vector3d w =
+      Eigen::Vector3d(motion[0], motion[1], motion[2]) * t;
   const double angle = w.norm();
   const Eigen::Matrix3d turn =
       angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix()
                 : Eigen::Matrix3d::Identity();
   *rotation_t = turn * rotation;
   *translation_t =
-      turn * (translation - Eigen::Vector3d(motion[3], motion[4], motion[5]) * t);
+      turn *
+      (translation - Eigen::Vector3d(motion[3], motion[4], motion[5]) * t);
 }
 
 }  // namespace obsfm

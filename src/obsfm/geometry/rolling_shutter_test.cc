@@ -40,8 +40,8 @@ TEST(RollingShutterTest, NoMotionIsTheGlobalShutterPixel) {
   const CameraIntrinsics camera = Camera(-0.1);
   const Eigen::Vector3d x0(3, -2, 40);
   Eigen::Vector2d pixel;
-  ASSERT_TRUE(ProjectRollingShutterPixel(camera, x0, ImageMotion{}, 0.04,
-                                         &pixel));
+  ASSERT_TRUE(
+      ProjectRollingShutterPixel(camera, x0, ImageMotion{}, 0.04, &pixel));
   EXPECT_LT((pixel - camera.ProjectToPixel(x0)).norm(), 1e-12);
 }
 

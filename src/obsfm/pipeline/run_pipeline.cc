@@ -130,6 +130,7 @@ class PipelineRun {
   std::vector<RunStage> Stages();
   Redo CheckInputs(size_t num_stages);
   double Priors();
+  void RequireReadouts(const Rig& rig) const;
   double Pairs();
   double Extract();
   double Match();
@@ -440,11 +441,32 @@ double PipelineRun::Priors() {
       spdlog::info("run: {}", summary_.warnings.back());
     }
   }
+  if (block_) RequireReadouts(block_->rig);
   summary_.images_used = image_names_.size();
   Note("priors", fmt::format("{} images{}, {:.2f} s", image_names_.size(),
                              summary_.priors ? "" : " (no GNSS priors)",
                              timer.ElapsedSeconds()));
   return timer.ElapsedSeconds();
+}
+
+// With --rolling-shutter on, a camera without a readout time is refused
+// here, before anything is extracted (the map stage would refuse it after
+// extraction and matching).
+void PipelineRun::RequireReadouts(const Rig& rig) const {
+  if (o_.map.rolling_shutter != MapStageOptions::RollingShutterMode::kOn) {
+    return;
+  }
+  std::set<int> used;
+  for (const ImagePrior& image : block_->images) used.insert(image.camera);
+  for (const int camera : used) {
+    if (rig.cameras[camera].readout_s > 0) continue;
+    throw InputError(
+        o_.rig.empty() ? o_.images : o_.rig, 0,
+        fmt::format("--rolling-shutter on: camera \"{}\" has no readout "
+                    "time; give readout_ms in the rig file, or use "
+                    "--rolling-shutter auto",
+                    EchoText(rig.cameras[camera].id, 80)));
+  }
 }
 
 // 2. Pairs: the selection method's pairs, or every pair without priors.

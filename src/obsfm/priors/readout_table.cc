@@ -29,7 +29,8 @@ constexpr std::array<std::pair<const char*, double>, 13> kReadoutMs = {{
 
 std::optional<double> TableReadoutS(const std::string& make,
                                     const std::string& model) {
-  const std::string key = ToLower(std::string(Trim(make)) + " " + std::string(Trim(model)));
+  const std::string key =
+      ToLower(std::string(Trim(make)) + " " + std::string(Trim(model)));
   for (const auto& [name, ms] : kReadoutMs) {
     if (key == name) return ms / 1000;
   }

@@ -58,10 +58,10 @@ Truth MakeTruth(std::mt19937& rng) {
     image.registered = true;
     const Eigen::Vector3d center(12.0 * along, 30.0 * strip + 2 * uniform(rng),
                                  kHeight + uniform(rng));
-    const Eigen::Matrix3d heading =
-        strip == 0 ? Eigen::Matrix3d::Identity()
-                   : Eigen::Matrix3d(
-                         Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()));
+    const Eigen::Matrix3d heading = strip == 0
+                                        ? Eigen::Matrix3d::Identity()
+                                        : Eigen::Matrix3d(Eigen::AngleAxisd(
+                                              M_PI, Eigen::Vector3d::UnitZ()));
     const Eigen::Matrix3d R =
         Eigen::AngleAxisd(0.03 * normal(rng), Eigen::Vector3d::UnitX()) *
         Eigen::AngleAxisd(0.03 * normal(rng), Eigen::Vector3d::UnitY()) *
@@ -69,9 +69,8 @@ Truth MakeTruth(std::mt19937& rng) {
     image.cam_from_world = {Eigen::Quaterniond(R), -(R * center)};
     const Eigen::Vector3d velocity(strip == 0 ? kSpeed : -kSpeed, 0, 0);
     const Eigen::Vector3d linear = R * velocity;
-    const Eigen::Vector3d angular = 0.08 * Eigen::Vector3d(normal(rng),
-                                                           normal(rng),
-                                                           normal(rng));
+    const Eigen::Vector3d angular =
+        0.08 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
     image.motion = {angular.x(), angular.y(), angular.z(),
                     linear.x(),  linear.y(),  linear.z()};
     image.prior_center = center;
@@ -86,8 +85,8 @@ Truth MakeTruth(std::mt19937& rng) {
     std::vector<TrackElement> track;
     for (auto& [id, image] : rec.images) {
       Eigen::Vector2d pixel;
-      if (!ProjectRollingShutterPixel(k, image.cam_from_world * X,
-                                      image.motion, kReadout, &pixel) ||
+      if (!ProjectRollingShutterPixel(k, image.cam_from_world * X, image.motion,
+                                      kReadout, &pixel) ||
           pixel.x() < 0 || pixel.y() < 0 || pixel.x() > k.width ||
           pixel.y() > k.height) {
         continue;
@@ -111,15 +110,15 @@ Reconstruction Start(const Truth& truth, double readout, std::mt19937& rng) {
   for (auto& [id, image] : rec.images) {
     image.motion = {};
     const Eigen::Vector3d center =
-        image.Center() + 0.3 * Eigen::Vector3d(normal(rng), normal(rng),
-                                               normal(rng));
+        image.Center() +
+        0.3 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
     image.cam_from_world.translation =
         -(image.cam_from_world.rotation * center);
   }
   for (const auto& [pid, point] : truth.model.points()) {
     rec.mutable_point(pid).xyz =
-        point.xyz + 0.2 * Eigen::Vector3d(normal(rng), normal(rng),
-                                          normal(rng));
+        point.xyz +
+        0.2 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
   }
   return rec;
 }
@@ -138,7 +137,8 @@ double CenterRmse(const Reconstruction& rec, const Truth& truth) {
   return std::sqrt(sum2 / rec.images.size());
 }
 
-TEST(RollingShutterAdjustment, TheModelFitsToTheNoiseWhereAGlobalShutterCannot) {
+TEST(RollingShutterAdjustment,
+     TheModelFitsToTheNoiseWhereAGlobalShutterCannot) {
   std::mt19937 rng(7);
   const Truth truth = MakeTruth(rng);
   BundleAdjustmentOptions options;
@@ -167,10 +167,10 @@ TEST(RollingShutterAdjustment, TheModelFitsToTheNoiseWhereAGlobalShutterCannot) 
   double true_shear = 0;  // mean, pixels
   for (const auto& [id, image] : rolling.images) {
     const SfmImage& true_image = truth.model.images.at(id);
-    EXPECT_NEAR(Eigen::Vector3d(image.motion[3], image.motion[4],
-                                image.motion[5])
-                    .norm(),
-                kSpeed, 0.25 * kSpeed)
+    EXPECT_NEAR(
+        Eigen::Vector3d(image.motion[3], image.motion[4], image.motion[5])
+            .norm(),
+        kSpeed, 0.25 * kSpeed)
         << image.name;
     for (const double x : {100.0, 900.0}) {
       const Eigen::Vector2d top_pixel(x, 0);
