@@ -26,17 +26,20 @@ bool ProjectRollingShutterPixel(const CameraIntrinsics& camera,
   return true;
 }
 
+Eigen::Matrix3d TurnAtTime(const double* motion, double t) {
+  const Eigen::Vector3d w =
+      Eigen::Vector3d(motion[0], motion[1], motion[2]) * t;
+  const double angle = w.norm();
+  return angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix()
+                   : Eigen::Matrix3d::Identity();
+}
+
 void CamFromWorldAtTime(const Eigen::Matrix3d& rotation,
                         const Eigen::Vector3d& translation,
                         const ImageMotion& motion, double t,
                         Eigen::Matrix3d* rotation_t,
                         Eigen::Vector3d* translation_t) {
-  const Eigen::Vector3d w =
-      Eigen::Vector3d(motion[0], motion[1], motion[2]) * t;
-  const double angle = w.norm();
-  const Eigen::Matrix3d turn =
-      angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix()
-                : Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d turn = TurnAtTime(motion.data(), t);
   *rotation_t = turn * rotation;
   *translation_t =
       turn *

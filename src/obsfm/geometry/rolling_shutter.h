@@ -23,8 +23,14 @@ namespace obsfm {
 constexpr int kMotionParams = 6;
 using ImageMotion = std::array<double, kMotionParams>;
 
+// The time row `row` is read, on any scalar type (RowTime for doubles: an
+// integer row must not deduce integer arithmetic).
+template <typename T>
+T RowTimeOf(const T& row, int height, double readout_s) {
+  return T(readout_s) * (row - T(0.5 * height)) / T(height);
+}
 inline double RowTime(double row, int height, double readout_s) {
-  return readout_s * (row - 0.5 * height) / height;
+  return RowTimeOf<double>(row, height, readout_s);
 }
 
 // Rotates `x` by the rotation vector `w` (angle-axis), on any scalar type;
@@ -74,7 +80,7 @@ bool ProjectRollingShutter(const T* params, const T* x0, const T* motion,
                            int steps, T* pixel) {
   T row = start_row;
   for (int s = 0; s <= steps; ++s) {
-    const T t = T(readout_s) * (row - T(0.5 * height)) / T(height);
+    const T t = RowTimeOf(row, height, readout_s);
     T x[3];
     MovingCameraPoint(x0, motion, t, x);
     if (!(x[2] > T(1e-12))) return false;
@@ -90,6 +96,10 @@ bool ProjectRollingShutterPixel(const CameraIntrinsics& camera,
                                 const Eigen::Vector3d& x0,
                                 const ImageMotion& motion, double readout_s,
                                 Eigen::Vector2d* pixel);
+
+// Exp(angular t): the turn of the camera frame from time 0 to t, of the
+// velocities motion[kMotionParams].
+Eigen::Matrix3d TurnAtTime(const double* motion, double t);
 
 // cam_from_world at time t of an image with pose (R, T) at t = 0:
 // rotation Exp(angular t) R, translation Exp(angular t) (T - linear t).

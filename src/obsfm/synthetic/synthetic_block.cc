@@ -12,10 +12,10 @@
 #include <random>
 #include <stdexcept>
 
+#include "obsfm/geometry/rotation.h"
 #include "obsfm/priors/gcp_reader.h"
 #include "obsfm/priors/image_priors.h"
 #include "obsfm/util/error.h"
-#include "obsfm/util/median.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/threading.h"
@@ -268,8 +268,8 @@ std::vector<GcpSite> PlaceGcpSites(const PriorBlock& truth,
 using GcpObservations =
     std::vector<std::vector<std::pair<size_t, Eigen::Vector2d>>>;
 
-// The flight direction at each exposure: to the neighbour whose spacing is
-// nearest the median (not across the turn between strips).
+// The flight direction at each exposure, horizontal (HeadingsFromTrack:
+// not across the turn between strips).
 std::map<int, Eigen::Vector3d> FlightDirections(const PriorBlock& truth) {
   std::map<int, Eigen::Vector3d> positions;
   for (const ImagePrior& image : truth.images) {
@@ -277,26 +277,12 @@ std::map<int, Eigen::Vector3d> FlightDirections(const PriorBlock& truth) {
   }
   std::vector<Eigen::Vector3d> track;
   for (const auto& [exposure, p] : positions) track.push_back(p);
-  std::vector<double> spacings;
-  for (size_t j = 1; j < track.size(); ++j) {
-    spacings.push_back((track[j] - track[j - 1]).norm());
-  }
-  const double median = spacings.empty() ? 0 : Median(spacings);
+  const std::vector<double> headings = HeadingsFromTrack(track);
   std::map<int, Eigen::Vector3d> directions;
   size_t j = 0;
   for (const auto& [exposure, p] : positions) {
-    const double back = j > 0 ? spacings[j - 1] : 1e300;
-    const double ahead = j + 1 < track.size() ? spacings[j] : 1e300;
-    Eigen::Vector3d d = Eigen::Vector3d::UnitY();
-    if (std::abs(ahead - median) <= std::abs(back - median) && ahead < 1e300) {
-      d = track[j + 1] - p;
-    } else if (back < 1e300) {
-      d = p - track[j - 1];
-    }
-    d.z() = 0;
-    directions[exposure] =
-        d.norm() > 0 ? d.normalized() : Eigen::Vector3d(0, 1, 0);
-    ++j;
+    const double h = DegToRad(headings[j++]);
+    directions[exposure] = Eigen::Vector3d(std::sin(h), std::cos(h), 0);
   }
   return directions;
 }

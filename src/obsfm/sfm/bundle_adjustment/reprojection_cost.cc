@@ -103,9 +103,7 @@ struct MovedPoint {
     const Eigen::Vector3d d(motion[3], motion[4], motion[5]);
     const Eigen::Vector3d theta = w * t;
     const double angle = theta.norm();
-    const Eigen::Matrix3d M =
-        angle > 0 ? Eigen::AngleAxisd(angle, theta / angle).toRotationMatrix()
-                  : Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d M = TurnAtTime(motion, t);
     const Eigen::Vector3d y = x0 - d * t;
     z = M * y;
     by_x0 = M;
@@ -151,8 +149,9 @@ bool RollingShutterReprojectionCost::Evaluate(double const* const* parameters,
   };
   // The step: projected at the observed row's time, the point lands on row
   // y0, read at t1.
-  const double rate = readout_s_ / height_;
-  const MovedPoint at_t0(motion, x0, rate * (observed_[1] - 0.5 * height_));
+  const double rate = readout_s_ / height_;  // dt / d row
+  const MovedPoint at_t0(motion, x0,
+                         RowTime(observed_[1], height_, readout_s_));
   double r0[2];
   RowMajor2x8 d0_camera;
   RowMajor2x3 d0_z;
@@ -162,7 +161,7 @@ bool RollingShutterReprojectionCost::Evaluate(double const* const* parameters,
     return fail();
   }
   const double y0 = r0[1] + observed_[1];
-  const MovedPoint at_t1(motion, x0, rate * (y0 - 0.5 * height_));
+  const MovedPoint at_t1(motion, x0, RowTime(y0, height_, readout_s_));
   RowMajor2x8 d_camera;
   RowMajor2x3 d_z;
   if (!ProjectCameraPoint(camera, at_t1.z, observed_.data(), residuals,
