@@ -31,6 +31,13 @@ target_compile_definitions(tests_rolling_shutter_e2e_test PRIVATE
   OBSFM_RENDER_BLOCK="$<TARGET_FILE:obsfm_render_block>")
 add_dependencies(tests_rolling_shutter_e2e_test obsfm obsfm_render_block)
 
+obsfm_add_test(tests low_overlap_e2e_test SRCS low_overlap_e2e_test.cc
+  DEPS obsfm_util nlohmann_json::nlohmann_json)
+target_compile_definitions(tests_low_overlap_e2e_test PRIVATE
+  OBSFM_BINARY="$<TARGET_FILE:obsfm>"
+  OBSFM_RENDER_BLOCK="$<TARGET_FILE:obsfm_render_block>")
+add_dependencies(tests_low_overlap_e2e_test obsfm obsfm_render_block)
+
 obsfm_add_test(tests bad_inputs_test SRCS bad_inputs_test.cc DEPS obsfm_io
   obsfm_util exiv2lib opencv_core opencv_imgcodecs)
 target_compile_definitions(tests_bad_inputs_test PRIVATE
@@ -79,6 +86,7 @@ add_dependencies(tests_run_kill_test obsfm)
 set_tests_properties(tests/run_e2e_test PROPERTIES COST 600 TIMEOUT 1200)
 set_tests_properties(tests/distorted_lens_e2e_test PROPERTIES COST 150)
 set_tests_properties(tests/rolling_shutter_e2e_test PROPERTIES COST 40)
+set_tests_properties(tests/low_overlap_e2e_test PROPERTIES COST 20)
 set_tests_properties(tests/extract_cli_test PROPERTIES COST 150)
 set_tests_properties(tests/run_kill_test PROPERTIES COST 50)
 

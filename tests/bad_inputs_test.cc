@@ -226,6 +226,8 @@ std::vector<Row> PosRows() {
       pos("pos binary", std::string("\x00\x01\xff\xfe\x89PNG", 8), "p.csv"),
       pos("pos negative sigma", "image,x,y,z,sigma_xy\na,0,0,100,-1\n",
           "p.csv:2:"),
+      pos("pos capture time nan", "image,x,y,z,time\na,0,0,100,nan\n",
+          "p.csv:2: column \"time\": \"nan\" is not a finite number"),
       pos("pos 1 MB field",
           "image,x,y,z\n" + std::string(1 << 20, 'a') + ",0,0\n",
           "p.csv:2: expected 4 columns"),

@@ -48,7 +48,7 @@ TEST(FullDisk, MapKeepsTheLastModelWholeAndSaysNoSpaceIsLeft) {
       "{} -v 0 map --images {} --database {} --out {}/out", binary,
       img.string(), (dir / "ws" / "database.db").string(), small.string());
   const std::string script = fmt::format(
-      "mount -t tmpfs -o size=2m tmpfs {s} || exit 90\n"
+      "mount -t tmpfs -o size=6m tmpfs {s} || exit 90\n"
       "{m} > {d}/first.txt 2>&1; echo $? > {d}/first.rc\n"
       "for f in cameras images points3D; do\n"
       "  echo '# first' >> {s}/out/sparse/$f.txt; done\n"

@@ -8,15 +8,16 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "obsfm/util/text_file.h"
 
 namespace obsfm {
 
 // The summary without what differs from run to run: times (of the stages,
-// the map steps and the match stage's parts), how many of the
-// repair's pairs a killed run had matched already, and how the work was
-// spread over MPI ranks.
+// the map steps, the global mapper's steps and the match stage's parts), how
+// many of the repair's pairs a killed run had matched already, and how the work
+// was spread over MPI ranks.
 inline nlohmann::json Comparable(nlohmann::json summary) {
   for (const char* key :
        {"timings_s", "map_timings_s", "match_thread_s", "mapper", "cluster"}) {
@@ -25,6 +26,15 @@ inline nlohmann::json Comparable(nlohmann::json summary) {
   if (summary.contains("repair")) {
     summary["repair"].erase("pairs_reused");
     summary["repair"].erase("time_s");
+  }
+  if (summary.contains("global_mapper")) {
+    nlohmann::json& global = summary["global_mapper"];
+    std::vector<std::string> times;
+    for (const auto& [key, value] : global.items()) {
+      if (key.size() > 2 && key.compare(key.size() - 2, 2, "_s") == 0)
+        times.push_back(key);
+    }
+    for (const std::string& key : times) global.erase(key);
   }
   return summary;
 }

@@ -35,6 +35,12 @@ void AddIncrementalMapperFlags(CLI::App* cmd, IncrementalMapperOptions& m) {
                   "registration: 2D-3D inliers")
       ->capture_default_str()
       ->check(CheckedBy(&IncrementalMapperOptions::abs_pose_min_num_inliers));
+  cmd->add_option("--prior-pose-min-inliers", m.prior_pose_min_num_inliers,
+                  "registration of an image with a GNSS prior: as few 2D-3D "
+                  "inliers as this when its pose agrees with its GNSS and "
+                  "attitude priors (0 = never)")
+      ->capture_default_str()
+      ->check(CheckedBy(&IncrementalMapperOptions::prior_pose_min_num_inliers));
   cmd->add_option("--local-ba-every", m.local_ba_every,
                   "local bundle adjustment after every N registrations (0 = "
                   "none)")

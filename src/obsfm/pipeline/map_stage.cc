@@ -18,6 +18,7 @@
 #include "obsfm/priors/gcp_positions.h"
 #include "obsfm/priors/gcp_reader.h"
 #include "obsfm/scene/colmap_camera.h"
+#include "obsfm/sfm/georeferencing/flight_track.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/json_text.h"
 #include "obsfm/util/string_util.h"
@@ -234,6 +235,34 @@ void ApplyRollingShutterMode(MapStageOptions::RollingShutterMode mode,
   }
 }
 
+// Rolling-shutter images with capture times: the GNSS track's velocities,
+// and one warning per camera whose readout is longer than its shortest
+// interval between two exposures (a wrong readout time, or wrong capture
+// times: no camera reads its next frame before the last one's rows).
+void UseFlightTrack(Reconstruction* scene, MapSummary* summary) {
+  const bool rolling = std::any_of(
+      scene->cameras.begin(), scene->cameras.end(),
+      [](const auto& entry) { return entry.second.RollingShutter(); });
+  if (!rolling) return;
+  const FlightTrackOptions track;
+  summary->track_velocities = SetTrackVelocities(track, scene);
+  for (const CaptureInterval& c : ShortestCaptureIntervals(track, *scene)) {
+    const double readout_s = scene->cameras.at(c.camera_id).readout_s;
+    if (readout_s <= c.interval_s) continue;
+    const std::string warning = fmt::format(
+        "rolling shutter: camera {} reads its rows in {:.1f} ms, longer than "
+        "the {:.1f} ms between {} and {}: a wrong readout time or wrong "
+        "capture times",
+        c.camera_id, readout_s * 1000, c.interval_s * 1000, c.image1, c.image2);
+    if (std::find(summary->warnings.begin(), summary->warnings.end(),
+                  warning) != summary->warnings.end()) {
+      continue;  // said in an earlier pass
+    }
+    spdlog::warn("map: {}", warning);
+    summary->warnings.push_back(warning);
+  }
+}
+
 // Step 1 of MapDatabase: the mapper's input from the database, with GNSS
 // sigmas and exposures, and the ground control points.
 MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
@@ -284,7 +313,12 @@ MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
             : Eigen::Vector3d(options.default_sigma_xy_m,
                               options.default_sigma_xy_m,
                               options.default_sigma_z_m);
+    if (auto t = input.capture_times.find(image.name);
+        t != input.capture_times.end()) {
+      image.capture_time_s = t->second;
+    }
   }
+  UseFlightTrack(&mapper_input.scene, &summary);
   return mapper_input;
 }
 
@@ -385,6 +419,44 @@ std::vector<Reconstruction> RunGlobal(const MapperInput& input,
   return models;
 }
 
+// The incremental mapper's largest model short of a twentieth or more of
+// the images with a verified pair, in a block with GNSS priors: the global
+// mapper too, its models kept when their largest holds more. Images of a
+// block of low overlap along its strips share no point with three images,
+// so none registers from 2D-3D correspondences; the global mapper places
+// them by their relative rotations and GNSS priors.
+void GlobalWhereIncrementalFellShort(const MapperInput& input,
+                                     const MapStageOptions& options,
+                                     std::vector<Reconstruction>* models,
+                                     MapSummary* summary) {
+  const size_t placed = models->empty() ? 0 : (*models)[0].NumRegistered();
+  const size_t connected = ImagesWithPairs(input);
+  const size_t with_gnss = std::count_if(
+      input.scene.images.begin(), input.scene.images.end(),
+      [](const auto& entry) { return entry.second.prior_center.has_value(); });
+  if (20 * placed >= 19 * connected || with_gnss < 3) return;
+  MapperSummary global_summary;
+  GlobalMapperReport report;
+  std::vector<Reconstruction> global = RunGlobalMapper(
+      input, GlobalOptionsOf(options), &global_summary, &report);
+  const size_t global_placed = global.empty() ? 0 : global[0].NumRegistered();
+  std::string warning = fmt::format(
+      "incremental mapper: its largest model holds {} of the {} images with "
+      "a verified pair; mapped by the global mapper too, which oriented {}",
+      placed, connected, global_placed);
+  if (global_placed > placed) {
+    warning += ": the global models kept";
+    summary->mapper = global_summary;
+    summary->global = report;
+    summary->mapper_kind = "global";
+    *models = std::move(global);
+  } else {
+    warning += ": the incremental models kept";
+  }
+  spdlog::info("map: {}", warning);
+  summary->warnings.push_back(warning);
+}
+
 // Step 2: the mapper the options name; the global one only for a block
 // with GNSS priors (else incremental, with a warning).
 std::vector<Reconstruction> RunMapper(const MapperInput& input,
@@ -405,7 +477,10 @@ std::vector<Reconstruction> RunMapper(const MapperInput& input,
     summary->warnings.push_back(warning);
   }
   summary->mapper_kind = "incremental";
-  return RunIncremental(input, options, &summary->mapper);
+  std::vector<Reconstruction> models =
+      RunIncremental(input, options, &summary->mapper);
+  GlobalWhereIncrementalFellShort(input, options, &models, summary);
+  return models;
 }
 
 // Steps 0-2 of MapDatabase: the repair before mapping, tracks and the
@@ -502,6 +577,7 @@ void AddPriorsToMapInput(const PriorBlock& block,
   }
   for (const ImagePrior& image : block.images) {
     input->exposures[image.name] = image.exposure;
+    if (image.time_s) input->capture_times[image.name] = *image.time_s;
     if (image.sigma_xy || image.sigma_z) {
       input->prior_sigmas[image.name] = {
           image.sigma_xy.value_or(options.default_sigma_xy_m),
@@ -661,7 +737,8 @@ void WarnHeldMotions(const Reconstruction& model, MapSummary* summary) {
   if (summary->motion_held.empty()) return;
   const std::string warning = fmt::format(
       "rolling shutter: {} image(s) moved faster during the readout than a "
-      "flight allows; their velocities are held at zero: {}",
+      "flight allows, or off their GNSS track's velocity; their velocities "
+      "are held (no turn, the track's velocity or none): {}",
       summary->motion_held.size(), JoinFirst(summary->motion_held, 5));
   summary->warnings.push_back(warning);
 }
@@ -674,13 +751,20 @@ void ExportModels(const MapInput& input, const MapStageOptions& options,
   const fs::path out(input.out_folder);
   const std::optional<CameraModelId> preferred =
       ColmapModelFromName(options.colmap_camera_model);  // none for "auto"
+  std::set<std::string> oriented;
   for (Reconstruction& m : *models) {
     summary->models.push_back(StatsOf(m));
+    for (const int64_t id : m.RegisteredImageIds())
+      oriented.insert(m.images.at(id).name);
     if (!preferred) continue;
     for (auto& [id, camera] : m.cameras) {
       camera.colmap_model = static_cast<int>(*preferred);
     }
   }
+  // The rules of the images still in a model after the adjustments.
+  std::erase_if(summary->mapper.registration, [&](const auto& entry) {
+    return !oriented.count(entry.first);
+  });
   WriteFolderAtomically((out / "sparse").string(), [&](const std::string& to) {
     for (size_t i = 0; i < models->size(); ++i) {
       const fs::path folder =
@@ -839,6 +923,25 @@ void to_json(Json& j, const MapperSummary& m) {
        {"global_ba_s", m.global_ba_s},
        {"local_ba", m.local_ba_times},
        {"global_ba", m.global_ba_times}};
+}
+
+// Per rule the images it accepted, and per image its rule and counts (with
+// the agreement with its priors for rule "priors").
+Json RegistrationToJson(const std::map<std::string, ImageRegistration>& r) {
+  Json rules = Json::object(), images = Json::object();
+  for (const auto& [name, how] : r) {
+    rules[how.rule] = rules.value(how.rule, 0) + 1;
+    Json image = {{"rule", how.rule}, {"inliers", how.inliers}};
+    if (how.correspondences > 0) image["correspondences"] = how.correspondences;
+    if (how.rule == "priors") {
+      image["center_error_m"] = how.agreement.center_error_m;
+      image["center_sigmas"] = how.agreement.center_sigmas;
+      if (how.agreement.rotation_error_deg >= 0)
+        image["rotation_error_deg"] = how.agreement.rotation_error_deg;
+    }
+    images[name] = image;
+  }
+  return {{"rules", rules}, {"images", images}};
 }
 
 void to_json(Json& j, const GlobalMapperReport::DroppedPair& d) {
@@ -1003,10 +1106,12 @@ std::string MapSummaryToJson(const MapSummary& s) {
   j["models"] = s.models;
   j["calibration"] = s.cameras;
   j["rolling_shutter"] = {{"mode", s.rolling_shutter},
-                          {"motion_held", s.motion_held}};
+                          {"motion_held", s.motion_held},
+                          {"track_velocities", s.track_velocities}};
   j["pairs_repaired"] = s.repair.pairs.size();
   j["repair"] = s.repair;
   j["unregistered"] = s.unregistered;
+  j["registration"] = RegistrationToJson(s.mapper.registration);
   j["georeferenced"] = s.georeferenced;
   if (s.georeference.images_with_priors > 0) j["gnss"] = s.georeference;
   if (s.has_gcps) j["gcp"] = s.ground_control;

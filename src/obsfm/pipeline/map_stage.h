@@ -102,6 +102,8 @@ struct MapSummary {
   // velocities the adjustments held at zero.
   std::string rolling_shutter = "auto";
   std::vector<std::string> motion_held;
+  // Images with a velocity from the GNSS track (capture times).
+  size_t track_velocities = 0;
   // Against the true poses, when given (synthetic data).
   std::optional<PoseComparison> ground_truth;
 };
@@ -113,6 +115,9 @@ struct MapInput {
   std::string out_folder;
   // Per image name: GNSS sigmas from the POS file (xy, z), when known.
   std::map<std::string, std::pair<double, double>> prior_sigmas;
+  // Capture times by image name, seconds (POS `time`, EXIF
+  // DateTimeOriginal): the GNSS track's velocities for rolling shutter.
+  std::map<std::string, double> capture_times;
   // Ground control (ODM gcp_list.txt), optional, and the origin of the ENU
   // frame of the database's prior positions (the priors stage's), when the
   // priors are geodetic; without it the GCPs define the frame.

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <map>
@@ -21,6 +22,37 @@
 namespace fs = std::filesystem;
 
 namespace obsfm {
+
+std::optional<double> ExifCaptureTime(const std::string& date_time,
+                                      const std::string& sub_seconds) {
+  int y, mo, d, h, mi, sec;
+  char tail = 0;
+  if (std::sscanf(date_time.c_str(), "%4d:%2d:%2d %2d:%2d:%2d%c", &y, &mo, &d,
+                  &h, &mi, &sec, &tail) != 6 ||
+      date_time.size() != 19) {
+    return std::nullopt;
+  }
+  if (y < 1970 || y > 9999 || mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 ||
+      mi > 59 || sec > 60 || h < 0 || mi < 0 || sec < 0) {
+    return std::nullopt;
+  }
+  // Days since 1970-01-01 of the civil date (the proleptic Gregorian
+  // calendar, by eras of 400 years).
+  const int yy = y - (mo <= 2);
+  const int era = yy / 400;
+  const int yoe = yy - era * 400;
+  const int doy = (153 * (mo + (mo > 2 ? -3 : 9)) + 2) / 5 + d - 1;
+  const int doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  const double days = era * 146097.0 + doe - 719468;
+  double fraction = 0, scale = 0.1;
+  for (const char c : sub_seconds) {
+    if (c == ' ') break;
+    if (c < '0' || c > '9') return std::nullopt;
+    fraction += (c - '0') * scale;
+    scale /= 10;
+  }
+  return days * 86400.0 + h * 3600.0 + mi * 60.0 + sec + fraction;
+}
 
 void ExifBlockOptions::Check() const {
   if (num_threads < 0) throw std::invalid_argument("num_threads must be >= 0");
@@ -195,6 +227,11 @@ ImageMetadata ReadImageMetadata(const std::string& path,
     meta.relative_altitude = XmpNumber(xmp, "Xmp.drone-dji.RelativeAltitude");
     meta.absolute_altitude = XmpNumber(xmp, "Xmp.drone-dji.AbsoluteAltitude");
     meta.readout_ms = XmpReadoutMs(xmp, path);
+    if (const auto date = ExifString(exif, "Exif.Photo.DateTimeOriginal")) {
+      meta.capture_time_s = ExifCaptureTime(
+          *date,
+          ExifString(exif, "Exif.Photo.SubSecTimeOriginal").value_or(""));
+    }
   } catch (const Exiv2::AnyError& e) {
     throw InputError(path, 0, std::string("cannot read metadata: ") + e.what());
   }
@@ -364,6 +401,7 @@ ExifBlock ReadExifBlock(const std::string& folder,
       record.attitude = AttitudeKind::kPlatformYpr;
       record.angles = *meta.flight_ypr;
     }
+    record.time_s = meta.capture_time_s;
     if (gps && meta.relative_altitude) {
       takeoff_heights.push_back(*height - *meta.relative_altitude);
     }

@@ -32,7 +32,17 @@ struct ImageMetadata {
   // XMP Camera:LineReadoutTime (Parrot, Pix4D's camera XMP): the rolling
   // shutter's frame readout, milliseconds.
   std::optional<double> readout_ms;
+  // EXIF DateTimeOriginal with SubSecTimeOriginal: seconds since
+  // 1970-01-01 on the camera's clock (its time zone unknown, which capture
+  // intervals do not need).
+  std::optional<double> capture_time_s;
 };
+
+// Seconds since 1970-01-01 of an EXIF date "YYYY:MM:DD HH:MM:SS" and its
+// sub-second digits ("" for none); nullopt for any other text or a date
+// out of range (a camera without a clock writes zeros or blanks).
+std::optional<double> ExifCaptureTime(const std::string& date_time,
+                                      const std::string& sub_seconds);
 
 // Reads the metadata of one image (exiv2), its size from the header
 // (InspectImageFile: no pixel decoded, the pixel limit, a truncated file

@@ -63,6 +63,24 @@ TEST(ExifReader, AFocalNoLensHasIsNotKnown) {
   EXPECT_NEAR(*KnownFocalFromExif(m), 2304, 1e-9);
 }
 
+// EXIF dates as seconds since 1970 (checked against Python's
+// calendar.timegm), with their sub-second digits; a camera without a clock
+// writes zeros or blanks, which give no time.
+TEST(ExifReader, CaptureTimes) {
+  EXPECT_DOUBLE_EQ(*ExifCaptureTime("2016:06:23 16:31:59", ""), 1466699519.0);
+  EXPECT_DOUBLE_EQ(*ExifCaptureTime("2016:06:23 16:31:59", "25"),
+                   1466699519.25);
+  EXPECT_DOUBLE_EQ(*ExifCaptureTime("2000:02:29 00:00:00", "007"),
+                   951782400.007);
+  EXPECT_FALSE(ExifCaptureTime("0000:00:00 00:00:00", ""));
+  EXPECT_FALSE(ExifCaptureTime("    :  :     :  :  ", ""));
+  EXPECT_FALSE(ExifCaptureTime("2016:06:23 16:31", ""));
+  EXPECT_FALSE(ExifCaptureTime("2016:06:23 16:31:59", "2x"));
+  const ImageMetadata m =
+      ReadImageMetadata(kImages + "/DJI_0019.JPG", "DJI_0019.JPG");
+  EXPECT_DOUBLE_EQ(*m.capture_time_s, 1466699519.0 + 7);
+}
+
 TEST(ExifReader, ReadsTheResavedImagesToo) {
   const ImageMetadata m =
       ReadImageMetadata(kImages + "/DJI_0024.JPG", "DJI_0024.JPG");
@@ -90,7 +108,11 @@ TEST(ExifReader, BlockFromTheFolder) {
   for (const PosRecord& r : block.pos.records) {
     EXPECT_EQ(r.attitude, AttitudeKind::kCameraGimbal);
     EXPECT_EQ(r.camera, "FC300S");
+    EXPECT_TRUE(r.time_s) << r.image;
   }
+  // 16:31:59 and 16:32:06.
+  EXPECT_DOUBLE_EQ(*block.pos.records[1].time_s - *block.pos.records[0].time_s,
+                   7.0);
 
   // Priors from EXIF: nadir cameras about 40 m above the take-off point.
   const PriorBlock priors = BuildPriorBlock(block.pos, block.rig, {}, kImages);

@@ -362,6 +362,7 @@ PriorBlock BuildPriorBlock(const PosData& pos_in, const Rig& rig,
     image.camera = AssignCamera(r, rig, pos.source);
     image.sigma_xy = r.sigma_xy;
     image.sigma_z = r.sigma_z;
+    image.time_s = r.time_s;
   }
   PlaceInEnu(pos, options, &block);
   SetGroundPlane(options, rig, ground_from_exif, pos.source, &block);

@@ -45,6 +45,7 @@ struct ImagePrior {
   Eigen::Matrix3d world_from_platform = Eigen::Matrix3d::Identity();
   CameraPose pose;  // camera pose in ENU (Eq. 1)
   std::optional<double> sigma_xy, sigma_z;
+  std::optional<double> time_s;  // capture time (PosRecord::time_s)
   Footprint footprint;
 };
 

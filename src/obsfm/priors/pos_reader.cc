@@ -15,8 +15,9 @@ namespace obsfm {
 namespace {
 
 const char* const kKnownColumns[] = {
-    "image", "lat",  "lon",   "alt", "x",     "y",      "z",        "yaw",
-    "pitch", "roll", "omega", "phi", "kappa", "camera", "sigma_xy", "sigma_z"};
+    "image", "lat",    "lon",      "alt",     "x",     "y",
+    "z",     "yaw",    "pitch",    "roll",    "omega", "phi",
+    "kappa", "camera", "sigma_xy", "sigma_z", "time"};
 
 bool IsCommentOrBlank(const std::string& line) {
   const std::string_view t = Trim(line);
@@ -248,6 +249,9 @@ class PosParser {
     if (Has("camera")) r.camera = (*fields)[column_.at("camera")];
     r.sigma_xy = OptionalPositive(*fields, "sigma_xy", line);
     r.sigma_z = OptionalPositive(*fields, "sigma_z", line);
+    if (Has("time") && !(*fields)[column_.at("time")].empty()) {
+      r.time_s = Number(*fields, "time", line);
+    }
     return r;
   }
 
@@ -286,8 +290,10 @@ std::string PosToCsv(const PosData& pos) {
   if (pos.records.empty()) return "";
   const AttitudeKind kind = pos.records.front().attitude;
   bool has_camera = false, has_sigma_xy = false, has_sigma_z = false;
+  bool has_time = false;
   for (const PosRecord& r : pos.records) {
     has_camera |= !r.camera.empty();
+    has_time |= r.time_s.has_value();
     has_sigma_xy |= r.sigma_xy.has_value();
     has_sigma_z |= r.sigma_z.has_value();
   }
@@ -297,6 +303,7 @@ std::string PosToCsv(const PosData& pos) {
   if (has_camera) out += ",camera";
   if (has_sigma_xy) out += ",sigma_xy";
   if (has_sigma_z) out += ",sigma_z";
+  if (has_time) out += ",time";
   out += "\n";
   out.reserve(pos.records.size() * 96);
   const char* position_format =
@@ -319,6 +326,9 @@ std::string PosToCsv(const PosData& pos) {
     }
     if (has_sigma_z) {
       out += r.sigma_z ? fmt::format(",{:g}", *r.sigma_z) : std::string(",");
+    }
+    if (has_time) {
+      out += r.time_s ? fmt::format(",{:.6f}", *r.time_s) : std::string(",");
     }
     out += "\n";
   }

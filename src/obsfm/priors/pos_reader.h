@@ -27,6 +27,9 @@ struct PosRecord {
   std::string camera;  // rig camera id; empty: from the rig's patterns
   std::optional<double> sigma_xy;
   std::optional<double> sigma_z;
+  // Capture time, seconds on one clock for the whole file (POS column
+  // `time`, or EXIF DateTimeOriginal with its sub-seconds).
+  std::optional<double> time_s;
 };
 
 struct PosData {

@@ -93,6 +93,25 @@ TEST(PosReader, RoundTripsThroughCsv) {
   EXPECT_FALSE(back.records[1].sigma_xy);
 }
 
+// Capture times (seconds, any origin) in a `time` column, optional per row,
+// written back with microseconds.
+TEST(PosReader, CaptureTimes) {
+  const PosData pos = Parse(
+      "image,x,y,z,time\n"
+      "a.jpg,0,0,100,1466699519.25\n"
+      "b.jpg,12,0,100,\n");
+  ASSERT_EQ(pos.records.size(), 2u);
+  EXPECT_DOUBLE_EQ(*pos.records[0].time_s, 1466699519.25);
+  EXPECT_FALSE(pos.records[1].time_s);
+  const PosData back = ParsePos(Lines(PosToCsv(pos)), "back.csv");
+  EXPECT_NEAR(*back.records[0].time_s, 1466699519.25, 1e-6);
+  EXPECT_FALSE(back.records[1].time_s);
+  ExpectPosError("image,x,y,z,time\na.jpg,0,0,100,noon\n", 2,
+                 "column \"time\": \"noon\" is not a finite number");
+  ExpectPosError("image,x,y,z,time\na.jpg,0,0,100,inf\n", 2,
+                 "is not a finite number");
+}
+
 TEST(PosReader, BadInputNamesFileAndLine) {
   ExpectPosError("image,lat,lon,alt\na.jpg,30,114\n", 2,
                  "expected 4 columns as in the header (line 1), found 3");

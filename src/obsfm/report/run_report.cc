@@ -396,6 +396,32 @@ std::string UnregisteredSection(const Json& summary) {
   return "<section><h2>Images not oriented</h2>" + list + "</ul></section>\n";
 }
 
+// The images a registration rule other than their own correspondences
+// accepted (the priors' support), with how their pose agreed with them.
+std::string SupportedByPriorsSection(const Json& summary) {
+  if (!summary.contains("registration")) return "";
+  std::string list;
+  for (const auto& [name, how] : summary["registration"]["images"].items()) {
+    if (how.value("rule", "") != "priors") continue;
+    std::string line = fmt::format(
+        "<li><code>{}</code>: {} of {} correspondences; centre {:.1f} m "
+        "({:.1f} sigma) from its GNSS prior",
+        HtmlEscape(name), how.value("inliers", 0),
+        how.value("correspondences", 0), how.value("center_error_m", 0.0),
+        how.value("center_sigmas", 0.0));
+    if (how.contains("rotation_error_deg")) {
+      line += fmt::format(", {:.1f} deg from its attitude prior",
+                          how["rotation_error_deg"].get<double>());
+    }
+    list += line + "</li>";
+  }
+  if (list.empty()) return "";
+  return "<section><h2>Images oriented with the support of their "
+         "priors</h2><p>Too few correspondences to orient them alone; their "
+         "poses agree with their GNSS and attitude priors.</p><ul>" +
+         list + "</ul></section>\n";
+}
+
 }  // namespace
 
 void WriteRunReport(const std::string& workspace, const std::string& path) {
@@ -419,6 +445,7 @@ void WriteRunReport(const std::string& workspace, const std::string& path) {
                          "show the horizontal residual (images minus survey).");
     }
   }
+  html += SupportedByPriorsSection(summary);
   html += UnregisteredSection(summary);
   html += HtmlPageEnd();
   WriteFileAtomically(path, html);

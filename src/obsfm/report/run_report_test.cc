@@ -48,7 +48,12 @@ class RunReport : public ::testing::Test {
       "gt": {"position_rmse_m": 0.0123, "position_max_m": 0.05,
              "rotation_rmse_deg": 0.0042},
       "unregistered": {"<img src=x onerror=alert(1)>.jpg":
-                       "pose estimation failed (26 < 30 & more)"}
+                       "pose estimation failed (26 < 30 & more)"},
+      "registration": {"rules": {"2D-3D": 2, "priors": 1}, "images": {
+        "a.jpg": {"rule": "2D-3D", "inliers": 300, "correspondences": 310},
+        "w<b>.jpg": {"rule": "priors", "inliers": 19, "correspondences": 24,
+                     "center_error_m": 2.31, "center_sigmas": 0.43,
+                     "rotation_error_deg": 1.5}}}
     })json");
     WriteText(ws_ / "pairs" / "pairs.json",
               R"({"method": "mst-expansion", "pairs": 27,
@@ -128,6 +133,20 @@ TEST(HtmlPage, EscapesTheFiveCharactersAndEncodesBase64) {
   EXPECT_EQ(Base64("foob"), "Zm9vYg==");
   EXPECT_EQ(Base64("fooba"), "Zm9vYmE=");
   EXPECT_EQ(Base64("foobar"), "Zm9vYmFy");
+}
+
+// The images the priors' support accepted, each with its counts and how
+// its pose agreed with them; the others (their own correspondences) not.
+TEST_F(RunReport, NamesTheImagesThePriorsSupported) {
+  const std::string html = Report();
+  EXPECT_NE(html.find("Images oriented with the support of their priors"),
+            std::string::npos);
+  EXPECT_NE(html.find("<li><code>w&lt;b&gt;.jpg</code>: 19 of 24 "
+                      "correspondences; centre 2.3 m (0.4 sigma) from its "
+                      "GNSS prior, 1.5 deg from its attitude prior</li>"),
+            std::string::npos)
+      << html;
+  EXPECT_EQ(html.find("<code>a.jpg</code>"), std::string::npos);
 }
 
 }  // namespace

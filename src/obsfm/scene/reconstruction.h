@@ -81,10 +81,14 @@ struct SfmImage {
   std::optional<Eigen::Quaterniond> prior_rotation;
   // Rolling shutter (a camera with a readout time): the image's angular and
   // linear velocity during the readout, camera frame (rolling_shutter.h).
-  // motion_held: the adjustment drove it past what a flight allows, so it
-  // is held at zero.
+  // motion_held: the adjustment drove it past what a flight allows (or off
+  // its GNSS track's velocity), so it is held there.
   ImageMotion motion{};
   bool motion_held = false;
+  // Capture time (seconds, one clock for the block), when known, and the
+  // GNSS track's velocity then (local ENU, m/s; flight_track.h).
+  std::optional<double> capture_time_s;
+  std::optional<Eigen::Vector3d> track_velocity;
 
   Eigen::Vector3d Center() const {
     return -(cam_from_world.rotation.conjugate() * cam_from_world.translation);

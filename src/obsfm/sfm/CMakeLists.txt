@@ -1,7 +1,8 @@
 # Structure from motion over tracks, in folders by job: estimators/ (poses
 # of pairs and of one image, triangulation), bundle_adjustment/ (the
 # reprojection cost, the adjuster, self-calibration), incremental/ and
-# global/ (the two mappers), georeferencing/ (GNSS and GCP adjustments);
+# global/ (the two mappers), georeferencing/ (the tie of a model to its
+# priors, GNSS and GCP adjustments);
 # tracks and model comparison at the top.
 obsfm_add_library(obsfm_sfm
   SRCS tracks.cc model_comparison.cc
@@ -14,6 +15,7 @@ obsfm_add_library(obsfm_sfm
        global/rotation_averaging.cc global/global_positioning.cc
        global/strained_images.cc global/global_mapper.cc
        georeferencing/georeference.cc georeferencing/ground_control.cc
+       georeferencing/prior_frame.cc georeferencing/flight_track.cc
   DEPS obsfm_scene obsfm_geometry obsfm_util Ceres::ceres
        opencv_core opencv_calib3d)
 
@@ -42,3 +44,9 @@ obsfm_add_test(sfm ground_control_test
   SRCS georeferencing/ground_control_test.cc DEPS obsfm_sfm)
 obsfm_add_test(sfm rolling_shutter_adjustment_test
   SRCS bundle_adjustment/rolling_shutter_adjustment_test.cc DEPS obsfm_sfm)
+obsfm_add_test(sfm prior_frame_test SRCS georeferencing/prior_frame_test.cc
+  DEPS obsfm_sfm)
+obsfm_add_test(sfm absolute_pose_test SRCS estimators/absolute_pose_test.cc
+  DEPS obsfm_sfm)
+obsfm_add_test(sfm flight_track_test SRCS georeferencing/flight_track_test.cc
+  DEPS obsfm_sfm)

@@ -58,6 +58,10 @@ void FlightPlanOptions::Check() const {
       reference_camera >= static_cast<int>(rig.cameras.size())) {
     throw std::invalid_argument("reference_camera is not a rig camera");
   }
+  if (!(ground_speed_m_s >= 0) || !(turn_time_s >= 0)) {
+    throw std::invalid_argument(
+        "ground_speed_m_s and turn_time_s must be >= 0");
+  }
   if (strips < 1 || exposures_per_strip < 1) {
     throw std::invalid_argument("strips and exposures_per_strip must be >= 1");
   }
@@ -111,6 +115,13 @@ SimulatedFlight SimulateFlight(const FlightPlanOptions& options) {
     if (heading >= 360.0) heading -= 360.0;
     for (int e = 0; e < options.exposures_per_strip; ++e) {
       const int step = reverse ? options.exposures_per_strip - 1 - e : e;
+      const double time_s =
+          options.ground_speed_m_s > 0
+              ? s * ((options.exposures_per_strip - 1) *
+                         flight.forward_spacing / options.ground_speed_m_s +
+                     options.turn_time_s) +
+                    e * flight.forward_spacing / options.ground_speed_m_s
+              : 0.0;
       const Eigen::Vector2d xy = start + right * (s * flight.side_spacing) +
                                  along * (step * flight.forward_spacing);
       Eigen::Vector3d position(
@@ -144,6 +155,7 @@ SimulatedFlight SimulateFlight(const FlightPlanOptions& options) {
         record.attitude = AttitudeKind::kPlatformYpr;
         record.position = true_out;
         record.angles = attitude;
+        if (options.ground_speed_m_s > 0) record.time_s = time_s;
         flight.truth.records.push_back(record);
         record.position = measured_out;
         record.angles = measured_attitude;

@@ -34,6 +34,10 @@ struct FlightPlanOptions {
   double sigma_xy = 0.0;            // GNSS horizontal, metres
   double sigma_z = 0.0;             // GNSS vertical, metres
   double sigma_attitude_deg = 0.0;  // IMU, on each angle
+  // Capture times (POS column `time`): flown at this ground speed (m/s),
+  // with turn_time_s between strips; 0: no times written.
+  double ground_speed_m_s = 0.0;
+  double turn_time_s = 20.0;
   std::string name_prefix = "s";
   uint64_t seed = 1;
 

@@ -228,6 +228,9 @@ FlightPlanOptions FlightPlanOf(const SyntheticBlockOptions& options) {
   plan.sigma_xy = options.sigma_xy_m;
   plan.sigma_z = options.sigma_z_m;
   plan.sigma_attitude_deg = options.sigma_attitude_deg;
+  // A rolling-shutter block's motion is its flight's: the POS file then
+  // has the capture times too.
+  if (options.readout_ms > 0) plan.ground_speed_m_s = options.ground_speed_m_s;
   plan.seed = options.seed;
   return plan;
 }

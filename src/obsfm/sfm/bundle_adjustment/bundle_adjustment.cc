@@ -59,21 +59,28 @@ void RollingShutterResidual(const T* camera, const T* pose, const T* motion,
   residual[1] = pixel[1] - T(observed.y());
 }
 
-// An image's velocities against zero, as the displacement each causes over
-// the readout (pixels at the image's median depth, in sigmas): angle and
+// An image's velocities against their expected values (no turn; no
+// motion, or the GNSS track's velocity), in sigmas: without a track as the
+// displacement each difference causes over the readout (pixels at the
+// image's median depth), with one its linear velocity in m/s. Angle and
 // translation trade off over flat ground, and a weak image could otherwise
 // take any shear.
 struct MotionPriorCost {
-  MotionPriorCost(double angular_scale, double linear_scale)
-      : angular_scale(angular_scale), linear_scale(linear_scale) {}
+  MotionPriorCost(double angular_scale, double linear_scale,
+                  const Eigen::Vector3d& linear)
+      : angular_scale(angular_scale),
+        linear_scale(linear_scale),
+        linear(linear) {}
   template <typename T>
   bool operator()(const T* motion, T* residual) const {
-    for (int k = 0; k < kMotionParams; ++k) {
-      residual[k] = T(k < 3 ? angular_scale : linear_scale) * motion[k];
+    for (int k = 0; k < 3; ++k) {
+      residual[k] = T(angular_scale) * motion[k];
+      residual[k + 3] = T(linear_scale) * (motion[k + 3] - T(linear[k]));
     }
     return true;
   }
   double angular_scale, linear_scale;
+  Eigen::Vector3d linear;
 };
 
 // Camera centre -R^T t of a pose[7] against its GNSS prior, in sigmas.
@@ -705,8 +712,23 @@ class BundleAdjuster {
         problem_.SetParameterBlockConstant(motion);
         continue;
       }
+      // A velocity never refined starts from the track's.
+      const auto expected = ExpectedLinearVelocity(image);
+      if (expected && std::all_of(motion + 3, motion + 6,
+                                  [](double v) { return v == 0.0; })) {
+        std::copy(expected->data(), expected->data() + 3, motion + 3);
+      }
       AddMotionPrior(image, motion);
     }
+  }
+
+  // In the GNSS frame (metres), the GNSS track's velocity in the image's
+  // camera frame, when the image has one.
+  std::optional<Eigen::Vector3d> ExpectedLinearVelocity(
+      const SfmImage& image) const {
+    if (!options_.use_position_priors || !image.track_velocity)
+      return std::nullopt;
+    return image.cam_from_world.rotation * *image.track_velocity;
   }
 
   void AddMotionPrior(const SfmImage& image, double* motion) {
@@ -726,28 +748,39 @@ class BundleAdjuster {
     const double depth = depths[depths.size() / 2];
     const double angular = camera.intrinsics.focal_px * camera.readout_s /
                            options_.motion_prior_sigma_px;
+    const auto expected = ExpectedLinearVelocity(image);
+    const double linear =
+        expected ? 1.0 / options_.track_velocity_sigma_m_s : angular / depth;
     problem_.AddResidualBlock(
         new ceres::AutoDiffCostFunction<MotionPriorCost, kMotionParams,
-                                        kMotionParams>(
-            new MotionPriorCost(angular, angular / depth)),
+                                        kMotionParams>(new MotionPriorCost(
+            angular, linear, expected.value_or(Eigen::Vector3d::Zero()))),
         nullptr, motion);
   }
 
-  // In the GNSS frame (metres), velocities past what a flight allows are
-  // not motion but a weak image taking up error: they are held at zero.
-  // True when any was, for one more solve.
+  // In the GNSS frame (metres), velocities past what a flight allows, or
+  // further from the GNSS track's than max_speed_off_track_m_s, are not
+  // motion but a weak image taking up error: they are held at the track's
+  // velocity (zero without one) and no turn. True when any was, for one
+  // more solve.
   bool HoldImplausibleMotions() {
     if (!options_.use_position_priors) return false;
     bool held = false;
     for (auto& [image_id, motion] : motions_) {
       if (problem_.IsParameterBlockConstant(motion)) continue;
+      const SfmImage& image = rec_->images.at(image_id);
+      const Eigen::Map<const Eigen::Vector3d> linear(motion + 3);
       const double turn = Eigen::Map<const Eigen::Vector3d>(motion).norm();
-      const double speed = Eigen::Map<const Eigen::Vector3d>(motion + 3).norm();
+      const auto expected = ExpectedLinearVelocity(image);
+      const bool off_track = expected && (linear - *expected).norm() >
+                                             options_.max_speed_off_track_m_s;
       if (turn <= options_.max_turn_rate_deg_s * M_PI / 180 &&
-          speed <= options_.max_speed_m_s) {
+          linear.norm() <= options_.max_speed_m_s && !off_track) {
         continue;
       }
       std::fill(motion, motion + kMotionParams, 0.0);
+      if (expected)
+        std::copy(expected->data(), expected->data() + 3, motion + 3);
       problem_.SetParameterBlockConstant(motion);
       summary_.motion_held.push_back(image_id);
       held = true;
@@ -918,10 +951,12 @@ void BundleAdjustmentOptions::Check() const {
         "focal_prior_sigma and distortion_prior_sigma_px must be >= 0");
   }
   if (!(motion_prior_sigma_px > 0) || !(max_speed_m_s > 0) ||
+      !(max_speed_off_track_m_s > 0) || !(track_velocity_sigma_m_s > 0) ||
       !(max_turn_rate_deg_s > 0) || min_images_for_motion < 2) {
     throw std::invalid_argument(
-        "motion_prior_sigma_px, max_speed_m_s and max_turn_rate_deg_s must be "
-        "> 0, min_images_for_motion >= 2");
+        "motion_prior_sigma_px, max_speed_m_s, max_speed_off_track_m_s, "
+        "track_velocity_sigma_m_s and max_turn_rate_deg_s must be > 0, "
+        "min_images_for_motion >= 2");
   }
   if (max_num_iterations < 1)
     throw std::invalid_argument("max_num_iterations must be >= 1");

@@ -49,6 +49,14 @@ struct BundleAdjustmentOptions {
   // mapping flights go, they are error taken up by a weak image.
   double max_speed_m_s = 30.0;
   double max_turn_rate_deg_s = 60.0;
+  // ... and for an image with a GNSS track velocity
+  // (SfmImage::track_velocity), one further than this from it: held at it.
+  // In that frame the track's velocity is also the linear velocity's
+  // start and what its prior pulls to, with this standard deviation (m/s:
+  // a receiver's drift is slow, so the difference of two fixes seconds
+  // apart is good to a fraction of its position sigma a second).
+  double max_speed_off_track_m_s = 5.0;
+  double track_velocity_sigma_m_s = 1.0;
   // The velocities are refined once the model holds this many registered
   // images; below, they stay as they are: a pair's geometry cannot tell a
   // turn during the readout from a wrong relative pose, and with the

@@ -186,6 +186,41 @@ TEST(RollingShutterAdjustment,
   EXPECT_GT(true_shear, 2.5);
 }
 
+// Each image's velocity on the world axes (ENU).
+Eigen::Vector3d WorldVelocity(const SfmImage& image) {
+  return image.cam_from_world.rotation.conjugate() *
+         Eigen::Vector3d(image.motion[3], image.motion[4], image.motion[5]);
+}
+
+// With the GNSS track's velocities (capture times) the linear velocities
+// start from them and are pulled to them: every speed within 1 m/s of the
+// truth, where the pull to zero leaves a quarter. A track velocity the data
+// contradict (the wrong way along the strip) holds the image at it, named.
+TEST(RollingShutterAdjustment, TheTrackVelocityPinsTheSpeed) {
+  std::mt19937 rng(7);
+  const Truth truth = MakeTruth(rng);
+  BundleAdjustmentOptions options;
+  options.use_position_priors = true;
+  Reconstruction rec = Start(truth, kReadout, rng);
+  for (auto& [id, image] : rec.images)
+    image.track_velocity = WorldVelocity(truth.model.images.at(id));
+  Reconstruction wrong = rec;
+  *wrong.images.at(3).track_velocity *= -1;
+  const BundleAdjustmentSummary s = BundleAdjust(options, AllImages(rec), &rec);
+  EXPECT_LT(s.final_rmse_px, 0.45) << s.BriefReport();
+  EXPECT_TRUE(s.motion_held.empty());
+  for (const auto& [id, image] : rec.images) {
+    EXPECT_LT((WorldVelocity(image) - *image.track_velocity).norm(), 1.0)
+        << image.name << ": " << WorldVelocity(image).transpose();
+  }
+  const BundleAdjustmentSummary held =
+      BundleAdjust(options, AllImages(wrong), &wrong);
+  ASSERT_EQ(held.motion_held, std::vector<int64_t>{3});
+  const SfmImage& image = wrong.images.at(3);
+  EXPECT_TRUE(image.motion_held);
+  EXPECT_LT((WorldVelocity(image) - *image.track_velocity).norm(), 0.5);
+}
+
 // A similarity (georeferencing) moves the velocities with the model: every
 // observation's error stays what it was.
 TEST(RollingShutterAdjustment, ASimilarityKeepsEveryError) {

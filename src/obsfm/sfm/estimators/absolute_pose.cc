@@ -1,9 +1,54 @@
 #include "obsfm/sfm/estimators/absolute_pose.h"
 
+#include <algorithm>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
 namespace obsfm {
+namespace {
+
+// Indices of the correspondences whose normalised ray the pose reprojects
+// within `bound` (normalised units), in front of the camera.
+std::vector<int> WithinBound(const std::vector<cv::Point3d>& object,
+                             const std::vector<cv::Point2d>& normalised,
+                             const Rigid3d& pose, double bound) {
+  std::vector<int> in;
+  for (size_t i = 0; i < object.size(); ++i) {
+    const Eigen::Vector3d x =
+        pose * Eigen::Vector3d(object[i].x, object[i].y, object[i].z);
+    if (!(x.z() > 0)) continue;
+    const Eigen::Vector2d d(x.x() / x.z() - normalised[i].x,
+                            x.y() / x.z() - normalised[i].y);
+    if (d.norm() <= bound) in.push_back(static_cast<int>(i));
+  }
+  return in;
+}
+
+// Levenberg-Marquardt (OpenCV's) of `pose` on the chosen correspondences.
+Rigid3d RefineOn(const std::vector<cv::Point3d>& object,
+                 const std::vector<cv::Point2d>& normalised,
+                 const std::vector<int>& chosen, const Rigid3d& pose) {
+  std::vector<cv::Point3d> in_object;
+  std::vector<cv::Point2d> in_normalised;
+  for (const int i : chosen) {
+    in_object.push_back(object[i]);
+    in_normalised.push_back(normalised[i]);
+  }
+  cv::Mat rm, rvec, tvec;
+  cv::eigen2cv(Eigen::Matrix3d(pose.rotation.toRotationMatrix()), rm);
+  cv::Rodrigues(rm, rvec);
+  cv::eigen2cv(pose.translation, tvec);
+  cv::solvePnPRefineLM(in_object, in_normalised, cv::Mat::eye(3, 3, CV_64F),
+                       cv::noArray(), rvec, tvec);
+  cv::Rodrigues(rvec, rm);
+  Eigen::Matrix3d r;
+  Eigen::Vector3d t;
+  cv::cv2eigen(rm, r);
+  cv::cv2eigen(tvec, t);
+  return Rigid3d{Eigen::Quaterniond(r).normalized(), t};
+}
+
+}  // namespace
 
 std::optional<Rigid3d> EstimateAbsolutePose(
     const CameraIntrinsics& camera, const std::vector<Eigen::Vector2d>& pixels,
@@ -48,6 +93,37 @@ std::optional<Rigid3d> EstimateAbsolutePose(
   cv::cv2eigen(tvec, t);
   if (!r.allFinite() || !t.allFinite()) return std::nullopt;
   return Rigid3d{Eigen::Quaterniond(r).normalized(), t};
+}
+
+std::optional<Rigid3d> RefineAbsolutePoseFrom(
+    const CameraIntrinsics& camera, const std::vector<Eigen::Vector2d>& pixels,
+    const std::vector<Eigen::Vector3d>& points, const Rigid3d& start,
+    double max_error_px, size_t min_inliers, size_t* num_inliers) {
+  if (num_inliers) *num_inliers = 0;
+  if (pixels.size() != points.size() || pixels.size() < 4) return std::nullopt;
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> normalised;
+  for (size_t i = 0; i < pixels.size(); ++i) {
+    const Eigen::Vector3d ray = camera.PixelToRay(pixels[i]);
+    object.emplace_back(points[i].x(), points[i].y(), points[i].z());
+    normalised.emplace_back(ray.x(), ray.y());
+  }
+  const double final_bound = max_error_px / camera.focal_px;
+  Rigid3d pose = start;
+  for (double bound = std::max(0.2, final_bound);; bound *= 0.5) {
+    bound = std::max(bound, final_bound);
+    const std::vector<int> chosen =
+        WithinBound(object, normalised, pose, bound);
+    if (chosen.size() < 6) return std::nullopt;
+    pose = RefineOn(object, normalised, chosen, pose);
+    if (!pose.rotation.coeffs().allFinite() || !pose.translation.allFinite())
+      return std::nullopt;
+    if (bound == final_bound) break;
+  }
+  const size_t n = WithinBound(object, normalised, pose, final_bound).size();
+  if (num_inliers) *num_inliers = n;
+  if (n < min_inliers) return std::nullopt;
+  return pose;
 }
 
 }  // namespace obsfm

@@ -24,7 +24,17 @@ class GlobalMapper {
  public:
   GlobalMapper(const MapperInput& input, const GlobalMapperOptions& options,
                MapperSummary* summary, GlobalMapperReport* report)
-      : input_(input), options_(options), summary_(summary), report_(report) {}
+      : input_(input), options_(options), summary_(summary), report_(report) {
+    std::map<int64_t, int> multiview;
+    for (const auto& track : input.tracks.tracks) {
+      if (track.size() < 3) continue;
+      for (const TrackElement& e : track) ++multiview[e.image_id];
+    }
+    for (const auto& [id, image] : input.scene.images) {
+      if (multiview[id] < options.two_view_tracks_below_multiview)
+        low_overlap_.insert(id);
+    }
+  }
 
   std::vector<Reconstruction> Run() {
     std::vector<PairPose> poses = RelativePoses();
@@ -72,6 +82,16 @@ class GlobalMapper {
                 return a.NumRegistered() > b.NumRegistered();
               });
     ReportUnplaced(models, poses);
+    for (const Reconstruction& m : models) {
+      for (const int64_t id : m.RegisteredImageIds()) {
+        const SfmImage& image = m.images.at(id);
+        summary_->registration[image.name] = {
+            reposed_.count(id) ? "2D-3D" : "view graph",
+            image.NumPoints3D(),
+            0,
+            {}};
+      }
+    }
     summary_->models = models.size();
     return models;
   }
@@ -451,10 +471,10 @@ class GlobalMapper {
   size_t Retriangulate(Reconstruction* rec, const TriangulationOptions& options,
                        double max_error_px,
                        const std::vector<int32_t>* subset = nullptr) {
-    const size_t min_length = options_.ignore_two_view_tracks ? 3 : 2;
     std::vector<int32_t> fresh;
     auto one = [&](int32_t t) {
       const auto& track = input_.tracks.tracks[t];
+      const size_t min_length = MinTrackLength(track);
       if (track_point_[t] < 0) {
         if (track.size() >= min_length) fresh.push_back(t);
         return;
@@ -494,6 +514,16 @@ class GlobalMapper {
       ++created;
     }
     return created;
+  }
+
+  // Tracks of two images get a point only without ignore_two_view_tracks or
+  // with an image of low overlap.
+  size_t MinTrackLength(const std::vector<TrackElement>& track) const {
+    if (!options_.ignore_two_view_tracks) return 2;
+    for (const TrackElement& e : track) {
+      if (low_overlap_.count(e.image_id)) return 2;
+    }
+    return 3;
   }
 
   // Retriangulate, timed and logged.
@@ -654,6 +684,7 @@ class GlobalMapper {
           "observations (before {} of {})",
           image.name, image.NumPoints3D(), observed, features.size()));
       posed.push_back(id);
+      reposed_.insert(id);
       ++done;
     }
     report_->images_reregistered += done;
@@ -733,6 +764,9 @@ class GlobalMapper {
   std::set<size_t> kept_pairs_;        // the same as a set
   std::vector<int64_t> track_point_;   // per track its point, or -1
   std::set<int64_t> rejected_priors_;  // attitude priors not used
+  std::set<int64_t> reposed_;          // posed again from 2D-3D correspondences
+  // Images with few tracks of three images or more (MinTrackLength).
+  std::set<int64_t> low_overlap_;
   bool first_model_ = true;
 };
 
@@ -759,6 +793,10 @@ void GlobalMapperOptions::Check() const {
     throw std::invalid_argument(
         "global mapper: abs_pose_max_error_px > 0 and "
         "abs_pose_min_num_inliers >= 4 needed");
+  }
+  if (two_view_tracks_below_multiview < 0) {
+    throw std::invalid_argument(
+        "global mapper: two_view_tracks_below_multiview must be >= 0");
   }
   if (ba_rounds < 1 || ba_max_iterations < 1 || min_image_observations < 0 ||
       min_model_size < 2) {

@@ -42,6 +42,11 @@ struct GlobalMapperOptions {
   double first_triangulation_max_error_px = 12.0;
   TriangulationOptions triangulation;  // 4 px, 1.5 deg
   bool ignore_two_view_tracks = true;  // as the incremental mapper
+  // ... but not those of an image with fewer tracks of three or more images
+  // than this: in a block of low overlap (under a half along the strips no
+  // point is in three images) they are all it has, its position held by
+  // its GNSS prior.
+  int two_view_tracks_below_multiview = 100;
   double filter_max_error_px = 4.0;
   double filter_min_tri_angle_deg = 1.5;
   // Coarse to fine: the first adjustments on each image's longest this

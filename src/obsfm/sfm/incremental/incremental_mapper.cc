@@ -8,6 +8,7 @@
 #include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <unordered_map>
@@ -44,9 +45,21 @@ void IncrementalMapperOptions::Check() const {
         "must "
         "be >= 0");
   }
+  if (prior_pose_min_num_inliers != 0 &&
+      (prior_pose_min_num_inliers < 6 ||
+       prior_pose_min_num_inliers > abs_pose_min_num_inliers)) {
+    throw std::invalid_argument(
+        "prior_pose_min_num_inliers must be 0 (off) or lie in [6, "
+        "abs_pose_min_num_inliers]");
+  }
+  if (!(prior_pose_min_inlier_ratio >= 0 && prior_pose_min_inlier_ratio <= 1)) {
+    throw std::invalid_argument(
+        "prior_pose_min_inlier_ratio must lie in [0, 1]");
+  }
   triangulation.Check();
   ba.Check();
   calibration.Check();
+  prior_frame.Check();
 }
 
 namespace {
@@ -73,6 +86,7 @@ class Mapper {
       track_point_.assign(input_.tracks.tracks.size(), -1);
       visible_.clear();
       point_track_.clear();
+      registration_.clear();
       Timer init_timer;
       const bool initialized = Initialize(&rec, available, &failed_init_pairs);
       summary_->init_s += init_timer.ElapsedSeconds();
@@ -82,6 +96,9 @@ class Mapper {
       for (const int64_t id : registered) available.erase(id);
       registered_before_ += registered.size();
       if (registered.size() >= static_cast<size_t>(options_.min_model_size)) {
+        for (const auto& [id, how] : registration_) {
+          summary_->registration[input_.scene.images.at(id).name] = how;
+        }
         models.push_back(std::move(rec));
       } else {
         Log(fmt::format("model of {} images dropped (min_model_size {})",
@@ -379,6 +396,10 @@ class Mapper {
     }
     gauge1_ = pair.image_id1;
     gauge2_ = pair.image_id2;
+    for (const int64_t id : {pair.image_id1, pair.image_id2}) {
+      registration_[id] = {
+          "initial pair", model.points.size(), corr.size(), {}};
+    }
     Log(
         fmt::format("initial pair {} - {}: {} points, median angle {:.1f} deg "
                     "(the best fit of {} relative poses, {:.3f} px)",
@@ -417,89 +438,159 @@ class Mapper {
     return n;
   }
 
+  // The fewest 2D-3D correspondences worth a registration: fewer for an
+  // image with a GNSS prior when the priors may support it.
+  size_t MinCorrespondences(const SfmImage& image, bool with_priors) const {
+    const int prior_min = options_.prior_pose_min_num_inliers;
+    return static_cast<size_t>(with_priors && image.prior_center &&
+                                       prior_min > 0
+                                   ? prior_min
+                                   : options_.abs_pose_min_num_inliers);
+  }
+
+  // At an image's last failure: its visible count and registered partners
+  // (a new partner brings correspondences the visible count may not show).
+  using TriedAt = std::map<int64_t, std::pair<size_t, size_t>>;
+
   void Grow(Reconstruction* rec, const std::set<int64_t>& available) {
-    // At an image's last failure: its visible count and registered partners
-    // (a new partner brings correspondences the visible count may not show).
-    std::map<int64_t, std::pair<size_t, size_t>> tried_at;
+    TriedAt tried_at, tried_with_priors;
     size_t since_local = 0;
-    while (true) {
-      bool registered_one = false;
-      for (const auto& [visible, id] : NextImages(*rec, available)) {
-        if (visible < static_cast<size_t>(options_.abs_pose_min_num_inliers)) {
-          last_failure_[id] =
-              fmt::format("too few 2D-3D correspondences ({} < {})", visible,
-                          options_.abs_pose_min_num_inliers);
-          continue;
-        }
-        const size_t partners = RegisteredPartners(*rec, id);
-        auto it = tried_at.find(id);
-        if (it != tried_at.end() && visible < it->second.first * 1.2 &&
-            partners <= it->second.second) {
-          continue;
-        }
-        Timer step;
-        const bool ok = RegisterImage(rec, id);
-        summary_->registration_s += step.ElapsedSeconds();
-        if (!ok) {
-          tried_at[id] = {visible, partners};
-          continue;
-        }
-        registered_one = true;
-        step.Restart();
-        TriangulateImage(rec, id);
-        summary_->triangulation_s += step.ElapsedSeconds();
-        if (options_.local_ba_every > 0 &&
-            ++since_local >= static_cast<size_t>(options_.local_ba_every)) {
-          since_local = 0;
-          LocalBundleAdjust(rec, id);
-        }
-        if (rec->NumRegistered() >=
-            options_.global_ba_growth * last_global_size_) {
-          GlobalBundleAdjust(rec, /*refine_intrinsics=*/true);
-          last_global_size_ = rec->NumRegistered();
-        }
-        break;  // re-rank after every registration
-      }
-      if (!registered_one) break;
-    }
+    GrowUntilStuck(rec, available, &tried_at, &tried_with_priors, &since_local);
     GlobalBundleAdjust(rec, /*refine_intrinsics=*/true);
+    // Once more, every image that failed: the adjustment moved the points
+    // and refined the cameras since their last try.
+    tried_at.clear();
+    tried_with_priors.clear();
+    if (GrowUntilStuck(rec, available, &tried_at, &tried_with_priors,
+                       &since_local) > 0) {
+      GlobalBundleAdjust(rec, /*refine_intrinsics=*/true);
+    }
     Log(fmt::format("model: {} images, {} points", rec->NumRegistered(),
                     rec->points().size()));
   }
 
-  bool RegisterImage(Reconstruction* rec, int64_t image_id) {
-    SfmImage& image = rec->images.at(image_id);
-    const CameraIntrinsics& camera =
-        rec->cameras.at(image.camera_id).intrinsics;
+  // Registers images until none registers, the best ranked first, re-ranked
+  // after each; the priors' support is sought only when no image registers
+  // on its 2D-3D correspondences alone. How many were registered.
+  size_t GrowUntilStuck(Reconstruction* rec, const std::set<int64_t>& available,
+                        TriedAt* tried_at, TriedAt* tried_with_priors,
+                        size_t* since_local) {
+    size_t registered = 0;
+    while (
+        RegisterNext(rec, available, false, tried_at, since_local) ||
+        (options_.prior_pose_min_num_inliers > 0 &&
+         RegisterNext(rec, available, true, tried_with_priors, since_local))) {
+      ++registered;
+    }
+    return registered;
+  }
+
+  // The best ranked image that registers, triangulated and adjusted.
+  bool RegisterNext(Reconstruction* rec, const std::set<int64_t>& available,
+                    bool with_priors, TriedAt* tried_at, size_t* since_local) {
+    for (const auto& [visible, id] : NextImages(*rec, available)) {
+      const size_t needed = MinCorrespondences(rec->images.at(id), with_priors);
+      if (visible < needed) {
+        if (!with_priors) {
+          last_failure_[id] = fmt::format(
+              "too few 2D-3D correspondences ({} < {})", visible, needed);
+        }
+        continue;
+      }
+      const size_t partners = RegisteredPartners(*rec, id);
+      auto it = tried_at->find(id);
+      if (it != tried_at->end() && visible < it->second.first * 1.2 &&
+          partners <= it->second.second) {
+        continue;
+      }
+      Timer step;
+      const bool ok = RegisterImage(rec, id, with_priors);
+      summary_->registration_s += step.ElapsedSeconds();
+      if (!ok) {
+        (*tried_at)[id] = {visible, partners};
+        continue;
+      }
+      step.Restart();
+      TriangulateImage(rec, id);
+      summary_->triangulation_s += step.ElapsedSeconds();
+      if (options_.local_ba_every > 0 &&
+          ++*since_local >= static_cast<size_t>(options_.local_ba_every)) {
+        *since_local = 0;
+        LocalBundleAdjust(rec, id);
+      }
+      if (rec->NumRegistered() >=
+          options_.global_ba_growth * last_global_size_) {
+        GlobalBundleAdjust(rec, /*refine_intrinsics=*/true);
+        last_global_size_ = rec->NumRegistered();
+      }
+      return true;
+    }
+    return false;
+  }
+
+  // An image's 2D-3D correspondences: features whose track has a point that
+  // a direct match supports (SupportedFeatures).
+  struct Correspondences {
     std::vector<Eigen::Vector2d> pixels;
     std::vector<Eigen::Vector3d> points;
     std::vector<std::pair<uint32_t, int64_t>> features;  // feature, point
+  };
+
+  Correspondences CorrespondencesOf(const Reconstruction& rec,
+                                    int64_t image_id) const {
+    Correspondences c;
+    const SfmImage& image = rec.images.at(image_id);
     const auto& tracks = input_.tracks.feature_track.at(image_id);
-    const std::vector<bool> supported = SupportedFeatures(*rec, image_id);
+    const std::vector<bool> supported = SupportedFeatures(rec, image_id);
     for (uint32_t i = 0; i < tracks.size(); ++i) {
       if (!supported[i]) continue;
       const int64_t pid = track_point_[tracks[i]];
-      pixels.push_back(image.points2D[i]);
-      points.push_back(rec->point(pid).xyz);
-      features.push_back({i, pid});
+      c.pixels.push_back(image.points2D[i]);
+      c.points.push_back(rec.point(pid).xyz);
+      c.features.push_back({i, pid});
     }
-    auto fail = [&](const std::string& why) {
-      last_failure_[image_id] = why;
-      return false;
-    };
-    size_t inliers = 0;
-    const std::optional<Rigid3d> pose = EstimateAbsolutePose(
-        camera, pixels, points, options_.abs_pose_max_error_px,
-        static_cast<size_t>(options_.abs_pose_min_num_inliers), &inliers);
-    if (!pose) {
-      return fail(fmt::format("pose estimation failed ({} inliers of {})",
-                              inliers, points.size()));
+    return c;
+  }
+
+  // The model tied to its priors, when the image has priors it could be
+  // checked against and their support is sought.
+  std::optional<PriorFrame> FrameForPriors(const Reconstruction& rec,
+                                           const SfmImage& image,
+                                           bool with_priors) const {
+    if (!with_priors || options_.prior_pose_min_num_inliers <= 0 ||
+        !image.prior_center)
+      return std::nullopt;
+    PriorFrame frame = TiePriorFrame(options_.prior_frame, rec);
+    if (!frame.ok) return std::nullopt;
+    return frame;
+  }
+
+  // The pose by RANSAC, else (the priors tied) from the pose the priors give.
+  std::optional<Rigid3d> EstimatePose(const CameraIntrinsics& camera,
+                                      const Correspondences& c,
+                                      const SfmImage& image,
+                                      const std::optional<PriorFrame>& frame,
+                                      size_t* inliers) const {
+    const size_t needed = MinCorrespondences(image, frame.has_value());
+    std::optional<Rigid3d> pose =
+        EstimateAbsolutePose(camera, c.pixels, c.points,
+                             options_.abs_pose_max_error_px, needed, inliers);
+    if (!pose && frame && image.prior_rotation) {
+      size_t from_priors = 0;
+      pose = RefineAbsolutePoseFrom(
+          camera, c.pixels, c.points, PoseFromPriors(*frame, image),
+          options_.abs_pose_max_error_px, needed, &from_priors);
+      if (pose) *inliers = from_priors;
     }
-    image.cam_from_world = *pose;
-    image.registered = true;
-    // Observations of the refined pose within the RANSAC error.
+    return pose;
+  }
+
+  // Observations of the registered pose within the RANSAC error, added to
+  // their points; how many.
+  size_t AddAgreeingObservations(Reconstruction* rec, int64_t image_id,
+                                 const Correspondences& c) {
     size_t kept = 0;
-    for (const auto& [feature, pid] : features) {
+    for (const auto& [feature, pid] : c.features) {
       const TrackElement e{image_id, feature};
       if (rec->ReprojectionError(rec->point(pid).xyz, e) <=
           options_.abs_pose_max_error_px) {
@@ -507,23 +598,90 @@ class Mapper {
         ++kept;
       }
     }
-    if (kept < static_cast<size_t>(options_.abs_pose_min_num_inliers) ||
-        kept < options_.abs_pose_min_inlier_ratio * features.size()) {
-      std::vector<int64_t> touched;
-      for (size_t i = 0; i < image.point3D_ids.size(); ++i) {
-        if (image.point3D_ids[i] >= 0) {
-          touched.push_back(image.point3D_ids[i]);
-          rec->DeleteObservation(image.point3D_ids[i], {image_id, uint32_t(i)});
-        }
+    return kept;
+  }
+
+  void Unregister(Reconstruction* rec, int64_t image_id) {
+    SfmImage& image = rec->images.at(image_id);
+    std::vector<int64_t> touched;
+    for (size_t i = 0; i < image.point3D_ids.size(); ++i) {
+      if (image.point3D_ids[i] >= 0) {
+        touched.push_back(image.point3D_ids[i]);
+        rec->DeleteObservation(image.point3D_ids[i], {image_id, uint32_t(i)});
       }
-      image.registered = false;
-      SyncTrackPoints(*rec, touched);
-      return fail(fmt::format("pose estimation failed ({} of {} agree)", kept,
-                              features.size()));
+    }
+    image.registered = false;
+    SyncTrackPoints(*rec, touched);
+  }
+
+  // The rule that accepts `kept` agreeing observations of `total` for the
+  // image's pose: "2D-3D" on their own, "priors" with fewer and a pose
+  // that agrees with the priors; empty (and `why`) when neither does.
+  std::string AcceptingRule(const SfmImage& image,
+                            const std::optional<PriorFrame>& frame, size_t kept,
+                            size_t total, PriorAgreement* agreed,
+                            std::string* why) const {
+    if (kept >= static_cast<size_t>(options_.abs_pose_min_num_inliers) &&
+        kept >= options_.abs_pose_min_inlier_ratio * total) {
+      return "2D-3D";
+    }
+    *why = fmt::format("pose estimation failed ({} of {} agree)", kept, total);
+    if (!frame || kept < MinCorrespondences(image, true) ||
+        kept < options_.prior_pose_min_inlier_ratio * total) {
+      return "";
+    }
+    *agreed = AgreementWithPriors(*frame, image, image.cam_from_world);
+    const bool center_ok =
+        agreed->center_sigmas <= options_.prior_frame.max_center_sigmas;
+    const bool rotation_ok =
+        agreed->rotation_error_deg <= options_.prior_frame.max_rotation_deg;
+    if (center_ok && rotation_ok) return "priors";
+    *why += fmt::format(
+        ", and its priors disagree: centre {:.1f} m ({:.1f} sigma) from its "
+        "GNSS prior",
+        agreed->center_error_m, agreed->center_sigmas);
+    if (agreed->rotation_error_deg >= 0) {
+      *why += fmt::format(", {:.1f} deg from its attitude prior",
+                          agreed->rotation_error_deg);
+    }
+    return "";
+  }
+
+  bool RegisterImage(Reconstruction* rec, int64_t image_id, bool with_priors) {
+    SfmImage& image = rec->images.at(image_id);
+    const CameraIntrinsics& camera =
+        rec->cameras.at(image.camera_id).intrinsics;
+    const Correspondences c = CorrespondencesOf(*rec, image_id);
+    const std::optional<PriorFrame> frame =
+        FrameForPriors(*rec, image, with_priors);
+    if (with_priors && !frame) return false;  // nothing to check it against
+    size_t inliers = 0;
+    const std::optional<Rigid3d> pose =
+        EstimatePose(camera, c, image, frame, &inliers);
+    if (!pose) {
+      last_failure_[image_id] =
+          fmt::format("pose estimation failed ({} inliers of {})", inliers,
+                      c.points.size());
+      return false;
+    }
+    image.cam_from_world = *pose;
+    image.registered = true;
+    const size_t kept = AddAgreeingObservations(rec, image_id, c);
+    PriorAgreement agreed;
+    std::string why;
+    const std::string rule =
+        AcceptingRule(image, frame, kept, c.features.size(), &agreed, &why);
+    if (rule.empty()) {
+      Unregister(rec, image_id);
+      last_failure_[image_id] = why;
+      return false;
     }
     last_failure_.erase(image_id);
-    spdlog::info("map: registered {} ({} of {} correspondences), {} images",
-                 image.name, kept, features.size(), rec->NumRegistered());
+    registration_[image_id] = {rule, kept, c.features.size(), agreed};
+    spdlog::info("map: registered {} ({} of {} correspondences{}), {} images",
+                 image.name, kept, c.features.size(),
+                 rule == "priors" ? ", supported by its priors" : "",
+                 rec->NumRegistered());
     ReportProgress(*rec);
     return true;
   }
@@ -737,7 +895,8 @@ class Mapper {
   std::map<int64_t, size_t> visible_;  // image: features with a point
   std::unordered_map<int64_t, int32_t> point_track_;  // point: its track
   std::map<int64_t, std::string> last_failure_;
-  std::map<uint64_t, InitialPairFit> initial_fits_;  // by image pair
+  std::map<int64_t, ImageRegistration> registration_;  // this model's
+  std::map<uint64_t, InitialPairFit> initial_fits_;    // by image pair
   int64_t gauge1_ = -1, gauge2_ = -1;
   size_t last_global_size_ = 2;
   size_t registered_before_ = 0;  // images in the models finished so far

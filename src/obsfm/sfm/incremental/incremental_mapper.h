@@ -9,6 +9,7 @@
 #include "obsfm/sfm/bundle_adjustment/bundle_adjustment.h"
 #include "obsfm/sfm/bundle_adjustment/self_calibration.h"
 #include "obsfm/sfm/estimators/triangulation.h"
+#include "obsfm/sfm/georeferencing/prior_frame.h"
 #include "obsfm/sfm/tracks.h"
 #include "obsfm/util/progress.h"
 
@@ -25,6 +26,16 @@ struct IncrementalMapperOptions {
   double abs_pose_max_error_px = 12.0;
   int abs_pose_min_num_inliers = 30;
   double abs_pose_min_inlier_ratio = 0.25;
+  // Registration the priors support: an image with a GNSS prior whose pose
+  // has fewer inliers than the above, but at least these, is accepted when
+  // that pose, through the model's tie to the priors of the images already
+  // registered (prior_frame), lands within prior_frame.max_center_sigmas of
+  // its GNSS prior and prior_frame.max_rotation_deg of its attitude prior.
+  // An image RANSAC finds no pose for starts from the pose its priors give
+  // (both needed). 0: off.
+  int prior_pose_min_num_inliers = 12;
+  double prior_pose_min_inlier_ratio = 0.1;
+  PriorFrameOptions prior_frame;
   // Triangulation and filtering.
   TriangulationOptions triangulation;  // 4 px, 1.5 deg
   // COLMAP's default: after the initial pair, tracks of two images get no
@@ -73,8 +84,23 @@ struct MapperInput {
   std::vector<VerifiedPair> pairs;  // usable configs only
 };
 
+// Which rule put an image in a model.
+struct ImageRegistration {
+  // "initial pair"; "2D-3D" (enough inliers on their own); "priors" (fewer,
+  // with a pose that agrees with the image's priors); the global mapper's
+  // "view graph" (averaged rotation, positioned, kept by the adjustments).
+  std::string rule;
+  // The inliers and correspondences of the registration (the global mapper:
+  // the image's observations in the model, no correspondences).
+  size_t inliers = 0, correspondences = 0;
+  // Rule "priors": how the accepted pose agreed with them.
+  PriorAgreement agreement;
+};
+
 struct MapperSummary {
   size_t models = 0;
+  // Per image in a model (by name), the rule that accepted it.
+  std::map<std::string, ImageRegistration> registration;
   // Images in no model and why (no verified pair, too few 2D-3D
   // correspondences, pose estimation failed).
   std::map<std::string, std::string> unregistered;

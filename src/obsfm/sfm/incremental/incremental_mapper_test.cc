@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <map>
+#include <set>
 
 #include "obsfm/sfm/bundle_adjustment/bundle_adjustment.h"
 #include "obsfm/sfm/georeferencing/georeference.h"
@@ -322,6 +323,124 @@ TEST(IncrementalMapper, ImagesWithoutPairsAreReported) {
   EXPECT_EQ(models[0].NumRegistered(), 8u);
   ASSERT_TRUE(summary.unregistered.count("lonely.jpg"));
   EXPECT_EQ(summary.unregistered.at("lonely.jpg"), "no verified pair");
+}
+
+// An image left with few correspondences (those of 20 of its features, a
+// tenth of them wrong) in a nadir block of two strips: too few to register
+// on their own (30), enough with a pose its GNSS and attitude priors
+// (sigma 2 m, 2 deg) support; not with a GNSS prior 100 m off, and the
+// reason names the disagreement.
+struct WeakImageCase {
+  SyntheticScene scene;
+  int64_t weak = 0;
+  std::string name;
+};
+
+WeakImageCase MakeWeakImageCase() {
+  SyntheticSceneOptions options;
+  options.strips = 2;
+  options.exposures_per_strip = 6;
+  options.oblique_rig = false;
+  WeakImageCase c{MakeSyntheticScene(options), 9, ""};
+  c.name = c.scene.input.scene.images.at(c.weak).name;
+  std::set<uint32_t> kept;
+  for (const VerifiedPair& pair : c.scene.input.pairs) {
+    if (pair.image_id1 != c.weak && pair.image_id2 != c.weak) continue;
+    for (const FeatureMatch& m : pair.inlier_matches) {
+      if (kept.size() >= 20) break;
+      kept.insert(pair.image_id1 == c.weak ? m.idx1 : m.idx2);
+    }
+  }
+  for (VerifiedPair& pair : c.scene.input.pairs) {
+    if (pair.image_id1 != c.weak && pair.image_id2 != c.weak) continue;
+    std::vector<FeatureMatch> left;
+    for (const FeatureMatch& m : pair.inlier_matches) {
+      if (kept.count(pair.image_id1 == c.weak ? m.idx1 : m.idx2))
+        left.push_back(m);
+    }
+    pair.inlier_matches = left;
+  }
+  return c;
+}
+
+TEST(IncrementalMapper, PriorsSupportAnImageWithFewCorrespondences) {
+  const WeakImageCase c = MakeWeakImageCase();
+  const size_t n = c.scene.input.scene.images.size();
+
+  IncrementalMapperOptions off;
+  off.prior_pose_min_num_inliers = 0;
+  MapperSummary without;
+  const auto alone = RunIncrementalMapper(c.scene.input, off, &without);
+  ASSERT_EQ(alone.size(), 1u);
+  EXPECT_EQ(alone[0].NumRegistered(), n - 1);
+  ASSERT_TRUE(without.unregistered.count(c.name));
+  EXPECT_NE(without.unregistered.at(c.name).find("pose estimation failed"),
+            std::string::npos)
+      << without.unregistered.at(c.name);
+
+  MapperSummary with;
+  const auto models = RunIncrementalMapper(c.scene.input, {}, &with);
+  ASSERT_EQ(models.size(), 1u);
+  ASSERT_EQ(models[0].NumRegistered(), n) << [&] {
+    std::string why;
+    for (const auto& [name, reason] : with.unregistered)
+      why += name + ": " + reason + "\n";
+    return why;
+  }();
+  ASSERT_TRUE(with.registration.count(c.name));
+  const ImageRegistration& how = with.registration.at(c.name);
+  EXPECT_EQ(how.rule, "priors");
+  EXPECT_GE(how.inliers, 12u);
+  EXPECT_LE(how.inliers, 20u);
+  EXPECT_LT(how.agreement.center_sigmas, 3.0);
+  EXPECT_GE(how.agreement.rotation_error_deg, 0.0);
+  EXPECT_LT(how.agreement.rotation_error_deg, 10.0);
+  size_t by_rule[3] = {0, 0, 0};
+  for (const auto& [name, r] : with.registration) {
+    by_rule[r.rule == "initial pair" ? 0 : r.rule == "2D-3D" ? 1 : 2]++;
+  }
+  EXPECT_EQ(by_rule[0], 2u);
+  EXPECT_EQ(by_rule[1], n - 3);
+  EXPECT_EQ(by_rule[2], 1u);
+  // The weak image's pose, from a few correspondences and held by the rest
+  // of the block's points: within 0.5 m and 0.2 deg of the truth after the
+  // similarity of the whole block (the others' errors are a few cm).
+  Reconstruction weak_only = models[0];
+  const Reconstruction& rec = models[0];
+  const PoseErrors all = ErrorsAgainstTruth(rec, c.scene);
+  EXPECT_LT(all.center_rmse_m, 0.5);
+  for (auto& [id, image] : weak_only.images) {
+    if (id != c.weak) continue;
+    const Sim3d truth_from_model = [&] {
+      std::vector<Eigen::Vector3d> src, dst;
+      for (const int64_t i : rec.RegisteredImageIds()) {
+        src.push_back(rec.images.at(i).Center());
+        dst.push_back(c.scene.true_cam_from_world.at(i).Inverse().translation);
+      }
+      return EstimateSim3(src, dst);
+    }();
+    const Eigen::Vector3d truth =
+        c.scene.true_cam_from_world.at(id).Inverse().translation;
+    EXPECT_LT((truth_from_model * image.Center() - truth).norm(), 0.5);
+    const Eigen::Quaterniond r =
+        image.cam_from_world.rotation * truth_from_model.rotation.conjugate();
+    EXPECT_LT(r.angularDistance(c.scene.true_cam_from_world.at(id).rotation) *
+                  180 / M_PI,
+              0.2);
+  }
+
+  WeakImageCase wrong = MakeWeakImageCase();
+  *wrong.scene.input.scene.images.at(wrong.weak).prior_center +=
+      Eigen::Vector3d(100, 0, 0);
+  MapperSummary refused;
+  const auto kept = RunIncrementalMapper(wrong.scene.input, {}, &refused);
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(kept[0].NumRegistered(), n - 1);
+  ASSERT_TRUE(refused.unregistered.count(wrong.name));
+  EXPECT_NE(refused.unregistered.at(wrong.name).find("its priors disagree"),
+            std::string::npos)
+      << refused.unregistered.at(wrong.name);
+  EXPECT_FALSE(refused.registration.count(wrong.name));
 }
 
 }  // namespace
