@@ -1,11 +1,14 @@
 #include "obsfm/sfm/estimators/absolute_pose.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
 namespace obsfm {
 namespace {
+
+constexpr uint64_t kRansacSeed = 0x853c49e6748fea9bULL;
 
 // Indices of the correspondences whose normalised ray the pose reprojects
 // within `bound` (normalised units), in front of the camera.
@@ -68,6 +71,10 @@ std::optional<Rigid3d> EstimateAbsolutePose(
   cv::Mat rvec, tvec;
   std::vector<int> inliers;
   bool ok = false;
+  // OpenCV's RANSAC draws from its thread's generator, whose state
+  // depends on what ran on that thread before: seeded here, a pose depends
+  // on its correspondences only.
+  cv::theRNG().state = kRansacSeed;
   try {
     ok = cv::solvePnPRansac(object, normalised, eye, cv::noArray(), rvec, tvec,
                             false, 2000, threshold, 0.9999, inliers,

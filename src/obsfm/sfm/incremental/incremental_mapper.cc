@@ -337,6 +337,10 @@ class Mapper {
       n2.emplace_back(r2.x(), r2.y());
     }
     const double f = 0.5 * (c1.focal_px + c2.focal_px);
+    // OpenCV's RANSAC draws from its thread's generator, whose state depends
+    // on what ran on the thread before: seeded by the pair.
+    cv::theRNG().state =
+        0x2545f4914f6cdd1dULL ^ ImagePairId(pair.image_id1, pair.image_id2);
     const std::vector<Rigid3d> hypotheses =
         RelativePoseHypotheses(n1, n2, options_.triangulation.max_error_px / f);
     image1.cam_from_world = Rigid3d();
