@@ -48,8 +48,9 @@ TEST(LowOverlapE2eTest, EveryImageOrientedThroughThePriors) {
   EXPECT_EQ(summary["mapper_kind"], "global");
   bool said = false;
   for (const Json& w : summary["warnings"]) {
-    said |= w.get<std::string>().find("incremental mapper: its largest model "
-                                      "holds") != std::string::npos;
+    said |= w.get<std::string>().find(
+                "incremental mapper: its largest model "
+                "holds") != std::string::npos;
   }
   EXPECT_TRUE(said) << summary["warnings"];
   // Every image by the view graph's rule, one entry each.

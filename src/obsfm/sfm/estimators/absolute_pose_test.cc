@@ -25,9 +25,8 @@ Case MakeCase(size_t wrong) {
   c.camera.width = 1000, c.camera.height = 750;
   c.camera.focal_px = 800, c.camera.cx = 500, c.camera.cy = 375;
   c.camera.k1 = -0.05;
-  c.truth.rotation =
-      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
-      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
+  c.truth.rotation = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
+                     Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
   c.truth.translation = -(c.truth.rotation * Eigen::Vector3d(10, -5, 100));
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1, 1);
@@ -71,9 +70,8 @@ TEST(AbsolutePose, RefinementFromAPriorPose) {
   start.rotation =
       Eigen::AngleAxisd(3 * kDeg, Eigen::Vector3d(1, 1, 0).normalized()) *
       c.truth.rotation;
-  start.translation =
-      -(start.rotation * (c.truth.Inverse().translation +
-                          Eigen::Vector3d(3, -2, 2)));
+  start.translation = -(start.rotation * (c.truth.Inverse().translation +
+                                          Eigen::Vector3d(3, -2, 2)));
   size_t inliers = 0;
   const auto pose = RefineAbsolutePoseFrom(c.camera, c.pixels, c.points, start,
                                            4.0, 30, &inliers);

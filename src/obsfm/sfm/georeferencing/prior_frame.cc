@@ -43,9 +43,9 @@ std::vector<TiedImage> RegisteredWithPriors(const Reconstruction& rec) {
     TiedImage t{image.Center(), *image.prior_center, image.prior_sigma.norm(),
                 std::nullopt};
     if (image.prior_rotation) {
-      t.rotation = (image.prior_rotation->conjugate() *
-                    image.cam_from_world.rotation)
-                       .normalized();
+      t.rotation =
+          (image.prior_rotation->conjugate() * image.cam_from_world.rotation)
+              .normalized();
     }
     out.push_back(t);
   }
@@ -211,7 +211,8 @@ bool TieFromCenters(const PriorFrameOptions& options,
   for (int round = 0; round < 3; ++round) {
     std::vector<Eigen::Vector3d> src, dst;
     for (size_t i = 0; i < images.size(); ++i) {
-      if (in[i]) src.push_back(images[i].center), dst.push_back(images[i].prior);
+      if (in[i])
+        src.push_back(images[i].center), dst.push_back(images[i].prior);
     }
     if (src.size() < 3) break;
     sim = EstimateSim3(src, dst);
@@ -248,8 +249,8 @@ PriorFrame TiePriorFrame(const PriorFrameOptions& options,
   const std::vector<bool> in =
       Inliers(images, frame.priors_from_model, options.max_center_sigmas);
   if (Count(in) < static_cast<size_t>(options.min_images)) {
-    frame.failure = fmt::format("{} of {} centres fit their priors",
-                                Count(in), images.size());
+    frame.failure = fmt::format("{} of {} centres fit their priors", Count(in),
+                                images.size());
     return frame;
   }
   if (SpreadInSigmas(images, in).first < options.min_spread_sigmas) {
@@ -278,8 +279,8 @@ PriorAgreement AgreementWithPriors(const PriorFrame& frame,
     const Eigen::Vector3d center =
         -(cam_from_model.rotation.conjugate() * cam_from_model.translation);
     a.center_error_m = (sim * center - *image.prior_center).norm();
-    const double sigma = std::hypot(image.prior_sigma.norm(),
-                                    frame.center_rmse_m);
+    const double sigma =
+        std::hypot(image.prior_sigma.norm(), frame.center_rmse_m);
     a.center_sigmas = sigma > 0 ? a.center_error_m / sigma
                                 : std::numeric_limits<double>::infinity();
   }
@@ -295,9 +296,9 @@ Rigid3d PoseFromPriors(const PriorFrame& frame, const SfmImage& image) {
   const Sim3d& sim = frame.priors_from_model;
   Rigid3d pose;
   pose.rotation = (*image.prior_rotation * sim.rotation).normalized();
-  const Eigen::Vector3d center =
-      sim.rotation.conjugate() * (*image.prior_center - sim.translation) /
-      sim.scale;
+  const Eigen::Vector3d center = sim.rotation.conjugate() *
+                                 (*image.prior_center - sim.translation) /
+                                 sim.scale;
   pose.translation = -(pose.rotation * center);
   return pose;
 }

@@ -39,10 +39,10 @@ struct PriorFrameOptions {
 struct PriorFrame {
   bool ok = false;
   Sim3d priors_from_model;
-  bool from_attitude = false;  // the rotation from the attitude priors
-  size_t images = 0;           // registered with a GNSS prior
-  size_t inliers = 0;          // of those, the ones the tie fits
-  double center_rmse_m = 0;    // of the inliers, priors' frame
+  bool from_attitude = false;   // the rotation from the attitude priors
+  size_t images = 0;            // registered with a GNSS prior
+  size_t inliers = 0;           // of those, the ones the tie fits
+  double center_rmse_m = 0;     // of the inliers, priors' frame
   double rotation_rms_deg = 0;  // of the inliers (from_attitude)
   std::string failure;          // why not ok
 };

@@ -43,8 +43,8 @@ Block MakeBlock(const std::vector<Eigen::Vector3d>& centers, double sigma_m,
                 double sigma_deg, bool attitude) {
   Block b;
   b.model_from_truth.scale = 0.1;
-  b.model_from_truth.rotation = Eigen::AngleAxisd(
-      40 * kDeg, Eigen::Vector3d(1, 2, 3).normalized());
+  b.model_from_truth.rotation =
+      Eigen::AngleAxisd(40 * kDeg, Eigen::Vector3d(1, 2, 3).normalized());
   b.model_from_truth.translation = Eigen::Vector3d(3, -7, 2);
   std::mt19937 rng(5);
   std::normal_distribution<double> noise(0, 1);
@@ -73,7 +73,8 @@ Block MakeBlock(const std::vector<Eigen::Vector3d>& centers, double sigma_m,
 std::vector<Eigen::Vector3d> Grid(int rows, int cols) {
   std::vector<Eigen::Vector3d> centers;
   for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) centers.emplace_back(40.0 * c, 60.0 * r, 100);
+    for (int c = 0; c < cols; ++c)
+      centers.emplace_back(40.0 * c, 60.0 * r, 100);
   return centers;
 }
 
