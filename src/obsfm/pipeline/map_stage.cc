@@ -366,6 +366,13 @@ size_t ImagesWithPairs(const MapperInput& input) {
   return ids.size();
 }
 
+// The images with a GNSS prior.
+size_t ImagesWithGnss(const MapperInput& input) {
+  return std::count_if(
+      input.scene.images.begin(), input.scene.images.end(),
+      [](const auto& entry) { return entry.second.prior_center.has_value(); });
+}
+
 std::vector<Reconstruction> RunIncremental(const MapperInput& input,
                                            const MapStageOptions& options,
                                            MapperSummary* summary) {
@@ -431,10 +438,7 @@ void GlobalWhereIncrementalFellShort(const MapperInput& input,
                                      MapSummary* summary) {
   const size_t placed = models->empty() ? 0 : (*models)[0].NumRegistered();
   const size_t connected = ImagesWithPairs(input);
-  const size_t with_gnss = std::count_if(
-      input.scene.images.begin(), input.scene.images.end(),
-      [](const auto& entry) { return entry.second.prior_center.has_value(); });
-  if (20 * placed >= 19 * connected || with_gnss < 3) return;
+  if (20 * placed >= 19 * connected || ImagesWithGnss(input) < 3) return;
   MapperSummary global_summary;
   GlobalMapperReport report;
   std::vector<Reconstruction> global = RunGlobalMapper(
@@ -463,11 +467,7 @@ std::vector<Reconstruction> RunMapper(const MapperInput& input,
                                       const MapStageOptions& options,
                                       MapSummary* summary) {
   if (options.mapper_kind == MapStageOptions::MapperKind::kGlobal) {
-    const size_t with_gnss =
-        std::count_if(input.scene.images.begin(), input.scene.images.end(),
-                      [](const auto& entry) {
-                        return entry.second.prior_center.has_value();
-                      });
+    const size_t with_gnss = ImagesWithGnss(input);
     if (with_gnss >= 3) return RunGlobal(input, options, summary);
     const std::string warning = fmt::format(
         "global mapper: {} of {} images have a GNSS prior (it positions by "

@@ -718,7 +718,7 @@ class BundleAdjuster {
                                   [](double v) { return v == 0.0; })) {
         std::copy(expected->data(), expected->data() + 3, motion + 3);
       }
-      AddMotionPrior(image, motion);
+      AddMotionPrior(image, expected, motion);
     }
   }
 
@@ -731,7 +731,10 @@ class BundleAdjuster {
     return image.cam_from_world.rotation * *image.track_velocity;
   }
 
-  void AddMotionPrior(const SfmImage& image, double* motion) {
+  // `expected`: the track's linear velocity (ExpectedLinearVelocity).
+  void AddMotionPrior(const SfmImage& image,
+                      const std::optional<Eigen::Vector3d>& expected,
+                      double* motion) {
     const SfmCamera& camera = rec_->cameras.at(image.camera_id);
     std::vector<double> depths;
     for (const int64_t pid : image.point3D_ids) {
@@ -748,7 +751,6 @@ class BundleAdjuster {
     const double depth = depths[depths.size() / 2];
     const double angular = camera.intrinsics.focal_px * camera.readout_s /
                            options_.motion_prior_sigma_px;
-    const auto expected = ExpectedLinearVelocity(image);
     const double linear =
         expected ? 1.0 / options_.track_velocity_sigma_m_s : angular / depth;
     problem_.AddResidualBlock(

@@ -25,15 +25,7 @@ class GlobalMapper {
   GlobalMapper(const MapperInput& input, const GlobalMapperOptions& options,
                MapperSummary* summary, GlobalMapperReport* report)
       : input_(input), options_(options), summary_(summary), report_(report) {
-    std::map<int64_t, int> multiview;
-    for (const auto& track : input.tracks.tracks) {
-      if (track.size() < 3) continue;
-      for (const TrackElement& e : track) ++multiview[e.image_id];
-    }
-    for (const auto& [id, image] : input.scene.images) {
-      if (multiview[id] < options.two_view_tracks_below_multiview)
-        low_overlap_.insert(id);
-    }
+    SetMinTrackLengths();
   }
 
   std::vector<Reconstruction> Run() {
@@ -474,7 +466,7 @@ class GlobalMapper {
     std::vector<int32_t> fresh;
     auto one = [&](int32_t t) {
       const auto& track = input_.tracks.tracks[t];
-      const size_t min_length = MinTrackLength(track);
+      const size_t min_length = min_track_length_[t];
       if (track_point_[t] < 0) {
         if (track.size() >= min_length) fresh.push_back(t);
         return;
@@ -516,14 +508,26 @@ class GlobalMapper {
     return created;
   }
 
-  // Tracks of two images get a point only without ignore_two_view_tracks or
-  // with an image of low overlap.
-  size_t MinTrackLength(const std::vector<TrackElement>& track) const {
-    if (!options_.ignore_two_view_tracks) return 2;
-    for (const TrackElement& e : track) {
-      if (low_overlap_.count(e.image_id)) return 2;
+  // Per track the fewest registered images its point needs: tracks of two
+  // images get one only without ignore_two_view_tracks or with an image of
+  // low overlap (fewer than two_view_tracks_below_multiview longer tracks).
+  void SetMinTrackLengths() {
+    const auto& tracks = input_.tracks.tracks;
+    min_track_length_.assign(tracks.size(), 2);
+    if (!options_.ignore_two_view_tracks) return;
+    std::map<int64_t, int> multiview;
+    for (const auto& track : tracks) {
+      if (track.size() < 3) continue;
+      for (const TrackElement& e : track) ++multiview[e.image_id];
     }
-    return 3;
+    for (size_t t = 0; t < tracks.size(); ++t) {
+      const bool low_overlap = std::any_of(
+          tracks[t].begin(), tracks[t].end(), [&](const TrackElement& e) {
+            return multiview[e.image_id] <
+                   options_.two_view_tracks_below_multiview;
+          });
+      if (!low_overlap) min_track_length_[t] = 3;
+    }
   }
 
   // Retriangulate, timed and logged.
@@ -765,8 +769,7 @@ class GlobalMapper {
   std::vector<int64_t> track_point_;   // per track its point, or -1
   std::set<int64_t> rejected_priors_;  // attitude priors not used
   std::set<int64_t> reposed_;          // posed again from 2D-3D correspondences
-  // Images with few tracks of three images or more (MinTrackLength).
-  std::set<int64_t> low_overlap_;
+  std::vector<uint8_t> min_track_length_;  // SetMinTrackLengths
   bool first_model_ = true;
 };
 
