@@ -104,6 +104,9 @@ TEST_F(RollingShutterE2eTest, TheModelHalvesTheErrorAndFindsTheFocal) {
   const double focal_off = off["calibration"][0]["focal_px"].get<double>();
   EXPECT_NEAR(focal_on, kTrueFocal, 0.01 * kTrueFocal);
   EXPECT_GT(std::abs(focal_off - kTrueFocal), std::abs(focal_on - kTrueFocal));
+  // Centres within a GSD (0.117 m) of the truth: a turn-rate prior looser
+  // than flights turn lets the turns take up pose error (twice that).
+  EXPECT_LT(on["gt"]["position_rmse_m"].get<double>(), 0.117);
   EXPECT_LT(on["gt"]["position_rmse_m"].get<double>(),
             off["gt"]["position_rmse_m"].get<double>());
   EXPECT_LT(on["gt"]["rotation_rmse_deg"].get<double>(),
@@ -134,7 +137,7 @@ std::map<std::string, std::vector<double>> ReadMotions(const fs::path& path,
 }
 
 // The turn during the readout is what the images show best: its rates come
-// back to a few hundredths of a radian a second.
+// back to about two hundredths of a radian a second.
 TEST_F(RollingShutterE2eTest, TheImagesTurnRatesComeBack) {
   ASSERT_EQ(run_.code, 0) << run_.out;
   const auto truth = ReadMotions(Block() / "truth_motion.csv", true);
@@ -149,7 +152,7 @@ TEST_F(RollingShutterE2eTest, TheImagesTurnRatesComeBack) {
   }
   std::sort(errors.begin(), errors.end());
   std::sort(rates.begin(), rates.end());
-  EXPECT_LT(errors[kImages / 2], 0.05);
+  EXPECT_LT(errors[kImages / 2], 0.035);
   EXPECT_GT(rates[kImages / 2], 0.08);
 }
 

@@ -749,10 +749,11 @@ class BundleAdjuster {
     std::nth_element(depths.begin(), depths.begin() + depths.size() / 2,
                      depths.end());
     const double depth = depths[depths.size() / 2];
-    const double angular = camera.intrinsics.focal_px * camera.readout_s /
-                           options_.motion_prior_sigma_px;
-    const double linear =
-        expected ? 1.0 / options_.track_velocity_sigma_m_s : angular / depth;
+    const double angular = 180.0 / M_PI / options_.turn_rate_sigma_deg_s;
+    const double linear = expected
+                              ? 1.0 / options_.track_velocity_sigma_m_s
+                              : camera.intrinsics.focal_px * camera.readout_s /
+                                    (options_.motion_prior_sigma_px * depth);
     problem_.AddResidualBlock(
         new ceres::AutoDiffCostFunction<MotionPriorCost, kMotionParams,
                                         kMotionParams>(new MotionPriorCost(
@@ -952,11 +953,13 @@ void BundleAdjustmentOptions::Check() const {
     throw std::invalid_argument(
         "focal_prior_sigma and distortion_prior_sigma_px must be >= 0");
   }
-  if (!(motion_prior_sigma_px > 0) || !(max_speed_m_s > 0) ||
-      !(max_speed_off_track_m_s > 0) || !(track_velocity_sigma_m_s > 0) ||
-      !(max_turn_rate_deg_s > 0) || min_images_for_motion < 2) {
+  if (!(motion_prior_sigma_px > 0) || !(turn_rate_sigma_deg_s > 0) ||
+      !(max_speed_m_s > 0) || !(max_speed_off_track_m_s > 0) ||
+      !(track_velocity_sigma_m_s > 0) || !(max_turn_rate_deg_s > 0) ||
+      min_images_for_motion < 2) {
     throw std::invalid_argument(
-        "motion_prior_sigma_px, max_speed_m_s, max_speed_off_track_m_s, "
+        "motion_prior_sigma_px, turn_rate_sigma_deg_s, max_speed_m_s, "
+        "max_speed_off_track_m_s, "
         "track_velocity_sigma_m_s and max_turn_rate_deg_s must be > 0, "
         "min_images_for_motion >= 2");
   }

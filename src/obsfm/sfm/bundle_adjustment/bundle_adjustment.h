@@ -41,8 +41,14 @@ struct BundleAdjustmentOptions {
   bool rig_constraints = false;
   bool refine_cam_from_rig = false;
   // Rolling shutter (cameras with a readout time): each image's velocities
-  // are refined, pulled to zero with this standard deviation of the
-  // displacement they cause over the readout (pixels).
+  // are refined. Its turn rate is pulled to zero with this standard
+  // deviation per axis, what a mapping flight's attitude wanders by during
+  // the readout: over flat ground a turn shears the image as a shift and the
+  // lens do, so a loose prior lets the turns take up pose and calibration.
+  double turn_rate_sigma_deg_s = 5.0;
+  // Without a GNSS track velocity the linear velocity is pulled to zero
+  // with this standard deviation of the displacement it causes over the
+  // readout at the image's median depth (pixels).
   double motion_prior_sigma_px = 10.0;
   // In the GNSS frame (use_position_priors: metres), velocities above these
   // are held at zero (BundleAdjustmentSummary::motion_held): faster than
