@@ -38,6 +38,13 @@ target_compile_definitions(tests_low_overlap_e2e_test PRIVATE
   OBSFM_RENDER_BLOCK="$<TARGET_FILE:obsfm_render_block>")
 add_dependencies(tests_low_overlap_e2e_test obsfm obsfm_render_block)
 
+obsfm_add_test(tests colmap4_e2e_test SRCS colmap4_e2e_test.cc
+  DEPS obsfm_io obsfm_util nlohmann_json::nlohmann_json)
+target_compile_definitions(tests_colmap4_e2e_test PRIVATE
+  OBSFM_BINARY="$<TARGET_FILE:obsfm>"
+  OBSFM_RENDER_BLOCK="$<TARGET_FILE:obsfm_render_block>")
+add_dependencies(tests_colmap4_e2e_test obsfm obsfm_render_block)
+
 obsfm_add_test(tests bad_inputs_test SRCS bad_inputs_test.cc DEPS obsfm_io
   obsfm_util exiv2lib opencv_core opencv_imgcodecs)
 target_compile_definitions(tests_bad_inputs_test PRIVATE

@@ -548,6 +548,21 @@ std::vector<Row> DatabaseRows() {
           [](const fs::path& d) {
             obsfm::Database::Open((d / "db.db").string());
           }},
+      Row{"match: a database of a newer COLMAP's schema: refused as it is",
+          WithPairs(Folder("", "")), kMatch, 2,
+          "is a database of neither COLMAP 3.8's schema nor 4.x's, which obsfm "
+          "reads and writes: images has column(s) timestamp that no COLMAP "
+          "schema obsfm knows has",
+          "", Extracted("ALTER TABLE images ADD COLUMN timestamp INTEGER;")},
+      Row{"extract: --database-schema 4 on a 3.8 database", Folder("", ""),
+          kExtract + " --database-schema 4", 2,
+          "db.db: is a COLMAP 3.8 database, not the 4 that --database-schema "
+          "asks for",
+          "", Extracted("")},
+      Row{"match: descriptors that are not SIFT", WithPairs(Folder("", "")),
+          kMatch, 2, "ALIKED_N16ROT descriptors, not SIFT", "",
+          Extracted("UPDATE descriptors SET type = 1 WHERE image_id = 2;",
+                    false, kExtract + " --database-schema 4")},
       Row{"match: one name on a line",
           {{"pl.txt", "a.jpg\n"}},
           "match --database {d}/db.db --pairs {d}/pl.txt",

@@ -39,6 +39,17 @@ if [[ "${OBSFM_SKIP_APT:-0}" != 1 ]]; then
   fi
 fi
 
+# COLMAP 4.1.1, a peer of the COLMAP 4 database tests, from the shared
+# peers folder where a machine has one (CI's does; elsewhere those tests
+# skip and read as skipped).
+PEER4=../shared/peers/colmap-4.1.1
+if [[ "${OBSFM_SKIP_APT:-0}" != 1 && -x $PEER4/install.sh ]] &&
+  ! command -v colmap4 > /dev/null 2>&1; then
+  SUDO=""
+  [[ $(id -u) -ne 0 ]] && SUDO=sudo
+  $SUDO "$PEER4/install.sh" /usr/local/bin
+fi
+
 BUILD_TYPE=${OBSFM_BUILD_TYPE:-Release}
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE" ${OBSFM_CMAKE_ARGS:-}
 cmake --build build -j"$(nproc)"

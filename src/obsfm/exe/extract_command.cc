@@ -28,11 +28,12 @@ void AddExtractCommand(CLI::App& app, std::function<int()>& run,
   auto options = std::make_shared<ExtractionOptions>();
   flags->Add(cmd, /*images_required=*/true);
   cmd->add_option("--database", *database,
-                  "SQLite database (COLMAP 3.8 schema)")
+                  "SQLite database (COLMAP's schema, 3.8 or 4.x)")
       ->required();
   compute->Add(cmd);
   AddFeatureFlags(cmd, options->sift);
   AddColmapCameraModelFlag(cmd, options->colmap_camera_model);
+  AddDatabaseSchemaFlag(cmd, options->database_schema);
   cmd->add_option("--sift-tile-size", options->sift.tile_size,
                   "octaves larger than this are processed in tiles of this "
                   "size (octave pixels; same features, bounded memory; 0 = "

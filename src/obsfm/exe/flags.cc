@@ -88,6 +88,19 @@ void AddColmapCameraModelFlag(CLI::App* cmd, std::string& model) {
       ->check(CheckedBy(&ExtractionOptions::colmap_camera_model));
 }
 
+void AddDatabaseSchemaFlag(CLI::App* cmd,
+                           std::optional<DatabaseSchema>& schema) {
+  cmd->add_option_function<std::string>(
+         "--database-schema",
+         [&schema](const std::string& name) {
+           schema = DatabaseSchemaFromName(name);
+         },
+         "COLMAP schema of a new database: 3.8 (default; what Debian's "
+         "COLMAP reads) or 4 (COLMAP 4.x: rigs, frames, pose priors); an "
+         "existing database keeps its own")
+      ->check(CLI::IsMember({"3.8", "4"}));
+}
+
 void AddImageLimitFlag(CLI::App* cmd, ImageReadOptions& image) {
   cmd->add_option_function<double>(
          "--max-image-megapixels",

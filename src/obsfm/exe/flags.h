@@ -72,6 +72,9 @@ struct ComputeFlags {
 
 // --colmap-camera-model: the COLMAP model of the database's cameras.
 void AddColmapCameraModelFlag(CLI::App* cmd, std::string& model);
+// --database-schema 3.8|4 (ExtractionOptions::database_schema).
+void AddDatabaseSchemaFlag(CLI::App* cmd,
+                           std::optional<DatabaseSchema>& schema);
 
 // --max-image-megapixels: images declaring more pixels are refused from
 // their header (ImageReadOptions::max_pixels).
@@ -131,6 +134,7 @@ struct RunFlags {
     AddFeatureFlags(cmd, o.extraction.sift);
     AddImageLimitFlag(cmd, o.priors.options.image);
     AddColmapCameraModelFlag(cmd, o.extraction.colmap_camera_model);
+    AddDatabaseSchemaFlag(cmd, o.extraction.database_schema);
     AddThreadsFlag(cmd, o.num_threads);
     cmd->add_option("--progress", o.progress,
                     "-1: bars on a terminal, lines otherwise; 0: none; 1: bars")

@@ -162,8 +162,9 @@ void AddMapCommand(CLI::App& app, std::function<int()>& run) {
   auto gcp = std::make_shared<std::string>();
   auto options = std::make_shared<MapStageOptions>();
   flags->Add(cmd, /*images_required=*/true);
-  cmd->add_option("--database", *database,
-                  "SQLite database (COLMAP 3.8 schema) with verified pairs")
+  cmd->add_option(
+         "--database", *database,
+         "SQLite database (COLMAP's schema, 3.8 or 4.x) with verified pairs")
       ->required()
       ->check(kReadableFile);
   cmd->add_option("--out", *out, "output folder (sparse/, summary.json)")

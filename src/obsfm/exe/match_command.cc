@@ -27,7 +27,7 @@ void AddMatchCommand(CLI::App& app, std::function<int()>& run,
   auto compute = std::make_shared<ComputeFlags>();
   auto options = std::make_shared<MatchStageOptions>();
   cmd->add_option("--database", *database,
-                  "SQLite database (COLMAP 3.8 schema)")
+                  "SQLite database (COLMAP's schema, 3.8 or 4.x)")
       ->required()
       ->check(kReadableFile);
   cmd->add_option("--pairs", *pairs, "pair list, \"name1 name2\" a line")

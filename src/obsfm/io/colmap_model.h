@@ -29,6 +29,15 @@ void WriteRollingShutterMotions(const Reconstruction& reconstruction,
 void WriteColmapBinaryModel(const Reconstruction& reconstruction,
                             const std::string& folder);
 
+// COLMAP 4's rigs and frames beside them (rigs.txt, frames.txt, rigs.bin,
+// frames.bin), which COLMAP 4 reads with the model: one rig of the cameras
+// (cam_from_rig) and a frame per exposure when the model holds each
+// exposure in one rig pose (rig constraints); else each camera its own rig
+// and each registered image its own frame, so that COLMAP 4 reads every
+// image's pose as written.
+void WriteColmapRigsAndFrames(const Reconstruction& reconstruction,
+                              const std::string& folder);
+
 // Reads a text model written by obsfm or COLMAP (models FULL_OPENCV, OPENCV,
 // RADIAL, SIMPLE_RADIAL, PINHOLE, SIMPLE_PINHOLE); errors name the file and
 // line.

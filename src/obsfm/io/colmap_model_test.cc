@@ -1,5 +1,6 @@
 #include "obsfm/io/colmap_model.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -72,6 +73,83 @@ TEST(ColmapModel, TextModelRoundTrips) {
   EXPECT_EQ(p.track, (std::vector<TrackElement>{{1, 0}, {2, 2}}));
   EXPECT_EQ(int(p.color[2]), 30);
   EXPECT_EQ(b.images.at(2).point3D_ids[2], b.points().begin()->first);
+}
+
+std::vector<std::string> DataLines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line[0] != '#') lines.push_back(line);
+  }
+  return lines;
+}
+
+// Independent image poses: each camera its own rig, each image its own
+// frame with the image's pose.
+TEST(ColmapModel, RigsAndFramesOfIndependentImages) {
+  ScopedTestDir dir;
+  WriteColmapRigsAndFrames(SmallModel(), dir.path().string());
+  EXPECT_EQ(DataLines((dir.path() / "rigs.txt").string()),
+            std::vector<std::string>{"3 1 CAMERA 3"});
+  const std::vector<std::string> frames =
+      DataLines((dir.path() / "frames.txt").string());
+  ASSERT_EQ(frames.size(), 2u);
+  // Image 1: 0.1 rad about y, translation (1, -2, 0.5).
+  EXPECT_EQ(frames[0].substr(0, 4), "1 3 ");
+  EXPECT_NE(frames[0].find(" 1 -2 0.5 1 CAMERA 3 1"), std::string::npos)
+      << frames[0];
+  EXPECT_NE(frames[0].find(fmt::format("{:.17g}", std::cos(0.05))),
+            std::string::npos)
+      << frames[0];
+  // Binary: 1 rig (id 3, 1 sensor, CAMERA 3): 8 + 4 + 4 + 4 + 4 bytes;
+  // 2 frames of 1 image: 8 + 2 * (4 + 4 + 56 + 4 + 16) bytes.
+  EXPECT_EQ(std::filesystem::file_size(dir.path() / "rigs.bin"), 24u);
+  EXPECT_EQ(std::filesystem::file_size(dir.path() / "frames.bin"), 176u);
+}
+
+// Images of one exposure in one rig pose (rig constraints): one rig of the
+// cameras, a frame per exposure holding the rig's pose.
+TEST(ColmapModel, RigsAndFramesOfARig) {
+  Reconstruction rec = SmallModel();
+  SfmCamera second = rec.cameras.at(3);
+  second.camera_id = 4;
+  rec.cameras[4] = second;
+  const Rigid3d cam4_from_rig{
+      Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitX())),
+      Eigen::Vector3d(0.1, 0, 0)};
+  rec.cam_from_rig[3] = Rigid3d();
+  rec.cam_from_rig[4] = cam4_from_rig;
+  for (auto& [id, image] : rec.images) image.exposure = 7;
+  SfmImage& two = rec.images.at(2);
+  two.camera_id = 4;
+  const Rigid3d& rig_from_world = rec.images.at(1).cam_from_world;
+  two.cam_from_world = {cam4_from_rig.rotation * rig_from_world.rotation,
+                        cam4_from_rig * rig_from_world.translation};
+  ScopedTestDir dir;
+  WriteColmapRigsAndFrames(rec, dir.path().string());
+  const std::vector<std::string> rigs =
+      DataLines((dir.path() / "rigs.txt").string());
+  ASSERT_EQ(rigs.size(), 1u);
+  // Rig 1 of 2 cameras, 3 its reference, 4 with its pose: 45 deg about x.
+  EXPECT_EQ(rigs[0].substr(0, 24), "1 2 CAMERA 3 CAMERA 4 1 ");
+  EXPECT_NE(rigs[0].find(fmt::format("{:.17g} {:.17g} 0 0", std::cos(M_PI / 8),
+                                     std::sin(M_PI / 8))),
+            std::string::npos)
+      << rigs[0];
+  EXPECT_NE(rigs[0].find(" 0.10000000000000001 0 0"), std::string::npos)
+      << rigs[0];
+  const std::vector<std::string> frames =
+      DataLines((dir.path() / "frames.txt").string());
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_NE(frames[0].find(" 1 -2 0.5 2 CAMERA 3 1 CAMERA 4 2"),
+            std::string::npos)
+      << frames[0];
+
+  // A model whose exposure is not one rig pose gets a frame per image.
+  rec.images.at(2).cam_from_world.translation.x() += 0.01;
+  WriteColmapRigsAndFrames(rec, dir.path().string());
+  EXPECT_EQ(DataLines((dir.path() / "frames.txt").string()).size(), 2u);
+  EXPECT_EQ(DataLines((dir.path() / "rigs.txt").string()).size(), 2u);
 }
 
 // The simplest COLMAP model that holds a camera, its parameters in COLMAP's

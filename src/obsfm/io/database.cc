@@ -12,107 +12,16 @@
 #include <tuple>
 
 #include "obsfm/geometry/rolling_shutter.h"
+#include "obsfm/io/sqlite_statement.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 
 namespace obsfm {
 namespace {
 
-// COLMAP 3.8's schema, as `colmap database_creator` writes it.
-const char* const kSchema = R"sql(
-CREATE TABLE IF NOT EXISTS cameras   (camera_id            INTEGER  PRIMARY KEY AUTOINCREMENT  NOT NULL,    model                INTEGER                             NOT NULL,    width                INTEGER                             NOT NULL,    height               INTEGER                             NOT NULL,    params               BLOB,    prior_focal_length   INTEGER                             NOT NULL);
-CREATE TABLE IF NOT EXISTS images   (image_id   INTEGER  PRIMARY KEY AUTOINCREMENT  NOT NULL,    name       TEXT                                NOT NULL UNIQUE,    camera_id  INTEGER                             NOT NULL,    prior_qw   REAL,    prior_qx   REAL,    prior_qy   REAL,    prior_qz   REAL,    prior_tx   REAL,    prior_ty   REAL,    prior_tz   REAL,CONSTRAINT image_id_check CHECK(image_id >= 0 and image_id < 2147483647),FOREIGN KEY(camera_id) REFERENCES cameras(camera_id));
-CREATE UNIQUE INDEX IF NOT EXISTS index_name ON images(name);
-CREATE TABLE IF NOT EXISTS keypoints   (image_id  INTEGER  PRIMARY KEY  NOT NULL,    rows      INTEGER               NOT NULL,    cols      INTEGER               NOT NULL,    data      BLOB,FOREIGN KEY(image_id) REFERENCES images(image_id) ON DELETE CASCADE);
-CREATE TABLE IF NOT EXISTS descriptors   (image_id  INTEGER  PRIMARY KEY  NOT NULL,    rows      INTEGER               NOT NULL,    cols      INTEGER               NOT NULL,    data      BLOB,FOREIGN KEY(image_id) REFERENCES images(image_id) ON DELETE CASCADE);
-CREATE TABLE IF NOT EXISTS matches   (pair_id  INTEGER  PRIMARY KEY  NOT NULL,    rows     INTEGER               NOT NULL,    cols     INTEGER               NOT NULL,    data     BLOB);
-CREATE TABLE IF NOT EXISTS two_view_geometries   (pair_id  INTEGER  PRIMARY KEY  NOT NULL,    rows     INTEGER               NOT NULL,    cols     INTEGER               NOT NULL,    data     BLOB,    config   INTEGER               NOT NULL,    F        BLOB,    E        BLOB,    H        BLOB,    qvec     BLOB,    tvec     BLOB);
-)sql";
-
-// A prepared statement, finalized on scope exit.
-class Statement {
- public:
-  Statement(sqlite3* db, sqlite3_stmt* stmt, const std::string& path)
-      : db_(db), stmt_(stmt), path_(path) {}
-  ~Statement() { sqlite3_finalize(stmt_); }
-  Statement(const Statement&) = delete;
-  Statement& operator=(const Statement&) = delete;
-
-  void Check(int rc) const {
-    if (rc != SQLITE_OK && rc != SQLITE_ROW && rc != SQLITE_DONE) {
-      throw std::runtime_error(path_ + ": SQLite: " + sqlite3_errmsg(db_));
-    }
-  }
-  void Bind(int i, int64_t v) { Check(sqlite3_bind_int64(stmt_, i, v)); }
-  void Bind(int i, double v) {
-    Check(std::isnan(v) ? sqlite3_bind_null(stmt_, i)
-                        : sqlite3_bind_double(stmt_, i, v));
-  }
-  void Bind(int i, const std::string& v) {
-    Check(sqlite3_bind_text(stmt_, i, v.c_str(), static_cast<int>(v.size()),
-                            SQLITE_TRANSIENT));
-  }
-  void BindBlob(int i, const void* data, size_t bytes) {
-    Check(sqlite3_bind_blob(stmt_, i, bytes ? data : "",
-                            static_cast<int>(bytes), SQLITE_TRANSIENT));
-  }
-  bool Step() {
-    const int rc = sqlite3_step(stmt_);
-    Check(rc);
-    return rc == SQLITE_ROW;
-  }
-  int64_t Int(int col) const { return sqlite3_column_int64(stmt_, col); }
-  double Real(int col) const {
-    return sqlite3_column_type(stmt_, col) == SQLITE_NULL
-               ? std::nan("")
-               : sqlite3_column_double(stmt_, col);
-  }
-  std::string Text(int col) const {
-    const auto* p = sqlite3_column_text(stmt_, col);
-    return p ? reinterpret_cast<const char*>(p) : "";
-  }
-  size_t Bytes(int col) const {
-    return static_cast<size_t>(sqlite3_column_bytes(stmt_, col));
-  }
-  // Copies a blob of `count` values of T; a shorter blob is an error.
-  template <class T>
-  void Blob(int col, T* out, size_t count) const {
-    const size_t bytes = static_cast<size_t>(sqlite3_column_bytes(stmt_, col));
-    if (bytes < count * sizeof(T)) {
-      throw InputError(path_, 0,
-                       fmt::format("a {} blob of {} bytes where {} are due",
-                                   sqlite3_column_name(stmt_, col), bytes,
-                                   count * sizeof(T)));
-    }
-    if (count)
-      std::memcpy(out, sqlite3_column_blob(stmt_, col), count * sizeof(T));
-  }
-
- private:
-  sqlite3* db_;
-  sqlite3_stmt* stmt_;
-  const std::string& path_;
-};
-
-// COLMAP stores matrices row-major (vectors are the same either way).
-template <class Matrix>
-using RowMajorOf =
-    Eigen::Matrix<double, Matrix::RowsAtCompileTime, Matrix::ColsAtCompileTime,
-                  Matrix::ColsAtCompileTime == 1 ? Eigen::ColMajor
-                                                 : Eigen::RowMajor>;
-
-template <class Matrix>
-void BindMatrix(Statement& s, int i, const Matrix& m) {
-  RowMajorOf<Matrix> row_major = m;
-  s.BindBlob(i, row_major.data(), sizeof(double) * row_major.size());
-}
-
-template <class Matrix>
-Matrix ReadMatrix(const Statement& s, int col) {
-  RowMajorOf<Matrix> row_major;
-  s.Blob(col, row_major.data(), row_major.size());
-  return row_major;
-}
+using sqlite::BindMatrix;
+using sqlite::ReadMatrix;
+using sqlite::Statement;
 
 // The row count of a keypoints, descriptors or matches row, checked
 // against its columns and its blob: a count that does not fit the blob
@@ -135,7 +44,8 @@ size_t CheckedRows(const Statement& s, const std::string& path,
 
 }  // namespace
 
-Database Database::Open(const std::string& path) {
+Database Database::Open(const std::string& path,
+                        std::optional<DatabaseSchema> schema) {
   // SQLite takes these for a database in memory, or a URI whose options
   // may say so: each would report work done and keep none of it.
   if (path.empty() || path == ":memory:" || path.rfind("file:", 0) == 0) {
@@ -167,29 +77,55 @@ Database Database::Open(const std::string& path) {
     throw std::runtime_error(path + ": cannot read database: " + message);
   }
   database.Execute("PRAGMA foreign_keys = ON;");
-  database.Execute(kSchema);
-  // Beside COLMAP's tables (which COLMAP leaves alone): what obsfm's
-  // columns mean. A database without images is ours from here on.
-  database.Execute(
-      "CREATE TABLE IF NOT EXISTS obsfm_info (key TEXT PRIMARY KEY NOT NULL, "
-      "value TEXT NOT NULL);");
-  database.Execute(
-      "CREATE TABLE IF NOT EXISTS obsfm_image_files (name TEXT PRIMARY KEY "
-      "NOT NULL, fingerprint TEXT NOT NULL);");
-  database.Execute(
-      "CREATE TABLE IF NOT EXISTS obsfm_image_backends (name TEXT PRIMARY "
-      "KEY NOT NULL, backend TEXT NOT NULL);");
-  database.Execute(
-      "CREATE TABLE IF NOT EXISTS obsfm_skipped_images (name TEXT PRIMARY "
-      "KEY NOT NULL, reason TEXT NOT NULL);");
-  database.Execute(
-      "CREATE TABLE IF NOT EXISTS obsfm_camera_readouts (camera_id TEXT "
-      "PRIMARY KEY NOT NULL, readout TEXT NOT NULL);");
-  if (database.NumRows("images") == 0 &&
-      !database.ReadInfo(kPriorPositionsKey)) {
-    database.WriteInfo(kPriorPositionsKey, kPriorPositionsLocalEnu);
+  const std::optional<DatabaseLayout> found =
+      ReadDatabaseLayout(database.db_, path);
+  if (!found) {
+    const DatabaseSchema new_schema =
+        schema.value_or(DatabaseSchema::kColmap38);
+    database.Execute(SchemaSql(new_schema));
+    database.layout_ = LayoutOf(new_schema);
+  } else if (schema && *schema != found->schema) {
+    throw InputError(
+        path, 0,
+        fmt::format("is a COLMAP {} database, not the {} that "
+                    "--database-schema asks for: obsfm continues a database "
+                    "in its own schema (leave the flag out, or give another "
+                    "database)",
+                    DatabaseSchemaName(found->schema),
+                    DatabaseSchemaName(*schema)));
+  } else {
+    database.layout_ = *found;
   }
   return database;
+}
+
+bool Database::UsesFrames() const {
+  return layout_.rigs_and_frames &&
+         (layout_.schema == DatabaseSchema::kColmap4 || HasRows("frames"));
+}
+
+bool Database::HasTable(const std::string& table) const {
+  Statement s(db_,
+              Prepare("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                      "name = ?;"),
+              path_);
+  s.Bind(1, table);
+  return s.Step();
+}
+
+// Beside COLMAP's tables (which COLMAP leaves alone): what obsfm keeps of
+// its own.
+void Database::EnsureOwnTables() {
+  if (own_tables_) return;
+  for (const KeyValueTable* t :
+       {&kInfoTable, &kImageFilesTable, &kImageBackendsTable,
+        &kSkippedImagesTable, &kCameraReadoutsTable, &kPriorRotationsTable}) {
+    Execute(
+        fmt::format("CREATE TABLE IF NOT EXISTS {} ({} TEXT PRIMARY KEY "
+                    "NOT NULL, {} TEXT NOT NULL);",
+                    t->name, t->key, t->value));
+  }
+  own_tables_ = true;
 }
 
 Database Database::OpenExisting(const std::string& path) {
@@ -241,6 +177,7 @@ Database Database::OpenExisting(const std::string& path) {
 // obsfm_skipped_images (name, reason).
 std::optional<std::string> Database::ReadValue(const KeyValueTable& t,
                                                const std::string& key) const {
+  if (!own_tables_ && !HasTable(t.name)) return std::nullopt;
   Statement s(db_,
               Prepare(fmt::format("SELECT {} FROM {} WHERE {} = ?;", t.value,
                                   t.name, t.key)),
@@ -252,6 +189,7 @@ std::optional<std::string> Database::ReadValue(const KeyValueTable& t,
 
 void Database::WriteValue(const KeyValueTable& t, const std::string& key,
                           const std::string& value) {
+  EnsureOwnTables();
   Statement s(db_,
               Prepare(fmt::format("INSERT OR REPLACE INTO {}({}, {}) VALUES "
                                   "(?, ?);",
@@ -263,6 +201,7 @@ void Database::WriteValue(const KeyValueTable& t, const std::string& key,
 }
 
 void Database::EraseValue(const KeyValueTable& t, const std::string& key) {
+  if (!own_tables_ && !HasTable(t.name)) return;
   Statement s(
       db_, Prepare(fmt::format("DELETE FROM {} WHERE {} = ?;", t.name, t.key)),
       path_);
@@ -280,9 +219,12 @@ const Database::KeyValueTable Database::kSkippedImagesTable = {
     "obsfm_skipped_images", "name", "reason"};
 const Database::KeyValueTable Database::kCameraReadoutsTable = {
     "obsfm_camera_readouts", "camera_id", "readout"};
+const Database::KeyValueTable Database::kPriorRotationsTable = {
+    "obsfm_prior_rotations", "image_id", "rotation"};
 
 std::map<std::string, std::string> Database::ReadValues(
     const KeyValueTable& t) const {
+  if (!own_tables_ && !HasTable(t.name)) return {};
   Statement s(
       db_,
       Prepare(fmt::format("SELECT {}, {} FROM {};", t.key, t.value, t.name)),
@@ -364,7 +306,10 @@ void Database::WriteCameraReadout(int64_t camera_id,
 }
 
 Database::Database(Database&& other) noexcept
-    : db_(other.db_), path_(std::move(other.path_)) {
+    : db_(other.db_),
+      path_(std::move(other.path_)),
+      layout_(other.layout_),
+      own_tables_(other.own_tables_) {
   other.db_ = nullptr;
 }
 
@@ -373,6 +318,8 @@ Database& Database::operator=(Database&& other) noexcept {
     Close();
     db_ = other.db_;
     path_ = std::move(other.path_);
+    layout_ = other.layout_;
+    own_tables_ = other.own_tables_;
     other.db_ = nullptr;
   }
   return *this;
@@ -481,51 +428,90 @@ std::vector<DbCamera> Database::ReadCameras() const {
 
 int64_t Database::WriteImage(const DbImage& image) {
   CheckImageId(std::max<int64_t>(image.image_id, 0));
-  Statement s(db_,
-              Prepare("INSERT INTO images(image_id, name, camera_id, prior_qw, "
-                      "prior_qx, prior_qy, prior_qz, prior_tx, prior_ty, "
-                      "prior_tz) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?);"),
-              path_);
-  if (image.image_id >= 0) s.Bind(1, image.image_id);
-  s.Bind(2, image.name);
-  s.Bind(3, image.camera_id);
-  for (int k = 0; k < 4; ++k) s.Bind(4 + k, image.prior_q[k]);
-  for (int k = 0; k < 3; ++k) s.Bind(8 + k, image.prior_t[k]);
-  s.Step();
-  return sqlite3_last_insert_rowid(db_);
+  // The first image makes a new database obsfm's: its prior columns hold
+  // ENU metres, not COLMAP's GPS.
+  const bool first = layout_.image_prior_columns &&
+                     !ReadInfo(kPriorPositionsKey) && !HasRows("images");
+  if (layout_.image_prior_columns) {
+    Statement s(
+        db_,
+        Prepare("INSERT INTO images(image_id, name, camera_id, prior_qw, "
+                "prior_qx, prior_qy, prior_qz, prior_tx, prior_ty, "
+                "prior_tz) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?);"),
+        path_);
+    if (image.image_id >= 0) s.Bind(1, image.image_id);
+    s.Bind(2, image.name);
+    s.Bind(3, image.camera_id);
+    for (int k = 0; k < 4; ++k) s.Bind(4 + k, image.prior_q[k]);
+    for (int k = 0; k < 3; ++k) s.Bind(8 + k, image.prior_t[k]);
+    s.Step();
+  } else {
+    Statement s(db_,
+                Prepare("INSERT INTO images(image_id, name, camera_id) "
+                        "VALUES(?, ?, ?);"),
+                path_);
+    if (image.image_id >= 0) s.Bind(1, image.image_id);
+    s.Bind(2, image.name);
+    s.Bind(3, image.camera_id);
+    s.Step();
+  }
+  const int64_t id = sqlite3_last_insert_rowid(db_);
+  if (first) WriteInfo(kPriorPositionsKey, kPriorPositionsLocalEnu);
+  if (layout_.rigs_and_frames && image.prior_t.allFinite()) {
+    WritePosePrior(image, id);
+  }
+  if (!layout_.image_prior_columns && image.prior_q.allFinite()) {
+    WriteValue(
+        kPriorRotationsTable, std::to_string(id),
+        fmt::format("{:.17g} {:.17g} {:.17g} {:.17g}", image.prior_q[0],
+                    image.prior_q[1], image.prior_q[2], image.prior_q[3]));
+  }
+  return id;
 }
 
 namespace {
 
-DbImage ImageFromRow(const Statement& s) {
+DbImage ImageFromRow(const Statement& s, bool prior_columns) {
   DbImage image;
   image.image_id = s.Int(0);
   image.name = s.Text(1);
   image.camera_id = s.Int(2);
-  for (int k = 0; k < 4; ++k) image.prior_q[k] = s.Real(3 + k);
-  for (int k = 0; k < 3; ++k) image.prior_t[k] = s.Real(7 + k);
+  if (prior_columns) {
+    for (int k = 0; k < 4; ++k) image.prior_q[k] = s.Real(3 + k);
+    for (int k = 0; k < 3; ++k) image.prior_t[k] = s.Real(7 + k);
+  }
   return image;
 }
 
-const char* const kImageColumns =
-    "SELECT image_id, name, camera_id, prior_qw, prior_qx, prior_qy, prior_qz, "
-    "prior_tx, prior_ty, prior_tz FROM images";
+std::string ImageColumns(bool prior_columns) {
+  return prior_columns ? "SELECT image_id, name, camera_id, prior_qw, "
+                         "prior_qx, prior_qy, prior_qz, prior_tx, prior_ty, "
+                         "prior_tz FROM images"
+                       : "SELECT image_id, name, camera_id FROM images";
+}
 
 }  // namespace
 
 std::optional<DbImage> Database::ReadImage(const std::string& name) const {
-  Statement s(db_, Prepare(std::string(kImageColumns) + " WHERE name = ?;"),
-              path_);
+  Statement s(
+      db_,
+      Prepare(ImageColumns(layout_.image_prior_columns) + " WHERE name = ?;"),
+      path_);
   s.Bind(1, name);
   if (!s.Step()) return std::nullopt;
-  return ImageFromRow(s);
+  std::vector<DbImage> one = {ImageFromRow(s, layout_.image_prior_columns)};
+  if (layout_.rigs_and_frames) ReadPriorsAndFrames(&one);
+  return one.front();
 }
 
 std::vector<DbImage> Database::ReadImages() const {
-  Statement s(db_, Prepare(std::string(kImageColumns) + " ORDER BY image_id;"),
+  Statement s(db_,
+              Prepare(ImageColumns(layout_.image_prior_columns) +
+                      " ORDER BY image_id;"),
               path_);
   std::vector<DbImage> images;
-  while (s.Step()) images.push_back(ImageFromRow(s));
+  while (s.Step())
+    images.push_back(ImageFromRow(s, layout_.image_prior_columns));
   // Every reader looks the camera up: a dangling id is the file's fault.
   Statement orphan(db_,
                    Prepare("SELECT name, camera_id FROM images WHERE "
@@ -539,6 +525,7 @@ std::vector<DbImage> Database::ReadImages() const {
                     "does not hold",
                     EchoText(orphan.Text(0), 200), orphan.Int(1)));
   }
+  if (layout_.rigs_and_frames) ReadPriorsAndFrames(&images);
   return images;
 }
 
@@ -623,9 +610,13 @@ FeatureKeypoints Database::ReadKeypoints(int64_t image_id) const {
 
 void Database::WriteDescriptors(int64_t image_id,
                                 const FeatureDescriptors& descriptors) {
+  // COLMAP 4 types them; obsfm's are SIFT.
   Statement s(db_,
-              Prepare("INSERT OR REPLACE INTO descriptors(image_id, rows, "
-                      "cols, data) VALUES(?, ?, 128, ?);"),
+              Prepare(layout_.typed_descriptors
+                          ? "INSERT OR REPLACE INTO descriptors(image_id, "
+                            "rows, cols, data, type) VALUES(?, ?, 128, ?, 0);"
+                          : "INSERT OR REPLACE INTO descriptors(image_id, "
+                            "rows, cols, data) VALUES(?, ?, 128, ?);"),
               path_);
   s.Bind(1, image_id);
   s.Bind(2, static_cast<int64_t>(descriptors.rows()));
@@ -634,13 +625,24 @@ void Database::WriteDescriptors(int64_t image_id,
 }
 
 FeatureDescriptors Database::ReadDescriptors(int64_t image_id) const {
-  Statement s(
-      db_,
-      Prepare("SELECT rows, cols, data FROM descriptors WHERE image_id = ?;"),
-      path_);
+  Statement s(db_,
+              Prepare(layout_.typed_descriptors
+                          ? "SELECT rows, cols, data, type FROM descriptors "
+                            "WHERE image_id = ?;"
+                          : "SELECT rows, cols, data FROM descriptors WHERE "
+                            "image_id = ?;"),
+              path_);
   s.Bind(1, image_id);
   if (!s.Step()) return FeatureDescriptors(0, 128);
   const std::string what = fmt::format("descriptors of image {}", image_id);
+  if (layout_.typed_descriptors && s.Int(3) != kDescriptorTypeSift) {
+    throw InputError(
+        path_, 0,
+        fmt::format("{}: {} descriptors, not SIFT (obsfm matches SIFT "
+                    "descriptors only: extract SIFT features, with COLMAP's "
+                    "--FeatureExtraction.type SIFT or obsfm's extract)",
+                    what, DescriptorTypeName(static_cast<int>(s.Int(3)))));
+  }
   if (s.Int(1) != 128) {
     throw InputError(
         path_, 0,
@@ -795,6 +797,11 @@ std::vector<VerifiedPair> Database::ReadVerifiedPairs() const {
     pairs.push_back(std::move(p));
   }
   return pairs;
+}
+
+bool Database::HasRows(const std::string& table) const {
+  Statement s(db_, Prepare("SELECT 1 FROM " + table + " LIMIT 1;"), path_);
+  return s.Step();
 }
 
 size_t Database::NumRows(const std::string& table) const {

@@ -10,8 +10,10 @@
 #include <vector>
 
 #include "obsfm/geometry/camera_model.h"
+#include "obsfm/io/database_schema.h"
 #include "obsfm/scene/colmap_camera.h"
 #include "obsfm/scene/features.h"
+#include "obsfm/scene/reconstruction.h"
 #include "obsfm/scene/two_view_geometry.h"
 
 struct sqlite3;
@@ -27,15 +29,52 @@ struct DbCamera {
   bool prior_focal_length = false;
 };
 
+// How an image's prior position reads.
+enum class PriorPositionFrame {
+  // COLMAP 3.8's prior columns, which say nothing of their frame: obsfm's
+  // local ENU metres where the database says so (kPriorPositionsKey), else
+  // COLMAP's GPS latitude, longitude and altitude (ReadPriorPositions).
+  kUnstated,
+  kWgs84,      // 4.x: latitude, longitude (degrees), ellipsoidal height
+  kCartesian,  // 4.x: metres in a frame of the writer's
+  // 4.x: a coordinate system obsfm cannot convert (prior_coordinate_system
+  // holds its code); the image is mapped without it.
+  kUnconvertible,
+};
+
 struct DbImage {
   int64_t image_id = -1;
   std::string name;
   int64_t camera_id = -1;
-  // COLMAP 3.8's prior columns: rotation (cam_from_world quaternion w, x, y,
-  // z) and, as COLMAP's spatial matcher reads them, the position prior (here
-  // the camera centre in the local ENU frame, metres). NaN: none.
+  // The prior rotation (cam_from_world quaternion w, x, y, z) and position
+  // (the camera centre, as prior_frame says; obsfm's are in the local ENU
+  // frame, metres). NaN: none. 3.8 keeps both in the image's prior columns;
+  // 4.x the position in pose_priors and the rotation only as its gravity
+  // (obsfm keeps the rotation in a table of its own).
   Eigen::Vector4d prior_q = Eigen::Vector4d::Constant(std::nan(""));
   Eigen::Vector3d prior_t = Eigen::Vector3d::Constant(std::nan(""));
+  PriorPositionFrame prior_frame = PriorPositionFrame::kUnstated;
+  int prior_coordinate_system = -1;  // 4.x's code, as stored
+  // 4.x: the position's covariance (m^2; NaN: none) and gravity's direction
+  // in the camera frame (NaN: none).
+  Eigen::Matrix3d prior_covariance = Eigen::Matrix3d::Constant(std::nan(""));
+  Eigen::Vector3d prior_gravity = Eigen::Vector3d::Constant(std::nan(""));
+  int64_t frame_id = -1;  // 4.x: the frame (exposure) holding the image
+};
+
+// A COLMAP 4 sensor rig of cameras: the reference camera defines the rig
+// frame; each other camera's sensor_from_rig (nullopt: unknown).
+struct DbRig {
+  int64_t rig_id = -1;
+  int64_t ref_camera_id = -1;
+  std::vector<std::pair<int64_t, std::optional<Rigid3d>>> cameras;
+};
+
+// A COLMAP 4 frame: the images one rig took at one time.
+struct DbFrame {
+  int64_t frame_id = -1;
+  int64_t rig_id = -1;
+  std::vector<int64_t> image_ids;
 };
 
 // What the images' prior_tx/ty/tz hold. obsfm writes camera centres in its
@@ -44,19 +83,29 @@ struct DbImage {
 inline constexpr const char* kPriorPositionsKey = "prior_positions";
 inline constexpr const char* kPriorPositionsLocalEnu = "local_enu_m";
 
-// The SQLite database of a workspace, with COLMAP 3.8's schema exactly, so
-// that `colmap mapper` and friends read what obsfm writes and vice versa.
-// Move-only; every call throws std::runtime_error naming the database on a
-// SQLite error.
+// The SQLite database of a workspace, in COLMAP 3.8's schema or 4.x's
+// exactly (database_schema.h), so that COLMAP reads what obsfm writes and
+// vice versa. A database is read and continued in the schema it has;
+// obsfm's own tables (obsfm_*) are added only when it first writes one of
+// its notes, so a database it refuses stays as it was. Move-only; every
+// call throws std::runtime_error naming the database on a SQLite error.
 class Database {
  public:
-  // Opens (creating the file and the tables when missing). A database with
-  // no images is marked as obsfm's (kPriorPositionsKey).
-  static Database Open(const std::string& path);
+  // Opens, creating the file and, for a new one, the tables of `schema`
+  // (default 3.8). An existing database keeps its own schema: `schema`
+  // given and different is an InputError, as is a database of neither.
+  static Database Open(const std::string& path,
+                       std::optional<DatabaseSchema> schema = std::nullopt);
   // A database that must exist with COLMAP's tables (match, map): a
   // missing, empty (0 bytes) or foreign SQLite file is an InputError, and
   // nothing is written to it.
   static Database OpenExisting(const std::string& path);
+
+  const DatabaseLayout& layout() const { return layout_; }
+  DatabaseSchema schema() const { return layout_.schema; }
+  // Whether new images belong in frames of rigs: a 4.x database, or a 3.8
+  // one COLMAP 4 opened whose images are in frames already.
+  bool UsesFrames() const;
 
   // obsfm's notes in its own table beside COLMAP's (nullopt: none).
   std::optional<std::string> ReadInfo(const std::string& key) const;
@@ -106,9 +155,20 @@ class Database {
   void UpdateCamera(const DbCamera& camera);
   std::vector<DbCamera> ReadCameras() const;
 
-  int64_t WriteImage(const DbImage& image);  // returns the new id
+  // Returns the new id. The priors go where the schema keeps them (3.8's
+  // columns; 4.x's pose_priors, with gravity from the rotation, and the
+  // rotation in obsfm's table); a 3.8 database COLMAP 4 opened gets both.
+  int64_t WriteImage(const DbImage& image);
   std::optional<DbImage> ReadImage(const std::string& name) const;
   std::vector<DbImage> ReadImages() const;
+
+  // COLMAP 4's rigs and frames (none in a 3.8 database). A camera is in at
+  // most one rig.
+  int64_t WriteRig(const DbRig& rig);  // returns the new id
+  std::vector<DbRig> ReadRigs() const;
+  std::optional<int64_t> RigOfCamera(int64_t camera_id) const;
+  int64_t WriteFrame(const DbFrame& frame);  // returns the new id
+  std::vector<DbFrame> ReadFrames() const;
 
   bool HasKeypoints(int64_t image_id) const;
   bool HasDescriptors(int64_t image_id) const;
@@ -137,6 +197,7 @@ class Database {
   std::vector<VerifiedPair> ReadVerifiedPairs() const;
 
   size_t NumRows(const std::string& table) const;
+  bool HasRows(const std::string& table) const;
 
   // Removes the matches and two-view geometries of every pair not in
   // `keep` (pair ids); returns how many pairs were removed.
@@ -157,7 +218,7 @@ class Database {
     const char* value;
   };
   static const KeyValueTable kInfoTable, kImageFilesTable, kImageBackendsTable,
-      kSkippedImagesTable, kCameraReadoutsTable;
+      kSkippedImagesTable, kCameraReadoutsTable, kPriorRotationsTable;
   std::map<std::string, std::string> ReadValues(
       const KeyValueTable& table) const;
   std::optional<std::string> ReadValue(const KeyValueTable& table,
@@ -167,12 +228,21 @@ class Database {
   void EraseValue(const KeyValueTable& table, const std::string& key);
 
   Database() = default;
+  // obsfm's tables, created before its first note is written.
+  void EnsureOwnTables();
+  bool HasTable(const std::string& table) const;
+  // 4.x: the pose priors, obsfm's prior rotations and the frames of
+  // `images`.
+  void ReadPriorsAndFrames(std::vector<DbImage>* images) const;
+  void WritePosePrior(const DbImage& image, int64_t image_id);
   void Execute(const std::string& sql) const;
   sqlite3_stmt* Prepare(const std::string& sql) const;
   void Close();
 
   sqlite3* db_ = nullptr;
   std::string path_;
+  DatabaseLayout layout_;
+  bool own_tables_ = false;
 };
 
 // The intrinsics of a database camera (IntrinsicsFromColmap); a camera

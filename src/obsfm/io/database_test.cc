@@ -237,7 +237,8 @@ TEST_F(DatabaseTest, SchemaIsColmaps) {
   if (std::system("command -v colmap > /dev/null 2>&1") != 0) {
     GTEST_SKIP() << "colmap is not installed";
   }
-  Database::Open(path_);
+  // obsfm's own tables come with its first note.
+  Database::Open(path_).WriteInfo("note", "1");
   const std::string reference = path_ + ".colmap.db";
   std::filesystem::remove(reference);
   ASSERT_EQ(std::system(("QT_QPA_PLATFORM=offscreen colmap database_creator "

@@ -1,5 +1,5 @@
 obsfm_add_library(obsfm_pipeline
-  SRCS priors_stage.cc pairs_stage.cc extract_stage.cc match_stage.cc map_stage.cc
+  SRCS priors_stage.cc pairs_stage.cc extract_stage.cc colmap_frames.cc match_stage.cc map_stage.cc
        mapper_input.cc repair_stage.cc workspace.cc stage_steps.cc
        run_pipeline.cc cluster_setup.cc
   DEPS obsfm_cluster obsfm_priors obsfm_pairs obsfm_graph obsfm_report obsfm_feature obsfm_io obsfm_matching obsfm_sfm

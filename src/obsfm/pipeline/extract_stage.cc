@@ -11,8 +11,10 @@
 #include <mutex>
 
 #include "obsfm/cluster/coordinator.h"
+#include "obsfm/geometry/geodetic.h"
 #include "obsfm/image/image_file.h"
 #include "obsfm/io/database.h"
+#include "obsfm/pipeline/colmap_frames.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/logging.h"
 #include "obsfm/util/string_util.h"
@@ -30,6 +32,9 @@ struct ImageJob {
   std::string name;
   int camera = 0;  // rig camera index
   std::optional<CameraPose> pose;
+  int exposure = -1;  // images of one rig exposure share it
+  // GNSS sigmas (xy, xy, z, metres), when the POS file gives both.
+  std::optional<Eigen::Vector3d> sigma;
 };
 
 // The camera row: the simplest COLMAP model that holds the intrinsics, or
@@ -153,11 +158,24 @@ struct ImagePlan {
   // images have plausible focal tags (one untagged image of another camera
   // does not make them unknown).
   std::map<std::string, bool> focal_known_of;
+  // The ENU frame's origin (latitude, longitude, height) of geodetic
+  // priors: 4.x's pose priors are written in WGS84.
+  std::optional<Eigen::Vector3d> enu_origin;
 
   void Take(const PriorBlock& block) {
     rig = block.rig;
+    if (block.enu) {
+      enu_origin = Eigen::Vector3d(block.enu->lat0(), block.enu->lon0(),
+                                   block.enu->h0());
+    }
     for (const ImagePrior& image : block.images) {
-      jobs.push_back({image.name, image.camera, image.pose});
+      std::optional<Eigen::Vector3d> sigma;
+      if (image.sigma_xy && image.sigma_z) {
+        sigma =
+            Eigen::Vector3d(*image.sigma_xy, *image.sigma_xy, *image.sigma_z);
+      }
+      jobs.push_back(
+          {image.name, image.camera, image.pose, image.exposure, sigma});
     }
   }
 };
@@ -189,7 +207,8 @@ ImagePlan PlanFromExif(const PriorsInput& input, ExtractionSummary* summary) {
   std::vector<std::pair<std::string, int>> cameras;
   for (const PosRecord& r : exif.pos.records) {
     const int camera = plan.rig.FindCamera(r.camera);
-    plan.jobs.push_back({r.image, camera >= 0 ? camera : 0, std::nullopt});
+    plan.jobs.push_back(
+        {r.image, camera >= 0 ? camera : 0, std::nullopt, -1, std::nullopt});
     cameras.emplace_back(r.image, plan.jobs.back().camera);
   }
   if (!input.rig_path.empty()) CheckRigImageSizes(plan.rig, cameras, input);
@@ -210,14 +229,39 @@ std::vector<DbCamera> CameraRows(const ImagePlan& plan,
   return rows;
 }
 
+// A job's image row: its prior pose where the schema keeps it (4.x: the
+// position in WGS84 when the priors are geodetic, with the POS sigmas).
+DbImage ImageRow(const ImagePlan& plan, const ImageJob& job, const Database& db,
+                 int64_t camera_id) {
+  DbImage image;
+  image.name = job.name;
+  image.camera_id = camera_id;
+  if (!job.pose) return image;
+  const Eigen::Quaterniond q(job.pose->cam_from_world);
+  image.prior_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
+  image.prior_t = job.pose->center;
+  if (db.layout().image_prior_columns) return image;
+  image.prior_frame = PriorPositionFrame::kCartesian;
+  if (plan.enu_origin) {
+    const Eigen::Vector3d& o = *plan.enu_origin;
+    image.prior_t =
+        LocalEnuFrame(o.x(), o.y(), o.z()).ToGeodetic(image.prior_t);
+    image.prior_frame = PriorPositionFrame::kWgs84;
+  }
+  if (job.sigma) image.prior_covariance = job.sigma->cwiseAbs2().asDiagonal();
+  return image;
+}
+
 // The image rows, in one transaction: images already in the database (one
 // COLMAP made, a resumed run) keep theirs, and a camera row is written only
-// for images written now (no camera that no image uses). Returns each job's
+// for images written now (no camera that no image uses); in a database of
+// frames (COLMAP 4) the new images' rigs and frames too. Returns each job's
 // image id.
-std::vector<int64_t> WriteImageRows(Database& db, const Rig& rig,
-                                    const std::vector<ImageJob>& jobs,
+std::vector<int64_t> WriteImageRows(Database& db, const ImagePlan& plan,
                                     const std::vector<DbCamera>& camera_rows,
                                     ExtractionSummary* summary) {
+  const Rig& rig = plan.rig;
+  const std::vector<ImageJob>& jobs = plan.jobs;
   std::vector<int64_t> image_ids(jobs.size());
   DatabaseTransaction transaction(db);
   const std::vector<DbCamera> existing = db.ReadCameras();
@@ -233,22 +277,20 @@ std::vector<int64_t> WriteImageRows(Database& db, const Rig& rig,
     }
     return camera_ids[camera];
   };
+  std::vector<FrameImage> written;
   for (size_t i = 0; i < jobs.size(); ++i) {
     if (const auto row = db.ReadImage(jobs[i].name)) {
       image_ids[i] = row->image_id;
       continue;
     }
-    DbImage image;
-    image.name = jobs[i].name;
-    image.camera_id = camera_id(jobs[i].camera);
-    if (jobs[i].pose) {
-      const Eigen::Quaterniond q(jobs[i].pose->cam_from_world);
-      image.prior_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
-      image.prior_t = jobs[i].pose->center;
-      ++summary->priors_written;
-    }
+    const DbImage image =
+        ImageRow(plan, jobs[i], db, camera_id(jobs[i].camera));
+    if (jobs[i].pose) ++summary->priors_written;
     image_ids[i] = db.WriteImage(image);
+    written.push_back({image_ids[i], jobs[i].camera, jobs[i].exposure});
   }
+  if (!written.empty() && db.UsesFrames())
+    WriteRigsAndFrames(db, rig, camera_ids, written);
   transaction.Commit();
   return image_ids;
 }
@@ -352,12 +394,12 @@ ExtractionSummary ExtractFeatures(const PriorsInput& input,
   const std::vector<DbCamera> camera_rows =
       CameraRows(plan, options.colmap_camera_model);
 
-  Database db = Database::Open(database_path);
+  Database db = Database::Open(database_path, options.database_schema);
   RefuseOtherFilesUnderOurNames(db, database_path, input.image_folder, jobs);
   RefuseOtherSettings(db, database_path,
                       ExtractionSettings(options, input.options.image));
   const std::vector<int64_t> image_ids =
-      WriteImageRows(db, plan.rig, jobs, camera_rows, &summary);
+      WriteImageRows(db, plan, camera_rows, &summary);
   const std::vector<size_t> todo =
       ImagesWithoutFeatures(db, image_ids, &summary);
 

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -8,6 +9,7 @@
 #include "obsfm/cluster/traffic.h"
 #include "obsfm/feature/image_extraction.h"
 #include "obsfm/feature/sift.h"
+#include "obsfm/io/database_schema.h"
 #include "obsfm/pipeline/priors_stage.h"
 #include "obsfm/util/progress.h"
 
@@ -25,6 +27,10 @@ struct ExtractionOptions {
   // that holds the intrinsics: SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV)
   // or a name (ColmapModelNames), which must hold them.
   std::string colmap_camera_model = "auto";
+  // The schema of a new database (database_schema.h); nullopt: 3.8. An
+  // existing database keeps its own, and one of another schema than a
+  // given one is refused.
+  std::optional<DatabaseSchema> database_schema;
   ProgressCallback progress;  // (images done, images to do) of this run
   // A distributed run's workers (cluster/links.h), which then extract every
   // image (this process writes the database); none: extract here.

@@ -272,10 +272,15 @@ MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
   MapSummary& summary = *summary_out;
   MapperInput mapper_input;
   std::optional<Eigen::Vector2d> gps_origin;  // of COLMAP's GPS priors
+  std::set<int64_t> sigmas_from_database;     // 4.x's covariances
   {
     const Database db = Database::OpenExisting(input.database_path);
-    mapper_input = LoadMapperInput(
-        db, only_pairs.empty() ? nullptr : &only_pairs, &gps_origin);
+    mapper_input =
+        LoadMapperInput(db, only_pairs.empty() ? nullptr : &only_pairs,
+                        &gps_origin, input.enu_origin_lat_lon);
+    for (const DbImage& d : db.ReadImages()) {
+      if (HasPositionSigma(d)) sigmas_from_database.insert(d.image_id);
+    }
     summary.pairs_selected = !input.selected_pairs.empty()
                                  ? input.selected_pairs.size()
                              : only_pairs.empty() ? db.NumRows("matches")
@@ -306,13 +311,14 @@ MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
     auto exposure = input.exposures.find(image.name);
     if (exposure != input.exposures.end()) image.exposure = exposure->second;
     auto it = input.prior_sigmas.find(image.name);
-    image.prior_sigma =
-        it != input.prior_sigmas.end()
-            ? Eigen::Vector3d(it->second.first, it->second.first,
-                              it->second.second)
-            : Eigen::Vector3d(options.default_sigma_xy_m,
-                              options.default_sigma_xy_m,
-                              options.default_sigma_z_m);
+    if (it != input.prior_sigmas.end()) {
+      image.prior_sigma = Eigen::Vector3d(it->second.first, it->second.first,
+                                          it->second.second);
+    } else if (!sigmas_from_database.count(id)) {
+      image.prior_sigma = Eigen::Vector3d(options.default_sigma_xy_m,
+                                          options.default_sigma_xy_m,
+                                          options.default_sigma_z_m);
+    }
     if (auto t = input.capture_times.find(image.name);
         t != input.capture_times.end()) {
       image.capture_time_s = t->second;
@@ -772,6 +778,7 @@ void ExportModels(const MapInput& input, const MapStageOptions& options,
       fs::create_directories(folder);
       WriteColmapTextModel((*models)[i], folder.string());
       WriteColmapBinaryModel((*models)[i], folder.string());
+      WriteColmapRigsAndFrames((*models)[i], folder.string());
       WriteRollingShutterMotions((*models)[i], folder.string());
       WritePointsPly((*models)[i], (folder / "points.ply").string());
     }

@@ -11,22 +11,30 @@
 namespace obsfm {
 
 // The mapper's input from a database: cameras (their intrinsics as priors),
-// images with keypoints and prior positions, the usable pairs and their
-// tracks. `only_pairs` (pair ids), when given, restricts the pairs used (to
-// map subsets of one database, e.g. the pairs of one selection method).
-// Prior positions are metres in obsfm's local ENU frame; a database COLMAP
-// made holds EXIF GPS degrees there (ReadPriorPositions): they are converted
-// and the frame's origin (latitude, longitude) is put in `gps_origin`.
+// images with keypoints, prior positions (ReadPriorPositions) and the
+// sigmas of 4.x's position covariances, the exposures of 4.x's frames of
+// several images, the usable pairs and their tracks. `only_pairs` (pair
+// ids), when given, restricts the pairs used (to map subsets of one
+// database, e.g. the pairs of one selection method).
 MapperInput LoadMapperInput(
     const Database& database, const std::set<uint64_t>* only_pairs = nullptr,
-    std::optional<Eigen::Vector2d>* gps_origin = nullptr);
+    std::optional<Eigen::Vector2d>* gps_origin = nullptr,
+    const std::optional<Eigen::Vector2d>& origin = std::nullopt);
 
-// The images' prior camera centres in local ENU metres (NaN: none). When
-// the database is not marked as obsfm's, has no prior rotation and every
-// prior position is a latitude and longitude, they are COLMAP's GPS
-// (latitude, longitude, altitude): converted in an ENU frame at their mean,
-// returned in `gps_origin`, with a warning naming the database.
+// The images' prior camera centres in local ENU metres (NaN: none).
+// Geodetic positions (4.x's WGS84; 3.8 columns of a database not marked as
+// obsfm's, without prior rotations, all latitudes and longitudes: COLMAP's
+// GPS) are converted in the ENU frame at `origin` (latitude, longitude),
+// else at their mean, returned in `gps_origin`, with a warning naming the
+// database. A 4.x prior in a coordinate system obsfm cannot convert is
+// dropped with a warning naming the image. `warn`: false for a second read.
 std::vector<DbImage> ReadPriorPositions(
-    const Database& database, std::optional<Eigen::Vector2d>* gps_origin);
+    const Database& database, std::optional<Eigen::Vector2d>* gps_origin,
+    const std::optional<Eigen::Vector2d>& origin = std::nullopt,
+    bool warn = true);
+
+// Whether a 4.x prior gives the position's sigmas (a covariance with a
+// positive diagonal).
+bool HasPositionSigma(const DbImage& image);
 
 }  // namespace obsfm

@@ -88,5 +88,76 @@ TEST(ReadPriorPositions, ObsfmMetresStayAsTheyAre) {
   EXPECT_FALSE(origin);
 }
 
+// A COLMAP 4 database: WGS84 priors converted around the origin given (the
+// priors stage's) or their mean; CARTESIAN metres kept; a coordinate system
+// obsfm cannot convert dropped, the image mapped without it; covariances
+// give sigmas, frames of several images exposures.
+TEST(ReadPriorPositions, Colmap4PosePriorsByTheirCoordinateSystem) {
+  ScopedTestDir dir;
+  const std::string path = (dir.path() / "c4.db").string();
+  {
+    Database db = Database::Open(path, DatabaseSchema::kColmap4);
+    DbCamera camera;
+    camera.width = 1200;
+    camera.height = 900;
+    camera.params = {1000, 600, 450, 0};
+    camera.model = static_cast<int>(CameraModelId::kSimpleRadial);
+    const int64_t camera_id = db.WriteCamera(camera);
+    const int64_t rig = db.WriteRig({-1, camera_id, {}});
+    std::vector<int64_t> ids;
+    for (int k = 0; k < 4; ++k) {
+      DbImage image;
+      image.name = "img" + std::to_string(k) + ".jpg";
+      image.camera_id = camera_id;
+      image.prior_t =
+          k < 2 ? (k == 0 ? kGpsA : kGpsB) : Eigen::Vector3d(10.0 * k, 5, 100);
+      image.prior_frame =
+          k < 2 ? PriorPositionFrame::kWgs84 : PriorPositionFrame::kCartesian;
+      if (k == 0)
+        image.prior_covariance = Eigen::Vector3d(4, 4, 9).asDiagonal();
+      ids.push_back(db.WriteImage(image));
+    }
+    db.WriteFrame({-1, rig, {ids[0], ids[1]}});
+    db.WriteFrame({-1, rig, {ids[2]}});
+  }
+  {
+    // What a writer obsfm cannot read put in: image 3's prior is
+    // UNDEFINED.
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(raw,
+                           "UPDATE pose_priors SET coordinate_system = -1 "
+                           "WHERE corr_data_id = 4;",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  const Database db = Database::OpenExisting(path);
+  std::optional<Eigen::Vector2d> mean;
+  std::vector<DbImage> images = ReadPriorPositions(db, &mean);
+  ASSERT_EQ(images.size(), 4u);
+  ASSERT_TRUE(mean);
+  EXPECT_NEAR(mean->x(), 46.8428, 1e-9);
+  const Eigen::Vector3d d = images[1].prior_t - images[0].prior_t;
+  EXPECT_NEAR(d.x(), 76.3, 0.3);
+  EXPECT_NEAR(d.y(), 44.5, 0.3);
+  EXPECT_EQ(images[2].prior_t, Eigen::Vector3d(20, 5, 100));
+  EXPECT_FALSE(images[3].prior_t.allFinite());
+  // Around the priors stage's origin, the first image is at its ENU place.
+  const Eigen::Vector2d at(kGpsA.x(), kGpsA.y());
+  images = ReadPriorPositions(db, &mean, at);
+  EXPECT_FALSE(mean);
+  EXPECT_NEAR(images[0].prior_t.head<2>().norm(), 0, 1e-6);
+  EXPECT_NEAR(images[0].prior_t.z(), kGpsA.z(), 1e-6);
+
+  const MapperInput input = LoadMapperInput(db);
+  const SfmImage& first = input.scene.images.at(1);
+  EXPECT_EQ(first.prior_sigma, Eigen::Vector3d(2, 2, 3));
+  EXPECT_EQ(first.exposure, input.scene.images.at(2).exposure);
+  EXPECT_GE(first.exposure, 1);
+  EXPECT_EQ(input.scene.images.at(3).exposure, -1);  // alone in its frame
+  EXPECT_FALSE(input.scene.images.at(4).prior_center.has_value());
+}
+
 }  // namespace
 }  // namespace obsfm

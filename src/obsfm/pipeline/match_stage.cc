@@ -14,6 +14,7 @@
 
 #include "obsfm/cluster/coordinator.h"
 #include "obsfm/matching/pair_matching.h"
+#include "obsfm/pipeline/mapper_input.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
@@ -44,7 +45,9 @@ class FeatureCache {
   FeatureCache(const Database& db, std::mutex& db_mutex, size_t capacity)
       : db_(db), db_mutex_(db_mutex), capacity_(capacity) {
     for (const DbCamera& c : db.ReadCameras()) cameras_[c.camera_id] = c;
-    for (const DbImage& i : db.ReadImages()) {
+    // Positions in metres, whatever the schema keeps them in.
+    for (const DbImage& i : ReadPriorPositions(db, nullptr, std::nullopt,
+                                               /*warn=*/false)) {
       camera_of_[i.image_id] = i.camera_id;
       if (const auto prior = PriorPoseOf(i)) priors_[i.image_id] = *prior;
     }

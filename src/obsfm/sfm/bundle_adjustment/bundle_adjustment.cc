@@ -66,7 +66,7 @@ void RollingShutterResidual(const T* camera, const T* pose, const T* motion,
 // translation trade off over flat ground, and a weak image could otherwise
 // take any shear.
 struct MotionPriorCost {
-  MotionPriorCost(double angular_scale, double linear_scale,
+  MotionPriorCost(const Eigen::Vector3d& angular_scale, double linear_scale,
                   const Eigen::Vector3d& linear)
       : angular_scale(angular_scale),
         linear_scale(linear_scale),
@@ -74,12 +74,13 @@ struct MotionPriorCost {
   template <typename T>
   bool operator()(const T* motion, T* residual) const {
     for (int k = 0; k < 3; ++k) {
-      residual[k] = T(angular_scale) * motion[k];
+      residual[k] = T(angular_scale[k]) * motion[k];
       residual[k + 3] = T(linear_scale) * (motion[k + 3] - T(linear[k]));
     }
     return true;
   }
-  double angular_scale, linear_scale;
+  Eigen::Vector3d angular_scale;  // per camera axis
+  double linear_scale;
   Eigen::Vector3d linear;
 };
 
@@ -749,7 +750,12 @@ class BundleAdjuster {
     std::nth_element(depths.begin(), depths.begin() + depths.size() / 2,
                      depths.end());
     const double depth = depths[depths.size() / 2];
-    const double angular = 180.0 / M_PI / options_.turn_rate_sigma_deg_s;
+    const Eigen::Vector3d angular =
+        180.0 / M_PI /
+        Eigen::Vector3d(options_.turn_rate_sigma_deg_s,
+                        options_.turn_rate_sigma_deg_s,
+                        options_.axial_turn_rate_sigma_deg_s)
+            .array();
     const double linear = expected
                               ? 1.0 / options_.track_velocity_sigma_m_s
                               : camera.intrinsics.focal_px * camera.readout_s /
@@ -954,11 +960,12 @@ void BundleAdjustmentOptions::Check() const {
         "focal_prior_sigma and distortion_prior_sigma_px must be >= 0");
   }
   if (!(motion_prior_sigma_px > 0) || !(turn_rate_sigma_deg_s > 0) ||
-      !(max_speed_m_s > 0) || !(max_speed_off_track_m_s > 0) ||
-      !(track_velocity_sigma_m_s > 0) || !(max_turn_rate_deg_s > 0) ||
-      min_images_for_motion < 2) {
+      !(axial_turn_rate_sigma_deg_s > 0) || !(max_speed_m_s > 0) ||
+      !(max_speed_off_track_m_s > 0) || !(track_velocity_sigma_m_s > 0) ||
+      !(max_turn_rate_deg_s > 0) || min_images_for_motion < 2) {
     throw std::invalid_argument(
-        "motion_prior_sigma_px, turn_rate_sigma_deg_s, max_speed_m_s, "
+        "motion_prior_sigma_px, turn_rate_sigma_deg_s, "
+        "axial_turn_rate_sigma_deg_s, max_speed_m_s, "
         "max_speed_off_track_m_s, "
         "track_velocity_sigma_m_s and max_turn_rate_deg_s must be > 0, "
         "min_images_for_motion >= 2");

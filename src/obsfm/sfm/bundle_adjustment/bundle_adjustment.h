@@ -41,11 +41,14 @@ struct BundleAdjustmentOptions {
   bool rig_constraints = false;
   bool refine_cam_from_rig = false;
   // Rolling shutter (cameras with a readout time): each image's velocities
-  // are refined. Its turn rate is pulled to zero with this standard
-  // deviation per axis, what a mapping flight's attitude wanders by during
-  // the readout: over flat ground a turn shears the image as a shift and the
-  // lens do, so a loose prior lets the turns take up pose and calibration.
-  double turn_rate_sigma_deg_s = 5.0;
+  // are refined. Its turn rate is pulled to zero with these standard
+  // deviations: about the image's x and y axes (a nadir camera's pitch and
+  // roll, which turbulence drives and the rows' shift shows), and about its
+  // optical axis (a nadir camera's yaw, which a strip holds): a turn about
+  // the axis bends the rows as the lens and the image's shear do, and a
+  // loose prior there lets it take up pose and calibration error.
+  double turn_rate_sigma_deg_s = 15.0;
+  double axial_turn_rate_sigma_deg_s = 5.0;
   // Without a GNSS track velocity the linear velocity is pulled to zero
   // with this standard deviation of the displacement it causes over the
   // readout at the image's median depth (pixels).
