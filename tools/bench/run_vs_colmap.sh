@@ -8,29 +8,8 @@
 # and detection size. Prints a table: extraction (s an image), matching and
 # verification (s a pair), mapping, images oriented, whole run.
 set -euo pipefail
-build=build threads=2 size=3200 keep=""
-while (($# > 0)); do
-  case $1 in
-    --build) build=$2; shift 2 ;;
-    --threads) threads=$2; shift 2 ;;
-    --max-image-size) size=$2; shift 2 ;;
-    --keep) keep=$2; shift 2 ;;
-    *) break ;;
-  esac
-done
-if (($# < 1)); then
-  echo "usage: $0 [--build B] [--threads N] [--max-image-size N] [--keep DIR] IMAGES [OBSFM_FLAG...]" >&2
-  exit 2
-fi
-images=$1; shift
+source "$(dirname "$0")/peer_bench_args.sh"
 command -v colmap > /dev/null || { echo "error: colmap (3.8) is not on PATH" >&2; exit 1; }
-if [[ -n $keep ]]; then dir=$keep; mkdir -p "$dir"; else
-  dir=$(mktemp -d); trap 'rm -rf "$dir"' EXIT
-fi
-export QT_QPA_PLATFORM=offscreen
-n=$(find "$images" -maxdepth 1 -type f | wc -l)
-
-now() { date +%s.%N; }
 seconds() { python3 -c "print(f'{$2 - $1:.1f}')"; }
 
 # obsfm: the stage times from its summary.

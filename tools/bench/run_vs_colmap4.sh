@@ -9,28 +9,8 @@
 # its matched database, CPU only, with the same threads and detection size.
 # Then obsfm maps COLMAP's database (`obsfm map`). Prints a table.
 set -euo pipefail
-build=build threads=2 size=3200 keep=""
-while (($# > 0)); do
-  case $1 in
-    --build) build=$2; shift 2 ;;
-    --threads) threads=$2; shift 2 ;;
-    --max-image-size) size=$2; shift 2 ;;
-    --keep) keep=$2; shift 2 ;;
-    *) break ;;
-  esac
-done
-if (($# < 1)); then
-  echo "usage: $0 [--build B] [--threads N] [--max-image-size N] [--keep DIR] IMAGES [OBSFM_FLAG...]" >&2
-  exit 2
-fi
-images=$1; shift
+source "$(dirname "$0")/peer_bench_args.sh"
 command -v colmap4 > /dev/null || { echo "error: colmap4 is not on PATH (../shared/peers/colmap-4.1.1/install.sh)" >&2; exit 1; }
-if [[ -n $keep ]]; then dir=$keep; mkdir -p "$dir"; else
-  dir=$(mktemp -d); trap 'rm -rf "$dir"' EXIT
-fi
-export QT_QPA_PLATFORM=offscreen
-n=$(find "$images" -maxdepth 1 -type f | wc -l)
-now() { date +%s.%N; }
 c4() { colmap4 "$@" --log_target stderr; }
 
 rm -rf "$dir/obsfm"
