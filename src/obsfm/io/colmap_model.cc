@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 
+#include "obsfm/io/little_endian.h"
 #include "obsfm/scene/colmap_camera.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
@@ -115,12 +116,6 @@ void WriteColmapTextModel(const Reconstruction& rec,
 
 namespace {
 
-// Little-endian binary writing (x86 and ARM hosts are little-endian).
-template <typename T>
-void Put(std::string* out, T value) {
-  out->append(reinterpret_cast<const char*>(&value), sizeof(T));
-}
-
 std::vector<int64_t> SortedPointIds(const Reconstruction& rec) {
   std::vector<int64_t> ids;
   for (const auto& [id, p] : rec.points()) ids.push_back(id);
@@ -135,53 +130,55 @@ void WriteColmapBinaryModel(const Reconstruction& rec,
   std::filesystem::create_directories(folder);
   const std::filesystem::path dir(folder);
   std::string cameras;
-  Put<uint64_t>(&cameras, rec.cameras.size());
+  PutLittleEndian<uint64_t>(&cameras, rec.cameras.size());
   for (const auto& [id, c] : rec.cameras) {
     const CameraIntrinsics& k = c.intrinsics;
-    Put<uint32_t>(&cameras, static_cast<uint32_t>(id));
+    PutLittleEndian<uint32_t>(&cameras, static_cast<uint32_t>(id));
     const CameraModelId model = ExportColmapModel(k, c.colmap_model);
-    Put<int32_t>(&cameras, static_cast<int32_t>(model));
-    Put<uint64_t>(&cameras, k.width);
-    Put<uint64_t>(&cameras, k.height);
-    for (const double v : ColmapParams(model, k)) Put<double>(&cameras, v);
+    PutLittleEndian<int32_t>(&cameras, static_cast<int32_t>(model));
+    PutLittleEndian<uint64_t>(&cameras, k.width);
+    PutLittleEndian<uint64_t>(&cameras, k.height);
+    for (const double v : ColmapParams(model, k))
+      PutLittleEndian<double>(&cameras, v);
   }
   const std::vector<int64_t> registered = rec.RegisteredImageIds();
   std::string images;
-  Put<uint64_t>(&images, registered.size());
+  PutLittleEndian<uint64_t>(&images, registered.size());
   for (const int64_t id : registered) {
     const SfmImage& image = rec.images.at(id);
     const Eigen::Quaterniond& q = image.cam_from_world.rotation;
     const Eigen::Vector3d& t = image.cam_from_world.translation;
-    Put<uint32_t>(&images, static_cast<uint32_t>(id));
+    PutLittleEndian<uint32_t>(&images, static_cast<uint32_t>(id));
     for (const double v : {q.w(), q.x(), q.y(), q.z(), t.x(), t.y(), t.z()}) {
-      Put<double>(&images, v);
+      PutLittleEndian<double>(&images, v);
     }
-    Put<uint32_t>(&images, static_cast<uint32_t>(image.camera_id));
+    PutLittleEndian<uint32_t>(&images, static_cast<uint32_t>(image.camera_id));
     images.append(image.name);
     images.push_back('\0');
-    Put<uint64_t>(&images, image.points2D.size());
+    PutLittleEndian<uint64_t>(&images, image.points2D.size());
     for (size_t i = 0; i < image.points2D.size(); ++i) {
-      Put<double>(&images, image.points2D[i].x());
-      Put<double>(&images, image.points2D[i].y());
+      PutLittleEndian<double>(&images, image.points2D[i].x());
+      PutLittleEndian<double>(&images, image.points2D[i].y());
       // COLMAP's invalid point id is the largest uint64.
-      Put<uint64_t>(&images, image.point3D_ids[i] < 0
-                                 ? std::numeric_limits<uint64_t>::max()
-                                 : static_cast<uint64_t>(image.point3D_ids[i]));
+      PutLittleEndian<uint64_t>(
+          &images, image.point3D_ids[i] < 0
+                       ? std::numeric_limits<uint64_t>::max()
+                       : static_cast<uint64_t>(image.point3D_ids[i]));
     }
   }
   std::string points;
   const std::vector<int64_t> ids = SortedPointIds(rec);
-  Put<uint64_t>(&points, ids.size());
+  PutLittleEndian<uint64_t>(&points, ids.size());
   for (const int64_t id : ids) {
     const SfmPoint& p = rec.point(id);
-    Put<uint64_t>(&points, static_cast<uint64_t>(id));
-    for (int k = 0; k < 3; ++k) Put<double>(&points, p.xyz[k]);
-    for (int k = 0; k < 3; ++k) Put<uint8_t>(&points, p.color[k]);
-    Put<double>(&points, std::max(0.0, p.error));
-    Put<uint64_t>(&points, p.track.size());
+    PutLittleEndian<uint64_t>(&points, static_cast<uint64_t>(id));
+    for (int k = 0; k < 3; ++k) PutLittleEndian<double>(&points, p.xyz[k]);
+    for (int k = 0; k < 3; ++k) PutLittleEndian<uint8_t>(&points, p.color[k]);
+    PutLittleEndian<double>(&points, std::max(0.0, p.error));
+    PutLittleEndian<uint64_t>(&points, p.track.size());
     for (const TrackElement& e : p.track) {
-      Put<uint32_t>(&points, static_cast<uint32_t>(e.image_id));
-      Put<uint32_t>(&points, e.point2D_idx);
+      PutLittleEndian<uint32_t>(&points, static_cast<uint32_t>(e.image_id));
+      PutLittleEndian<uint32_t>(&points, e.point2D_idx);
     }
   }
   WriteFileAtomically((dir / "cameras.bin").string(), cameras);

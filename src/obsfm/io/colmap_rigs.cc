@@ -1,6 +1,7 @@
 // COLMAP 4's rigs and frames of a model (rigs.txt, frames.txt and their
 // binary twins).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -8,6 +9,8 @@
 #include <vector>
 
 #include "obsfm/io/colmap_model.h"
+#include "obsfm/io/little_endian.h"
+#include "obsfm/scene/rigid_transform.h"
 #include "obsfm/util/text_file.h"
 
 namespace obsfm {
@@ -27,11 +30,6 @@ struct ModelRigs {
       rigs;
   std::vector<ModelFrame> frames;
 };
-
-Rigid3d Compose(const Rigid3d& c_from_b, const Rigid3d& b_from_a) {
-  return {c_from_b.rotation * b_from_a.rotation,
-          c_from_b * b_from_a.translation};
-}
 
 bool SamePose(const Rigid3d& a, const Rigid3d& b) {
   return a.rotation.angularDistance(b.rotation) < 1e-9 &&
@@ -105,24 +103,12 @@ ModelRigs OneRigPerCamera(const Reconstruction& rec) {
   return out;
 }
 
-template <typename T>
-void Put(std::string* out, T value) {
-  out->append(reinterpret_cast<const char*>(&value), sizeof(T));
-}
-
 void PutPose(std::string* out, const Rigid3d& p) {
-  for (const double v :
-       {p.rotation.w(), p.rotation.x(), p.rotation.y(), p.rotation.z(),
-        p.translation.x(), p.translation.y(), p.translation.z()}) {
-    Put<double>(out, v);
-  }
+  for (const double v : PoseNumbers(p)) PutLittleEndian<double>(out, v);
 }
 
 std::string PoseText(const Rigid3d& p) {
-  return fmt::format("{:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}",
-                     p.rotation.w(), p.rotation.x(), p.rotation.y(),
-                     p.rotation.z(), p.translation.x(), p.translation.y(),
-                     p.translation.z());
+  return fmt::format("{:.17g}", fmt::join(PoseNumbers(p), " "));
 }
 
 }  // namespace
@@ -137,19 +123,20 @@ void WriteColmapRigsAndFrames(const Reconstruction& rec,
       "(SENSOR_TYPE, SENSOR_ID, HAS_POSE, [QW, QX, QY, QZ, TX, TY, TZ])\n";
   rigs_txt += fmt::format("# Number of rigs: {}\n", m.rigs.size());
   std::string rigs_bin;
-  Put<uint64_t>(&rigs_bin, m.rigs.size());
+  PutLittleEndian<uint64_t>(&rigs_bin, m.rigs.size());
   for (const auto& [id, r] : m.rigs) {
     rigs_txt +=
         fmt::format("{} {} CAMERA {}", id, r.second.size() + 1, r.first);
-    Put<uint32_t>(&rigs_bin, static_cast<uint32_t>(id));
-    Put<uint32_t>(&rigs_bin, static_cast<uint32_t>(r.second.size() + 1));
-    Put<int32_t>(&rigs_bin, 0);
-    Put<uint32_t>(&rigs_bin, static_cast<uint32_t>(r.first));
+    PutLittleEndian<uint32_t>(&rigs_bin, static_cast<uint32_t>(id));
+    PutLittleEndian<uint32_t>(&rigs_bin,
+                              static_cast<uint32_t>(r.second.size() + 1));
+    PutLittleEndian<int32_t>(&rigs_bin, 0);
+    PutLittleEndian<uint32_t>(&rigs_bin, static_cast<uint32_t>(r.first));
     for (const auto& [camera, pose] : r.second) {
       rigs_txt += fmt::format(" CAMERA {} 1 {}", camera, PoseText(pose));
-      Put<int32_t>(&rigs_bin, 0);
-      Put<uint32_t>(&rigs_bin, static_cast<uint32_t>(camera));
-      Put<uint8_t>(&rigs_bin, 1);
+      PutLittleEndian<int32_t>(&rigs_bin, 0);
+      PutLittleEndian<uint32_t>(&rigs_bin, static_cast<uint32_t>(camera));
+      PutLittleEndian<uint8_t>(&rigs_bin, 1);
       PutPose(&rigs_bin, pose);
     }
     rigs_txt += "\n";
@@ -160,19 +147,20 @@ void WriteColmapRigsAndFrames(const Reconstruction& rec,
       "NUM_DATA_IDS, DATA_IDS[] as (SENSOR_TYPE, SENSOR_ID, DATA_ID)\n";
   frames_txt += fmt::format("# Number of frames: {}\n", m.frames.size());
   std::string frames_bin;
-  Put<uint64_t>(&frames_bin, m.frames.size());
+  PutLittleEndian<uint64_t>(&frames_bin, m.frames.size());
   for (const ModelFrame& f : m.frames) {
     frames_txt += fmt::format("{} {} {} {}", f.frame_id, f.rig_id,
                               PoseText(f.rig_from_world), f.images.size());
-    Put<uint32_t>(&frames_bin, static_cast<uint32_t>(f.frame_id));
-    Put<uint32_t>(&frames_bin, static_cast<uint32_t>(f.rig_id));
+    PutLittleEndian<uint32_t>(&frames_bin, static_cast<uint32_t>(f.frame_id));
+    PutLittleEndian<uint32_t>(&frames_bin, static_cast<uint32_t>(f.rig_id));
     PutPose(&frames_bin, f.rig_from_world);
-    Put<uint32_t>(&frames_bin, static_cast<uint32_t>(f.images.size()));
+    PutLittleEndian<uint32_t>(&frames_bin,
+                              static_cast<uint32_t>(f.images.size()));
     for (const auto& [camera, image] : f.images) {
       frames_txt += fmt::format(" CAMERA {} {}", camera, image);
-      Put<int32_t>(&frames_bin, 0);
-      Put<uint32_t>(&frames_bin, static_cast<uint32_t>(camera));
-      Put<uint64_t>(&frames_bin, static_cast<uint64_t>(image));
+      PutLittleEndian<int32_t>(&frames_bin, 0);
+      PutLittleEndian<uint32_t>(&frames_bin, static_cast<uint32_t>(camera));
+      PutLittleEndian<uint64_t>(&frames_bin, static_cast<uint64_t>(image));
     }
     frames_txt += "\n";
   }

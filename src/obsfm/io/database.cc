@@ -4,6 +4,8 @@
 #include <sqlite3.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -96,6 +98,10 @@ Database Database::Open(const std::string& path,
   } else {
     database.layout_ = *found;
   }
+  // obsfm's tables, all there already: no look for them on every read.
+  database.own_tables_ = std::all_of(
+      kOwnTables.begin(), kOwnTables.end(),
+      [&](const KeyValueTable* t) { return database.HasTable(t->name); });
   return database;
 }
 
@@ -117,9 +123,7 @@ bool Database::HasTable(const std::string& table) const {
 // its own.
 void Database::EnsureOwnTables() {
   if (own_tables_) return;
-  for (const KeyValueTable* t :
-       {&kInfoTable, &kImageFilesTable, &kImageBackendsTable,
-        &kSkippedImagesTable, &kCameraReadoutsTable, &kPriorRotationsTable}) {
+  for (const KeyValueTable* t : kOwnTables) {
     Execute(
         fmt::format("CREATE TABLE IF NOT EXISTS {} ({} TEXT PRIMARY KEY "
                     "NOT NULL, {} TEXT NOT NULL);",
@@ -221,6 +225,9 @@ const Database::KeyValueTable Database::kCameraReadoutsTable = {
     "obsfm_camera_readouts", "camera_id", "readout"};
 const Database::KeyValueTable Database::kPriorRotationsTable = {
     "obsfm_prior_rotations", "image_id", "rotation"};
+const std::array<const Database::KeyValueTable*, 6> Database::kOwnTables = {
+    &kInfoTable,          &kImageFilesTable,     &kImageBackendsTable,
+    &kSkippedImagesTable, &kCameraReadoutsTable, &kPriorRotationsTable};
 
 std::map<std::string, std::string> Database::ReadValues(
     const KeyValueTable& t) const {
@@ -432,29 +439,23 @@ int64_t Database::WriteImage(const DbImage& image) {
   // ENU metres, not COLMAP's GPS.
   const bool first = layout_.image_prior_columns &&
                      !ReadInfo(kPriorPositionsKey) && !HasRows("images");
-  if (layout_.image_prior_columns) {
-    Statement s(
-        db_,
-        Prepare("INSERT INTO images(image_id, name, camera_id, prior_qw, "
-                "prior_qx, prior_qy, prior_qz, prior_tx, prior_ty, "
-                "prior_tz) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?);"),
-        path_);
-    if (image.image_id >= 0) s.Bind(1, image.image_id);
-    s.Bind(2, image.name);
-    s.Bind(3, image.camera_id);
+  const bool columns = layout_.image_prior_columns;
+  Statement s(db_,
+              Prepare(columns ? "INSERT INTO images(image_id, name, camera_id, "
+                                "prior_qw, prior_qx, prior_qy, prior_qz, "
+                                "prior_tx, prior_ty, prior_tz) VALUES(?, ?, "
+                                "?, ?, ?, ?, ?, ?, ?, ?);"
+                              : "INSERT INTO images(image_id, name, "
+                                "camera_id) VALUES(?, ?, ?);"),
+              path_);
+  if (image.image_id >= 0) s.Bind(1, image.image_id);
+  s.Bind(2, image.name);
+  s.Bind(3, image.camera_id);
+  if (columns) {
     for (int k = 0; k < 4; ++k) s.Bind(4 + k, image.prior_q[k]);
     for (int k = 0; k < 3; ++k) s.Bind(8 + k, image.prior_t[k]);
-    s.Step();
-  } else {
-    Statement s(db_,
-                Prepare("INSERT INTO images(image_id, name, camera_id) "
-                        "VALUES(?, ?, ?);"),
-                path_);
-    if (image.image_id >= 0) s.Bind(1, image.image_id);
-    s.Bind(2, image.name);
-    s.Bind(3, image.camera_id);
-    s.Step();
   }
+  s.Step();
   const int64_t id = sqlite3_last_insert_rowid(db_);
   if (first) WriteInfo(kPriorPositionsKey, kPriorPositionsLocalEnu);
   if (layout_.rigs_and_frames && image.prior_t.allFinite()) {

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -219,6 +220,7 @@ class Database {
   };
   static const KeyValueTable kInfoTable, kImageFilesTable, kImageBackendsTable,
       kSkippedImagesTable, kCameraReadoutsTable, kPriorRotationsTable;
+  static const std::array<const KeyValueTable*, 6> kOwnTables;
   std::map<std::string, std::string> ReadValues(
       const KeyValueTable& table) const;
   std::optional<std::string> ReadValue(const KeyValueTable& table,
@@ -234,6 +236,10 @@ class Database {
   // 4.x: the pose priors, obsfm's prior rotations and the frames of
   // `images`.
   void ReadPriorsAndFrames(std::vector<DbImage>* images) const;
+  // `only`: an SQL condition on corr_data_id, or "" for every row.
+  void ReadPosePriors(const std::map<int64_t, DbImage*>& by_id,
+                      const std::string& only) const;
+  void ReadPriorRotations(std::vector<DbImage>* images) const;
   void WritePosePrior(const DbImage& image, int64_t image_id);
   void Execute(const std::string& sql) const;
   sqlite3_stmt* Prepare(const std::string& sql) const;
@@ -242,7 +248,7 @@ class Database {
   sqlite3* db_ = nullptr;
   std::string path_;
   DatabaseLayout layout_;
-  bool own_tables_ = false;
+  bool own_tables_ = false;  // every one of kOwnTables exists
 };
 
 // The intrinsics of a database camera (IntrinsicsFromColmap); a camera

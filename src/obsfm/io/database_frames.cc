@@ -2,12 +2,14 @@
 #include <fmt/format.h>
 #include <sqlite3.h>
 
+#include <array>
 #include <cmath>
 #include <map>
 #include <sstream>
 
 #include "obsfm/io/database.h"
 #include "obsfm/io/sqlite_statement.h"
+#include "obsfm/scene/rigid_transform.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/string_util.h"
 
@@ -42,10 +44,15 @@ PriorPositionFrame FrameOfCoordinateSystem(int64_t code) {
 
 // sensor_from_rig as COLMAP 4 stores it: qw qx qy qz tx ty tz, doubles.
 void BindRigid(Statement& s, int i, const Rigid3d& t) {
-  const double v[7] = {t.rotation.w(),   t.rotation.x(),    t.rotation.y(),
-                       t.rotation.z(),   t.translation.x(), t.translation.y(),
-                       t.translation.z()};
-  s.BindBlob(i, v, sizeof(v));
+  const std::array<double, 7> v = PoseNumbers(t);
+  s.BindBlob(i, v.data(), sizeof(v));
+}
+
+// " AND column = id" when reading one image's rows, else nothing.
+std::string OnlyImage(const std::vector<DbImage>& images, const char* column) {
+  return images.size() == 1
+             ? fmt::format(" AND {} = {}", column, images.front().image_id)
+             : "";
 }
 
 }  // namespace
@@ -53,10 +60,21 @@ void BindRigid(Statement& s, int i, const Rigid3d& t) {
 void Database::ReadPriorsAndFrames(std::vector<DbImage>* images) const {
   std::map<int64_t, DbImage*> by_id;
   for (DbImage& image : *images) by_id[image.image_id] = &image;
-  const bool one = images->size() == 1;
-  const std::string only =
-      one ? fmt::format(" AND corr_data_id = {}", images->front().image_id)
-          : "";
+  ReadPosePriors(by_id, OnlyImage(*images, "corr_data_id"));
+  if (!layout_.image_prior_columns) ReadPriorRotations(images);
+  Statement f(db_,
+              Prepare("SELECT frame_id, data_id FROM frame_data WHERE "
+                      "sensor_type = 0" +
+                      OnlyImage(*images, "data_id") + ";"),
+              path_);
+  while (f.Step()) {
+    const auto it = by_id.find(f.Int(1));
+    if (it != by_id.end()) it->second->frame_id = f.Int(0);
+  }
+}
+
+void Database::ReadPosePriors(const std::map<int64_t, DbImage*>& by_id,
+                              const std::string& only) const {
   Statement s(db_,
               Prepare("SELECT corr_data_id, position, position_covariance, "
                       "gravity, coordinate_system FROM pose_priors WHERE "
@@ -79,38 +97,32 @@ void Database::ReadPriorsAndFrames(std::vector<DbImage>* images) const {
     image.prior_coordinate_system = static_cast<int>(s.Int(4));
     image.prior_frame = FrameOfCoordinateSystem(s.Int(4));
   }
-  if (!layout_.image_prior_columns) {
-    const auto rotations = one ? std::map<std::string, std::string>{}
-                               : ReadValues(kPriorRotationsTable);
-    for (DbImage& image : *images) {
-      const std::string key = std::to_string(image.image_id);
-      const auto text =
-          one ? ReadValue(kPriorRotationsTable, key)
-              : (rotations.count(key) ? std::optional(rotations.at(key))
-                                      : std::nullopt);
-      if (!text) continue;
-      std::istringstream in(*text);
-      Eigen::Vector4d q;
-      if (!(in >> q[0] >> q[1] >> q[2] >> q[3]) || !q.allFinite()) {
-        throw InputError(
-            path_, 0,
-            fmt::format("{}: image {} has rotation \"{}\", not four numbers",
-                        kPriorRotationsTable.name, key, EchoText(*text, 80)));
-      }
-      image.prior_q = q;
+}
+
+// One image's by its key, all at once for many.
+void Database::ReadPriorRotations(std::vector<DbImage>* images) const {
+  const bool one = images->size() == 1;
+  const std::map<std::string, std::string> all =
+      one ? std::map<std::string, std::string>{}
+          : ReadValues(kPriorRotationsTable);
+  for (DbImage& image : *images) {
+    const std::string key = std::to_string(image.image_id);
+    std::optional<std::string> text;
+    if (one) {
+      text = ReadValue(kPriorRotationsTable, key);
+    } else if (const auto it = all.find(key); it != all.end()) {
+      text = it->second;
     }
-  }
-  Statement f(
-      db_,
-      Prepare(std::string("SELECT frame_id, data_id FROM frame_data "
-                          "WHERE sensor_type = 0") +
-              (one ? fmt::format(" AND data_id = {}", images->front().image_id)
-                   : "") +
-              ";"),
-      path_);
-  while (f.Step()) {
-    const auto it = by_id.find(f.Int(1));
-    if (it != by_id.end()) it->second->frame_id = f.Int(0);
+    if (!text) continue;
+    std::istringstream in(*text);
+    Eigen::Vector4d q;
+    if (!(in >> q[0] >> q[1] >> q[2] >> q[3]) || !q.allFinite()) {
+      throw InputError(
+          path_, 0,
+          fmt::format("{}: image {} has rotation \"{}\", not four numbers",
+                      kPriorRotationsTable.name, key, EchoText(*text, 80)));
+    }
+    image.prior_q = q;
   }
 }
 
@@ -186,10 +198,7 @@ std::vector<DbRig> Database::ReadRigs() const {
     const Eigen::Matrix<double, 7, 1> v = DoublesOf<7>(
         c, 2, path_, fmt::format("sensor_from_rig of camera {}", c.Int(1)));
     std::optional<Rigid3d> pose;
-    if (v.allFinite()) {
-      pose = Rigid3d{Eigen::Quaterniond(v[0], v[1], v[2], v[3]).normalized(),
-                     v.tail<3>()};
-    }
+    if (v.allFinite()) pose = PoseFromNumbers(v.data());
     rigs[it->second].cameras.emplace_back(c.Int(1), pose);
   }
   return rigs;

@@ -92,36 +92,30 @@ const std::vector<TableSpec>& RigTables() {
   return tables;
 }
 
-std::set<std::string> TableNames(sqlite3* db, const std::string& path) {
-  std::set<std::string> names;
+// Column `col` of every row `sql` returns.
+std::set<std::string> TextColumn(sqlite3* db, const std::string& path,
+                                 const std::string& sql, int col) {
+  std::set<std::string> values;
   sqlite3_stmt* stmt = nullptr;
-  if (sqlite3_prepare_v2(db,
-                         "SELECT name FROM sqlite_master WHERE type = 'table';",
-                         -1, &stmt, nullptr) != SQLITE_OK) {
-    throw std::runtime_error(path + ": SQLite: " + sqlite3_errmsg(db));
-  }
-  while (sqlite3_step(stmt) == SQLITE_ROW) {
-    const auto* text = sqlite3_column_text(stmt, 0);
-    if (text) names.insert(reinterpret_cast<const char*>(text));
-  }
-  sqlite3_finalize(stmt);
-  return names;
-}
-
-std::set<std::string> ColumnNames(sqlite3* db, const std::string& path,
-                                  const std::string& table) {
-  std::set<std::string> names;
-  sqlite3_stmt* stmt = nullptr;
-  const std::string sql = "PRAGMA table_info(\"" + table + "\");";
   if (sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
     throw std::runtime_error(path + ": SQLite: " + sqlite3_errmsg(db));
   }
   while (sqlite3_step(stmt) == SQLITE_ROW) {
-    const auto* text = sqlite3_column_text(stmt, 1);
-    if (text) names.insert(reinterpret_cast<const char*>(text));
+    const auto* text = sqlite3_column_text(stmt, col);
+    if (text) values.insert(reinterpret_cast<const char*>(text));
   }
   sqlite3_finalize(stmt);
-  return names;
+  return values;
+}
+
+std::set<std::string> TableNames(sqlite3* db, const std::string& path) {
+  return TextColumn(db, path,
+                    "SELECT name FROM sqlite_master WHERE type = 'table';", 0);
+}
+
+std::set<std::string> ColumnNames(sqlite3* db, const std::string& path,
+                                  const std::string& table) {
+  return TextColumn(db, path, "PRAGMA table_info(\"" + table + "\");", 1);
 }
 
 // What of `table`'s columns does not fit `spec`, appended to `misfits`;

@@ -3,6 +3,8 @@
 #include <map>
 #include <utility>
 
+#include "obsfm/scene/rigid_transform.h"
+
 namespace obsfm {
 namespace {
 
@@ -10,11 +12,6 @@ namespace {
 Rigid3d CamFromPlatform(const RigCamera& camera) {
   const Eigen::Matrix3d r = camera.PlatformFromCamera().transpose();
   return {Eigen::Quaterniond(r), -(r * camera.lever_arm)};
-}
-
-Rigid3d Compose(const Rigid3d& c_from_b, const Rigid3d& b_from_a) {
-  return {c_from_b.rotation * b_from_a.rotation,
-          c_from_b * b_from_a.translation};
 }
 
 // Whether the images form rig exposures: some exposure holds several.

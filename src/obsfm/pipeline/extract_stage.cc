@@ -158,16 +158,14 @@ struct ImagePlan {
   // images have plausible focal tags (one untagged image of another camera
   // does not make them unknown).
   std::map<std::string, bool> focal_known_of;
-  // The ENU frame's origin (latitude, longitude, height) of geodetic
-  // priors: 4.x's pose priors are written in WGS84.
-  std::optional<Eigen::Vector3d> enu_origin;
+  // The ENU frame's origin (latitude, longitude; height 0, as the map
+  // stage reads it) of geodetic priors: 4.x's pose priors are in WGS84.
+  std::optional<Eigen::Vector2d> enu_origin;
 
   void Take(const PriorBlock& block) {
     rig = block.rig;
-    if (block.enu) {
-      enu_origin = Eigen::Vector3d(block.enu->lat0(), block.enu->lon0(),
-                                   block.enu->h0());
-    }
+    if (block.enu)
+      enu_origin = Eigen::Vector2d(block.enu->lat0(), block.enu->lon0());
     for (const ImagePrior& image : block.images) {
       std::optional<Eigen::Vector3d> sigma;
       if (image.sigma_xy && image.sigma_z) {
@@ -230,9 +228,10 @@ std::vector<DbCamera> CameraRows(const ImagePlan& plan,
 }
 
 // A job's image row: its prior pose where the schema keeps it (4.x: the
-// position in WGS84 when the priors are geodetic, with the POS sigmas).
-DbImage ImageRow(const ImagePlan& plan, const ImageJob& job, const Database& db,
-                 int64_t camera_id) {
+// position in WGS84 when the priors are geodetic, `enu` their frame, with
+// the POS sigmas).
+DbImage ImageRow(const ImageJob& job, const Database& db, int64_t camera_id,
+                 const std::optional<LocalEnuFrame>& enu) {
   DbImage image;
   image.name = job.name;
   image.camera_id = camera_id;
@@ -242,10 +241,8 @@ DbImage ImageRow(const ImagePlan& plan, const ImageJob& job, const Database& db,
   image.prior_t = job.pose->center;
   if (db.layout().image_prior_columns) return image;
   image.prior_frame = PriorPositionFrame::kCartesian;
-  if (plan.enu_origin) {
-    const Eigen::Vector3d& o = *plan.enu_origin;
-    image.prior_t =
-        LocalEnuFrame(o.x(), o.y(), o.z()).ToGeodetic(image.prior_t);
+  if (enu) {
+    image.prior_t = enu->ToGeodetic(image.prior_t);
     image.prior_frame = PriorPositionFrame::kWgs84;
   }
   if (job.sigma) image.prior_covariance = job.sigma->cwiseAbs2().asDiagonal();
@@ -277,14 +274,18 @@ std::vector<int64_t> WriteImageRows(Database& db, const ImagePlan& plan,
     }
     return camera_ids[camera];
   };
+  std::map<std::string, int64_t> stored;
+  for (const DbImage& row : db.ReadImages()) stored[row.name] = row.image_id;
+  std::optional<LocalEnuFrame> enu;
+  if (plan.enu_origin && !db.layout().image_prior_columns)
+    enu.emplace(plan.enu_origin->x(), plan.enu_origin->y(), 0.0);
   std::vector<FrameImage> written;
   for (size_t i = 0; i < jobs.size(); ++i) {
-    if (const auto row = db.ReadImage(jobs[i].name)) {
-      image_ids[i] = row->image_id;
+    if (const auto row = stored.find(jobs[i].name); row != stored.end()) {
+      image_ids[i] = row->second;
       continue;
     }
-    const DbImage image =
-        ImageRow(plan, jobs[i], db, camera_id(jobs[i].camera));
+    const DbImage image = ImageRow(jobs[i], db, camera_id(jobs[i].camera), enu);
     if (jobs[i].pose) ++summary->priors_written;
     image_ids[i] = db.WriteImage(image);
     written.push_back({image_ids[i], jobs[i].camera, jobs[i].exposure});

@@ -275,12 +275,9 @@ MapperInput LoadTracks(const MapInput& input, const MapStageOptions& options,
   std::set<int64_t> sigmas_from_database;     // 4.x's covariances
   {
     const Database db = Database::OpenExisting(input.database_path);
-    mapper_input =
-        LoadMapperInput(db, only_pairs.empty() ? nullptr : &only_pairs,
-                        &gps_origin, input.enu_origin_lat_lon);
-    for (const DbImage& d : db.ReadImages()) {
-      if (HasPositionSigma(d)) sigmas_from_database.insert(d.image_id);
-    }
+    mapper_input = LoadMapperInput(
+        db, only_pairs.empty() ? nullptr : &only_pairs, &gps_origin,
+        input.enu_origin_lat_lon, &sigmas_from_database);
     summary.pairs_selected = !input.selected_pairs.empty()
                                  ? input.selected_pairs.size()
                              : only_pairs.empty() ? db.NumRows("matches")

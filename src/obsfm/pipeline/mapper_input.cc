@@ -39,25 +39,25 @@ bool IsGeodetic(const DbImage& d, bool unstated_gps) {
           (d.prior_frame == PriorPositionFrame::kUnstated && unstated_gps));
 }
 
-}  // namespace
-
+// Whether a 4.x prior gives the position's sigmas (a covariance with a
+// positive diagonal).
 bool HasPositionSigma(const DbImage& image) {
   return image.prior_covariance.allFinite() &&
          (image.prior_covariance.diagonal().array() > 0).all();
 }
+
+}  // namespace
 
 std::vector<DbImage> ReadPriorPositions(
     const Database& db, std::optional<Eigen::Vector2d>* gps_origin,
     const std::optional<Eigen::Vector2d>& origin, bool warn) {
   std::vector<DbImage> images = db.ReadImages();
   if (gps_origin) gps_origin->reset();
-  std::vector<std::string> unconvertible;
   for (DbImage& d : images) {
     if (d.prior_frame != PriorPositionFrame::kUnconvertible ||
         !d.prior_t.allFinite()) {
       continue;
     }
-    unconvertible.push_back(d.name);
     if (warn) {
       spdlog::warn(
           "{}: image {}: its pose prior is in coordinate system {}, which "
@@ -97,7 +97,8 @@ std::vector<DbImage> ReadPriorPositions(
 MapperInput LoadMapperInput(const Database& db,
                             const std::set<uint64_t>* only_pairs,
                             std::optional<Eigen::Vector2d>* gps_origin,
-                            const std::optional<Eigen::Vector2d>& origin) {
+                            const std::optional<Eigen::Vector2d>& origin,
+                            std::set<int64_t>* sigmas_from_database) {
   MapperInput input;
   const std::map<int64_t, Database::CameraReadout> readouts =
       db.ReadCameraReadouts();
@@ -131,8 +132,10 @@ MapperInput LoadMapperInput(const Database& db,
     }
     image.point3D_ids.assign(image.points2D.size(), -1);
     if (d.prior_t.allFinite()) image.prior_center = d.prior_t;
-    if (HasPositionSigma(d))
+    if (HasPositionSigma(d)) {
       image.prior_sigma = d.prior_covariance.diagonal().cwiseSqrt();
+      if (sigmas_from_database) sigmas_from_database->insert(d.image_id);
+    }
     if (d.frame_id >= 0 && frame_sizes[d.frame_id] > 1)
       image.exposure = d.frame_id;
     if (d.prior_q.allFinite() && d.prior_q.norm() > 0.5) {

@@ -12,14 +12,16 @@ namespace obsfm {
 
 // The mapper's input from a database: cameras (their intrinsics as priors),
 // images with keypoints, prior positions (ReadPriorPositions) and the
-// sigmas of 4.x's position covariances, the exposures of 4.x's frames of
+// sigmas of 4.x's position covariances (those images' ids in
+// `sigmas_from_database`), the exposures of 4.x's frames of
 // several images, the usable pairs and their tracks. `only_pairs` (pair
 // ids), when given, restricts the pairs used (to map subsets of one
 // database, e.g. the pairs of one selection method).
 MapperInput LoadMapperInput(
     const Database& database, const std::set<uint64_t>* only_pairs = nullptr,
     std::optional<Eigen::Vector2d>* gps_origin = nullptr,
-    const std::optional<Eigen::Vector2d>& origin = std::nullopt);
+    const std::optional<Eigen::Vector2d>& origin = std::nullopt,
+    std::set<int64_t>* sigmas_from_database = nullptr);
 
 // The images' prior camera centres in local ENU metres (NaN: none).
 // Geodetic positions (4.x's WGS84; 3.8 columns of a database not marked as
@@ -32,9 +34,5 @@ std::vector<DbImage> ReadPriorPositions(
     const Database& database, std::optional<Eigen::Vector2d>* gps_origin,
     const std::optional<Eigen::Vector2d>& origin = std::nullopt,
     bool warn = true);
-
-// Whether a 4.x prior gives the position's sigmas (a covariance with a
-// positive diagonal).
-bool HasPositionSigma(const DbImage& image);
 
 }  // namespace obsfm
