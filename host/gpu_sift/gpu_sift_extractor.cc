@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "host/gpu_sift/kernel_image_ops.h"
 #include "obsfm/compute/image_ops.h"
 #include "obsfm/feature/sift_plan.h"
 #include "sift_numerics.h"  // shaders/include: the expn table
@@ -21,9 +22,6 @@ struct IngestParams {
 };
 struct CropParams {
   sift_crop_PARAMS
-};
-struct BlurParams {
-  sift_blur_PARAMS
 };
 struct DogParams {
   sift_dog_PARAMS
@@ -345,10 +343,8 @@ void GpuSiftExtractor::BuildLevels(const SiftOctave& octave, const SiftTile& t,
     const int level = base_blur ? static_cast<int>(b) - 1 : static_cast<int>(b);
     const int src = std::max(level, 0) * pixels;
     const int dst = (level + 1) * pixels;
-    Run(Kernel::kSiftBlur, {gauss, tmp, blurs[b].id},
-        BlurParams{w, h, blurs[b].radius, src, 0, 1}, pixels);
-    Run(Kernel::kSiftBlur, {tmp, gauss, blurs[b].id},
-        BlurParams{w, h, blurs[b].radius, 0, dst, 0}, pixels);
+    RunGaussianBlur(*device_, {gauss, tmp, gauss, blurs[b].id, src, dst}, w, h,
+                    blurs[b].radius);
   }
 }
 

@@ -29,12 +29,8 @@ class KernelImageOps : public ImageOps {
     const auto tmp = device_->Create(bytes), dst = device_->Create(bytes);
     const int radius = static_cast<int>(w.size()) / 2;
     device_->ResetProfile();
-    const BlurParams columns{image.cols, image.rows, radius, 0, 0, 1};
-    device_->Run(Kernel::kSiftBlur, {src, tmp, weights}, &columns,
-                 sizeof(columns), image.total());
-    const BlurParams rows{image.cols, image.rows, radius, 0, 0, 0};
-    device_->Run(Kernel::kSiftBlur, {tmp, dst, weights}, &rows, sizeof(rows),
-                 image.total());
+    RunGaussianBlur(*device_, {src, tmp, dst, weights}, image.cols, image.rows,
+                    radius);
     cv::Mat out(image.rows, image.cols, CV_32F);
     device_->Read(dst, out.ptr<float>(), bytes);
     last_kernel_seconds_ = KernelSeconds();
@@ -79,6 +75,19 @@ class KernelImageOps : public ImageOps {
 };
 
 }  // namespace
+
+void RunGaussianBlur(KernelDevice& device, const GaussianPass& pass, int width,
+                     int height, int radius) {
+  const auto items = [](int w, int h) {
+    return static_cast<size_t>((w + 3) / 4) * ((h + 3) / 4);
+  };
+  const BlurParams columns{width, height, radius, pass.src_offset, 0};
+  device.Run(Kernel::kSiftBlur, {pass.src, pass.tmp, pass.weights}, &columns,
+             sizeof(columns), items(width, height));
+  const BlurParams rows{height, width, radius, 0, pass.dst_offset};
+  device.Run(Kernel::kSiftBlur, {pass.tmp, pass.dst, pass.weights}, &rows,
+             sizeof(rows), items(height, width));
+}
 
 std::unique_ptr<ImageOps> CreateKernelImageOps(
     std::unique_ptr<KernelDevice> device) {

@@ -9,7 +9,9 @@
 //   backend rounds as the C++ and VLFeat code do;
 // - arrays passed to functions as `OBSFM_INOUT float name[N]`;
 // - functions declared OBSFM_FN;
-// - four-word vectors (kernels only) as OBSFM_UINT4, components .x .y .z .w.
+// - four-word vectors (kernels only) as OBSFM_UINT4 and OBSFM_FLOAT4,
+//   components .x .y .z .w; OBSFM_LOAD4 / OBSFM_STORE4 four consecutive
+//   floats of a buffer at any index.
 #ifndef OBSFM_DIALECT_H_
 #define OBSFM_DIALECT_H_
 
@@ -35,6 +37,20 @@
 #define OBSFM_SQRT(x) sqrt(x)
 #define OBSFM_UINT4 uvec4
 #define OBSFM_UINT4_ZERO uvec4(0u)
+#define OBSFM_FLOAT4 vec4
+#define OBSFM_FLOAT4_ZERO vec4(0.0)
+#define OBSFM_MAKE_FLOAT4(a, b, c, d) vec4(a, b, c, d)
+#define OBSFM_LOAD4(buf, i) \
+  vec4(buf[i], buf[(i) + 1], buf[(i) + 2], buf[(i) + 3])
+#define OBSFM_STORE4(buf, i, v)    \
+  {                                \
+    const int obsfm_at = (i);      \
+    const vec4 obsfm_v = (v);      \
+    buf[obsfm_at] = obsfm_v.x;     \
+    buf[obsfm_at + 1] = obsfm_v.y; \
+    buf[obsfm_at + 2] = obsfm_v.z; \
+    buf[obsfm_at + 3] = obsfm_v.w; \
+  }
 #elif defined(OBSFM_OPENCL)
 #pragma OPENCL FP_CONTRACT OFF
 #define OBSFM_FN static inline
@@ -50,6 +66,11 @@
 #define OBSFM_SQRT(x) sqrt(x)
 #define OBSFM_UINT4 uint4
 #define OBSFM_UINT4_ZERO ((uint4)(0u))
+#define OBSFM_FLOAT4 float4
+#define OBSFM_FLOAT4_ZERO ((float4)(0.0f))
+#define OBSFM_MAKE_FLOAT4(a, b, c, d) ((float4)((a), (b), (c), (d)))
+#define OBSFM_LOAD4(buf, i) vload4(0, (buf) + (i))
+#define OBSFM_STORE4(buf, i, v) vstore4((v), 0, (buf) + (i))
 #else
 #include <cmath>
 #include <cstdint>

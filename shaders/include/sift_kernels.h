@@ -84,49 +84,82 @@ OBSFM_KERNEL(sift_crop) {
 #define sift_blur_BUFFERS(B) \
   B(0, R, float, src) B(1, W, float, dst) B(2, R, float, weights)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_blur)
-OBSFM_KERNEL(sift_blur) {
-  const int i = OBSFM_ITEM;
-  if (i >= p.width * p.height) return;
-  const int x = i % p.width;
-  const int y = i / p.width;
-  // vl_imconvcol_vf: taps from -radius to +radius, the border pixel
-  // repeated, weights[radius - k] (the kernel is symmetric). Interior
-  // pixels skip the clamps (the same taps in the same order).
-  OBSFM_PRECISE float acc = 0.0f;
-  const int r = p.radius;
-  if (p.axis == 1) {
-    const int base = p.src_offset + x;
-    if (y - r >= 0 && y + r < p.height) {
-      for (int k = -r; k <= r; ++k) {
-        OBSFM_PRECISE float term =
-            src[base + (y + k) * p.width] * weights[r - k];
-        acc = acc + term;
-      }
-    } else {
-      for (int k = -r; k <= r; ++k) {
-        const int yy =
-            y + k < 0 ? 0 : (y + k >= p.height ? p.height - 1 : y + k);
-        OBSFM_PRECISE float term = src[base + yy * p.width] * weights[r - k];
-        acc = acc + term;
-      }
-    }
-  } else {
-    const int base = p.src_offset + y * p.width;
-    if (x - r >= 0 && x + r < p.width) {
-      for (int k = -r; k <= r; ++k) {
-        OBSFM_PRECISE float term = src[base + x + k] * weights[r - k];
-        acc = acc + term;
-      }
-    } else {
-      for (int k = -r; k <= r; ++k) {
-        const int xx = x + k < 0 ? 0 : (x + k >= p.width ? p.width - 1 : x + k);
-        OBSFM_PRECISE float term = src[base + xx] * weights[r - k];
-        acc = acc + term;
-      }
-    }
+// Four columns of a source row r (clamped to the plane, VLFeat's border
+// pixel repeated): one vector load inside the plane, clamped lanes at its
+// right edge.
+#define OBSFM_BLUR_ROW(r)                                                    \
+  (whole ? OBSFM_LOAD4(src, base + OBSFM_BLUR_CLAMP(r) * p.width + x0)       \
+         : OBSFM_MAKE_FLOAT4(src[base + OBSFM_BLUR_CLAMP(r) * p.width + xa], \
+                             src[base + OBSFM_BLUR_CLAMP(r) * p.width + xb], \
+                             src[base + OBSFM_BLUR_CLAMP(r) * p.width + xc], \
+                             src[base + OBSFM_BLUR_CLAMP(r) * p.width + xd]))
+#define OBSFM_BLUR_CLAMP(r) \
+  ((r) < 0 ? 0 : ((r) > p.height - 1 ? p.height - 1 : (r)))
+// Output column x0 + c (lane `lane` of the four accumulators), transposed:
+// rows y0 .. y0 + 3 of the source are consecutive in dst.
+#define OBSFM_BLUR_STORE(c, lane)                                          \
+  if (x0 + (c) < p.width) {                                                \
+    const int at = p.dst_offset + (x0 + (c)) * p.height + y0;              \
+    if (y0 + 3 < p.height) {                                               \
+      OBSFM_STORE4(dst, at,                                                \
+                   OBSFM_MAKE_FLOAT4(a0.lane, a1.lane, a2.lane, a3.lane)); \
+    } else {                                                               \
+      dst[at] = a0.lane;                                                   \
+      if (y0 + 1 < p.height) dst[at + 1] = a1.lane;                        \
+      if (y0 + 2 < p.height) dst[at + 2] = a2.lane;                        \
+    }                                                                      \
   }
-  dst[p.dst_offset + i] = acc;
+// VLFeat's vl_imconvcol_vf: the columns of a width x height plane
+// convolved with weights[0 .. 2 radius], written transposed (height wide),
+// so that two passes blur columns and then rows as VLFeat's imsmooth does.
+// A work-item makes 4 x 4 outputs: four columns as one vector, four rows
+// from a window of four source rows sliding down the taps, so each source
+// row is read once per item and not once per tap. Every output sums its
+// taps from -radius to +radius in order, as the CPU path does.
+OBSFM_KERNEL(sift_blur) {
+  const int blocks_x = (p.width + 3) / 4;
+  const int i = OBSFM_ITEM;
+  if (i >= blocks_x * ((p.height + 3) / 4)) return;
+  const int x0 = 4 * (i % blocks_x);
+  const int y0 = 4 * (i / blocks_x);
+  const int r = p.radius;
+  const int base = p.src_offset;
+  const bool whole = x0 + 3 < p.width;
+  const int last_x = p.width - 1;
+  const int xa = x0;
+  const int xb = x0 + 1 < last_x ? x0 + 1 : last_x;
+  const int xc = x0 + 2 < last_x ? x0 + 2 : last_x;
+  const int xd = x0 + 3 < last_x ? x0 + 3 : last_x;
+  OBSFM_PRECISE OBSFM_FLOAT4 a0 = OBSFM_FLOAT4_ZERO;
+  OBSFM_PRECISE OBSFM_FLOAT4 a1 = OBSFM_FLOAT4_ZERO;
+  OBSFM_PRECISE OBSFM_FLOAT4 a2 = OBSFM_FLOAT4_ZERO;
+  OBSFM_PRECISE OBSFM_FLOAT4 a3 = OBSFM_FLOAT4_ZERO;
+  OBSFM_FLOAT4 v0 = OBSFM_BLUR_ROW(y0 - r);
+  OBSFM_FLOAT4 v1 = OBSFM_BLUR_ROW(y0 - r + 1);
+  OBSFM_FLOAT4 v2 = OBSFM_BLUR_ROW(y0 - r + 2);
+  for (int k = -r; k <= r; ++k) {
+    const OBSFM_FLOAT4 v3 = OBSFM_BLUR_ROW(y0 + k + 3);
+    const float w = weights[r - k];
+    OBSFM_PRECISE OBSFM_FLOAT4 t0 = v0 * w;
+    OBSFM_PRECISE OBSFM_FLOAT4 t1 = v1 * w;
+    OBSFM_PRECISE OBSFM_FLOAT4 t2 = v2 * w;
+    OBSFM_PRECISE OBSFM_FLOAT4 t3 = v3 * w;
+    a0 = a0 + t0;
+    a1 = a1 + t1;
+    a2 = a2 + t2;
+    a3 = a3 + t3;
+    v0 = v1;
+    v1 = v2;
+    v2 = v3;
+  }
+  OBSFM_BLUR_STORE(0, x)
+  OBSFM_BLUR_STORE(1, y)
+  OBSFM_BLUR_STORE(2, z)
+  OBSFM_BLUR_STORE(3, w)
 }
+#undef OBSFM_BLUR_ROW
+#undef OBSFM_BLUR_CLAMP
+#undef OBSFM_BLUR_STORE
 #endif
 
 #define sift_dog_BUFFERS(B) B(0, R, float, gauss) B(1, W, float, dog)

@@ -28,15 +28,15 @@
   int width;             \
   int height;
 
-// One pass of VLFeat's Gaussian (vl_imconvcol_vf): columns (axis 1) then
-// rows (axis 0); weights[0..2 radius] as VLFeat computes them.
+// One pass of VLFeat's Gaussian (vl_imconvcol_vf): the columns of a
+// width x height plane, written transposed; weights[0..2 radius] as VLFeat
+// computes them. Work-items: one per 4 x 4 outputs, row by row.
 #define sift_blur_PARAMS \
   int width;             \
   int height;            \
   int radius;            \
   int src_offset;        \
-  int dst_offset;        \
-  int axis;
+  int dst_offset;
 
 // dog[l] = gauss[l + 1] - gauss[l], l < levels, planes of `pixels`.
 #define sift_dog_PARAMS \
