@@ -342,6 +342,29 @@ OBSFM_KERNEL(sift_orientation) {
 }
 #endif
 
+// Narrows span = [first, last] of a row's pixels dxi (offset ddx = dxi +
+// dx0 from the keypoint) to those whose a ddx + b lies in [lo, hi), with a
+// pixel of slack each side: the span only skips pixels that cannot pass
+// the exact test that follows, so its own rounding decides nothing.
+OBSFM_FN void obsfm_sift_narrow_row(float a, float b, float lo, float hi,
+                                    float dx0, OBSFM_INOUT int span[2]) {
+  if (OBSFM_FABS(a) < 1.0e-3f) {  // a ddx is below 0.1 px in the window
+    if (b < lo - 1.0f || b > hi + 1.0f) span[1] = span[0] - 1;
+    return;
+  }
+  float l = (lo - b) / a;
+  float h = (hi - b) / a;
+  if (l > h) {
+    const float t = l;
+    l = h;
+    h = t;
+  }
+  const int first = OBSFM_INT(OBSFM_FLOOR(l - dx0)) - 1;
+  const int last = OBSFM_INT(OBSFM_FLOOR(h - dx0)) + 2;
+  span[0] = span[0] > first ? span[0] : first;
+  span[1] = span[1] < last ? span[1] : last;
+}
+
 // clang-format off
 #define sift_descriptor_BUFFERS(B) \
   B(0, R, float, grad) \
@@ -386,28 +409,36 @@ OBSFM_KERNEL(sift_descriptor) {
   OBSFM_PRECISE float h6 = 0.0f;
   OBSFM_PRECISE float h7 = 0.0f;
   if (xi >= 0 && xi < p.width && yi >= 0 && yi < p.height - 1) {
-    // Only pixels within the bounding box of the cell's 2 x 2 bins (the
-    // rotated square nx in [cell_x - 0.5, cell_x + 1.5), same for ny) can
-    // reach it; 1 px of slack, as membership is decided exactly below.
+    // Only pixels within the rotated square of the cell's 2 x 2 bins (nx
+    // in [cell_x - 0.5, cell_x + 1.5), the same for ny) can reach it: its
+    // rows' bounding box, and in each row the span that
+    // obsfm_sift_narrow_row finds, with 1 px of slack, as membership is
+    // decided exactly below.
     const float ccx = OBSFM_FLOAT(cell_x) + 0.5f;
     const float ccy = OBSFM_FLOAT(cell_y) + 0.5f;
-    const float cx = (ct0 * ccx - st0 * ccy) * SBP;
     const float cy = (st0 * ccx + ct0 * ccy) * SBP;
     const float extent = (OBSFM_FABS(ct0) + OBSFM_FABS(st0)) * SBP + 1.0f;
-    const int bx0 = OBSFM_INT(OBSFM_FLOOR(cx - extent));
-    const int bx1 = OBSFM_INT(OBSFM_FLOOR(cx + extent)) + 1;
     const int by0 = OBSFM_INT(OBSFM_FLOOR(cy - extent));
     const int by1 = OBSFM_INT(OBSFM_FLOOR(cy + extent)) + 1;
     int y0 = -W > 1 - yi ? -W : 1 - yi;
     int y1 = W < p.height - yi - 2 ? W : p.height - yi - 2;
-    int x0 = -W > 1 - xi ? -W : 1 - xi;
-    int x1 = W < p.width - xi - 2 ? W : p.width - xi - 2;
-    x0 = x0 > bx0 ? x0 : bx0;
-    x1 = x1 < bx1 ? x1 : bx1;
+    const int x0 = -W > 1 - xi ? -W : 1 - xi;
+    const int x1 = W < p.width - xi - 2 ? W : p.width - xi - 2;
     y0 = y0 > by0 ? y0 : by0;
     y1 = y1 < by1 ? y1 : by1;
+    const float dx0 = OBSFM_FLOAT(xi - ix) - bx;  // ddx = dxi + dx0
+    const float nx_lo = (OBSFM_FLOAT(cell_x) - 0.5f) * SBP;
+    const float ny_lo = (OBSFM_FLOAT(cell_y) - 0.5f) * SBP;
     for (int dyi = y0; dyi <= y1; ++dyi) {
-      for (int dxi = x0; dxi <= x1; ++dxi) {
+      const float row_dy = OBSFM_FLOAT(yi + dyi - iy) - by;
+      int span[2];
+      span[0] = x0;
+      span[1] = x1;
+      obsfm_sift_narrow_row(ct0, st0 * row_dy, nx_lo, nx_lo + 2.0f * SBP, dx0,
+                            span);
+      obsfm_sift_narrow_row(-st0, ct0 * row_dy, ny_lo, ny_lo + 2.0f * SBP, dx0,
+                            span);
+      for (int dxi = span[0]; dxi <= span[1]; ++dxi) {
         OBSFM_PRECISE float ddx = OBSFM_FLOAT(xi + dxi - ix) - bx;
         OBSFM_PRECISE float ddy = OBSFM_FLOAT(yi + dyi - iy) - by;
         OBSFM_PRECISE float t1 = ct0 * ddx;
