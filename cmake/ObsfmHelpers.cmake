@@ -61,21 +61,30 @@ endfunction()
 
 # One GLSL file holding several kernels -> one SPIR-V module a kernel,
 # compiled with -DOBSFM_ONLY_<kernel> -> <kernel>_spv.h, k<Kernel>Spv.
+# VARIANT v: also -DOBSFM_<V>, into <kernel>_<v>_spv.h, k<Kernel><V>Spv.
 function(obsfm_embed_shader_kernels out_var)
-  cmake_parse_arguments(ARG "" "OUT_DIR;INCLUDE_DIR;SHADER" "KERNELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "OUT_DIR;INCLUDE_DIR;SHADER;VARIANT" "KERNELS"
+                        ${ARGN})
   find_program(GLSLANG glslangValidator REQUIRED)
   find_program(SPIRV_VAL spirv-val REQUIRED)
   file(GLOB shared_headers CONFIGURE_DEPENDS ${ARG_INCLUDE_DIR}/*.h)
   set(headers)
   foreach(name IN LISTS ARG_KERNELS)
-    obsfm_camel_case(symbol ${name})
-    set(spv ${ARG_OUT_DIR}/${name}.spv)
-    set(header ${ARG_OUT_DIR}/${name}_spv.h)
+    set(defines -DOBSFM_ONLY_${name})
+    set(out_name ${name})
+    if(ARG_VARIANT)
+      string(TOUPPER ${ARG_VARIANT} variant_macro)
+      list(APPEND defines -DOBSFM_${variant_macro})
+      set(out_name ${name}_${ARG_VARIANT})
+    endif()
+    obsfm_camel_case(symbol ${out_name})
+    set(spv ${ARG_OUT_DIR}/${out_name}.spv)
+    set(header ${ARG_OUT_DIR}/${out_name}_spv.h)
     add_custom_command(
       OUTPUT ${header}
       COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUT_DIR}
       COMMAND ${GLSLANG} -V --target-env vulkan1.1 -I${ARG_INCLUDE_DIR}
-              -DOBSFM_ONLY_${name} ${ARG_SHADER} -o ${spv}
+              ${defines} ${ARG_SHADER} -o ${spv}
       COMMAND ${SPIRV_VAL} --target-env vulkan1.1 ${spv}
       COMMAND ${CMAKE_COMMAND} -DMODE=SPV -DINPUT=${spv} -DOUTPUT=${header}
               -DNAME=k${symbol}Spv -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake

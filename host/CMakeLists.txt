@@ -18,10 +18,14 @@ if(OBSFM_VULKAN)
   obsfm_embed_shader_kernels(match_spv_headers OUT_DIR ${generated}
     INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
     SHADER ${PROJECT_SOURCE_DIR}/shaders/match.comp KERNELS match_scan)
+  obsfm_embed_shader_kernels(match_dot4_spv_headers OUT_DIR ${generated}
+    INCLUDE_DIR ${PROJECT_SOURCE_DIR}/shaders/include
+    SHADER ${PROJECT_SOURCE_DIR}/shaders/match.comp KERNELS match_scan
+    VARIANT dot4)
   list(APPEND sources vulkan/vulkan_error.cc vulkan/instance.cc vulkan/device.cc
        vulkan/buffer.cc vulkan/compute_pipeline.cc vulkan/command_buffer.cc
        vulkan/vulkan_kernel_device.cc vulkan/vulkan_loader.cc
-       ${sift_spv_headers} ${match_spv_headers})
+       ${sift_spv_headers} ${match_spv_headers} ${match_dot4_spv_headers})
   # The loader is opened at run time (vulkan_loader.h): headers only here.
   list(APPEND libraries Vulkan::Headers ${CMAKE_DL_LIBS})
   list(APPEND definitions OBSFM_HAVE_VULKAN)

@@ -2,11 +2,13 @@
 // machines, a real GPU where there is one) against the CPU brute force,
 // pair by pair: identical match lists on real (Brighton) and synthetic
 // pairs of 2k, 8k and 16k features, guided and unguided, equal candidates,
-// batches with images kept on the device, 40k x 40k in one pair, and a
-// device that fails.
+// batches with images kept on the device, 40k x 40k in one pair, the
+// Vulkan kernel with and without the integer dot product, and a device
+// that fails.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cstdlib>
 #include <random>
 
 #include "host/gpu_match/gpu_feature_matcher.h"
@@ -173,6 +175,34 @@ INSTANTIATE_TEST_SUITE_P(Backends, GpuMatchTest,
                          [](const auto& info) {
                            return BackendName(info.param);
                          });
+
+// Both forms of the Vulkan matching kernel give the CPU brute force's
+// matches: bytes multiplied one by one, and four at a time by OpUDot
+// (VK_KHR_shader_integer_dot_product; lavapipe has it, emulated, so only
+// OBSFM_VK_INTEGER_DOT=1 makes it take that form there).
+TEST(GpuMatch, VulkanWithAndWithoutTheIntegerDotProductGivesTheCpuMatches) {
+  if (Registry().Inventory().DevicesOf(ComputeBackend::kVulkan).empty()) {
+    GTEST_SKIP() << "no Vulkan device";
+  }
+  const auto [a, b] = SyntheticDescriptorPair(3000, 2200);
+  const FeatureMatches expected =
+      FeatureMatcher::Create(CpuBruteForce())->Match(a, b);
+  EXPECT_GT(expected.size(), 800u);
+  for (const bool dot : {true, false}) {
+    setenv("OBSFM_VK_INTEGER_DOT", dot ? "1" : "0", 1);
+    auto device = gpu::FirstKernelDevice(Registry(), ComputeBackend::kVulkan);
+    unsetenv("OBSFM_VK_INTEGER_DOT");
+    ASSERT_TRUE(device);
+    if (dot && !device->integer_dot_product()) {
+      GTEST_SKIP() << device->name() << " lacks the integer dot product";
+    }
+    EXPECT_EQ(device->integer_dot_product(), dot);
+    const auto gpu = gpu::CreateGpuFeatureMatcher(std::move(device), {});
+    EXPECT_EQ(gpu->Match(a, b), expected) << "integer dot product " << dot;
+    EXPECT_EQ(gpu->Match(b, a),
+              FeatureMatcher::Create(CpuBruteForce())->Match(b, a));
+  }
+}
 
 TEST(GpuMatch, AFailingDeviceGivesTheCpuMatches) {
   const auto [a, b] = SyntheticDescriptorPair(1000, 5);

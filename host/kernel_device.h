@@ -48,6 +48,9 @@ class KernelDevice {
   virtual std::string name() const = 0;
   // A CPU device (lavapipe, PoCL): few cores, so fewer, larger groups.
   virtual bool is_cpu() const { return false; }
+  // The matching kernel multiplies descriptor bytes four at a time with the
+  // device's integer dot product instruction.
+  virtual bool integer_dot_product() const { return false; }
   // Largest buffer the kernels may bind (lavapipe: 128 MiB).
   virtual uint64_t max_buffer_bytes() const = 0;
 

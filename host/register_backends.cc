@@ -60,6 +60,10 @@ std::vector<ComputeDevice> ListVulkanDevices() {
                           d.type == VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU;
     // A device without a compute queue is listed but never chosen.
     const bool usable = d.has_compute_queue;
+    const std::string dot = d.integer_dot_accelerated ? "; integer dot product"
+                            : d.integer_dot_product
+                                ? "; integer dot product (emulated)"
+                                : "";
     out.push_back({.backend = ComputeBackend::kVulkan,
                    .index = d.index,
                    .name = d.name,
@@ -67,7 +71,7 @@ std::vector<ComputeDevice> ListVulkanDevices() {
                    .gpu = gpu_type && usable,
                    .rank = usable ? d.rank : 1000,
                    .memory_bytes = d.device_local_bytes,
-                   .driver = d.driver});
+                   .driver = d.driver + dot});
   }
   return out;
 }

@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "host/vulkan/vulkan_error.h"
 #include "host/vulkan/vulkan_loader.h"
@@ -58,6 +60,45 @@ int ComputeQueueFamily(VkPhysicalDevice device, float* period_ns,
   return -1;
 }
 
+bool HasExtension(VkPhysicalDevice device, const char* name) {
+  uint32_t count = 0;
+  Vk().vkEnumerateDeviceExtensionProperties(device, nullptr, &count, nullptr);
+  std::vector<VkExtensionProperties> extensions(count);
+  Vk().vkEnumerateDeviceExtensionProperties(device, nullptr, &count,
+                                            extensions.data());
+  return std::any_of(extensions.begin(), extensions.end(),
+                     [&](const VkExtensionProperties& e) {
+                       return std::string(e.extensionName) == name;
+                     });
+}
+
+// The integer dot product's feature and whether the 4 x 8-bit packed
+// unsigned form is accelerated, where the device has the extension.
+void DescribeIntegerDotProduct(VkPhysicalDevice device,
+                               PhysicalDeviceInfo* info) {
+  if (!HasExtension(device, VK_KHR_SHADER_INTEGER_DOT_PRODUCT_EXTENSION_NAME)) {
+    return;
+  }
+  VkPhysicalDeviceShaderIntegerDotProductFeaturesKHR features{};
+  features.sType =
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_INTEGER_DOT_PRODUCT_FEATURES_KHR;
+  VkPhysicalDeviceFeatures2 features2{};
+  features2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
+  features2.pNext = &features;
+  Vk().vkGetPhysicalDeviceFeatures2(device, &features2);
+  VkPhysicalDeviceShaderIntegerDotProductPropertiesKHR properties{};
+  properties.sType =
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_INTEGER_DOT_PRODUCT_PROPERTIES_KHR;
+  VkPhysicalDeviceProperties2 properties2{};
+  properties2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
+  properties2.pNext = &properties;
+  Vk().vkGetPhysicalDeviceProperties2(device, &properties2);
+  info->integer_dot_product = features.shaderIntegerDotProduct == VK_TRUE;
+  info->integer_dot_accelerated =
+      info->integer_dot_product &&
+      properties.integerDotProduct4x8BitPackedUnsignedAccelerated == VK_TRUE;
+}
+
 }  // namespace
 
 std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
@@ -95,14 +136,20 @@ std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
         ComputeQueueFamily(devices[i], &period, &timestamps) >= 0;
     info.timestamp_period_ns = timestamps ? p.limits.timestampPeriod : 0.0f;
     info.max_storage_buffer_range = p.limits.maxStorageBufferRange;
+    DescribeIntegerDotProduct(devices[i], &info);
     out.push_back(info);
   }
   return out;
 }
 
-Device Device::Create(const PhysicalDeviceInfo& info) {
+Device Device::Create(const PhysicalDeviceInfo& info,
+                      bool integer_dot_product) {
   Device d;
   d.info_ = info;
+  if (integer_dot_product && !info.integer_dot_product) {
+    throw VulkanError(info.name + " has no integer dot product",
+                      VK_ERROR_FEATURE_NOT_PRESENT);
+  }
   bool timestamps = false;
   float period = 0;
   const int family = ComputeQueueFamily(info.handle, &period, &timestamps);
@@ -121,6 +168,17 @@ Device Device::Create(const PhysicalDeviceInfo& info) {
   create.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
   create.queueCreateInfoCount = 1;
   create.pQueueCreateInfos = &queue;
+  VkPhysicalDeviceShaderIntegerDotProductFeaturesKHR dot{};
+  const char* dot_extension = VK_KHR_SHADER_INTEGER_DOT_PRODUCT_EXTENSION_NAME;
+  if (integer_dot_product) {
+    dot.sType =
+        VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_INTEGER_DOT_PRODUCT_FEATURES_KHR;
+    dot.shaderIntegerDotProduct = VK_TRUE;
+    create.pNext = &dot;
+    create.enabledExtensionCount = 1;
+    create.ppEnabledExtensionNames = &dot_extension;
+  }
+  d.integer_dot_product_ = integer_dot_product;
   CheckVk(Vk().vkCreateDevice(info.handle, &create, nullptr, &d.device_),
           "vkCreateDevice");
   Vk().vkGetDeviceQueue(d.device_, d.queue_family_, 0, &d.queue_);
@@ -152,7 +210,8 @@ Device::Device(Device&& other) noexcept
       queue_(other.queue_),
       pool_(std::exchange(other.pool_, VK_NULL_HANDLE)),
       queue_family_(other.queue_family_),
-      memory_(other.memory_) {}
+      memory_(other.memory_),
+      integer_dot_product_(other.integer_dot_product_) {}
 
 Device& Device::operator=(Device&& other) noexcept {
   if (this != &other) {
@@ -163,6 +222,7 @@ Device& Device::operator=(Device&& other) noexcept {
     pool_ = std::exchange(other.pool_, VK_NULL_HANDLE);
     queue_family_ = other.queue_family_;
     memory_ = other.memory_;
+    integer_dot_product_ = other.integer_dot_product_;
   }
   return *this;
 }

@@ -24,6 +24,11 @@ struct PhysicalDeviceInfo {
   float timestamp_period_ns = 0;  // 0: no timestamps on the compute queue
   uint64_t max_storage_buffer_range = 0;  // bytes one binding may span
   int rank = 0;  // preference: discrete 0 > integrated > virtual > CPU
+  // VK_KHR_shader_integer_dot_product with shaderIntegerDotProduct, and
+  // whether the device says its 4 x 8-bit packed unsigned dot product runs
+  // in hardware (not emulated).
+  bool integer_dot_product = false;
+  bool integer_dot_accelerated = false;
 };
 
 std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
@@ -32,7 +37,10 @@ std::vector<PhysicalDeviceInfo> DescribePhysicalDevices(
 // A logical device with one compute queue and a command pool. Move-only.
 class Device {
  public:
-  static Device Create(const PhysicalDeviceInfo& info);
+  // With `integer_dot_product`, VK_KHR_shader_integer_dot_product and its
+  // feature enabled (the device must have them).
+  static Device Create(const PhysicalDeviceInfo& info,
+                       bool integer_dot_product = false);
   ~Device();
   Device(Device&& other) noexcept;
   Device& operator=(Device&& other) noexcept;
@@ -48,6 +56,8 @@ class Device {
                           VkMemoryPropertyFlags flags) const;
   // A CPU device shares the host's memory: no staging copies.
   bool is_cpu() const { return info_.type == VK_PHYSICAL_DEVICE_TYPE_CPU; }
+  // Shaders may use OpUDot (enabled at creation).
+  bool integer_dot_product() const { return integer_dot_product_; }
 
  private:
   Device() = default;
@@ -58,6 +68,7 @@ class Device {
   VkCommandPool pool_ = VK_NULL_HANDLE;
   uint32_t queue_family_ = 0;
   VkPhysicalDeviceMemoryProperties memory_{};
+  bool integer_dot_product_ = false;
 };
 
 }  // namespace obsfm::vulkan

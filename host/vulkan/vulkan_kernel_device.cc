@@ -14,6 +14,7 @@
 #include "host/vulkan/device.h"
 #include "host/vulkan/instance.h"
 #include "host/vulkan/vulkan_error.h"
+#include "match_scan_dot4_spv.h"
 #include "match_scan_spv.h"
 #include "sift_blur_spv.h"
 #include "sift_crop_spv.h"
@@ -53,6 +54,16 @@ const Module kModules[gpu::kNumKernels] = {
     M(kCompactScanSpv, 2),  M(kCompactWriteSpv, 3),    M(kSiftProbeSpv, 3),
     M(kMatchScanSpv, 4)};
 
+// Whether the matching kernel takes OpUDot: OBSFM_VK_INTEGER_DOT=1 wherever
+// the device has it (the tests, on emulating drivers), 0 never; unset,
+// where the device runs it in hardware.
+bool UseIntegerDot(const PhysicalDeviceInfo& info) {
+  const char* flag = std::getenv("OBSFM_VK_INTEGER_DOT");
+  if (flag && std::string(flag) == "0") return false;
+  if (flag && std::string(flag) == "1") return info.integer_dot_product;
+  return info.integer_dot_accelerated;
+}
+
 // Descriptor sets a pipeline may use between two submissions.
 constexpr uint32_t kSetsPerSubmission = 1024;
 
@@ -69,9 +80,13 @@ class VulkanKernelDevice : public gpu::KernelDevice {
           "no Vulkan device " + std::to_string(index) + " with a compute queue",
           VK_ERROR_INITIALIZATION_FAILED);
     }
-    device_.emplace(Device::Create(devices[index]));
+    device_.emplace(
+        Device::Create(devices[index], UseIntegerDot(devices[index])));
     for (int k = 0; k < gpu::kNumKernels; ++k) {
-      const Module& m = kModules[k];
+      const Module& m = k == static_cast<int>(Kernel::kMatchScan) &&
+                                device_->integer_dot_product()
+                            ? M(kMatchScanDot4Spv, 4)
+                            : kModules[k];
       try {
         pipelines_.push_back(ComputePipeline::Create(*device_, m.words, m.bytes,
                                                      m.buffers, 128, {},
@@ -92,6 +107,9 @@ class VulkanKernelDevice : public gpu::KernelDevice {
     return device_->info().name + " (Vulkan)";
   }
   bool is_cpu() const override { return device_->is_cpu(); }
+  bool integer_dot_product() const override {
+    return device_->integer_dot_product();
+  }
   uint64_t max_buffer_bytes() const override {
     return device_->info().max_storage_buffer_range;
   }

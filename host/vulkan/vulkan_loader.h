@@ -45,12 +45,14 @@ namespace obsfm::vulkan {
   X(vkDestroyShaderModule)                    \
   X(vkDeviceWaitIdle)                         \
   X(vkEndCommandBuffer)                       \
+  X(vkEnumerateDeviceExtensionProperties)     \
   X(vkEnumerateInstanceLayerProperties)       \
   X(vkEnumeratePhysicalDevices)               \
   X(vkFreeCommandBuffers)                     \
   X(vkFreeMemory)                             \
   X(vkGetBufferMemoryRequirements)            \
   X(vkGetDeviceQueue)                         \
+  X(vkGetPhysicalDeviceFeatures2)             \
   X(vkGetPhysicalDeviceMemoryProperties)      \
   X(vkGetPhysicalDeviceProperties)            \
   X(vkGetPhysicalDeviceProperties2)           \
