@@ -76,7 +76,24 @@ class KernelDevice {
   const std::array<double, kNumKernels>& kernel_seconds() const {
     return kernel_seconds_;
   }
-  void ResetProfile() { kernel_seconds_.fill(0); }
+  // Work each kernel did since the last ResetProfile, as its callers count
+  // it (CountWork): floating-point operations, and the bytes it has to
+  // move at the least (each input and output once); 0 where uncounted.
+  const std::array<double, kNumKernels>& kernel_flops() const {
+    return kernel_flops_;
+  }
+  const std::array<double, kNumKernels>& kernel_bytes() const {
+    return kernel_bytes_;
+  }
+  void CountWork(Kernel kernel, double flops, double bytes) {
+    kernel_flops_[static_cast<int>(kernel)] += flops;
+    kernel_bytes_[static_cast<int>(kernel)] += bytes;
+  }
+  void ResetProfile() {
+    kernel_seconds_.fill(0);
+    kernel_flops_.fill(0);
+    kernel_bytes_.fill(0);
+  }
   // The most bytes of buffers alive at once.
   uint64_t peak_bytes() const { return peak_bytes_; }
 
@@ -88,6 +105,7 @@ class KernelDevice {
   void Freed(uint64_t bytes) { live_bytes_ -= bytes; }
 
   std::array<double, kNumKernels> kernel_seconds_{};
+  std::array<double, kNumKernels> kernel_flops_{}, kernel_bytes_{};
   uint64_t live_bytes_ = 0, peak_bytes_ = 0;
 };
 

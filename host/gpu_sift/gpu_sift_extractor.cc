@@ -354,6 +354,11 @@ uint32_t GpuSiftExtractor::FindCandidates(int w, int h) const {
   const int pixels = w * h;
   const auto dog = Ensure(dog_, kDogLevels * pixels * sizeof(float));
   const auto flags = Ensure(flags_, kDetectLevels * pixels * sizeof(uint32_t));
+  // Bytes for the bench's rates: each plane in and out once.
+  const double plane_bytes = 4.0 * pixels;
+  device_->CountWork(Kernel::kSiftDog, 0, (2 * kDogLevels + 1) * plane_bytes);
+  device_->CountWork(Kernel::kSiftExtrema, 0,
+                     (kDogLevels + kDetectLevels) * plane_bytes);
   Run(Kernel::kSiftDog, {gauss_.id, dog}, DogParams{pixels, kDogLevels},
       static_cast<size_t>(kDogLevels) * pixels);
   Run(Kernel::kSiftExtrema, {dog, flags},
@@ -428,6 +433,8 @@ GpuSiftExtractor::TileFeatures GpuSiftExtractor::Describe(int w, int h,
   const auto grad = Ensure(grad_, 2 * kDetectLevels * pixels * sizeof(float));
   const auto angles = Ensure(angles_, 4 * kept * sizeof(float));
   const auto counts = Ensure(counts_, kept * sizeof(uint32_t));
+  // A level in, magnitude and angle out.
+  device_->CountWork(Kernel::kSiftGradient, 0, 12.0 * kDetectLevels * pixels);
   Run(Kernel::kSiftGradient, {gauss_.id, grad},
       GradientParams{w, h, kDetectLevels},
       static_cast<size_t>(kDetectLevels) * pixels);

@@ -81,6 +81,10 @@ void RunGaussianBlur(KernelDevice& device, const GaussianPass& pass, int width,
   const auto items = [](int w, int h) {
     return static_cast<size_t>((w + 3) / 4) * ((h + 3) / 4);
   };
+  // A pass: a multiply and an add a tap and output; the plane in and out.
+  const double pixels = static_cast<double>(width) * height;
+  device.CountWork(Kernel::kSiftBlur, 2 * 2.0 * (2 * radius + 1) * pixels,
+                   2 * 8 * pixels);
   const BlurParams columns{width, height, radius, pass.src_offset, 0};
   device.Run(Kernel::kSiftBlur, {pass.src, pass.tmp, pass.weights}, &columns,
              sizeof(columns), items(width, height));

@@ -85,14 +85,24 @@ OBSFM_KERNEL(sift_crop) {
   B(0, R, float, src) B(1, W, float, dst) B(2, R, float, weights)
 #if defined(OBSFM_OPENCL) || defined(OBSFM_ONLY_sift_blur)
 // Four columns of a source row r (clamped to the plane, VLFeat's border
-// pixel repeated): one vector load inside the plane, clamped lanes at its
-// right edge.
+// pixel repeated; lanes past the right edge read the last column). OpenCL:
+// one vector load inside the plane. GLSL loads floats one by one anyway,
+// so always the clamped columns: one path, which CPU drivers running
+// invocations as SIMD lanes would otherwise take both sides of.
+#if defined(OBSFM_GLSL)
+#define OBSFM_BLUR_ROW(r)                                           \
+  OBSFM_MAKE_FLOAT4(src[base + OBSFM_BLUR_CLAMP(r) * p.width + xa], \
+                    src[base + OBSFM_BLUR_CLAMP(r) * p.width + xb], \
+                    src[base + OBSFM_BLUR_CLAMP(r) * p.width + xc], \
+                    src[base + OBSFM_BLUR_CLAMP(r) * p.width + xd])
+#else
 #define OBSFM_BLUR_ROW(r)                                                    \
   (whole ? OBSFM_LOAD4(src, base + OBSFM_BLUR_CLAMP(r) * p.width + x0)       \
          : OBSFM_MAKE_FLOAT4(src[base + OBSFM_BLUR_CLAMP(r) * p.width + xa], \
                              src[base + OBSFM_BLUR_CLAMP(r) * p.width + xb], \
                              src[base + OBSFM_BLUR_CLAMP(r) * p.width + xc], \
                              src[base + OBSFM_BLUR_CLAMP(r) * p.width + xd]))
+#endif
 #define OBSFM_BLUR_CLAMP(r) \
   ((r) < 0 ? 0 : ((r) > p.height - 1 ? p.height - 1 : (r)))
 // Output column x0 + c (lane `lane` of the four accumulators), transposed:
@@ -549,6 +559,35 @@ OBSFM_KERNEL(sift_probe) {
   } else if (p.function == 5) {
     out_values[i] =
         obsfm_sift_gradient_angle(in_values[2 * i], in_values[2 * i + 1]);
+  } else if (p.function == 8) {
+    // The device's fp32 multiply-add rate: eight chains of four-lane fma,
+    // in_values[0] steps each (64 flops a step and item).
+    const float b = in_values[1];
+    const OBSFM_FLOAT4 c = OBSFM_MAKE_FLOAT4(b, b, b, b);
+    OBSFM_FLOAT4 a0 = c * OBSFM_FLOAT(i);
+    OBSFM_FLOAT4 a1 = a0 + c;
+    OBSFM_FLOAT4 a2 = a1 + c;
+    OBSFM_FLOAT4 a3 = a2 + c;
+    OBSFM_FLOAT4 a4 = a3 + c;
+    OBSFM_FLOAT4 a5 = a4 + c;
+    OBSFM_FLOAT4 a6 = a5 + c;
+    OBSFM_FLOAT4 a7 = a6 + c;
+    const int steps = OBSFM_INT(in_values[0]);
+    for (int k = 0; k < steps; ++k) {
+      a0 = fma(a0, c, c);
+      a1 = fma(a1, c, c);
+      a2 = fma(a2, c, c);
+      a3 = fma(a3, c, c);
+      a4 = fma(a4, c, c);
+      a5 = fma(a5, c, c);
+      a6 = fma(a6, c, c);
+      a7 = fma(a7, c, c);
+    }
+    const OBSFM_FLOAT4 s = ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7));
+    out_values[i] = (s.x + s.y) + (s.z + s.w);
+  } else if (p.function == 9) {
+    // The device's copy bandwidth: four floats an item.
+    OBSFM_STORE4(out_values, 4 * i, OBSFM_LOAD4(in_values, 4 * i));
   } else {
     float hist[36];
     for (int k = 0; k < 36; ++k) hist[k] = in_values[36 * i + k];

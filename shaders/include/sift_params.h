@@ -109,7 +109,9 @@
 // `function` 0 fast_atan2(in[2i], in[2i+1]), 1 fast_sqrt(in[i]),
 // 2 fast_expn(in[i]), 3 sin(in[i]), 4 cos(in[i]), 5 gradient angle
 // (in[2i], in[2i+1]), 6 orientation peaks of in[36i..] to out[5i..] (4
-// angles, then their number), 7 exp2(in[i]).
+// angles, then their number), 7 exp2(in[i]), 8 the fp32 multiply-add rate
+// (in[0] steps of 32 fma on in[1]), 9 a copy of in[4i..4i+3] (the copy
+// bandwidth; both for tools/bench).
 #define sift_probe_PARAMS \
   int count;              \
   int function;

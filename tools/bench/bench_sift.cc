@@ -6,20 +6,28 @@
 // loops (and how many features are identical), OpenCV's SIFT (its own
 // threads), then each Vulkan and OpenCL device (lavapipe and PoCL on a
 // CPU-only machine) with its kernel profile, device bytes, and agreement
-// with the CPU path (features within 0.01 px). Peak host RSS at the end.
+// with the CPU path (features within 0.01 px); then the rates of the
+// kernels whose work is counted (blur GFLOP/s, bytes of the plane-wise
+// kernels) as shares of the device's fp32 peak and copy bandwidth
+// (MeasurePeaks says how each is found). Peak host RSS at the end.
 #include <fmt/format.h>
 #include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstring>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
+#include <vector>
 
 #include "host/gpu_sift/gpu_sift_extractor.h"
 #include "host/register_backends.h"
 #include "obsfm/feature/sift.h"
 #include "obsfm/util/error.h"
 #include "obsfm/util/timer.h"
+#include "sift_params.h"  // shaders/include: the kernels' parameters
+#include "tools/bench/cpu_peak.h"
 
 namespace obsfm {
 namespace {
@@ -52,7 +60,87 @@ double Agreement(const Features& reference, const Features& other) {
              : static_cast<double>(same) / reference.keypoints.size();
 }
 
-void PrintProfile(const gpu::KernelDevice& device) {
+// A device's yardsticks: its fp32 rate (flops a second, a multiply-add
+// two) and its copy bandwidth (bytes read and written a second).
+struct DevicePeaks {
+  double flops = 0, bytes = 0;
+  std::string flops_from, bytes_from;
+};
+
+struct ProbeParams {
+  sift_probe_PARAMS
+};
+
+// Seconds of the last `kernel` dispatches, run twice (the first warms up).
+template <typename Params>
+double TimeKernel(gpu::KernelDevice& device, gpu::Kernel kernel,
+                  std::initializer_list<gpu::KernelDevice::BufferId> buffers,
+                  const Params& params, size_t items,
+                  gpu::KernelDevice::BufferId wait_on) {
+  float sink = 0;
+  for (int run = 0; run < 2; ++run) {
+    device.ResetProfile();
+    device.Run(kernel, buffers, &params, sizeof(params), items);
+    device.Read(wait_on, &sink, sizeof(sink));
+  }
+  return device.kernel_seconds()[static_cast<int>(kernel)];
+}
+
+// Bytes read and written a second by memcpy of 256 MiB, the best of three.
+double MemcpyBandwidth() {
+  constexpr size_t kBytes = size_t{256} << 20;
+  std::vector<char> a(kBytes, 1), b(kBytes, 2);
+  double best = 0;
+  for (int run = 0; run < 3; ++run) {
+    Timer timer;
+    std::memcpy(b.data(), a.data(), kBytes);
+    best = std::max(best, 2.0 * kBytes / timer.ElapsedSeconds());
+    std::swap(a, b);
+  }
+  return best;
+}
+
+// On a CPU device (lavapipe, PoCL) the peaks are this machine's: the
+// register loop's fma rate of one core times the hardware threads, which
+// the drivers spread their work over, and memcpy's bandwidth. On a GPU,
+// sift_probe on the device: chains of fma, and a copy of 128 MiB.
+DevicePeaks MeasurePeaks(gpu::KernelDevice& device, double cpu_flops) {
+  DevicePeaks peaks;
+  if (device.is_cpu()) {
+    peaks.flops = cpu_flops;
+    peaks.flops_from = "this CPU's fma loop, all threads";
+    peaks.bytes = MemcpyBandwidth();
+    peaks.bytes_from = "memcpy";
+  } else {
+    constexpr int kItems = 1 << 20, kSteps = 2048;
+    const float in[4] = {kSteps, 0.999f, 0, 0};
+    const auto values = device.Create(sizeof(in));
+    device.Write(values, in, sizeof(in));
+    const auto out = device.Create(kItems * sizeof(float));
+    const double s =
+        TimeKernel(device, gpu::Kernel::kSiftProbe, {values, out, values},
+                   ProbeParams{kItems, 8}, kItems, out);
+    if (s > 0) peaks.flops = 64.0 * kSteps * kItems / s;
+    peaks.flops_from = "the device's fma loop";
+    device.Release(values);
+    device.Release(out);
+    constexpr int kVectors = 1 << 23;  // 128 MiB: what every device binds
+    const size_t bytes = 16 * static_cast<size_t>(kVectors);
+    const auto src = device.Create(bytes), dst = device.Create(bytes);
+    const double copy =
+        TimeKernel(device, gpu::Kernel::kSiftProbe, {src, dst, src},
+                   ProbeParams{kVectors, 9}, kVectors, dst);
+    if (copy > 0) peaks.bytes = 2.0 * bytes / copy;
+    peaks.bytes_from = "the device's copy kernel";
+    device.Release(src);
+    device.Release(dst);
+  }
+  return peaks;
+}
+
+// Each kernel's share of the time, then the rates of those whose work the
+// extractor counts, against the device's peaks.
+void PrintProfile(const gpu::KernelDevice& device, const DevicePeaks& peaks) {
   double total = 0;
   for (double s : device.kernel_seconds()) total += s;
   std::string line;
@@ -64,6 +152,26 @@ void PrintProfile(const gpu::KernelDevice& device) {
                     100 * s / total);
   }
   fmt::print("    kernels {:.3f} s:{}\n", total, line);
+  fmt::print("    peaks: fp32 {:.1f} GFLOP/s ({}), copy {:.1f} GB/s ({})\n",
+             peaks.flops / 1e9, peaks.flops_from, peaks.bytes / 1e9,
+             peaks.bytes_from);
+  for (int k = 0; k < gpu::kNumKernels; ++k) {
+    const double s = device.kernel_seconds()[k];
+    const double flops = device.kernel_flops()[k];
+    const double bytes = device.kernel_bytes()[k];
+    if (s <= 0 || (flops <= 0 && bytes <= 0)) continue;
+    std::string rates;
+    if (flops > 0 && peaks.flops > 0) {
+      rates += fmt::format(" {:.1f} GFLOP/s ({:.1f} % of fp32 peak)",
+                           flops / s / 1e9, 100 * flops / s / peaks.flops);
+    }
+    if (bytes > 0 && peaks.bytes > 0) {
+      rates += fmt::format(" {:.1f} GB/s ({:.1f} % of copy)", bytes / s / 1e9,
+                           100 * bytes / s / peaks.bytes);
+    }
+    fmt::print("    {} {:.3f} s:{}\n",
+               gpu::KernelName(static_cast<gpu::Kernel>(k)), s, rates);
+  }
 }
 
 // Seconds an image of throughput, each thread extracting kImagesAThread
@@ -127,6 +235,10 @@ int Main(int argc, char** argv) {
   const ComputeRegistry& registry = host::BuiltRegistry();
   const int threads =
       std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const double cpu_flops =
+      __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")
+          ? 2 * FmaPeak() * threads
+          : 0;
   SiftExtractionOptions options;
   SiftExtractionOptions vlfeat_loops = options;
   vlfeat_loops.vectorized = false;
@@ -172,6 +284,7 @@ int Main(int argc, char** argv) {
         continue;
       }
       gpu::KernelDevice* device = gpu::GpuSiftDevice(*gpu);
+      const DevicePeaks peaks = MeasurePeaks(*device, cpu_flops);
       Run(*gpu, image, &s);  // warm-up: pipelines, buffers
       device->ResetProfile();
       const Features f = Run(*gpu, image, &s);
@@ -180,7 +293,7 @@ int Main(int argc, char** argv) {
           "path's, {} MB device buffers\n",
           BackendName(d.backend), d.name, s, f.keypoints.size(),
           Agreement(reference, f), device->peak_bytes() >> 20);
-      PrintProfile(*device);
+      PrintProfile(*device, peaks);
     }
   }
   rusage usage{};
