@@ -52,55 +52,50 @@
   uint acc##r##2 = 0u;             \
   uint acc##r##3 = 0u;
 
-#if defined(OBSFM_DOT4)
 // Word `comp` of the vectors qa..qd (queries) and da..dd (data) into the
-// block, four byte products summed by one instruction (match.comp).
+// block.
+#define OBSFM_MATCH_WORD(comp) \
+  {                            \
+    const uint a0 = qa.comp;   \
+    const uint a1 = qb.comp;   \
+    const uint a2 = qc.comp;   \
+    const uint a3 = qd.comp;   \
+    const uint b0 = da.comp;   \
+    const uint b1 = db.comp;   \
+    const uint b2 = dc.comp;   \
+    const uint b3 = dd.comp;   \
+    OBSFM_MATCH_WORD_PRODUCTS  \
+  }
+
+#if defined(OBSFM_DOT4)
+// The words a0..a3 (queries) and b0..b3 (data) into the block, four byte
+// products summed by one instruction (match.comp).
 #define OBSFM_MATCH_DOT(r, c) acc##r##c += obsfm_udot4x8(a##r, b##c, 0);
-#define OBSFM_MATCH_WORD(comp) \
-  {                            \
-    const uint a0 = qa.comp;   \
-    const uint a1 = qb.comp;   \
-    const uint a2 = qc.comp;   \
-    const uint a3 = qd.comp;   \
-    const uint b0 = da.comp;   \
-    const uint b1 = db.comp;   \
-    const uint b2 = dc.comp;   \
-    const uint b3 = dd.comp;   \
-    OBSFM_MATCH_DOT(0, 0)      \
-    OBSFM_MATCH_DOT(0, 1)      \
-    OBSFM_MATCH_DOT(0, 2)      \
-    OBSFM_MATCH_DOT(0, 3)      \
-    OBSFM_MATCH_DOT(1, 0)      \
-    OBSFM_MATCH_DOT(1, 1)      \
-    OBSFM_MATCH_DOT(1, 2)      \
-    OBSFM_MATCH_DOT(1, 3)      \
-    OBSFM_MATCH_DOT(2, 0)      \
-    OBSFM_MATCH_DOT(2, 1)      \
-    OBSFM_MATCH_DOT(2, 2)      \
-    OBSFM_MATCH_DOT(2, 3)      \
-    OBSFM_MATCH_DOT(3, 0)      \
-    OBSFM_MATCH_DOT(3, 1)      \
-    OBSFM_MATCH_DOT(3, 2)      \
-    OBSFM_MATCH_DOT(3, 3)      \
-  }
+#define OBSFM_MATCH_WORD_PRODUCTS \
+  OBSFM_MATCH_DOT(0, 0)           \
+  OBSFM_MATCH_DOT(0, 1)           \
+  OBSFM_MATCH_DOT(0, 2)           \
+  OBSFM_MATCH_DOT(0, 3)           \
+  OBSFM_MATCH_DOT(1, 0)           \
+  OBSFM_MATCH_DOT(1, 1)           \
+  OBSFM_MATCH_DOT(1, 2)           \
+  OBSFM_MATCH_DOT(1, 3)           \
+  OBSFM_MATCH_DOT(2, 0)           \
+  OBSFM_MATCH_DOT(2, 1)           \
+  OBSFM_MATCH_DOT(2, 2)           \
+  OBSFM_MATCH_DOT(2, 3)           \
+  OBSFM_MATCH_DOT(3, 0)           \
+  OBSFM_MATCH_DOT(3, 1)           \
+  OBSFM_MATCH_DOT(3, 2)           \
+  OBSFM_MATCH_DOT(3, 3)
 #else
-// Word `comp` of the vectors qa..qd (queries) and da..dd (data), byte by
-// byte, into the block.
-#define OBSFM_MATCH_WORD(comp) \
-  {                            \
-    const uint a0 = qa.comp;   \
-    const uint a1 = qb.comp;   \
-    const uint a2 = qc.comp;   \
-    const uint a3 = qd.comp;   \
-    const uint b0 = da.comp;   \
-    const uint b1 = db.comp;   \
-    const uint b2 = dc.comp;   \
-    const uint b3 = dd.comp;   \
-    OBSFM_MATCH_BYTE(0u)       \
-    OBSFM_MATCH_BYTE(8u)       \
-    OBSFM_MATCH_BYTE(16u)      \
-    OBSFM_MATCH_BYTE(24u)      \
-  }
+// The words a0..a3 (queries) and b0..b3 (data) into the block, byte by
+// byte.
+#define OBSFM_MATCH_WORD_PRODUCTS \
+  OBSFM_MATCH_BYTE(0u)            \
+  OBSFM_MATCH_BYTE(8u)            \
+  OBSFM_MATCH_BYTE(16u)           \
+  OBSFM_MATCH_BYTE(24u)
 
 // Byte `shift / 8` of the words a0..a3 (queries) and b0..b3 (data) into
 // the block.
