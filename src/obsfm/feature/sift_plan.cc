@@ -4,7 +4,8 @@
 #include <cmath>
 #include <tuple>
 
-#include "sift_numerics.h"  // shaders/include: the kernels' quantiser
+#include "obsfm/feature/vlfeat_dense.h"
+#include "sift_numerics.h"  // shaders/include: the kernels' layout
 
 namespace obsfm {
 namespace {
@@ -153,11 +154,9 @@ void SiftFeatureCollector::Finish(int max_num_features,
 
 SiftDescriptorBytes QuantizeVlfeatDescriptor(const float* vlfeat,
                                              bool root_sift) {
-  float d[OBSFM_SIFT_DESCRIPTOR_SIZE];
-  std::copy(vlfeat, vlfeat + OBSFM_SIFT_DESCRIPTOR_SIZE, d);
-  uint words[OBSFM_SIFT_DESCRIPTOR_WORDS];
-  obsfm_sift_quantize(d, root_sift, words);
-  return UnpackSiftDescriptor(words);
+  SiftDescriptorBytes bytes;
+  QuantizeDescriptor(vlfeat, root_sift, bytes.data());
+  return bytes;
 }
 
 SiftDescriptorBytes UnpackSiftDescriptor(const uint32_t* words) {

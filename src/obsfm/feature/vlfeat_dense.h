@@ -1,6 +1,7 @@
 #pragma once
 
 #include <climits>
+#include <cstdint>
 
 extern "C" {
 #include <vl/sift.h>
@@ -52,5 +53,12 @@ void CalcKeypointDescriptor(VlSiftFilt* f, float* descriptor,
 void CalcKeypointDescriptors(VlSiftFilt* f, int count,
                              const VlSiftKeypoint* const* keypoints,
                              const double* angles, float* const* descriptors);
+
+// COLMAP's 128 bytes (UBC order) of a VLFeat descriptor: the values of
+// obsfm_sift_quantize (shaders/include/sift_numerics.h, which the GPU
+// kernels run), the norm summed in the same order, then every value on its
+// own, vectorised.
+void QuantizeDescriptor(const float* descriptor, bool root_sift,
+                        uint8_t* bytes);
 
 }  // namespace obsfm

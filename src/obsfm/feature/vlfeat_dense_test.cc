@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -13,6 +14,7 @@
 
 #include "obsfm/feature/sift.h"
 #include "obsfm/feature/sift_plan.h"
+#include "sift_numerics.h"  // shaders/include: the kernels' quantiser
 
 namespace obsfm {
 namespace {
@@ -195,6 +197,52 @@ TEST(VlfeatDense, EqualsVlfeatOnOddSizesAndAnglesBeyondOneTurn) {
     EXPECT_GT(counts.descriptors, 20);
     EXPECT_LT(counts.skipped, counts.descriptors);
   }
+}
+
+TEST(VlfeatDense, QuantiserGivesTheKernelsBytes) {
+  // Random descriptors as VLFeat leaves them (normalised, clamped at 0.2),
+  // all zero, and values on the rounding boundary, against the kernels'
+  // quantiser run as C++.
+  std::mt19937 rng(11);
+  std::exponential_distribution<float> e(8);
+  std::vector<std::vector<float>> cases;
+  for (int n = 0; n < 500; ++n) {
+    std::vector<float> d(128);
+    for (float& v : d) v = std::min(0.2f, e(rng));
+    if (n % 50 == 0) std::fill(d.begin(), d.begin() + 64, 0.0f);
+    cases.push_back(d);
+  }
+  cases.push_back(std::vector<float>(128, 0.0f));
+  // RootSIFT on the boundary: d_i = (2i + 1)^2 / 2^20 and an L1 norm of
+  // exactly 1, so that 512 sqrt(d_i) = i + 1/2 (all of it exact in float).
+  std::vector<float> half(128, 0.0f);
+  int sum = 0;
+  for (int i = 0; i < 90; ++i) {
+    half[i] = static_cast<float>((2 * i + 1) * (2 * i + 1)) / (1 << 20);
+    sum += (2 * i + 1) * (2 * i + 1);
+  }
+  half[90] = static_cast<float>((1 << 20) - sum) / (1 << 20);
+  cases.push_back(half);
+  uint8_t rounded[128];
+  QuantizeDescriptor(half.data(), true, rounded);
+  EXPECT_EQ(rounded[0], 1);            // 0.5 rounds away from 0
+  EXPECT_EQ(rounded[(8 - 7) % 8], 8);  // bin 7 of cell 0: 7.5
+  size_t compared = 0;
+  for (const bool root : {true, false}) {
+    for (const std::vector<float>& d : cases) {
+      std::vector<float> copy = d;
+      uint words[OBSFM_SIFT_DESCRIPTOR_WORDS];
+      obsfm_sift_quantize(copy.data(), root, words);
+      uint8_t bytes[128];
+      QuantizeDescriptor(d.data(), root, bytes);
+      for (int k = 0; k < 128; ++k) {
+        ASSERT_EQ(bytes[k], static_cast<uint8_t>(words[k / 4] >> (8 * (k % 4))))
+            << "byte " << k << (root ? " RootSIFT" : " L2");
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 2u * 502 * 128);
 }
 
 }  // namespace

@@ -279,6 +279,26 @@ void FinishDescriptor(const VlSiftFilt* f, float* descriptor) {
   NormalizeHistogram(descriptor, total);
 }
 
+// ---------------------------------------------------------- quantiser
+
+// The inner work of QuantizeDescriptor, in clones (the baseline has no
+// vector floor).
+OBSFM_DISPATCH void QuantizeValues(const float* d, bool root_sift, float* q) {
+  float norm = 0.0f;  // in index order, as obsfm_sift_quantize
+  for (int i = 0; i < kBins * kSpatialBins * kSpatialBins; ++i) {
+    norm += root_sift ? std::fabs(d[i]) : d[i] * d[i];
+  }
+  if (!root_sift) norm = std::sqrt(norm);
+  for (int i = 0; i < kBins * kSpatialBins * kSpatialBins; ++i) {
+    float v = norm > 0.0f ? d[i] / norm : d[i];
+    if (root_sift) v = std::sqrt(v);
+    const float s = 512.0f * v;
+    const float t = std::floor(s);  // obsfm_round_half_away
+    const float r = s - t >= 0.5f ? t + 1.0f : t;
+    q[i] = r > 255.0f ? 255.0f : r;
+  }
+}
+
 // ------------------------------------------------------- orientations
 
 constexpr int kOrientationBins = 36;
@@ -414,6 +434,17 @@ void CalcKeypointDescriptors(VlSiftFilt* f, int count,
     RunDescriptors(&jobs[i], second, &a, &b);
   }
   for (const DescriptorJob& job : jobs) FinishDescriptor(f, job.out);
+}
+
+void QuantizeDescriptor(const float* descriptor, bool root_sift,
+                        uint8_t* bytes) {
+  constexpr int kSize = kBins * kSpatialBins * kSpatialBins;
+  float q[kSize];
+  QuantizeValues(descriptor, root_sift, q);
+  for (int i = 0; i < kSize; ++i) {  // UBC: each cell's orientations reversed
+    const int cell = i / kBins, b = i % kBins;
+    bytes[kBins * cell + (kBins - b) % kBins] = static_cast<uint8_t>(q[i]);
+  }
 }
 
 }  // namespace obsfm
