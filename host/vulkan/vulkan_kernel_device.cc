@@ -83,10 +83,10 @@ class VulkanKernelDevice : public gpu::KernelDevice {
     device_.emplace(
         Device::Create(devices[index], UseIntegerDot(devices[index])));
     for (int k = 0; k < gpu::kNumKernels; ++k) {
-      const Module& m = k == static_cast<int>(Kernel::kMatchScan) &&
-                                device_->integer_dot_product()
-                            ? M(kMatchScanDot4Spv, 4)
-                            : kModules[k];
+      const Module m = k == static_cast<int>(Kernel::kMatchScan) &&
+                               device_->integer_dot_product()
+                           ? M(kMatchScanDot4Spv, 4)
+                           : kModules[k];
       try {
         pipelines_.push_back(ComputePipeline::Create(*device_, m.words, m.bytes,
                                                      m.buffers, 128, {},
