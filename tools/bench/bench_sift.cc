@@ -71,7 +71,7 @@ struct ProbeParams {
   sift_probe_PARAMS
 };
 
-// Seconds of the last `kernel` dispatches, run twice (the first warms up).
+// Seconds of one `kernel` dispatch, run twice (the first warms up).
 template <typename Params>
 double TimeKernel(gpu::KernelDevice& device, gpu::Kernel kernel,
                   std::initializer_list<gpu::KernelDevice::BufferId> buffers,
