@@ -89,19 +89,18 @@ OBSFM_KERNEL(sift_crop) {
 // one vector load inside the plane. GLSL loads floats one by one anyway,
 // so always the clamped columns: one path, which CPU drivers running
 // invocations as SIMD lanes would otherwise take both sides of.
-#if defined(OBSFM_GLSL)
-#define OBSFM_BLUR_ROW(r)                                           \
-  OBSFM_MAKE_FLOAT4(src[base + OBSFM_BLUR_CLAMP(r) * p.width + xa], \
+#define OBSFM_BLUR_CLAMPED_ROW(r)                                   \
+  OBSFM_MAKE_FLOAT4(src[base + OBSFM_BLUR_CLAMP(r) * p.width + x0], \
                     src[base + OBSFM_BLUR_CLAMP(r) * p.width + xb], \
                     src[base + OBSFM_BLUR_CLAMP(r) * p.width + xc], \
                     src[base + OBSFM_BLUR_CLAMP(r) * p.width + xd])
+#if defined(OBSFM_GLSL)
+#define OBSFM_BLUR_ROW(r) OBSFM_BLUR_CLAMPED_ROW(r)
 #else
-#define OBSFM_BLUR_ROW(r)                                                    \
-  (whole ? OBSFM_LOAD4(src, base + OBSFM_BLUR_CLAMP(r) * p.width + x0)       \
-         : OBSFM_MAKE_FLOAT4(src[base + OBSFM_BLUR_CLAMP(r) * p.width + xa], \
-                             src[base + OBSFM_BLUR_CLAMP(r) * p.width + xb], \
-                             src[base + OBSFM_BLUR_CLAMP(r) * p.width + xc], \
-                             src[base + OBSFM_BLUR_CLAMP(r) * p.width + xd]))
+#define OBSFM_BLUR_ROW(r)                                            \
+  (x0 + 3 < p.width                                                  \
+       ? OBSFM_LOAD4(src, base + OBSFM_BLUR_CLAMP(r) * p.width + x0) \
+       : OBSFM_BLUR_CLAMPED_ROW(r))
 #endif
 #define OBSFM_BLUR_CLAMP(r) \
   ((r) < 0 ? 0 : ((r) > p.height - 1 ? p.height - 1 : (r)))
@@ -134,9 +133,7 @@ OBSFM_KERNEL(sift_blur) {
   const int y0 = 4 * (i / blocks_x);
   const int r = p.radius;
   const int base = p.src_offset;
-  const bool whole = x0 + 3 < p.width;
   const int last_x = p.width - 1;
-  const int xa = x0;
   const int xb = x0 + 1 < last_x ? x0 + 1 : last_x;
   const int xc = x0 + 2 < last_x ? x0 + 2 : last_x;
   const int xd = x0 + 3 < last_x ? x0 + 3 : last_x;
@@ -168,6 +165,7 @@ OBSFM_KERNEL(sift_blur) {
   OBSFM_BLUR_STORE(3, w)
 }
 #undef OBSFM_BLUR_ROW
+#undef OBSFM_BLUR_CLAMPED_ROW
 #undef OBSFM_BLUR_CLAMP
 #undef OBSFM_BLUR_STORE
 #endif

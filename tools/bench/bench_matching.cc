@@ -13,7 +13,6 @@
 // measured by a loop of independent multiply-adds in registers on one core,
 // times the threads.
 #include <fmt/format.h>
-#include <immintrin.h>
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>

@@ -71,19 +71,20 @@ struct ProbeParams {
   sift_probe_PARAMS
 };
 
-// Seconds of one `kernel` dispatch, run twice (the first warms up).
-template <typename Params>
-double TimeKernel(gpu::KernelDevice& device, gpu::Kernel kernel,
-                  std::initializer_list<gpu::KernelDevice::BufferId> buffers,
-                  const Params& params, size_t items,
-                  gpu::KernelDevice::BufferId wait_on) {
+// Seconds of one sift_probe dispatch of `function` over `items` (in, out,
+// and in again as its table), run twice: the first warms up.
+double TimeProbe(gpu::KernelDevice& device, int function, int items,
+                 gpu::KernelDevice::BufferId in,
+                 gpu::KernelDevice::BufferId out) {
+  const ProbeParams params{items, function};
   float sink = 0;
   for (int run = 0; run < 2; ++run) {
     device.ResetProfile();
-    device.Run(kernel, buffers, &params, sizeof(params), items);
-    device.Read(wait_on, &sink, sizeof(sink));
+    device.Run(gpu::Kernel::kSiftProbe, {in, out, in}, &params, sizeof(params),
+               items);
+    device.Read(out, &sink, sizeof(sink));
   }
-  return device.kernel_seconds()[static_cast<int>(kernel)];
+  return device.kernel_seconds()[static_cast<int>(gpu::Kernel::kSiftProbe)];
 }
 
 // Bytes read and written a second by memcpy of 256 MiB, the best of three.
@@ -117,9 +118,7 @@ DevicePeaks MeasurePeaks(gpu::KernelDevice& device, double cpu_flops) {
     const auto values = device.Create(sizeof(in));
     device.Write(values, in, sizeof(in));
     const auto out = device.Create(kItems * sizeof(float));
-    const double s =
-        TimeKernel(device, gpu::Kernel::kSiftProbe, {values, out, values},
-                   ProbeParams{kItems, 8}, kItems, out);
+    const double s = TimeProbe(device, 8, kItems, values, out);
     if (s > 0) peaks.flops = 64.0 * kSteps * kItems / s;
     peaks.flops_from = "the device's fma loop";
     device.Release(values);
@@ -127,9 +126,7 @@ DevicePeaks MeasurePeaks(gpu::KernelDevice& device, double cpu_flops) {
     constexpr int kVectors = 1 << 23;  // 128 MiB: what every device binds
     const size_t bytes = 16 * static_cast<size_t>(kVectors);
     const auto src = device.Create(bytes), dst = device.Create(bytes);
-    const double copy =
-        TimeKernel(device, gpu::Kernel::kSiftProbe, {src, dst, src},
-                   ProbeParams{kVectors, 9}, kVectors, dst);
+    const double copy = TimeProbe(device, 9, kVectors, src, dst);
     if (copy > 0) peaks.bytes = 2.0 * bytes / copy;
     peaks.bytes_from = "the device's copy kernel";
     device.Release(src);

@@ -233,10 +233,11 @@ TEST(VlfeatDense, QuantiserGivesTheKernelsBytes) {
       std::vector<float> copy = d;
       uint words[OBSFM_SIFT_DESCRIPTOR_WORDS];
       obsfm_sift_quantize(copy.data(), root, words);
+      const SiftDescriptorBytes expected = UnpackSiftDescriptor(words);
       uint8_t bytes[128];
       QuantizeDescriptor(d.data(), root, bytes);
       for (int k = 0; k < 128; ++k) {
-        ASSERT_EQ(bytes[k], static_cast<uint8_t>(words[k / 4] >> (8 * (k % 4))))
+        ASSERT_EQ(bytes[k], expected[k])
             << "byte " << k << (root ? " RootSIFT" : " L2");
         ++compared;
       }
