@@ -1,5 +1,7 @@
 #include "host/vulkan/vulkan_kernel_device.h"
 
+#include <spdlog/spdlog.h>
+
 #include <cstdlib>
 #include <optional>
 #include <stdexcept>
@@ -55,12 +57,19 @@ const Module kModules[gpu::kNumKernels] = {
     M(kMatchScanSpv, 4)};
 
 // Whether the matching kernel takes OpUDot: OBSFM_VK_INTEGER_DOT=1 wherever
-// the device has it (the tests, on emulating drivers), 0 never; unset,
-// where the device runs it in hardware.
+// the device has it (the tests, on emulating drivers), 0 never; unset (or
+// another value, with a warning), where the device runs it in hardware.
 bool UseIntegerDot(const PhysicalDeviceInfo& info) {
-  const char* flag = std::getenv("OBSFM_VK_INTEGER_DOT");
-  if (flag && std::string(flag) == "0") return false;
-  if (flag && std::string(flag) == "1") return info.integer_dot_product;
+  const char* env = std::getenv("OBSFM_VK_INTEGER_DOT");
+  const std::string flag = env ? env : "";
+  if (flag == "0") return false;
+  if (flag == "1") return info.integer_dot_product;
+  if (!flag.empty()) {
+    spdlog::warn(
+        "OBSFM_VK_INTEGER_DOT={} is neither 0 nor 1; the integer dot product "
+        "is used where {} accelerates it",
+        flag, info.name);
+  }
   return info.integer_dot_accelerated;
 }
 
