@@ -279,22 +279,31 @@ void StitchNextBase(const VlSiftFilt* sift, const SiftTile& t, int s_best,
   }
 }
 
-// Octaves in tiles of `tile_size` octave pixels plus a margin wide enough
-// that every kept value equals the whole-image one. COLMAP keeps whole DoG
-// levels from the coarsest down until max_num_features detections are
-// passed, so finer octaves past that point are never needed: first every
-// octave's base, finest first (each tile blurred up to the level the next
-// base samples), then detection from the coarsest octave down, stopping
-// after the octave that passes the budget (as the GPU path does). The same
-// features as detecting everything; on a 3200 x 2400 image the upsampled
-// octave is then never searched or described. Peak memory is one tile's
-// scale space plus the octaves' bases.
-void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
-                 SiftFeatureCollector* collector) {
+// Detects in tile t of `octave`, just built in `sift`, what lies in its core.
+void CollectTile(VlSiftFilt* sift, const SiftOctave& octave, const SiftTile& t,
+                 const SiftExtractionOptions& options,
+                 std::vector<SiftDetection>* out) {
+  TileFrame frame;
+  frame.octave_x0 = t.rx0;
+  frame.octave_y0 = t.ry0;
+  frame.octave_scale = octave.scale();
+  frame.core_x0 = t.core_x0();
+  frame.core_y0 = t.core_y0();
+  frame.core_x1 = t.core_x1();
+  frame.core_y1 = t.core_y1();
+  CollectOctave(sift, frame, options, out);
+}
+
+// First every octave's base, finest first (each tile blurred up to the level
+// the next base samples), then detection from the coarsest octave down,
+// stopping after the octave that passes the budget. True when the finest
+// octave was reached.
+bool DetectCoarsestFirst(const cv::Mat& image,
+                         const std::vector<SiftOctave>& octaves,
+                         const SiftExtractionOptions& options,
+                         TileFilter* filter,
+                         std::vector<std::vector<SiftDetection>>* detections) {
   const int s_best = options.octave_resolution - 1;  // min(s_min + S, s_max)
-  static thread_local TileFilter filter;
-  const std::vector<SiftOctave> octaves =
-      PlanSiftOctaves(image.cols, image.rows, options, true);
   const int n = static_cast<int>(octaves.size());
   std::vector<cv::Mat> bases(n);  // level s_min; empty for the first octave
   for (int o = 0; o + 1 < n; ++o) {
@@ -302,31 +311,87 @@ void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
     bases[o + 1].create(octave.height >> 1, octave.width >> 1, CV_32F);
     for (const SiftTile& t : octave.tiles) {
       const VlSiftFilt* sift =
-          BuildTile(image, bases[o], octave, t, options, s_best, &filter);
+          BuildTile(image, bases[o], octave, t, options, s_best, filter);
       if (sift) StitchNextBase(sift, t, s_best, &bases[o + 1]);
     }
   }
-  std::vector<std::vector<SiftDetection>> detections(n);
   size_t detected = 0;
   for (int o = n - 1; o >= 0; --o) {
+    for (const SiftTile& t : octaves[o].tiles) {
+      VlSiftFilt* sift =
+          BuildTile(image, bases[o], octaves[o], t, options, INT_MAX, filter);
+      if (sift) CollectTile(sift, octaves[o], t, options, &(*detections)[o]);
+    }
+    detected += (*detections)[o].size();
+    if (detected > static_cast<size_t>(options.max_num_features)) {
+      return o == 0;
+    }
+  }
+  return true;
+}
+
+// The same features in one pass, finest octave first: each tile is built
+// once, its level s_best stitched into the next base and its keypoints
+// detected; then the octaves that coarsest-first detection would not have
+// reached are dropped. Faster where the finest octave is needed, slower
+// where it is not. True when it was.
+bool DetectFinestFirst(const cv::Mat& image,
+                       const std::vector<SiftOctave>& octaves,
+                       const SiftExtractionOptions& options, TileFilter* filter,
+                       std::vector<std::vector<SiftDetection>>* detections) {
+  const int s_best = options.octave_resolution - 1;
+  const int n = static_cast<int>(octaves.size());
+  cv::Mat base, next;
+  for (int o = 0; o < n; ++o) {
     const SiftOctave& octave = octaves[o];
+    if (o + 1 < n) next.create(octave.height >> 1, octave.width >> 1, CV_32F);
     for (const SiftTile& t : octave.tiles) {
       VlSiftFilt* sift =
-          BuildTile(image, bases[o], octave, t, options, INT_MAX, &filter);
+          BuildTile(image, base, octave, t, options, INT_MAX, filter);
       if (!sift) continue;
-      TileFrame frame;
-      frame.octave_x0 = t.rx0;
-      frame.octave_y0 = t.ry0;
-      frame.octave_scale = octave.scale();
-      frame.core_x0 = t.core_x0();
-      frame.core_y0 = t.core_y0();
-      frame.core_x1 = t.core_x1();
-      frame.core_y1 = t.core_y1();
-      CollectOctave(sift, frame, options, &detections[o]);
+      if (o + 1 < n) StitchNextBase(sift, t, s_best, &next);
+      CollectTile(sift, octave, t, options, &(*detections)[o]);
     }
-    detected += detections[o].size();
+    std::swap(base, next);
+  }
+  size_t detected = 0;
+  int o = n - 1;
+  for (; o > 0; --o) {
+    detected += (*detections)[o].size();
     if (detected > static_cast<size_t>(options.max_num_features)) break;
   }
+  for (int finer = o - 1; finer >= 0; --finer) (*detections)[finer].clear();
+  return o == 0;
+}
+
+// Octaves in tiles of `tile_size` octave pixels plus a margin wide enough
+// that every kept value equals the whole-image one. COLMAP keeps whole DoG
+// levels from the coarsest down until max_num_features detections are
+// passed, so finer octaves past that point are never needed (as the GPU
+// path does): on a 3200 x 2400 image the upsampled octave is then never
+// searched or described. Whether the finest octave is needed is guessed
+// from the thread's last image of the same size, which chooses the order
+// (DetectCoarsestFirst or DetectFinestFirst): the features are the same
+// either way. Peak memory is one tile's scale space plus the octaves'
+// bases.
+void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
+                 SiftFeatureCollector* collector) {
+  static thread_local TileFilter filter;
+  struct LastImage {
+    int width = 0, height = 0;
+    bool finest_needed = false;
+  };
+  static thread_local LastImage last;
+  const std::vector<SiftOctave> octaves =
+      PlanSiftOctaves(image.cols, image.rows, options, true);
+  std::vector<std::vector<SiftDetection>> detections(octaves.size());
+  const bool finest_first = last.finest_needed && last.width == image.cols &&
+                            last.height == image.rows;
+  const bool finest_needed =
+      finest_first
+          ? DetectFinestFirst(image, octaves, options, &filter, &detections)
+          : DetectCoarsestFirst(image, octaves, options, &filter, &detections);
+  last = {image.cols, image.rows, finest_needed};
   for (auto& octave : detections) collector->AddOctave(&octave);
 }
 
@@ -429,27 +494,61 @@ std::unique_ptr<FeatureExtractor> FeatureExtractor::Create(
       });
 }
 
+namespace {
+
+// The size an image of `original` size is detected at (max_image_size).
+cv::Size DetectionSize(cv::Size original, int max_image_size) {
+  const int max_side = std::max(original.width, original.height);
+  if (max_side <= max_image_size) return original;
+  const double factor = static_cast<double>(max_image_size) / max_side;
+  return {std::max(1, static_cast<int>(std::round(original.width * factor))),
+          std::max(1, static_cast<int>(std::round(original.height * factor)))};
+}
+
+}  // namespace
+
+int FeatureExtractor::DecodeReduction(cv::Size original) const {
+  // A side decoded at 1 / r is ceil(side / r) >= side / r, and the detection
+  // size rounds side * max_image_size / max_side: no larger while
+  // r <= max_side / max_image_size.
+  const int max_side = std::max(original.width, original.height);
+  int reduction = 1;
+  while (reduction < 8 &&
+         int64_t{2} * reduction * options_.max_image_size <= max_side) {
+    reduction *= 2;
+  }
+  return reduction;
+}
+
 ComputeBackend FeatureExtractor::Extract(
     const cv::Mat& gray, FeatureKeypoints* keypoints,
+    FeatureDescriptors* descriptors) const {
+  return Extract(gray, gray.size(), keypoints, descriptors);
+}
+
+ComputeBackend FeatureExtractor::Extract(
+    const cv::Mat& gray, cv::Size original, FeatureKeypoints* keypoints,
     FeatureDescriptors* descriptors) const {
   if (gray.type() != CV_8UC1) {
     throw std::invalid_argument("FeatureExtractor needs an 8-bit grey image");
   }
-  const int max_side = std::max(gray.cols, gray.rows);
-  if (max_side <= options_.max_image_size) {
+  const cv::Size size = DetectionSize(original, options_.max_image_size);
+  if (gray.cols < size.width || gray.rows < size.height) {
+    throw std::invalid_argument(
+        "FeatureExtractor: the decoded image is smaller than the detection "
+        "size");
+  }
+  if (size == original && gray.size() == original) {
     return Detect(gray, keypoints, descriptors);
   }
-  const double factor = static_cast<double>(options_.max_image_size) / max_side;
-  const int width =
-      std::max(1, static_cast<int>(std::round(gray.cols * factor)));
-  const int height =
-      std::max(1, static_cast<int>(std::round(gray.rows * factor)));
-  cv::Mat small;
-  cv::resize(gray, small, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  cv::Mat small = gray;
+  if (gray.size() != size) {
+    cv::resize(gray, small, size, 0, 0, cv::INTER_AREA);
+  }
   const ComputeBackend backend = Detect(small, keypoints, descriptors);
   // Back to original pixels (corner-origin convention: plain scaling).
-  const float sx = static_cast<float>(gray.cols) / width;
-  const float sy = static_cast<float>(gray.rows) / height;
+  const float sx = static_cast<float>(original.width) / size.width;
+  const float sy = static_cast<float>(original.height) / size.height;
   for (FeatureKeypoint& k : *keypoints) {
     k.x *= sx;
     k.y *= sy;
@@ -461,9 +560,10 @@ ComputeBackend FeatureExtractor::Extract(
   return backend;
 }
 
-cv::Mat ReadGreyImage(const std::string& path,
-                      const ImageReadOptions& options) {
-  const cv::Mat color = ReadImageFile(path, cv::IMREAD_COLOR, options);
+cv::Mat ReadGreyImage(const std::string& path, const ImageReadOptions& options,
+                      int reduction, ImageFileInfo* stored) {
+  const cv::Mat color =
+      ReadImageFileReduced(path, cv::IMREAD_COLOR, reduction, options, stored);
   // Rec. 709 luma, rounded, as FreeImage (and so COLMAP) converts.
   cv::Mat grey(color.size(), CV_8UC1);
   for (int y = 0; y < color.rows; ++y) {
@@ -476,6 +576,11 @@ cv::Mat ReadGreyImage(const std::string& path,
     }
   }
   return grey;
+}
+
+cv::Mat ReadGreyImage(const std::string& path,
+                      const ImageReadOptions& options) {
+  return ReadGreyImage(path, options, 1, nullptr);
 }
 
 }  // namespace obsfm

@@ -64,6 +64,17 @@ class FeatureExtractor {
   // them: backend(), or kCpu where a GPU backend fell back for this image.
   ComputeBackend Extract(const cv::Mat& gray, FeatureKeypoints* keypoints,
                          FeatureDescriptors* descriptors) const;
+  // The same for an image of `original` size given as `gray`, a smaller
+  // decode of it no smaller than the detection size (DecodeReduction):
+  // keypoints in the original's pixels.
+  ComputeBackend Extract(const cv::Mat& gray, cv::Size original,
+                         FeatureKeypoints* keypoints,
+                         FeatureDescriptors* descriptors) const;
+
+  // The largest reduction (1, 2, 4 or 8) at which an image of `original`
+  // size can be decoded and still be downsampled, never upsampled, to the
+  // detection size.
+  int DecodeReduction(cv::Size original) const;
 
  protected:
   explicit FeatureExtractor(const SiftExtractionOptions& options)
@@ -98,5 +109,9 @@ size_t EstimateSiftBytes(int width, int height,
 // ReadImageFile: the pixel limit, truncation).
 cv::Mat ReadGreyImage(const std::string& path,
                       const ImageReadOptions& options = {});
+// The same from a decode at 1 / reduction of the file's size where it is a
+// JPEG (ReadImageFileReduced); `stored` gets the file's size.
+cv::Mat ReadGreyImage(const std::string& path, const ImageReadOptions& options,
+                      int reduction, ImageFileInfo* stored);
 
 }  // namespace obsfm

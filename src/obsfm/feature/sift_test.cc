@@ -97,6 +97,76 @@ TEST(Sift, DownsampledDetectionIsScaledBack) {
   EXPECT_GT(max_x, 500.0f);  // original pixels, not the 320-wide copy
 }
 
+// An image larger than twice the detection size is decoded reduced and
+// detected at the size of the whole decode, its keypoints in the file's
+// pixels: most where the whole decode puts them (the decoder's low-pass is
+// sharper than the area resize, and finds more of the finest keypoints).
+TEST(Sift, ReducedDecodeDetectsAtTheSameSizeInTheFilesPixels) {
+  SiftExtractionOptions options;
+  options.max_image_size = 300;
+  const auto extractor = FeatureExtractor::Create(options);
+  EXPECT_EQ(extractor->DecodeReduction({640, 360}), 2);
+  EXPECT_EQ(extractor->DecodeReduction({599, 360}), 1);
+  EXPECT_EQ(extractor->DecodeReduction({1200, 300}), 4);
+  EXPECT_EQ(extractor->DecodeReduction({100000, 300}), 8);
+  ImageFileInfo stored;
+  const cv::Mat half = ReadGreyImage(kImage, {}, 2, &stored);
+  ASSERT_EQ(half.cols, 320);
+  Features reduced;
+  extractor->Extract(half, {stored.width, stored.height}, &reduced.keypoints,
+                     &reduced.descriptors);
+  const Features whole = Extract(ReadGreyImage(kImage), options);
+  ASSERT_GT(whole.keypoints.size(), 200u);
+  EXPECT_NEAR(static_cast<double>(reduced.keypoints.size()),
+              static_cast<double>(whole.keypoints.size()),
+              0.25 * whole.keypoints.size());
+  size_t near = 0;
+  for (const FeatureKeypoint& k : reduced.keypoints) {
+    for (const FeatureKeypoint& w : whole.keypoints) {
+      if (std::hypot(k.x - w.x, k.y - w.y) < 1.0) {
+        ++near;
+        break;
+      }
+    }
+  }
+  EXPECT_GT(near, 0.6 * reduced.keypoints.size());
+  // A decode smaller than the detection size is refused.
+  const cv::Mat quarter = ReadGreyImage(kImage, {}, 4, &stored);
+  EXPECT_THROW(extractor->Extract(quarter, {stored.width, stored.height},
+                                  &reduced.keypoints, &reduced.descriptors),
+               std::invalid_argument);
+}
+
+// The order of the tiled octaves is guessed from the thread's last image of
+// the same size (finest first when its finest octave was needed); right and
+// wrong guesses give the features of coarsest-first detection exactly.
+TEST(Sift, EitherOctaveOrderGivesTheSameFeatures) {
+  const cv::Mat grey = ReadGreyImage(kImage);
+  SiftExtractionOptions all;
+  all.tile_size = 256;
+  SiftExtractionOptions few = all;
+  few.max_num_features = 300;
+  Extract(grey(cv::Rect(0, 0, 400, 300)).clone(), all);  // another size
+  const Features few_coarsest_first = Extract(grey, few);
+  const Features all_coarsest_first = Extract(grey, all);  // few: not needed
+  const Features all_finest_first = Extract(grey, all);    // guessed right
+  const Features few_finest_first = Extract(grey, few);    // guessed wrong
+  ASSERT_LT(few_coarsest_first.keypoints.size(),
+            all_coarsest_first.keypoints.size() / 2);
+  for (const auto& [a, b] :
+       {std::make_pair(&all_coarsest_first, &all_finest_first),
+        std::make_pair(&few_coarsest_first, &few_finest_first)}) {
+    ASSERT_EQ(a->keypoints.size(), b->keypoints.size());
+    for (size_t i = 0; i < a->keypoints.size(); ++i) {
+      ASSERT_EQ(a->keypoints[i].x, b->keypoints[i].x) << i;
+      ASSERT_EQ(a->keypoints[i].y, b->keypoints[i].y) << i;
+      ASSERT_EQ(a->keypoints[i].a11, b->keypoints[i].a11) << i;
+      ASSERT_EQ(a->keypoints[i].a21, b->keypoints[i].a21) << i;
+    }
+    EXPECT_TRUE(a->descriptors == b->descriptors);
+  }
+}
+
 TEST(Sift, TileMarginCoversVlfeatsReach) {
   // S = 3: blur radii 5 (base) + 5 + 7 + 8 + 10 + 13 = 48 to the top level;
   // the descriptor at sigma 2.016 * 2^(3.5/3) = 4.53 reaches 48 px beyond

@@ -227,27 +227,63 @@ ImageFileInfo InspectImageFile(const std::string& path,
   return Inspect(path, file.bytes(), options);
 }
 
-cv::Mat ReadImageFile(const std::string& path, int imread_flags,
-                      const ImageReadOptions& options) {
+namespace {
+
+// OpenCV's flag that has its JPEG decoder scale by 1 / reduction.
+int ReducedDecodeFlag(int reduction) {
+  switch (reduction) {
+    case 1:
+      return 0;
+    case 2:
+      return cv::IMREAD_REDUCED_GRAYSCALE_2;
+    case 4:
+      return cv::IMREAD_REDUCED_GRAYSCALE_4;
+    case 8:
+      return cv::IMREAD_REDUCED_GRAYSCALE_8;
+  }
+  throw std::invalid_argument("reduction must be 1, 2, 4 or 8");
+}
+
+}  // namespace
+
+cv::Mat ReadImageFileReduced(const std::string& path, int imread_flags,
+                             int reduction, const ImageReadOptions& options,
+                             ImageFileInfo* stored) {
+  const int reduced_flag = ReducedDecodeFlag(reduction);
   const std::string bytes = ReadFileBytes(path);
   const ImageFileInfo info = Inspect(path, bytes, options);
+  if (stored) *stored = info;
+  // Only the JPEG decoder scales itself; OpenCV would decimate the others.
+  if (!IsJpeg(bytes)) reduction = 1;
+  const int flags = imread_flags | cv::IMREAD_IGNORE_ORIENTATION |
+                    (reduction > 1 ? reduced_flag : 0);
   cv::Mat pixels;
   try {
     const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1,
                          const_cast<char*>(bytes.data()));
-    pixels = cv::imdecode(buffer, imread_flags | cv::IMREAD_IGNORE_ORIENTATION);
+    pixels = cv::imdecode(buffer, flags);
   } catch (const cv::Exception& e) {
     throw InputError(path, 0, "cannot decode it: " + e.msg);
   }
   if (pixels.empty()) throw InputError(path, 0, "cannot decode it");
-  if (pixels.cols != info.width || pixels.rows != info.height) {
+  const int width = (info.width + reduction - 1) / reduction;
+  const int height = (info.height + reduction - 1) / reduction;
+  if (pixels.cols != width || pixels.rows != height) {
     throw InputError(
         path, 0,
         fmt::format("decodes to {} x {} pixels, its header says "
-                    "{} x {}",
-                    pixels.cols, pixels.rows, info.width, info.height));
+                    "{} x {}{}",
+                    pixels.cols, pixels.rows, info.width, info.height,
+                    reduction > 1 ? fmt::format(" (1 / {}: {} x {})", reduction,
+                                                width, height)
+                                  : ""));
   }
   return pixels;
+}
+
+cv::Mat ReadImageFile(const std::string& path, int imread_flags,
+                      const ImageReadOptions& options) {
+  return ReadImageFileReduced(path, imread_flags, 1, options, nullptr);
 }
 
 }  // namespace obsfm

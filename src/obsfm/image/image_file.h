@@ -39,6 +39,15 @@ ImageFileInfo InspectImageFile(const std::string& path,
 cv::Mat ReadImageFile(const std::string& path, int imread_flags,
                       const ImageReadOptions& options = {});
 
+// ReadImageFile of a JPEG at 1 / `reduction` of its stored size (1, 2, 4 or
+// 8; each side rounded up), which the decoder does in its inverse DCT from
+// the low frequencies alone, several times faster than decoding every pixel
+// and then resizing. Other formats are decoded whole, as no decoder of
+// theirs reduces without aliasing. `stored` gets the header's size.
+cv::Mat ReadImageFileReduced(const std::string& path, int imread_flags,
+                             int reduction, const ImageReadOptions& options,
+                             ImageFileInfo* stored);
+
 // What tells one image file from another under the same name, cheaply:
 // its size and a hash of its first 256 KB (the EXIF with time and GPS) and
 // last 64 KB. Throws InputError naming the file when it cannot be read.

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "obsfm/testing/test_dir.h"
 #include "obsfm/util/error.h"
@@ -62,6 +65,48 @@ TEST(ImageFile, SizeFromTheHeaderAndPixelsOfWholeFiles) {
       EXPECT_EQ(cv::norm(read, image, cv::NORM_INF), 0) << ext;
     }
   }
+}
+
+// A JPEG is decoded at 1 / 2, 1 / 4 and 1 / 8 of its size (each side rounded
+// up), a low-passed copy of the whole decode; other formats whole.
+TEST(ImageFile, JpegsAreDecodedReducedAndOtherFormatsWhole) {
+  ScopedTestDir dir;
+  cv::Mat smooth(357, 637, CV_8UC3);
+  for (int y = 0; y < smooth.rows; ++y) {
+    for (int x = 0; x < smooth.cols; ++x) {
+      smooth.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<uchar>(128 + 100 * std::sin(x / 40.0)),
+                    static_cast<uchar>(128 + 100 * std::cos(y / 30.0)),
+                    static_cast<uchar>((x + y) / 4));
+    }
+  }
+  const std::string jpeg = Write(dir.path() / "a.jpg", Encoded(smooth, ".jpg"));
+  const cv::Mat whole = ReadImageFile(jpeg, cv::IMREAD_COLOR);
+  for (const int reduction : {1, 2, 4, 8}) {
+    ImageFileInfo stored;
+    const cv::Mat reduced =
+        ReadImageFileReduced(jpeg, cv::IMREAD_COLOR, reduction, {}, &stored);
+    EXPECT_EQ(stored.width, 637);
+    EXPECT_EQ(stored.height, 357);
+    ASSERT_EQ(reduced.cols, (637 + reduction - 1) / reduction) << reduction;
+    ASSERT_EQ(reduced.rows, (357 + reduction - 1) / reduction) << reduction;
+    // Against the whole decode resized by area, away from the edge blocks.
+    cv::Mat area;
+    cv::resize(whole, area, reduced.size(), 0, 0, cv::INTER_AREA);
+    const cv::Rect inner(2, 2, reduced.cols - 4, reduced.rows - 4);
+    EXPECT_LT(cv::norm(reduced(inner), area(inner), cv::NORM_L1) /
+                  (inner.area() * 3.0),
+              3.0)
+        << reduction;
+  }
+  const std::string png = Write(dir.path() / "a.png", Encoded(smooth, ".png"));
+  ImageFileInfo stored;
+  const cv::Mat read =
+      ReadImageFileReduced(png, cv::IMREAD_COLOR, 4, {}, &stored);
+  EXPECT_EQ(read.cols, 637);
+  EXPECT_EQ(cv::norm(read, smooth, cv::NORM_INF), 0);
+  EXPECT_THROW(ReadImageFileReduced(jpeg, cv::IMREAD_COLOR, 3, {}, &stored),
+               std::invalid_argument);
 }
 
 // A JPEG that declares 30000 x 30000 pixels (3.6 GB decoded) is refused
