@@ -24,6 +24,7 @@
 #include "obsfm/util/string_util.h"
 #include "obsfm/util/text_file.h"
 #include "obsfm/util/timer.h"
+#include "obsfm/util/work_queue.h"
 
 namespace fs = std::filesystem;
 
@@ -81,33 +82,48 @@ void ExportInCrs(const Reconstruction& rec, const Eigen::Vector2d& origin,
   WriteFileAtomically((folder / "points.ply").string(), ply);
 }
 
-// Mean colour of each point's observations; the images that could not be
-// read are added to `unread` (their observations give no colour).
-void ColourPoints(const std::string& folder, Reconstruction* rec,
-                  std::set<std::string>* unread) {
-  // Per point: the sum of its observations' colours and how many.
+// The reduction at which an image of `max_side` pixels is read for colours:
+// its long side still 1000 px or more, each colour the mean of a few pixels.
+int ColourReduction(int max_side) {
+  int reduction = 1;
+  while (reduction < 8 && max_side / (2 * reduction) >= 1000) reduction *= 2;
+  return reduction;
+}
+
+// Mean colour of each point's observations, the images read in parallel;
+// the images that could not be read are added to `unread` (their
+// observations give no colour).
+void ColourPoints(const std::string& folder, int num_threads,
+                  Reconstruction* rec, std::set<std::string>* unread) {
+  // Per point: the sum of its observations' colours (whole numbers: exact
+  // in any order) and how many.
   struct ColourSum {
     Eigen::Vector3d rgb = Eigen::Vector3d::Zero();
     int count = 0;
   };
-  std::map<int64_t, ColourSum> sums;
-  for (const int64_t id : rec->RegisteredImageIds()) {
-    const SfmImage& image = rec->images.at(id);
-    if (!IsConfinedName(image.name)) {
-      unread->insert(image.name);  // never a path outside the folder
-      continue;
-    }
-    const fs::path path = fs::path(folder) / image.name;
+  struct ImageColours {
+    bool read = false;
+    std::vector<std::pair<int64_t, cv::Vec3b>> samples;
+  };
+  const std::vector<int64_t> ids = rec->RegisteredImageIds();
+  auto read = [&](size_t k) {
+    ImageColours out;
+    const SfmImage& image = rec->images.at(ids[k]);
+    if (!IsConfinedName(image.name)) return out;  // never outside the folder
+    const CameraIntrinsics& camera =
+        rec->cameras.at(image.camera_id).intrinsics;
     cv::Mat bgr;
     try {
-      bgr = ReadImageFile(path.string(), cv::IMREAD_COLOR);
+      const fs::path path = fs::path(folder) / image.name;
+      bgr = ReadImageFileReduced(
+          path.string(), cv::IMREAD_COLOR,
+          ColourReduction(std::max(camera.width, camera.height)), {}, nullptr);
     } catch (const InputError&) {
-      unread->insert(image.name);
-      continue;
+      return out;
     }
-    const CameraIntrinsics& k = rec->cameras.at(image.camera_id).intrinsics;
-    const double sx = double(bgr.cols) / k.width,
-                 sy = double(bgr.rows) / k.height;
+    out.read = true;
+    const double sx = double(bgr.cols) / camera.width,
+                 sy = double(bgr.rows) / camera.height;
     for (size_t i = 0; i < image.points2D.size(); ++i) {
       const int64_t pid = image.point3D_ids[i];
       if (pid < 0) continue;
@@ -115,12 +131,20 @@ void ColourPoints(const std::string& folder, Reconstruction* rec,
           std::clamp(int(image.points2D[i].x() * sx), 0, bgr.cols - 1);
       const int y =
           std::clamp(int(image.points2D[i].y() * sy), 0, bgr.rows - 1);
-      const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
+      out.samples.emplace_back(pid, bgr.at<cv::Vec3b>(y, x));
+    }
+    return out;
+  };
+  std::map<int64_t, ColourSum> sums;
+  auto add = [&](size_t k, ImageColours& colours) {
+    if (!colours.read) unread->insert(rec->images.at(ids[k]).name);
+    for (const auto& [pid, c] : colours.samples) {
       ColourSum& s = sums[pid];
       s.rgb += Eigen::Vector3d(c[2], c[1], c[0]);
       ++s.count;
     }
-  }
+  };
+  WorkQueue(num_threads).Run<ImageColours>(ids.size(), read, add);
   for (const auto& [pid, s] : sums) {
     const Eigen::Vector3d mean = s.rgb / s.count;
     for (int c = 0; c < 3; ++c) {
@@ -718,10 +742,12 @@ void AdjustWithControl(const MapInput& input, const MapStageOptions& options,
 }
 
 // Stage 5: the points' colours from the images, when they can be read.
-void ColourModels(const std::string& image_folder,
+void ColourModels(const std::string& image_folder, int num_threads,
                   std::vector<Reconstruction>* models, MapSummary* summary) {
   std::set<std::string> unread;
-  for (Reconstruction& m : *models) ColourPoints(image_folder, &m, &unread);
+  for (Reconstruction& m : *models) {
+    ColourPoints(image_folder, num_threads, &m, &unread);
+  }
   if (!unread.empty()) {
     summary->warnings.push_back(fmt::format(
         "{} of the oriented images could not be read from {} (e.g. {}): "
@@ -837,7 +863,7 @@ MapSummary MapDatabase(const MapInput& input, const MapStageOptions& options) {
   }
   Timer colour_timer;
   if (!input.image_folder.empty()) {
-    ColourModels(input.image_folder, &models, &summary);
+    ColourModels(input.image_folder, options.num_threads, &models, &summary);
   }
   stage("colours", colour_timer);
   Timer export_timer;
