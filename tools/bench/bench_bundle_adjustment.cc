@@ -40,6 +40,7 @@ void UseSolver(const std::string& solver, BundleAdjustmentOptions* options) {
   } else if (solver == "iterative") {
     options->max_images_dense = 0;
     options->max_images_sparse = 0;
+    options->max_mean_track_length_sparse = 0;
   } else if (solver != "auto") {
     throw std::invalid_argument("unknown solver " + solver);
   }

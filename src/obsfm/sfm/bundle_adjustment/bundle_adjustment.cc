@@ -823,9 +823,13 @@ class BundleAdjuster {
   void Solve() {
     ceres::Solver::Options solver;
     const size_t n = VariablePoseBlocks();
+    const double mean_track_length = static_cast<double>(summary_.residuals) /
+                                     std::max<size_t>(1, point_ids_.size());
     if (n <= static_cast<size_t>(options_.max_images_dense)) {
       solver.linear_solver_type = ceres::DENSE_SCHUR;
-    } else if (n <= static_cast<size_t>(options_.max_images_sparse)) {
+    } else if (SparseSolveAvailable() &&
+               (n <= static_cast<size_t>(options_.max_images_sparse) ||
+                mean_track_length <= options_.max_mean_track_length_sparse)) {
       solver.linear_solver_type = ceres::SPARSE_SCHUR;
     } else {
       // Implicit: conjugate gradients on the reduced camera system without
@@ -861,6 +865,13 @@ class BundleAdjuster {
       times.linear_solver_iterations += step.linear_solver_iterations;
     }
     summary_.converged = result.termination_type == ceres::CONVERGENCE;
+  }
+
+  static bool SparseSolveAvailable() {
+    return ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
+               ceres::SUITE_SPARSE) ||
+           ceres::IsSparseLinearAlgebraLibraryTypeAvailable(
+               ceres::EIGEN_SPARSE);
   }
 
   // The size of the reduced camera system, in poses: constant ones (a local

@@ -77,15 +77,19 @@ struct BundleAdjustmentOptions {
   // One more thread for every this many residuals, up to num_threads.
   int min_residuals_per_thread = 100000;
   // Linear solver by the variable poses: DENSE_SCHUR up to this many,
-  // SPARSE_SCHUR up to the next (by default none), ITERATIVE_SCHUR above
-  // (implicit Schur complement, Schur-Jacobi preconditioner). The explicit
-  // reduced camera system costs every point its track length squared in block
-  // products, and oblique blocks have long tracks: the iterative solver
-  // reaches the same RMSE in as many iterations at a fraction of the time
-  // (tools/bench/bench_bundle_adjustment.cc). Dense stays up to a
-  // few hundred images, where the direct solve is as fast and exact.
+  // SPARSE_SCHUR up to the next (by default none) or while the points' mean
+  // track length is at most max_mean_track_length_sparse, ITERATIVE_SCHUR
+  // above (implicit Schur complement, Schur-Jacobi preconditioner). The
+  // explicit reduced camera system costs every point its track length
+  // squared in block products: where tracks are long the iterative solver
+  // reaches the same RMSE in as many iterations at a fraction of the time,
+  // where they are short its conjugate gradients take a hundred steps an
+  // iteration and the sparse direct solve is several times faster
+  // (tools/bench/bench_bundle_adjustment.cc). Dense stays up to a few
+  // hundred images, where the direct solve is as fast and exact.
   int max_images_dense = 200;
   int max_images_sparse = 200;
+  double max_mean_track_length_sparse = 10.0;
 
   void Check() const;  // throws std::invalid_argument
 };

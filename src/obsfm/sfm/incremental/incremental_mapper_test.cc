@@ -125,6 +125,7 @@ void CheckIterativeSolverMatchesDense(const Reconstruction& mapped,
   dense_options.max_num_iterations = 50;
   BundleAdjustmentOptions iterative_options = dense_options;
   iterative_options.max_images_dense = iterative_options.max_images_sparse = 0;
+  iterative_options.max_mean_track_length_sparse = 0;
   Reconstruction dense = knocked(), iterative = knocked();
   const BundleAdjustmentSummary d = BundleAdjust(dense_options, config, &dense);
   const BundleAdjustmentSummary it =
