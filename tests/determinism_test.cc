@@ -99,7 +99,7 @@ TEST_F(Determinism, TwoRunsWriteTheSameModel) {
 }
 
 // One thread against two: the same images and numbers. (Adjustments of
-// 100 000 residuals or more run Ceres on several threads, which sums in
+// 2 000 000 residuals or more run Ceres on several threads, which sums in
 // another order; this block's are smaller, so it must agree bit for bit.)
 TEST_F(Determinism, OneThreadGivesTheModelOfTwo) {
   const CommandResult one = Run("one_thread", 1), two = RunOnce("first", 2);

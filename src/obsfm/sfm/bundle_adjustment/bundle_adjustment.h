@@ -75,7 +75,10 @@ struct BundleAdjustmentOptions {
   int max_num_iterations = 100;
   int num_threads = 0;  // 0: all cores
   // One more thread for every this many residuals, up to num_threads.
-  int min_residuals_per_thread = 100000;
+  // Ceres on several threads sums in another order each run (and on two
+  // cores gains nothing at a few hundred images), so below this a run's
+  // model is the same bytes every time.
+  int min_residuals_per_thread = 2000000;
   // Linear solver by the variable poses: DENSE_SCHUR up to this many,
   // SPARSE_SCHUR up to the next (by default none) or while the points' mean
   // track length is at most max_mean_track_length_sparse, ITERATIVE_SCHUR
