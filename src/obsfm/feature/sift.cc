@@ -508,16 +508,10 @@ cv::Size DetectionSize(cv::Size original, int max_image_size) {
 }  // namespace
 
 int FeatureExtractor::DecodeReduction(cv::Size original) const {
-  // A side decoded at 1 / r is ceil(side / r) >= side / r, and the detection
-  // size rounds side * max_image_size / max_side: no larger while
-  // r <= max_side / max_image_size.
-  const int max_side = std::max(original.width, original.height);
-  int reduction = 1;
-  while (reduction < 8 &&
-         int64_t{2} * reduction * options_.max_image_size <= max_side) {
-    reduction *= 2;
-  }
-  return reduction;
+  // The detection size rounds side * max_image_size / max_side, no more than
+  // the decoded side while that holds max_image_size on the long side.
+  return LargestDecodeReduction(std::max(original.width, original.height),
+                                options_.max_image_size);
 }
 
 ComputeBackend FeatureExtractor::Extract(

@@ -281,6 +281,15 @@ cv::Mat ReadImageFileReduced(const std::string& path, int imread_flags,
   return pixels;
 }
 
+int LargestDecodeReduction(int side, int at_least) {
+  // A side decoded at 1 / r is ceil(side / r) >= side / r.
+  int reduction = 1;
+  while (reduction < 8 && int64_t{2} * reduction * at_least <= side) {
+    reduction *= 2;
+  }
+  return reduction;
+}
+
 cv::Mat ReadImageFile(const std::string& path, int imread_flags,
                       const ImageReadOptions& options) {
   return ReadImageFileReduced(path, imread_flags, 1, options, nullptr);

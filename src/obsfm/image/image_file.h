@@ -48,6 +48,10 @@ cv::Mat ReadImageFileReduced(const std::string& path, int imread_flags,
                              int reduction, const ImageReadOptions& options,
                              ImageFileInfo* stored);
 
+// The largest reduction for ReadImageFileReduced (1, 2, 4 or 8) at which a
+// side of `side` pixels still decodes to `at_least` pixels or more.
+int LargestDecodeReduction(int side, int at_least);
+
 // What tells one image file from another under the same name, cheaply:
 // its size and a hash of its first 256 KB (the EXIF with time and GPS) and
 // last 64 KB. Throws InputError naming the file when it cannot be read.

@@ -109,6 +109,15 @@ TEST(ImageFile, JpegsAreDecodedReducedAndOtherFormatsWhole) {
                std::invalid_argument);
 }
 
+TEST(ImageFile, LargestDecodeReductionKeepsTheSideWanted) {
+  EXPECT_EQ(LargestDecodeReduction(4000, 1200), 2);  // 2000, not 1000
+  EXPECT_EQ(LargestDecodeReduction(4000, 1000), 4);  // exactly 1000
+  EXPECT_EQ(LargestDecodeReduction(3999, 1000), 2);
+  EXPECT_EQ(LargestDecodeReduction(4000, 3200), 1);
+  EXPECT_EQ(LargestDecodeReduction(100000, 300), 8);  // at most 8
+  EXPECT_EQ(LargestDecodeReduction(500, 1000), 1);
+}
+
 // A JPEG that declares 30000 x 30000 pixels (3.6 GB decoded) is refused
 // from its header, at once.
 TEST(ImageFile, ADecompressionBombIsRefusedBeforeDecoding) {

@@ -82,14 +82,6 @@ void ExportInCrs(const Reconstruction& rec, const Eigen::Vector2d& origin,
   WriteFileAtomically((folder / "points.ply").string(), ply);
 }
 
-// The reduction at which an image of `max_side` pixels is read for colours:
-// its long side still 1000 px or more, each colour the mean of a few pixels.
-int ColourReduction(int max_side) {
-  int reduction = 1;
-  while (reduction < 8 && max_side / (2 * reduction) >= 1000) reduction *= 2;
-  return reduction;
-}
-
 // Mean colour of each point's observations, the images read in parallel;
 // the images that could not be read are added to `unread` (their
 // observations give no colour).
@@ -115,9 +107,12 @@ void ColourPoints(const std::string& folder, int num_threads,
     cv::Mat bgr;
     try {
       const fs::path path = fs::path(folder) / image.name;
-      bgr = ReadImageFileReduced(
-          path.string(), cv::IMREAD_COLOR,
-          ColourReduction(std::max(camera.width, camera.height)), {}, nullptr);
+      // The long side still 1000 px or more: each colour the mean of a few
+      // pixels.
+      const int reduction =
+          LargestDecodeReduction(std::max(camera.width, camera.height), 1000);
+      bgr = ReadImageFileReduced(path.string(), cv::IMREAD_COLOR, reduction, {},
+                                 nullptr);
     } catch (const InputError&) {
       return out;
     }
