@@ -2,10 +2,10 @@
 //   obsfm_bench_sift IMAGE [--sizes 1000x750,2000x1500,3200x2400]
 // e.g. IMAGE = ../shared/data/brighton_beach/images/DJI_0018.JPG, resized
 // to each size. Rows: the CPU path on 1 thread, on all threads (3 images a
-// thread, seconds an image = wall / images), the same with VLFeat's own
-// loops (and how many features are identical), OpenCV's SIFT (its own
-// threads), then each Vulkan and OpenCL device (lavapipe and PoCL on a
-// CPU-only machine) with its kernel profile, device bytes, and agreement
+// thread, seconds an image = wall / images, each after a warm-up image), the
+// same with VLFeat's own loops (and how many features are identical), OpenCV's
+// SIFT (its own threads), then each Vulkan and OpenCL device (lavapipe and PoCL
+// on a CPU-only machine) with its kernel profile, device bytes, and agreement
 // with the CPU path (features within 0.01 px); then the rates of the
 // kernels whose work is counted (blur GFLOP/s, bytes of the plane-wise
 // kernels) as shares of the device's fp32 peak and copy bandwidth
@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstring>
+#include <latch>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
@@ -172,18 +173,26 @@ void PrintProfile(const gpu::KernelDevice& device, const DevicePeaks& peaks) {
 }
 
 // Seconds an image of throughput, each thread extracting kImagesAThread
-// images in turn, as the extract stage's workers do.
+// images in turn after one that is not timed: the extract stage's workers
+// keep their scale-space buffers from one image to the next, so only a
+// worker's first image pays for allocating them.
 constexpr int kImagesAThread = 3;
 double SecondsAnImage(const FeatureExtractor& extractor, const cv::Mat& image,
                       int threads) {
-  Timer timer;
+  std::latch warm(threads), start(1);
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) {
     pool.emplace_back([&] {
       double unused;
+      Run(extractor, image, &unused);
+      warm.count_down();
+      start.wait();
       for (int i = 0; i < kImagesAThread; ++i) Run(extractor, image, &unused);
     });
   }
+  warm.wait();
+  Timer timer;
+  start.count_down();
   for (auto& t : pool) t.join();
   return timer.ElapsedSeconds() / (threads * kImagesAThread);
 }
@@ -209,6 +218,9 @@ int Main(int argc, char** argv) {
   bool vlfeat_rows = true;
   app.add_flag("!--no-vlfeat-loops", vlfeat_rows,
                "leave out the rows of VLFeat's own loops");
+  bool cpu_only = false;
+  app.add_flag("--cpu-only", cpu_only,
+               "only the CPU path's rows (for a profiler)");
   CLI11_PARSE(app, argc, argv);
   cv::Mat grey;
   try {
@@ -246,12 +258,14 @@ int Main(int argc, char** argv) {
     cv::resize(grey, image, size, 0, 0, cv::INTER_AREA);
     fmt::print("{}x{}:\n", size.width, size.height);
     double s = 0;
+    Run(*cpu, image, &s);  // warm-up: this thread's buffers
     const Features reference = Run(*cpu, image, &s);
     fmt::print("  cpu 1 thread         {:7.3f} s  {} features\n", s,
                reference.keypoints.size());
     fmt::print("  cpu {} threads        {:7.3f} s an image\n", threads,
                SecondsAnImage(*cpu, image, threads));
     if (vlfeat_rows) {
+      Run(*cpu_vlfeat, image, &s);  // warm-up
       const Features loops = Run(*cpu_vlfeat, image, &s);
       fmt::print(
           "  vlfeat loops 1 thread{:7.3f} s  {} features, {} identical "
@@ -260,6 +274,7 @@ int Main(int argc, char** argv) {
       fmt::print("  vlfeat loops {} threads{:6.3f} s an image\n", threads,
                  SecondsAnImage(*cpu_vlfeat, image, threads));
     }
+    if (cpu_only) continue;
     {
       const auto sift = cv::SIFT::create();
       std::vector<cv::KeyPoint> keypoints;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -55,16 +56,60 @@ struct TileFrame {
   double core_x0 = -1e300, core_y0 = -1e300, core_x1 = 1e300, core_y1 = 1e300;
 };
 
-// Detects in the octave VLFeat has just built and appends what lies in the
-// core, with orientations and descriptors, in VLFeat's order.
-void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
-                   const SiftExtractionOptions& options,
-                   std::vector<SiftDetection>* out) {
+void DetectKeypoints(VlSiftFilt* sift, const SiftExtractionOptions& options) {
   if (options.vectorized) {
     Detect(sift);
   } else {
     vl_sift_detect(sift);
   }
+}
+
+bool InCore(const VlSiftKeypoint& k, double xper, const TileFrame& frame) {
+  const double u = k.x / xper + frame.octave_x0;
+  const double v = k.y / xper + frame.octave_y0;
+  return u >= frame.core_x0 && u < frame.core_x1 && v >= frame.core_y0 &&
+         v < frame.core_y1;
+}
+
+// Detections a DoG level (VLFeat's `is`) in the core of the octave just
+// detected in `sift`, added to *counts.
+void CountCore(const VlSiftFilt* sift, const TileFrame& frame,
+               std::map<int, size_t>* counts) {
+  const VlSiftKeypoint* detected = vl_sift_get_keypoints(sift);
+  const double xper = std::pow(2.0, vl_sift_get_octave_index(sift));
+  for (int i = 0; i < vl_sift_get_nkeypoints(sift); ++i) {
+    if (InCore(detected[i], xper, frame)) ++(*counts)[detected[i].is];
+  }
+}
+
+// The finest level of an octave that SiftFeatureCollector::Finish keeps,
+// given `coarser` detections in the coarser octaves and the octave's own
+// counts a level: a level is kept while the detections coarser than it do
+// not pass the budget.
+int FinestKeptLevel(size_t coarser, const std::map<int, size_t>& counts,
+                    const SiftExtractionOptions& options) {
+  const size_t budget = static_cast<size_t>(options.max_num_features);
+  int finest = INT_MAX;
+  for (auto it = counts.rbegin(); it != counts.rend(); ++it) {
+    if (coarser > budget) break;
+    finest = it->first;
+    coarser += it->second;
+  }
+  return coarser > budget ? finest : INT_MIN;
+}
+
+// The DoG levels (VLFeat's `is`) [from, to) of an octave.
+struct LevelRange {
+  int from = INT_MIN, to = INT_MAX;
+  bool Contains(int level) const { return level >= from && level < to; }
+};
+
+// Appends what lies in the core of the octave VLFeat has just built and
+// detected, at the DoG levels `levels`, with orientations and descriptors,
+// in VLFeat's order.
+void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
+                   const SiftExtractionOptions& options, LevelRange levels,
+                   std::vector<SiftDetection>* out) {
   const VlSiftKeypoint* detected = vl_sift_get_keypoints(sift);
   const int count = vl_sift_get_nkeypoints(sift);
   const double xper = std::pow(2.0, vl_sift_get_octave_index(sift));
@@ -74,12 +119,9 @@ void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
   const size_t first = out->size();
   for (int i = 0; i < count; ++i) {
     const VlSiftKeypoint& k = detected[i];
+    if (!levels.Contains(k.is) || !InCore(k, xper, frame)) continue;
     const double u = k.x / xper + frame.octave_x0;
     const double v = k.y / xper + frame.octave_y0;
-    if (u < frame.core_x0 || u >= frame.core_x1 || v < frame.core_y0 ||
-        v >= frame.core_y1) {
-      continue;
-    }
     SiftDetection d;
     d.level = k.is;
     d.ix = k.ix + static_cast<int>(frame.octave_x0);
@@ -143,7 +185,8 @@ void DetectWhole(const cv::Mat& image, const SiftExtractionOptions& options,
     if (status != VL_ERR_OK) break;
     TileFrame frame;
     frame.octave_scale = std::pow(2.0, vl_sift_get_octave_index(sift.get()));
-    CollectOctave(sift.get(), frame, options, &detections);
+    DetectKeypoints(sift.get(), options);
+    CollectOctave(sift.get(), frame, options, {}, &detections);
     collector->AddOctave(&detections);
   }
 }
@@ -279,10 +322,7 @@ void StitchNextBase(const VlSiftFilt* sift, const SiftTile& t, int s_best,
   }
 }
 
-// Detects in tile t of `octave`, just built in `sift`, what lies in its core.
-void CollectTile(VlSiftFilt* sift, const SiftOctave& octave, const SiftTile& t,
-                 const SiftExtractionOptions& options,
-                 std::vector<SiftDetection>* out) {
+TileFrame FrameOf(const SiftOctave& octave, const SiftTile& t) {
   TileFrame frame;
   frame.octave_x0 = t.rx0;
   frame.octave_y0 = t.ry0;
@@ -291,18 +331,58 @@ void CollectTile(VlSiftFilt* sift, const SiftOctave& octave, const SiftTile& t,
   frame.core_y0 = t.core_y0();
   frame.core_x1 = t.core_x1();
   frame.core_y1 = t.core_y1();
-  CollectOctave(sift, frame, options, out);
+  return frame;
+}
+
+// The octave that passed the feature budget (an index into the plan; 0,
+// the finest, where none did; -1 not known) and its finest level kept.
+struct BudgetCut {
+  int octave = -1;
+  int level = INT_MIN;
+};
+
+// One octave's detection: its tiles built (from `base`, empty for the
+// first octave), detected and counted a level, with orientations and
+// descriptors for `levels`; level s_best stitched into `next` where given.
+void CollectTiles(const cv::Mat& image, const cv::Mat& base,
+                  const SiftOctave& octave, LevelRange levels,
+                  const SiftExtractionOptions& options, TileFilter* filter,
+                  std::vector<SiftDetection>* out,
+                  std::map<int, size_t>* counts, cv::Mat* next = nullptr) {
+  for (const SiftTile& t : octave.tiles) {
+    VlSiftFilt* sift =
+        BuildTile(image, base, octave, t, options, INT_MAX, filter);
+    if (!sift) continue;
+    if (next) StitchNextBase(sift, t, options.octave_resolution - 1, next);
+    DetectKeypoints(sift, options);
+    const TileFrame frame = FrameOf(octave, t);
+    if (counts) CountCore(sift, frame, counts);
+    CollectOctave(sift, frame, options, levels, out);
+  }
+}
+
+// Orientations and descriptors are given to an octave's levels from a
+// guess on: `from`, the finest level the thread's last image of this size
+// kept in it. Where the budget keeps finer levels (`kept`), their tiles are
+// built again to describe those: the features never depend on the guess.
+void DescribeMissedLevels(const cv::Mat& image, const cv::Mat& base,
+                          const SiftOctave& octave, int from, int kept,
+                          const SiftExtractionOptions& options,
+                          TileFilter* filter, std::vector<SiftDetection>* out) {
+  if (kept >= from) return;
+  CollectTiles(image, base, octave, {kept, from}, options, filter, out,
+               nullptr);
 }
 
 // First every octave's base, finest first (each tile blurred up to the level
 // the next base samples), then detection from the coarsest octave down,
-// stopping after the octave that passes the budget. True when the finest
-// octave was reached.
-bool DetectCoarsestFirst(const cv::Mat& image,
-                         const std::vector<SiftOctave>& octaves,
-                         const SiftExtractionOptions& options,
-                         TileFilter* filter,
-                         std::vector<std::vector<SiftDetection>>* detections) {
+// stopping after the octave that passes the budget. In it, levels are
+// described from the guess's level on (DescribeMissedLevels) or, in one
+// tile, from the level its counts keep.
+BudgetCut DetectCoarsestFirst(
+    const cv::Mat& image, const std::vector<SiftOctave>& octaves,
+    const SiftExtractionOptions& options, BudgetCut guess, TileFilter* filter,
+    std::vector<std::vector<SiftDetection>>* detections) {
   const int s_best = options.octave_resolution - 1;  // min(s_min + S, s_max)
   const int n = static_cast<int>(octaves.size());
   std::vector<cv::Mat> bases(n);  // level s_min; empty for the first octave
@@ -315,53 +395,73 @@ bool DetectCoarsestFirst(const cv::Mat& image,
       if (sift) StitchNextBase(sift, t, s_best, &bases[o + 1]);
     }
   }
+  const size_t budget = static_cast<size_t>(options.max_num_features);
   size_t detected = 0;
   for (int o = n - 1; o >= 0; --o) {
-    for (const SiftTile& t : octaves[o].tiles) {
+    std::vector<SiftDetection>* out = &(*detections)[o];
+    std::map<int, size_t> counts;
+    if (octaves[o].tiles.size() == 1) {
+      const SiftTile& t = octaves[o].tiles[0];
       VlSiftFilt* sift =
           BuildTile(image, bases[o], octaves[o], t, options, INT_MAX, filter);
-      if (sift) CollectTile(sift, octaves[o], t, options, &(*detections)[o]);
+      if (sift) {
+        DetectKeypoints(sift, options);
+        const TileFrame frame = FrameOf(octaves[o], t);
+        CountCore(sift, frame, &counts);
+        CollectOctave(sift, frame, options,
+                      {FinestKeptLevel(detected, counts, options)}, out);
+      }
+    } else {
+      const int from = o == guess.octave ? guess.level : INT_MIN;
+      CollectTiles(image, bases[o], octaves[o], {from}, options, filter, out,
+                   &counts);
+      DescribeMissedLevels(image, bases[o], octaves[o], from,
+                           FinestKeptLevel(detected, counts, options), options,
+                           filter, out);
     }
-    detected += (*detections)[o].size();
-    if (detected > static_cast<size_t>(options.max_num_features)) {
-      return o == 0;
-    }
+    const int kept = FinestKeptLevel(detected, counts, options);
+    for (const auto& [level, count] : counts) detected += count;
+    if (detected > budget) return {o, kept};
   }
-  return true;
+  return {0, INT_MIN};
 }
 
 // The same features in one pass, finest octave first: each tile is built
 // once, its level s_best stitched into the next base and its keypoints
-// detected; then the octaves that coarsest-first detection would not have
-// reached are dropped. Faster where the finest octave is needed, slower
-// where it is not. True when it was.
-bool DetectFinestFirst(const cv::Mat& image,
-                       const std::vector<SiftOctave>& octaves,
-                       const SiftExtractionOptions& options, TileFilter* filter,
-                       std::vector<std::vector<SiftDetection>>* detections) {
-  const int s_best = options.octave_resolution - 1;
+// detected, the finest octave's described from the guess's level on; then
+// the octaves that coarsest-first detection would not have reached are
+// dropped. Faster where the finest octave is needed, slower where it is not.
+BudgetCut DetectFinestFirst(
+    const cv::Mat& image, const std::vector<SiftOctave>& octaves,
+    const SiftExtractionOptions& options, BudgetCut guess, TileFilter* filter,
+    std::vector<std::vector<SiftDetection>>* detections) {
   const int n = static_cast<int>(octaves.size());
+  std::vector<std::map<int, size_t>> counts(n);
   cv::Mat base, next;
   for (int o = 0; o < n; ++o) {
     const SiftOctave& octave = octaves[o];
     if (o + 1 < n) next.create(octave.height >> 1, octave.width >> 1, CV_32F);
-    for (const SiftTile& t : octave.tiles) {
-      VlSiftFilt* sift =
-          BuildTile(image, base, octave, t, options, INT_MAX, filter);
-      if (!sift) continue;
-      if (o + 1 < n) StitchNextBase(sift, t, s_best, &next);
-      CollectTile(sift, octave, t, options, &(*detections)[o]);
-    }
+    const LevelRange levels{o == 0 ? guess.level : INT_MIN};
+    CollectTiles(image, base, octave, levels, options, filter,
+                 &(*detections)[o], &counts[o], o + 1 < n ? &next : nullptr);
     std::swap(base, next);
   }
-  size_t detected = 0;
+  const size_t budget = static_cast<size_t>(options.max_num_features);
+  size_t coarser = 0;  // detections in the octaves coarser than o
   int o = n - 1;
   for (; o > 0; --o) {
-    detected += (*detections)[o].size();
-    if (detected > static_cast<size_t>(options.max_num_features)) break;
+    size_t in_octave = 0;
+    for (const auto& [level, count] : counts[o]) in_octave += count;
+    if (coarser + in_octave > budget) break;
+    coarser += in_octave;
   }
   for (int finer = o - 1; finer >= 0; --finer) (*detections)[finer].clear();
-  return o == 0;
+  const BudgetCut cut{o, FinestKeptLevel(coarser, counts[o], options)};
+  if (o == 0) {
+    DescribeMissedLevels(image, cv::Mat(), octaves[0], guess.level, cut.level,
+                         options, filter, &(*detections)[0]);
+  }
+  return cut;
 }
 
 // Octaves in tiles of `tile_size` octave pixels plus a margin wide enough
@@ -369,29 +469,32 @@ bool DetectFinestFirst(const cv::Mat& image,
 // levels from the coarsest down until max_num_features detections are
 // passed, so finer octaves past that point are never needed (as the GPU
 // path does): on a 3200 x 2400 image the upsampled octave is then never
-// searched or described. Whether the finest octave is needed is guessed
-// from the thread's last image of the same size, which chooses the order
-// (DetectCoarsestFirst or DetectFinestFirst): the features are the same
-// either way. Peak memory is one tile's scale space plus the octaves'
-// bases.
+// searched or described. Which octave passes the budget is guessed from
+// the thread's last image of the same size: the finest, and the octaves
+// are built in one pass (DetectFinestFirst); another, and that octave's
+// levels are counted before any is described (DetectCoarsestFirst). The
+// features are the same whatever the guess. Peak memory is one tile's
+// scale space plus the octaves' bases.
 void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
                  SiftFeatureCollector* collector) {
   static thread_local TileFilter filter;
   struct LastImage {
     int width = 0, height = 0;
-    bool finest_needed = false;
+    BudgetCut cut;
   };
   static thread_local LastImage last;
   const std::vector<SiftOctave> octaves =
       PlanSiftOctaves(image.cols, image.rows, options, true);
   std::vector<std::vector<SiftDetection>> detections(octaves.size());
-  const bool finest_first = last.finest_needed && last.width == image.cols &&
-                            last.height == image.rows;
-  const bool finest_needed =
-      finest_first
-          ? DetectFinestFirst(image, octaves, options, &filter, &detections)
-          : DetectCoarsestFirst(image, octaves, options, &filter, &detections);
-  last = {image.cols, image.rows, finest_needed};
+  const BudgetCut guess = last.width == image.cols && last.height == image.rows
+                              ? last.cut
+                              : BudgetCut{};
+  const BudgetCut cut = guess.octave == 0
+                            ? DetectFinestFirst(image, octaves, options, guess,
+                                                &filter, &detections)
+                            : DetectCoarsestFirst(image, octaves, options,
+                                                  guess, &filter, &detections);
+  last = {image.cols, image.rows, cut};
   for (auto& octave : detections) collector->AddOctave(&octave);
 }
 

@@ -167,6 +167,53 @@ TEST(Sift, EitherOctaveOrderGivesTheSameFeatures) {
   }
 }
 
+void ExpectSameFeatures(const Features& a, const Features& b) {
+  ASSERT_EQ(a.keypoints.size(), b.keypoints.size());
+  for (size_t i = 0; i < a.keypoints.size(); ++i) {
+    ASSERT_EQ(a.keypoints[i].x, b.keypoints[i].x) << i;
+    ASSERT_EQ(a.keypoints[i].y, b.keypoints[i].y) << i;
+    ASSERT_EQ(a.keypoints[i].a11, b.keypoints[i].a11) << i;
+    ASSERT_EQ(a.keypoints[i].a21, b.keypoints[i].a21) << i;
+  }
+  EXPECT_TRUE(a.descriptors == b.descriptors);
+}
+
+// Only the levels the feature budget keeps are described, from the level
+// the thread's last image of the same size kept on: budgets that cut in
+// other octaves and at other levels of the same octave make every kind of
+// wrong guess (too fine, too coarse, another octave), and each gives the
+// features of a first image of its size exactly.
+TEST(Sift, DescribedLevelsFollowTheBudgetWhateverTheGuess) {
+  const cv::Mat grey = ReadGreyImage(kImage)(cv::Rect(0, 0, 640, 360)).clone();
+  const cv::Mat other = grey(cv::Rect(0, 0, 400, 300)).clone();
+  const std::vector<int> budgets = {10, 150, 400, 1600, 8192};
+  // 128: the cut octaves all in several tiles; 256: the coarsest in one.
+  for (const int tile_size : {128, 256}) {
+    SCOPED_TRACE(tile_size);
+    SiftExtractionOptions options;
+    options.tile_size = tile_size;
+    std::vector<Features> first;  // each budget's features with no guess
+    for (const int budget : budgets) {
+      options.max_num_features = budget;
+      Extract(other, options);
+      first.push_back(Extract(grey, options));
+    }
+    for (size_t i = 1; i < first.size(); ++i) {
+      ASSERT_GT(first[i].keypoints.size(), first[i - 1].keypoints.size());
+    }
+    for (size_t before = 0; before < budgets.size(); ++before) {
+      for (size_t now = 0; now < budgets.size(); ++now) {
+        options.max_num_features = budgets[before];
+        Extract(grey, options);
+        options.max_num_features = budgets[now];
+        SCOPED_TRACE(budgets[before]);
+        SCOPED_TRACE(budgets[now]);
+        ExpectSameFeatures(first[now], Extract(grey, options));
+      }
+    }
+  }
+}
+
 TEST(Sift, TileMarginCoversVlfeatsReach) {
   // S = 3: blur radii 5 (base) + 5 + 7 + 8 + 10 + 13 = 48 to the top level;
   // the descriptor at sigma 2.016 * 2^(3.5/3) = 4.53 reaches 48 px beyond

@@ -37,6 +37,7 @@ constexpr int kRowChunk = 128;
 // weight is >= +0).
 struct Samples {
   float mod[kRowChunk], angle[kRowChunk];
+  float dx[kRowChunk], dy[kRowChunk];  // from the keypoint, in pixels
   float nx[kRowChunk], ny[kRowChunk], nt[kRowChunk], win[kRowChunk];
   int spatial[4][kRowChunk];
   int orient[2][kRowChunk];
@@ -86,25 +87,21 @@ inline void Bins(int n, Samples* s) {
   }
 }
 
-// The samples dxi = dxi0 .. dxi0 + n - 1 of row dyi (gradients `grad`),
-// computed for n rounded up to whole vectors (the extra samples, with
-// gradient 0 along the keypoint's angle, are never accumulated).
-OBSFM_DISPATCH void SampleRow(const Window& wd, const float* grad, int dxi0,
-                              int n, float dy, Samples* s) {
-  for (int i = 0; i < n; ++i) {
-    s->mod[i] = grad[2 * i];
-    s->angle[i] = grad[2 * i + 1];
-  }
+// The samples of a chunk whose gradients (mod, angle) and offsets (dx,
+// dy) are filled in, computed for n rounded up to whole vectors (the extra
+// samples, with gradient 0 along the keypoint's angle, are never
+// accumulated).
+OBSFM_DISPATCH void SampleChunk(const Window& wd, int n, Samples* s) {
   const int padded = (n + 15) & ~15;
   for (int i = n; i < padded; ++i) {
     s->mod[i] = 0.0f;
     s->angle[i] = static_cast<float>(wd.angle0);
+    s->dx[i] = s->dy[i] = 0.0f;
   }
-  const double st0_dy = wd.st0 * dy, ct0_dy = wd.ct0 * dy;
   for (int i = 0; i < padded; ++i) {
-    const float dx = static_cast<float>((wd.xi + dxi0 + i) - wd.x);
-    s->nx[i] = static_cast<float>((wd.ct0 * dx + st0_dy) / wd.sbp);
-    s->ny[i] = static_cast<float>((-wd.st0 * dx + ct0_dy) / wd.sbp);
+    const float dx = s->dx[i], dy = s->dy[i];
+    s->nx[i] = static_cast<float>((wd.ct0 * dx + wd.st0 * dy) / wd.sbp);
+    s->ny[i] = static_cast<float>((-wd.st0 * dx + wd.ct0 * dy) / wd.sbp);
   }
   int bad = 0;
   for (int i = 0; i < padded; ++i) {
@@ -161,20 +158,45 @@ float NormalizeHistogram(float* d, int n) {  // normalize_histogram
 
 // ------------------------------------------------- descriptor batches
 
-// One row chunk of a descriptor's window: samples dxi .. dxi + n - 1 of
-// row dyi.
-struct RowChunk {
+// The samples dxi .. dxi + n - 1 of one row of a descriptor's window.
+struct RowSegment {
   int dxi, n;
   float dy;
   const float* grad;  // gradients of sample dxi
 };
 
-// A descriptor to compute: its window, its row chunks in VLFeat's raster
-// order, and its 128 floats (zeroed).
+// A descriptor to compute: its window, its rows' samples in VLFeat's
+// raster order, and its 128 floats (zeroed).
 struct DescriptorJob {
   Window wd;
-  std::vector<RowChunk> chunks;
+  std::vector<RowSegment> rows;
   float* out = nullptr;
+  size_t row = 0;  // the next samples to fill a chunk with: rows[row],
+  int offset = 0;  // from sample `offset` on
+
+  bool Done() const { return row == rows.size(); }
+  // The next up to kRowChunk samples, across rows, into s; their number.
+  int FillChunk(Samples* s) {
+    int n = 0;
+    for (; row < rows.size() && n < kRowChunk; ++row, offset = 0) {
+      const RowSegment& r = rows[row];
+      const int take = std::min(r.n - offset, kRowChunk - n);
+      const float* grad = r.grad + 2 * offset;
+      const int dxi = wd.xi + r.dxi + offset;
+      for (int k = 0; k < take; ++k) {
+        s->mod[n + k] = grad[2 * k];
+        s->angle[n + k] = grad[2 * k + 1];
+        s->dx[n + k] = static_cast<float>((dxi + k) - wd.x);
+        s->dy[n + k] = r.dy;
+      }
+      n += take;
+      if (take < r.n - offset) {
+        offset += take;
+        break;
+      }
+    }
+    return n;
+  }
 };
 
 // What vl_sift_calc_keypoint_descriptor does before its loop; false where
@@ -220,9 +242,8 @@ bool PrepareDescriptor(VlSiftFilt* f, const VlSiftKeypoint* k, double angle0,
     const float* row = pt + 2 * static_cast<ptrdiff_t>(dyi) * w;
     int begin = x0, end = x1;
     ReachingSamples(wd, dy, &begin, &end);
-    for (int dxi = begin; dxi <= end; dxi += kRowChunk) {
-      job->chunks.push_back(
-          {dxi, std::min(kRowChunk, end - dxi + 1), dy, row + 2 * dxi});
+    if (begin <= end) {
+      job->rows.push_back({begin, end - begin + 1, dy, row + 2 * begin});
     }
   }
   return true;
@@ -238,22 +259,20 @@ inline void AccumulateSample(const Samples& s, int i, float* hist) {
   }
 }
 
-// The chunks of job a (and of b, when given) into their histograms, chunk
-// j of one beside chunk j of the other.
+// The samples of job a (and of b, when given) into their histograms, in
+// chunks of kRowChunk samples that run on across rows, a chunk of one
+// beside a chunk of the other.
 void RunDescriptors(DescriptorJob* a, DescriptorJob* b, Samples* sa,
                     Samples* sb) {
-  const size_t na = a->chunks.size(), nb = b ? b->chunks.size() : 0;
-  for (size_t j = 0; j < std::max(na, nb); ++j) {
+  while (!a->Done() || (b && !b->Done())) {
     int ka = 0, kb = 0;
-    if (j < na) {
-      const RowChunk& c = a->chunks[j];
-      SampleRow(a->wd, c.grad, c.dxi, c.n, c.dy, sa);
-      ka = c.n;
+    if (!a->Done()) {
+      ka = a->FillChunk(sa);
+      SampleChunk(a->wd, ka, sa);
     }
-    if (j < nb) {
-      const RowChunk& c = b->chunks[j];
-      SampleRow(b->wd, c.grad, c.dxi, c.n, c.dy, sb);
-      kb = c.n;
+    if (b && !b->Done()) {
+      kb = b->FillChunk(sb);
+      SampleChunk(b->wd, kb, sb);
     }
     const int both = std::min(ka, kb);
     for (int i = 0; i < both; ++i) {
@@ -303,9 +322,12 @@ OBSFM_DISPATCH void QuantizeValues(const float* d, bool root_sift, float* q) {
 
 constexpr int kOrientationBins = 36;
 
-// A row chunk of an orientation window: per sample whether it lies in the
-// disc, its two bins and their weights.
+// A chunk of an orientation window's samples, across rows: their
+// gradients and offsets from the keypoint (filled in), then per sample
+// whether it lies in the disc, its two bins and their weights.
 struct OrientationSamples {
+  float mod[kRowChunk], ang[kRowChunk];
+  double dx[kRowChunk], dy2[kRowChunk];
   int in[kRowChunk];
   int lo[kRowChunk], hi[kRowChunk];
   double wlo[kRowChunk], whi[kRowChunk];
@@ -317,18 +339,17 @@ inline int WrapBin(int b) {  // % 36 for b in [-36, 71], clamped beyond
   return ClampInt(b, 0, kOrientationBins - 1);
 }
 
-// vl_sift_calc_keypoint_orientations' loop body for xs = xs0 .. xs0 + n - 1
-// of one row (gradients `grad` at xs0; dy2 = dy * dy).
-OBSFM_DISPATCH void OrientationRow(const float* grad, int n, int xs0, int xi,
-                                   double x, double dy2, double limit,
-                                   double two_s2, const double* expn,
-                                   OrientationSamples* s) {
+// vl_sift_calc_keypoint_orientations' loop body for the n samples of a
+// chunk.
+OBSFM_DISPATCH void OrientationChunk(int n, double limit, double two_s2,
+                                     const double* expn,
+                                     OrientationSamples* s) {
   for (int i = 0; i < n; ++i) {
-    const double dx = static_cast<double>(xi + xs0 + i) - x;
-    const double r2 = dx * dx + dy2;
+    const double dx = s->dx[i];
+    const double r2 = dx * dx + s->dy2[i];
     const double wgt = FastExpn(expn, r2 / two_s2);
-    const double mod = grad[2 * i];
-    const double ang = grad[2 * i + 1];
+    const double mod = s->mod[i];
+    const double ang = s->ang[i];
     const double fbin = kOrientationBins * ang / (2 * kPi);
     const int bin = static_cast<int>(std::floor(fbin - 0.5));
     const double rbin = fbin - bin - 0.5;
@@ -337,6 +358,15 @@ OBSFM_DISPATCH void OrientationRow(const float* grad, int n, int xs0, int xi,
     s->whi[i] = rbin * mod * wgt;
     s->lo[i] = WrapBin(bin + kOrientationBins);
     s->hi[i] = WrapBin(bin + 1);
+  }
+}
+
+// Adds the chunk's samples in the disc to the histogram, in order.
+void AccumulateOrientations(const OrientationSamples& s, int n, double* hist) {
+  for (int i = 0; i < n; ++i) {
+    if (!s.in[i]) continue;
+    hist[s.lo[i]] += s.wlo[i];
+    hist[s.hi[i]] += s.whi[i];
   }
 }
 
@@ -366,20 +396,32 @@ int CalcKeypointOrientations(VlSiftFilt* f, double angles[4],
   const double two_s2 = 2 * sigmaw * sigmaw;
   const int x0 = std::max(-W, -xi), x1 = std::min(W, w - 1 - xi);
   OrientationSamples samples;
+  int n = 0;
   for (int ys = std::max(-W, -yi); ys <= std::min(W, h - 1 - yi); ++ys) {
     const double dy = static_cast<double>(yi + ys) - y;
+    const double dy2 = dy * dy;
     const float* row = pt + 2 * static_cast<ptrdiff_t>(w) * ys;
-    for (int xs = x0; xs <= x1; xs += kRowChunk) {
-      const int n = std::min(kRowChunk, x1 - xs + 1);
-      OrientationRow(row + 2 * xs, n, xs, xi, x, dy * dy, limit, two_s2,
-                     Expn().values, &samples);
-      for (int i = 0; i < n; ++i) {
-        if (!samples.in[i]) continue;
-        hist[samples.lo[i]] += samples.wlo[i];
-        hist[samples.hi[i]] += samples.whi[i];
+    // The row's samples that can lie in the disc (dx^2 + dy^2 < limit),
+    // with a sample of slack each side: those left out add nothing.
+    const double half = std::sqrt(std::max(0.0, limit - dy2));
+    const int begin =
+        std::max(x0, static_cast<int>(std::ceil(x - half)) - xi - 1);
+    const int end =
+        std::min(x1, static_cast<int>(std::floor(x + half)) - xi + 1);
+    for (int xs = begin; xs <= end; ++xs) {
+      samples.mod[n] = row[2 * xs];
+      samples.ang[n] = row[2 * xs + 1];
+      samples.dx[n] = static_cast<double>(xi + xs) - x;
+      samples.dy2[n] = dy2;
+      if (++n == kRowChunk) {
+        OrientationChunk(n, limit, two_s2, Expn().values, &samples);
+        AccumulateOrientations(samples, n, hist);
+        n = 0;
       }
     }
   }
+  OrientationChunk(n, limit, two_s2, Expn().values, &samples);
+  AccumulateOrientations(samples, n, hist);
   // VLFeat's six circular box smoothings, then its peaks.
   const int nbins = kOrientationBins;
   for (int iter = 0; iter < 6; iter++) {
