@@ -317,6 +317,38 @@ TEST_P(GpuSiftTest, TwoRunsGiveTheSameBytes) {
   EXPECT_TRUE(a.descriptors == b.descriptors);
 }
 
+// Only the levels the budget keeps are described, from the level the last
+// image of the same size kept on: images of unlike content in turn make
+// the guess wrong in every way (too fine, too coarse, another octave), and
+// each image's features are those of a first image exactly.
+TEST_P(GpuSiftTest, DescribedLevelsFollowTheBudgetWhateverTheGuess) {
+  std::vector<cv::Mat> images;
+  for (const char* name : {"DJI_0018.JPG", "DJI_0030.JPG", "DJI_0024.JPG"}) {
+    const cv::Mat grey = Brighton(name);
+    for (const cv::Rect crop :
+         {cv::Rect(0, 0, 320, 180), cv::Rect(320, 180, 320, 180)}) {
+      images.push_back(grey(crop).clone());
+    }
+  }
+  for (const int budget : {40, 150, 400}) {
+    SCOPED_TRACE(budget);
+    SiftExtractionOptions options;
+    options.max_num_features = budget;
+    options.tile_size = 128;
+    const auto in_turn = Gpu(options);
+    for (const cv::Mat& image : images) {
+      const Features first = Extract(*Gpu(options), image);
+      const Features after = Extract(*in_turn, image);
+      ASSERT_GT(first.keypoints.size(), 20u);
+      ASSERT_EQ(first.keypoints.size(), after.keypoints.size());
+      EXPECT_EQ(std::memcmp(first.keypoints.data(), after.keypoints.data(),
+                            first.keypoints.size() * sizeof(FeatureKeypoint)),
+                0);
+      EXPECT_TRUE(first.descriptors == after.descriptors);
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, GpuSiftTest,
                          testing::Values(ComputeBackend::kVulkan,
                                          ComputeBackend::kOpenCl),

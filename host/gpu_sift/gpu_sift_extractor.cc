@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <climits>
 #include <cmath>
+#include <functional>
 #include <mutex>
 #include <stdexcept>
 #include <vector>
@@ -208,8 +210,16 @@ class GpuSiftExtractor : public FeatureExtractor {
   void AppendDetections(const SiftOctave& octave, const SiftTile& tile,
                         const TileFeatures& features,
                         std::vector<SiftDetection>* out) const;
+  // The levels a tile's keypoints are described at, from its counts.
+  using LevelChoice = std::function<SiftLevelRange(const SiftLevelCounts&)>;
+  SiftLevelCounts DetectOctave(const SiftOctave& octave, int index,
+                               size_t coarser, int from,
+                               std::vector<SiftDetection>* out) const;
   void DetectTile(const SiftOctave& octave, const SiftTile& tile,
+                  const LevelChoice& levels, SiftLevelCounts* counts,
                   std::vector<SiftDetection>* out) const;
+  int KeepLevels(const SiftTile& tile, int candidates, int kept,
+                 const LevelChoice& levels, SiftLevelCounts* counts) const;
 
   std::unique_ptr<KernelDevice> device_;
   std::unique_ptr<FeatureExtractor> cpu_;
@@ -217,6 +227,9 @@ class GpuSiftExtractor : public FeatureExtractor {
   std::vector<Weights> first_blurs_, blurs_;
   bool first_base_blur_ = false, base_blur_ = false;
   mutable std::mutex mutex_;
+  // The last image's size and where its detections passed the budget.
+  mutable int last_width_ = 0, last_height_ = 0;
+  mutable SiftBudgetCut last_cut_;
   // Per-tile buffers, grown on demand.
   mutable Slot image_, gauss_, tmp_, dog_, flags_, grad_;
   mutable std::vector<Slot> bases_;  // octave i's base (i > 0)
@@ -278,9 +291,10 @@ SiftFirstOctave GpuSiftExtractor::FirstOctave(const cv::Mat& gray) const {
 // max_num_features detections are passed, so finer octaves past that point
 // are never needed: first every octave's base, finest first (blurs only),
 // then detection from the coarsest octave down, stopping after the octave
-// that passes the budget. The same features as detecting everything (the
-// collector applies the rule to what was detected); on a 3200 x 2400
-// image the upsampled first octave is then blurred but never described.
+// that passes the budget, whose finer levels are not described
+// (DetectOctave). The same features as detecting everything (the collector
+// applies the rule to what was detected); on a 3200 x 2400 image the
+// upsampled first octave is then blurred but never described.
 void GpuSiftExtractor::DetectOnDevice(const cv::Mat& gray,
                                       FeatureKeypoints* keypoints,
                                       FeatureDescriptors* descriptors) const {
@@ -300,15 +314,26 @@ void GpuSiftExtractor::DetectOnDevice(const cv::Mat& gray,
     }
   }
   std::vector<std::vector<SiftDetection>> detections(n);
+  const SiftBudgetCut guess =
+      last_width_ == gray.cols && last_height_ == gray.rows ? last_cut_
+                                                            : SiftBudgetCut{};
+  SiftBudgetCut cut{0, INT_MIN};
   size_t detected = 0;
   for (int o = n - 1; o >= 0; --o) {
-    for (const SiftTile& tile : octaves[o].tiles) {
-      BuildLevels(octaves[o], tile, o);
-      DetectTile(octaves[o], tile, &detections[o]);
+    const int from = o == guess.octave ? guess.level : INT_MIN;
+    const SiftLevelCounts counts =
+        DetectOctave(octaves[o], o, detected, from, &detections[o]);
+    const int kept =
+        SiftFinestKeptLevel(detected, counts, options_.max_num_features);
+    for (const auto& [level, count] : counts) detected += count;
+    if (detected > static_cast<size_t>(options_.max_num_features)) {
+      cut = {o, kept};
+      break;
     }
-    detected += detections[o].size();
-    if (detected > static_cast<size_t>(options_.max_num_features)) break;
   }
+  last_width_ = gray.cols;
+  last_height_ = gray.rows;
+  last_cut_ = cut;
   SiftFeatureCollector collector;
   for (auto& octave : detections) collector.AddOctave(&octave);
   collector.Finish(options_.max_num_features, keypoints, descriptors);
@@ -389,14 +414,97 @@ void GpuSiftExtractor::Downsample(const SiftOctave& octave, const SiftTile& t,
   }
 }
 
+// Octave `index` of the plan, `coarser` detections before it, described as
+// the CPU path describes it (feature/sift.cc): in one tile from the level
+// its counts keep; in several from `from` on (the guess from the last
+// image), then the levels the budget keeps below it, the tiles built again.
+SiftLevelCounts GpuSiftExtractor::DetectOctave(
+    const SiftOctave& octave, int index, size_t coarser, int from,
+    std::vector<SiftDetection>* out) const {
+  const int budget = options_.max_num_features;
+  SiftLevelCounts counts;
+  if (octave.tiles.size() == 1) {
+    BuildLevels(octave, octave.tiles[0], index);
+    DetectTile(
+        octave, octave.tiles[0],
+        [&](const SiftLevelCounts& c) {
+          return SiftLevelRange{SiftFinestKeptLevel(coarser, c, budget)};
+        },
+        &counts, out);
+    return counts;
+  }
+  const LevelChoice guessed = [from](const SiftLevelCounts&) {
+    return SiftLevelRange{from};
+  };
+  for (const SiftTile& tile : octave.tiles) {
+    BuildLevels(octave, tile, index);
+    DetectTile(octave, tile, guessed, &counts, out);
+  }
+  const int kept = SiftFinestKeptLevel(coarser, counts, budget);
+  if (kept < from) {
+    const LevelChoice missed = [kept, from](const SiftLevelCounts&) {
+      return SiftLevelRange{kept, from};
+    };
+    for (const SiftTile& tile : octave.tiles) {
+      BuildLevels(octave, tile, index);
+      DetectTile(octave, tile, missed, nullptr, out);
+    }
+  }
+  return counts;
+}
+
 void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,
+                                  const LevelChoice& levels,
+                                  SiftLevelCounts* counts,
                                   std::vector<SiftDetection>* out) const {
   const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0;
   const int candidates = static_cast<int>(FindCandidates(w, h));
-  const int kept = candidates > 0 ? Refine(t, candidates) : 0;
+  int kept = candidates > 0 ? Refine(t, candidates) : 0;
+  if (kept > 0) kept = KeepLevels(t, candidates, kept, levels, counts);
   if (kept > 0) {
     AppendDetections(octave, t, Describe(w, h, candidates, kept), out);
   }
+}
+
+// Whether a refined record lies in the tile's core, as AppendDetections
+// decides (in double).
+bool InCore(const float* record, const SiftTile& t) {
+  const double u = record[0] + static_cast<double>(record[3]) + t.rx0;
+  const double v = record[1] + static_cast<double>(record[4]) + t.ry0;
+  return u >= t.core_x0() && u < t.core_x1() && v >= t.core_y0() &&
+         v < t.core_y1();
+}
+
+// Counts the kept keypoints in the core a level (into *counts) and leaves
+// in kept_ those at the levels `levels` chooses; returns how many.
+int GpuSiftExtractor::KeepLevels(const SiftTile& t, int candidates, int kept,
+                                 const LevelChoice& levels,
+                                 SiftLevelCounts* counts) const {
+  std::vector<float> records(static_cast<size_t>(candidates) *
+                             OBSFM_SIFT_RECORD);
+  std::vector<uint32_t> items(kept);
+  device_->Read(records_.id, records.data(), records.size() * sizeof(float));
+  device_->Read(kept_.id, items.data(), items.size() * sizeof(uint32_t));
+  auto level = [&](uint32_t item) {
+    return static_cast<int>(records[(item / 4) * OBSFM_SIFT_RECORD + 2]);
+  };
+  SiftLevelCounts tile;
+  for (const uint32_t item : items) {
+    if (InCore(&records[(item / 4) * OBSFM_SIFT_RECORD], t))
+      ++tile[level(item)];
+  }
+  if (counts) {
+    for (const auto& [l, n] : tile) (*counts)[l] += n;
+  }
+  const SiftLevelRange range = levels(tile);
+  std::vector<uint32_t> chosen;
+  for (const uint32_t item : items) {
+    if (range.Contains(level(item))) chosen.push_back(item);
+  }
+  if (!chosen.empty() && chosen.size() < items.size()) {
+    device_->Write(kept_.id, chosen.data(), chosen.size() * sizeof(uint32_t));
+  }
+  return static_cast<int>(chosen.size());
 }
 
 // VLFeat's refinement of the candidates and the ordered list of those kept
@@ -486,10 +594,7 @@ void GpuSiftExtractor::AppendDetections(const SiftOctave& octave,
     const double v = r[1] + static_cast<double>(r[4]) + t.ry0;
     const size_t first_feature = feature;
     feature += f.counts[k];
-    if (u < t.core_x0() || u >= t.core_x1() || v < t.core_y0() ||
-        v >= t.core_y1()) {
-      continue;
-    }
+    if (!InCore(r, t)) continue;
     SiftDetection d;
     d.level = static_cast<int>(r[2]);
     d.ix = static_cast<int>(r[0]) + t.rx0;

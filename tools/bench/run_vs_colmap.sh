@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
 # `obsfm run` beside COLMAP 3.8 on the same images, one after the other on
 # this machine, time per stage and per unit:
-#   tools/bench/run_vs_colmap.sh [--build B] [--threads N]
-#       [--max-image-size N] [--keep DIR] IMAGES [OBSFM_FLAG...]
-# COLMAP runs feature_extractor, matches_importer on obsfm's own pair list
-# (so both match the same pairs) and mapper, CPU only, with the same threads
-# and detection size. Prints a table: extraction (s an image), matching and
-# verification (s a pair), mapping, images oriented, whole run.
+#   tools/bench/run_vs_colmap.sh [--colmap-pairs obsfm|spatial] [--build B]
+#       [--threads N] [--max-image-size N] [--keep DIR] IMAGES [OBSFM_FLAG...]
+# COLMAP runs feature_extractor, then matches either obsfm's own pair list
+# (matches_importer, the default: both match the same pairs) or the pairs
+# it chooses itself as its users run it on a GNSS block (spatial_matcher,
+# its defaults: 50 neighbours within 100 m of the GNSS positions, from the
+# images' EXIF or from the POS file given to obsfm with --pos), then
+# mapper, CPU only, with the same threads and detection size. Prints a
+# table: extraction (s an image), matching and verification (s a pair),
+# mapping, images oriented, whole run.
 set -euo pipefail
+colmap_pairs=obsfm
+if [[ ${1:-} == --colmap-pairs ]]; then colmap_pairs=$2; shift 2; fi
+[[ $colmap_pairs == obsfm || $colmap_pairs == spatial ]] ||
+  { echo "error: --colmap-pairs takes obsfm or spatial" >&2; exit 2; }
 source "$(dirname "$0")/peer_bench_args.sh"
 command -v colmap > /dev/null || { echo "error: colmap (3.8) is not on PATH" >&2; exit 1; }
 seconds() { python3 -c "print(f'{$2 - $1:.1f}')"; }
@@ -29,10 +37,36 @@ colmap feature_extractor --database_path "$dir/colmap.db" --image_path "$images"
   --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads "$threads" \
   --SiftExtraction.max_image_size "$size" > "$dir/colmap_extract.log" 2>&1
 t1=$(now)
-colmap matches_importer --database_path "$dir/colmap.db" --match_type pairs \
-  --match_list_path "$dir/obsfm/pairs/pairs.txt" --SiftMatching.use_gpu 0 \
-  --SiftMatching.num_threads "$threads" > "$dir/colmap_match.log" 2>&1
+if [[ $colmap_pairs == obsfm ]]; then
+  colmap matches_importer --database_path "$dir/colmap.db" --match_type pairs \
+    --match_list_path "$dir/obsfm/pairs/pairs.txt" --SiftMatching.use_gpu 0 \
+    --SiftMatching.num_threads "$threads" > "$dir/colmap_match.log" 2>&1
+else
+  # COLMAP 3.8 keeps an image's GNSS prior as (latitude, longitude,
+  # altitude) in prior_tx, prior_ty, prior_tz; images without EXIF GPS get
+  # theirs from obsfm's POS file (its header names the columns).
+  pos=""
+  for ((i = 1; i < $#; ++i)); do
+    [[ ${!i} == --pos ]] && { j=$((i + 1)); pos=${!j}; }
+  done
+  if [[ -n $pos ]]; then
+    python3 - "$dir/colmap.db" "$pos" <<'EOF'
+import csv, sqlite3, sys
+db = sqlite3.connect(sys.argv[1])
+with open(sys.argv[2]) as f:
+    for row in csv.DictReader(f):
+        db.execute("update images set prior_tx=?, prior_ty=?, prior_tz=? "
+                   "where name=?", (float(row["lat"]), float(row["lon"]),
+                                    float(row["alt"]), row["image"]))
+db.commit()
+EOF
+  fi
+  colmap spatial_matcher --database_path "$dir/colmap.db" \
+    --SiftMatching.use_gpu 0 --SiftMatching.num_threads "$threads" \
+    > "$dir/colmap_match.log" 2>&1
+fi
 t2=$(now)
+colmap_pairs_matched=$(sqlite3 "$dir/colmap.db" "select count(*) from matches")
 colmap mapper --database_path "$dir/colmap.db" --image_path "$images" \
   --output_path "$dir/colmap_sparse" --Mapper.num_threads "$threads" \
   > "$dir/colmap_map.log" 2>&1
@@ -42,25 +76,32 @@ colmap_oriented=$(sed -n 's/.*Registered images: \([0-9]*\).*/\1/p' "$dir/colmap
 colmap_error=$(sed -n 's/.*Mean reprojection error: \([0-9.]*\).*/\1/p' "$dir/colmap_model.log" | head -1)
 
 python3 - "$dir/obsfm/summary.json" "$n" "$pairs" "$obsfm_total" \
-  "$t0" "$t1" "$t2" "$t3" "${colmap_oriented:-?}" "${colmap_error:-?}" <<'EOF'
+  "$t0" "$t1" "$t2" "$t3" "${colmap_oriented:-?}" "${colmap_error:-?}" \
+  "$colmap_pairs" "$colmap_pairs_matched" <<'EOF'
 import json, sys
 summary = json.load(open(sys.argv[1]))
 n, pairs = int(sys.argv[2]), int(sys.argv[3])
 total = float(sys.argv[4])
 t0, t1, t2, t3 = map(float, sys.argv[5:9])
+mode, colmap_pairs = sys.argv[11], int(sys.argv[12])
 t = summary.get("timings_s", {})
 ours = {"extraction": t.get("extract", 0), "matching": t.get("match", 0),
         "mapping": t.get("map", 0)}
 theirs = {"extraction": t1 - t0, "matching": t2 - t1, "mapping": t3 - t2}
-units = {"extraction": ("an image", n), "matching": ("a pair", pairs),
-         "mapping": ("", 1)}
-print(f"{n} images, {pairs} pairs (obsfm's selection, matched by both)")
+counts = {"extraction": (n, n), "matching": (pairs, colmap_pairs),
+          "mapping": (1, 1)}
+units = {"extraction": "an image", "matching": "a pair", "mapping": ""}
+if mode == "obsfm":
+    print(f"{n} images, {pairs} pairs (obsfm's selection, matched by both)")
+else:
+    print(f"{n} images; pairs matched: obsfm {pairs} (its selection), "
+          f"COLMAP {colmap_pairs} (spatial_matcher)")
 print(f"| stage | obsfm | COLMAP 3.8 | ratio |")
 print(f"| --- | --- | --- | --- |")
 for stage in ("extraction", "matching", "mapping"):
-    unit, count = units[stage]
+    unit, (ca, cb) = units[stage], counts[stage]
     a, b = ours[stage], theirs[stage]
-    per = (f" ({a / count:.3f} s {unit})", f" ({b / count:.3f} s {unit})") if unit else ("", "")
+    per = (f" ({a / ca:.3f} s {unit})", f" ({b / cb:.3f} s {unit})") if unit else ("", "")
     print(f"| {stage} | {a:.1f} s{per[0]} | {b:.1f} s{per[1]} | {b / max(a, 1e-9):.1f}x |")
 print(f"| images oriented | {summary.get('images_oriented', '?')} | {sys.argv[9]} | |")
 print(f"| reprojection error | {summary.get('reprojection_rmse_px', 0):.3f} px RMSE | {sys.argv[10]} px mean | |")

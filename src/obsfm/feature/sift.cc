@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -74,7 +73,7 @@ bool InCore(const VlSiftKeypoint& k, double xper, const TileFrame& frame) {
 // Detections a DoG level (VLFeat's `is`) in the core of the octave just
 // detected in `sift`, added to *counts.
 void CountCore(const VlSiftFilt* sift, const TileFrame& frame,
-               std::map<int, size_t>* counts) {
+               SiftLevelCounts* counts) {
   const VlSiftKeypoint* detected = vl_sift_get_keypoints(sift);
   const double xper = std::pow(2.0, vl_sift_get_octave_index(sift));
   for (int i = 0; i < vl_sift_get_nkeypoints(sift); ++i) {
@@ -82,33 +81,11 @@ void CountCore(const VlSiftFilt* sift, const TileFrame& frame,
   }
 }
 
-// The finest level of an octave that SiftFeatureCollector::Finish keeps,
-// given `coarser` detections in the coarser octaves and the octave's own
-// counts a level: a level is kept while the detections coarser than it do
-// not pass the budget.
-int FinestKeptLevel(size_t coarser, const std::map<int, size_t>& counts,
-                    const SiftExtractionOptions& options) {
-  const size_t budget = static_cast<size_t>(options.max_num_features);
-  int finest = INT_MAX;
-  for (auto it = counts.rbegin(); it != counts.rend(); ++it) {
-    if (coarser > budget) break;
-    finest = it->first;
-    coarser += it->second;
-  }
-  return coarser > budget ? finest : INT_MIN;
-}
-
-// The DoG levels (VLFeat's `is`) [from, to) of an octave.
-struct LevelRange {
-  int from = INT_MIN, to = INT_MAX;
-  bool Contains(int level) const { return level >= from && level < to; }
-};
-
 // Appends what lies in the core of the octave VLFeat has just built and
 // detected, at the DoG levels `levels`, with orientations and descriptors,
 // in VLFeat's order.
 void CollectOctave(VlSiftFilt* sift, const TileFrame& frame,
-                   const SiftExtractionOptions& options, LevelRange levels,
+                   const SiftExtractionOptions& options, SiftLevelRange levels,
                    std::vector<SiftDetection>* out) {
   const VlSiftKeypoint* detected = vl_sift_get_keypoints(sift);
   const int count = vl_sift_get_nkeypoints(sift);
@@ -334,21 +311,14 @@ TileFrame FrameOf(const SiftOctave& octave, const SiftTile& t) {
   return frame;
 }
 
-// The octave that passed the feature budget (an index into the plan; 0,
-// the finest, where none did; -1 not known) and its finest level kept.
-struct BudgetCut {
-  int octave = -1;
-  int level = INT_MIN;
-};
-
 // One octave's detection: its tiles built (from `base`, empty for the
 // first octave), detected and counted a level, with orientations and
 // descriptors for `levels`; level s_best stitched into `next` where given.
 void CollectTiles(const cv::Mat& image, const cv::Mat& base,
-                  const SiftOctave& octave, LevelRange levels,
+                  const SiftOctave& octave, SiftLevelRange levels,
                   const SiftExtractionOptions& options, TileFilter* filter,
-                  std::vector<SiftDetection>* out,
-                  std::map<int, size_t>* counts, cv::Mat* next = nullptr) {
+                  std::vector<SiftDetection>* out, SiftLevelCounts* counts,
+                  cv::Mat* next = nullptr) {
   for (const SiftTile& t : octave.tiles) {
     VlSiftFilt* sift =
         BuildTile(image, base, octave, t, options, INT_MAX, filter);
@@ -374,15 +344,42 @@ void DescribeMissedLevels(const cv::Mat& image, const cv::Mat& base,
                nullptr);
 }
 
+// Octave `octave` of coarsest-first detection, `coarser` detections before
+// it: in one tile, described from the level its counts keep; in several,
+// from `from` on (the guess), then any levels missed. Returns its counts.
+SiftLevelCounts DetectOctave(const cv::Mat& image, const cv::Mat& base,
+                             const SiftOctave& octave, size_t coarser, int from,
+                             const SiftExtractionOptions& options,
+                             TileFilter* filter,
+                             std::vector<SiftDetection>* out) {
+  SiftLevelCounts counts;
+  const int budget = options.max_num_features;
+  if (octave.tiles.size() > 1) {
+    CollectTiles(image, base, octave, {from}, options, filter, out, &counts);
+    DescribeMissedLevels(image, base, octave, from,
+                         SiftFinestKeptLevel(coarser, counts, budget), options,
+                         filter, out);
+    return counts;
+  }
+  const SiftTile& t = octave.tiles[0];
+  VlSiftFilt* sift =
+      BuildTile(image, base, octave, t, options, INT_MAX, filter);
+  if (!sift) return counts;
+  DetectKeypoints(sift, options);
+  const TileFrame frame = FrameOf(octave, t);
+  CountCore(sift, frame, &counts);
+  CollectOctave(sift, frame, options,
+                {SiftFinestKeptLevel(coarser, counts, budget)}, out);
+  return counts;
+}
+
 // First every octave's base, finest first (each tile blurred up to the level
 // the next base samples), then detection from the coarsest octave down,
-// stopping after the octave that passes the budget. In it, levels are
-// described from the guess's level on (DescribeMissedLevels) or, in one
-// tile, from the level its counts keep.
-BudgetCut DetectCoarsestFirst(
+// stopping after the octave that passes the budget (DetectOctave).
+SiftBudgetCut DetectCoarsestFirst(
     const cv::Mat& image, const std::vector<SiftOctave>& octaves,
-    const SiftExtractionOptions& options, BudgetCut guess, TileFilter* filter,
-    std::vector<std::vector<SiftDetection>>* detections) {
+    const SiftExtractionOptions& options, SiftBudgetCut guess,
+    TileFilter* filter, std::vector<std::vector<SiftDetection>>* detections) {
   const int s_best = options.octave_resolution - 1;  // min(s_min + S, s_max)
   const int n = static_cast<int>(octaves.size());
   std::vector<cv::Mat> bases(n);  // level s_min; empty for the first octave
@@ -395,33 +392,18 @@ BudgetCut DetectCoarsestFirst(
       if (sift) StitchNextBase(sift, t, s_best, &bases[o + 1]);
     }
   }
-  const size_t budget = static_cast<size_t>(options.max_num_features);
   size_t detected = 0;
   for (int o = n - 1; o >= 0; --o) {
-    std::vector<SiftDetection>* out = &(*detections)[o];
-    std::map<int, size_t> counts;
-    if (octaves[o].tiles.size() == 1) {
-      const SiftTile& t = octaves[o].tiles[0];
-      VlSiftFilt* sift =
-          BuildTile(image, bases[o], octaves[o], t, options, INT_MAX, filter);
-      if (sift) {
-        DetectKeypoints(sift, options);
-        const TileFrame frame = FrameOf(octaves[o], t);
-        CountCore(sift, frame, &counts);
-        CollectOctave(sift, frame, options,
-                      {FinestKeptLevel(detected, counts, options)}, out);
-      }
-    } else {
-      const int from = o == guess.octave ? guess.level : INT_MIN;
-      CollectTiles(image, bases[o], octaves[o], {from}, options, filter, out,
-                   &counts);
-      DescribeMissedLevels(image, bases[o], octaves[o], from,
-                           FinestKeptLevel(detected, counts, options), options,
-                           filter, out);
-    }
-    const int kept = FinestKeptLevel(detected, counts, options);
+    const int from = o == guess.octave ? guess.level : INT_MIN;
+    const SiftLevelCounts counts =
+        DetectOctave(image, bases[o], octaves[o], detected, from, options,
+                     filter, &(*detections)[o]);
+    const int kept =
+        SiftFinestKeptLevel(detected, counts, options.max_num_features);
     for (const auto& [level, count] : counts) detected += count;
-    if (detected > budget) return {o, kept};
+    if (detected > static_cast<size_t>(options.max_num_features)) {
+      return {o, kept};
+    }
   }
   return {0, INT_MIN};
 }
@@ -431,17 +413,17 @@ BudgetCut DetectCoarsestFirst(
 // detected, the finest octave's described from the guess's level on; then
 // the octaves that coarsest-first detection would not have reached are
 // dropped. Faster where the finest octave is needed, slower where it is not.
-BudgetCut DetectFinestFirst(
+SiftBudgetCut DetectFinestFirst(
     const cv::Mat& image, const std::vector<SiftOctave>& octaves,
-    const SiftExtractionOptions& options, BudgetCut guess, TileFilter* filter,
-    std::vector<std::vector<SiftDetection>>* detections) {
+    const SiftExtractionOptions& options, SiftBudgetCut guess,
+    TileFilter* filter, std::vector<std::vector<SiftDetection>>* detections) {
   const int n = static_cast<int>(octaves.size());
-  std::vector<std::map<int, size_t>> counts(n);
+  std::vector<SiftLevelCounts> counts(n);
   cv::Mat base, next;
   for (int o = 0; o < n; ++o) {
     const SiftOctave& octave = octaves[o];
     if (o + 1 < n) next.create(octave.height >> 1, octave.width >> 1, CV_32F);
-    const LevelRange levels{o == 0 ? guess.level : INT_MIN};
+    const SiftLevelRange levels{o == 0 ? guess.level : INT_MIN};
     CollectTiles(image, base, octave, levels, options, filter,
                  &(*detections)[o], &counts[o], o + 1 < n ? &next : nullptr);
     std::swap(base, next);
@@ -456,7 +438,8 @@ BudgetCut DetectFinestFirst(
     coarser += in_octave;
   }
   for (int finer = o - 1; finer >= 0; --finer) (*detections)[finer].clear();
-  const BudgetCut cut{o, FinestKeptLevel(coarser, counts[o], options)};
+  const SiftBudgetCut cut{
+      o, SiftFinestKeptLevel(coarser, counts[o], options.max_num_features)};
   if (o == 0) {
     DescribeMissedLevels(image, cv::Mat(), octaves[0], guess.level, cut.level,
                          options, filter, &(*detections)[0]);
@@ -480,20 +463,20 @@ void DetectTiled(const cv::Mat& image, const SiftExtractionOptions& options,
   static thread_local TileFilter filter;
   struct LastImage {
     int width = 0, height = 0;
-    BudgetCut cut;
+    SiftBudgetCut cut;
   };
   static thread_local LastImage last;
   const std::vector<SiftOctave> octaves =
       PlanSiftOctaves(image.cols, image.rows, options, true);
   std::vector<std::vector<SiftDetection>> detections(octaves.size());
-  const BudgetCut guess = last.width == image.cols && last.height == image.rows
-                              ? last.cut
-                              : BudgetCut{};
-  const BudgetCut cut = guess.octave == 0
-                            ? DetectFinestFirst(image, octaves, options, guess,
-                                                &filter, &detections)
-                            : DetectCoarsestFirst(image, octaves, options,
-                                                  guess, &filter, &detections);
+  const SiftBudgetCut guess =
+      last.width == image.cols && last.height == image.rows ? last.cut
+                                                            : SiftBudgetCut{};
+  const SiftBudgetCut cut =
+      guess.octave == 0 ? DetectFinestFirst(image, octaves, options, guess,
+                                            &filter, &detections)
+                        : DetectCoarsestFirst(image, octaves, options, guess,
+                                              &filter, &detections);
   last = {image.cols, image.rows, cut};
   for (auto& octave : detections) collector->AddOctave(&octave);
 }

@@ -152,6 +152,18 @@ void SiftFeatureCollector::Finish(int max_num_features,
   levels_.clear();
 }
 
+int SiftFinestKeptLevel(size_t coarser, const SiftLevelCounts& counts,
+                        int max_num_features) {
+  const size_t budget = static_cast<size_t>(max_num_features);
+  int finest = INT_MAX;
+  for (auto it = counts.rbegin(); it != counts.rend(); ++it) {
+    if (coarser > budget) break;
+    finest = it->first;
+    coarser += it->second;
+  }
+  return coarser > budget ? finest : INT_MIN;
+}
+
 SiftDescriptorBytes QuantizeVlfeatDescriptor(const float* vlfeat,
                                              bool root_sift) {
   SiftDescriptorBytes bytes;

@@ -1,7 +1,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <climits>
 #include <cstdint>
+#include <map>
 #include <vector>
 
 #include "obsfm/feature/sift.h"
@@ -90,6 +92,31 @@ class SiftFeatureCollector {
     std::vector<SiftDescriptorBytes> descriptors;
   };
   std::vector<Level> levels_;
+};
+
+// Counts of detections a DoG level (VLFeat's `is`) of one octave.
+using SiftLevelCounts = std::map<int, size_t>;
+
+// The finest level of an octave that SiftFeatureCollector::Finish keeps,
+// given `coarser` detections in the coarser octaves and the octave's own
+// counts: a level is kept while the detections coarser than it do not pass
+// the budget. INT_MIN where the octave does not pass it (all kept).
+int SiftFinestKeptLevel(size_t coarser, const SiftLevelCounts& counts,
+                        int max_num_features);
+
+// DoG levels [from, to) of an octave.
+struct SiftLevelRange {
+  int from = INT_MIN, to = INT_MAX;
+  bool Contains(int level) const { return level >= from && level < to; }
+};
+
+// Where an image's detections passed the feature budget: the octave (an
+// index into PlanSiftOctaves' plan; 0, the finest, where none did; -1 not
+// known) and its finest level kept. Backends guess an image's from the
+// last image of its size, to describe only the levels the budget keeps.
+struct SiftBudgetCut {
+  int octave = -1;
+  int level = INT_MIN;
 };
 
 // COLMAP's bytes of a VLFeat float descriptor, in UBC order
