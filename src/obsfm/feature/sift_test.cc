@@ -182,35 +182,31 @@ void ExpectSameFeatures(const Features& a, const Features& b) {
 // the thread's last image of the same size kept on: budgets that cut in
 // other octaves and at other levels of the same octave make every kind of
 // wrong guess (too fine, too coarse, another octave), and each gives the
-// features of a first image of its size exactly.
+// features of a first image of its size exactly. The budgets follow one
+// another in every ordered pair (a de Bruijn sequence).
 TEST(Sift, DescribedLevelsFollowTheBudgetWhateverTheGuess) {
-  const cv::Mat grey = ReadGreyImage(kImage)(cv::Rect(0, 0, 640, 360)).clone();
-  const cv::Mat other = grey(cv::Rect(0, 0, 400, 300)).clone();
-  const std::vector<int> budgets = {10, 150, 400, 1600, 8192};
-  // 128: the cut octaves all in several tiles; 256: the coarsest in one.
-  for (const int tile_size : {128, 256}) {
-    SCOPED_TRACE(tile_size);
-    SiftExtractionOptions options;
-    options.tile_size = tile_size;
-    std::vector<Features> first;  // each budget's features with no guess
-    for (const int budget : budgets) {
-      options.max_num_features = budget;
-      Extract(other, options);
-      first.push_back(Extract(grey, options));
-    }
-    for (size_t i = 1; i < first.size(); ++i) {
-      ASSERT_GT(first[i].keypoints.size(), first[i - 1].keypoints.size());
-    }
-    for (size_t before = 0; before < budgets.size(); ++before) {
-      for (size_t now = 0; now < budgets.size(); ++now) {
-        options.max_num_features = budgets[before];
-        Extract(grey, options);
-        options.max_num_features = budgets[now];
-        SCOPED_TRACE(budgets[before]);
-        SCOPED_TRACE(budgets[now]);
-        ExpectSameFeatures(first[now], Extract(grey, options));
-      }
-    }
+  const cv::Mat grey = ReadGreyImage(kImage)(cv::Rect(0, 0, 320, 180)).clone();
+  const cv::Mat other = grey(cv::Rect(0, 0, 200, 150)).clone();
+  const std::vector<int> budgets = {5, 40, 400, 8192};
+  const std::vector<int> order = {0, 0, 1, 0, 2, 0, 3, 1, 1,
+                                  2, 1, 3, 2, 2, 3, 3, 0};
+  // Tiles of 128: the budget of 5 cuts in the octave of one tile, the
+  // others in octaves of several.
+  SiftExtractionOptions options;
+  options.tile_size = 128;
+  std::vector<Features> first;  // each budget's features with no guess
+  for (const int budget : budgets) {
+    options.max_num_features = budget;
+    Extract(other, options);
+    first.push_back(Extract(grey, options));
+  }
+  for (size_t i = 1; i < first.size(); ++i) {
+    ASSERT_GT(first[i].keypoints.size(), first[i - 1].keypoints.size());
+  }
+  for (size_t i = 0; i < order.size(); ++i) {
+    SCOPED_TRACE(i);
+    options.max_num_features = budgets[order[i]];
+    ExpectSameFeatures(first[order[i]], Extract(grey, options));
   }
 }
 
