@@ -441,7 +441,7 @@ SiftLevelCounts GpuSiftExtractor::DetectOctave(
     DetectTile(octave, tile, guessed, &counts, out);
   }
   const int kept = SiftFinestKeptLevel(coarser, counts, budget);
-  if (kept < from) {
+  if (SiftDetectionsIn(counts, {kept, from}) > 0) {
     const LevelChoice missed = [kept, from](const SiftLevelCounts&) {
       return SiftLevelRange{kept, from};
     };

@@ -333,13 +333,15 @@ void CollectTiles(const cv::Mat& image, const cv::Mat& base,
 
 // Orientations and descriptors are given to an octave's levels from a
 // guess on: `from`, the finest level the thread's last image of this size
-// kept in it. Where the budget keeps finer levels (`kept`), their tiles are
-// built again to describe those: the features never depend on the guess.
+// kept in it. Where the budget keeps finer levels (`kept`) that hold
+// detections (`counts`), the tiles are built again to describe those: the
+// features never depend on the guess.
 void DescribeMissedLevels(const cv::Mat& image, const cv::Mat& base,
                           const SiftOctave& octave, int from, int kept,
+                          const SiftLevelCounts& counts,
                           const SiftExtractionOptions& options,
                           TileFilter* filter, std::vector<SiftDetection>* out) {
-  if (kept >= from) return;
+  if (SiftDetectionsIn(counts, {kept, from}) == 0) return;
   CollectTiles(image, base, octave, {kept, from}, options, filter, out,
                nullptr);
 }
@@ -357,8 +359,8 @@ SiftLevelCounts DetectOctave(const cv::Mat& image, const cv::Mat& base,
   if (octave.tiles.size() > 1) {
     CollectTiles(image, base, octave, {from}, options, filter, out, &counts);
     DescribeMissedLevels(image, base, octave, from,
-                         SiftFinestKeptLevel(coarser, counts, budget), options,
-                         filter, out);
+                         SiftFinestKeptLevel(coarser, counts, budget), counts,
+                         options, filter, out);
     return counts;
   }
   const SiftTile& t = octave.tiles[0];
@@ -442,7 +444,7 @@ SiftBudgetCut DetectFinestFirst(
       o, SiftFinestKeptLevel(coarser, counts[o], options.max_num_features)};
   if (o == 0) {
     DescribeMissedLevels(image, cv::Mat(), octaves[0], guess.level, cut.level,
-                         options, filter, &(*detections)[0]);
+                         counts[0], options, filter, &(*detections)[0]);
   }
   return cut;
 }

@@ -164,6 +164,13 @@ int SiftFinestKeptLevel(size_t coarser, const SiftLevelCounts& counts,
   return coarser > budget ? finest : INT_MIN;
 }
 
+size_t SiftDetectionsIn(const SiftLevelCounts& counts, SiftLevelRange range) {
+  size_t n = 0;
+  for (const auto& [level, count] : counts)
+    n += range.Contains(level) ? count : 0;
+  return n;
+}
+
 SiftDescriptorBytes QuantizeVlfeatDescriptor(const float* vlfeat,
                                              bool root_sift) {
   SiftDescriptorBytes bytes;

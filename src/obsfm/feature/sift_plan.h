@@ -110,6 +110,9 @@ struct SiftLevelRange {
   bool Contains(int level) const { return level >= from && level < to; }
 };
 
+// The detections `counts` holds at the levels `range`.
+size_t SiftDetectionsIn(const SiftLevelCounts& counts, SiftLevelRange range);
+
 // Where an image's detections passed the feature budget: the octave (an
 // index into PlanSiftOctaves' plan; 0, the finest, where none did; -1 not
 // known) and its finest level kept. Backends guess an image's from the
