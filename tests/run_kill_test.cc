@@ -94,8 +94,9 @@ TEST_F(RunKillTest, KilledInEveryStageTheRerunsEndAsAnUninterruptedRun) {
       execl("/bin/sh", "sh", "-c", command.c_str(), nullptr);
       _exit(127);
     }
-    // Until the stage before is done (this rerun skips it), then a moment
-    // drawn within the stage's reference time.
+    // Until the stage before is done (this rerun skips it), then a quarter
+    // of the stage's reference time: on a loaded machine a stage may run
+    // faster than it did in the reference, and a kill later in it misses.
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::minutes(5);
     // A run that ends first (done, or failed) ends the wait at once.
@@ -107,7 +108,7 @@ TEST_F(RunKillTest, KilledInEveryStageTheRerunsEndAsAnUninterruptedRun) {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     const int delay_ms =
-        hittable && !ended ? static_cast<int>(seconds * 500) : 0;
+        hittable && !ended ? static_cast<int>(seconds * 250) : 0;
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     if (!ended) {
       ::kill(pid, SIGKILL);
