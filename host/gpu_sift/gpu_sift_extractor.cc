@@ -206,7 +206,9 @@ class GpuSiftExtractor : public FeatureExtractor {
   };
   uint32_t FindCandidates(int width, int height) const;
   int Refine(const SiftTile& tile, int candidates) const;
-  TileFeatures Describe(int width, int height, int candidates, int kept) const;
+  // The orientations and descriptors of f.kept (in kept_), f's records and
+  // kept list as KeepLevels read and chose them.
+  TileFeatures Describe(int width, int height, TileFeatures f) const;
   void AppendDetections(const SiftOctave& octave, const SiftTile& tile,
                         const TileFeatures& features,
                         std::vector<SiftDetection>* out) const;
@@ -219,7 +221,8 @@ class GpuSiftExtractor : public FeatureExtractor {
                   const LevelChoice& levels, SiftLevelCounts* counts,
                   std::vector<SiftDetection>* out) const;
   int KeepLevels(const SiftTile& tile, int candidates, int kept,
-                 const LevelChoice& levels, SiftLevelCounts* counts) const;
+                 const LevelChoice& levels, SiftLevelCounts* counts,
+                 TileFeatures* f) const;
 
   std::unique_ptr<KernelDevice> device_;
   std::unique_ptr<FeatureExtractor> cpu_;
@@ -325,7 +328,7 @@ void GpuSiftExtractor::DetectOnDevice(const cv::Mat& gray,
         DetectOctave(octaves[o], o, detected, from, &detections[o]);
     const int kept =
         SiftFinestKeptLevel(detected, counts, options_.max_num_features);
-    for (const auto& [level, count] : counts) detected += count;
+    detected += SiftDetectionsIn(counts, {});
     if (detected > static_cast<size_t>(options_.max_num_features)) {
       cut = {o, kept};
       break;
@@ -460,10 +463,9 @@ void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,
   const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0;
   const int candidates = static_cast<int>(FindCandidates(w, h));
   int kept = candidates > 0 ? Refine(t, candidates) : 0;
-  if (kept > 0) kept = KeepLevels(t, candidates, kept, levels, counts);
-  if (kept > 0) {
-    AppendDetections(octave, t, Describe(w, h, candidates, kept), out);
-  }
+  TileFeatures f;
+  if (kept > 0) kept = KeepLevels(t, candidates, kept, levels, counts, &f);
+  if (kept > 0) AppendDetections(octave, t, Describe(w, h, std::move(f)), out);
 }
 
 // Whether a refined record lies in the tile's core, as AppendDetections
@@ -476,12 +478,14 @@ bool InCore(const float* record, const SiftTile& t) {
 }
 
 // Counts the kept keypoints in the core a level (into *counts) and leaves
-// in kept_ those at the levels `levels` chooses; returns how many.
+// in kept_ those at the levels `levels` chooses; returns how many. The
+// candidates' records and the chosen list go into *f.
 int GpuSiftExtractor::KeepLevels(const SiftTile& t, int candidates, int kept,
                                  const LevelChoice& levels,
-                                 SiftLevelCounts* counts) const {
-  std::vector<float> records(static_cast<size_t>(candidates) *
-                             OBSFM_SIFT_RECORD);
+                                 SiftLevelCounts* counts,
+                                 TileFeatures* f) const {
+  std::vector<float>& records = f->records;
+  records.resize(static_cast<size_t>(candidates) * OBSFM_SIFT_RECORD);
   std::vector<uint32_t> items(kept);
   device_->Read(records_.id, records.data(), records.size() * sizeof(float));
   device_->Read(kept_.id, items.data(), items.size() * sizeof(uint32_t));
@@ -497,14 +501,13 @@ int GpuSiftExtractor::KeepLevels(const SiftTile& t, int candidates, int kept,
     for (const auto& [l, n] : tile) (*counts)[l] += n;
   }
   const SiftLevelRange range = levels(tile);
-  std::vector<uint32_t> chosen;
   for (const uint32_t item : items) {
-    if (range.Contains(level(item))) chosen.push_back(item);
+    if (range.Contains(level(item))) f->kept.push_back(item);
   }
-  if (!chosen.empty() && chosen.size() < items.size()) {
-    device_->Write(kept_.id, chosen.data(), chosen.size() * sizeof(uint32_t));
+  if (!f->kept.empty() && f->kept.size() < items.size()) {
+    device_->Write(kept_.id, f->kept.data(), f->kept.size() * sizeof(uint32_t));
   }
-  return static_cast<int>(chosen.size());
+  return static_cast<int>(f->kept.size());
 }
 
 // VLFeat's refinement of the candidates and the ordered list of those kept
@@ -533,10 +536,10 @@ int GpuSiftExtractor::Refine(const SiftTile& t, int candidates) const {
 }
 
 // Gradients, orientations and descriptors of the kept keypoints, read
-// back with their records.
-GpuSiftExtractor::TileFeatures GpuSiftExtractor::Describe(int w, int h,
-                                                          int candidates,
-                                                          int kept) const {
+// back.
+GpuSiftExtractor::TileFeatures GpuSiftExtractor::Describe(
+    int w, int h, TileFeatures f) const {
+  const int kept = static_cast<int>(f.kept.size());
   const int pixels = w * h;
   const auto grad = Ensure(grad_, 2 * kDetectLevels * pixels * sizeof(float));
   const auto angles = Ensure(angles_, 4 * kept * sizeof(float));
@@ -551,7 +554,6 @@ GpuSiftExtractor::TileFeatures GpuSiftExtractor::Describe(int w, int h,
       OrientationParams{kept, w, h, options_.max_num_orientations,
                         options_.upright ? 1 : 0},
       kept);
-  TileFeatures f;
   const uint32_t features = Compact(counts, kept, features_);
   if (features > 0) {
     const auto raw = Ensure(raw_, features * 128 * sizeof(float));
@@ -570,9 +572,6 @@ GpuSiftExtractor::TileFeatures GpuSiftExtractor::Describe(int w, int h,
     v.resize(n);
     device_->Read(id, v.data(), n * sizeof(v[0]));
   };
-  read(f.records, records_.id,
-       static_cast<size_t>(candidates) * OBSFM_SIFT_RECORD);
-  read(f.kept, kept_.id, kept);
   read(f.counts, counts, kept);
   read(f.angles, angles, 4 * static_cast<size_t>(kept));
   return f;

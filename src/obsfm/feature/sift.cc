@@ -402,7 +402,7 @@ SiftBudgetCut DetectCoarsestFirst(
                      filter, &(*detections)[o]);
     const int kept =
         SiftFinestKeptLevel(detected, counts, options.max_num_features);
-    for (const auto& [level, count] : counts) detected += count;
+    detected += SiftDetectionsIn(counts, {});
     if (detected > static_cast<size_t>(options.max_num_features)) {
       return {o, kept};
     }
@@ -434,8 +434,7 @@ SiftBudgetCut DetectFinestFirst(
   size_t coarser = 0;  // detections in the octaves coarser than o
   int o = n - 1;
   for (; o > 0; --o) {
-    size_t in_octave = 0;
-    for (const auto& [level, count] : counts[o]) in_octave += count;
+    const size_t in_octave = SiftDetectionsIn(counts[o], {});
     if (coarser + in_octave > budget) break;
     coarser += in_octave;
   }
