@@ -320,23 +320,13 @@ void GpuSiftExtractor::DetectOnDevice(const cv::Mat& gray,
   const SiftBudgetCut guess =
       last_width_ == gray.cols && last_height_ == gray.rows ? last_cut_
                                                             : SiftBudgetCut{};
-  SiftBudgetCut cut{0, INT_MIN};
-  size_t detected = 0;
-  for (int o = n - 1; o >= 0; --o) {
-    const int from = o == guess.octave ? guess.level : INT_MIN;
-    const SiftLevelCounts counts =
-        DetectOctave(octaves[o], o, detected, from, &detections[o]);
-    const int kept =
-        SiftFinestKeptLevel(detected, counts, options_.max_num_features);
-    detected += SiftDetectionsIn(counts, {});
-    if (detected > static_cast<size_t>(options_.max_num_features)) {
-      cut = {o, kept};
-      break;
-    }
-  }
+  last_cut_ = DetectSiftOctavesCoarsestFirst(
+      n, options_.max_num_features, guess,
+      [&](int o, size_t coarser, int from) {
+        return DetectOctave(octaves[o], o, coarser, from, &detections[o]);
+      });
   last_width_ = gray.cols;
   last_height_ = gray.rows;
-  last_cut_ = cut;
   SiftFeatureCollector collector;
   for (auto& octave : detections) collector.AddOctave(&octave);
   collector.Finish(options_.max_num_features, keypoints, descriptors);
@@ -425,8 +415,8 @@ SiftLevelCounts GpuSiftExtractor::DetectOctave(
     const SiftOctave& octave, int index, size_t coarser, int from,
     std::vector<SiftDetection>* out) const {
   const int budget = options_.max_num_features;
-  SiftLevelCounts counts;
   if (octave.tiles.size() == 1) {
+    SiftLevelCounts counts;
     BuildLevels(octave, octave.tiles[0], index);
     DetectTile(
         octave, octave.tiles[0],
@@ -436,24 +426,17 @@ SiftLevelCounts GpuSiftExtractor::DetectOctave(
         &counts, out);
     return counts;
   }
-  const LevelChoice guessed = [from](const SiftLevelCounts&) {
-    return SiftLevelRange{from};
-  };
-  for (const SiftTile& tile : octave.tiles) {
-    BuildLevels(octave, tile, index);
-    DetectTile(octave, tile, guessed, &counts, out);
-  }
-  const int kept = SiftFinestKeptLevel(coarser, counts, budget);
-  if (SiftDetectionsIn(counts, {kept, from}) > 0) {
-    const LevelChoice missed = [kept, from](const SiftLevelCounts&) {
-      return SiftLevelRange{kept, from};
-    };
-    for (const SiftTile& tile : octave.tiles) {
-      BuildLevels(octave, tile, index);
-      DetectTile(octave, tile, missed, nullptr, out);
-    }
-  }
-  return counts;
+  return DescribeSiftOctaveFromGuess(
+      coarser, from, budget,
+      [&](SiftLevelRange levels, SiftLevelCounts* counts) {
+        const LevelChoice fixed = [levels](const SiftLevelCounts&) {
+          return levels;
+        };
+        for (const SiftTile& tile : octave.tiles) {
+          BuildLevels(octave, tile, index);
+          DetectTile(octave, tile, fixed, counts, out);
+        }
+      });
 }
 
 void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,

@@ -53,11 +53,18 @@ else
     python3 - "$dir/colmap.db" "$pos" <<'EOF'
 import csv, sqlite3, sys
 db = sqlite3.connect(sys.argv[1])
-with open(sys.argv[2]) as f:
-    for row in csv.DictReader(f):
+path = sys.argv[2]
+with open(path) as f:
+    rows = csv.DictReader(f)
+    for row in rows:
+        try:
+            prior = tuple(float(row[k]) for k in ("lat", "lon", "alt"))
+            name = row["image"]
+        except (KeyError, TypeError, ValueError) as e:
+            sys.exit(f"error: {path}:{rows.line_num}: needs numeric lat, lon, "
+                     f"alt and an image column ({type(e).__name__}: {e})")
         db.execute("update images set prior_tx=?, prior_ty=?, prior_tz=? "
-                   "where name=?", (float(row["lat"]), float(row["lon"]),
-                                    float(row["alt"]), row["image"]))
+                   "where name=?", prior + (name,))
 db.commit()
 EOF
   fi

@@ -70,7 +70,7 @@ rows = [("extraction", t.get("extract", 0), t1 - t0, n, "an image"),
 for name, a, b, count, unit in rows:
     print(f"| {name} | {a:.1f} s ({a / count:.3f} s {unit}) | {b:.1f} s ({b / count:.3f} s {unit}) | {b / max(a, 1e-9):.1f}x |")
 m = t.get("map", 0)
-print(f"| mapping | {m:.1f} s (obsfm map) | {t3 - t2:.1f} s (global_mapper), {t4 - t3:.1f} s (mapper) | {(t3 - t2) / max(m, 1e-9):.1f}x, {(t4 - t3) / max(m, 1e-9):.1f}x |")
+print(f"| mapping | {m:.1f} s (map stage) | {t3 - t2:.1f} s (global_mapper), {t4 - t3:.1f} s (mapper) | {(t3 - t2) / max(m, 1e-9):.1f}x, {(t4 - t3) / max(m, 1e-9):.1f}x |")
 print(f"| images oriented | {ours.get('images_oriented')}, {ours.get('reprojection_rmse_px', 0):.3f} px RMSE | global_mapper {ga}, {ge} px mean; mapper {ma}, {me} px mean | |")
 print(f"| whole run | {total:.1f} s | {t3 - t0:.1f} s (global_mapper), {t2 - t0 + t4 - t3:.1f} s (mapper) | {(t3 - t0) / total:.1f}x |")
 print(f"obsfm map on COLMAP 4.1.1's database: {on_colmap.get('images_oriented')} images, {on_colmap.get('reprojection_rmse_px', 0):.3f} px RMSE, {t5 - t4:.1f} s")

@@ -13,6 +13,9 @@ set_source_files_properties(vlfeat_descriptors.cc vlfeat_scale_space.cc
 obsfm_add_test(feature sift_test SRCS sift_test.cc
   DEPS obsfm_feature obsfm_io opencv_imgcodecs opencv_calib3d opencv_features2d)
 
+obsfm_add_test(feature sift_plan_test SRCS sift_plan_test.cc
+  DEPS obsfm_feature)
+
 obsfm_add_test(feature sift_numerics_test SRCS sift_numerics_test.cc
   DEPS obsfm_feature)
 

@@ -331,21 +331,6 @@ void CollectTiles(const cv::Mat& image, const cv::Mat& base,
   }
 }
 
-// Orientations and descriptors are given to an octave's levels from a
-// guess on: `from`, the finest level the thread's last image of this size
-// kept in it. Where the budget keeps finer levels (`kept`) that hold
-// detections (`counts`), the tiles are built again to describe those: the
-// features never depend on the guess.
-void DescribeMissedLevels(const cv::Mat& image, const cv::Mat& base,
-                          const SiftOctave& octave, int from, int kept,
-                          const SiftLevelCounts& counts,
-                          const SiftExtractionOptions& options,
-                          TileFilter* filter, std::vector<SiftDetection>* out) {
-  if (SiftDetectionsIn(counts, {kept, from}) == 0) return;
-  CollectTiles(image, base, octave, {kept, from}, options, filter, out,
-               nullptr);
-}
-
 // Octave `octave` of coarsest-first detection, `coarser` detections before
 // it: in one tile, described from the level its counts keep; in several,
 // from `from` on (the guess), then any levels missed. Returns its counts.
@@ -354,15 +339,16 @@ SiftLevelCounts DetectOctave(const cv::Mat& image, const cv::Mat& base,
                              const SiftExtractionOptions& options,
                              TileFilter* filter,
                              std::vector<SiftDetection>* out) {
-  SiftLevelCounts counts;
   const int budget = options.max_num_features;
   if (octave.tiles.size() > 1) {
-    CollectTiles(image, base, octave, {from}, options, filter, out, &counts);
-    DescribeMissedLevels(image, base, octave, from,
-                         SiftFinestKeptLevel(coarser, counts, budget), counts,
-                         options, filter, out);
-    return counts;
+    return DescribeSiftOctaveFromGuess(
+        coarser, from, budget,
+        [&](SiftLevelRange levels, SiftLevelCounts* counts) {
+          CollectTiles(image, base, octave, levels, options, filter, out,
+                       counts);
+        });
   }
+  SiftLevelCounts counts;
   const SiftTile& t = octave.tiles[0];
   VlSiftFilt* sift =
       BuildTile(image, base, octave, t, options, INT_MAX, filter);
@@ -394,20 +380,11 @@ SiftBudgetCut DetectCoarsestFirst(
       if (sift) StitchNextBase(sift, t, s_best, &bases[o + 1]);
     }
   }
-  size_t detected = 0;
-  for (int o = n - 1; o >= 0; --o) {
-    const int from = o == guess.octave ? guess.level : INT_MIN;
-    const SiftLevelCounts counts =
-        DetectOctave(image, bases[o], octaves[o], detected, from, options,
-                     filter, &(*detections)[o]);
-    const int kept =
-        SiftFinestKeptLevel(detected, counts, options.max_num_features);
-    detected += SiftDetectionsIn(counts, {});
-    if (detected > static_cast<size_t>(options.max_num_features)) {
-      return {o, kept};
-    }
-  }
-  return {0, INT_MIN};
+  return DetectSiftOctavesCoarsestFirst(
+      n, options.max_num_features, guess, [&](int o, size_t coarser, int from) {
+        return DetectOctave(image, bases[o], octaves[o], coarser, from, options,
+                            filter, &(*detections)[o]);
+      });
 }
 
 // The same features in one pass, finest octave first: each tile is built
@@ -441,9 +418,11 @@ SiftBudgetCut DetectFinestFirst(
   for (int finer = o - 1; finer >= 0; --finer) (*detections)[finer].clear();
   const SiftBudgetCut cut{
       o, SiftFinestKeptLevel(coarser, counts[o], options.max_num_features)};
-  if (o == 0) {
-    DescribeMissedLevels(image, cv::Mat(), octaves[0], guess.level, cut.level,
-                         counts[0], options, filter, &(*detections)[0]);
+  const SiftLevelRange missed =
+      SiftMissedLevels(counts[0], cut.level, guess.level);
+  if (o == 0 && !missed.empty()) {
+    CollectTiles(image, cv::Mat(), octaves[0], missed, options, filter,
+                 &(*detections)[0], nullptr);
   }
   return cut;
 }

@@ -171,6 +171,37 @@ size_t SiftDetectionsIn(const SiftLevelCounts& counts, SiftLevelRange range) {
   return n;
 }
 
+SiftLevelRange SiftMissedLevels(const SiftLevelCounts& counts, int kept,
+                                int from) {
+  const SiftLevelRange missed{kept, from};
+  return SiftDetectionsIn(counts, missed) > 0 ? missed : SiftLevelRange{0, 0};
+}
+
+SiftBudgetCut DetectSiftOctavesCoarsestFirst(
+    int num_octaves, int max_num_features, SiftBudgetCut guess,
+    const SiftOctaveDetection& detect) {
+  size_t detected = 0;
+  for (int o = num_octaves - 1; o >= 0; --o) {
+    const int from = o == guess.octave ? guess.level : INT_MIN;
+    const SiftLevelCounts counts = detect(o, detected, from);
+    const int kept = SiftFinestKeptLevel(detected, counts, max_num_features);
+    detected += SiftDetectionsIn(counts, {});
+    if (detected > static_cast<size_t>(max_num_features)) return {o, kept};
+  }
+  return {0, INT_MIN};
+}
+
+SiftLevelCounts DescribeSiftOctaveFromGuess(size_t coarser, int from,
+                                            int max_num_features,
+                                            const SiftTilesPass& pass) {
+  SiftLevelCounts counts;
+  pass({from}, &counts);
+  const int kept = SiftFinestKeptLevel(coarser, counts, max_num_features);
+  const SiftLevelRange missed = SiftMissedLevels(counts, kept, from);
+  if (!missed.empty()) pass(missed, nullptr);
+  return counts;
+}
+
 SiftDescriptorBytes QuantizeVlfeatDescriptor(const float* vlfeat,
                                              bool root_sift) {
   SiftDescriptorBytes bytes;

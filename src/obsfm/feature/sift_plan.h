@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <climits>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <vector>
 
@@ -108,6 +109,7 @@ int SiftFinestKeptLevel(size_t coarser, const SiftLevelCounts& counts,
 struct SiftLevelRange {
   int from = INT_MIN, to = INT_MAX;
   bool Contains(int level) const { return level >= from && level < to; }
+  bool empty() const { return from >= to; }
 };
 
 // The detections `counts` holds at the levels `range`.
@@ -121,6 +123,44 @@ struct SiftBudgetCut {
   int octave = -1;
   int level = INT_MIN;
 };
+
+// The levels an octave described from `from` on still owes: those from
+// `kept` (the finest the budget keeps) up to `from`; empty where they hold
+// no detection.
+SiftLevelRange SiftMissedLevels(const SiftLevelCounts& counts, int kept,
+                                int from);
+
+// A backend's detection of octave `octave` (an index into PlanSiftOctaves'
+// plan) given `coarser` detections in the octaves coarser than it: its
+// levels described from `from` on (the guess's level in the guessed
+// octave, INT_MIN in the others) or from the level its counts keep, and its
+// counts returned.
+using SiftOctaveDetection =
+    std::function<SiftLevelCounts(int octave, size_t coarser, int from)>;
+
+// Coarsest-first detection as every backend drives it: the octaves of
+// `num_octaves` from the coarsest down, each by `detect`, until their
+// detections pass `max_num_features`. Returns where they passed, the guess
+// for the next image of the size ({0, INT_MIN} where they never did).
+SiftBudgetCut DetectSiftOctavesCoarsestFirst(int num_octaves,
+                                             int max_num_features,
+                                             SiftBudgetCut guess,
+                                             const SiftOctaveDetection& detect);
+
+// One pass over an octave's tiles: each built and detected, the keypoints
+// at `levels` given orientations and descriptors, and the core's
+// detections counted into `counts` where it is not null.
+using SiftTilesPass =
+    std::function<void(SiftLevelRange levels, SiftLevelCounts* counts)>;
+
+// An octave of several tiles, whose counts are known only once every tile
+// is detected, `coarser` detections before it: described from `from` (the
+// guess) on in the pass that counts, then, where the budget keeps finer
+// levels that hold detections, those in a second pass, the tiles built
+// again. A wrong guess costs a pass, never a feature. Returns the counts.
+SiftLevelCounts DescribeSiftOctaveFromGuess(size_t coarser, int from,
+                                            int max_num_features,
+                                            const SiftTilesPass& pass);
 
 // COLMAP's bytes of a VLFeat float descriptor, in UBC order
 // (shaders/include/sift_numerics.h: the GPU kernels' own quantiser).
