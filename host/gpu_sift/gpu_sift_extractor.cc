@@ -212,16 +212,11 @@ class GpuSiftExtractor : public FeatureExtractor {
   void AppendDetections(const SiftOctave& octave, const SiftTile& tile,
                         const TileFeatures& features,
                         std::vector<SiftDetection>* out) const;
-  // The levels a tile's keypoints are described at, from its counts.
-  using LevelChoice = std::function<SiftLevelRange(const SiftLevelCounts&)>;
-  SiftLevelCounts DetectOctave(const SiftOctave& octave, int index,
-                               size_t coarser, int from,
-                               std::vector<SiftDetection>* out) const;
   void DetectTile(const SiftOctave& octave, const SiftTile& tile,
-                  const LevelChoice& levels, SiftLevelCounts* counts,
+                  const SiftLevelChoice& levels, SiftLevelCounts* counts,
                   std::vector<SiftDetection>* out) const;
   int KeepLevels(const SiftTile& tile, int candidates, int kept,
-                 const LevelChoice& levels, SiftLevelCounts* counts,
+                 const SiftLevelChoice& levels, SiftLevelCounts* counts,
                  TileFeatures* f) const;
 
   std::unique_ptr<KernelDevice> device_;
@@ -295,8 +290,8 @@ SiftFirstOctave GpuSiftExtractor::FirstOctave(const cv::Mat& gray) const {
 // are never needed: first every octave's base, finest first (blurs only),
 // then detection from the coarsest octave down, stopping after the octave
 // that passes the budget, whose finer levels are not described
-// (DetectOctave). The same features as detecting everything (the collector
-// applies the rule to what was detected); on a 3200 x 2400 image the
+// (DescribeSiftOctave). The same features as detecting everything (the
+// collector applies the rule to what was detected); on a 3200 x 2400 image the
 // upsampled first octave is then blurred but never described.
 void GpuSiftExtractor::DetectOnDevice(const cv::Mat& gray,
                                       FeatureKeypoints* keypoints,
@@ -323,7 +318,14 @@ void GpuSiftExtractor::DetectOnDevice(const cv::Mat& gray,
   last_cut_ = DetectSiftOctavesCoarsestFirst(
       n, options_.max_num_features, guess,
       [&](int o, size_t coarser, int from) {
-        return DetectOctave(octaves[o], o, coarser, from, &detections[o]);
+        return DescribeSiftOctave(
+            octaves[o].tiles.size(), coarser, from, options_.max_num_features,
+            [&](const SiftLevelChoice& levels, SiftLevelCounts* counts) {
+              for (const SiftTile& tile : octaves[o].tiles) {
+                BuildLevels(octaves[o], tile, o);
+                DetectTile(octaves[o], tile, levels, counts, &detections[o]);
+              }
+            });
       });
   last_width_ = gray.cols;
   last_height_ = gray.rows;
@@ -407,40 +409,8 @@ void GpuSiftExtractor::Downsample(const SiftOctave& octave, const SiftTile& t,
   }
 }
 
-// Octave `index` of the plan, `coarser` detections before it, described as
-// the CPU path describes it (feature/sift.cc): in one tile from the level
-// its counts keep; in several from `from` on (the guess from the last
-// image), then the levels the budget keeps below it, the tiles built again.
-SiftLevelCounts GpuSiftExtractor::DetectOctave(
-    const SiftOctave& octave, int index, size_t coarser, int from,
-    std::vector<SiftDetection>* out) const {
-  const int budget = options_.max_num_features;
-  if (octave.tiles.size() == 1) {
-    SiftLevelCounts counts;
-    BuildLevels(octave, octave.tiles[0], index);
-    DetectTile(
-        octave, octave.tiles[0],
-        [&](const SiftLevelCounts& c) {
-          return SiftLevelRange{SiftFinestKeptLevel(coarser, c, budget)};
-        },
-        &counts, out);
-    return counts;
-  }
-  return DescribeSiftOctaveFromGuess(
-      coarser, from, budget,
-      [&](SiftLevelRange levels, SiftLevelCounts* counts) {
-        const LevelChoice fixed = [levels](const SiftLevelCounts&) {
-          return levels;
-        };
-        for (const SiftTile& tile : octave.tiles) {
-          BuildLevels(octave, tile, index);
-          DetectTile(octave, tile, fixed, counts, out);
-        }
-      });
-}
-
 void GpuSiftExtractor::DetectTile(const SiftOctave& octave, const SiftTile& t,
-                                  const LevelChoice& levels,
+                                  const SiftLevelChoice& levels,
                                   SiftLevelCounts* counts,
                                   std::vector<SiftDetection>* out) const {
   const int w = t.rx1 - t.rx0, h = t.ry1 - t.ry0;
@@ -464,7 +434,7 @@ bool InCore(const float* record, const SiftTile& t) {
 // in kept_ those at the levels `levels` chooses; returns how many. The
 // candidates' records and the chosen list go into *f.
 int GpuSiftExtractor::KeepLevels(const SiftTile& t, int candidates, int kept,
-                                 const LevelChoice& levels,
+                                 const SiftLevelChoice& levels,
                                  SiftLevelCounts* counts,
                                  TileFeatures* f) const {
   std::vector<float>& records = f->records;

@@ -17,6 +17,47 @@ if [[ ${1:-} == --colmap-pairs ]]; then colmap_pairs=$2; shift 2; fi
 [[ $colmap_pairs == obsfm || $colmap_pairs == spatial ]] ||
   { echo "error: --colmap-pairs takes obsfm or spatial" >&2; exit 2; }
 source "$(dirname "$0")/peer_bench_args.sh"
+# With --colmap-pairs spatial, images without EXIF GPS get their GNSS prior
+# from the POS file given to obsfm (--pos F; its header names the columns).
+# COLMAP 3.8 keeps it as (latitude, longitude, altitude) in prior_tx,
+# prior_ty, prior_tz. `pos_priors F` checks F; `pos_priors F DB` writes it.
+pos=""
+if [[ $colmap_pairs == spatial ]]; then
+  for ((i = 1; i < $#; ++i)); do
+    [[ ${!i} == --pos ]] && { j=$((i + 1)); pos=${!j}; }
+  done
+fi
+pos_priors() {
+  python3 - "$@" <<'EOF'
+import csv, sqlite3, sys
+path = sys.argv[1]
+priors = []
+try:
+    with open(path, newline="") as f:
+        rows = csv.DictReader(f)
+        for row in rows:
+            try:
+                priors.append(tuple(float(row[k]) for k in ("lat", "lon", "alt"))
+                              + (row["image"],))
+            except (KeyError, TypeError, ValueError) as e:
+                sys.exit(f"error: {path}:{rows.line_num}: needs numeric lat, "
+                         f"lon, alt and an image column ({type(e).__name__}: {e})")
+except OSError as e:
+    sys.exit(f"error: {path}: {e.strerror}")
+if len(sys.argv) > 2:
+    db = sqlite3.connect(sys.argv[2])
+    db.executemany("update images set prior_tx=?, prior_ty=?, prior_tz=? "
+                   "where name=?", priors)
+    db.commit()
+    missing = db.execute("select count(*) from images where prior_tx is null "
+                         "or prior_tx != prior_tx").fetchone()[0]
+    if missing:
+        print(f"warning: {missing} images have no GNSS prior (no EXIF GPS and "
+              f"not in {path}): COLMAP's spatial_matcher gives them no pairs",
+              file=sys.stderr)
+EOF
+}
+[[ -z $pos ]] || pos_priors "$pos"
 command -v colmap > /dev/null || { echo "error: colmap (3.8) is not on PATH" >&2; exit 1; }
 seconds() { python3 -c "print(f'{$2 - $1:.1f}')"; }
 
@@ -42,32 +83,7 @@ if [[ $colmap_pairs == obsfm ]]; then
     --match_list_path "$dir/obsfm/pairs/pairs.txt" --SiftMatching.use_gpu 0 \
     --SiftMatching.num_threads "$threads" > "$dir/colmap_match.log" 2>&1
 else
-  # COLMAP 3.8 keeps an image's GNSS prior as (latitude, longitude,
-  # altitude) in prior_tx, prior_ty, prior_tz; images without EXIF GPS get
-  # theirs from obsfm's POS file (its header names the columns).
-  pos=""
-  for ((i = 1; i < $#; ++i)); do
-    [[ ${!i} == --pos ]] && { j=$((i + 1)); pos=${!j}; }
-  done
-  if [[ -n $pos ]]; then
-    python3 - "$dir/colmap.db" "$pos" <<'EOF'
-import csv, sqlite3, sys
-db = sqlite3.connect(sys.argv[1])
-path = sys.argv[2]
-with open(path) as f:
-    rows = csv.DictReader(f)
-    for row in rows:
-        try:
-            prior = tuple(float(row[k]) for k in ("lat", "lon", "alt"))
-            name = row["image"]
-        except (KeyError, TypeError, ValueError) as e:
-            sys.exit(f"error: {path}:{rows.line_num}: needs numeric lat, lon, "
-                     f"alt and an image column ({type(e).__name__}: {e})")
-        db.execute("update images set prior_tx=?, prior_ty=?, prior_tz=? "
-                   "where name=?", prior + (name,))
-db.commit()
-EOF
-  fi
+  [[ -z $pos ]] || pos_priors "$pos" "$dir/colmap.db"
   colmap spatial_matcher --database_path "$dir/colmap.db" \
     --SiftMatching.use_gpu 0 --SiftMatching.num_threads "$threads" \
     > "$dir/colmap_match.log" 2>&1

@@ -313,9 +313,10 @@ TileFrame FrameOf(const SiftOctave& octave, const SiftTile& t) {
 
 // One octave's detection: its tiles built (from `base`, empty for the
 // first octave), detected and counted a level, with orientations and
-// descriptors for `levels`; level s_best stitched into `next` where given.
+// descriptors for the levels `levels` chooses from each tile's counts;
+// level s_best stitched into `next` where given.
 void CollectTiles(const cv::Mat& image, const cv::Mat& base,
-                  const SiftOctave& octave, SiftLevelRange levels,
+                  const SiftOctave& octave, const SiftLevelChoice& levels,
                   const SiftExtractionOptions& options, TileFilter* filter,
                   std::vector<SiftDetection>* out, SiftLevelCounts* counts,
                   cv::Mat* next = nullptr) {
@@ -326,44 +327,18 @@ void CollectTiles(const cv::Mat& image, const cv::Mat& base,
     if (next) StitchNextBase(sift, t, options.octave_resolution - 1, next);
     DetectKeypoints(sift, options);
     const TileFrame frame = FrameOf(octave, t);
-    if (counts) CountCore(sift, frame, counts);
-    CollectOctave(sift, frame, options, levels, out);
+    SiftLevelCounts tile;
+    CountCore(sift, frame, &tile);
+    if (counts) {
+      for (const auto& [level, n] : tile) (*counts)[level] += n;
+    }
+    CollectOctave(sift, frame, options, levels(tile), out);
   }
-}
-
-// Octave `octave` of coarsest-first detection, `coarser` detections before
-// it: in one tile, described from the level its counts keep; in several,
-// from `from` on (the guess), then any levels missed. Returns its counts.
-SiftLevelCounts DetectOctave(const cv::Mat& image, const cv::Mat& base,
-                             const SiftOctave& octave, size_t coarser, int from,
-                             const SiftExtractionOptions& options,
-                             TileFilter* filter,
-                             std::vector<SiftDetection>* out) {
-  const int budget = options.max_num_features;
-  if (octave.tiles.size() > 1) {
-    return DescribeSiftOctaveFromGuess(
-        coarser, from, budget,
-        [&](SiftLevelRange levels, SiftLevelCounts* counts) {
-          CollectTiles(image, base, octave, levels, options, filter, out,
-                       counts);
-        });
-  }
-  SiftLevelCounts counts;
-  const SiftTile& t = octave.tiles[0];
-  VlSiftFilt* sift =
-      BuildTile(image, base, octave, t, options, INT_MAX, filter);
-  if (!sift) return counts;
-  DetectKeypoints(sift, options);
-  const TileFrame frame = FrameOf(octave, t);
-  CountCore(sift, frame, &counts);
-  CollectOctave(sift, frame, options,
-                {SiftFinestKeptLevel(coarser, counts, budget)}, out);
-  return counts;
 }
 
 // First every octave's base, finest first (each tile blurred up to the level
 // the next base samples), then detection from the coarsest octave down,
-// stopping after the octave that passes the budget (DetectOctave).
+// stopping after the octave that passes the budget (DescribeSiftOctave).
 SiftBudgetCut DetectCoarsestFirst(
     const cv::Mat& image, const std::vector<SiftOctave>& octaves,
     const SiftExtractionOptions& options, SiftBudgetCut guess,
@@ -382,8 +357,12 @@ SiftBudgetCut DetectCoarsestFirst(
   }
   return DetectSiftOctavesCoarsestFirst(
       n, options.max_num_features, guess, [&](int o, size_t coarser, int from) {
-        return DetectOctave(image, bases[o], octaves[o], coarser, from, options,
-                            filter, &(*detections)[o]);
+        return DescribeSiftOctave(
+            octaves[o].tiles.size(), coarser, from, options.max_num_features,
+            [&](const SiftLevelChoice& levels, SiftLevelCounts* counts) {
+              CollectTiles(image, bases[o], octaves[o], levels, options, filter,
+                           &(*detections)[o], counts);
+            });
       });
 }
 
@@ -403,7 +382,7 @@ SiftBudgetCut DetectFinestFirst(
     const SiftOctave& octave = octaves[o];
     if (o + 1 < n) next.create(octave.height >> 1, octave.width >> 1, CV_32F);
     const SiftLevelRange levels{o == 0 ? guess.level : INT_MIN};
-    CollectTiles(image, base, octave, levels, options, filter,
+    CollectTiles(image, base, octave, SiftFixedLevels(levels), options, filter,
                  &(*detections)[o], &counts[o], o + 1 < n ? &next : nullptr);
     std::swap(base, next);
   }
@@ -418,11 +397,13 @@ SiftBudgetCut DetectFinestFirst(
   for (int finer = o - 1; finer >= 0; --finer) (*detections)[finer].clear();
   const SiftBudgetCut cut{
       o, SiftFinestKeptLevel(coarser, counts[o], options.max_num_features)};
-  const SiftLevelRange missed =
-      SiftMissedLevels(counts[0], cut.level, guess.level);
-  if (o == 0 && !missed.empty()) {
-    CollectTiles(image, cv::Mat(), octaves[0], missed, options, filter,
-                 &(*detections)[0], nullptr);
+  if (o == 0) {
+    const SiftLevelRange missed =
+        SiftMissedLevels(counts[0], cut.level, guess.level);
+    if (!missed.empty()) {
+      CollectTiles(image, cv::Mat(), octaves[0], SiftFixedLevels(missed),
+                   options, filter, &(*detections)[0], nullptr);
+    }
   }
   return cut;
 }

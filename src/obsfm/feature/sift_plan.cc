@@ -191,14 +191,27 @@ SiftBudgetCut DetectSiftOctavesCoarsestFirst(
   return {0, INT_MIN};
 }
 
-SiftLevelCounts DescribeSiftOctaveFromGuess(size_t coarser, int from,
-                                            int max_num_features,
-                                            const SiftTilesPass& pass) {
+SiftLevelChoice SiftFixedLevels(SiftLevelRange levels) {
+  return [levels](const SiftLevelCounts&) { return levels; };
+}
+
+SiftLevelCounts DescribeSiftOctave(size_t num_tiles, size_t coarser, int from,
+                                   int max_num_features,
+                                   const SiftTilesPass& pass) {
   SiftLevelCounts counts;
-  pass({from}, &counts);
+  if (num_tiles == 1) {
+    pass(
+        [&](const SiftLevelCounts& tile) {
+          return SiftLevelRange{
+              SiftFinestKeptLevel(coarser, tile, max_num_features)};
+        },
+        &counts);
+    return counts;
+  }
+  pass(SiftFixedLevels({from}), &counts);
   const int kept = SiftFinestKeptLevel(coarser, counts, max_num_features);
   const SiftLevelRange missed = SiftMissedLevels(counts, kept, from);
-  if (!missed.empty()) pass(missed, nullptr);
+  if (!missed.empty()) pass(SiftFixedLevels(missed), nullptr);
   return counts;
 }
 

@@ -147,20 +147,31 @@ SiftBudgetCut DetectSiftOctavesCoarsestFirst(int num_octaves,
                                              SiftBudgetCut guess,
                                              const SiftOctaveDetection& detect);
 
-// One pass over an octave's tiles: each built and detected, the keypoints
-// at `levels` given orientations and descriptors, and the core's
-// detections counted into `counts` where it is not null.
-using SiftTilesPass =
-    std::function<void(SiftLevelRange levels, SiftLevelCounts* counts)>;
+// Which DoG levels of a tile get orientations and descriptors, chosen from
+// the counts of the tile's core once it is detected.
+using SiftLevelChoice =
+    std::function<SiftLevelRange(const SiftLevelCounts& tile)>;
 
-// An octave of several tiles, whose counts are known only once every tile
-// is detected, `coarser` detections before it: described from `from` (the
-// guess) on in the pass that counts, then, where the budget keeps finer
-// levels that hold detections, those in a second pass, the tiles built
-// again. A wrong guess costs a pass, never a feature. Returns the counts.
-SiftLevelCounts DescribeSiftOctaveFromGuess(size_t coarser, int from,
-                                            int max_num_features,
-                                            const SiftTilesPass& pass);
+// The same levels whatever the counts.
+SiftLevelChoice SiftFixedLevels(SiftLevelRange levels);
+
+// One pass over an octave's tiles: each built and detected, its core's
+// detections counted into `counts` where it is not null, and its keypoints
+// at the levels `levels` chooses given orientations and descriptors.
+using SiftTilesPass =
+    std::function<void(const SiftLevelChoice& levels, SiftLevelCounts* counts)>;
+
+// Octave detection as every backend does it, `coarser` detections before
+// the octave. In one tile its counts are known before any keypoint is
+// described: one pass, described from the level they keep. In several,
+// counts are known only once every tile is detected: described from
+// `from` (the guess) on in the pass that counts, then, where the budget
+// keeps finer levels that hold detections, those in a second pass, the
+// tiles built again. A wrong guess costs a pass, never a feature. Returns
+// the octave's counts.
+SiftLevelCounts DescribeSiftOctave(size_t num_tiles, size_t coarser, int from,
+                                   int max_num_features,
+                                   const SiftTilesPass& pass);
 
 // COLMAP's bytes of a VLFeat float descriptor, in UBC order
 // (shaders/include/sift_numerics.h: the GPU kernels' own quantiser).

@@ -76,22 +76,42 @@ TEST(SiftPlan, AnOctaveFromAGuessIsDescribedInOneOrTwoPasses) {
   const SiftLevelCounts counts{{-1, 40}, {0, 30}, {1, 20}};
   std::vector<std::pair<int, int>> passes;  // described levels [from, to)
   std::vector<bool> counted;
-  const auto pass = [&](SiftLevelRange levels, SiftLevelCounts* out) {
-    passes.push_back({levels.from, levels.to});
+  const auto pass = [&](const SiftLevelChoice& levels, SiftLevelCounts* out) {
+    const SiftLevelRange chosen = levels(counts);  // a tile holding them all
+    passes.push_back({chosen.from, chosen.to});
     counted.push_back(out != nullptr);
     if (out) *out = counts;
   };
   // Guess 1, budget 25 with 10 before: 10 + 20 = 30 passes it at level 1,
   // so the guess was right and one pass does.
-  EXPECT_EQ(DescribeSiftOctaveFromGuess(10, 1, 25, pass), counts);
+  EXPECT_EQ(DescribeSiftOctave(3, 10, 1, 25, pass), counts);
   EXPECT_EQ(passes, (std::vector<std::pair<int, int>>{{1, INT_MAX}}));
   // Budget 60: kept from -1 (20 + 30 + 40 = 90 > 60 only there), so a
   // second pass describes -1 and 0, counting nothing.
   passes.clear();
   counted.clear();
-  EXPECT_EQ(DescribeSiftOctaveFromGuess(0, 1, 60, pass), counts);
+  EXPECT_EQ(DescribeSiftOctave(3, 0, 1, 60, pass), counts);
   EXPECT_EQ(passes, (std::vector<std::pair<int, int>>{{1, INT_MAX}, {-1, 1}}));
   EXPECT_EQ(counted, (std::vector<bool>{true, false}));
+}
+
+TEST(SiftPlan, AnOctaveInOneTileIsDescribedFromItsOwnCounts) {
+  const SiftLevelCounts counts{{-1, 40}, {0, 30}, {1, 20}};
+  std::vector<std::pair<int, int>> passes;
+  const auto pass = [&](const SiftLevelChoice& levels, SiftLevelCounts* out) {
+    const SiftLevelRange chosen = levels(counts);
+    passes.push_back({chosen.from, chosen.to});
+    ASSERT_NE(out, nullptr);
+    *out = counts;
+  };
+  // Whatever the guess (here 1, too coarse), one pass, from the level its
+  // counts keep: 20 + 30 + 40 = 90 > 60 at -1.
+  EXPECT_EQ(DescribeSiftOctave(1, 0, 1, 60, pass), counts);
+  EXPECT_EQ(passes, (std::vector<std::pair<int, int>>{{-1, INT_MAX}}));
+  // 50 before and a budget of 55: level 1 alone (70 > 55).
+  passes.clear();
+  EXPECT_EQ(DescribeSiftOctave(1, 50, INT_MIN, 55, pass), counts);
+  EXPECT_EQ(passes, (std::vector<std::pair<int, int>>{{1, INT_MAX}}));
 }
 
 }  // namespace
